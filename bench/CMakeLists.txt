@@ -1,0 +1,11 @@
+# One Google Benchmark executable per area: bench/bench_<area>.cpp -> tbe_bench_<area>.
+file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp)
+foreach(src ${bench_sources})
+  get_filename_component(stem ${src} NAME_WE)
+  string(REPLACE "bench_" "tbe_bench_" exe ${stem})
+  add_executable(${exe} ${src})
+  target_link_libraries(${exe} PRIVATE tbe::engine benchmark::benchmark_main)
+  target_compile_definitions(${exe} PRIVATE TBE_SCENE_DIR="${PROJECT_SOURCE_DIR}/scenes")
+  set_target_properties(${exe} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
+  tbe_set_warnings(${exe})
+endforeach()

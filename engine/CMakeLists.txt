@@ -1,0 +1,11 @@
+# tbe::engine: belief, scenes, rollouts, filter, planner, hardware shim, episode loop.
+file(GLOB TBE_ENGINE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+add_library(tbe_engine ${TBE_ENGINE_SOURCES})
+add_library(tbe::engine ALIAS tbe_engine)
+target_include_directories(tbe_engine PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+                                             $<INSTALL_INTERFACE:include>)
+target_link_libraries(tbe_engine PUBLIC tbe::kernels mujoco::mujoco Eigen3::Eigen TBB::tbb
+                                 PRIVATE yaml-cpp)
+target_compile_definitions(tbe_engine PUBLIC TBE_VERSION="${PROJECT_VERSION}"
+                                   PRIVATE TBE_DEFAULT_SCENE_DIR="${PROJECT_SOURCE_DIR}/scenes")
+tbe_set_warnings(tbe_engine)

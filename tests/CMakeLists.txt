@@ -1,0 +1,22 @@
+# One doctest executable per source layer (tests/kernels, tests/engine, tests/tools); each test
+# case is registered with ctest by doctest_discover_tests.
+include(doctest)
+add_library(tbe_doctest_main OBJECT doctest_main.cpp)
+target_link_libraries(tbe_doctest_main PUBLIC doctest::doctest)
+
+foreach(area kernels engine tools)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/*.cpp)
+  if(NOT sources)
+    continue()
+  endif()
+  set(exe tbe_tests_${area})
+  add_executable(${exe} ${sources})
+  target_include_directories(${exe} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(${exe} PRIVATE tbe_doctest_main tbe::engine nlohmann_json::nlohmann_json
+                                       fmt::fmt)
+  target_compile_definitions(${exe} PRIVATE TBE_SCENE_DIR="${PROJECT_SOURCE_DIR}/scenes"
+                                            TBE_SIM_EXE="$<TARGET_FILE:tbe_sim>")
+  tbe_set_warnings(${exe})
+  add_dependencies(${exe} tbe_sim)
+  doctest_discover_tests(${exe} TEST_PREFIX "${area}/" WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
+endforeach()
