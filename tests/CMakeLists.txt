@@ -1,8 +1,10 @@
 # One doctest executable per source layer (tests/kernels, tests/engine, tests/tools); each test
 # case is registered with ctest by doctest_discover_tests.
 include(doctest)
-add_library(tbe_doctest_main OBJECT doctest_main.cpp)
+add_library(tbe_doctest_main OBJECT doctest_main.cpp support/subprocess.cpp)
+target_include_directories(tbe_doctest_main PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(tbe_doctest_main PUBLIC doctest::doctest)
+tbe_set_warnings(tbe_doctest_main)
 
 foreach(area kernels engine tools)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/*.cpp)

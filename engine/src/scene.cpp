@@ -118,6 +118,7 @@ ModelPtr load_model(const std::filesystem::path& path) {
   mjModel* raw = nullptr;
   {
     std::lock_guard lock(loader_mutex());
+    take_last_warning();  // drop a warning left over from an earlier call on this thread
     guarded([&] { raw = mj_loadXML(name.c_str(), nullptr, error, sizeof(error)); });
   }
   if (!raw) throw SceneError(name + ": " + one_line(error[0] ? error : "MuJoCo could not load it"));
@@ -143,6 +144,7 @@ ModelPtr load_model_from_string(const std::string& xml, const std::string& name)
     }
     const int slot = mj_findFileVFS(vfs.get(), file);
     std::copy(xml.begin(), xml.end(), static_cast<char*>(vfs->filedata[slot]));
+    take_last_warning();
     guarded([&] { raw = mj_loadXML(file, vfs.get(), error, sizeof(error)); });
     mj_deleteVFS(vfs.get());
   }
