@@ -1,0 +1,266 @@
+#include "tbe/engine/candidates.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <memory>
+
+#include "tbe/engine/errors.hpp"
+#include "tbe/engine/mujoco_guard.hpp"
+
+namespace tbe {
+namespace {
+
+// Lowest world z of a geom from its current pose (geom_xpos, geom_xmat); row 2 of xmat holds the
+// world z components of the geom's local axes.
+double lowest_z(const mjModel& m, const mjData& d, int g) {
+  const double z = d.geom_xpos[3 * g + 2];
+  const mjtNum* r = d.geom_xmat + 9 * g;
+  const mjtNum* s = m.geom_size + 3 * g;
+  switch (m.geom_type[g]) {
+    case mjGEOM_SPHERE:
+      return z - s[0];
+    case mjGEOM_CAPSULE:
+      return z - std::abs(r[8]) * s[1] - s[0];
+    case mjGEOM_CYLINDER:
+      return z - std::abs(r[8]) * s[1] - s[0] * std::sqrt(std::max(0.0, 1 - r[8] * r[8]));
+    case mjGEOM_BOX:
+      return z - std::abs(r[6]) * s[0] - std::abs(r[7]) * s[1] - std::abs(r[8]) * s[2];
+    default:
+      return z - m.geom_rbound[g];
+  }
+}
+
+// Highest world z of the table geom (a box, or a plane whose top is its origin).
+double table_top(const mjModel& m, const mjData& d, int g) {
+  const double z = d.geom_xpos[3 * g + 2];
+  const mjtNum* r = d.geom_xmat + 9 * g;
+  const mjtNum* s = m.geom_size + 3 * g;
+  if (m.geom_type[g] == mjGEOM_BOX) {
+    return z + std::abs(r[6]) * s[0] + std::abs(r[7]) * s[1] + std::abs(r[8]) * s[2];
+  }
+  if (m.geom_type[g] == mjGEOM_PLANE) return z;
+  return z + m.geom_rbound[g];
+}
+
+void check_config(const CandidateConfig& c) {
+  if (c.count == 0) throw InputError("candidates: count must be at least 1");
+  if (c.max_attempts_factor == 0) throw InputError("candidates: max_attempts_factor must be >= 1");
+  if (!(c.approach_height >= 0) || !std::isfinite(c.approach_height)) {
+    throw InputError("candidates: approach_height must be >= 0");
+  }
+  if (!(c.sweep_period > 0) || !std::isfinite(c.sweep_period)) {
+    throw InputError("candidates: sweep_period must be > 0");
+  }
+  if (!(c.finger_width >= 0) || !std::isfinite(c.finger_width)) {
+    throw InputError("candidates: finger_width must be >= 0");
+  }
+}
+
+}  // namespace
+
+std::array<double, 3> sample_point_in_box(const Pose& pose, const std::array<double, 3>& half,
+                                          Rng& rng) {
+  mjtNum local[3], world[3];
+  for (int k = 0; k < 3; ++k) local[k] = half[k] * (2.0 * rng.uniform() - 1.0);
+  mjtNum quat[4] = {pose.quat[0], pose.quat[1], pose.quat[2], pose.quat[3]};
+  mju_normalize4(quat);
+  mju_rotVecQuat(world, local, quat);
+  return {pose.pos[0] + world[0], pose.pos[1] + world[1], pose.pos[2] + world[2]};
+}
+
+bool within_joint_limits(const PandaIndex& ix, const JointTrajectory& traj,
+                         const TrajectoryTiming& timing) {
+  for (std::size_t k = 0; k < traj.steps(); ++k) {
+    const double* q = traj.q_at(k);
+    const double* dq = traj.dq_at(k);
+    for (int j = 0; j < kArmDof; ++j) {
+      if (!(q[j] >= ix.q_min[j] && q[j] <= ix.q_max[j])) return false;
+      if (!(std::abs(dq[j]) <= timing.velocity_limit[j] * (1 + 1e-9))) return false;
+    }
+  }
+  return true;
+}
+
+std::optional<std::size_t> first_table_contact(const mjModel& m, const PandaIndex& ix, mjData& d,
+                                               const JointTrajectory& traj, std::size_t stride) {
+  if (ix.table_geom < 0 || traj.steps() == 0) return std::nullopt;
+  stride = std::max<std::size_t>(stride, 1);
+  const mjModel* mp = &m;
+  mjData* dp = &d;
+  guarded([mp, dp] { mj_resetData(mp, dp); });
+  // The box leaves the world: touching it is the point of a candidate, not a failure.
+  const double away[7] = {0, 0, 1e3, 1, 0, 0, 0};
+  for (int k = 0; k < 7; ++k) d.qpos[ix.box_qpos + k] = away[k];
+  for (int f = 0; f < 2; ++f) {
+    const int jnt = ix.finger_joint[f];
+    d.qpos[ix.finger_qpos[f]] =
+        std::clamp(0.5 * traj.finger_width, m.jnt_range[2 * jnt], m.jnt_range[2 * jnt + 1]);
+  }
+  std::vector<char> robot(static_cast<std::size_t>(m.ngeom), 0);  // (ngeom) robot geom mask
+  for (int g : ix.robot_geoms) robot[static_cast<std::size_t>(g)] = 1;
+  const int table = ix.table_geom;
+  double top = 0;
+  bool have_top = false;
+
+  // The exact contact check (mj_collision, about 20 us here) only matters where a robot geom
+  // comes near the table top: for an axis-aligned box or plane table every table point lies at or
+  // below the top, so a geom wholly above it cannot touch the table. The cheap bound runs first.
+  const mjtNum* tr = d.geom_xmat + 9 * table;  // valid after the first mj_kinematics
+  bool axis_aligned = false;
+  constexpr double kNear = 0.01;  // m above the top where MuJoCo's own contact test also runs
+
+  auto hit_at = [&](std::size_t k) {
+    const double* q = traj.q_at(k);
+    for (int j = 0; j < kArmDof; ++j) d.qpos[ix.arm_qpos[j]] = q[j];
+    guarded([mp, dp] { mj_kinematics(mp, dp); });
+    if (!have_top) {
+      top = table_top(m, d, table);
+      const int type = m.geom_type[table];
+      axis_aligned = (type == mjGEOM_BOX || type == mjGEOM_PLANE) && std::abs(tr[8]) > 1 - 1e-12;
+      have_top = true;
+    }
+    double lowest = std::numeric_limits<double>::infinity();
+    for (int g : ix.robot_geoms) {
+      if (m.body_weldid[m.geom_bodyid[g]] == 0) continue;  // welded to the world (link0)
+      lowest = std::min(lowest, lowest_z(m, d, g));
+    }
+    if (lowest < top) return true;
+    if (axis_aligned && lowest >= top + kNear) return false;
+    guarded([mp, dp] { mj_collision(mp, dp); });
+    for (int c = 0; c < d.ncon; ++c) {
+      const mjContact& con = d.contact[c];
+      const bool robot_table = (con.geom1 == table && robot[static_cast<std::size_t>(con.geom2)]) ||
+                               (con.geom2 == table && robot[static_cast<std::size_t>(con.geom1)]);
+      if (robot_table && con.dist < 0) return true;
+    }
+    return false;
+  };
+
+  const std::size_t last = traj.steps() - 1;
+  for (std::size_t k = stride - 1; k < last; k += stride) {
+    if (hit_at(k)) return k;
+  }
+  if (hit_at(last)) return last;
+  return std::nullopt;
+}
+
+std::optional<ArmConfig> home_posture(const mjModel& m, const PandaIndex& ix) {
+  if (ix.home_key < 0) return std::nullopt;
+  ArmConfig q{};
+  const mjtNum* kq = m.key_qpos + static_cast<std::size_t>(ix.home_key) * m.nq;
+  for (int j = 0; j < kArmDof; ++j) q[j] = kq[ix.arm_qpos[j]];
+  return q;
+}
+
+CandidateSet sample_candidates(const mjModel& m, const PandaIndex& ix, mjData& scratch,
+                               const Belief& belief, const ArmConfig& q0,
+                               const CandidateConfig& cfg, const Rng& rng) {
+  check_config(cfg);
+  if (belief.size() == 0) throw InputError("candidates: the belief has no particles");
+  for (double v : q0) {
+    if (!std::isfinite(v)) throw InputError("candidates: non-finite q0");
+  }
+
+  // Inverse CDF of the normalised weights for multinomial importance sampling.
+  const std::vector<double> w = belief.weights();
+  std::vector<double> cdf(w.size());  // (N_p)
+  double acc = 0;
+  for (std::size_t i = 0; i < w.size(); ++i) cdf[i] = (acc += w[i]);
+
+  const Rng particle_rng = rng.split(RngPurpose::candidate_particle);
+  const Rng point_rng = rng.split(RngPurpose::candidate_point);
+  const Rng ik_rng = rng.split(RngPurpose::ik_restart);
+
+  IkConfig approach_ik = cfg.ik;
+  if (!approach_ik.rest_posture) {
+    approach_ik.rest_posture = cfg.rest_posture ? cfg.rest_posture : home_posture(m, ix);
+  }
+  if (!approach_ik.rest_posture) approach_ik.rest_posture = q0;
+  const auto stride =
+      static_cast<std::size_t>(std::max(1.0, std::round(cfg.sweep_period / cfg.timing.dt)));
+  const Eigen::VectorXd q0v = Eigen::Map<const Eigen::VectorXd>(q0.data(), kArmDof);
+
+  CandidateSet out;
+  out.requested = cfg.count;
+  const std::size_t max_attempts = cfg.max_attempts_factor * cfg.count;
+  for (std::size_t a = 0; a < max_attempts && out.candidates.size() < cfg.count; ++a) {
+    ++out.counts.attempted;
+    Candidate c;
+    c.attempt = a;
+
+    // Importance-sampled particle and a point in its box.
+    Rng pr = particle_rng.split(a);
+    const double u = pr.uniform() * cdf.back();
+    c.particle = std::min<std::size_t>(
+        static_cast<std::size_t>(std::upper_bound(cdf.begin(), cdf.end(), u) - cdf.begin()),
+        cdf.size() - 1);
+    Rng pt = point_rng.split(a);
+    c.target = sample_point_in_box(belief.pose(c.particle), ix.box_half_size, pt);
+
+    // Approach (free yaw, from q0), then the goal with the approach's yaw.
+    const Rng ik_a = ik_rng.split(a);
+    IkTarget above;
+    above.position = {c.target[0], c.target[1], c.target[2] + cfg.approach_height};
+    above.orientation = TcpOrientation::down_free_yaw;
+    const IkResult ra = solve_ik(m, scratch, ix, above, q0, approach_ik, ik_a.split(0));
+    if (!ra.success) {
+      ++out.counts.ik_failed;
+      continue;
+    }
+    c.q_approach = ra.q;
+    c.yaw = tcp_yaw(tcp_pose(m, scratch, ix, ra.q).rotation);
+    IkTarget at;
+    at.position = c.target;
+    at.orientation = TcpOrientation::down_fixed_yaw;
+    at.yaw = c.yaw;
+    IkConfig goal_ik = cfg.ik;
+    goal_ik.rest_posture = ra.q;
+    const IkResult rg = solve_ik(m, scratch, ix, at, ra.q, goal_ik, ik_a.split(1));
+    if (!rg.success) {
+      ++out.counts.ik_failed;
+      continue;
+    }
+    c.q_goal = rg.q;
+    c.goal_position_error = rg.position_error;
+
+    // Rest-to-rest spline q0 -> approach -> goal.
+    Eigen::MatrixXd via(2, kArmDof);  // (N_via x 7)
+    for (int j = 0; j < kArmDof; ++j) {
+      via(0, j) = c.q_approach[j];
+      via(1, j) = c.q_goal[j];
+    }
+    const ViaPointSpline spline(q0v, via);
+    c.trajectory = sample_trajectory(spline, cfg.timing);
+    c.trajectory.finger_width = cfg.finger_width;
+    c.via_points.resize(static_cast<std::size_t>(via.size()));
+    for (int n = 0; n < via.rows(); ++n) {
+      for (int j = 0; j < kArmDof; ++j) {
+        c.via_points[static_cast<std::size_t>(n * kArmDof + j)] = via(n, j);
+      }
+    }
+    if (!within_joint_limits(ix, c.trajectory, cfg.timing)) {
+      ++out.counts.limit_violation;
+      continue;
+    }
+    if (first_table_contact(m, ix, scratch, c.trajectory, stride)) {
+      ++out.counts.table_collision;
+      continue;
+    }
+    ++out.counts.accepted;
+    out.candidates.push_back(std::move(c));
+  }
+  return out;
+}
+
+CandidateSet sample_candidates(const PandaScene& scene, const Belief& belief, const ArmConfig& q0,
+                               const CandidateConfig& cfg, const Rng& rng) {
+  const mjModel* m = scene.model.get();
+  mjData* raw = nullptr;
+  guarded([m, &raw] { raw = mj_makeData(m); });
+  if (!raw) throw MujocoError("candidates: mj_makeData failed");
+  const std::unique_ptr<mjData, void (*)(mjData*)> d(raw, mj_deleteData);
+  return sample_candidates(*m, scene.index, *d, belief, q0, cfg, rng);
+}
+
+}  // namespace tbe
