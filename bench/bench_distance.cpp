@@ -1,0 +1,212 @@
+// Kernel 5 (hand-side primitives to N boxes): SIMD against the scalar reference in the same run.
+//
+// "panda": the real hand-side set of scenes/panda_box.xml (every geom of link5, link6, link7,
+// hand, left_finger, right_finger; capsules there) at the home keyframe. "mixed": a hand side
+// with boxes too (3 boxes, 3 capsules, 1 sphere), for the box-box path. Box poses: the scene's
+// box (half-sizes from box_geom) with centres uniform within 0.12 m of the hand-side centroid and
+// uniform random orientations, so that most boxes are within a few centimetres of some primitive
+// (the planner's near-contact regime; far boxes are culled and cheaper). Counters: items/s = boxes
+// per second. Compare the SIMD and scalar rows of one run (same machine, same data); with
+// --benchmark_repetitions=N the "min" rows are the least disturbed by other load.
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstddef>
+#include <filesystem>
+#include <random>
+#include <span>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <benchmark/benchmark.h>
+#include <mujoco/mujoco.h>
+
+#include "tbe/engine/scene.hpp"
+#include "tbe/kernels/box_distance.hpp"
+
+namespace {
+
+using tbe::kernels::Isa;
+using tbe::kernels::Primitive;
+using tbe::kernels::PrimitiveType;
+
+struct HandSide {
+  std::vector<Primitive> primitives;
+  std::array<double, 3> half{};
+  std::array<double, 3> centroid{};
+};
+
+HandSide panda_hand_side() {
+  const tbe::PandaScene scene =
+      tbe::PandaScene::load(std::filesystem::path(TBE_SCENE_DIR) / "panda_box.xml");
+  const mjModel* m = scene.model.get();
+  mjData* d = mj_makeData(m);
+  if (scene.index.home_key >= 0) {
+    mj_resetDataKeyframe(m, d, scene.index.home_key);
+  }
+  mj_kinematics(m, d);
+  HandSide h;
+  h.half = scene.index.box_half_size;
+  for (int g : scene.index.hand_side_geoms) {
+    Primitive p;
+    switch (m->geom_type[g]) {
+      case mjGEOM_SPHERE:
+        p.type = PrimitiveType::sphere;
+        break;
+      case mjGEOM_CAPSULE:
+        p.type = PrimitiveType::capsule;
+        break;
+      case mjGEOM_BOX:
+        p.type = PrimitiveType::box;
+        break;
+      default:
+        continue;  // not modelled by the kernel
+    }
+    for (int i = 0; i < 3; ++i) {
+      p.size[i] = m->geom_size[3 * g + i];
+      p.pos[i] = d->geom_xpos[3 * g + i];
+      h.centroid[i] += p.pos[i];
+    }
+    for (int i = 0; i < 9; ++i) {
+      p.mat[i] = d->geom_xmat[9 * g + i];
+    }
+    h.primitives.push_back(p);
+  }
+  mj_deleteData(d);
+  for (double& c : h.centroid) {
+    c /= static_cast<double>(h.primitives.size());
+  }
+  return h;
+}
+
+// Boxes, capsules and a sphere along a short chain, about hand-sized.
+HandSide mixed_hand_side() {
+  HandSide h;
+  h.half = {0.05, 0.025, 0.03};
+  auto rot = [](double angle, Primitive& p) {  // about the axis (1, 1, 0) / sqrt 2
+    const double c = std::cos(angle);
+    const double s = std::sin(angle);
+    const double k = 1.0 / std::sqrt(2.0);
+    const double x = k;
+    const double y = k;
+    const double t = 1.0 - c;
+    const double m[9] = {t * x * x + c, t * x * y, s * y, t * x * y, t * y * y + c,
+                         -s * x,        -s * y,    s * x, c};
+    for (int i = 0; i < 9; ++i) {
+      p.mat[i] = m[i];
+    }
+  };
+  const double sizes[7][3] = {{0.04, 0.05, 0.0}, {0.04, 0.03, 0.05},  {0.03, 0.03, 0.0},
+                              {0.025, 0.0, 0.0}, {0.02, 0.09, 0.025}, {0.01, 0.008, 0.025},
+                              {0.009, 0.02, 0.0}};
+  const PrimitiveType types[7] = {
+      PrimitiveType::capsule, PrimitiveType::box, PrimitiveType::capsule, PrimitiveType::sphere,
+      PrimitiveType::box,     PrimitiveType::box, PrimitiveType::capsule};
+  for (int k = 0; k < 7; ++k) {
+    Primitive p;
+    p.type = types[k];
+    for (int i = 0; i < 3; ++i) {
+      p.size[i] = sizes[k][i];
+    }
+    p.pos[0] = 0.5 + 0.01 * k;
+    p.pos[1] = 0.005 * k;
+    p.pos[2] = 0.45 - 0.04 * k;
+    rot(0.35 * k, p);
+    h.primitives.push_back(p);
+    for (int i = 0; i < 3; ++i) {
+      h.centroid[i] += p.pos[i] / 7.0;
+    }
+  }
+  return h;
+}
+
+const HandSide& hand_side(bool mixed) {
+  static const HandSide panda = panda_hand_side();
+  static const HandSide other = mixed_hand_side();
+  return mixed ? other : panda;
+}
+
+struct Poses {
+  std::vector<double> x, y, z, qw, qx, qy, qz;
+};
+
+Poses poses_near(const HandSide& h, std::size_t n) {
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(-0.12, 0.12);
+  std::normal_distribution<double> g;
+  Poses p;
+  for (std::size_t i = 0; i < n; ++i) {
+    p.x.push_back(h.centroid[0] + u(rng));
+    p.y.push_back(h.centroid[1] + u(rng));
+    p.z.push_back(h.centroid[2] + u(rng));
+    std::array<double, 4> q{g(rng), g(rng), g(rng), g(rng)};
+    const double s = 1.0 / std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+    p.qw.push_back(q[0] * s);
+    p.qx.push_back(q[1] * s);
+    p.qy.push_back(q[2] * s);
+    p.qz.push_back(q[3] * s);
+  }
+  return p;
+}
+
+void BM_BoxDistance(benchmark::State& state, Isa isa, bool mixed) {
+  const HandSide& h = hand_side(mixed);
+  const auto n = static_cast<std::size_t>(state.range(0));
+  // Distinct pose sets, cycled through, about 2^14 boxes in all: the kernel never sees the same
+  // data twice in a row in the planner, and repeating one small set would let the branch
+  // predictor learn the scalar path's branches.
+  const std::size_t n_sets = std::max<std::size_t>(1, 16384 / std::max<std::size_t>(n, 1));
+  const Poses p = poses_near(h, n * n_sets);
+  std::vector<tbe::kernels::BoxPoses> views;
+  for (std::size_t k = 0; k < n_sets; ++k) {
+    const std::size_t o = k * n;
+    auto col = [&](const std::vector<double>& c) {
+      return std::span<const double>(c).subspan(o, n);
+    };
+    views.push_back({col(p.x), col(p.y), col(p.z), col(p.qw), col(p.qx), col(p.qy), col(p.qz)});
+  }
+  std::vector<double> out(n);
+  std::size_t k = 0;
+  for (auto _ : state) {
+    tbe::kernels::box_distance(h.primitives, h.half, views[k], out, isa);
+    benchmark::DoNotOptimize(out.data());
+    benchmark::ClobberMemory();
+    k = k + 1 == n_sets ? 0 : k + 1;
+  }
+  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()) *
+                          static_cast<std::int64_t>(n));
+  state.SetLabel(std::string(isa == Isa::best ? tbe::kernels::dispatched_isa_name()
+                                              : tbe::kernels::isa_name(isa)) +
+                 ", " + std::to_string(h.primitives.size()) + " primitives");
+}
+
+// Rows: scalar, the dispatched SIMD set ("simd"), and each compiled SIMD set this CPU runs;
+// each with a "min" statistic over repetitions (robust on a shared machine).
+const bool registered = [] {
+  std::vector<std::pair<std::string, Isa>> paths{{"scalar", Isa::scalar}, {"simd", Isa::best}};
+  for (Isa isa : tbe::kernels::compiled_simd_isas()) {
+    if (tbe::kernels::isa_available(isa)) {
+      paths.emplace_back(tbe::kernels::isa_name(isa), isa);
+    }
+  }
+  for (bool mixed : {false, true}) {
+    for (const auto& [name, isa] : paths) {
+      const std::string label =
+          std::string("BM_BoxDistance/") + (mixed ? "mixed_" : "panda_") + name;
+      benchmark::RegisterBenchmark(
+          label.c_str(),
+          [isa = isa, mixed](benchmark::State& state) { BM_BoxDistance(state, isa, mixed); })
+          ->Arg(15)
+          ->Arg(100)
+          ->Arg(1000)
+          ->ComputeStatistics("min", [](const std::vector<double>& v) {
+            return *std::min_element(v.begin(), v.end());
+          });
+    }
+  }
+  return true;
+}();
+
+}  // namespace
