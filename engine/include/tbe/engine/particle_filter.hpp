@@ -1,0 +1,261 @@
+// The particle filter over the box pose (paper, Appendix C): predict through contact dynamics,
+// weight by the smooth (Eq. 21) or binary contact model in log space, contact-aware resampling.
+//
+// Two layers:
+//  - MuJoCo-free pieces over a tbe::Belief, usable by any world (the planar Table II experiment
+//    too): `sequence_log_likelihood`, `update_weights`, `needs_resampling`,
+//    `systematic_resample`, `contact_aware_resample`.
+//  - `ParticleFilter`, the Panda filter: predict every particle through the executed commands
+//    with PandaRollouts (lazy or naive), update and resample with the pieces above.
+//
+// Measurements. The robot's binary contact signal is sampled every `period_steps` physics steps
+// (default 10 steps = 10 ms at the 1 kHz control rate): z_j is the signal at t_j = j * period,
+// j = 1..K, K = executed steps / period_steps. Particle i's signed distance d_ij between the box
+// and the hand-side links at t_j (tbe::kernels::box_distance; <= 0 touching) enters
+//   log L_i = sum_j log P(z_j | d_ij)
+// with P from tbe::kernels (smooth: alpha_fp + (alpha_tp - alpha_fp) exp(-gamma max(d, 0));
+// binary: alpha_tp if d <= 0 else alpha_fp).
+//
+// Dropped particles. A particle whose rollout diverged (invalid, NaN distances) or whose
+// log-likelihood is otherwise NaN or +inf gets log-weight -inf (weight 0): it is dropped, never
+// scored as if it were real, and is the first to be replaced by resampling (its weight is below
+// any floor). If every particle is dropped the update carries no usable information and leaves
+// the weights as they were (reported as `all_rejected`).
+//
+// Resampling rule (the paper's "one or more particles have a low weight"): resample when any
+// normalised weight is below weight_floor_factor / N (default 1e-3 / N, i.e. a particle a
+// thousand times less likely than the average). Then, if the last measurement z_K is a contact
+// (the robot stops at a contact, so the executed motion ends in it), the contact-aware strategy;
+// otherwise systematic resampling. Effective sample size 1 / sum w^2 is reported before and after.
+//
+// Randomness only through tbe::Rng: the caller passes the stream of one filter iteration (e.g.
+// Rng(seed).split(iteration)); the pieces split it by purpose (RngPurpose::resample for ancestor
+// draws, RngPurpose::resample_noise for noise) and by sample index, so results do not depend on
+// the thread count.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <span>
+#include <vector>
+
+#include "tbe/engine/belief.hpp"
+#include "tbe/engine/impedance.hpp"
+#include "tbe/engine/rng.hpp"
+#include "tbe/engine/rollout_pool.hpp"
+#include "tbe/engine/scene.hpp"
+#include "tbe/kernels/likelihood.hpp"
+
+namespace tbe {
+
+// ------------------------------------------------------------------------------------------------
+// MuJoCo-free pieces
+
+struct MeasurementConfig {
+  kernels::ContactModel model = kernels::ContactModel::smooth;
+  kernels::ContactModelParams params{};  // alpha_tp 0.5, alpha_fp 0.1, gamma 1000 /m
+  std::size_t period_steps = 10;         // physics steps between measurements (10 ms at 1 kHz)
+};
+
+// log_lik[i] = sum_j log P(z[j] | distance[j * n + i]) for n = log_lik.size() particles.
+// z: (K) measurements (0 or nonzero = contact); distance: (K x n) measurement-major, m;
+// log_lik: (n). A NaN distance gives -inf for that particle. Throws InputError if
+// distance.size() != K * n, std::invalid_argument (from the kernel) for invalid params.
+void sequence_log_likelihood(const MeasurementConfig& cfg, std::span<const std::uint8_t> z,
+                             std::span<const double> distance, std::span<double> log_lik);
+
+struct WeightUpdate {
+  std::size_t dropped = 0;    // particles given weight 0 by this update (NaN / +-inf likelihood)
+  bool all_rejected = false;  // every particle was dropped: weights left unchanged
+  double ess_before = 0;      // effective sample size before the update, in [1, N]
+  double ess_after = 0;       // after, in [1, N]
+};
+
+// log_w += log_lik, then normalise (log-sum-exp). log_lik: (N), N = b.size(). Entries that are NaN
+// or +inf are treated as -inf (dropped). Afterwards the weights are finite, in [0, 1], sum to 1.
+// Throws InputError on a size mismatch or an empty belief.
+WeightUpdate update_weights(Belief& b, std::span<const double> log_lik);
+
+// Std devs of the resampling noise, added to x, y (m) and yaw (rad, about world z); z, roll and
+// pitch of a particle are kept.
+struct PoseNoise {
+  double x = 0.0;
+  double y = 0.0;
+  double yaw = 0.0;
+};
+
+// True if any normalised weight is below weight_floor_factor / N (a dropped particle always is).
+[[nodiscard]] bool needs_resampling(const Belief& b, double weight_floor_factor);
+
+// Systematic resampling: N ancestors from one uniform offset u ~ U[0, 1/N) (stream
+// rng.split(RngPurpose::resample)) over the cumulative weights; the new set holds the copies in
+// ancestor order with uniform weights. If `jitter` is non-zero, every copy but the first of an
+// ancestor gets Gaussian noise (copy i: stream rng.split(RngPurpose::resample_noise).split(i)),
+// so that repeated resampling under deterministic dynamics does not collapse the set onto a few
+// poses; zero jitter is the textbook algorithm. Throws InputError on an empty belief.
+void systematic_resample(Belief& b, const Rng& rng, const PoseNoise& jitter = {});
+
+// Scores M candidate poses: writes log P(z_last | pose) (or any log-score) for each. The Belief
+// passed in holds the M candidates (its weights are meaningless); scores: (M).
+using ScoreFn = std::function<void(const Belief& candidates, std::span<double> scores)>;
+
+struct ContactResampleReport {
+  std::size_t samples = 0;   // M drawn
+  std::size_t replaced = 0;  // particles replaced
+};
+
+// The paper's contact-aware resampling. Draws M candidates by importance sampling from b's
+// weights (candidate m: ancestor from rng.split(RngPurpose::resample).split(m)) plus Gaussian
+// `noise` in x, y, yaw (rng.split(RngPurpose::resample_noise).split(m)), scores them with `score`,
+// and replaces the low-weight particles (normalised weight < weight_floor_factor / N), lowest
+// weight first, by the best-scoring candidates, best first (ties: lower candidate index). Each
+// replacement gets weight 1/N before the weights are normalised again; the other particles keep
+// theirs. At most min(M, number of low-weight particles) are replaced. Throws InputError on an
+// empty belief or M == 0; rethrows what `score` throws. A non-finite score ranks last.
+ContactResampleReport contact_aware_resample(Belief& b, const ScoreFn& score, std::size_t M,
+                                             const PoseNoise& noise, const Rng& rng,
+                                             double weight_floor_factor);
+
+struct ResampleConfig {
+  double weight_floor_factor = 1e-3;         // trigger: any weight < factor / N
+  std::size_t contact_samples = 0;           // M of the contact-aware strategy; 0 = N
+  PoseNoise contact_noise{0.01, 0.01, 0.1};  // noise of the contact-aware candidates (m, m, rad)
+  PoseNoise systematic_jitter{0.002, 0.002, 0.02};  // jitter of duplicate copies (m, m, rad)
+};
+
+// ------------------------------------------------------------------------------------------------
+// The Panda filter
+
+enum class PredictMode {
+  // One arm-only rollout of the executed commands and the distance kernel for every particle at
+  // every sample along it. Before the hand touches a box, the box rests and the arm moves as if
+  // it were absent, so a particle needs full physics only over the samples where a touch is
+  // possible: between samples s and s + 1 a touch is possible if
+  //   min(d_s, d_(s+1)) < sweep_s + near_contact_margin
+  // (sweep_s: the hand-side primitives' largest point displacement,
+  // PandaRollouts::primitive_sweep).
+  // Full physics runs from the first such sample, from the arm-only robot state there, and stops
+  // after the last such interval if the box was not touched (then the box keeps its pose and the
+  // kernel distances stand); a touched box is simulated to the end. Assumes links 1-4 never reach
+  // the box (they are not hand-side links; on a tabletop they stay far above it).
+  lazy,
+  // Full physics for every particle over the whole motion (reference and speed baseline).
+  naive,
+};
+
+struct ParticleFilterConfig {
+  MeasurementConfig measurement{};
+  ResampleConfig resample{};
+  bool resample_enabled = true;
+  PredictMode mode = PredictMode::lazy;
+  // Lazy mode, m: clearance added to the sweep between samples (covers the resting box's settling,
+  // ~0.2 mm in panda_box.xml, the curvature of the motion between samples and soft contacts).
+  double near_contact_margin = 0.01;
+  ImpedanceGains gains = localisation_gains();
+};
+
+// What the robot did in one iteration.
+struct ExecutedMotion {
+  JointState start;             // measured robot state when the motion began
+  JointTrajectory commands;     // the set-points it executed, one per physics step: dt must be
+                                // the filter model's timestep (resample them for a coarser model)
+  std::vector<std::uint8_t> z;  // (K) contact signal at t_j = j * period, j = 1..K,
+                                //     K = commands.steps() / period_steps
+  // Measured robot state at the end, where the contact-aware candidates are scored; if absent, the
+  // simulated arm-only final state.
+  std::optional<JointState> end;
+};
+
+enum class ResampleKind : std::uint8_t { none, systematic, contact_aware };
+
+struct ResampleReport {
+  ResampleKind kind = ResampleKind::none;
+  double ess_before = 0;
+  double ess_after = 0;
+  std::size_t replaced = 0;  // contact-aware: particles replaced; systematic: N
+};
+
+struct PredictReport {
+  std::size_t invalid = 0;        // particles whose rollout diverged (dropped in the update)
+  std::size_t full_physics = 0;   // particles rolled out with full physics (over some samples)
+  std::size_t touched = 0;        // particles whose box the robot touched
+  std::size_t physics_steps = 0;  // physics steps simulated, arm-only rollout included
+  std::size_t moved = 0;          // particles whose pose changed (pushed; naive: also settled)
+  bool arm_only_failed = false;   // lazy mode fell back to naive because the arm-only rollout
+                                  // itself diverged
+};
+
+struct FilterReport {
+  PredictReport predict;
+  WeightUpdate update;
+  ResampleReport resample;
+};
+
+// An arm-only rollout made already, e.g. by the planner for the candidate that was executed:
+// rollout `index` of `buffers`, which must start at motion.start, follow a trajectory whose first
+// commands.steps() set-points are motion.commands, and be sampled every period_steps (the caller
+// vouches for this; sizes are checked). Saves the filter its own arm-only rollout.
+struct ArmOnlyHint {
+  const ArmOnlyBuffers* buffers = nullptr;
+  std::size_t index = 0;
+};
+
+class ParticleFilter {
+ public:
+  // Throws InputError / SceneError as PandaRollouts does, InputError for an invalid config.
+  ParticleFilter(const PandaScene& scene, RolloutPool& pool, ParticleFilterConfig cfg = {});
+
+  [[nodiscard]] const ParticleFilterConfig& config() const { return cfg_; }
+
+  // predict, update, then (if enabled and triggered) resample with `iteration_rng`.
+  FilterReport step(Belief& b, const ExecutedMotion& motion, const Rng& iteration_rng,
+                    ArmOnlyHint arm_only = {});
+
+  // Rolls every particle through motion.commands from motion.start with the box at the particle's
+  // pose, and replaces the pose of every valid particle by its rolled-out final box pose
+  // (invalid ones keep theirs). Stores each particle's distances at the measurement times for
+  // update(). Uses `arm_only` instead of its own arm-only rollout when given and valid. Throws
+  // InputError if motion.z has the wrong length, the commands are empty or the hint's sizes do not
+  // fit, MujocoError if MuJoCo fails.
+  PredictReport predict(Belief& b, const ExecutedMotion& motion, ArmOnlyHint arm_only = {});
+  // Weights the particles by the measurements, with the distances of the last predict(). Throws
+  // InputError if no predict() for this belief size came first.
+  WeightUpdate update(Belief& b, const ExecutedMotion& motion);
+  // Resamples if needs_resampling(b, floor): contact-aware if motion.z ends in a contact (scored
+  // with the smooth model, whatever the update's model, against z_K = 1 at the last robot
+  // configuration: motion.end, else the last predict's arm-only final state), else systematic
+  // (also when a contact has no configuration to score against: no end state and a failed
+  // arm-only rollout).
+  ResampleReport resample(Belief& b, const ExecutedMotion& motion, const Rng& iteration_rng);
+
+  // The last predict's distances: (S x N) sample-major, S = K + 1, row j = time t_j (row 0 the
+  // start), m; NaN for invalid particles.
+  [[nodiscard]] std::span<const double> predicted_distances() const { return dist_; }
+  [[nodiscard]] std::size_t predicted_samples() const { return samples_; }
+  // Per-particle validity of the last predict: (N).
+  [[nodiscard]] std::span<const RolloutStatus> predicted_status() const { return status_; }
+
+ private:
+  ParticleFilterConfig cfg_;
+  PandaRollouts rollouts_;
+  // Reused buffers.
+  ArmOnlyBuffers arm_;
+  PandaRolloutBuffers full_;
+  std::vector<PandaRolloutSpec> specs_;
+  std::vector<std::size_t> spec_particle_;      // (n_specs) particle of each full-physics spec
+  std::vector<std::size_t> spec_sample_;        // (n_specs) first sample it wrote
+  std::vector<double> dist_;                    // (S x N)
+  std::vector<double> column_;                  // (N) scratch
+  std::vector<double> sweep_;                   // (S - 1) arm-only primitive sweep per interval
+  std::vector<double> log_lik_;                 // (N)
+  std::vector<RolloutStatus> status_;           // (N)
+  std::vector<kernels::Primitive> last_prims_;  // (P) scratch for the scoring configuration
+  std::vector<kernels::Primitive> arm_end_;     // (P) arm-only primitives at the motion's end
+  bool have_arm_end_ = false;
+  std::size_t samples_ = 0;
+  std::size_t particles_ = 0;
+};
+
+}  // namespace tbe

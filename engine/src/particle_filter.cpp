@@ -1,0 +1,438 @@
+#include "tbe/engine/particle_filter.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+
+#include "tbe/engine/errors.hpp"
+#include "tbe/kernels/box_distance.hpp"
+#include "tbe/kernels/weight_entropy.hpp"
+
+namespace tbe {
+namespace {
+
+constexpr double kNegInf = -std::numeric_limits<double>::infinity();
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+kernels::BoxPoses box_poses(const Belief& b) {
+  return {b.x, b.y, b.z, b.qw, b.qx, b.qy, b.qz};
+}
+
+// Cumulative normalised weights, (N).
+std::vector<double> cumulative_weights(const Belief& b) {
+  std::vector<double> c = b.weights();
+  std::partial_sum(c.begin(), c.end(), c.begin());
+  return c;
+}
+
+// The first index whose cumulative weight exceeds u, never an index of zero weight.
+std::size_t draw_index(const std::vector<double>& cum, std::size_t last_positive, double u) {
+  const auto it = std::upper_bound(cum.begin(), cum.end(), u);
+  const auto i = static_cast<std::size_t>(it - cum.begin());
+  return std::min(i, last_positive);
+}
+
+std::size_t last_positive_index(const std::vector<double>& cum) {
+  std::size_t last = 0;
+  for (std::size_t i = 1; i < cum.size(); ++i) {
+    if (cum[i] > cum[i - 1]) last = i;
+  }
+  return last;
+}
+
+// Gaussian noise in x, y and yaw about world z; always three draws so the stream use is fixed.
+Pose perturbed(Pose p, const PoseNoise& n, Rng r) {
+  const double ex = r.normal(), ey = r.normal(), eyaw = r.normal();
+  p.pos[0] += n.x * ex;
+  p.pos[1] += n.y * ey;
+  if (n.yaw != 0.0) p.quat = with_yaw(n.yaw * eyaw, p.quat);
+  return p;
+}
+
+bool is_zero(const PoseNoise& n) {
+  return n.x == 0.0 && n.y == 0.0 && n.yaw == 0.0;
+}
+
+void validate_noise(const PoseNoise& n, const char* what) {
+  for (double s : {n.x, n.y, n.yaw}) {
+    if (!std::isfinite(s) || s < 0) {
+      throw InputError(std::string(what) + ": noise std devs must be finite and >= 0");
+    }
+  }
+}
+
+}  // namespace
+
+// ------------------------------------------------------------------------------------------------
+
+void sequence_log_likelihood(const MeasurementConfig& cfg, std::span<const std::uint8_t> z,
+                             std::span<const double> distance, std::span<double> log_lik) {
+  const std::size_t n = log_lik.size();
+  const std::size_t k = z.size();
+  if (distance.size() != k * n) {
+    throw InputError("sequence_log_likelihood: distance must hold K x N values");
+  }
+  std::fill(log_lik.begin(), log_lik.end(), 0.0);
+  for (std::size_t j = 0; j < k; ++j) {
+    kernels::accumulate_contact_log_likelihood(cfg.model, cfg.params, z[j] != 0,
+                                               distance.subspan(j * n, n), log_lik);
+  }
+  for (double& l : log_lik) {
+    if (std::isnan(l)) l = kNegInf;
+  }
+}
+
+WeightUpdate update_weights(Belief& b, std::span<const double> log_lik) {
+  const std::size_t n = b.size();
+  if (n == 0) throw InputError("update_weights: the belief is empty");
+  if (log_lik.size() != n)
+    throw InputError("update_weights: log_lik must hold one value per particle");
+  WeightUpdate r;
+  b.normalise();
+  r.ess_before = b.effective_sample_size();
+  std::vector<double> next(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double l = log_lik[i];
+    if (!std::isfinite(l)) ++r.dropped;
+    // A likelihood is at most 1 in linear space; +inf and NaN are failures, not certainty.
+    next[i] = std::isfinite(l) ? b.log_w[i] + l : kNegInf;
+  }
+  if (kernels::log_sum_exp(next) == kNegInf) {
+    r.all_rejected = true;
+  } else {
+    std::copy(next.begin(), next.end(), b.log_w.begin());
+    b.normalise();
+  }
+  r.ess_after = b.effective_sample_size();
+  return r;
+}
+
+bool needs_resampling(const Belief& b, double weight_floor_factor) {
+  if (b.size() == 0) return false;
+  const double floor = weight_floor_factor / static_cast<double>(b.size());
+  for (double w : b.weights()) {
+    if (w < floor) return true;
+  }
+  return false;
+}
+
+void systematic_resample(Belief& b, const Rng& rng, const PoseNoise& jitter) {
+  const std::size_t n = b.size();
+  if (n == 0) throw InputError("systematic_resample: the belief is empty");
+  validate_noise(jitter, "systematic_resample");
+  const std::vector<double> cum = cumulative_weights(b);
+  const std::size_t last = last_positive_index(cum);
+  const double step = 1.0 / static_cast<double>(n);
+  Rng offset = rng.split(RngPurpose::resample);
+  const double u0 = offset.uniform() * step;
+  const Rng noise = rng.split(RngPurpose::resample_noise);
+  const bool jittered = !is_zero(jitter);
+
+  Belief out(n);
+  std::size_t a = 0;
+  std::size_t prev = n;  // no ancestor yet
+  for (std::size_t i = 0; i < n; ++i) {
+    const double u = u0 + static_cast<double>(i) * step;
+    while (a < last && cum[a] <= u) ++a;
+    Pose p = b.pose(a);
+    if (jittered && a == prev) p = perturbed(p, jitter, noise.split(i));
+    out.set_pose(i, p);
+    prev = a;
+  }
+  // Belief(n) holds uniform log-weights.
+  b = std::move(out);
+}
+
+ContactResampleReport contact_aware_resample(Belief& b, const ScoreFn& score, std::size_t M,
+                                             const PoseNoise& noise, const Rng& rng,
+                                             double weight_floor_factor) {
+  const std::size_t n = b.size();
+  if (n == 0) throw InputError("contact_aware_resample: the belief is empty");
+  if (M == 0) throw InputError("contact_aware_resample: M must be >= 1");
+  if (!score) throw InputError("contact_aware_resample: no score function");
+  validate_noise(noise, "contact_aware_resample");
+  ContactResampleReport r;
+  r.samples = M;
+
+  b.normalise();
+  const std::vector<double> cum = cumulative_weights(b);
+  const std::size_t last = last_positive_index(cum);
+  const Rng ancestors = rng.split(RngPurpose::resample);
+  const Rng noises = rng.split(RngPurpose::resample_noise);
+  Belief candidates(M);
+  for (std::size_t m = 0; m < M; ++m) {
+    Rng ra = ancestors.split(m);
+    const std::size_t a = draw_index(cum, last, ra.uniform());
+    candidates.set_pose(m, perturbed(b.pose(a), noise, noises.split(m)));
+  }
+  std::vector<double> scores(M, kNegInf);
+  score(candidates, scores);
+  for (double& s : scores) {
+    if (!std::isfinite(s)) s = kNegInf;
+  }
+  std::vector<std::size_t> best(M);
+  std::iota(best.begin(), best.end(), std::size_t{0});
+  std::stable_sort(best.begin(), best.end(),
+                   [&](std::size_t i, std::size_t j) { return scores[i] > scores[j]; });
+
+  const double floor = weight_floor_factor / static_cast<double>(n);
+  const std::vector<double> w = b.weights();
+  std::vector<std::size_t> low;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (w[i] < floor) low.push_back(i);
+  }
+  std::stable_sort(low.begin(), low.end(),
+                   [&](std::size_t i, std::size_t j) { return w[i] < w[j]; });
+
+  const double uniform = -std::log(static_cast<double>(n));
+  r.replaced = std::min(M, low.size());
+  for (std::size_t k = 0; k < r.replaced; ++k) {
+    b.set_pose(low[k], candidates.pose(best[k]));
+    b.log_w[low[k]] = uniform;
+  }
+  b.normalise();
+  return r;
+}
+
+// ------------------------------------------------------------------------------------------------
+
+ParticleFilter::ParticleFilter(const PandaScene& scene, RolloutPool& pool, ParticleFilterConfig cfg)
+    : cfg_(std::move(cfg)), rollouts_(scene, pool) {
+  if (cfg_.measurement.period_steps == 0) {
+    throw InputError("ParticleFilter: the measurement period must be >= 1 step");
+  }
+  try {
+    kernels::validate(cfg_.measurement.params);
+  } catch (const std::invalid_argument& e) {
+    throw InputError(std::string("ParticleFilter: ") + e.what());
+  }
+  if (!(cfg_.near_contact_margin > 0) || !std::isfinite(cfg_.near_contact_margin)) {
+    throw InputError("ParticleFilter: near_contact_margin must be finite and > 0");
+  }
+  if (!(cfg_.resample.weight_floor_factor >= 0) ||
+      !std::isfinite(cfg_.resample.weight_floor_factor)) {
+    throw InputError("ParticleFilter: weight_floor_factor must be finite and >= 0");
+  }
+  validate_noise(cfg_.resample.contact_noise, "ParticleFilter");
+  validate_noise(cfg_.resample.systematic_jitter, "ParticleFilter");
+  last_prims_.resize(rollouts_.primitive_count());
+}
+
+PredictReport ParticleFilter::predict(Belief& b, const ExecutedMotion& motion,
+                                      ArmOnlyHint arm_only) {
+  const std::size_t n = b.size();
+  const std::size_t period = cfg_.measurement.period_steps;
+  const std::size_t steps = motion.commands.steps();
+  if (n == 0) throw InputError("ParticleFilter::predict: the belief is empty");
+  if (steps == 0) throw InputError("ParticleFilter::predict: no executed commands");
+  if (motion.z.size() != steps / period) {
+    throw InputError("ParticleFilter::predict: z must hold one measurement per period (" +
+                     std::to_string(steps / period) + ")");
+  }
+  const std::size_t n_samples = sample_count(steps, period);
+  PredictReport report;
+  PandaRolloutOptions opt;
+  opt.sample_every = period;
+  opt.steps = steps;
+  opt.gains = cfg_.gains;
+
+  particles_ = n;
+  samples_ = n_samples;
+  dist_.assign(n_samples * n, kNaN);
+  status_.assign(n, RolloutStatus{});
+  specs_.clear();
+  spec_particle_.clear();
+  spec_sample_.clear();
+
+  // The arm alone: needed by the lazy mode and for the last robot configuration.
+  const ArmOnlyBuffers* arm = &arm_;
+  std::size_t ai = 0;
+  if (arm_only.buffers) {
+    const ArmOnlyBuffers& h = *arm_only.buffers;
+    if (arm_only.index >= h.batch || h.samples < n_samples ||
+        h.primitives != rollouts_.primitive_count()) {
+      throw InputError("ParticleFilter::predict: the arm-only hint does not fit the motion");
+    }
+    if (h.status[arm_only.index].valid()) {
+      arm = &h;
+      ai = arm_only.index;
+    }
+  }
+  if (arm == &arm_) {
+    const ArmOnlySpec arm_spec{&motion.commands, 0, motion.start};
+    rollouts_.run_arm_only({&arm_spec, 1}, opt, arm_);
+    report.physics_steps = arm_.status[0].end_step;
+  }
+  const bool arm_valid = arm->status[ai].valid();
+  have_arm_end_ = arm_valid;
+  if (arm_valid) {
+    // The configuration at the end of the motion (a hint's last sample within it otherwise).
+    const auto end = arm == &arm_ ? std::span<const kernels::Primitive>(arm_.final_primitive)
+                                  : arm->primitives_at(ai, n_samples - 1);
+    arm_end_.assign(end.begin(), end.end());
+  }
+  bool lazy = cfg_.mode == PredictMode::lazy;
+  if (lazy && !arm_valid) {
+    report.arm_only_failed = true;
+    lazy = false;
+  }
+
+  // A particle with a non-finite pose cannot be rolled out: it is invalid from the start.
+  auto finite_pose = [&](std::size_t i) {
+    return std::isfinite(b.x[i]) && std::isfinite(b.y[i]) && std::isfinite(b.z[i]) &&
+           std::isfinite(b.qw[i]) && std::isfinite(b.qx[i]) && std::isfinite(b.qy[i]) &&
+           std::isfinite(b.qz[i]);
+  };
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!finite_pose(i)) {
+      status_[i] = {RolloutFailure::non_finite_state, 0};
+      ++report.invalid;
+    }
+  }
+
+  if (lazy) {
+    const std::array<double, 3> half = rollouts_.index().box_half_size;
+    column_.resize(n);
+    for (std::size_t s = 0; s < n_samples; ++s) {
+      kernels::box_distance(arm->primitives_at(ai, s), half, box_poses(b), column_);
+      std::copy(column_.begin(), column_.end(), dist_.begin() + static_cast<long>(s * n));
+    }
+    sweep_.resize(n_samples - 1);
+    PandaRollouts::primitive_sweep(*arm, ai, sweep_);
+    const double margin = cfg_.near_contact_margin;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!status_[i].valid()) continue;
+      // Samples s whose interval [s, s + 1] may hold a touch of the resting box.
+      std::size_t first = n_samples, last = 0;
+      for (std::size_t s = 0; s + 1 < n_samples; ++s) {
+        const double lo = std::min(dist_[s * n + i], dist_[(s + 1) * n + i]);
+        if (!(lo >= sweep_[s] + margin)) {
+          first = std::min(first, s);
+          last = s;
+        }
+      }
+      if (n_samples == 1 && !(dist_[i] >= margin)) first = last = 0;
+      if (first == n_samples) continue;  // never near: the box rests, the kernel distances stand
+      PandaRolloutSpec spec{&motion.commands, first * period, arm->robot_state_at(ai, first),
+                            b.pose(i)};
+      // Past the last interval that may hold a touch, an untouched box stays at rest.
+      spec.stop_if_untouched_at = std::min(steps, (last + 1) * period);
+      specs_.push_back(spec);
+      spec_particle_.push_back(i);
+      spec_sample_.push_back(first);
+    }
+  } else {
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!status_[i].valid()) continue;
+      specs_.push_back({&motion.commands, 0, motion.start, b.pose(i)});
+      spec_particle_.push_back(i);
+      spec_sample_.push_back(0);
+    }
+  }
+
+  rollouts_.run(specs_, opt, full_);
+  report.full_physics = specs_.size();
+  for (std::size_t q = 0; q < specs_.size(); ++q) {
+    const std::size_t i = spec_particle_[q];
+    const RolloutStatus& st = full_.status[q];
+    status_[i] = st;
+    report.physics_steps += st.end_step - specs_[q].start_step;
+    if (!st.valid()) {
+      ++report.invalid;
+      continue;
+    }
+    // The samples this rollout wrote: from its start to its (possibly early) end.
+    const std::size_t s_end =
+        std::min(n_samples - 1, static_cast<std::size_t>(st.end_step) / period);
+    for (std::size_t s = spec_sample_[q]; s <= s_end; ++s)
+      dist_[s * n + i] = full_.distance_at(q, s);
+    if (st.touched) ++report.touched;
+    // Lazy mode: an untouched box is at rest at its pose (its ~0.2 mm settling is ignored).
+    if (!st.touched && lazy) continue;
+    const double* f = full_.final_box_pose.data() + q * kPoseSize;
+    const Pose before = b.pose(i);
+    const Pose after{{f[0], f[1], f[2]}, {f[3], f[4], f[5], f[6]}};
+    if (after.pos != before.pos || after.quat != before.quat) ++report.moved;
+    b.set_pose(i, after);
+  }
+  // An invalid particle has no distances: its likelihood will be -inf (dropped).
+  for (std::size_t i = 0; i < n; ++i) {
+    if (status_[i].valid()) continue;
+    for (std::size_t s = 0; s < n_samples; ++s) dist_[s * n + i] = kNaN;
+  }
+  return report;
+}
+
+WeightUpdate ParticleFilter::update(Belief& b, const ExecutedMotion& motion) {
+  const std::size_t n = b.size();
+  if (n == 0 || n != particles_ || samples_ == 0) {
+    throw InputError("ParticleFilter::update: call predict() on this belief first");
+  }
+  const std::size_t k = samples_ - 1;
+  if (motion.z.size() != k) throw InputError("ParticleFilter::update: z does not match predict()");
+  log_lik_.resize(n);
+  sequence_log_likelihood(cfg_.measurement, motion.z,
+                          std::span<const double>(dist_).subspan(n, k * n), log_lik_);
+  return update_weights(b, log_lik_);
+}
+
+ResampleReport ParticleFilter::resample(Belief& b, const ExecutedMotion& motion,
+                                        const Rng& iteration_rng) {
+  ResampleReport r;
+  if (b.size() == 0) throw InputError("ParticleFilter::resample: the belief is empty");
+  b.normalise();
+  r.ess_before = b.effective_sample_size();
+  const ResampleConfig& rc = cfg_.resample;
+  if (!needs_resampling(b, rc.weight_floor_factor)) {
+    r.ess_after = r.ess_before;
+    return r;
+  }
+  const bool contact = !motion.z.empty() && motion.z.back() != 0;
+  bool have_config = false;
+  if (contact) {
+    if (motion.end) {
+      rollouts_.primitives_for_state(*motion.end, last_prims_);
+      have_config = true;
+    } else if (have_arm_end_) {
+      std::copy(arm_end_.begin(), arm_end_.end(), last_prims_.begin());
+      have_config = true;
+    }
+  }
+  if (contact && have_config) {
+    const std::array<double, 3> half = rollouts_.index().box_half_size;
+    const kernels::ContactModelParams params = cfg_.measurement.params;
+    std::vector<double> distance;
+    const ScoreFn score = [&](const Belief& c, std::span<double> out) {
+      distance.resize(c.size());
+      kernels::box_distance(last_prims_, half, box_poses(c), distance);
+      kernels::contact_log_likelihood(kernels::ContactModel::smooth, params, true, distance, out);
+    };
+    const std::size_t M = rc.contact_samples ? rc.contact_samples : b.size();
+    const ContactResampleReport cr = contact_aware_resample(b, score, M, rc.contact_noise,
+                                                            iteration_rng, rc.weight_floor_factor);
+    r.kind = ResampleKind::contact_aware;
+    r.replaced = cr.replaced;
+  } else {
+    systematic_resample(b, iteration_rng, rc.systematic_jitter);
+    r.kind = ResampleKind::systematic;
+    r.replaced = b.size();
+  }
+  r.ess_after = b.effective_sample_size();
+  return r;
+}
+
+FilterReport ParticleFilter::step(Belief& b, const ExecutedMotion& motion, const Rng& iteration_rng,
+                                  ArmOnlyHint arm_only) {
+  FilterReport r;
+  r.predict = predict(b, motion, arm_only);
+  r.update = update(b, motion);
+  if (cfg_.resample_enabled) {
+    r.resample = resample(b, motion, iteration_rng);
+  } else {
+    r.resample.ess_before = r.resample.ess_after = b.effective_sample_size();
+  }
+  return r;
+}
+
+}  // namespace tbe

@@ -1,0 +1,596 @@
+#include "tbe/engine/rollout_pool.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+#include <oneapi/tbb/blocked_range.h>
+#include <oneapi/tbb/parallel_for.h>
+#include <oneapi/tbb/partitioner.h>
+
+#include "tbe/engine/errors.hpp"
+
+namespace tbe {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// The warning counters that invalidate a rollout, in the order check_step reports them.
+// mjWARN_VGEOMFULL concerns rendering only.
+constexpr std::pair<int, RolloutFailure> kWarningFailures[] = {
+    {mjWARN_BADQPOS, RolloutFailure::bad_qpos},
+    {mjWARN_BADQVEL, RolloutFailure::bad_qvel},
+    {mjWARN_BADQACC, RolloutFailure::bad_qacc},
+    {mjWARN_BADCTRL, RolloutFailure::bad_ctrl},
+    {mjWARN_CONTACTFULL, RolloutFailure::contact_full},
+    {mjWARN_CNSTRFULL, RolloutFailure::constraint_full},
+    {mjWARN_INERTIA, RolloutFailure::singular_inertia},
+};
+
+bool all_finite(const double* v, int n) {
+  for (int i = 0; i < n; ++i) {
+    if (!std::isfinite(v[i])) return false;
+  }
+  return true;
+}
+
+void set_robot_state(const PandaIndex& ix, mjData& d, const JointState& s) {
+  for (int j = 0; j < kArmDof; ++j) {
+    d.qpos[ix.arm_qpos[j]] = s.q[j];
+    d.qvel[ix.arm_dof[j]] = s.dq[j];
+  }
+  for (int f = 0; f < 2; ++f) {
+    d.qpos[ix.finger_qpos[f]] = s.finger_q[f];
+    d.qvel[ix.finger_dof[f]] = s.finger_dq[f];
+  }
+}
+
+JointState get_robot_state(const PandaIndex& ix, const mjData& d) {
+  JointState s;
+  for (int j = 0; j < kArmDof; ++j) {
+    s.q[j] = d.qpos[ix.arm_qpos[j]];
+    s.dq[j] = d.qvel[ix.arm_dof[j]];
+  }
+  for (int f = 0; f < 2; ++f) {
+    s.finger_q[f] = d.qpos[ix.finger_qpos[f]];
+    s.finger_dq[f] = d.qvel[ix.finger_dof[f]];
+  }
+  return s;
+}
+
+// The box at rest at `pose`.
+void set_box(const PandaIndex& ix, mjData& d, const Pose& p) {
+  double* q = d.qpos + ix.box_qpos;
+  q[0] = p.pos[0];
+  q[1] = p.pos[1];
+  q[2] = p.pos[2];
+  q[3] = p.quat[0];
+  q[4] = p.quat[1];
+  q[5] = p.quat[2];
+  q[6] = p.quat[3];
+  std::fill(d.qvel + ix.box_dof, d.qvel + ix.box_dof + 6, 0.0);
+}
+
+// Arm-only rollouts park the box far below the table, at rest, before every step.
+const Pose kParkedBox{{0.0, 0.0, -50.0}, {1.0, 0.0, 0.0, 0.0}};
+
+kernels::Primitive nan_primitive() {
+  kernels::Primitive p;
+  p.pos[0] = p.pos[1] = p.pos[2] = kNaN;
+  return p;
+}
+
+// Any contact with dist <= 0 between geom `a` (or any robot geom if a < 0) and a robot geom.
+bool touches_robot(const mjData& d, const std::vector<std::uint8_t>& is_robot, int a) {
+  for (int c = 0; c < d.ncon; ++c) {
+    const mjContact& con = d.contact[c];
+    if (con.dist > 0) continue;
+    const int g1 = con.geom1, g2 = con.geom2;
+    if (a < 0) {
+      if (is_robot[g1] || is_robot[g2]) return true;
+    } else if ((g1 == a && is_robot[g2]) || (g2 == a && is_robot[g1])) {
+      return true;
+    }
+  }
+  return false;
+}
+
+}  // namespace
+
+// ------------------------------------------------------------------------------------------------
+
+std::string_view failure_name(RolloutFailure f) noexcept {
+  switch (f) {
+    case RolloutFailure::none:
+      return "none";
+    case RolloutFailure::bad_qpos:
+      return "bad_qpos";
+    case RolloutFailure::bad_qvel:
+      return "bad_qvel";
+    case RolloutFailure::bad_qacc:
+      return "bad_qacc";
+    case RolloutFailure::bad_ctrl:
+      return "bad_ctrl";
+    case RolloutFailure::contact_full:
+      return "contact_full";
+    case RolloutFailure::constraint_full:
+      return "constraint_full";
+    case RolloutFailure::singular_inertia:
+      return "singular_inertia";
+    case RolloutFailure::non_finite_state:
+      return "non_finite_state";
+  }
+  return "unknown";
+}
+
+RolloutFailure check_step(const mjModel& m, const mjData& d) noexcept {
+  for (const auto& [w, f] : kWarningFailures) {
+    if (d.warning[w].number > 0) return f;
+  }
+  if (!all_finite(d.qpos, m.nq) || !all_finite(d.qvel, m.nv) || !all_finite(d.qacc, m.nv)) {
+    return RolloutFailure::non_finite_state;
+  }
+  return RolloutFailure::none;
+}
+
+RolloutFailure step_checked(const mjModel& m, mjData& d) {
+  guarded([&] { mj_step(&m, &d); });
+  return check_step(m, d);
+}
+
+void reset_rollout_data(const mjModel& m, mjData& d) {
+  guarded([&] { mj_resetData(&m, &d); });
+  // mj_resetData of MuJoCo 2.2 already clears these; zeroing them again costs nothing and keeps
+  // the hygiene independent of the MuJoCo version.
+  std::fill(d.qacc_warmstart, d.qacc_warmstart + m.nv, 0.0);
+  std::fill(d.qacc, d.qacc + m.nv, 0.0);
+  std::fill(d.qfrc_applied, d.qfrc_applied + m.nv, 0.0);
+  std::fill(d.xfrc_applied, d.xfrc_applied + 6 * m.nbody, 0.0);
+  std::fill(d.ctrl, d.ctrl + m.nu, 0.0);
+  std::fill(d.act, d.act + m.na, 0.0);
+  std::fill(d.userdata, d.userdata + m.nuserdata, 0.0);
+  for (mjWarningStat& w : d.warning) w = {0, 0};
+  d.time = 0.0;
+}
+
+// ------------------------------------------------------------------------------------------------
+
+RolloutPool::RolloutPool(ModelPtr model, int threads) : model_(std::move(model)) {
+  if (!model_) throw InputError("RolloutPool: the model is null");
+  if (threads < 0) throw InputError("RolloutPool: threads must be >= 0 (0 = all)");
+  int concurrency = threads;
+  if (threads == 0) concurrency = tbb::task_arena::automatic;  // a copy: no odr-use
+  own_arena_ = std::make_unique<tbb::task_arena>(concurrency);
+  own_arena_->initialize();
+  arena_ = own_arena_.get();
+  make_data();
+}
+
+RolloutPool::RolloutPool(ModelPtr model, tbb::task_arena& arena)
+    : model_(std::move(model)), arena_(&arena) {
+  if (!model_) throw InputError("RolloutPool: the model is null");
+  arena.initialize();
+  make_data();
+}
+
+RolloutPool::~RolloutPool() {
+  for (mjData* d : data_) mj_deleteData(d);
+}
+
+void RolloutPool::make_data() {
+  const int n = arena_->max_concurrency();
+  if (n < 1) throw InputError("RolloutPool: the arena has no concurrency");
+  data_.reserve(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) {
+    mjData* d = nullptr;
+    try {
+      guarded([&] { d = mj_makeData(model_.get()); });
+    } catch (...) {
+      for (mjData* p : data_) mj_deleteData(p);
+      data_.clear();
+      throw;
+    }
+    if (!d) {
+      for (mjData* p : data_) mj_deleteData(p);
+      data_.clear();
+      throw MujocoError("RolloutPool: mj_makeData failed");
+    }
+    data_.push_back(d);
+  }
+}
+
+void RolloutPool::run_erased(std::size_t count, ErasedBody fn, void* ctx) {
+  bool expected = false;
+  if (!busy_.compare_exchange_strong(expected, true)) {
+    throw InputError("RolloutPool: a batch is already running on this pool");
+  }
+  struct Release {
+    std::atomic<bool>& flag;
+    ~Release() { flag.store(false); }
+  } release{busy_};
+
+  errors_.assign(count, nullptr);  // keeps its capacity
+  if (count == 0) return;
+  const std::size_t grain = std::max<std::size_t>(1, count / (10 * slots()));
+  const mjModel& m = *model_;
+  arena_->execute([&] {
+    tbb::parallel_for(
+        tbb::blocked_range<std::size_t>(0, count, grain),
+        [&](const tbb::blocked_range<std::size_t>& r) {
+          const int t = tbb::this_task_arena::current_thread_index();
+          const std::size_t slot = static_cast<std::size_t>(t);
+          mjData& d = *data_[slot];
+          for (std::size_t i = r.begin(); i != r.end(); ++i) {
+            try {
+              reset_rollout_data(m, d);
+              fn(ctx, i, slot, d);
+            } catch (...) {
+              errors_[i] = std::current_exception();
+              try {
+                reset_rollout_data(m, d);
+              } catch (...) {  // the next rollout resets it again
+              }
+            }
+          }
+        },
+        tbb::simple_partitioner());
+  });
+  std::exception_ptr first;
+  for (std::exception_ptr& e : errors_) {
+    if (e && !first) first = e;
+    e = nullptr;
+  }
+  if (first) std::rethrow_exception(first);
+}
+
+// ------------------------------------------------------------------------------------------------
+
+void flatten(const JointState& s, double* out) {
+  std::copy(s.q.begin(), s.q.end(), out);
+  std::copy(s.dq.begin(), s.dq.end(), out + 7);
+  std::copy(s.finger_q.begin(), s.finger_q.end(), out + 14);
+  std::copy(s.finger_dq.begin(), s.finger_dq.end(), out + 16);
+}
+
+JointState unflatten(const double* in) {
+  JointState s;
+  std::copy(in, in + 7, s.q.begin());
+  std::copy(in + 7, in + 14, s.dq.begin());
+  std::copy(in + 14, in + 16, s.finger_q.begin());
+  std::copy(in + 16, in + 18, s.finger_dq.begin());
+  return s;
+}
+
+void PandaRolloutBuffers::resize(std::size_t b, std::size_t s, bool with_q) {
+  batch = b;
+  samples = s;
+  box_pose.resize(b * s * kPoseSize);
+  contact.resize(b * s);
+  distance.resize(b * s);
+  robot_q.resize(with_q ? b * s * kArmDof : 0);
+  final_box_pose.resize(b * kPoseSize);
+  final_robot.resize(b * kRobotStateSize);
+  status.resize(b);
+}
+
+void ArmOnlyBuffers::resize(std::size_t b, std::size_t s, std::size_t p) {
+  batch = b;
+  samples = s;
+  primitives = p;
+  primitive.resize(b * s * p);
+  robot_state.resize(b * s * kRobotStateSize);
+  contact.resize(b * s);
+  final_robot.resize(b * kRobotStateSize);
+  final_primitive.resize(b * p);
+  status.resize(b);
+}
+
+PandaRollouts::PandaRollouts(const PandaScene& scene, RolloutPool& pool)
+    : model_(scene.model), pool_(&pool), ix_(scene.index) {
+  if (!model_ || pool.model_ptr().get() != model_.get()) {
+    throw InputError("PandaRollouts: the pool must hold the scene's model");
+  }
+  const mjModel& m = *model_;
+  if (m.opt.integrator == mjINT_RK4) {
+    throw SceneError(scene.path.string() +
+                     ": PandaRollouts needs the Euler or implicit integrator");
+  }
+  for (int g : ix_.hand_side_geoms) {
+    switch (m.geom_type[g]) {
+      case mjGEOM_SPHERE:
+        prim_type_.push_back(kernels::PrimitiveType::sphere);
+        break;
+      case mjGEOM_CAPSULE:
+        prim_type_.push_back(kernels::PrimitiveType::capsule);
+        break;
+      case mjGEOM_BOX:
+        prim_type_.push_back(kernels::PrimitiveType::box);
+        break;
+      default:
+        throw SceneError(scene.path.string() + ": hand-side geom " + std::to_string(g) +
+                         " is not a sphere, capsule or box (the distance kernel's primitives)");
+    }
+  }
+  const int bg = ix_.box_geom;
+  const double* gp = m.geom_pos + 3 * bg;
+  const double* gq = m.geom_quat + 4 * bg;
+  const double off = std::abs(gp[0]) + std::abs(gp[1]) + std::abs(gp[2]) + std::abs(gq[1]) +
+                     std::abs(gq[2]) + std::abs(gq[3]) + std::abs(gq[0] - 1.0);
+  if (off > 1e-12) {
+    throw SceneError(scene.path.string() + ": the box geom must sit at the box body's origin");
+  }
+  is_robot_geom_.assign(static_cast<std::size_t>(m.ngeom), 0);
+  for (int g : ix_.robot_geoms) is_robot_geom_[static_cast<std::size_t>(g)] = 1;
+  slot_prims_.resize(pool.slots() * primitive_count());
+}
+
+void PandaRollouts::hand_side_primitives(const mjData& d, std::span<kernels::Primitive> out) const {
+  const mjModel& m = *model_;
+  for (std::size_t i = 0; i < prim_type_.size(); ++i) {
+    const int g = ix_.hand_side_geoms[i];
+    kernels::Primitive& p = out[i];
+    p.type = prim_type_[i];
+    std::copy(m.geom_size + 3 * g, m.geom_size + 3 * g + 3, p.size);
+    std::copy(d.geom_xpos + 3 * g, d.geom_xpos + 3 * g + 3, p.pos);
+    std::copy(d.geom_xmat + 9 * g, d.geom_xmat + 9 * g + 9, p.mat);
+  }
+}
+
+void PandaRollouts::primitive_sweep(const ArmOnlyBuffers& arm, std::size_t b,
+                                    std::span<double> sweep) {
+  if (b >= arm.batch || arm.samples == 0 || sweep.size() > arm.samples - 1) {
+    throw InputError("primitive_sweep: sweep may hold at most samples - 1 values of a rollout");
+  }
+  // Key points of a primitive in the world: at most 8 (box vertices).
+  auto key_points = [](const kernels::Primitive& p, std::array<std::array<double, 3>, 8>& out) {
+    auto world = [&](double lx, double ly, double lz, std::array<double, 3>& w) {
+      for (int r = 0; r < 3; ++r) {
+        w[r] = p.pos[r] + p.mat[3 * r] * lx + p.mat[3 * r + 1] * ly + p.mat[3 * r + 2] * lz;
+      }
+    };
+    switch (p.type) {
+      case kernels::PrimitiveType::sphere:
+        world(0, 0, 0, out[0]);
+        return 1;
+      case kernels::PrimitiveType::capsule:
+        world(0, 0, p.size[1], out[0]);
+        world(0, 0, -p.size[1], out[1]);
+        return 2;
+      case kernels::PrimitiveType::box:
+        for (int v = 0; v < 8; ++v) {
+          world((v & 1) ? p.size[0] : -p.size[0], (v & 2) ? p.size[1] : -p.size[1],
+                (v & 4) ? p.size[2] : -p.size[2], out[static_cast<std::size_t>(v)]);
+        }
+        return 8;
+    }
+    return 0;
+  };
+  std::array<std::array<double, 3>, 8> a{}, c{};
+  for (std::size_t s = 0; s < sweep.size(); ++s) {
+    const auto p0 = arm.primitives_at(b, s), p1 = arm.primitives_at(b, s + 1);
+    double worst = 0.0;
+    for (std::size_t i = 0; i < p0.size(); ++i) {
+      const int n = key_points(p0[i], a);
+      key_points(p1[i], c);
+      for (int k = 0; k < n; ++k) {
+        const auto& u = a[static_cast<std::size_t>(k)];
+        const auto& v = c[static_cast<std::size_t>(k)];
+        const double dd = std::sqrt((u[0] - v[0]) * (u[0] - v[0]) + (u[1] - v[1]) * (u[1] - v[1]) +
+                                    (u[2] - v[2]) * (u[2] - v[2]));
+        worst = std::isnan(dd) ? dd : std::max(worst, dd);
+        if (std::isnan(worst)) break;
+      }
+      if (std::isnan(worst)) break;
+    }
+    sweep[s] = worst;
+  }
+}
+
+void PandaRollouts::primitives_for_state(const JointState& state,
+                                         std::span<kernels::Primitive> out) {
+  if (out.size() != primitive_count()) {
+    throw InputError("primitives_for_state: out must hold primitive_count() primitives");
+  }
+  const mjModel& m = *model_;
+  pool_->for_each(1, [&](std::size_t, std::size_t, mjData& d) {
+    set_robot_state(ix_, d, state);
+    set_box(ix_, d, kParkedBox);
+    guarded([&] { mj_kinematics(&m, &d); });
+    hand_side_primitives(d, out);
+  });
+}
+
+void PandaRollouts::run(std::span<const PandaRolloutSpec> specs, const PandaRolloutOptions& opt,
+                        PandaRolloutBuffers& out) {
+  run_impl<false>(specs, opt, out);
+}
+
+void PandaRollouts::run_arm_only(std::span<const ArmOnlySpec> specs, const PandaRolloutOptions& opt,
+                                 ArmOnlyBuffers& out) {
+  run_impl<true>(specs, opt, out);
+}
+
+template <bool kArmOnly, class Spec, class Out>
+void PandaRollouts::run_impl(std::span<const Spec> specs, const PandaRolloutOptions& opt,
+                             Out& out) {
+  // Validate everything at the boundary; the loop below runs unchecked.
+  const std::size_t every = opt.sample_every;
+  if (every == 0) throw InputError("PandaRollouts: sample_every must be >= 1");
+  for (int j = 0; j < kArmDof; ++j) {
+    if (!std::isfinite(opt.gains.stiffness[j]) || !std::isfinite(opt.gains.damping[j])) {
+      throw InputError("PandaRollouts: impedance gains must be finite");
+    }
+  }
+  std::size_t steps = opt.steps;
+  for (const Spec& s : specs) {
+    if (!s.trajectory) throw InputError("PandaRollouts: a rollout has no trajectory");
+    if (s.trajectory->steps() == 0) throw InputError("PandaRollouts: a trajectory is empty");
+    if (s.trajectory->dq.size() != s.trajectory->q.size()) {
+      throw InputError("PandaRollouts: trajectory q and dq differ in length");
+    }
+    // Set-point k is applied at physics step k: the trajectory must be sampled at the timestep.
+    if (!(std::abs(s.trajectory->dt - model_->opt.timestep) <= 1e-9 * model_->opt.timestep)) {
+      throw InputError("PandaRollouts: trajectory dt " + std::to_string(s.trajectory->dt) +
+                       " s differs from the model's timestep " +
+                       std::to_string(model_->opt.timestep) + " s");
+    }
+    if (opt.steps == 0) steps = std::max(steps, s.trajectory->steps());
+  }
+  if (!specs.empty() && steps == 0) throw InputError("PandaRollouts: the batch has no steps");
+  for (const Spec& s : specs) {
+    if (s.start_step > steps) throw InputError("PandaRollouts: a start step is past the horizon");
+  }
+  const std::size_t n_samples = sample_count(steps, every);
+  const std::size_t n_prims = primitive_count();
+  if constexpr (kArmOnly) {
+    out.resize(specs.size(), n_samples, n_prims);
+  } else {
+    out.resize(specs.size(), n_samples, opt.record_robot_q);
+  }
+
+  const mjModel& m = *model_;
+  const PandaIndex& ix = ix_;
+  const std::array<double, kArmDof> zero_velocity{};
+  const std::array<double, 3> half = ix.box_half_size;
+
+  pool_->for_each(specs.size(), [&](std::size_t b, std::size_t slot, mjData& d) {
+    const Spec& sp = specs[b];
+    const JointTrajectory& tr = *sp.trajectory;
+    const std::size_t traj_steps = tr.steps();
+    const double finger_target = 0.5 * tr.finger_width;
+    std::span<kernels::Primitive> prims(slot_prims_.data() + slot * n_prims, n_prims);
+
+    set_robot_state(ix, d, sp.start);
+    if constexpr (kArmOnly) {
+      set_box(ix, d, kParkedBox);
+    } else {
+      set_box(ix, d, sp.box);
+    }
+
+    // Writes sample s from the state in d (kinematics and contacts current).
+    auto write_sample = [&](std::size_t s) {
+      const std::size_t bs = b * n_samples + s;
+      if constexpr (kArmOnly) {
+        hand_side_primitives(d, {out.primitive.data() + bs * n_prims, n_prims});
+        flatten(get_robot_state(ix, d), out.robot_state.data() + bs * kRobotStateSize);
+        out.contact[bs] = touches_robot(d, is_robot_geom_, -1) ? 1 : 0;
+      } else {
+        const double* q = d.qpos + ix.box_qpos;
+        std::copy(q, q + kPoseSize, out.box_pose.data() + bs * kPoseSize);
+        out.contact[bs] = touches_robot(d, is_robot_geom_, ix.box_geom) ? 1 : 0;
+        hand_side_primitives(d, prims);
+        const kernels::BoxPoses box{{q + 0, 1}, {q + 1, 1}, {q + 2, 1}, {q + 3, 1},
+                                    {q + 4, 1}, {q + 5, 1}, {q + 6, 1}};
+        kernels::box_distance(prims, half, box, {out.distance.data() + bs, 1});
+        if (opt.record_robot_q) {
+          for (int j = 0; j < kArmDof; ++j) {
+            out.robot_q[bs * kArmDof + static_cast<std::size_t>(j)] = d.qpos[ix.arm_qpos[j]];
+          }
+        }
+      }
+    };
+    auto write_nan_sample = [&](std::size_t s) {
+      const std::size_t bs = b * n_samples + s;
+      out.contact[bs] = 0;
+      if constexpr (kArmOnly) {
+        std::fill_n(out.primitive.data() + bs * n_prims, n_prims, nan_primitive());
+        std::fill_n(out.robot_state.data() + bs * kRobotStateSize, kRobotStateSize, kNaN);
+      } else {
+        std::fill_n(out.box_pose.data() + bs * kPoseSize, kPoseSize, kNaN);
+        out.distance[bs] = kNaN;
+        if (opt.record_robot_q) std::fill_n(out.robot_q.data() + bs * kArmDof, kArmDof, kNaN);
+      }
+    };
+
+    RolloutStatus status;
+    std::size_t next_sample = (sp.start_step + every - 1) / every;  // first s with s*every >= k0
+    auto fail = [&](RolloutFailure f, std::size_t k) {
+      status.failure = f;
+      status.failed_step = static_cast<std::uint32_t>(k);
+    };
+
+    std::size_t end = steps;  // step at which the rollout ends
+    bool stopped_early = false;
+    for (std::size_t k = sp.start_step; k < steps; ++k) {
+      if constexpr (kArmOnly) set_box(ix, d, kParkedBox);
+      guarded([&] { mj_step1(&m, &d); });
+      if (RolloutFailure f = check_step(m, d); f != RolloutFailure::none) {
+        fail(f, k);
+        break;
+      }
+      if (k % every == 0) {
+        try {
+          write_sample(k / every);
+        } catch (const std::invalid_argument&) {  // the kernel rejected a non-finite pose
+          fail(RolloutFailure::non_finite_state, k);
+          break;
+        }
+        next_sample = k / every + 1;
+      }
+      if constexpr (!kArmOnly) {
+        if (!status.touched && touches_robot(d, is_robot_geom_, ix.box_geom)) status.touched = true;
+        if (!status.touched && k >= sp.stop_if_untouched_at) {
+          end = k;
+          stopped_early = true;
+          break;
+        }
+      }
+      const bool inside = k < traj_steps;
+      const double* q_d = tr.q_at(inside ? k : traj_steps - 1);
+      const double* dq_d = inside ? tr.dq_at(k) : zero_velocity.data();
+      guarded([&] {
+        apply_joint_impedance(m, d, ix, opt.gains, q_d, dq_d);
+        for (int a : ix.finger_actuator) d.ctrl[a] = finger_target;
+        mj_step2(&m, &d);
+      });
+      if (RolloutFailure f = check_step(m, d); f != RolloutFailure::none) {
+        fail(f, k);
+        break;
+      }
+    }
+    if (status.valid() && !stopped_early) {
+      // The state after the last step: positions, kinematics and contacts.
+      if constexpr (kArmOnly) set_box(ix, d, kParkedBox);
+      guarded([&] { mj_fwdPosition(&m, &d); });
+      if (RolloutFailure f = check_step(m, d); f != RolloutFailure::none) fail(f, steps);
+      if constexpr (!kArmOnly) {
+        if (touches_robot(d, is_robot_geom_, ix.box_geom)) status.touched = true;
+      }
+    }
+    if (status.valid() && !stopped_early && steps % every == 0 && next_sample * every == steps) {
+      try {
+        write_sample(steps / every);
+        next_sample = steps / every + 1;
+      } catch (const std::invalid_argument&) {
+        fail(RolloutFailure::non_finite_state, steps);
+      }
+    }
+    status.end_step = static_cast<std::uint32_t>(status.valid() ? end : status.failed_step);
+    if (!status.valid()) {
+      for (std::size_t s = next_sample; s < n_samples; ++s) write_nan_sample(s);
+    }
+
+    double* fr = out.final_robot.data() + b * kRobotStateSize;
+    if (status.valid()) {
+      flatten(get_robot_state(ix, d), fr);
+      if constexpr (kArmOnly) {
+        hand_side_primitives(d, {out.final_primitive.data() + b * n_prims, n_prims});
+      } else {
+        const double* q = d.qpos + ix.box_qpos;
+        std::copy(q, q + kPoseSize, out.final_box_pose.data() + b * kPoseSize);
+      }
+    } else {
+      std::fill_n(fr, kRobotStateSize, kNaN);
+      if constexpr (kArmOnly) {
+        std::fill_n(out.final_primitive.data() + b * n_prims, n_prims, nan_primitive());
+      } else {
+        std::fill_n(out.final_box_pose.data() + b * kPoseSize, kPoseSize, kNaN);
+      }
+    }
+    out.status[b] = status;
+  });
+}
+
+}  // namespace tbe

@@ -1,0 +1,485 @@
+// The particle filter: weight invariants under adversarial likelihoods, the measurement sequence
+// against the formula, systematic and contact-aware resampling, and the Panda filter's predict
+// (a pushed box moves), lazy against naive prediction, and an update that concentrates the weight
+// on the particles consistent with a contact at a known place.
+#include <doctest/doctest.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <numeric>
+#include <string>
+#include <vector>
+
+#include <mujoco/mujoco.h>
+
+#include "tbe/engine/belief.hpp"
+#include "tbe/engine/errors.hpp"
+#include "tbe/engine/inverse_kinematics.hpp"
+#include "tbe/engine/particle_filter.hpp"
+#include "tbe/engine/rollout_pool.hpp"
+#include "tbe/engine/scene.hpp"
+
+namespace {
+
+using namespace tbe;
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+void check_invariants(const Belief& b) {
+  const auto w = b.weights();
+  double sum = 0;
+  for (double v : w) {
+    CHECK(std::isfinite(v));
+    CHECK(v >= 0.0);
+    CHECK(v <= 1.0);
+    sum += v;
+  }
+  CHECK(sum == doctest::Approx(1.0).epsilon(1e-12));
+  for (double l : b.log_w) CHECK_FALSE(std::isnan(l));
+  const double ess = b.effective_sample_size();
+  CHECK(ess >= 1.0);
+  CHECK(ess <= static_cast<double>(b.size()));
+}
+
+Belief line_belief(std::size_t n) {
+  Belief b(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    b.set_pose(i, {{0.4 + 0.01 * static_cast<double>(i), 0.0, 0.03},
+                   with_yaw(0.01 * static_cast<double>(i))});
+  }
+  return b;
+}
+
+const PandaScene& panda_scene() {
+  static const PandaScene s = PandaScene::load(std::string(TBE_SCENE_DIR) + "/panda_box.xml");
+  return s;
+}
+
+// A fingers-down straight tcp path (IK every 5 mm, joint-linear in between, smoothstep timing
+// per segment of `seconds`).
+JointTrajectory cartesian_path(const std::vector<std::array<double, 3>>& points, double seconds,
+                               double finger_width, JointState& start) {
+  const PandaScene& sc = panda_scene();
+  const mjModel& m = *sc.model;
+  mjData* d = mj_makeData(&m);
+  ArmConfig q{0, -0.785, 0, -2.356, 0, 1.571, 0.785};
+  std::vector<ArmConfig> knots;
+  std::vector<std::size_t> seg;
+  auto solve = [&](const std::array<double, 3>& p) {
+    IkTarget t;
+    t.position = p;
+    t.orientation = TcpOrientation::down_fixed_yaw;
+    const IkResult r = solve_ik(m, *d, sc.index, t, q, IkConfig{}, Rng(7));
+    REQUIRE(r.success);
+    q = r.q;
+    return r.q;
+  };
+  knots.push_back(solve(points[0]));
+  for (std::size_t s = 1; s < points.size(); ++s) {
+    seg.push_back(knots.size() - 1);
+    double len = 0;
+    for (int a = 0; a < 3; ++a) len += std::pow(points[s][a] - points[s - 1][a], 2);
+    const int n = std::max(1, static_cast<int>(std::sqrt(len) / 0.005));
+    for (int k = 1; k <= n; ++k) {
+      std::array<double, 3> p{};
+      for (int a = 0; a < 3; ++a)
+        p[a] = points[s - 1][a] + (points[s][a] - points[s - 1][a]) * k / n;
+      knots.push_back(solve(p));
+    }
+  }
+  seg.push_back(knots.size() - 1);
+  mj_deleteData(d);
+  JointTrajectory tr;
+  tr.dt = m.opt.timestep;
+  tr.finger_width = finger_width;
+  const auto per_seg = static_cast<std::size_t>(std::lround(seconds / tr.dt));
+  for (std::size_t s = 0; s + 1 < seg.size(); ++s) {
+    const double a = static_cast<double>(seg[s]), b = static_cast<double>(seg[s + 1]);
+    for (std::size_t k = 0; k < per_seg; ++k) {
+      const double t = static_cast<double>(k + 1) / static_cast<double>(per_seg);
+      const double u = a + (b - a) * t * t * (3 - 2 * t);
+      const std::size_t i0 = std::min(static_cast<std::size_t>(u), knots.size() - 2);
+      const double f = u - static_cast<double>(i0);
+      for (int j = 0; j < kArmDof; ++j)
+        tr.q.push_back(knots[i0][j] * (1 - f) + knots[i0 + 1][j] * f);
+    }
+  }
+  tr.dq.assign(tr.q.size(), 0.0);
+  for (std::size_t k = 1; k + 1 < tr.steps(); ++k) {
+    for (int j = 0; j < kArmDof; ++j) {
+      tr.dq[k * kArmDof + j] =
+          (tr.q[(k + 1) * kArmDof + j] - tr.q[(k - 1) * kArmDof + j]) / (2 * tr.dt);
+    }
+  }
+  start = JointState{};
+  start.q = knots.front();
+  start.finger_q = {0.5 * finger_width, 0.5 * finger_width};
+  return tr;
+}
+
+// Closed fingers pushed from tcp (0.38, 0, 0.03) to (0.53, 0, 0.05) in 1 s (rising: a level push
+// self-locks with friction 1 on finger and table).
+const JointTrajectory& push_trajectory(JointState& start) {
+  static JointState s;
+  static const JointTrajectory t = cartesian_path({{0.38, 0, 0.03}, {0.53, 0, 0.05}}, 1.0, 0.0, s);
+  start = s;
+  return t;
+}
+
+// The measurements a robot pushing the true box would see: z_j = true contact at t_j.
+ExecutedMotion measured_motion(PandaRollouts& ro, const JointTrajectory& tr,
+                               const JointState& start, const Pose& truth) {
+  ExecutedMotion mo;
+  mo.start = start;
+  mo.commands = tr;
+  PandaRolloutBuffers out;
+  const PandaRolloutSpec spec{&tr, 0, start, truth};
+  PandaRolloutOptions opt;
+  ro.run({&spec, 1}, opt, out);
+  REQUIRE(out.status[0].valid());
+  for (std::size_t j = 1; j < out.samples; ++j) mo.z.push_back(out.contact_at(0, j) ? 1 : 0);
+  return mo;
+}
+
+}  // namespace
+
+TEST_CASE("update_weights: invariants hold under adversarial likelihoods") {
+  const std::size_t n = 16;
+  SUBCASE("all zero likelihood (every log-likelihood -inf): weights kept") {
+    Belief b = line_belief(n);
+    std::vector<double> ll(n, -kInf);
+    const WeightUpdate u = update_weights(b, ll);
+    CHECK(u.all_rejected);
+    CHECK(u.dropped == n);
+    check_invariants(b);
+    CHECK(u.ess_after == doctest::Approx(static_cast<double>(n)));
+  }
+  SUBCASE("all tiny likelihoods (log -1e5 and below)") {
+    Belief b = line_belief(n);
+    std::vector<double> ll(n);
+    for (std::size_t i = 0; i < n; ++i) ll[i] = -1e5 - static_cast<double>(i);
+    const WeightUpdate u = update_weights(b, ll);
+    CHECK_FALSE(u.all_rejected);
+    check_invariants(b);
+    CHECK(b.weights()[0] == doctest::Approx((1.0 - std::exp(-1.0)) / (1.0 - std::exp(-16.0))));
+  }
+  SUBCASE("NaN from a diverged rollout, +inf, and a mix") {
+    Belief b = line_belief(n);
+    std::vector<double> ll(n, std::log(0.3));
+    ll[2] = kNaN;
+    ll[5] = kInf;
+    ll[7] = -kInf;
+    const WeightUpdate u = update_weights(b, ll);
+    CHECK(u.dropped == 3);
+    check_invariants(b);
+    const auto w = b.weights();
+    CHECK(w[2] == 0.0);
+    CHECK(w[5] == 0.0);
+    CHECK(w[7] == 0.0);
+    CHECK(w[0] == doctest::Approx(1.0 / 13.0));
+    CHECK(u.ess_after == doctest::Approx(13.0));
+  }
+  SUBCASE("all NaN") {
+    Belief b = line_belief(n);
+    std::vector<double> ll(n, kNaN);
+    CHECK(update_weights(b, ll).all_rejected);
+    check_invariants(b);
+  }
+  SUBCASE("one survivor") {
+    Belief b = line_belief(n);
+    std::vector<double> ll(n, -kInf);
+    ll[9] = -800.0;
+    const WeightUpdate u = update_weights(b, ll);
+    check_invariants(b);
+    CHECK(b.weights()[9] == 1.0);
+    CHECK(u.ess_after == 1.0);
+  }
+  SUBCASE("wrong sizes") {
+    Belief b = line_belief(n);
+    std::vector<double> ll(n - 1, 0.0);
+    CHECK_THROWS_AS(update_weights(b, ll), InputError);
+  }
+}
+
+TEST_CASE("sequence_log_likelihood: sums Eq. 21 over the measurements, NaN distances drop") {
+  MeasurementConfig cfg;
+  const std::vector<std::uint8_t> z{0, 1, 1, 0};
+  const std::size_t n = 3;
+  // (K x n)
+  const std::vector<double> d{0.1,  0.002, -0.01,  //
+                              0.05, 0.0,   kNaN,   //
+                              0.02, 0.001, 0.3,    //
+                              0.01, 0.004, 0.3};
+  std::vector<double> ll(n);
+  sequence_log_likelihood(cfg, z, d, ll);
+  auto p1 = [&](double dist) { return 0.1 + 0.4 * std::exp(-1000.0 * std::max(dist, 0.0)); };
+  for (std::size_t i = 0; i < 2; ++i) {
+    double expect = 0;
+    for (std::size_t j = 0; j < z.size(); ++j) {
+      const double p = p1(d[j * n + i]);
+      expect += std::log(z[j] ? p : 1 - p);
+    }
+    CHECK(ll[i] == doctest::Approx(expect).epsilon(1e-12));
+  }
+  CHECK(ll[2] == -kInf);
+  cfg.model = kernels::ContactModel::binary;
+  sequence_log_likelihood(cfg, z, std::vector<double>(z.size() * n, 0.5), ll);
+  CHECK(ll[0] == doctest::Approx(2 * std::log(0.9) + 2 * std::log(0.1)));
+  std::vector<double> short_d(5);
+  CHECK_THROWS_AS(sequence_log_likelihood(cfg, z, short_d, ll), InputError);
+}
+
+TEST_CASE("systematic resampling: uniform weights, proportional copies, never a zero weight") {
+  const std::size_t n = 10;
+  Belief b = line_belief(n);
+  std::vector<double> ll(n, -kInf);
+  ll[1] = std::log(0.5);
+  ll[4] = std::log(0.3);
+  ll[8] = std::log(0.2);
+  update_weights(b, ll);
+  CHECK(needs_resampling(b, 1e-3));
+  Belief a = b;
+  systematic_resample(a, Rng(3).split(0));
+  check_invariants(a);
+  CHECK(a.effective_sample_size() == doctest::Approx(10.0));
+  std::array<int, 3> counts{};
+  for (std::size_t i = 0; i < n; ++i) {
+    const double x = a.x[i];
+    if (x == b.x[1])
+      ++counts[0];
+    else if (x == b.x[4])
+      ++counts[1];
+    else if (x == b.x[8])
+      ++counts[2];
+    else
+      FAIL("a zero-weight particle was drawn");
+  }
+  CHECK(counts == std::array<int, 3>{5, 3, 2});
+  CHECK_FALSE(needs_resampling(a, 1e-3));
+  // Deterministic for one stream, and jitter perturbs the duplicates only.
+  Belief again = b;
+  systematic_resample(again, Rng(3).split(0));
+  CHECK(std::equal(a.x.begin(), a.x.end(), again.x.begin()));
+  Belief j = b;
+  systematic_resample(j, Rng(3).split(0), {0.01, 0.01, 0.1});
+  std::size_t exact = 0;
+  for (std::size_t i = 0; i < n; ++i) exact += (j.x[i] == a.x[i] && j.y[i] == a.y[i]);
+  CHECK(exact == 3);  // the first copy of each of the three ancestors
+  check_invariants(j);
+}
+
+TEST_CASE("contact-aware resampling: low-weight particles replaced by the best-scoring samples") {
+  const std::size_t n = 20;
+  Belief b = line_belief(n);
+  // Most of the weight on particles 10..12; the rest below the floor.
+  std::vector<double> ll(n, -50.0);
+  ll[10] = ll[11] = ll[12] = 0.0;
+  update_weights(b, ll);
+  const double target_x = b.x[11] + 0.004;
+  // Score: a narrow "contact" likelihood around x = target_x.
+  const ScoreFn score = [&](const Belief& c, std::span<double> out) {
+    for (std::size_t m = 0; m < c.size(); ++m) out[m] = -std::abs(c.x[m] - target_x) * 1000.0;
+  };
+  Belief a = b;
+  const ContactResampleReport r =
+      contact_aware_resample(a, score, 40, {0.01, 0.01, 0.1}, Rng(11), 1e-3);
+  CHECK(r.samples == 40);
+  CHECK(r.replaced == 17);
+  check_invariants(a);
+  CHECK_FALSE(needs_resampling(a, 1e-3));
+  // The kept particles are unchanged, the replacements are near the scored target.
+  for (std::size_t i : {10u, 11u, 12u}) CHECK(a.x[i] == b.x[i]);
+  double worst = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (i >= 10 && i <= 12) continue;
+    worst = std::max(worst, std::abs(a.x[i] - target_x));
+  }
+  CHECK(worst < 0.01);
+  // Deterministic.
+  Belief again = b;
+  contact_aware_resample(again, score, 40, {0.01, 0.01, 0.1}, Rng(11), 1e-3);
+  CHECK(std::equal(a.x.begin(), a.x.end(), again.x.begin()));
+  CHECK(std::equal(a.log_w.begin(), a.log_w.end(), again.log_w.begin()));
+  // NaN scores rank last and never break the invariants.
+  Belief c = b;
+  const ScoreFn nan_score = [](const Belief&, std::span<double> out) {
+    std::fill(out.begin(), out.end(), kNaN);
+  };
+  contact_aware_resample(c, nan_score, 5, {0.01, 0.01, 0.1}, Rng(1), 1e-3);
+  check_invariants(c);
+  CHECK_THROWS_AS(contact_aware_resample(c, score, 0, {}, Rng(1), 1e-3), InputError);
+}
+
+TEST_CASE("particle filter: predict moves a pushed box and leaves an untouched one") {
+  RolloutPool pool(panda_scene().model, 2);
+  ParticleFilterConfig cfg;
+  ParticleFilter pf(panda_scene(), pool, cfg);
+  JointState start;
+  const JointTrajectory& tr = push_trajectory(start);
+  Belief b(2);
+  b.set_pose(0, {{0.5, 0.0, 0.03}, {1, 0, 0, 0}});
+  b.set_pose(1, {{0.5, 0.25, 0.03}, {1, 0, 0, 0}});
+  ExecutedMotion mo;
+  mo.start = start;
+  mo.commands = tr;
+  mo.z.assign(tr.steps() / 10, 0);
+  const PredictReport r = pf.predict(b, mo);
+  CHECK(r.invalid == 0);
+  CHECK(r.full_physics == 1);  // lazy: only the particle in the way
+  CHECK(b.x[0] > 0.55);
+  CHECK(b.x[1] == 0.5);
+  CHECK(b.y[1] == 0.25);
+  CHECK(pf.predicted_samples() == tr.steps() / 10 + 1);
+}
+
+TEST_CASE("particle filter: lazy and naive prediction agree") {
+  RolloutPool pool(panda_scene().model, 2);
+  JointState start;
+  const JointTrajectory& tr = push_trajectory(start);
+  Belief prior = sample_prior(
+      {{Pose{{0.5, 0.0, 0.03}, {1, 0, 0, 0}}, Pose{{0.5, 0.12, 0.03}, {1, 0, 0, 0}}}, 0.03, 0.3},
+      24, Rng(5));
+  ExecutedMotion mo;
+  mo.start = start;
+  mo.commands = tr;
+  mo.z.assign(tr.steps() / 10, 0);
+  ParticleFilterConfig lazy_cfg, naive_cfg;
+  naive_cfg.mode = PredictMode::naive;
+  ParticleFilter lazy(panda_scene(), pool, lazy_cfg), naive(panda_scene(), pool, naive_cfg);
+  Belief bl = prior, bn = prior;
+  const PredictReport rl = lazy.predict(bl, mo);
+  const PredictReport rn = naive.predict(bn, mo);
+  CHECK(rn.full_physics == 24);
+  CHECK(rl.full_physics < 24);
+  CHECK(rl.invalid == 0);
+  double max_pos = 0, max_d = 0;
+  for (std::size_t i = 0; i < prior.size(); ++i) {
+    max_pos = std::max({max_pos, std::abs(bl.x[i] - bn.x[i]), std::abs(bl.y[i] - bn.y[i])});
+  }
+  const auto dl = lazy.predicted_distances(), dn = naive.predicted_distances();
+  for (std::size_t k = 0; k < dl.size(); ++k) max_d = std::max(max_d, std::abs(dl[k] - dn[k]));
+  MESSAGE("lazy vs naive: max |pose| diff ", max_pos, " m, max |distance| diff ", max_d, " m, ",
+          rl.full_physics, " of 24 particles with full physics");
+  CHECK(max_pos < 5e-3);
+  CHECK(max_d < 5e-3);
+}
+
+TEST_CASE("particle filter: a planner's arm-only rollout as a hint gives the same prediction") {
+  RolloutPool pool(panda_scene().model, 2);
+  JointState start;
+  const JointTrajectory& tr = push_trajectory(start);
+  // The planner rolled a longer candidate; the robot executed its first 800 steps.
+  ExecutedMotion mo;
+  mo.start = start;
+  mo.commands = tr.prefix(800);
+  mo.z.assign(80, 0);
+  PandaRollouts planner_rollouts(panda_scene(), pool);
+  ArmOnlyBuffers planned;
+  const ArmOnlySpec spec{&tr, 0, start};
+  planner_rollouts.run_arm_only({&spec, 1}, {}, planned);
+  const Belief prior = sample_prior(
+      {{Pose{{0.5, 0.0, 0.03}, {1, 0, 0, 0}}, Pose{{0.5, 0.12, 0.03}, {1, 0, 0, 0}}}, 0.03, 0.3},
+      16, Rng(8));
+  ParticleFilter pf(panda_scene(), pool);
+  Belief own = prior, hinted = prior;
+  const PredictReport a = pf.predict(own, mo);
+  const std::vector<double> own_d(pf.predicted_distances().begin(), pf.predicted_distances().end());
+  const PredictReport b = pf.predict(hinted, mo, {&planned, 0});
+  CHECK(a.full_physics == b.full_physics);
+  CHECK(b.physics_steps + 800 == a.physics_steps);
+  CHECK(std::equal(own.x.begin(), own.x.end(), hinted.x.begin()));
+  CHECK(std::equal(own_d.begin(), own_d.end(), pf.predicted_distances().begin(),
+                   [](double u, double v) { return u == v || (std::isnan(u) && std::isnan(v)); }));
+  ArmOnlyBuffers tiny;
+  CHECK_THROWS_AS(pf.predict(hinted, mo, {&tiny, 0}), InputError);
+}
+
+TEST_CASE("particle filter: a contact at a known place concentrates the weight") {
+  RolloutPool pool(panda_scene().model, 2);
+  ParticleFilterConfig cfg;
+  ParticleFilter pf(panda_scene(), pool, cfg);
+  PandaRollouts truth_ro(panda_scene(), pool);
+  JointState start;
+  const JointTrajectory& tr = push_trajectory(start);
+  const Pose truth{{0.5, 0.0, 0.03}, {1, 0, 0, 0}};
+  const ExecutedMotion mo = measured_motion(truth_ro, tr, start, truth);
+  REQUIRE(std::count(mo.z.begin(), mo.z.end(), 1) > 5);
+  // Half the particles in the way of the push (consistent), half beside it (never touched).
+  const std::size_t n = 20;
+  Belief b(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double c = static_cast<double>(i % 10);
+    const double y = i < 10 ? 0.0 + 0.002 * (c - 4.5) : 0.2 + 0.01 * c;
+    b.set_pose(i, {{0.495 + 0.001 * c, y, 0.03}, with_yaw(0.02 * (c - 4.5))});
+  }
+  const FilterReport r = pf.step(b, mo, Rng(99).split(0));
+  CHECK(r.predict.invalid == 0);
+  CHECK_FALSE(r.update.all_rejected);
+  check_invariants(b);
+  const auto w = b.weights();
+  double consistent = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (std::abs(b.y[i]) < 0.1) consistent += w[i];
+  }
+  MESSAGE("weight on the consistent particles: ", consistent, ", ESS ", r.update.ess_before, " -> ",
+          r.update.ess_after, " -> ", r.resample.ess_after, " (resample kind ",
+          static_cast<int>(r.resample.kind), ", replaced ", r.resample.replaced, ")");
+  CHECK(consistent > 0.99);
+  CHECK(r.update.ess_after < r.update.ess_before);
+}
+
+TEST_CASE("particle filter: a diverged particle rollout is dropped, the filter stays valid") {
+  RolloutPool pool(panda_scene().model, 2);
+  ParticleFilterConfig cfg;
+  cfg.mode = PredictMode::naive;
+  ParticleFilter pf(panda_scene(), pool, cfg);
+  JointState start;
+  const JointTrajectory& tr = push_trajectory(start);
+  Belief b(6);
+  for (std::size_t i = 0; i < b.size(); ++i) {
+    b.set_pose(i, {{0.5 + 0.01 * static_cast<double>(i), 0.3, 0.03}, {1, 0, 0, 0}});
+  }
+  b.x[3] = kNaN;  // a corrupted particle: its rollout is invalid
+  ExecutedMotion mo;
+  mo.start = start;
+  mo.commands = tr;
+  mo.z.assign(tr.steps() / 10, 0);
+  const FilterReport r = pf.step(b, mo, Rng(1).split(0));
+  CHECK(r.predict.invalid == 1);
+  CHECK(r.update.dropped == 1);
+  CHECK(r.resample.kind == ResampleKind::systematic);
+  check_invariants(b);
+  for (std::size_t i = 0; i < b.size(); ++i) CHECK(std::isfinite(b.x[i]));
+  ExecutedMotion wrong = mo;
+  wrong.z.pop_back();
+  CHECK_THROWS_AS(pf.predict(b, wrong), InputError);
+}
+
+TEST_CASE("particle filter: the same belief for 1 and 2 threads, bit for bit") {
+  JointState start;
+  const JointTrajectory& tr = push_trajectory(start);
+  RolloutPool p1(panda_scene().model, 1), p2(panda_scene().model, 2);
+  PandaRollouts truth_ro(panda_scene(), p1);
+  const ExecutedMotion mo = measured_motion(truth_ro, tr, start, {{0.5, 0.0, 0.03}, {1, 0, 0, 0}});
+  const Belief prior = sample_prior(
+      {{Pose{{0.5, 0.0, 0.03}, {1, 0, 0, 0}}, Pose{{0.5, 0.12, 0.03}, {1, 0, 0, 0}}}, 0.03, 0.3},
+      20, Rng(21));
+  ParticleFilter f1(panda_scene(), p1), f2(panda_scene(), p2);
+  Belief a = prior, b = prior;
+  const FilterReport ra = f1.step(a, mo, Rng(4).split(0));
+  const FilterReport rb = f2.step(b, mo, Rng(4).split(0));
+  CHECK(ra.predict.full_physics == rb.predict.full_physics);
+  CHECK(ra.resample.kind == rb.resample.kind);
+  auto same = [](const AlignedVector& u, const AlignedVector& v) {
+    return std::memcmp(u.data(), v.data(), u.size() * sizeof(double)) == 0;
+  };
+  CHECK(same(a.x, b.x));
+  CHECK(same(a.y, b.y));
+  CHECK(same(a.qz, b.qz));
+  CHECK(same(a.log_w, b.log_w));
+  check_invariants(a);
+}

@@ -1,0 +1,515 @@
+// RolloutPool and PandaRollouts: determinism across thread counts, reset hygiene, diverged
+// rollouts as data, MuJoCo errors rethrown on the calling thread, the push physics, arm-only and
+// resumed rollouts against full ones.
+#include <doctest/doctest.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include <mujoco/mujoco.h>
+#include <oneapi/tbb/task_arena.h>
+
+#include "tbe/engine/errors.hpp"
+#include "tbe/engine/inverse_kinematics.hpp"
+#include "tbe/engine/mujoco_guard.hpp"
+#include "tbe/engine/rollout_pool.hpp"
+#include "tbe/engine/scene.hpp"
+#include "tbe/kernels/box_distance.hpp"
+
+namespace {
+
+using namespace tbe;
+
+// A pendulum and a free box on a plane: small enough for the generic pool tests.
+const char* kTinyWorld = R"(
+<mujoco model="tiny">
+  <option timestep="0.002"/>
+  <worldbody>
+    <geom name="floor" type="plane" size="1 1 0.1"/>
+    <body name="arm" pos="0 0 1">
+      <joint name="hinge" type="hinge" axis="0 1 0" damping="0.1"/>
+      <geom type="capsule" fromto="0 0 0 0.3 0 0" size="0.03" mass="1"/>
+    </body>
+    <body name="cube" pos="0.5 0 0.05">
+      <freejoint/>
+      <geom type="box" size="0.05 0.05 0.05" mass="0.5"/>
+    </body>
+  </worldbody>
+  <actuator><motor joint="hinge" gear="1"/></actuator>
+</mujoco>)";
+
+const ModelPtr& tiny_model() {
+  static const ModelPtr m = load_model_from_string(kTinyWorld, "tiny");
+  return m;
+}
+
+const PandaScene& panda_scene() {
+  static const PandaScene s = PandaScene::load(std::string(TBE_SCENE_DIR) + "/panda_box.xml");
+  return s;
+}
+
+// Runs `steps` steps of the tiny world from a state that depends on the index; returns the final
+// qpos of every rollout, (count x nq).
+std::vector<double> tiny_batch(RolloutPool& pool, std::size_t count, int steps) {
+  const mjModel& m = pool.model();
+  std::vector<double> out(count * static_cast<std::size_t>(m.nq));
+  pool.for_each(count, [&](std::size_t i, std::size_t, mjData& d) {
+    d.qvel[0] = 0.5 + 0.1 * static_cast<double>(i);
+    for (int k = 0; k < steps; ++k) {
+      const RolloutFailure f =
+          step_checked(m, d, [&](mjData& dd) { dd.ctrl[0] = 0.2 * std::sin(dd.time); });
+      REQUIRE(f == RolloutFailure::none);
+    }
+    std::copy(d.qpos, d.qpos + m.nq, out.begin() + static_cast<long>(i) * m.nq);
+  });
+  return out;
+}
+
+// A fingers-down Cartesian path through `points` (tcp positions, m), one IK solution per 5 mm
+// seeded by the previous one, joint-linear between them, timed with a smoothstep profile per
+// segment of `seconds`. Returns the trajectory and writes the start configuration.
+JointTrajectory cartesian_path(const std::vector<std::array<double, 3>>& points, double seconds,
+                               double finger_width, JointState& start) {
+  const PandaScene& sc = panda_scene();
+  const mjModel& m = *sc.model;
+  mjData* d = mj_makeData(&m);
+  ArmConfig q{0, -0.785, 0, -2.356, 0, 1.571, 0.785};
+  IkConfig cfg;
+  std::vector<ArmConfig> knots;  // per segment: dense IK points
+  std::vector<std::size_t> seg_begin;
+  auto solve = [&](const std::array<double, 3>& p) {
+    IkTarget t;
+    t.position = p;
+    t.orientation = TcpOrientation::down_fixed_yaw;
+    const IkResult r = solve_ik(m, *d, sc.index, t, q, cfg, Rng(7));
+    REQUIRE(r.success);
+    q = r.q;
+    return r.q;
+  };
+  knots.push_back(solve(points[0]));
+  for (std::size_t s = 1; s < points.size(); ++s) {
+    seg_begin.push_back(knots.size() - 1);
+    double len = 0;
+    for (int a = 0; a < 3; ++a) len += std::pow(points[s][a] - points[s - 1][a], 2);
+    const int n = std::max(1, static_cast<int>(std::sqrt(len) / 0.005));
+    for (int k = 1; k <= n; ++k) {
+      std::array<double, 3> p{};
+      for (int a = 0; a < 3; ++a) {
+        p[a] = points[s - 1][a] + (points[s][a] - points[s - 1][a]) * k / n;
+      }
+      knots.push_back(solve(p));
+    }
+  }
+  seg_begin.push_back(knots.size() - 1);
+  mj_deleteData(d);
+
+  JointTrajectory tr;
+  tr.dt = m.opt.timestep;
+  tr.finger_width = finger_width;
+  const std::size_t per_seg = static_cast<std::size_t>(std::lround(seconds / tr.dt));
+  for (std::size_t s = 0; s + 1 < seg_begin.size(); ++s) {
+    const double a = static_cast<double>(seg_begin[s]), b = static_cast<double>(seg_begin[s + 1]);
+    for (std::size_t k = 0; k < per_seg; ++k) {
+      const double t = static_cast<double>(k + 1) / static_cast<double>(per_seg);
+      const double u = a + (b - a) * t * t * (3 - 2 * t);  // knot coordinate
+      const std::size_t i0 = std::min(static_cast<std::size_t>(u), knots.size() - 2);
+      const double f = u - static_cast<double>(i0);
+      for (int j = 0; j < kArmDof; ++j)
+        tr.q.push_back(knots[i0][j] * (1 - f) + knots[i0 + 1][j] * f);
+    }
+  }
+  tr.dq.assign(tr.q.size(), 0.0);
+  for (std::size_t k = 1; k + 1 < tr.steps(); ++k) {
+    for (int j = 0; j < kArmDof; ++j) {
+      tr.dq[k * kArmDof + j] =
+          (tr.q[(k + 1) * kArmDof + j] - tr.q[(k - 1) * kArmDof + j]) / (2 * tr.dt);
+    }
+  }
+  start = JointState{};
+  start.q = knots.front();
+  start.finger_q = {0.5 * finger_width, 0.5 * finger_width};
+  return tr;
+}
+
+// The push: closed fingers from tcp (0.38, 0, 0.03) to (0.53, 0, 0.05) in 1 s, through the
+// default box (x from 0.45 to 0.55). The path rises: with friction 1 on both the finger and the
+// table, a level push self-locks (the sagging finger drags the box into the table).
+const JointTrajectory& push_trajectory(JointState& start) {
+  static JointState s;
+  static const JointTrajectory t = cartesian_path({{0.38, 0, 0.03}, {0.53, 0, 0.05}}, 1.0, 0.0, s);
+  start = s;
+  return t;
+}
+
+Pose box_at(double x, double y, double yaw = 0) {
+  return {{x, y, 0.03}, with_yaw(yaw)};
+}
+
+template <class T>
+bool same_bits(const std::vector<T>& a, const std::vector<T>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0;
+}
+
+bool same_outputs(const PandaRolloutBuffers& a, const PandaRolloutBuffers& b) {
+  if (a.status.size() != b.status.size()) return false;
+  for (std::size_t i = 0; i < a.status.size(); ++i) {
+    if (a.status[i].failure != b.status[i].failure ||
+        a.status[i].failed_step != b.status[i].failed_step ||
+        a.status[i].end_step != b.status[i].end_step ||
+        a.status[i].touched != b.status[i].touched) {
+      return false;
+    }
+  }
+  return same_bits(a.box_pose, b.box_pose) && same_bits(a.contact, b.contact) &&
+         same_bits(a.distance, b.distance) && same_bits(a.robot_q, b.robot_q) &&
+         same_bits(a.final_box_pose, b.final_box_pose) && same_bits(a.final_robot, b.final_robot);
+}
+
+std::vector<PandaRolloutSpec> push_specs(std::size_t count) {
+  JointState start;
+  const JointTrajectory& tr = push_trajectory(start);
+  std::vector<PandaRolloutSpec> specs;
+  for (std::size_t i = 0; i < count; ++i) {
+    const double c = static_cast<double>(i);
+    specs.push_back(
+        {&tr, 0, start,
+         box_at(0.48 + 0.01 * std::sin(c), 0.03 * std::cos(1.7 * c), 0.2 * std::sin(0.9 * c))});
+    if (i % 3 == 2) specs.back().box.pos[1] += 0.2;  // out of the way: stops early untouched
+    if (i % 3 == 2) specs.back().stop_if_untouched_at = 400;
+  }
+  return specs;
+}
+
+}  // namespace
+
+TEST_CASE("rollout pool: slots follow the thread count, a host arena is used as given") {
+  RolloutPool one(tiny_model(), 1);
+  CHECK(one.slots() == 1);
+  RolloutPool two(tiny_model(), 2);
+  CHECK(two.slots() == 2);
+  tbb::task_arena host(3);
+  RolloutPool hosted(tiny_model(), host);
+  CHECK(hosted.slots() == 3);
+  CHECK(same_bits(tiny_batch(one, 9, 100), tiny_batch(hosted, 9, 100)));
+  CHECK_THROWS_AS(RolloutPool(tiny_model(), -1), InputError);
+  CHECK_THROWS_AS(RolloutPool(nullptr, 1), InputError);
+}
+
+TEST_CASE("rollout pool: results by index are identical for 1, 2 and 4 threads") {
+  RolloutPool p1(tiny_model(), 1), p2(tiny_model(), 2), p4(tiny_model(), 4);
+  const auto a = tiny_batch(p1, 37, 200);
+  CHECK(same_bits(a, tiny_batch(p2, 37, 200)));
+  CHECK(same_bits(a, tiny_batch(p4, 37, 200)));
+  CHECK(same_bits(a, tiny_batch(p4, 37, 200)));
+}
+
+TEST_CASE("rollout pool: a rollout does not inherit anything from what its slot ran before") {
+  RolloutPool fresh(tiny_model(), 1), used(tiny_model(), 1);
+  const auto expected = tiny_batch(fresh, 3, 300);
+  const mjModel& m = used.model();
+  // Leave every piece of hidden state dirty.
+  used.for_each(2, [&](std::size_t, std::size_t, mjData& d) {
+    for (int k = 0; k < 50; ++k) REQUIRE(step_checked(m, d) == RolloutFailure::none);
+    std::fill(d.qacc_warmstart, d.qacc_warmstart + m.nv, 123.0);
+    std::fill(d.ctrl, d.ctrl + m.nu, 5.0);
+    std::fill(d.qfrc_applied, d.qfrc_applied + m.nv, 7.0);
+    std::fill(d.xfrc_applied, d.xfrc_applied + 6 * m.nbody, -3.0);
+    d.time = 42.0;
+    d.warning[mjWARN_BADQACC].number = 3;
+    d.qvel[0] = 9.0;
+  });
+  used.for_each(1, [&](std::size_t, std::size_t, mjData& d) {
+    CHECK(d.time == 0.0);
+    CHECK(d.qacc_warmstart[0] == 0.0);
+    CHECK(d.ctrl[0] == 0.0);
+    CHECK(d.qfrc_applied[0] == 0.0);
+    CHECK(d.xfrc_applied[6] == 0.0);
+    CHECK(d.warning[mjWARN_BADQACC].number == 0);
+    CHECK(d.qvel[0] == 0.0);
+    CHECK(d.qpos[0] == m.qpos0[0]);
+  });
+  CHECK(same_bits(expected, tiny_batch(used, 3, 300)));
+}
+
+TEST_CASE("step_checked: a huge velocity or a NaN control is a failure with its reason") {
+  RolloutPool pool(tiny_model(), 2);
+  const mjModel& m = pool.model();
+  std::vector<RolloutFailure> f(4, RolloutFailure::none);
+  pool.for_each(4, [&](std::size_t i, std::size_t, mjData& d) {
+    if (i == 1) d.qvel[0] = 1e12;
+    for (int k = 0; k < 20 && f[i] == RolloutFailure::none; ++k) {
+      f[i] = step_checked(m, d, [&](mjData& dd) {
+        dd.ctrl[0] = (i == 2 && k == 5) ? std::numeric_limits<double>::quiet_NaN() : 0.0;
+      });
+    }
+  });
+  CHECK(f[0] == RolloutFailure::none);
+  CHECK(f[1] == RolloutFailure::bad_qvel);
+  CHECK(f[2] == RolloutFailure::bad_ctrl);
+  CHECK(f[3] == RolloutFailure::none);
+  CHECK(failure_name(RolloutFailure::bad_qacc) == "bad_qacc");
+}
+
+TEST_CASE("rollout pool: a MuJoCo error is rethrown as MujocoError, lowest index first") {
+  RolloutPool pool(tiny_model(), 2);
+  const mjModel& m = pool.model();
+  const auto before = tiny_batch(pool, 8, 100);
+  std::vector<int> ran(16, 0);
+  try {
+    pool.for_each(16, [&](std::size_t i, std::size_t, mjData& d) {
+      ran[i] = 1;
+      for (int k = 0; k < 10; ++k) REQUIRE(step_checked(m, d) == RolloutFailure::none);
+      if (i == 11) guarded([] { mju_error("injected error 11"); });
+      if (i == 5) guarded([] { mju_error("injected error 5"); });
+    });
+    FAIL("no exception");
+  } catch (const MujocoError& e) {
+    CHECK(std::string(e.what()).find("injected error 5") != std::string::npos);
+  }
+  CHECK(std::count(ran.begin(), ran.end(), 1) == 16);  // the other rollouts went on
+  CHECK(same_bits(before, tiny_batch(pool, 8, 100)));  // and the pool still works
+}
+
+TEST_CASE("rollout pool: a real MuJoCo stack overflow becomes MujocoError") {
+  // A stack far too small for one step: mj_stackAlloc raises mju_error inside mj_step.
+  const ModelPtr m = load_model_from_string(
+      R"(<mujoco><size nstack="400"/><worldbody><geom type="plane" size="1 1 .1"/>
+         <body pos="0 0 .2"><freejoint/><geom type="box" size=".1 .1 .1"/></body>
+         <body pos=".05 0 .45"><freejoint/><geom type="box" size=".1 .1 .1"/></body>
+         </worldbody></mujoco>)",
+      "small-stack");
+  RolloutPool pool(m, 1);
+  CHECK_THROWS_AS(pool.for_each(2,
+                                [&](std::size_t, std::size_t, mjData& d) {
+                                  for (int k = 0; k < 100; ++k) (void)step_checked(*m, d);
+                                }),
+                  MujocoError);
+  int ok = 0;
+  pool.for_each(1, [&](std::size_t, std::size_t, mjData& d) { ok = d.pstack == 0 ? 1 : 0; });
+  CHECK(ok == 1);
+}
+
+TEST_CASE("rollout pool: a batch cannot be started from inside a batch") {
+  RolloutPool pool(tiny_model(), 1);
+  CHECK_THROWS_AS(pool.for_each(1,
+                                [&](std::size_t, std::size_t, mjData&) {
+                                  pool.for_each(1, [](std::size_t, std::size_t, mjData&) {});
+                                }),
+                  InputError);
+  pool.for_each(0, [](std::size_t, std::size_t, mjData&) {});
+}
+
+TEST_CASE("panda rollouts: the push moves the box, with contact and a distance that reaches 0") {
+  RolloutPool pool(panda_scene().model, 2);
+  PandaRollouts ro(panda_scene(), pool);
+  CHECK(ro.primitive_count() == panda_scene().index.hand_side_geoms.size());
+  JointState start;
+  const JointTrajectory& tr = push_trajectory(start);
+  std::vector<PandaRolloutSpec> specs{{&tr, 0, start, box_at(0.5, 0.0)},
+                                      {&tr, 0, start, box_at(0.5, 0.3)}};  // out of the way
+  PandaRolloutOptions opt;
+  opt.record_robot_q = true;
+  PandaRolloutBuffers out;
+  ro.run(specs, opt, out);
+  REQUIRE(out.batch == 2);
+  REQUIRE(out.samples == tr.steps() / 10 + 1);
+  CHECK(out.status[0].valid());
+  CHECK(out.status[1].valid());
+  const double* f0 = out.final_box_pose.data();
+  const double* f1 = out.final_box_pose.data() + 7;
+  MESSAGE("pushed box final x = ", f0[0], ", y = ", f0[1]);
+  CHECK(f0[0] > 0.55);                  // pushed forward by several centimetres
+  CHECK(std::abs(f1[0] - 0.5) < 1e-3);  // the other one rests
+  CHECK(out.distance_at(0, 0) > 0.05);
+  bool contact = false;
+  double dmin = 1.0;
+  for (std::size_t s = 0; s < out.samples; ++s) {
+    contact = contact || out.contact_at(0, s);
+    dmin = std::min(dmin, out.distance_at(0, s));
+    CHECK_FALSE(out.contact_at(1, s));
+    CHECK(out.distance_at(1, s) > 0.1);
+  }
+  CHECK(contact);
+  CHECK(dmin <= 1e-3);
+  // The last sample equals the final state.
+  CHECK(std::equal(f0, f0 + 7, out.box_pose_at(0, out.samples - 1)));
+  // Robot q sample 0 is the start.
+  for (int j = 0; j < kArmDof; ++j) CHECK(out.robot_q[j] == start.q[j]);
+}
+
+TEST_CASE("panda rollouts: bit-identical with 1, 2 and 4 threads and across repeated runs") {
+  const auto specs = push_specs(12);
+  PandaRolloutOptions opt;
+  opt.record_robot_q = true;
+  PandaRolloutBuffers a, b, c, d;
+  {
+    RolloutPool p(panda_scene().model, 1);
+    PandaRollouts ro(panda_scene(), p);
+    ro.run(specs, opt, a);
+  }
+  {
+    RolloutPool p(panda_scene().model, 2);
+    PandaRollouts ro(panda_scene(), p);
+    ro.run(specs, opt, b);
+  }
+  {
+    RolloutPool p(panda_scene().model, 4);
+    PandaRollouts ro(panda_scene(), p);
+    ro.run(specs, opt, c);
+    ro.run(specs, opt, d);  // buffers reused
+  }
+  std::size_t touched = 0;
+  for (std::size_t i = 0; i < specs.size(); ++i) {
+    CHECK(a.status[i].valid());
+    touched += std::abs(a.final_box_pose[i * 7] - specs[i].box.pos[0]) > 1e-3;
+  }
+  CHECK(touched >= 6);  // most of them are pushed: the test exercises contact physics
+  CHECK(a.status[2].end_step == 400);
+  CHECK(same_outputs(a, b));
+  CHECK(same_outputs(a, c));
+  CHECK(same_outputs(a, d));
+}
+
+TEST_CASE("panda rollouts: a slot's previous rollout does not change the next one") {
+  auto specs = push_specs(3);
+  PandaRolloutOptions opt;
+  RolloutPool p(panda_scene().model, 1);
+  PandaRollouts ro(panda_scene(), p);
+  PandaRolloutBuffers alone, after;
+  ro.run(std::span(specs).subspan(2, 1), opt, alone);
+  ro.run(specs, opt, after);  // specs 0 and 1 (contact) run first on the same slot
+  CHECK(std::equal(alone.final_box_pose.begin(), alone.final_box_pose.end(),
+                   after.final_box_pose.begin() + 14));
+  CHECK(std::equal(alone.distance.begin(), alone.distance.end(),
+                   after.distance.begin() + static_cast<long>(2 * after.samples)));
+}
+
+TEST_CASE("panda rollouts: a NaN set-point makes that rollout invalid, the others stay valid") {
+  JointState start;
+  JointTrajectory bad = push_trajectory(start);
+  bad.q[50 * kArmDof + 3] = std::numeric_limits<double>::quiet_NaN();
+  const JointTrajectory& good = push_trajectory(start);
+  JointState wild = start;
+  wild.dq[0] = 1e11;  // a huge velocity: MuJoCo's bad-qvel check
+  std::vector<PandaRolloutSpec> specs{{&good, 0, start, box_at(0.5, 0)},
+                                      {&bad, 0, start, box_at(0.5, 0)},
+                                      {&good, 0, wild, box_at(0.5, 0)}};
+  RolloutPool pool(panda_scene().model, 2);
+  PandaRollouts ro(panda_scene(), pool);
+  PandaRolloutBuffers out;
+  ro.run(specs, {}, out);
+  CHECK(out.status[0].valid());
+  CHECK(out.status[1].failure == RolloutFailure::bad_ctrl);
+  CHECK(out.status[1].failed_step == 50);
+  CHECK(out.status[2].failure == RolloutFailure::bad_qvel);
+  CHECK(out.status[2].failed_step == 0);
+  CHECK(out.distance_at(1, 5) == out.distance_at(1, 5));  // sampled before the failure
+  CHECK(std::isnan(out.distance_at(1, 6)));
+  CHECK(std::isnan(out.final_box_pose[7]));
+  CHECK(std::isnan(out.box_pose_at(2, 0)[0]));
+}
+
+TEST_CASE("panda rollouts: arm-only primitives give the full rollout's distances before contact") {
+  RolloutPool pool(panda_scene().model, 2);
+  PandaRollouts ro(panda_scene(), pool);
+  JointState start;
+  const JointTrajectory& tr = push_trajectory(start);
+  const Pose box = box_at(0.5, 0.01, 0.1);
+  PandaRolloutBuffers full;
+  ArmOnlyBuffers arm;
+  const PandaRolloutSpec fs{&tr, 0, start, box};
+  const ArmOnlySpec as{&tr, 0, start};
+  ro.run({&fs, 1}, {}, full);
+  ro.run_arm_only({&as, 1}, {}, arm);
+  REQUIRE(arm.status[0].valid());
+  REQUIRE(arm.samples == full.samples);
+  std::size_t checked = 0;
+  std::size_t first_near = arm.samples;
+  for (std::size_t s = 0; s < arm.samples; ++s) {
+    double d = 0;
+    const double px[] = {box.pos[0]}, py[] = {box.pos[1]}, pz[] = {box.pos[2]};
+    const double qw[] = {box.quat[0]}, qx[] = {box.quat[1]}, qy[] = {box.quat[2]},
+                 qz[] = {box.quat[3]};
+    kernels::box_distance(arm.primitives_at(0, s), panda_scene().index.box_half_size,
+                          {px, py, pz, qw, qx, qy, qz}, {&d, 1});
+    if (d < 0.03) {
+      first_near = s;
+      break;
+    }
+    CHECK(std::abs(d - full.distance_at(0, s)) < 5e-4);  // the resting box settles by ~2e-4 m
+    ++checked;
+  }
+  CHECK(checked > 20);
+  REQUIRE(first_near < arm.samples);
+  // Resume full physics one sample before the first near-contact sample, from the arm-only state.
+  const std::size_t s0 = first_near - 1;
+  const PandaRolloutSpec resumed{&tr, s0 * 10, arm.robot_state_at(0, s0), box};
+  PandaRolloutBuffers lazy;
+  ro.run({&resumed, 1}, {}, lazy);
+  REQUIRE(lazy.status[0].valid());
+  MESSAGE("full final box x ", full.final_box_pose[0], ", resumed ", lazy.final_box_pose[0]);
+  for (int k = 0; k < 3; ++k)
+    CHECK(std::abs(lazy.final_box_pose[k] - full.final_box_pose[k]) < 2e-3);
+  CHECK(lazy.final_box_pose[0] > 0.54);
+}
+
+TEST_CASE("panda rollouts: bad input is rejected at the boundary") {
+  RolloutPool pool(panda_scene().model, 1);
+  PandaRollouts ro(panda_scene(), pool);
+  RolloutPool other(tiny_model(), 1);
+  CHECK_THROWS_AS(PandaRollouts(panda_scene(), other), InputError);
+  PandaRolloutBuffers out;
+  PandaRolloutSpec none;
+  CHECK_THROWS_AS(ro.run({&none, 1}, {}, out), InputError);
+  JointState start;
+  const JointTrajectory& tr = push_trajectory(start);
+  PandaRolloutSpec late{&tr, tr.steps() + 1, start, box_at(0.5, 0)};
+  CHECK_THROWS_AS(ro.run({&late, 1}, {}, out), InputError);
+  PandaRolloutOptions zero;
+  zero.sample_every = 0;
+  PandaRolloutSpec ok{&tr, 0, start, box_at(0.5, 0)};
+  CHECK_THROWS_AS(ro.run({&ok, 1}, zero, out), InputError);
+}
+
+TEST_CASE("panda rollouts: an untouched rollout stops early, a touched one runs on; the sweep") {
+  RolloutPool pool(panda_scene().model, 2);
+  PandaRollouts ro(panda_scene(), pool);
+  JointState start;
+  const JointTrajectory& tr = push_trajectory(start);
+  PandaRolloutSpec far{&tr, 0, start, box_at(0.5, 0.3)};
+  far.stop_if_untouched_at = 300;
+  PandaRolloutSpec hit{&tr, 0, start, box_at(0.5, 0.0)};
+  hit.stop_if_untouched_at = 600;  // contact begins before step 600 in this push
+  const std::vector<PandaRolloutSpec> specs{far, hit};
+  PandaRolloutBuffers out;
+  out.resize(2, tr.steps() / 10 + 1, false);
+  std::fill(out.distance.begin(), out.distance.end(), -7.0);  // marks unwritten samples
+  ro.run(specs, {}, out);
+  REQUIRE(out.status[0].valid());
+  REQUIRE(out.status[1].valid());
+  CHECK(out.status[0].end_step == 300);
+  CHECK_FALSE(out.status[0].touched);
+  CHECK(out.distance_at(0, 30) > 0.1);
+  CHECK(out.distance_at(0, 31) == -7.0);
+  CHECK(out.status[1].touched);
+  CHECK(out.status[1].end_step == tr.steps());
+  CHECK(out.final_box_pose[7] > 0.55);
+
+  ArmOnlyBuffers arm;
+  const ArmOnlySpec as{&tr, 0, start};
+  ro.run_arm_only({&as, 1}, {}, arm);
+  std::vector<double> sweep(arm.samples - 1);
+  PandaRollouts::primitive_sweep(arm, 0, sweep);
+  const double top = *std::max_element(sweep.begin(), sweep.end());
+  MESSAGE("largest hand-side displacement per 10 ms: ", top, " m");
+  CHECK(top > 0.001);
+  CHECK(top < 0.03);
+  for (double v : sweep) CHECK(v >= 0.0);
+  std::vector<double> wrong(arm.samples);  // one more than there are intervals
+  CHECK_THROWS_AS(PandaRollouts::primitive_sweep(arm, 0, wrong), InputError);
+}
