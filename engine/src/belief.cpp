@@ -20,7 +20,9 @@ std::array<double, 4> with_yaw(double yaw, const std::array<double, 4>& b) {
   return {c * b[0] - s * b[3], c * b[1] - s * b[2], c * b[2] + s * b[1], c * b[3] + s * b[0]};
 }
 
-Belief::Belief(std::size_t n) { resize(n); }
+Belief::Belief(std::size_t n) {
+  resize(n);
+}
 
 void Belief::resize(std::size_t n) {
   for (AlignedVector* c : {&x, &y, &z, &qx, &qy, &qz}) c->assign(n, 0.0);
@@ -28,7 +30,9 @@ void Belief::resize(std::size_t n) {
   log_w.assign(n, n ? -std::log(static_cast<double>(n)) : 0.0);
 }
 
-Pose Belief::pose(std::size_t i) const { return {{x[i], y[i], z[i]}, {qw[i], qx[i], qy[i], qz[i]}}; }
+Pose Belief::pose(std::size_t i) const {
+  return {{x[i], y[i], z[i]}, {qw[i], qx[i], qy[i], qz[i]}};
+}
 
 void Belief::set_pose(std::size_t i, const Pose& p) {
   x[i] = p.pos[0];

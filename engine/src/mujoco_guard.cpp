@@ -31,7 +31,9 @@ extern "C" void on_mujoco_error(const char* msg) {
   std::longjmp(tls_innermost->jump, 1);
 }
 
-extern "C" void on_mujoco_warning(const char* msg) { copy_message(tls_warning, msg); }
+extern "C" void on_mujoco_warning(const char* msg) {
+  copy_message(tls_warning, msg);
+}
 
 }  // namespace
 

@@ -162,7 +162,8 @@ PandaIndex index_panda_scene(const mjModel& m, const std::string& scene) {
   for (int j = 0; j < kArmDof; ++j) {
     const std::string jn = "joint" + std::to_string(j + 1);
     const int id = require_id(m, mjOBJ_JOINT, "joint", jn, scene);
-    if (m.jnt_type[id] != mjJNT_HINGE) throw SceneError(scene + ": joint '" + jn + "' is not a hinge");
+    if (m.jnt_type[id] != mjJNT_HINGE)
+      throw SceneError(scene + ": joint '" + jn + "' is not a hinge");
     ix.arm_joint[j] = id;
     ix.arm_qpos[j] = m.jnt_qposadr[id];
     ix.arm_dof[j] = m.jnt_dofadr[id];
@@ -179,7 +180,8 @@ PandaIndex index_panda_scene(const mjModel& m, const std::string& scene) {
   for (int f = 0; f < 2; ++f) {
     const std::string jn = "finger_joint" + std::to_string(f + 1);
     const int id = require_id(m, mjOBJ_JOINT, "joint", jn, scene);
-    if (m.jnt_type[id] != mjJNT_SLIDE) throw SceneError(scene + ": joint '" + jn + "' is not a slide");
+    if (m.jnt_type[id] != mjJNT_SLIDE)
+      throw SceneError(scene + ": joint '" + jn + "' is not a slide");
     ix.finger_joint[f] = id;
     ix.finger_qpos[f] = m.jnt_qposadr[id];
     ix.finger_dof[f] = m.jnt_dofadr[id];
@@ -211,7 +213,8 @@ PandaIndex index_panda_scene(const mjModel& m, const std::string& scene) {
       if (m.geom_bodyid[g] == b) ix.hand_side_geoms.push_back(g);
     }
   }
-  if (ix.hand_side_geoms.empty()) throw SceneError(scene + ": the hand-side links have no collision geoms");
+  if (ix.hand_side_geoms.empty())
+    throw SceneError(scene + ": the hand-side links have no collision geoms");
   ix.flange_site = require_id(m, mjOBJ_SITE, "site", "flange", scene);
   ix.tcp_site = require_id(m, mjOBJ_SITE, "site", "tcp", scene);
   ix.box_body = require_id(m, mjOBJ_BODY, "body", "box", scene);
@@ -234,6 +237,19 @@ PandaScene PandaScene::load(const std::filesystem::path& path) {
   s.index = index_panda_scene(*s.model, path.string());
   s.path = path;
   return s;
+}
+
+PandaScene with_timestep(const PandaScene& scene, double timestep) {
+  if (!(timestep > 0 && timestep <= 0.02)) {
+    throw InputError("physics timestep must be in (0, 0.02] s");
+  }
+  mjModel* copy = nullptr;
+  guarded([&] { copy = mj_copyModel(nullptr, scene.model.get()); });
+  if (!copy) throw MujocoError("mj_copyModel failed");
+  copy->opt.timestep = timestep;
+  PandaScene out = scene;
+  out.model = wrap(copy);
+  return out;
 }
 
 PlanarIndex index_planar_scene(const mjModel& m, const std::string& scene) {

@@ -7,40 +7,20 @@
 #include <filesystem>
 #include <string>
 
-#include <CLI/CLI.hpp>
 #include <fmt/core.h>
+#include <CLI/CLI.hpp>
 
 #include "errors.hpp"
+#include "experiment_commands.hpp"
+#include "kernel_commands.hpp"
+#include "main_job.hpp"
+#include "plan_command.hpp"
 #include "tbe/engine/errors.hpp"
-#include "tbe/engine/scene.hpp"
 
 namespace {
 
 constexpr int kExitBadInput = 2;
 constexpr int kExitInternal = 3;
-
-struct MainOptions {
-  std::string scene;
-  int particles = 100;
-  int candidates = 20;
-  unsigned long long seed = 1;
-  int threads = 0;
-};
-
-int run_main_job(const MainOptions& o) {
-  const auto path = o.scene.empty() ? tbe::default_scene_dir() / "panda_box.xml"
-                                    : std::filesystem::path(o.scene);
-  const tbe::PandaScene scene = tbe::PandaScene::load(path);
-  const mjModel& m = *scene.model;
-  const auto& ix = scene.index;
-  fmt::print("scene {}: nq {} nv {} nu {} ngeom {}, timestep {} s\n", scene.path.string(), m.nq,
-             m.nv, m.nu, m.ngeom, m.opt.timestep);
-  fmt::print("box half-size {:.4f} {:.4f} {:.4f} m, {} hand-side collision geoms\n",
-             ix.box_half_size[0], ix.box_half_size[1], ix.box_half_size[2],
-             ix.hand_side_geoms.size());
-  fmt::print("particles {}, candidates {}, seed {}\n", o.particles, o.candidates, o.seed);
-  return 0;
-}
 
 }  // namespace
 
@@ -49,7 +29,7 @@ int main(int argc, char** argv) {
       "tbe_sim: tactile belief-space exploration with a simulated Franka Panda.\n"
       "Without a subcommand, runs the main job on the default scene."};
   app.set_version_flag("--version", std::string("tbe_sim ") + TBE_VERSION);
-  MainOptions o;
+  tbe::cli::MainOptions o;
   app.add_option("--scene", o.scene, "MJCF scene (default: scenes/panda_box.xml)");
   app.add_option("--particles", o.particles, "number of particles N_p")
       ->check(CLI::Range(1, 100000));
@@ -58,10 +38,23 @@ int main(int argc, char** argv) {
   app.add_option("--seed", o.seed, "random seed");
   app.add_option("--threads", o.threads, "worker threads (0: all cores)")
       ->check(CLI::Range(0, 1024));
+  app.add_option("--method", o.method, "proposed (information gain) or uninformed (baseline)")
+      ->check(CLI::IsMember({"proposed", "uninformed"}));
+  app.add_option("--rollout", o.rollout, "lazy or naive rollouts in the planner")
+      ->check(CLI::IsMember({"lazy", "naive"}));
+  app.add_option("--max-iterations", o.max_iterations, "localising motions before grasping")
+      ->check(CLI::Range(0, 1000));
+  app.add_option("--log", o.log, "write a JSONL log, one line per iteration");
+  app.add_flag("--json", o.json, "print the final summary as one JSON object");
+
+  const CLI::App* kernel = tbe::cli::add_kernel_commands(app);
+  const CLI::App* plan = tbe::cli::add_plan_command(app);
+  const CLI::App* experiment = tbe::cli::add_experiment_commands(app);
 
   try {
-    app.parse(argc, argv);
-    return run_main_job(o);
+    app.parse(argc, argv);  // subcommands run as callbacks in here
+    if (kernel->parsed() || plan->parsed() || experiment->parsed()) return 0;
+    return tbe::cli::run_main_job(o);
   } catch (const CLI::ParseError& e) {
     if (e.get_exit_code() == 0) return app.exit(e);
     std::fprintf(stderr, "tbe_sim: error: %s\n", e.what());

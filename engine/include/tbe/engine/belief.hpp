@@ -54,9 +54,9 @@ class Belief {
   // The highest-weight particle.
   [[nodiscard]] std::size_t argmax_weight() const;
 
-  AlignedVector x, y, z;          // (n) position, m
-  AlignedVector qw, qx, qy, qz;   // (n) orientation quaternion
-  AlignedVector log_w;            // (n) log-weights
+  AlignedVector x, y, z;         // (n) position, m
+  AlignedVector qw, qx, qy, qz;  // (n) orientation quaternion
+  AlignedVector log_w;           // (n) log-weights
 };
 
 // Writes the entropy coordinates (x, y, yaw * yaw_scale) of every particle into the three

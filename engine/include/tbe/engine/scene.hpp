@@ -39,21 +39,21 @@ struct PandaIndex {
   std::array<int, 2> finger_joint{};        // finger_joint1, finger_joint2
   std::array<int, 2> finger_qpos{};
   std::array<int, 2> finger_dof{};
-  std::vector<int> finger_actuator;         // actuators driving the fingers (may be empty)
-  std::vector<int> robot_bodies;            // link0..link7, hand, fingers
-  std::vector<int> robot_geoms;             // every collision geom on the robot
-  std::vector<int> hand_side_geoms;         // geoms of link5, link6, link7, hand, fingers
+  std::vector<int> finger_actuator;  // actuators driving the fingers (may be empty)
+  std::vector<int> robot_bodies;     // link0..link7, hand, fingers
+  std::vector<int> robot_geoms;      // every collision geom on the robot
+  std::vector<int> hand_side_geoms;  // geoms of link5, link6, link7, hand, fingers
   int flange_site = -1;
   int tcp_site = -1;
   int hand_body = -1;
   int box_body = -1;
-  int box_joint = -1;     // the box's free joint
-  int box_qpos = -1;      // qpos address of the free joint (x y z qw qx qy qz)
-  int box_dof = -1;       // dof address of the free joint (6 dofs)
-  int box_geom = -1;      // the box's box-type collision geom
+  int box_joint = -1;                     // the box's free joint
+  int box_qpos = -1;                      // qpos address of the free joint (x y z qw qx qy qz)
+  int box_dof = -1;                       // dof address of the free joint (6 dofs)
+  int box_geom = -1;                      // the box's box-type collision geom
   std::array<double, 3> box_half_size{};  // half sizes of box_geom (m)
-  int table_geom = -1;    // geom named "table", -1 if the scene has none
-  int home_key = -1;      // keyframe named "home", -1 if none
+  int table_geom = -1;                    // geom named "table", -1 if the scene has none
+  int home_key = -1;                      // keyframe named "home", -1 if none
 };
 
 // Builds the index; throws SceneError naming the first required name that is missing.
@@ -68,12 +68,17 @@ struct PandaScene {
   static PandaScene load(const std::filesystem::path& path);
 };
 
+// A copy of `scene` whose model steps at `timestep` seconds (same names and indices), e.g. the
+// coarser model the planner and the filter predict with. Throws InputError unless
+// 0 < timestep <= 0.02.
+PandaScene with_timestep(const PandaScene& scene, double timestep);
+
 // Indices into the planar ablation world (scenes/planar_box.xml).
 struct PlanarIndex {
   std::array<int, 2> probe_qpos{};  // probe slide x, y
   std::array<int, 2> probe_dof{};
   std::array<int, 2> probe_actuator{};
-  std::array<int, 3> box_qpos{};    // box_x, box_y, box_yaw
+  std::array<int, 3> box_qpos{};  // box_x, box_y, box_yaw
   std::array<int, 3> box_dof{};
   int probe_geom = -1;
   int box_geom = -1;

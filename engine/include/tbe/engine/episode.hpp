@@ -1,0 +1,122 @@
+// The blind-grasp episode (paper Fig. 5): starting from the bimodal prior, repeat
+//   plan (information gain) -> execute through the robot interface -> filter -> P(grasp success)
+// until P >= grasp_threshold or max_iterations localising motions have run, then grasp open-loop
+// on the belief's estimate: approach from above, close the hand, lift.
+//
+// The robot is any tbe::RobotBackend behind a tbe::ControlLoop; the planner and the filter
+// predict with their own (coarser) copy of the scene's model. The episode is a library function:
+// it prints nothing; a callback sees each iteration as it ends.
+#pragma once
+
+#include <cstddef>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "tbe/engine/belief.hpp"
+#include "tbe/engine/particle_filter.hpp"
+#include "tbe/engine/planner.hpp"
+#include "tbe/engine/robot_interface.hpp"
+#include "tbe/engine/scenario.hpp"
+#include "tbe/engine/scene.hpp"
+
+namespace tbe {
+
+// The open-loop grasp and how its success is predicted on a particle.
+struct GraspConfig {
+  double approach_height = 0.10;  // m, tcp above the grasp point before descending
+  double grasp_height = 0.0;      // m, tcp relative to the box centre when closing
+  double lift_height = 0.10;      // m, lifted after closing
+  double open_width = 0.08;       // m, hand opening while approaching
+  double grasp_force = 40.0;      // N, squeeze force cap while holding
+  double close_time = 0.8;        // s spent closing before the lift
+  double hold_time = 0.5;         // s held at the top before success is judged
+  double min_rise = 0.05;         // m, the box must rise at least this much to count as lifted
+  // Predicted success on a particle (grasp_succeeds_on): the open fingers must pass either side
+  // of its box with this clearance, its centre must lie within axial_tolerance of the grasp
+  // point along the estimate's long side, and its yaw within yaw_tolerance (modulo pi).
+  double lateral_margin = 0.005;  // m kept between a finger and the box when approaching
+  double axial_tolerance = 0.03;  // m along the box's long side from its centre
+  double yaw_tolerance = 0.3;     // rad, |yaw error| modulo pi
+};
+
+struct EpisodeConfig {
+  std::size_t particles = 100;  // N_p
+  PriorModes prior{};           // the two modes around the true pose (one at the truth)
+  double sigma_pos = 0.05;      // m
+  double sigma_yaw = 0.4;       // rad
+  double planning_dt = 0.004;   // s, the planner's and filter's physics step
+  PlannerConfig planner{};
+  ParticleFilterConfig filter{};
+  double measurement_period = 0.02;                     // s; a whole number of planning steps
+  double contact_threshold = kDefaultContactThreshold;  // Nm on ||tau_ext[1..5]||
+  double settle_time = 0.3;  // s held after each motion before the filter runs
+  double grasp_threshold = 0.75;
+  std::size_t max_iterations = 15;
+  GraspConfig grasp{};
+  ControlLoopConfig loop{};
+};
+
+// Throws InputError naming the first invalid field.
+void validate(const EpisodeConfig& cfg);
+
+// Where the open-loop grasp would go: the weighted mean pose of the particles within 3 cm and
+// 0.3 rad (yaw modulo pi) of the highest-weight particle, so the estimate is one mode's centre
+// and never the midpoint of two modes.
+Pose belief_estimate(const Belief& b);
+
+// Whether a grasp planned on `estimate` would succeed if the box were at `particle`.
+bool grasp_succeeds_on(const Pose& estimate, const Pose& particle,
+                       const std::array<double, 3>& half_size, const GraspConfig& g);
+
+// P(grasp success | belief): the weighted share of particles on which the grasp planned on
+// belief_estimate(b) succeeds.
+double grasp_success_probability(const Belief& b, const std::array<double, 3>& half_size,
+                                 const GraspConfig& g);
+
+struct IterationRecord {
+  std::size_t iteration = 0;  // 1-based
+  double planning_latency_s = 0;
+  double expected_gain = 0;  // of the chosen candidate (0: uninformed)
+  std::size_t chosen = 0;
+  std::size_t prune_step = 0;
+  std::size_t executed_steps = 0;  // planning-model steps executed
+  std::string motion_end;          // how the motion ended (tbe::MotionEnd name)
+  bool contact = false;            // any contact measured during the motion
+  std::size_t contacts = 0;        // measurements with z = 1
+  double grasp_probability = 0;    // after the filter
+  double spread = 0;               // m: weighted std of the particles' positions
+  double ess = 0;                  // effective sample size after the filter
+  std::string resample;            // none / systematic / contact_aware
+  // For logs:
+  PlanResult plan;              // candidates, gain curves, chosen trajectory
+  std::vector<std::uint8_t> z;  // measured contact signal
+  Belief belief;                // after the filter
+};
+
+struct EpisodeResult {
+  bool success = false;          // the box was lifted and held
+  std::size_t iterations = 0;    // localising motions executed
+  double grasp_probability = 0;  // at the moment of grasping
+  std::vector<double> planning_latency_s;
+  Pose true_pose;
+  Pose estimate;          // where the grasp went
+  std::string grasp_end;  // how the grasp motions ended
+  Belief initial_belief;
+};
+
+using IterationCallback = std::function<void(const IterationRecord&)>;
+
+// Judges, after the lift, whether the box is held (ground truth: the simulator, or a person).
+using SuccessJudge = std::function<bool()>;
+
+// Runs one episode on `robot` (already reset with the box at `true_pose` and the arm at rest).
+// `scene` is the world as the planner knows it (names, box size); the planner and the filter
+// run on a copy stepping at cfg.planning_dt, in a rollout pool of `threads` threads (0: all
+// cores). The prior is drawn around `true_pose` (one mode at it, the other 2 |offset| away, on
+// a side drawn from rng). Throws InputError for a bad config, MujocoError if MuJoCo fails.
+EpisodeResult run_episode(const PandaScene& scene, ControlLoop& robot, const Pose& true_pose,
+                          const EpisodeConfig& cfg, const Rng& rng, int threads,
+                          const SuccessJudge& judge, const IterationCallback& on_iteration = {});
+
+}  // namespace tbe

@@ -1,0 +1,120 @@
+// The information-gathering planner (paper IV, Alg. 1): sample belief-dependent candidate
+// motions, predict the belief along each by rolling every particle through it, score each by its
+// expected information gain, choose the best and prune it at its best step.
+//
+// Two rollout modes give the same answers up to contact-timing noise:
+//   naive: full physics for every candidate x particle pair over the whole horizon;
+//   lazy:  one arm-only rollout per candidate (the box out of reach); the SIMD distance kernel
+//          gives every particle's distance at every evaluation step along it; a particle gets full
+//          physics only from the evaluation step before its distance first drops below
+//          `near_contact_margin`. Before that its box rests and the impedance-controlled arm
+//          moves as if it were absent, so the arm-only state is the state the full rollout
+//          would have had (DESIGN "Making it fast").
+//
+// Threading: all rollouts run in the RolloutPool's arena; the result does not depend on the
+// thread count. Randomness: only from the Rng passed to plan().
+#pragma once
+
+#include <cstddef>
+#include <vector>
+
+#include "tbe/engine/belief.hpp"
+#include "tbe/engine/candidates.hpp"
+#include "tbe/engine/information_gain.hpp"
+#include "tbe/engine/rng.hpp"
+#include "tbe/engine/rollout_pool.hpp"
+#include "tbe/engine/scene.hpp"
+
+namespace tbe {
+
+enum class RolloutMode { lazy, naive };
+enum class SelectionMethod { proposed, uninformed };
+
+const char* to_string(RolloutMode m) noexcept;
+const char* to_string(SelectionMethod m) noexcept;
+
+struct PlannerConfig {
+  CandidateConfig candidates{};
+  GainConfig gain{};
+  RolloutMode rollout = RolloutMode::lazy;
+  SelectionMethod method = SelectionMethod::proposed;
+  // Seconds between evaluation steps of Alg. 1 (and between rollout samples); rounded to a whole
+  // number of planning-model steps. It is also the granularity of pruning.
+  double eval_period = 0.04;
+  // m: the lazy mode starts full physics for a particle from the evaluation step before its
+  // distance first drops below this. It must exceed the distance the hand can close in one
+  // evaluation period (about 0.3 m/s x 0.04 s at the default timing), so that no contact can
+  // start between the resume sample and the step that triggered it.
+  double near_contact_margin = 0.015;
+};
+
+// Throws InputError naming the first invalid field.
+void validate(const PlannerConfig& cfg);
+
+struct PlanStats {
+  std::size_t arm_only_rollouts = 0;
+  std::size_t full_rollouts = 0;       // candidate x particle pairs given full physics
+  std::size_t full_physics_steps = 0;  // physics steps of those
+  std::size_t arm_only_steps = 0;
+  std::size_t invalid_rollouts = 0;  // diverged pairs (excluded from the gain)
+};
+
+struct PlanResult {
+  CandidateSet candidates;           // the sampled candidates and their rejection counts
+  std::vector<GainCurve> gains;      // (candidates) gain curve per candidate; empty: uninformed
+  std::vector<std::size_t> ranking;  // candidate indices, best expected gain first
+  std::size_t chosen = 0;            // index into candidates.candidates
+  std::size_t prune_step = 0;        // evaluation step (1-based sample) the choice is pruned at
+  JointTrajectory trajectory;        // the chosen candidate's trajectory, pruned
+  PlanStats stats;
+  [[nodiscard]] double expected_gain() const {
+    return gains.empty() ? 0.0 : gains[chosen].best_gain;
+  }
+};
+
+class Planner {
+ public:
+  // `pool` must hold scene.model, the planning model (often a coarser copy of the robot's world,
+  // see with_timestep); candidate trajectories are sampled at its timestep, so resample the
+  // chosen one for a robot that runs at another rate. Throws InputError on an invalid config.
+  Planner(const PandaScene& scene, RolloutPool& pool, PlannerConfig cfg);
+
+  // One planning iteration from `belief` with the robot at rest in `robot`. Throws InputError
+  // for an empty belief or no feasible candidate, MujocoError if MuJoCo fails.
+  PlanResult plan(const Belief& belief, const JointState& robot, const Rng& rng);
+
+  // Predicts the belief along every candidate of `set` (the rollout stage of plan()). pred:
+  // one PredictedBelief per candidate, evaluation steps 1..S_c of that candidate.
+  void predict(const Belief& belief, const JointState& robot, const CandidateSet& set,
+               std::vector<PredictedBelief>& pred, PlanStats& stats);
+
+  [[nodiscard]] const PlannerConfig& config() const { return cfg_; }
+  // Planning-model steps between evaluation steps.
+  [[nodiscard]] std::size_t eval_every() const { return eval_every_; }
+  [[nodiscard]] PandaRollouts& rollouts() { return rollouts_; }
+
+ private:
+  void predict_naive(const Belief& b, const JointState& robot, const CandidateSet& set,
+                     std::vector<PredictedBelief>& pred, PlanStats& stats);
+  void predict_lazy(const Belief& b, const JointState& robot, const CandidateSet& set,
+                    std::vector<PredictedBelief>& pred, PlanStats& stats);
+
+  const PandaScene* scene_;
+  PlannerConfig cfg_;
+  std::size_t eval_every_ = 1;
+  PandaRollouts rollouts_;
+  mjData* scratch_ = nullptr;
+  // Buffers reused across iterations.
+  PandaRolloutBuffers full_;
+  ArmOnlyBuffers arm_;
+  std::vector<PandaRolloutSpec> specs_;
+  std::vector<ArmOnlySpec> arm_specs_;
+  std::vector<GainWorkspace> gain_ws_;
+
+ public:
+  ~Planner();
+  Planner(const Planner&) = delete;
+  Planner& operator=(const Planner&) = delete;
+};
+
+}  // namespace tbe

@@ -1,0 +1,298 @@
+#include "tbe/engine/episode.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numbers>
+
+#include <Eigen/Core>
+
+#include "tbe/engine/errors.hpp"
+#include "tbe/engine/inverse_kinematics.hpp"
+#include "tbe/engine/spline.hpp"
+
+namespace tbe {
+namespace {
+
+double yaw_error_mod_pi(double a, double b) {
+  return std::remainder(a - b, std::numbers::pi);
+}
+
+JointState joint_state_of(const RobotState& s) {
+  JointState j;
+  j.q = s.q;
+  j.finger_q = {0.5 * s.finger_width, 0.5 * s.finger_width};
+  return j;  // at rest: the episode only plans and filters from a settled robot
+}
+
+double weighted_spread(const Belief& b) {
+  const auto w = b.weights();
+  double mx = 0, my = 0;
+  for (std::size_t i = 0; i < w.size(); ++i) {
+    mx += w[i] * b.x[i];
+    my += w[i] * b.y[i];
+  }
+  double v = 0;
+  for (std::size_t i = 0; i < w.size(); ++i) {
+    v += w[i] * ((b.x[i] - mx) * (b.x[i] - mx) + (b.y[i] - my) * (b.y[i] - my));
+  }
+  return std::sqrt(v);
+}
+
+const char* resample_name(ResampleKind k) {
+  switch (k) {
+    case ResampleKind::systematic:
+      return "systematic";
+    case ResampleKind::contact_aware:
+      return "contact_aware";
+    case ResampleKind::none:
+      break;
+  }
+  return "none";
+}
+
+// A rest-to-rest motion through `via` (rows), timed to the robot's limits at `dt`.
+JointTrajectory motion_through(const ArmConfig& q0, const std::vector<ArmConfig>& via, double dt,
+                               double finger_width) {
+  Eigen::VectorXd start(kArmDof);
+  Eigen::MatrixXd pts(static_cast<Eigen::Index>(via.size()), kArmDof);
+  for (int j = 0; j < kArmDof; ++j) start[j] = q0[j];
+  for (std::size_t r = 0; r < via.size(); ++r) {
+    for (int j = 0; j < kArmDof; ++j) pts(static_cast<Eigen::Index>(r), j) = via[r][j];
+  }
+  TrajectoryTiming timing;
+  timing.dt = dt;
+  timing.velocity_scale = 0.3;
+  timing.acceleration_scale = 0.3;
+  JointTrajectory t = sample_trajectory(ViaPointSpline(start, pts), timing);
+  t.finger_width = finger_width;
+  return t;
+}
+
+// Holds q for `seconds` with the hand commanded to `width`.
+JointTrajectory hold_at(const ArmConfig& q, double seconds, double dt, double width) {
+  JointTrajectory t;
+  t.dt = dt;
+  t.finger_width = width;
+  const auto n = static_cast<std::size_t>(std::ceil(seconds / dt));
+  t.q.resize(n * kArmDof);
+  t.dq.assign(n * kArmDof, 0.0);
+  for (std::size_t k = 0; k < n; ++k) std::copy(q.begin(), q.end(), t.q.begin() + k * kArmDof);
+  return t;
+}
+
+}  // namespace
+
+void validate(const EpisodeConfig& c) {
+  if (c.particles == 0) throw InputError("particles must be at least 1");
+  if (!(c.sigma_pos >= 0) || !std::isfinite(c.sigma_pos))
+    throw InputError("sigma_pos must be >= 0");
+  if (!(c.sigma_yaw >= 0) || !std::isfinite(c.sigma_yaw))
+    throw InputError("sigma_yaw must be >= 0");
+  if (!std::isfinite(c.prior.offset[0]) || !std::isfinite(c.prior.offset[1])) {
+    throw InputError("prior mode offset must be finite");
+  }
+  if (!(c.planning_dt > 0 && c.planning_dt <= 0.01))
+    throw InputError("planning_dt must be in (0, 0.01] s");
+  if (!(c.measurement_period > 0) || !std::isfinite(c.measurement_period)) {
+    throw InputError("measurement_period must be positive");
+  }
+  const double ratio = c.measurement_period / c.planning_dt;
+  if (std::abs(ratio - std::round(ratio)) > 1e-6 || std::round(ratio) < 1) {
+    throw InputError("measurement_period must be a whole number of planning_dt steps");
+  }
+  if (!(c.grasp_threshold >= 0 && c.grasp_threshold <= 1)) {
+    throw InputError("grasp_threshold must be in [0, 1]");
+  }
+  if (!(c.settle_time >= 0) || !std::isfinite(c.settle_time))
+    throw InputError("settle_time must be >= 0");
+  if (!(c.contact_threshold > 0) || !std::isfinite(c.contact_threshold)) {
+    throw InputError("contact_threshold must be positive");
+  }
+  validate(c.planner);
+}
+
+Pose belief_estimate(const Belief& b) {
+  const std::size_t best = b.argmax_weight();
+  const auto w = b.weights();
+  const double yaw0 = b.yaw(best);
+  double sw = 0, mx = 0, my = 0, mz = 0, dyaw = 0;
+  for (std::size_t i = 0; i < b.size(); ++i) {
+    const double dx = b.x[i] - b.x[best], dy = b.y[i] - b.y[best];
+    const double e = yaw_error_mod_pi(b.yaw(i), yaw0);
+    if (dx * dx + dy * dy > 0.03 * 0.03 || std::abs(e) > 0.3) continue;
+    sw += w[i];
+    mx += w[i] * b.x[i];
+    my += w[i] * b.y[i];
+    mz += w[i] * b.z[i];
+    dyaw += w[i] * e;
+  }
+  return {{mx / sw, my / sw, mz / sw}, with_yaw(yaw0 + dyaw / sw)};
+}
+
+bool grasp_succeeds_on(const Pose& est, const Pose& p, const std::array<double, 3>& half,
+                       const GraspConfig& g) {
+  const double ye = yaw_of(est.quat);
+  const double dx = p.pos[0] - est.pos[0], dy = p.pos[1] - est.pos[1];
+  const double u = std::cos(ye) * dx + std::sin(ye) * dy;   // along the estimate's long side
+  const double v = -std::sin(ye) * dx + std::cos(ye) * dy;  // across: the closing direction
+  const double d = yaw_error_mod_pi(yaw_of(p.quat), ye);
+  if (std::abs(d) > g.yaw_tolerance || std::abs(u) > g.axial_tolerance) return false;
+  const double half_width = half[0] * std::abs(std::sin(d)) + half[1] * std::abs(std::cos(d));
+  return std::abs(v) + half_width <= 0.5 * g.open_width - g.lateral_margin;
+}
+
+double grasp_success_probability(const Belief& b, const std::array<double, 3>& half,
+                                 const GraspConfig& g) {
+  const Pose est = belief_estimate(b);
+  const auto w = b.weights();
+  double p = 0;
+  for (std::size_t i = 0; i < b.size(); ++i) {
+    if (grasp_succeeds_on(est, b.pose(i), half, g)) p += w[i];
+  }
+  return std::clamp(p, 0.0, 1.0);
+}
+
+EpisodeResult run_episode(const PandaScene& scene, ControlLoop& robot, const Pose& true_pose,
+                          const EpisodeConfig& cfg, const Rng& rng, int threads,
+                          const SuccessJudge& judge, const IterationCallback& on_iteration) {
+  validate(cfg);
+  const PandaScene model = with_timestep(scene, cfg.planning_dt);
+  const auto& half = scene.index.box_half_size;
+  RolloutPool pool(model.model, threads);
+  PlannerConfig pc = cfg.planner;
+  if (!(pc.gain.yaw_scale > 0)) pc.gain.yaw_scale = std::max({half[0], half[1], half[2]});
+  Planner planner(model, pool, pc);
+  ParticleFilterConfig fc = cfg.filter;
+  fc.measurement.period_steps =
+      static_cast<std::size_t>(std::lround(cfg.measurement_period / cfg.planning_dt));
+  ParticleFilter filter(model, pool, fc);
+
+  // The prior: one mode at the truth, the other on a random side of it.
+  Rng prior_rng = rng.split(RngPurpose::prior);
+  const double side = prior_rng.uniform() < 0.5 ? 1.0 : -1.0;
+  Pose centre = true_pose;
+  for (int k = 0; k < 2; ++k) centre.pos[k] -= side * cfg.prior.offset[k];
+  PriorModes modes;
+  modes.offset = {side * cfg.prior.offset[0], side * cfg.prior.offset[1]};
+  Belief b = sample_prior(bimodal_prior(centre, modes, cfg.sigma_pos, cfg.sigma_yaw), cfg.particles,
+                          prior_rng.split(1));
+
+  EpisodeResult res;
+  res.true_pose = true_pose;
+  res.initial_belief = b;
+  ExecutionConfig ec;
+  ec.measurement_period = cfg.measurement_period;
+  ec.contact_threshold = cfg.contact_threshold;
+  ec.aggregation = ContactAggregation::any;
+  const auto settle_cycles =
+      static_cast<std::uint64_t>(std::lround(cfg.settle_time / robot.backend().cycle_period()));
+
+  double p_grasp = grasp_success_probability(b, half, cfg.grasp);
+  for (std::size_t it = 1; it <= cfg.max_iterations && p_grasp < cfg.grasp_threshold; ++it) {
+    const Rng it_rng = rng.split(it);
+    IterationRecord rec;
+    rec.iteration = it;
+    const JointState start = joint_state_of(robot.read_state());
+    const auto t0 = std::chrono::steady_clock::now();
+    rec.plan = planner.plan(b, start, it_rng.split(1));
+    rec.planning_latency_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    res.planning_latency_s.push_back(rec.planning_latency_s);
+    rec.expected_gain = rec.plan.expected_gain();
+    rec.chosen = rec.plan.chosen;
+    rec.prune_step = rec.plan.prune_step;
+
+    const ExecutionResult ex = execute_trajectory(robot, rec.plan.trajectory, ec);
+    robot.hold(settle_cycles);
+    if (robot.mode() == LoopMode::reflex) robot.recover();
+    if (robot.mode() == LoopMode::stopped) {
+      throw InputError(std::string("the robot stopped: ") + robot.mode_message());
+    }
+    rec.motion_end = to_string(ex.outcome.reason);
+    rec.executed_steps = ex.executed_steps;
+
+    ExecutedMotion motion;
+    motion.start = start;
+    motion.commands = rec.plan.trajectory.prefix(ex.executed_steps);
+    // An early stop ends off the measurement grid, and its last measurement (often the contact)
+    // is taken on the final state: hold the last set-point to the end of that period.
+    const std::size_t P = fc.measurement.period_steps;
+    const std::size_t K = (motion.commands.steps() + P - 1) / P;
+    while (motion.commands.steps() > 0 && motion.commands.steps() < K * P) {
+      const std::size_t last = motion.commands.steps() - 1;
+      for (int j = 0; j < kArmDof; ++j)
+        motion.commands.q.push_back(motion.commands.q[last * kArmDof + j]);
+      motion.commands.dq.insert(motion.commands.dq.end(), kArmDof, 0.0);
+    }
+    motion.z.assign(K, 0);
+    for (std::size_t k = 0; k < K && k < ex.z.size(); ++k) motion.z[k] = ex.z[k];
+    rec.z = motion.z;
+    rec.contacts = static_cast<std::size_t>(std::count(rec.z.begin(), rec.z.end(), 1));
+    rec.contact = rec.contacts > 0;
+    if (K > 0) {
+      motion.end = joint_state_of(ex.final_state);
+      const FilterReport fr = filter.step(b, motion, it_rng.split(2));
+      rec.resample = resample_name(fr.resample.kind);
+    } else {
+      rec.resample = "none";
+    }
+    p_grasp = grasp_success_probability(b, half, cfg.grasp);
+    rec.grasp_probability = p_grasp;
+    rec.spread = weighted_spread(b);
+    rec.ess = b.effective_sample_size();
+    rec.belief = b;
+    res.iterations = it;
+    if (on_iteration) on_iteration(rec);
+  }
+  res.grasp_probability = p_grasp;
+
+  // The open-loop grasp on the estimate.
+  const Pose est = belief_estimate(b);
+  res.estimate = est;
+  const double dt = cfg.planning_dt;
+  mjData* d = mj_makeData(model.model.get());
+  if (!d) throw MujocoError("mj_makeData failed");
+  struct Free {
+    mjData* d;
+    ~Free() { mj_deleteData(d); }
+  } free_d{d};
+  const ArmConfig q_now = robot.read_state().q;
+  IkTarget target;
+  target.orientation = TcpOrientation::down_fixed_yaw;
+  target.yaw = yaw_of(est.quat);
+  target.yaw_modulo_pi = true;
+  const std::array<double, 3> grasp_point{est.pos[0], est.pos[1],
+                                          est.pos[2] + cfg.grasp.grasp_height};
+  IkConfig ik;
+  const Rng ik_rng = rng.split(RngPurpose::ik_restart).split(1000);
+  target.position = {grasp_point[0], grasp_point[1], grasp_point[2] + cfg.grasp.approach_height};
+  const IkResult pre = solve_ik(*model.model, *d, model.index, target, q_now, ik, ik_rng.split(0));
+  target.position = grasp_point;
+  const IkResult at = solve_ik(*model.model, *d, model.index, target, pre.q, ik, ik_rng.split(1));
+  target.position = {grasp_point[0], grasp_point[1], grasp_point[2] + cfg.grasp.lift_height};
+  const IkResult up = solve_ik(*model.model, *d, model.index, target, at.q, ik, ik_rng.split(2));
+  if (!pre.success || !at.success || !up.success) {
+    res.grasp_end = "ik_failed";
+    res.success = false;
+    return res;
+  }
+  ExecutionConfig gc;
+  gc.gains = JointGains{grasp_gains().stiffness, grasp_gains().damping};
+  gc.contact_threshold = cfg.contact_threshold;
+  const auto approach =
+      execute_trajectory(robot, motion_through(q_now, {pre.q, at.q}, dt, cfg.grasp.open_width), gc);
+  gc.grasp_force = cfg.grasp.grasp_force;
+  const auto close =
+      execute_trajectory(robot, hold_at(robot.read_state().q, cfg.grasp.close_time, dt, 0.0), gc);
+  const auto lift =
+      execute_trajectory(robot, motion_through(robot.read_state().q, {up.q}, dt, 0.0), gc);
+  const auto hold = execute_trajectory(robot, hold_at(up.q, cfg.grasp.hold_time, dt, 0.0), gc);
+  res.grasp_end = std::string(to_string(approach.outcome.reason)) + "," +
+                  to_string(close.outcome.reason) + "," + to_string(lift.outcome.reason) + "," +
+                  to_string(hold.outcome.reason);
+  res.success = judge ? judge() : false;
+  return res;
+}
+
+}  // namespace tbe

@@ -1,0 +1,285 @@
+#include "tbe/engine/planner.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include "tbe/engine/errors.hpp"
+#include "tbe/kernels/box_distance.hpp"
+
+namespace tbe {
+namespace {
+
+// A particle counts as moved for the density term when its pose changed by more than this since
+// the poses H_Omega was last computed from (resting boxes in MuJoCo creep by ~1e-9 m per step).
+constexpr double kMovedPosTol = 1e-5;  // m
+constexpr double kMovedYawTol = 1e-4;  // rad
+// No candidate is pruned when none is informative: the whole motion is executed.
+constexpr double kInformativeGain = 1e-9;
+// A diverged particle's prediction is replaced by its start pose, far from the hand.
+constexpr double kFarDistance = 1e3;  // m
+
+std::size_t samples_of(const JointTrajectory& t, std::size_t every) {
+  return t.steps() / every;
+}
+
+// Marks, per evaluation step, whether any particle moved beyond the tolerances since the last
+// step that was marked (the poses the density term was last computed from).
+void mark_moved(const Belief& b, PredictedBelief& p) {
+  const std::size_t n = p.n_particles;
+  std::vector<double> rx(b.x.begin(), b.x.end()), ry(b.y.begin(), b.y.end()), ryaw(n);
+  for (std::size_t i = 0; i < n; ++i) ryaw[i] = b.yaw(i);
+  for (std::size_t k = 0; k < p.n_steps; ++k) {
+    const std::size_t o = k * n;
+    bool moved = false;
+    for (std::size_t i = 0; i < n && !moved; ++i) {
+      moved = std::abs(p.x[o + i] - rx[i]) > kMovedPosTol ||
+              std::abs(p.y[o + i] - ry[i]) > kMovedPosTol ||
+              std::abs(std::remainder(p.yaw[o + i] - ryaw[i], 2.0 * M_PI)) > kMovedYawTol;
+    }
+    p.moved[k] = moved;
+    if (moved) {
+      std::copy_n(p.x.begin() + static_cast<long>(o), n, rx.begin());
+      std::copy_n(p.y.begin() + static_cast<long>(o), n, ry.begin());
+      std::copy_n(p.yaw.begin() + static_cast<long>(o), n, ryaw.begin());
+    }
+  }
+}
+
+void set_static(const Belief& b, std::size_t i, PredictedBelief& p, std::size_t k, double dist) {
+  const std::size_t o = k * p.n_particles + i;
+  p.x[o] = b.x[i];
+  p.y[o] = b.y[i];
+  p.yaw[o] = b.yaw(i);
+  p.distance[o] = dist;
+  p.contact[o] = 0;
+}
+
+void set_from_full(const PandaRolloutBuffers& full, std::size_t row, std::size_t s,
+                   PredictedBelief& p, std::size_t k, std::size_t i) {
+  const std::size_t o = k * p.n_particles + i;
+  const double* pose = full.box_pose_at(row, s);
+  p.x[o] = pose[0];
+  p.y[o] = pose[1];
+  p.yaw[o] = yaw_of({pose[3], pose[4], pose[5], pose[6]});
+  p.distance[o] = full.distance_at(row, s);
+  p.contact[o] = full.contact_at(row, s);
+}
+
+std::size_t max_steps(const CandidateSet& set) {
+  std::size_t m = 0;
+  for (const auto& c : set.candidates) m = std::max(m, c.trajectory.steps());
+  return m;
+}
+
+}  // namespace
+
+const char* to_string(RolloutMode m) noexcept {
+  return m == RolloutMode::lazy ? "lazy" : "naive";
+}
+const char* to_string(SelectionMethod m) noexcept {
+  return m == SelectionMethod::proposed ? "proposed" : "uninformed";
+}
+
+void validate(const PlannerConfig& c) {
+  if (c.candidates.count == 0) throw InputError("planner: candidates must be at least 1");
+  if (!std::isfinite(c.eval_period) || !(c.eval_period > 0)) {
+    throw InputError("planner: eval_period must be positive");
+  }
+  if (!std::isfinite(c.near_contact_margin) || c.near_contact_margin < 0) {
+    throw InputError("planner: near_contact_margin must be finite and >= 0");
+  }
+  if (c.gain.rho < 2) throw InputError("planner: rho must be at least 2");
+  if (!std::isfinite(c.gain.lambda_w) || !std::isfinite(c.gain.lambda_omega)) {
+    throw InputError("planner: lambda_w and lambda_omega must be finite");
+  }
+  if (!std::isfinite(c.gain.yaw_scale) || !(c.gain.yaw_scale > 0)) {
+    throw InputError("planner: yaw_scale must be positive");
+  }
+  try {
+    kernels::validate(c.gain.params);
+  } catch (const std::invalid_argument& e) {
+    throw InputError(std::string("planner: ") + e.what());
+  }
+}
+
+Planner::Planner(const PandaScene& scene, RolloutPool& pool, PlannerConfig cfg)
+    : scene_(&scene), cfg_(std::move(cfg)), rollouts_(scene, pool) {
+  validate(cfg_);
+  // Candidates are sampled at the planning model's own step, one set-point per physics step.
+  cfg_.candidates.timing.dt = scene.model->opt.timestep;
+  eval_every_ = std::max<std::size_t>(
+      1, static_cast<std::size_t>(std::lround(cfg_.eval_period / scene.model->opt.timestep)));
+  scratch_ = mj_makeData(scene.model.get());
+  if (!scratch_) throw MujocoError("planner: mj_makeData failed");
+}
+
+Planner::~Planner() {
+  mj_deleteData(scratch_);
+}
+
+void Planner::predict(const Belief& b, const JointState& robot, const CandidateSet& set,
+                      std::vector<PredictedBelief>& pred, PlanStats& stats) {
+  pred.resize(set.candidates.size());
+  for (std::size_t c = 0; c < set.candidates.size(); ++c) {
+    pred[c].resize(b.size(), samples_of(set.candidates[c].trajectory, eval_every_));
+  }
+  if (cfg_.rollout == RolloutMode::naive) {
+    predict_naive(b, robot, set, pred, stats);
+  } else {
+    predict_lazy(b, robot, set, pred, stats);
+  }
+  for (auto& p : pred) mark_moved(b, p);
+}
+
+void Planner::predict_naive(const Belief& b, const JointState& robot, const CandidateSet& set,
+                            std::vector<PredictedBelief>& pred, PlanStats& stats) {
+  const std::size_t n = b.size(), C = set.candidates.size();
+  specs_.resize(C * n);
+  for (std::size_t c = 0; c < C; ++c) {
+    for (std::size_t i = 0; i < n; ++i) {
+      specs_[c * n + i] = {&set.candidates[c].trajectory, 0, robot, b.pose(i)};
+    }
+  }
+  PandaRolloutOptions opt;
+  opt.sample_every = eval_every_;
+  opt.steps = max_steps(set);
+  rollouts_.run(specs_, opt, full_);
+  stats.full_rollouts += C * n;
+  stats.full_physics_steps += C * n * opt.steps;
+  for (std::size_t c = 0; c < C; ++c) {
+    PredictedBelief& p = pred[c];
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::size_t row = c * n + i;
+      const bool ok = full_.status[row].valid();
+      p.valid[i] = ok;
+      stats.invalid_rollouts += !ok;
+      for (std::size_t k = 0; k < p.n_steps; ++k) {
+        if (ok) {
+          set_from_full(full_, row, k + 1, p, k, i);
+        } else {
+          set_static(b, i, p, k, kFarDistance);
+        }
+      }
+    }
+  }
+}
+
+void Planner::predict_lazy(const Belief& b, const JointState& robot, const CandidateSet& set,
+                           std::vector<PredictedBelief>& pred, PlanStats& stats) {
+  const std::size_t n = b.size(), C = set.candidates.size();
+  PandaRolloutOptions opt;
+  opt.sample_every = eval_every_;
+  opt.steps = max_steps(set);
+
+  // 1. The arm alone along every candidate.
+  arm_specs_.resize(C);
+  for (std::size_t c = 0; c < C; ++c) arm_specs_[c] = {&set.candidates[c].trajectory, 0, robot};
+  rollouts_.run_arm_only(arm_specs_, opt, arm_);
+  stats.arm_only_rollouts += C;
+  stats.arm_only_steps += C * opt.steps;
+
+  // 2. Every particle's distance at every evaluation step, from the distance kernel; the first
+  //    step it comes near the hand decides where its full physics starts.
+  const kernels::BoxPoses boxes{b.x, b.y, b.z, b.qw, b.qx, b.qy, b.qz};
+  const auto& half = scene_->index.box_half_size;
+  std::vector<std::size_t> start_sample(C * n, 0);  // 0: never near (sample 0 is the start)
+  specs_.clear();
+  std::vector<std::size_t> spec_row;  // (specs) c * n + i
+  for (std::size_t c = 0; c < C; ++c) {
+    PredictedBelief& p = pred[c];
+    const bool arm_ok = arm_.status[c].valid();
+    for (std::size_t i = 0; i < n; ++i) p.valid[i] = arm_ok;
+    if (!arm_ok) {
+      stats.invalid_rollouts += n;
+      for (std::size_t k = 0; k < p.n_steps; ++k) {
+        for (std::size_t i = 0; i < n; ++i) set_static(b, i, p, k, kFarDistance);
+      }
+      continue;
+    }
+    for (std::size_t k = 0; k < p.n_steps; ++k) {
+      double* dist = p.distance.data() + k * n;
+      kernels::box_distance(arm_.primitives_at(c, k + 1), half, boxes, {dist, n});
+      for (std::size_t i = 0; i < n; ++i) {
+        set_static(b, i, p, k, dist[i]);
+        if (start_sample[c * n + i] == 0 && dist[i] < cfg_.near_contact_margin) {
+          // Resume from the sample before it came near (the arm-only state is exact there).
+          start_sample[c * n + i] = k + 1;
+          const std::size_t s0 = k;
+          specs_.push_back({&set.candidates[c].trajectory, s0 * eval_every_,
+                            arm_.robot_state_at(c, s0), b.pose(i)});
+          spec_row.push_back(c * n + i);
+        }
+      }
+    }
+  }
+  if (specs_.empty()) return;
+
+  // 3. Full physics for the pairs that come near, from their resume step.
+  rollouts_.run(specs_, opt, full_);
+  stats.full_rollouts += specs_.size();
+  for (std::size_t r = 0; r < specs_.size(); ++r) {
+    const std::size_t c = spec_row[r] / n, i = spec_row[r] % n;
+    PredictedBelief& p = pred[c];
+    stats.full_physics_steps += opt.steps - specs_[r].start_step;
+    if (!full_.status[r].valid()) {
+      p.valid[i] = 0;
+      ++stats.invalid_rollouts;
+      for (std::size_t k = 0; k < p.n_steps; ++k) set_static(b, i, p, k, kFarDistance);
+      continue;
+    }
+    for (std::size_t k = start_sample[spec_row[r]] - 1; k < p.n_steps; ++k) {
+      set_from_full(full_, r, k + 1, p, k, i);
+    }
+  }
+}
+
+PlanResult Planner::plan(const Belief& b, const JointState& robot, const Rng& rng) {
+  if (b.size() == 0) throw InputError("planner: the belief is empty");
+  PlanResult res;
+  res.candidates = sample_candidates(scene_->model.operator*(), scene_->index, *scratch_, b,
+                                     robot.q, cfg_.candidates, rng);
+  const std::size_t C = res.candidates.candidates.size();
+  if (C == 0) throw InputError("planner: no feasible candidate motion was found");
+
+  if (cfg_.method == SelectionMethod::uninformed) {
+    Rng pick = rng.split(RngPurpose::uninformed_choice);
+    res.chosen = static_cast<std::size_t>(pick.below(C));
+    res.ranking.resize(C);
+    std::iota(res.ranking.begin(), res.ranking.end(), 0);
+    const auto& traj = res.candidates.candidates[res.chosen].trajectory;
+    res.prune_step = samples_of(traj, eval_every_);
+    res.trajectory = traj;
+    return res;
+  }
+
+  std::vector<PredictedBelief> pred;
+  predict(b, robot, res.candidates, pred, res.stats);
+  res.gains.resize(C);
+  gain_ws_.resize(1);
+  for (std::size_t c = 0; c < C; ++c) {
+    if (pred[c].n_steps == 0) {
+      res.gains[c].best_gain = -std::numeric_limits<double>::infinity();
+      continue;
+    }
+    information_gain(b, pred[c], cfg_.gain, gain_ws_[0], res.gains[c]);
+  }
+  res.ranking.resize(C);
+  std::iota(res.ranking.begin(), res.ranking.end(), 0);
+  std::stable_sort(res.ranking.begin(), res.ranking.end(), [&](std::size_t a, std::size_t c) {
+    return res.gains[a].best_gain > res.gains[c].best_gain;
+  });
+  res.chosen = res.ranking.front();
+  const auto& traj = res.candidates.candidates[res.chosen].trajectory;
+  const GainCurve& g = res.gains[res.chosen];
+  if (g.best_gain > kInformativeGain) {
+    res.prune_step = g.best_step + 1;
+    res.trajectory = traj.prefix(res.prune_step * eval_every_);
+  } else {
+    res.prune_step = samples_of(traj, eval_every_);
+    res.trajectory = traj;
+  }
+  return res;
+}
+
+}  // namespace tbe

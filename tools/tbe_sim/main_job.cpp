@@ -1,0 +1,134 @@
+#include "main_job.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <sstream>
+
+#include <fmt/core.h>
+#include <nlohmann/json.hpp>
+
+#include "output_files.hpp"
+#include "tbe/engine/episode.hpp"
+#include "tbe/engine/simulated_panda.hpp"
+
+namespace tbe::cli {
+namespace {
+
+nlohmann::json belief_json(const Belief& b) {
+  nlohmann::json ps = nlohmann::json::array();
+  const auto w = b.weights();
+  for (std::size_t i = 0; i < b.size(); ++i) {
+    ps.push_back({b.x[i], b.y[i], b.z[i], b.yaw(i), w[i]});
+  }
+  return ps;  // rows: x y z yaw weight
+}
+
+nlohmann::json iteration_json(const IterationRecord& r) {
+  nlohmann::json cands = nlohmann::json::array();
+  for (std::size_t c = 0; c < r.plan.candidates.candidates.size(); ++c) {
+    const auto& cd = r.plan.candidates.candidates[c];
+    nlohmann::json j = {{"particle", cd.particle}, {"target", cd.target}, {"yaw", cd.yaw}};
+    if (c < r.plan.gains.size()) {
+      j["expected_gain"] = r.plan.gains[c].best_gain;
+      j["gain_curve"] = r.plan.gains[c].gain;
+      j["expected_hw"] = r.plan.gains[c].expected_hw;
+      j["h_omega"] = r.plan.gains[c].h_omega;
+    }
+    cands.push_back(j);
+  }
+  return {{"iteration", r.iteration},
+          {"planning_latency_s", r.planning_latency_s},
+          {"chosen", r.chosen},
+          {"prune_step", r.prune_step},
+          {"expected_gain", r.expected_gain},
+          {"chosen_trajectory", {{"dt", r.plan.trajectory.dt}, {"q", r.plan.trajectory.q}}},
+          {"executed_steps", r.executed_steps},
+          {"motion_end", r.motion_end},
+          {"z", r.z},
+          {"contact", r.contact},
+          {"grasp_probability", r.grasp_probability},
+          {"spread", r.spread},
+          {"ess", r.ess},
+          {"resample", r.resample},
+          {"candidates", cands},
+          {"belief", belief_json(r.belief)}};
+}
+
+}  // namespace
+
+int run_main_job(const MainOptions& o) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto path =
+      o.scene.empty() ? default_scene_dir() / "panda_box.xml" : std::filesystem::path(o.scene);
+  const PandaScene scene = PandaScene::load(path);
+  EpisodeConfig cfg;
+  cfg.particles = static_cast<std::size_t>(o.particles);
+  cfg.planner.candidates.count = static_cast<std::size_t>(o.candidates);
+  cfg.planner.method =
+      o.method == "uninformed" ? SelectionMethod::uninformed : SelectionMethod::proposed;
+  cfg.planner.rollout = o.rollout == "naive" ? RolloutMode::naive : RolloutMode::lazy;
+  cfg.max_iterations = static_cast<std::size_t>(o.max_iterations);
+  validate(cfg);
+
+  const Rng rng(o.seed);
+  // The true box pose: the scene's nominal pose, shifted and turned at random.
+  Rng truth = rng.split(RngPurpose::true_pose);
+  Pose true_pose = nominal_box_pose(scene);
+  true_pose.pos[0] += truth.uniform(-0.03, 0.03);
+  true_pose.pos[1] += truth.uniform(-0.03, 0.03);
+  true_pose.quat = with_yaw(truth.uniform(-0.3, 0.3), true_pose.quat);
+
+  SimulatedPanda panda(scene.model, SimulatedPandaConfig{}, rng.split(RngPurpose::sensor_noise),
+                       scene.path.string());
+  panda.reset(true_pose, home_state(scene).q);
+  ControlLoop loop(panda, cfg.loop);
+
+  std::string log_text;
+  if (!o.json) {
+    fmt::print("tbe_sim: {} particles, {} candidates, method {}, rollout {}, seed {}\n",
+               o.particles, o.candidates, o.method, o.rollout, o.seed);
+    fmt::print("true box: x {:.3f} y {:.3f} yaw {:.3f}\n", true_pose.pos[0], true_pose.pos[1],
+               yaw_of(true_pose.quat));
+    fmt::print("{:>4} {:>10} {:>9} {:>8} {:>8} {:>9} {:>8}\n", "iter", "latency_s", "gain",
+               "contact", "P_grasp", "spread_m", "motion");
+  }
+  const auto on_iteration = [&](const IterationRecord& r) {
+    if (!o.json) {
+      fmt::print("{:>4} {:>10.3f} {:>9.4f} {:>8} {:>8.3f} {:>9.4f} {:>8}\n", r.iteration,
+                 r.planning_latency_s, r.expected_gain, r.contact ? "yes" : "no",
+                 r.grasp_probability, r.spread, r.motion_end);
+      std::fflush(stdout);
+    }
+    if (!o.log.empty()) log_text += iteration_json(r).dump() + "\n";
+  };
+  const EpisodeResult res = run_episode(
+      scene, loop, true_pose, cfg, rng.split(RngPurpose::experiment), o.threads,
+      [&] { return panda.box_lifted(cfg.grasp.min_rise); }, on_iteration);
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (!o.log.empty()) write_file_atomically(o.log, log_text);
+  if (o.json) {
+    const nlohmann::json out = {{"success", res.success},
+                                {"iterations", res.iterations},
+                                {"grasp_probability", res.grasp_probability},
+                                {"planning_latency_s", res.planning_latency_s},
+                                {"wall_s", wall},
+                                {"method", o.method},
+                                {"rollout", o.rollout},
+                                {"seed", o.seed},
+                                {"particles", o.particles},
+                                {"candidates", o.candidates},
+                                {"threads", o.threads}};
+    fmt::print("{}\n", out.dump());
+  } else {
+    const double ex = res.estimate.pos[0] - true_pose.pos[0];
+    const double ey = res.estimate.pos[1] - true_pose.pos[1];
+    fmt::print("grasp at x {:.3f} y {:.3f} yaw {:.3f} (error {:.1f} mm): {} [{}]\n",
+               res.estimate.pos[0], res.estimate.pos[1], yaw_of(res.estimate.quat),
+               1000 * std::hypot(ex, ey), res.success ? "lifted" : "failed", res.grasp_end);
+    fmt::print("summary: success {}, {} iterations, P(grasp) {:.3f}, wall {:.1f} s\n",
+               res.success ? "yes" : "no", res.iterations, res.grasp_probability, wall);
+  }
+  return res.success ? 0 : 1;
+}
+
+}  // namespace tbe::cli
