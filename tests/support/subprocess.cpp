@@ -44,8 +44,7 @@ ProcessResult run_process(const std::vector<std::string>& argv, const std::strin
   } else {
     fcntl(in_pipe[1], F_SETFL, O_NONBLOCK);
   }
-  const auto deadline =
-      std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
   bool out_open = true, err_open = true;
   char buf[65536];
   while (out_open || err_open) {
@@ -75,8 +74,10 @@ ProcessResult run_process(const std::vector<std::string>& argv, const std::strin
       }
       const ssize_t k = read(fds[i].fd, buf, sizeof(buf));
       if (k <= 0) {
-        if (fds[i].fd == out_pipe[0]) out_open = false;
-        else err_open = false;
+        if (fds[i].fd == out_pipe[0])
+          out_open = false;
+        else
+          err_open = false;
       } else if (fds[i].fd == out_pipe[0]) {
         r.out.append(buf, static_cast<std::size_t>(k));
       } else {
@@ -89,9 +90,12 @@ ProcessResult run_process(const std::vector<std::string>& argv, const std::strin
   close(err_pipe[0]);
   int status = 0;
   waitpid(pid, &status, 0);
-  if (r.timed_out) r.status = -1;
-  else if (WIFEXITED(status)) r.status = WEXITSTATUS(status);
-  else if (WIFSIGNALED(status)) r.status = 128 + WTERMSIG(status);
+  if (r.timed_out)
+    r.status = -1;
+  else if (WIFEXITED(status))
+    r.status = WEXITSTATUS(status);
+  else if (WIFSIGNALED(status))
+    r.status = 128 + WTERMSIG(status);
   return r;
 }
 

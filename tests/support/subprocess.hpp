@@ -8,7 +8,7 @@
 namespace tbe::test {
 
 struct ProcessResult {
-  int status = -1;          // exit status, or 128 + signal, or -1 if it timed out
+  int status = -1;  // exit status, or 128 + signal, or -1 if it timed out
   bool timed_out = false;
   std::string out;
   std::string err;
