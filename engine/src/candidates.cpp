@@ -197,6 +197,7 @@ CandidateSet sample_candidates(const mjModel& m, const PandaIndex& ix, mjData& s
         cdf.size() - 1);
     Rng pt = point_rng.split(a);
     c.target = sample_point_in_box(belief.pose(c.particle), ix.box_half_size, pt);
+    c.target[2] = std::max(c.target[2], cfg.min_target_z);
 
     // Approach (free yaw, from q0), then the goal with the approach's yaw.
     const Rng ik_a = ik_rng.split(a);
