@@ -144,9 +144,10 @@ void Planner::predict_naive(const Belief& b, const JointState& robot, const Cand
   PandaRolloutOptions opt;
   opt.sample_every = eval_every_;
   opt.steps = max_steps(set);
+  opt.stop_force = cfg_.stop_force;
   rollouts_.run(specs_, opt, full_);
   stats.full_rollouts += C * n;
-  stats.full_physics_steps += C * n * opt.steps;
+  for (const auto& st : full_.status) stats.full_physics_steps += st.end_step;
   for (std::size_t c = 0; c < C; ++c) {
     PredictedBelief& p = pred[c];
     for (std::size_t i = 0; i < n; ++i) {
@@ -171,6 +172,7 @@ void Planner::predict_lazy(const Belief& b, const JointState& robot, const Candi
   PandaRolloutOptions opt;
   opt.sample_every = eval_every_;
   opt.steps = max_steps(set);
+  opt.stop_force = cfg_.stop_force;
 
   // 1. The arm alone along every candidate.
   arm_specs_.resize(C);
@@ -184,6 +186,7 @@ void Planner::predict_lazy(const Belief& b, const JointState& robot, const Candi
   const kernels::BoxPoses boxes{b.x, b.y, b.z, b.qw, b.qx, b.qy, b.qz};
   const auto& half = scene_->index.box_half_size;
   std::vector<std::size_t> start_sample(C * n, 0);  // 0: never near (sample 0 is the start)
+  std::vector<std::size_t> last_near(C * n, 0);     // last sample closer than the margin
   specs_.clear();
   std::vector<std::size_t> spec_row;  // (specs) c * n + i
   for (std::size_t c = 0; c < C; ++c) {
@@ -202,6 +205,7 @@ void Planner::predict_lazy(const Belief& b, const JointState& robot, const Candi
       kernels::box_distance(arm_.primitives_at(c, k + 1), half, boxes, {dist, n});
       for (std::size_t i = 0; i < n; ++i) {
         set_static(b, i, p, k, dist[i]);
+        if (dist[i] < cfg_.near_contact_margin) last_near[c * n + i] = k + 1;
         if (start_sample[c * n + i] == 0 && dist[i] < cfg_.near_contact_margin) {
           // Resume from the sample before it came near (the arm-only state is exact there).
           start_sample[c * n + i] = k + 1;
@@ -213,6 +217,11 @@ void Planner::predict_lazy(const Belief& b, const JointState& robot, const Candi
       }
     }
   }
+  // A box never touched by the sample after its last near one will not be touched later: its
+  // full physics may stop there.
+  for (std::size_t r = 0; r < specs_.size(); ++r) {
+    specs_[r].stop_if_untouched_at = (last_near[spec_row[r]] + 1) * eval_every_;
+  }
   if (specs_.empty()) return;
 
   // 3. Full physics for the pairs that come near, from their resume step.
@@ -221,14 +230,19 @@ void Planner::predict_lazy(const Belief& b, const JointState& robot, const Candi
   for (std::size_t r = 0; r < specs_.size(); ++r) {
     const std::size_t c = spec_row[r] / n, i = spec_row[r] % n;
     PredictedBelief& p = pred[c];
-    stats.full_physics_steps += opt.steps - specs_[r].start_step;
+    stats.full_physics_steps += full_.status[r].end_step - specs_[r].start_step;
     if (!full_.status[r].valid()) {
       p.valid[i] = 0;
       ++stats.invalid_rollouts;
       for (std::size_t k = 0; k < p.n_steps; ++k) set_static(b, i, p, k, kFarDistance);
       continue;
     }
+    // An untouched rollout that stopped early left its later samples unwritten: there the box
+    // rests where it was and the arm-only distances stand.
+    const RolloutStatus& st = full_.status[r];
+    const bool untouched_stop = !st.touched && st.end_step < opt.steps;
     for (std::size_t k = start_sample[spec_row[r]] - 1; k < p.n_steps; ++k) {
+      if (untouched_stop && (k + 1) * eval_every_ > st.end_step) break;
       set_from_full(full_, r, k + 1, p, k, i);
     }
   }

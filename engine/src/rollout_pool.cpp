@@ -83,6 +83,21 @@ kernels::Primitive nan_primitive() {
 }
 
 // Any contact with dist <= 0 between geom `a` (or any robot geom if a < 0) and a robot geom.
+// Sum of the normal forces of the contacts between geom a and robot geoms (N); d after mj_step2.
+double robot_contact_force(const mjModel& m, mjData& d, const std::vector<std::uint8_t>& is_robot,
+                           int a) {
+  double total = 0;
+  for (int c = 0; c < d.ncon; ++c) {
+    const mjContact& con = d.contact[c];
+    const int g1 = con.geom1, g2 = con.geom2;
+    if (!((g1 == a && is_robot[g2]) || (g2 == a && is_robot[g1]))) continue;
+    mjtNum f[6];
+    mj_contactForce(&m, &d, c, f);
+    total += std::abs(f[0]);
+  }
+  return total;
+}
+
 bool touches_robot(const mjData& d, const std::vector<std::uint8_t>& is_robot, int a) {
   for (int c = 0; c < d.ncon; ++c) {
     const mjContact& con = d.contact[c];
@@ -513,11 +528,25 @@ void PandaRollouts::run_impl(std::span<const Spec> specs, const PandaRolloutOpti
 
     std::size_t end = steps;  // step at which the rollout ends
     bool stopped_early = false;
+    bool force_stop = false;  // the robot's early stop was triggered by the last step
     for (std::size_t k = sp.start_step; k < steps; ++k) {
       if constexpr (kArmOnly) set_box(ix, d, kParkedBox);
       guarded([&] { mj_step1(&m, &d); });
       if (RolloutFailure f = check_step(m, d); f != RolloutFailure::none) {
         fail(f, k);
+        break;
+      }
+      if (force_stop) {
+        // The robot holds where it stopped: every later sample is the state now.
+        try {
+          for (std::size_t s = next_sample; s < n_samples; ++s) write_sample(s);
+        } catch (const std::invalid_argument&) {
+          fail(RolloutFailure::non_finite_state, k);
+          break;
+        }
+        next_sample = n_samples;
+        end = k;
+        stopped_early = true;
         break;
       }
       if (k % every == 0) {
@@ -548,6 +577,12 @@ void PandaRollouts::run_impl(std::span<const Spec> specs, const PandaRolloutOpti
       if (RolloutFailure f = check_step(m, d); f != RolloutFailure::none) {
         fail(f, k);
         break;
+      }
+      if constexpr (!kArmOnly) {
+        if (opt.stop_force > 0 &&
+            robot_contact_force(m, d, is_robot_geom_, ix.box_geom) > opt.stop_force) {
+          force_stop = true;
+        }
       }
     }
     if (status.valid() && !stopped_early) {

@@ -46,6 +46,9 @@ struct PlannerConfig {
   // evaluation period (about 0.3 m/s x 0.04 s at the default timing), so that no contact can
   // start between the resume sample and the step that triggered it.
   double near_contact_margin = 0.015;
+  // N: rollouts model the robot's early stop (ControlLoopConfig::early_stop_force): above this
+  // robot-box normal force the robot holds where it is. 0 = never stop.
+  double stop_force = 10.0;
 };
 
 // Throws InputError naming the first invalid field.

@@ -210,6 +210,11 @@ struct PandaRolloutOptions {
   std::size_t steps = 0;
   bool record_robot_q = false;  // fill PandaRolloutBuffers::robot_q
   ImpedanceGains gains = localisation_gains();
+  // Full physics, N: the robot's early stop. When the normal force between the robot and the box
+  // exceeds this after a step, the robot is taken to stop and hold there, as the real one does
+  // above its contact-force threshold: the rollout ends and its remaining samples repeat the
+  // state at the stop. 0 = never stop.
+  double stop_force = 0.0;
 };
 
 // Samples per rollout for `steps` trajectory steps sampled every `sample_every`: steps / every + 1.
