@@ -227,6 +227,9 @@ EpisodeResult run_episode(const PandaScene& scene, ControlLoop& robot, const Pos
     }
     motion.z.assign(K, 0);
     for (std::size_t k = 0; k < K && k < ex.z.size(); ++k) motion.z[k] = ex.z[k];
+    // The early stop is itself a contact reading (the estimated contact force passed its
+    // threshold), whatever the torque-norm signal said in that last period.
+    if (K > 0 && ex.outcome.reason == MotionEnd::early_stop_contact_force) motion.z[K - 1] = 1;
     rec.z = motion.z;
     rec.contacts = static_cast<std::size_t>(std::count(rec.z.begin(), rec.z.end(), 1));
     rec.contact = rec.contacts > 0;

@@ -236,6 +236,8 @@ PredictReport ParticleFilter::predict(Belief& b, const ExecutedMotion& motion,
   opt.sample_every = period;
   opt.steps = steps;
   opt.gains = cfg_.gains;
+  opt.stop_force = cfg_.stop_force;
+  stopped_early_.assign(n, 0);
 
   particles_ = n;
   samples_ = n_samples;
@@ -343,8 +345,13 @@ PredictReport ParticleFilter::predict(Belief& b, const ExecutedMotion& motion,
       continue;
     }
     // The samples this rollout wrote: from its start to its (possibly early) end.
+    // A touched rollout that stopped early hit the early-stop force: it filled every later
+    // sample with the state where the robot stopped.
+    const bool force_stopped = st.touched && st.end_step < steps;
+    if (force_stopped && st.end_step + period < steps) stopped_early_[i] = 1;
     const std::size_t s_end =
-        std::min(n_samples - 1, static_cast<std::size_t>(st.end_step) / period);
+        force_stopped ? n_samples - 1
+                      : std::min(n_samples - 1, static_cast<std::size_t>(st.end_step) / period);
     for (std::size_t s = spec_sample_[q]; s <= s_end; ++s)
       dist_[s * n + i] = full_.distance_at(q, s);
     if (st.touched) ++report.touched;
@@ -374,6 +381,12 @@ WeightUpdate ParticleFilter::update(Belief& b, const ExecutedMotion& motion) {
   log_lik_.resize(n);
   sequence_log_likelihood(cfg_.measurement, motion.z,
                           std::span<const double>(dist_).subspan(n, k * n), log_lik_);
+  if (cfg_.early_stop_penalty > 0 && stopped_early_.size() == n) {
+    const double penalty = std::log(cfg_.early_stop_penalty);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (stopped_early_[i]) log_lik_[i] += penalty;
+    }
+  }
   return update_weights(b, log_lik_);
 }
 

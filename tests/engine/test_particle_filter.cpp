@@ -317,6 +317,7 @@ TEST_CASE("contact-aware resampling: low-weight particles replaced by the best-s
 TEST_CASE("particle filter: predict moves a pushed box and leaves an untouched one") {
   RolloutPool pool(panda_scene().model, 2);
   ParticleFilterConfig cfg;
+  cfg.stop_force = 0;  // this push is meant to go through: no modelled early stop
   ParticleFilter pf(panda_scene(), pool, cfg);
   JointState start;
   const JointTrajectory& tr = push_trajectory(start);

@@ -46,10 +46,11 @@ struct CandidateConfig {
   IkConfig ik{};                         // tolerances and restarts for both IK solves
   double sweep_period = 0.01;            // s between kinematic collision checks
   double finger_width = 0.08;            // m, hand opening during the motion (both fingers)
-  // m, world z: a target point sampled lower than this is raised to it, so that the fingertips
-  // never press on the table (a table contact would read as a box contact). Default: 2.5 cm
-  // above the table top of scenes/panda_box.xml (z = 0).
-  double min_target_z = 0.025;
+  // m, world z: a target point sampled lower than this is raised to it, so that the hand
+  // comes at the box from above and the fingertips never press on the table (a table contact
+  // would read as a box contact). Default: the top 1.5 cm of the 6 cm box of
+  // scenes/panda_box.xml, whose table top is at z = 0.
+  double min_target_z = 0.045;
   // The posture the approach IK's null-space term pulls toward: ik.rest_posture if set, else this,
   // else the scene's `home` keyframe (if it has one), else q0. The goal IK always pulls toward the
   // approach configuration.

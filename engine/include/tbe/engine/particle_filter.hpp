@@ -154,6 +154,12 @@ struct ParticleFilterConfig {
   // ~0.2 mm in panda_box.xml, the curvature of the motion between samples and soft contacts).
   double near_contact_margin = 0.01;
   ImpedanceGains gains = localisation_gains();
+  // N: the robot's early stop, modelled in the prediction (PandaRolloutOptions::stop_force). A
+  // particle on which the robot would have stopped more than one measurement period before the
+  // executed motion ended contradicts that motion; its likelihood is multiplied by
+  // `early_stop_penalty`. 0 = not modelled.
+  double stop_force = 10.0;
+  double early_stop_penalty = 1e-3;
 };
 
 // What the robot did in one iteration.
@@ -247,6 +253,8 @@ class ParticleFilter {
   std::vector<std::size_t> spec_particle_;      // (n_specs) particle of each full-physics spec
   std::vector<std::size_t> spec_sample_;        // (n_specs) first sample it wrote
   std::vector<double> dist_;                    // (S x N)
+  std::vector<std::uint8_t> stopped_early_;     // (N) the prediction hit the early stop before
+                                                //     the executed motion ended
   std::vector<double> column_;                  // (N) scratch
   std::vector<double> sweep_;                   // (S - 1) arm-only primitive sweep per interval
   std::vector<double> log_lik_;                 // (N)
