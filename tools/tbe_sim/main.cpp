@@ -31,21 +31,28 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", std::string("tbe_sim ") + TBE_VERSION);
   tbe::cli::MainOptions o;
   app.add_option("--scene", o.scene, "MJCF scene (default: scenes/panda_box.xml)");
-  app.add_option("--particles", o.particles, "number of particles N_p")
-      ->check(CLI::Range(1, 100000));
-  app.add_option("--candidates", o.candidates, "number of candidate motions N_cand")
-      ->check(CLI::Range(1, 10000));
+  CLI::Option* particles = app.add_option("--particles", o.particles, "number of particles N_p")
+                               ->check(CLI::Range(1, 100000));
+  CLI::Option* candidates =
+      app.add_option("--candidates", o.candidates, "number of candidate motions N_cand")
+          ->check(CLI::Range(1, 10000));
   app.add_option("--seed", o.seed, "random seed");
   app.add_option("--threads", o.threads, "worker threads (0: all cores)")
       ->check(CLI::Range(0, 1024));
-  app.add_option("--method", o.method, "proposed (information gain) or uninformed (baseline)")
-      ->check(CLI::IsMember({"proposed", "uninformed"}));
-  app.add_option("--rollout", o.rollout, "lazy or naive rollouts in the planner")
-      ->check(CLI::IsMember({"lazy", "naive"}));
-  app.add_option("--max-iterations", o.max_iterations, "localising motions before grasping")
-      ->check(CLI::Range(0, 1000));
+  CLI::Option* method =
+      app.add_option("--method", o.method, "proposed (information gain) or uninformed (baseline)")
+          ->check(CLI::IsMember({"proposed", "uninformed"}));
+  CLI::Option* rollout =
+      app.add_option("--rollout", o.rollout, "lazy or naive rollouts in the planner")
+          ->check(CLI::IsMember({"lazy", "naive"}));
+  CLI::Option* max_iterations =
+      app.add_option("--max-iterations", o.max_iterations, "localising motions before grasping")
+          ->check(CLI::Range(0, 1000));
   app.add_option("--log", o.log, "write a JSONL log, one line per iteration");
   app.add_flag("--json", o.json, "print the final summary as one JSON object");
+  app.add_option("--config", o.config,
+                 "YAML file of episode parameters (tools/example_config.yaml lists every key); "
+                 "flags given here override it");
 
   const CLI::App* kernel = tbe::cli::add_kernel_commands(app);
   const CLI::App* plan = tbe::cli::add_plan_command(app);
@@ -54,6 +61,11 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);  // subcommands run as callbacks in here
     if (kernel->parsed() || plan->parsed() || experiment->parsed()) return 0;
+    o.particles_given = particles->count() > 0;
+    o.candidates_given = candidates->count() > 0;
+    o.method_given = method->count() > 0;
+    o.rollout_given = rollout->count() > 0;
+    o.max_iterations_given = max_iterations->count() > 0;
     return tbe::cli::run_main_job(o);
   } catch (const CLI::ParseError& e) {
     if (e.get_exit_code() == 0) return app.exit(e);

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "output_files.hpp"
+#include "tbe/engine/config.hpp"
 #include "tbe/engine/episode.hpp"
 #include "tbe/engine/simulated_panda.hpp"
 
@@ -62,13 +63,25 @@ int run_main_job(const MainOptions& o) {
       o.scene.empty() ? default_scene_dir() / "panda_box.xml" : std::filesystem::path(o.scene);
   const PandaScene scene = PandaScene::load(path);
   EpisodeConfig cfg;
-  cfg.particles = static_cast<std::size_t>(o.particles);
-  cfg.planner.candidates.count = static_cast<std::size_t>(o.candidates);
-  cfg.planner.method =
-      o.method == "uninformed" ? SelectionMethod::uninformed : SelectionMethod::proposed;
-  cfg.planner.rollout = o.rollout == "naive" ? RolloutMode::naive : RolloutMode::lazy;
-  cfg.max_iterations = static_cast<std::size_t>(o.max_iterations);
+  const bool from_file = !o.config.empty();
+  if (from_file) cfg = load_episode_config(o.config);
+  if (!from_file || o.particles_given) cfg.particles = static_cast<std::size_t>(o.particles);
+  if (!from_file || o.candidates_given) {
+    cfg.planner.candidates.count = static_cast<std::size_t>(o.candidates);
+  }
+  if (!from_file || o.method_given) {
+    cfg.planner.method =
+        o.method == "uninformed" ? SelectionMethod::uninformed : SelectionMethod::proposed;
+  }
+  if (!from_file || o.rollout_given) {
+    cfg.planner.rollout = o.rollout == "naive" ? RolloutMode::naive : RolloutMode::lazy;
+  }
+  if (!from_file || o.max_iterations_given) {
+    cfg.max_iterations = static_cast<std::size_t>(o.max_iterations);
+  }
   validate(cfg);
+  const std::string method = to_string(cfg.planner.method);
+  const std::string rollout = to_string(cfg.planner.rollout);
 
   const Rng rng(o.seed);
   // The true box pose: the scene's nominal pose, shifted and turned at random.
@@ -86,7 +99,7 @@ int run_main_job(const MainOptions& o) {
   std::string log_text;
   if (!o.json) {
     fmt::print("tbe_sim: {} particles, {} candidates, method {}, rollout {}, seed {}\n",
-               o.particles, o.candidates, o.method, o.rollout, o.seed);
+               cfg.particles, cfg.planner.candidates.count, method, rollout, o.seed);
     fmt::print("true box: x {:.3f} y {:.3f} yaw {:.3f}\n", true_pose.pos[0], true_pose.pos[1],
                yaw_of(true_pose.quat));
     fmt::print("{:>4} {:>10} {:>9} {:>8} {:>8} {:>9} {:>8}\n", "iter", "latency_s", "gain",
@@ -112,11 +125,11 @@ int run_main_job(const MainOptions& o) {
                                 {"grasp_probability", res.grasp_probability},
                                 {"planning_latency_s", res.planning_latency_s},
                                 {"wall_s", wall},
-                                {"method", o.method},
-                                {"rollout", o.rollout},
+                                {"method", method},
+                                {"rollout", rollout},
                                 {"seed", o.seed},
-                                {"particles", o.particles},
-                                {"candidates", o.candidates},
+                                {"particles", cfg.particles},
+                                {"candidates", cfg.planner.candidates.count},
                                 {"threads", o.threads}};
     fmt::print("{}\n", out.dump());
   } else {

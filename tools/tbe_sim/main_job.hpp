@@ -16,6 +16,9 @@ struct MainOptions {
   int max_iterations = 15;
   std::string log;
   bool json = false;
+  std::string config;  // YAML file; the flags below that were given on the command line win
+  bool particles_given = false, candidates_given = false, method_given = false,
+       rollout_given = false, max_iterations_given = false;
 };
 
 // Returns the process exit status: 0 when the box was grasped and lifted, 1 when the episode ran

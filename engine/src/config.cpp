@@ -1,0 +1,186 @@
+#include "tbe/engine/config.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <string>
+
+#include <yaml-cpp/yaml.h>
+
+#include "tbe/engine/errors.hpp"
+
+namespace tbe {
+namespace {
+
+struct Reader {
+  std::string file;
+
+  [[noreturn]] void fail(const std::string& key, const std::string& what) const {
+    throw InputError(file + ": key '" + key + "' " + what);
+  }
+  double number(const YAML::Node& n, const std::string& key) const {
+    if (!n.IsScalar()) fail(key, "must be a number");
+    double v = 0;
+    try {
+      v = n.as<double>();
+    } catch (const YAML::Exception&) {
+      fail(key, "must be a number");
+    }
+    if (!std::isfinite(v)) fail(key, "must be finite");
+    return v;
+  }
+  double positive(const YAML::Node& n, const std::string& key) const {
+    const double v = number(n, key);
+    if (!(v > 0)) fail(key, "must be positive");
+    return v;
+  }
+  double non_negative(const YAML::Node& n, const std::string& key) const {
+    const double v = number(n, key);
+    if (v < 0) fail(key, "must not be negative");
+    return v;
+  }
+  std::size_t count(const YAML::Node& n, const std::string& key, double max) const {
+    const double v = number(n, key);
+    if (v != std::floor(v) || v < 1 || v > max) {
+      fail(key, "must be a whole number in [1, " + std::to_string(static_cast<long>(max)) + "]");
+    }
+    return static_cast<std::size_t>(v);
+  }
+  std::string word(const YAML::Node& n, const std::string& key,
+                   std::initializer_list<const char*> allowed) const {
+    if (!n.IsScalar()) fail(key, "must be a word");
+    const std::string s = n.as<std::string>();
+    for (const char* a : allowed) {
+      if (s == a) return s;
+    }
+    std::string list;
+    for (const char* a : allowed) list += (list.empty() ? "" : ", ") + std::string(a);
+    fail(key, "must be one of " + list);
+  }
+  bool boolean(const YAML::Node& n, const std::string& key) const {
+    try {
+      return n.as<bool>();
+    } catch (const YAML::Exception&) {
+      fail(key, "must be true or false");
+    }
+  }
+};
+
+}  // namespace
+
+EpisodeConfig load_episode_config(const std::filesystem::path& path, const EpisodeConfig& base) {
+  const std::string file = path.string();
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) throw InputError(file + ": no such file");
+  if (std::filesystem::is_directory(path, ec)) throw InputError(file + ": is a directory");
+  std::ifstream in(path);
+  if (!in) throw InputError(file + ": cannot be read");
+  YAML::Node root;
+  try {
+    root = YAML::Load(in);
+  } catch (const YAML::Exception& e) {
+    throw InputError(file + ": not valid YAML (line " + std::to_string(e.mark.line + 1) + ")");
+  }
+  EpisodeConfig c = base;
+  if (root.IsNull()) return c;
+  if (!root.IsMap()) throw InputError(file + ": must be a mapping of key: value");
+  const Reader r{file};
+  using Setter = std::function<void(const YAML::Node&, const std::string&)>;
+  const std::map<std::string, Setter> keys = {
+      {"particles", [&](auto& n, auto& k) { c.particles = r.count(n, k, 100000); }},
+      {"candidates", [&](auto& n, auto& k) { c.planner.candidates.count = r.count(n, k, 10000); }},
+      {"rho",
+       [&](auto& n, auto& k) {
+         c.planner.gain.rho = r.count(n, k, 100000);
+         if (c.planner.gain.rho < 2) r.fail(k, "must be at least 2");
+       }},
+      {"alpha_tp",
+       [&](auto& n, auto& k) {
+         c.planner.gain.params.alpha_tp = c.filter.measurement.params.alpha_tp = r.number(n, k);
+       }},
+      {"alpha_fp",
+       [&](auto& n, auto& k) {
+         c.planner.gain.params.alpha_fp = c.filter.measurement.params.alpha_fp = r.number(n, k);
+       }},
+      {"gamma",
+       [&](auto& n, auto& k) {
+         c.planner.gain.params.gamma = c.filter.measurement.params.gamma = r.non_negative(n, k);
+       }},
+      {"grasp_threshold", [&](auto& n, auto& k) { c.grasp_threshold = r.number(n, k); }},
+      {"max_iterations",
+       [&](auto& n, auto& k) {
+         const double v = r.number(n, k);
+         if (v != std::floor(v) || v < 0 || v > 1000)
+           r.fail(k, "must be a whole number in [0, 1000]");
+         c.max_iterations = static_cast<std::size_t>(v);
+       }},
+      {"sigma_pos", [&](auto& n, auto& k) { c.sigma_pos = r.non_negative(n, k); }},
+      {"sigma_yaw", [&](auto& n, auto& k) { c.sigma_yaw = r.non_negative(n, k); }},
+      {"prior_offset",
+       [&](auto& n, auto& k) {
+         if (!n.IsSequence() || n.size() != 2) r.fail(k, "must be a list of two numbers [dx, dy]");
+         c.prior.offset = {r.number(n[0], k), r.number(n[1], k)};
+       }},
+      {"lambda_w", [&](auto& n, auto& k) { c.planner.gain.lambda_w = r.number(n, k); }},
+      {"lambda_omega", [&](auto& n, auto& k) { c.planner.gain.lambda_omega = r.number(n, k); }},
+      {"yaw_scale", [&](auto& n, auto& k) { c.planner.gain.yaw_scale = r.positive(n, k); }},
+      {"weight_term",
+       [&](auto& n, auto& k) {
+         const auto w = r.word(n, k, {"grouped", "pairwise", "history"});
+         c.planner.gain.weight_term = w == "grouped"    ? WeightTerm::grouped
+                                      : w == "pairwise" ? WeightTerm::pairwise
+                                                        : WeightTerm::history;
+       }},
+      {"measurement_model",
+       [&](auto& n, auto& k) {
+         const auto w = r.word(n, k, {"smooth", "binary"});
+         c.filter.measurement.model =
+             w == "smooth" ? kernels::ContactModel::smooth : kernels::ContactModel::binary;
+       }},
+      {"method",
+       [&](auto& n, auto& k) {
+         c.planner.method = r.word(n, k, {"proposed", "uninformed"}) == "proposed"
+                                ? SelectionMethod::proposed
+                                : SelectionMethod::uninformed;
+       }},
+      {"rollout",
+       [&](auto& n, auto& k) {
+         c.planner.rollout =
+             r.word(n, k, {"lazy", "naive"}) == "lazy" ? RolloutMode::lazy : RolloutMode::naive;
+       }},
+      {"resample", [&](auto& n, auto& k) { c.filter.resample_enabled = r.boolean(n, k); }},
+      {"eval_period", [&](auto& n, auto& k) { c.planner.eval_period = r.positive(n, k); }},
+      {"near_contact_margin",
+       [&](auto& n, auto& k) { c.planner.near_contact_margin = r.non_negative(n, k); }},
+      {"planning_dt", [&](auto& n, auto& k) { c.planning_dt = r.positive(n, k); }},
+      {"measurement_period", [&](auto& n, auto& k) { c.measurement_period = r.positive(n, k); }},
+      {"contact_threshold", [&](auto& n, auto& k) { c.contact_threshold = r.positive(n, k); }},
+      {"approach_height",
+       [&](auto& n, auto& k) { c.planner.candidates.approach_height = r.positive(n, k); }},
+      {"velocity_scale",
+       [&](auto& n, auto& k) { c.planner.candidates.timing.velocity_scale = r.positive(n, k); }},
+      {"acceleration_scale",
+       [&](auto& n, auto& k) {
+         c.planner.candidates.timing.acceleration_scale = r.positive(n, k);
+       }},
+  };
+  for (const auto& kv : root) {
+    const std::string key = kv.first.as<std::string>();
+    const auto it = keys.find(key);
+    if (it == keys.end()) throw InputError(file + ": unknown key '" + key + "'");
+    it->second(kv.second, key);
+  }
+  const double vs = c.planner.candidates.timing.velocity_scale;
+  const double as = c.planner.candidates.timing.acceleration_scale;
+  if (vs > 1) r.fail("velocity_scale", "must be in (0, 1]");
+  if (as > 1) r.fail("acceleration_scale", "must be in (0, 1]");
+  try {
+    validate(c);
+  } catch (const InputError& e) {
+    throw InputError(file + ": " + e.what());
+  }
+  return c;
+}
+
+}  // namespace tbe
