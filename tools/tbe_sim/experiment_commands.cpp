@@ -7,7 +7,7 @@ CLI::App* add_experiment_commands(CLI::App& app) {
   exp->require_subcommand(1);
   // Registered as each experiment lands:
   add_entropy_validation_command(*exp);
-  // add_filter_ablation_command(*exp);
+  add_filter_ablation_command(*exp);
   return exp;
 }
 

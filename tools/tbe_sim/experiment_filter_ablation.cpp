@@ -1,0 +1,396 @@
+// `tbe_sim experiment filter-ablation`: the paper's Table II (Appendix C) in the planar world.
+// Writes DIR/filter_ablation.csv (one row per run and variant), DIR/summary.json, DIR/table.md
+// (ours beside the paper's), DIR/example_runs.json (traces of a few runs with contact, for the
+// figure), DIR/timing.json (wall time, threads: the only output that depends on the machine) and
+// DIR/filter_ablation.png (tools/plot_filter_ablation.py, when matplotlib is installed).
+#include <unistd.h>
+
+#include <array>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <string>
+
+#include <fmt/core.h>
+#include <nlohmann/json.hpp>
+
+#include "errors.hpp"
+#include "experiment_commands.hpp"
+#include "output_files.hpp"
+#include "tbe/engine/filter_ablation.hpp"
+#include "tbe/engine/scene.hpp"
+
+namespace tbe::cli {
+namespace {
+
+using nlohmann::json;
+
+constexpr double kCm2PerM2 = 1e4;
+
+struct FilterAblationOptions {
+  std::string out;
+  std::string scene;
+  int runs = 10000;
+  int particles = 15;
+  unsigned long long seed = 1;
+  int threads = 0;
+  std::string rollout = "lazy";
+  bool quiet = false;
+  bool no_plot = false;
+};
+
+// The paper's Table II: mean and std of MSE and of the share of active particles.
+struct PaperRow {
+  double mse_mean, mse_std, ap_mean, ap_std;
+};
+constexpr std::array<PaperRow, kAblationVariants> kPaper = {
+    {{0.40, 0.97, 0.19, 0.20}, {0.35, 0.87, 0.36, 0.28}, {0.45, 0.61, 1.00, 0.00}}};
+constexpr std::array<const char*, kAblationVariants> kTitle = {"Binary", "Smooth",
+                                                               "Smooth & Resampled"};
+
+constexpr const char* kMseDefinition =
+    "weighted mean squared error of the final particles against the true final box pose: "
+    "sum_i w_i ((x_i - x)^2 + (y_i - y)^2 + (s wrap(yaw_i - yaw))^2), normalised weights w_i, "
+    "yaw difference wrapped to (-pi, pi], s = yaw_scale_m_per_rad (half the box's longest side); "
+    "reported in cm^2";
+constexpr const char* kActiveDefinition =
+    "share of particles whose normalised weight after the last step is >= active_threshold = "
+    "weight_floor_factor / N, the low-weight floor that also triggers resampling";
+
+std::string shell_quote(const std::string& s) {
+  std::string q = "'";
+  for (const char ch : s) q += ch == '\'' ? std::string("'\\''") : std::string(1, ch);
+  return q + "'";
+}
+
+std::string duration_text(double seconds) {
+  const auto s = static_cast<long>(seconds + 0.5);
+  return s >= 3600 ? fmt::format("{}:{:02}:{:02}", s / 3600, (s / 60) % 60, s % 60)
+                   : fmt::format("{}:{:02}", s / 60, s % 60);
+}
+
+bool ap_ordering(const FilterAblationResult& r) {
+  return r.stats[0].ap_mean < r.stats[1].ap_mean && r.stats[1].ap_mean < r.stats[2].ap_mean;
+}
+bool mse_criterion(const FilterAblationResult& r) {
+  return r.stats[2].mse_mean <= r.stats[0].mse_mean + r.stats[0].mse_std;
+}
+
+json stats_json(const AblationStats& s) {
+  return {{"mse_mean", s.mse_mean * kCm2PerM2},
+          {"mse_std", s.mse_std * kCm2PerM2},
+          {"ap_mean", s.ap_mean},
+          {"ap_std", s.ap_std}};
+}
+
+std::string rows_csv(const FilterAblationResult& r) {
+  std::string s =
+      "run,variant,valid,mse_cm2,active_share,ess,contact_steps,positives,resample_systematic,"
+      "resample_contact,dropped\n";
+  for (std::size_t i = 0; i < r.runs.size(); ++i) {
+    const AblationRun& run = r.runs[i];
+    for (AblationVariant v : kAllAblationVariants) {
+      const AblationOutcome& o = run.outcome[static_cast<std::size_t>(v)];
+      s += fmt::format("{},{},{},{},{},{},{},{},{},{},{}\n", i, variant_name(v), run.valid ? 1 : 0,
+                       o.mse * kCm2PerM2, o.active_share, o.ess, run.contact_steps, run.positives,
+                       o.resample_systematic, o.resample_contact, o.dropped);
+    }
+  }
+  return s;
+}
+
+json summary_json(const FilterAblationResult& r, const std::string& scene) {
+  const FilterAblationConfig& c = r.config;
+  json out;
+  for (AblationVariant v : kAllAblationVariants) {
+    out[std::string(variant_name(v))] = stats_json(r.stats[static_cast<std::size_t>(v)]);
+  }
+  out["runs"] = c.runs;
+  out["particles"] = c.particles;
+  out["seed"] = c.seed;
+  out["valid_runs"] = r.valid_runs;
+  out["contact_runs"] = r.contact_runs;
+  json contact_only;
+  for (AblationVariant v : kAllAblationVariants) {
+    contact_only[std::string(variant_name(v))] = stats_json(summarise(r.runs, v, true));
+  }
+  out["contact_runs_only"] = contact_only;
+  json ess;
+  for (AblationVariant v : kAllAblationVariants) {
+    ess[std::string(variant_name(v))] = r.stats[static_cast<std::size_t>(v)].ess_mean;
+  }
+  out["ess_mean"] = ess;
+  out["initial_mse_mean"] = r.initial_mse_mean * kCm2PerM2;  // the prior, same formula, cm^2
+  out["definitions"] = {
+      {"mse", kMseDefinition},
+      {"mse_unit", "cm^2"},
+      {"yaw_scale_m_per_rad", c.yaw_scale},
+      {"active", kActiveDefinition},
+      {"active_threshold", r.active_threshold},
+      {"weight_floor_factor", c.resample.weight_floor_factor},
+      {"mean_std", "mean and sample standard deviation (n - 1) over the valid runs"},
+      {"measurement",
+       "z_k at t_k = k * period: the true contact c_k = [signed probe-box distance <= 0] seen "
+       "through the binary sensor (P(z=1) = alpha_tp if c_k else alpha_fp); binary model: "
+       "P(z=1|d) = alpha_tp if d <= 0 else alpha_fp; smooth model (Eq. 21): "
+       "alpha_fp + (alpha_tp - alpha_fp) exp(-gamma max(d, 0))"},
+      {"resampling",
+       "smooth_resampled only, after each update when any normalised weight < "
+       "weight_floor_factor / N: contact-aware after z_k = 1 (M candidates by importance sampling "
+       "plus noise, scored by the smooth model against z = 1 at |probe-box distance|, replacing "
+       "the low-weight particles), systematic with jitter of duplicates after z_k = 0"},
+      {"distribution",
+       "truth x, y ~ N(0, truth_sigma_pos), yaw ~ N(0, truth_sigma_yaw); estimate mu = truth + "
+       "N(0, belief_sigma_pos / belief_sigma_yaw); particles ~ N(mu, belief sigmas); straight "
+       "sweep through mu + U(-sweep_offset, sweep_offset) sideways, from sweep_before before to "
+       "sweep_after beyond, random direction, smoothstep timing over duration"},
+      {"prediction",
+       "every particle rolled through the period's servo targets in the filter's model from the "
+       "measured probe state, box at rest at the particle's pose (lazy: full physics only where "
+       "the probe-only sweep comes within near_contact_margin)"}};
+  out["config"] = {
+      {"scene", scene},
+      {"duration_s", c.duration},
+      {"period_s", c.period},
+      {"steps", r.steps},
+      {"filter_timestep_s", c.filter_timestep},
+      {"truth_timestep_s", c.truth_timestep},
+      {"truth_sigma_pos_m", c.truth_sigma_pos},
+      {"truth_sigma_yaw_rad", c.truth_sigma_yaw},
+      {"belief_sigma_pos_m", c.belief_sigma_pos},
+      {"belief_sigma_yaw_rad", c.belief_sigma_yaw},
+      {"sweep_before_m", c.sweep_before},
+      {"sweep_after_m", c.sweep_after},
+      {"sweep_offset_m", c.sweep_offset},
+      {"sensor_noise", c.sensor_noise},
+      {"alpha_tp", c.contact.alpha_tp},
+      {"alpha_fp", c.contact.alpha_fp},
+      {"gamma_per_m", c.contact.gamma},
+      {"contact_samples",
+       c.resample.contact_samples == 0 ? c.particles : c.resample.contact_samples},
+      {"contact_noise",
+       {c.resample.contact_noise.x, c.resample.contact_noise.y, c.resample.contact_noise.yaw}},
+      {"systematic_jitter",
+       {c.resample.systematic_jitter.x, c.resample.systematic_jitter.y,
+        c.resample.systematic_jitter.yaw}},
+      {"rollout", c.mode == PredictMode::lazy ? "lazy" : "naive"},
+      {"near_contact_margin_m", c.near_contact_margin}};
+  json paper;
+  for (AblationVariant v : kAllAblationVariants) {
+    const PaperRow& p = kPaper[static_cast<std::size_t>(v)];
+    paper[std::string(variant_name(v))] = {{"mse_mean", p.mse_mean},
+                                           {"mse_std", p.mse_std},
+                                           {"ap_mean", p.ap_mean},
+                                           {"ap_std", p.ap_std}};
+  }
+  paper["note"] = "Table II of the paper; its MSE unit is not stated";
+  out["paper"] = paper;
+  out["acceptance"] = {{"ap_binary_lt_smooth_lt_resampled", ap_ordering(r)},
+                       {"mse_resampled_le_binary_plus_one_std", mse_criterion(r)}};
+  return out;
+}
+
+std::string table_md(const FilterAblationResult& r) {
+  const FilterAblationConfig& c = r.config;
+  auto cells = [&](auto&& f) {
+    std::string s;
+    for (std::size_t v = 0; v < kAblationVariants; ++v) s += " " + f(v) + " |";
+    return s;
+  };
+  const auto contact = std::array<AblationStats, kAblationVariants>{
+      summarise(r.runs, AblationVariant::binary, true),
+      summarise(r.runs, AblationVariant::smooth, true),
+      summarise(r.runs, AblationVariant::smooth_resampled, true)};
+  std::string s = "# Particle-filter ablation (the paper's Table II)\n\n";
+  s += fmt::format(
+      "{} runs ({} valid, {} with a true contact), {} particles, seed {}, planar world, {} "
+      "measurements every {} s.\n\n",
+      c.runs, r.valid_runs, r.contact_runs, c.particles, c.seed, r.steps, c.period);
+  s += "| |" + cells([&](std::size_t v) { return std::string(kTitle[v]); }) + "\n";
+  s += "| --- | --- | --- | --- |\n";
+  s += "| MSE, ours (cm²) |" + cells([&](std::size_t v) {
+         return fmt::format("{:.2f} ± {:.2f}", r.stats[v].mse_mean * kCm2PerM2,
+                            r.stats[v].mse_std * kCm2PerM2);
+       }) +
+       "\n";
+  s += "| MSE, paper (unit not stated) |" + cells([&](std::size_t v) {
+         return fmt::format("{:.2f} ± {:.2f}", kPaper[v].mse_mean, kPaper[v].mse_std);
+       }) +
+       "\n";
+  s += "| Share of AP, ours |" + cells([&](std::size_t v) {
+         return fmt::format("{:.2f} ± {:.2f}", r.stats[v].ap_mean, r.stats[v].ap_std);
+       }) +
+       "\n";
+  s += "| Share of AP, paper |" + cells([&](std::size_t v) {
+         return fmt::format("{:.2f} ± {:.2f}", kPaper[v].ap_mean, kPaper[v].ap_std);
+       }) +
+       "\n";
+  s += "| MSE, ours, contact runs only (cm²) |" + cells([&](std::size_t v) {
+         return fmt::format("{:.2f} ± {:.2f}", contact[v].mse_mean * kCm2PerM2,
+                            contact[v].mse_std * kCm2PerM2);
+       }) +
+       "\n";
+  s += "| Share of AP, ours, contact runs only |" + cells([&](std::size_t v) {
+         return fmt::format("{:.2f} ± {:.2f}", contact[v].ap_mean, contact[v].ap_std);
+       }) +
+       "\n\n";
+  s += fmt::format(
+      "Mean ± sample standard deviation over the valid runs. For scale: the initial belief's MSE "
+      "against the initial truth is {:.2f} cm² on average.\n\n",
+      r.initial_mse_mean * kCm2PerM2);
+  s += fmt::format("- MSE: {}.\n", kMseDefinition);
+  s += fmt::format("- Active particle: {} (= {:.4g} for N = {}).\n", kActiveDefinition,
+                   r.active_threshold, c.particles);
+  s += fmt::format(
+      "- Acceptance (issue 4): AP ordering binary < smooth < smooth & resampled: "
+      "**{}**; resampled mean MSE <= binary mean MSE + one binary std: **{}**.\n",
+      ap_ordering(r) ? "yes" : "no", mse_criterion(r) ? "yes" : "no");
+  return s;
+}
+
+json particles_json(const std::vector<double>& p) {  // (N x 4) -> [[x, y, yaw, w], ...]
+  json a = json::array();
+  for (std::size_t i = 0; i + 3 < p.size(); i += 4)
+    a.push_back({p[i], p[i + 1], p[i + 2], p[i + 3]});
+  return a;
+}
+
+// Up to three recorded runs with a true contact (else the first recorded ones).
+json examples_json(const FilterAblationResult& r) {
+  std::vector<std::size_t> pick;
+  for (std::size_t i = 0; i < r.traces.size() && pick.size() < 3; ++i) {
+    if (r.runs[i].valid && r.runs[i].contact_steps > 0) pick.push_back(i);
+  }
+  for (std::size_t i = 0; i < r.traces.size() && pick.size() < 3; ++i) {
+    if (r.runs[i].valid && r.runs[i].contact_steps == 0) pick.push_back(i);
+  }
+  json runs = json::array();
+  for (std::size_t i : pick) {
+    const AblationTrace& t = r.traces[i];
+    json probe = json::array();
+    for (std::size_t k = 0; k + 1 < t.probe.size(); k += 2)
+      probe.push_back({t.probe[k], t.probe[k + 1]});
+    json e = {{"run", i},
+              {"truth_start", t.truth_start},
+              {"truth_end", t.truth_end},
+              {"estimate", t.estimate},
+              {"sweep_start", t.sweep_start},
+              {"sweep_end", t.sweep_end},
+              {"probe", probe},
+              {"contact", t.contact},
+              {"z", t.z},
+              {"initial", particles_json(t.initial)}};
+    for (AblationVariant v : kAllAblationVariants) {
+      e[std::string(variant_name(v))] = particles_json(t.final[static_cast<std::size_t>(v)]);
+    }
+    runs.push_back(e);
+  }
+  return {{"runs", runs}};
+}
+
+void run_filter_ablation_command(const FilterAblationOptions& o) {
+  const std::filesystem::path dir = o.out;
+  ensure_output_dir(dir);
+  const auto scene_path =
+      o.scene.empty() ? default_scene_dir() / "planar_box.xml" : std::filesystem::path(o.scene);
+  const PlanarScene scene = PlanarScene::load(scene_path);
+  FilterAblationConfig cfg;
+  cfg.runs = static_cast<std::size_t>(o.runs);
+  cfg.particles = static_cast<std::size_t>(o.particles);
+  cfg.seed = o.seed;
+  cfg.mode = o.rollout == "naive" ? PredictMode::naive : PredictMode::lazy;
+  cfg.record_runs = 30;
+
+  const bool show = !o.quiet && ::isatty(STDOUT_FILENO) != 0;
+  const auto t0 = std::chrono::steady_clock::now();
+  auto elapsed = [&] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  };
+  AblationProgress progress;
+  if (show) {
+    progress = [&](std::size_t done, std::size_t total) {
+      const double t = elapsed();
+      const double rate = static_cast<double>(done) / std::max(t, 1e-9);
+      const double left = static_cast<double>(total - done) / std::max(rate, 1e-9);
+      std::fprintf(stderr, "\rfilter-ablation: %zu/%zu runs  %.1f runs/s  %s left   ", done, total,
+                   rate, duration_text(left).c_str());
+      std::fflush(stderr);
+    };
+  }
+  const FilterAblationResult r = run_filter_ablation(scene, cfg, o.threads, progress);
+  const double seconds = elapsed();
+  if (show) std::fprintf(stderr, "\n");
+
+  const auto csv_path = dir / "filter_ablation.csv";
+  const auto json_path = dir / "summary.json";
+  const auto table_path = dir / "table.md";
+  const auto png_path = dir / "filter_ablation.png";
+  write_file_atomically(csv_path, rows_csv(r));
+  write_file_atomically(json_path, summary_json(r, scene.path.string()).dump(2) + "\n");
+  write_file_atomically(table_path, table_md(r));
+  json examples = examples_json(r);
+  examples["box_half_size"] = scene.index.box_half_size;
+  write_file_atomically(dir / "example_runs.json", examples.dump() + "\n");
+  const json timing = {{"wall_s", seconds},
+                       {"threads", r.threads},
+                       {"runs_per_s", static_cast<double>(r.runs.size()) / seconds},
+                       {"physics_steps", r.physics_steps},
+                       {"physics_steps_per_s", static_cast<double>(r.physics_steps) / seconds}};
+  write_file_atomically(dir / "timing.json", timing.dump(2) + "\n");
+  const bool plotted =
+      !o.no_plot && run_plot_script("plot_filter_ablation.py", shell_quote(dir.string()));
+
+  if (o.quiet) return;
+  fmt::print(
+      "filter ablation: {} runs ({} valid, {} with contact), {} particles, seed {}, "
+      "{} threads ({:.1f} s)\n",
+      r.runs.size(), r.valid_runs, r.contact_runs, r.config.particles, r.config.seed, r.threads,
+      seconds);
+  fmt::print("{:<18} {:>22} {:>14}\n", "variant", "MSE (cm^2)", "active share");
+  for (AblationVariant v : kAllAblationVariants) {
+    const AblationStats& s = r.stats[static_cast<std::size_t>(v)];
+    fmt::print("{:<18} {:>10.3f} +- {:<8.3f} {:>5.2f} +- {:.2f}\n", variant_name(v),
+               s.mse_mean * kCm2PerM2, s.mse_std * kCm2PerM2, s.ap_mean, s.ap_std);
+  }
+  fmt::print("AP ordering binary < smooth < resampled: {}; resampled MSE <= binary + 1 std: {}\n",
+             ap_ordering(r) ? "yes" : "no", mse_criterion(r) ? "yes" : "no");
+  fmt::print("wrote {}\nwrote {}\nwrote {}\n", csv_path.string(), json_path.string(),
+             table_path.string());
+  if (plotted) {
+    fmt::print("wrote {}\n", png_path.string());
+  } else if (!o.no_plot) {
+    fmt::print(
+        "plot not drawn: /usr/bin/python3 with matplotlib is missing or "
+        "tools/plot_filter_ablation.py failed\n");
+  }
+}
+
+}  // namespace
+
+void add_filter_ablation_command(CLI::App& experiment) {
+  auto o = std::make_shared<FilterAblationOptions>();
+  CLI::App* cmd = experiment.add_subcommand(
+      "filter-ablation",
+      "Table II: binary vs smooth measurement model vs smooth with resampling, planar world");
+  cmd->add_option("--out", o->out, "output directory (created if needed)")->required();
+  cmd->add_option("--runs", o->runs, "experiment runs")
+      ->check(CLI::Range(1, 10000000))
+      ->capture_default_str();
+  cmd->add_option("--particles", o->particles, "particles per filter")
+      ->check(CLI::Range(1, 10000))
+      ->capture_default_str();
+  cmd->add_option("--seed", o->seed, "root random seed")->capture_default_str();
+  cmd->add_option("--threads", o->threads, "worker threads (0: all cores)")
+      ->check(CLI::Range(0, 1024))
+      ->capture_default_str();
+  cmd->add_option("--scene", o->scene, "planar MJCF scene (default: scenes/planar_box.xml)");
+  cmd->add_option("--rollout", o->rollout, "lazy or naive prediction")
+      ->check(CLI::IsMember({"lazy", "naive"}))
+      ->capture_default_str();
+  cmd->add_flag("--quiet", o->quiet, "no progress line and no summary on stdout");
+  cmd->add_flag("--no-plot", o->no_plot, "skip the PNG");
+  cmd->callback([o] { run_filter_ablation_command(*o); });
+}
+
+}  // namespace tbe::cli
