@@ -6,6 +6,7 @@
 #include <numbers>
 
 #include "tbe/engine/errors.hpp"
+#include "tbe/kernels/weight_entropy.hpp"
 
 namespace tbe {
 
@@ -46,29 +47,27 @@ void Belief::set_pose(std::size_t i, const Pose& p) {
 
 bool Belief::normalise() {
   const double neg_inf = -std::numeric_limits<double>::infinity();
-  double mx = neg_inf;
   for (double& l : log_w) {
     if (!std::isfinite(l)) l = neg_inf;
-    mx = std::max(mx, l);
   }
-  if (mx == neg_inf) {
+  const double lse = kernels::log_sum_exp(log_w);
+  if (lse == neg_inf) {
     std::fill(log_w.begin(), log_w.end(), -std::log(static_cast<double>(size())));
     return true;
   }
-  double s = 0.0;
-  for (double l : log_w) s += std::exp(l - mx);
-  const double lse = mx + std::log(s);
   for (double& l : log_w) l -= lse;
   return false;
 }
 
 std::vector<double> Belief::weights() const {
-  Belief copy_w;
-  copy_w.log_w = log_w;
-  copy_w.x.resize(log_w.size());
-  copy_w.normalise();
-  std::vector<double> w(log_w.size());
-  for (std::size_t i = 0; i < w.size(); ++i) w[i] = std::exp(copy_w.log_w[i]);
+  // Non-finite log-weights count as zero weight, as in normalise().
+  std::vector<double> w(log_w.begin(), log_w.end());
+  for (double& l : w) {
+    if (!std::isfinite(l)) l = -std::numeric_limits<double>::infinity();
+  }
+  const double lse = kernels::log_sum_exp(w);
+  const double n = static_cast<double>(w.size());
+  for (double& l : w) l = std::isfinite(lse) ? std::exp(l - lse) : 1.0 / n;
   return w;
 }
 
