@@ -8,6 +8,7 @@ CLI::App* add_experiment_commands(CLI::App& app) {
   // Registered as each experiment lands:
   add_entropy_validation_command(*exp);
   add_filter_ablation_command(*exp);
+  add_grasp_experiment_command(*exp);
   return exp;
 }
 

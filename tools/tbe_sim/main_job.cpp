@@ -10,7 +10,7 @@
 #include "output_files.hpp"
 #include "tbe/engine/config.hpp"
 #include "tbe/engine/episode.hpp"
-#include "tbe/engine/simulated_panda.hpp"
+#include "tbe/engine/simulated_episode.hpp"
 
 namespace tbe::cli {
 namespace {
@@ -84,17 +84,7 @@ int run_main_job(const MainOptions& o) {
   const std::string rollout = to_string(cfg.planner.rollout);
 
   const Rng rng(o.seed);
-  // The true box pose: the scene's nominal pose, shifted and turned at random.
-  Rng truth = rng.split(RngPurpose::true_pose);
-  Pose true_pose = nominal_box_pose(scene);
-  true_pose.pos[0] += truth.uniform(-0.03, 0.03);
-  true_pose.pos[1] += truth.uniform(-0.03, 0.03);
-  true_pose.quat = with_yaw(truth.uniform(-0.3, 0.3), true_pose.quat);
-
-  SimulatedPanda panda(scene.model, SimulatedPandaConfig{}, rng.split(RngPurpose::sensor_noise),
-                       scene.path.string());
-  panda.reset(true_pose, home_state(scene).q);
-  ControlLoop loop(panda, cfg.loop);
+  const Pose true_pose = random_true_pose(scene, rng);
 
   std::string log_text;
   if (!o.json) {
@@ -114,9 +104,9 @@ int run_main_job(const MainOptions& o) {
     }
     if (!o.log.empty()) log_text += iteration_json(r).dump() + "\n";
   };
-  const EpisodeResult res = run_episode(
-      scene, loop, true_pose, cfg, rng.split(RngPurpose::experiment), o.threads,
-      [&] { return panda.box_lifted(cfg.grasp.min_rise); }, on_iteration);
+  SimulatedEpisodeConfig sim;
+  sim.episode = cfg;
+  const EpisodeResult res = run_simulated_episode(scene, sim, rng, o.threads, on_iteration);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (!o.log.empty()) write_file_atomically(o.log, log_text);
   if (o.json) {
