@@ -1,9 +1,10 @@
 # One doctest executable per source layer (tests/kernels, tests/engine, tests/tools); each test
 # case is registered with ctest by doctest_discover_tests.
 include(doctest)
-add_library(tbe_doctest_main OBJECT doctest_main.cpp support/subprocess.cpp)
+add_library(tbe_doctest_main OBJECT doctest_main.cpp support/subprocess.cpp support/panda_paths.cpp)
 target_include_directories(tbe_doctest_main PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(tbe_doctest_main PUBLIC doctest::doctest)
+target_link_libraries(tbe_doctest_main PUBLIC doctest::doctest tbe::engine)
+target_compile_definitions(tbe_doctest_main PRIVATE TBE_SCENE_DIR="${PROJECT_SOURCE_DIR}/scenes")
 tbe_set_warnings(tbe_doctest_main)
 
 foreach(area kernels engine tools)

@@ -4,6 +4,8 @@
 // on the particles consistent with a contact at a known place.
 #include <doctest/doctest.h>
 
+#include "support/panda_paths.hpp"
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -21,6 +23,10 @@
 #include "tbe/engine/particle_filter.hpp"
 #include "tbe/engine/rollout_pool.hpp"
 #include "tbe/engine/scene.hpp"
+
+using tbe::test::cartesian_path;
+using tbe::test::panda_scene;
+using tbe::test::push_trajectory;
 
 namespace {
 
@@ -52,82 +58,6 @@ Belief line_belief(std::size_t n) {
                    with_yaw(0.01 * static_cast<double>(i))});
   }
   return b;
-}
-
-const PandaScene& panda_scene() {
-  static const PandaScene s = PandaScene::load(std::string(TBE_SCENE_DIR) + "/panda_box.xml");
-  return s;
-}
-
-// A fingers-down straight tcp path (IK every 5 mm, joint-linear in between, smoothstep timing
-// per segment of `seconds`).
-JointTrajectory cartesian_path(const std::vector<std::array<double, 3>>& points, double seconds,
-                               double finger_width, JointState& start) {
-  const PandaScene& sc = panda_scene();
-  const mjModel& m = *sc.model;
-  mjData* d = mj_makeData(&m);
-  ArmConfig q{0, -0.785, 0, -2.356, 0, 1.571, 0.785};
-  std::vector<ArmConfig> knots;
-  std::vector<std::size_t> seg;
-  auto solve = [&](const std::array<double, 3>& p) {
-    IkTarget t;
-    t.position = p;
-    t.orientation = TcpOrientation::down_fixed_yaw;
-    const IkResult r = solve_ik(m, *d, sc.index, t, q, IkConfig{}, Rng(7));
-    REQUIRE(r.success);
-    q = r.q;
-    return r.q;
-  };
-  knots.push_back(solve(points[0]));
-  for (std::size_t s = 1; s < points.size(); ++s) {
-    seg.push_back(knots.size() - 1);
-    double len = 0;
-    for (int a = 0; a < 3; ++a) len += std::pow(points[s][a] - points[s - 1][a], 2);
-    const int n = std::max(1, static_cast<int>(std::sqrt(len) / 0.005));
-    for (int k = 1; k <= n; ++k) {
-      std::array<double, 3> p{};
-      for (int a = 0; a < 3; ++a)
-        p[a] = points[s - 1][a] + (points[s][a] - points[s - 1][a]) * k / n;
-      knots.push_back(solve(p));
-    }
-  }
-  seg.push_back(knots.size() - 1);
-  mj_deleteData(d);
-  JointTrajectory tr;
-  tr.dt = m.opt.timestep;
-  tr.finger_width = finger_width;
-  const auto per_seg = static_cast<std::size_t>(std::lround(seconds / tr.dt));
-  for (std::size_t s = 0; s + 1 < seg.size(); ++s) {
-    const double a = static_cast<double>(seg[s]), b = static_cast<double>(seg[s + 1]);
-    for (std::size_t k = 0; k < per_seg; ++k) {
-      const double t = static_cast<double>(k + 1) / static_cast<double>(per_seg);
-      const double u = a + (b - a) * t * t * (3 - 2 * t);
-      const std::size_t i0 = std::min(static_cast<std::size_t>(u), knots.size() - 2);
-      const double f = u - static_cast<double>(i0);
-      for (int j = 0; j < kArmDof; ++j)
-        tr.q.push_back(knots[i0][j] * (1 - f) + knots[i0 + 1][j] * f);
-    }
-  }
-  tr.dq.assign(tr.q.size(), 0.0);
-  for (std::size_t k = 1; k + 1 < tr.steps(); ++k) {
-    for (int j = 0; j < kArmDof; ++j) {
-      tr.dq[k * kArmDof + j] =
-          (tr.q[(k + 1) * kArmDof + j] - tr.q[(k - 1) * kArmDof + j]) / (2 * tr.dt);
-    }
-  }
-  start = JointState{};
-  start.q = knots.front();
-  start.finger_q = {0.5 * finger_width, 0.5 * finger_width};
-  return tr;
-}
-
-// Closed fingers pushed from tcp (0.38, 0, 0.03) to (0.53, 0, 0.05) in 1 s (rising: a level push
-// self-locks with friction 1 on finger and table).
-const JointTrajectory& push_trajectory(JointState& start) {
-  static JointState s;
-  static const JointTrajectory t = cartesian_path({{0.38, 0, 0.03}, {0.53, 0, 0.05}}, 1.0, 0.0, s);
-  start = s;
-  return t;
 }
 
 // The measurements a robot pushing the true box would see: z_j = true contact at t_j.

@@ -3,6 +3,8 @@
 // resumed rollouts against full ones.
 #include <doctest/doctest.h>
 
+#include "support/panda_paths.hpp"
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -20,6 +22,10 @@
 #include "tbe/engine/rollout_pool.hpp"
 #include "tbe/engine/scene.hpp"
 #include "tbe/kernels/box_distance.hpp"
+
+using tbe::test::cartesian_path;
+using tbe::test::panda_scene;
+using tbe::test::push_trajectory;
 
 namespace {
 
@@ -48,11 +54,6 @@ const ModelPtr& tiny_model() {
   return m;
 }
 
-const PandaScene& panda_scene() {
-  static const PandaScene s = PandaScene::load(std::string(TBE_SCENE_DIR) + "/panda_box.xml");
-  return s;
-}
-
 // Runs `steps` steps of the tiny world from a state that depends on the index; returns the final
 // qpos of every rollout, (count x nq).
 std::vector<double> tiny_batch(RolloutPool& pool, std::size_t count, int steps) {
@@ -68,82 +69,6 @@ std::vector<double> tiny_batch(RolloutPool& pool, std::size_t count, int steps) 
     std::copy(d.qpos, d.qpos + m.nq, out.begin() + static_cast<long>(i) * m.nq);
   });
   return out;
-}
-
-// A fingers-down Cartesian path through `points` (tcp positions, m), one IK solution per 5 mm
-// seeded by the previous one, joint-linear between them, timed with a smoothstep profile per
-// segment of `seconds`. Returns the trajectory and writes the start configuration.
-JointTrajectory cartesian_path(const std::vector<std::array<double, 3>>& points, double seconds,
-                               double finger_width, JointState& start) {
-  const PandaScene& sc = panda_scene();
-  const mjModel& m = *sc.model;
-  mjData* d = mj_makeData(&m);
-  ArmConfig q{0, -0.785, 0, -2.356, 0, 1.571, 0.785};
-  IkConfig cfg;
-  std::vector<ArmConfig> knots;  // per segment: dense IK points
-  std::vector<std::size_t> seg_begin;
-  auto solve = [&](const std::array<double, 3>& p) {
-    IkTarget t;
-    t.position = p;
-    t.orientation = TcpOrientation::down_fixed_yaw;
-    const IkResult r = solve_ik(m, *d, sc.index, t, q, cfg, Rng(7));
-    REQUIRE(r.success);
-    q = r.q;
-    return r.q;
-  };
-  knots.push_back(solve(points[0]));
-  for (std::size_t s = 1; s < points.size(); ++s) {
-    seg_begin.push_back(knots.size() - 1);
-    double len = 0;
-    for (int a = 0; a < 3; ++a) len += std::pow(points[s][a] - points[s - 1][a], 2);
-    const int n = std::max(1, static_cast<int>(std::sqrt(len) / 0.005));
-    for (int k = 1; k <= n; ++k) {
-      std::array<double, 3> p{};
-      for (int a = 0; a < 3; ++a) {
-        p[a] = points[s - 1][a] + (points[s][a] - points[s - 1][a]) * k / n;
-      }
-      knots.push_back(solve(p));
-    }
-  }
-  seg_begin.push_back(knots.size() - 1);
-  mj_deleteData(d);
-
-  JointTrajectory tr;
-  tr.dt = m.opt.timestep;
-  tr.finger_width = finger_width;
-  const std::size_t per_seg = static_cast<std::size_t>(std::lround(seconds / tr.dt));
-  for (std::size_t s = 0; s + 1 < seg_begin.size(); ++s) {
-    const double a = static_cast<double>(seg_begin[s]), b = static_cast<double>(seg_begin[s + 1]);
-    for (std::size_t k = 0; k < per_seg; ++k) {
-      const double t = static_cast<double>(k + 1) / static_cast<double>(per_seg);
-      const double u = a + (b - a) * t * t * (3 - 2 * t);  // knot coordinate
-      const std::size_t i0 = std::min(static_cast<std::size_t>(u), knots.size() - 2);
-      const double f = u - static_cast<double>(i0);
-      for (int j = 0; j < kArmDof; ++j)
-        tr.q.push_back(knots[i0][j] * (1 - f) + knots[i0 + 1][j] * f);
-    }
-  }
-  tr.dq.assign(tr.q.size(), 0.0);
-  for (std::size_t k = 1; k + 1 < tr.steps(); ++k) {
-    for (int j = 0; j < kArmDof; ++j) {
-      tr.dq[k * kArmDof + j] =
-          (tr.q[(k + 1) * kArmDof + j] - tr.q[(k - 1) * kArmDof + j]) / (2 * tr.dt);
-    }
-  }
-  start = JointState{};
-  start.q = knots.front();
-  start.finger_q = {0.5 * finger_width, 0.5 * finger_width};
-  return tr;
-}
-
-// The push: closed fingers from tcp (0.38, 0, 0.03) to (0.53, 0, 0.05) in 1 s, through the
-// default box (x from 0.45 to 0.55). The path rises: with friction 1 on both the finger and the
-// table, a level push self-locks (the sagging finger drags the box into the table).
-const JointTrajectory& push_trajectory(JointState& start) {
-  static JointState s;
-  static const JointTrajectory t = cartesian_path({{0.38, 0, 0.03}, {0.53, 0, 0.05}}, 1.0, 0.0, s);
-  start = s;
-  return t;
 }
 
 Pose box_at(double x, double y, double yaw = 0) {

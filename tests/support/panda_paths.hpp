@@ -1,0 +1,27 @@
+// Test fixtures on scenes/panda_box.xml shared by the rollout and filter tests.
+#pragma once
+
+#include <array>
+#include <vector>
+
+#include "tbe/engine/impedance.hpp"
+#include "tbe/engine/rollout_pool.hpp"
+#include "tbe/engine/scene.hpp"
+
+namespace tbe::test {
+
+// The default scene, loaded once.
+const PandaScene& panda_scene();
+
+// A fingers-down Cartesian path through `points` (tcp positions, m), one IK solution per 5 mm
+// seeded by the previous one, joint-linear between them, timed with a smoothstep profile per
+// segment of `seconds`. Returns the trajectory and writes the start configuration.
+JointTrajectory cartesian_path(const std::vector<std::array<double, 3>>& points, double seconds,
+                               double finger_width, JointState& start);
+
+// Closed fingers pushed from tcp (0.38, 0, 0.03) to (0.53, 0, 0.05) in 1 s, through the default
+// box (x from 0.45 to 0.55). The path rises: with friction 1 on both the finger and the table, a
+// level push self-locks (the sagging finger drags the box into the table).
+const JointTrajectory& push_trajectory(JointState& start);
+
+}  // namespace tbe::test
