@@ -26,3 +26,11 @@ contact_threshold: 2.0    # Nm on the norm of tau_ext over joints 1-5
 approach_height: 0.12     # m, candidate approach via-point above the target
 velocity_scale: 0.5       # share of the Panda's velocity limits candidates use
 acceleration_scale: 0.5
+settle_time: 0.3          # s held after each motion before the filter runs
+retreat_height: 0.08      # m the hand is lifted after a motion that measured a contact (0: off)
+weight_floor_factor: 0.1  # resample when any weight < factor / N
+contact_samples: 2000     # M, candidates of the contact-aware resampling
+contact_noise: [0.03, 0.03, 0.3]        # m, m, rad: their noise
+contact_replace_share: 0.5              # share of particles a contact replaces at least
+score_sequence: true      # score them against the whole motion's measurements
+systematic_jitter: [0.002, 0.002, 0.02] # m, m, rad: jitter of duplicates after systematic resampling

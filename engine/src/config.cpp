@@ -1,5 +1,6 @@
 #include "tbe/engine/config.hpp"
 
+#include <array>
 #include <cmath>
 #include <fstream>
 #include <functional>
@@ -57,6 +58,13 @@ struct Reader {
     std::string list;
     for (const char* a : allowed) list += (list.empty() ? "" : ", ") + std::string(a);
     fail(key, "must be one of " + list);
+  }
+  // [x, y, yaw] standard deviations: m, m, rad, each >= 0.
+  std::array<double, 3> triple(const YAML::Node& n, const std::string& key) const {
+    if (!n.IsSequence() || n.size() != 3) fail(key, "must be a list of three numbers [x, y, yaw]");
+    std::array<double, 3> v{};
+    for (std::size_t i = 0; i < 3; ++i) v[i] = non_negative(n[i], key);
+    return v;
   }
   bool boolean(const YAML::Node& n, const std::string& key) const {
     try {
@@ -156,6 +164,32 @@ EpisodeConfig load_episode_config(const std::filesystem::path& path, const Episo
       {"planning_dt", [&](auto& n, auto& k) { c.planning_dt = r.positive(n, k); }},
       {"measurement_period", [&](auto& n, auto& k) { c.measurement_period = r.positive(n, k); }},
       {"contact_threshold", [&](auto& n, auto& k) { c.contact_threshold = r.positive(n, k); }},
+      {"retreat_height", [&](auto& n, auto& k) { c.retreat_height = r.non_negative(n, k); }},
+      {"settle_time", [&](auto& n, auto& k) { c.settle_time = r.non_negative(n, k); }},
+      {"weight_floor_factor",
+       [&](auto& n, auto& k) {
+         c.filter.resample.weight_floor_factor = r.non_negative(n, k);
+         if (c.filter.resample.weight_floor_factor > 1) r.fail(k, "must be in [0, 1]");
+       }},
+      {"contact_samples",
+       [&](auto& n, auto& k) { c.filter.resample.contact_samples = r.count(n, k, 1e6); }},
+      {"contact_noise",
+       [&](auto& n, auto& k) {
+         const auto v = r.triple(n, k);
+         c.filter.resample.contact_noise = {v[0], v[1], v[2]};
+       }},
+      {"contact_replace_share",
+       [&](auto& n, auto& k) {
+         c.filter.resample.contact_replace_share = r.non_negative(n, k);
+         if (c.filter.resample.contact_replace_share > 1) r.fail(k, "must be in [0, 1]");
+       }},
+      {"score_sequence",
+       [&](auto& n, auto& k) { c.filter.resample.score_sequence = r.boolean(n, k); }},
+      {"systematic_jitter",
+       [&](auto& n, auto& k) {
+         const auto v = r.triple(n, k);
+         c.filter.resample.systematic_jitter = {v[0], v[1], v[2]};
+       }},
       {"approach_height",
        [&](auto& n, auto& k) { c.planner.candidates.approach_height = r.positive(n, k); }},
       {"velocity_scale",

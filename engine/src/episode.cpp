@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <numbers>
+#include <optional>
 
 #include <Eigen/Core>
 
@@ -81,6 +82,65 @@ JointTrajectory hold_at(const ArmConfig& q, double seconds, double dt, double wi
   return t;
 }
 
+// Holds the last set-point for `cycles` and clears a reflex stop; a stopped robot ends the
+// episode.
+void settle(ControlLoop& robot, std::uint64_t cycles) {
+  robot.hold(cycles);
+  if (robot.mode() == LoopMode::reflex) robot.recover();
+  if (robot.mode() == LoopMode::stopped) {
+    throw InputError(std::string("the robot stopped: ") + robot.mode_message());
+  }
+}
+
+// What the filter needs of an executed motion: the commands reached (an early stop ends off the
+// measurement grid, and its last measurement, often the contact, is taken on the final state, so
+// the last set-point is held to the end of that period) and the contact signal, P planning steps
+// per measurement.
+ExecutedMotion executed_motion(const JointState& start, const JointTrajectory& traj,
+                               const ExecutionResult& ex, std::size_t P) {
+  ExecutedMotion motion;
+  motion.start = start;
+  motion.commands = traj.prefix(ex.executed_steps);
+  const std::size_t K = (motion.commands.steps() + P - 1) / P;
+  while (motion.commands.steps() > 0 && motion.commands.steps() < K * P) {
+    const std::size_t last = motion.commands.steps() - 1;
+    for (int j = 0; j < kArmDof; ++j)
+      motion.commands.q.push_back(motion.commands.q[last * kArmDof + j]);
+    motion.commands.dq.insert(motion.commands.dq.end(), kArmDof, 0.0);
+  }
+  motion.z.assign(K, 0);
+  for (std::size_t k = 0; k < K && k < ex.z.size(); ++k) motion.z[k] = ex.z[k];
+  // The early stop is itself a contact reading (the estimated contact force passed its
+  // threshold), whatever the torque-norm signal said in that last period.
+  if (K > 0 && ex.outcome.reason == MotionEnd::early_stop_contact_force) motion.z[K - 1] = 1;
+  motion.end = joint_state_of(ex.final_state);
+  return motion;
+}
+
+// One filter step on an executed motion; returns the resampling done ("none" for an empty one).
+std::string filter_step(ParticleFilter& filter, Belief& b, const ExecutedMotion& motion,
+                        const Rng& rng) {
+  if (motion.z.empty()) return "none";
+  return resample_name(filter.step(b, motion, rng).resample.kind);
+}
+
+// A rest-to-rest motion lifting the tcp straight up by `height` from q (orientation kept), or
+// nothing if the IK fails.
+std::optional<JointTrajectory> retreat_motion(const PandaScene& model, mjData& d,
+                                              const ArmConfig& q, double height, double dt,
+                                              double finger_width, const Rng& rng) {
+  const TcpPose now = tcp_pose(*model.model, d, model.index, q);
+  IkTarget target;
+  target.position = {now.position[0], now.position[1], now.position[2] + height};
+  target.orientation = TcpOrientation::down_fixed_yaw;
+  target.yaw = tcp_yaw(now.rotation);
+  IkConfig ik;
+  ik.rest_posture = q;
+  const IkResult up = solve_ik(*model.model, d, model.index, target, q, ik, rng);
+  if (!up.success) return std::nullopt;
+  return motion_through(q, {up.q}, dt, finger_width);
+}
+
 }  // namespace
 
 void validate(const EpisodeConfig& c) {
@@ -106,6 +166,8 @@ void validate(const EpisodeConfig& c) {
   }
   if (!(c.settle_time >= 0) || !std::isfinite(c.settle_time))
     throw InputError("settle_time must be >= 0");
+  if (!(c.retreat_height >= 0 && c.retreat_height <= 0.3))
+    throw InputError("retreat_height must be in [0, 0.3] m");
   if (!(c.contact_threshold > 0) || !std::isfinite(c.contact_threshold)) {
     throw InputError("contact_threshold must be positive");
   }
@@ -187,6 +249,14 @@ EpisodeResult run_episode(const PandaScene& scene, ControlLoop& robot, const Pos
   ec.aggregation = ContactAggregation::any;
   const auto settle_cycles =
       static_cast<std::uint64_t>(std::lround(cfg.settle_time / robot.backend().cycle_period()));
+  const std::size_t P = fc.measurement.period_steps;
+  // Scratch for the inverse kinematics of the withdrawals and the grasp.
+  mjData* d = mj_makeData(model.model.get());
+  if (!d) throw MujocoError("mj_makeData failed");
+  struct Free {
+    mjData* d;
+    ~Free() { mj_deleteData(d); }
+  } free_d{d};
 
   double p_grasp = grasp_success_probability(b, half, cfg.grasp);
   for (std::size_t it = 1; it <= cfg.max_iterations && p_grasp < cfg.grasp_threshold; ++it) {
@@ -204,41 +274,33 @@ EpisodeResult run_episode(const PandaScene& scene, ControlLoop& robot, const Pos
     rec.prune_step = rec.plan.prune_step;
 
     const ExecutionResult ex = execute_trajectory(robot, rec.plan.trajectory, ec);
-    robot.hold(settle_cycles);
-    if (robot.mode() == LoopMode::reflex) robot.recover();
-    if (robot.mode() == LoopMode::stopped) {
-      throw InputError(std::string("the robot stopped: ") + robot.mode_message());
-    }
+    settle(robot, settle_cycles);
     rec.motion_end = to_string(ex.outcome.reason);
     rec.executed_steps = ex.executed_steps;
-
-    ExecutedMotion motion;
-    motion.start = start;
-    motion.commands = rec.plan.trajectory.prefix(ex.executed_steps);
-    // An early stop ends off the measurement grid, and its last measurement (often the contact)
-    // is taken on the final state: hold the last set-point to the end of that period.
-    const std::size_t P = fc.measurement.period_steps;
-    const std::size_t K = (motion.commands.steps() + P - 1) / P;
-    while (motion.commands.steps() > 0 && motion.commands.steps() < K * P) {
-      const std::size_t last = motion.commands.steps() - 1;
-      for (int j = 0; j < kArmDof; ++j)
-        motion.commands.q.push_back(motion.commands.q[last * kArmDof + j]);
-      motion.commands.dq.insert(motion.commands.dq.end(), kArmDof, 0.0);
-    }
-    motion.z.assign(K, 0);
-    for (std::size_t k = 0; k < K && k < ex.z.size(); ++k) motion.z[k] = ex.z[k];
-    // The early stop is itself a contact reading (the estimated contact force passed its
-    // threshold), whatever the torque-norm signal said in that last period.
-    if (K > 0 && ex.outcome.reason == MotionEnd::early_stop_contact_force) motion.z[K - 1] = 1;
+    ExecutedMotion motion = executed_motion(start, rec.plan.trajectory, ex, P);
     rec.z = motion.z;
     rec.contacts = static_cast<std::size_t>(std::count(rec.z.begin(), rec.z.end(), 1));
     rec.contact = rec.contacts > 0;
-    if (K > 0) {
-      motion.end = joint_state_of(ex.final_state);
-      const FilterReport fr = filter.step(b, motion, it_rng.split(2));
-      rec.resample = resample_name(fr.resample.kind);
-    } else {
-      rec.resample = "none";
+    rec.resample = filter_step(filter, b, motion, it_rng.split(2));
+
+    // After a touch the hand is withdrawn straight up before the next plan, so that the next
+    // motion does not start in (or pressed against) the box: a start in contact would read as
+    // "no contact" on every particle touching there, since a resting touch moves no torque.
+    // The withdrawal is an executed motion like any other: the filter steps through it too.
+    if (rec.contact && cfg.retreat_height > 0) {
+      const JointState from = joint_state_of(robot.read_state());
+      const std::optional<JointTrajectory> up = retreat_motion(
+          model, *d, from.q, cfg.retreat_height, cfg.planning_dt, rec.plan.trajectory.finger_width,
+          rng.split(RngPurpose::ik_restart).split(2000 + it));
+      if (up) {
+        const ExecutionResult rx = execute_trajectory(robot, *up, ec);
+        settle(robot, settle_cycles);
+        ExecutedMotion back = executed_motion(from, *up, rx, P);
+        rec.retreat_contacts =
+            static_cast<std::size_t>(std::count(back.z.begin(), back.z.end(), 1));
+        rec.retreat = true;
+        filter_step(filter, b, back, it_rng.split(3));
+      }
     }
     p_grasp = grasp_success_probability(b, half, cfg.grasp);
     rec.grasp_probability = p_grasp;
@@ -254,12 +316,6 @@ EpisodeResult run_episode(const PandaScene& scene, ControlLoop& robot, const Pos
   const Pose est = belief_estimate(b);
   res.estimate = est;
   const double dt = cfg.planning_dt;
-  mjData* d = mj_makeData(model.model.get());
-  if (!d) throw MujocoError("mj_makeData failed");
-  struct Free {
-    mjData* d;
-    ~Free() { mj_deleteData(d); }
-  } free_d{d};
   const ArmConfig q_now = robot.read_state().q;
   IkTarget target;
   target.orientation = TcpOrientation::down_fixed_yaw;

@@ -146,7 +146,7 @@ void systematic_resample(Belief& b, const Rng& rng, const PoseNoise& jitter) {
 
 ContactResampleReport contact_aware_resample(Belief& b, const ScoreFn& score, std::size_t M,
                                              const PoseNoise& noise, const Rng& rng,
-                                             double weight_floor_factor) {
+                                             double weight_floor_factor, std::size_t min_replaced) {
   const std::size_t n = b.size();
   if (n == 0) throw InputError("contact_aware_resample: the belief is empty");
   if (M == 0) throw InputError("contact_aware_resample: M must be >= 1");
@@ -178,12 +178,13 @@ ContactResampleReport contact_aware_resample(Belief& b, const ScoreFn& score, st
 
   const double floor = weight_floor_factor / static_cast<double>(n);
   const std::vector<double> w = b.weights();
-  std::vector<std::size_t> low;
-  for (std::size_t i = 0; i < n; ++i) {
-    if (w[i] < floor) low.push_back(i);
-  }
+  std::vector<std::size_t> low(n);
+  std::iota(low.begin(), low.end(), std::size_t{0});
   std::stable_sort(low.begin(), low.end(),
                    [&](std::size_t i, std::size_t j) { return w[i] < w[j]; });
+  const auto below = static_cast<std::size_t>(
+      std::count_if(w.begin(), w.end(), [&](double v) { return v < floor; }));
+  low.resize(std::min(n, std::max(below, min_replaced)));
 
   const double uniform = -std::log(static_cast<double>(n));
   r.replaced = std::min(M, low.size());
@@ -216,6 +217,9 @@ ParticleFilter::ParticleFilter(const PandaScene& scene, RolloutPool& pool, Parti
   }
   validate_noise(cfg_.resample.contact_noise, "ParticleFilter");
   validate_noise(cfg_.resample.systematic_jitter, "ParticleFilter");
+  if (!(cfg_.resample.contact_replace_share >= 0 && cfg_.resample.contact_replace_share <= 1)) {
+    throw InputError("ParticleFilter: contact_replace_share must be in [0, 1]");
+  }
   last_prims_.resize(rollouts_.primitive_count());
 }
 
@@ -273,6 +277,11 @@ PredictReport ParticleFilter::predict(Belief& b, const ExecutedMotion& motion,
     const auto end = arm == &arm_ ? std::span<const kernels::Primitive>(arm_.final_primitive)
                                   : arm->primitives_at(ai, n_samples - 1);
     arm_end_.assign(end.begin(), end.end());
+    arm_path_.clear();
+    for (std::size_t s = 0; s < n_samples; ++s) {
+      const auto p = arm->primitives_at(ai, s);
+      arm_path_.insert(arm_path_.end(), p.begin(), p.end());
+    }
   }
   bool lazy = cfg_.mode == PredictMode::lazy;
   if (lazy && !arm_valid) {
@@ -397,11 +406,13 @@ ResampleReport ParticleFilter::resample(Belief& b, const ExecutedMotion& motion,
   b.normalise();
   r.ess_before = b.effective_sample_size();
   const ResampleConfig& rc = cfg_.resample;
-  if (!needs_resampling(b, rc.weight_floor_factor)) {
+  const bool contact = !motion.z.empty() && motion.z.back() != 0;
+  const auto min_replaced = static_cast<std::size_t>(
+      contact ? std::lround(rc.contact_replace_share * static_cast<double>(b.size())) : 0);
+  if (min_replaced == 0 && !needs_resampling(b, rc.weight_floor_factor)) {
     r.ess_after = r.ess_before;
     return r;
   }
-  const bool contact = !motion.z.empty() && motion.z.back() != 0;
   bool have_config = false;
   if (contact) {
     if (motion.end) {
@@ -415,15 +426,25 @@ ResampleReport ParticleFilter::resample(Belief& b, const ExecutedMotion& motion,
   if (contact && have_config) {
     const std::array<double, 3> half = rollouts_.index().box_half_size;
     const kernels::ContactModelParams params = cfg_.measurement.params;
-    std::vector<double> distance;
+    const std::size_t P = rollouts_.primitive_count();
+    const bool sequence =
+        rc.score_sequence && have_arm_end_ && arm_path_.size() == (motion.z.size() + 1) * P;
     const ScoreFn score = [&](const Belief& c, std::span<double> out) {
-      distance.resize(c.size());
-      kernels::box_distance(last_prims_, half, box_poses(c), distance);
-      kernels::contact_log_likelihood(kernels::ContactModel::smooth, params, true, distance, out);
+      score_dist_.resize(c.size());
+      kernels::box_distance(last_prims_, half, box_poses(c), score_dist_);
+      kernels::contact_log_likelihood(kernels::ContactModel::smooth, params, true, score_dist_,
+                                      out);
+      if (!sequence) return;
+      // Measurements 1..K-1 along the arm-only path (sample j is measurement j).
+      for (std::size_t j = 1; j < motion.z.size(); ++j) {
+        kernels::box_distance({arm_path_.data() + j * P, P}, half, box_poses(c), score_dist_);
+        kernels::accumulate_contact_log_likelihood(kernels::ContactModel::smooth, params,
+                                                   motion.z[j - 1] != 0, score_dist_, out);
+      }
     };
     const std::size_t M = rc.contact_samples ? rc.contact_samples : b.size();
-    const ContactResampleReport cr = contact_aware_resample(b, score, M, rc.contact_noise,
-                                                            iteration_rng, rc.weight_floor_factor);
+    const ContactResampleReport cr = contact_aware_resample(
+        b, score, M, rc.contact_noise, iteration_rng, rc.weight_floor_factor, min_replaced);
     r.kind = ResampleKind::contact_aware;
     r.replaced = cr.replaced;
   } else {

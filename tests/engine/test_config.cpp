@@ -54,6 +54,17 @@ TEST_CASE("tools/example_config.yaml holds exactly the defaults") {
   CHECK(c.contact_threshold == d.contact_threshold);
   CHECK(c.planner.candidates.approach_height == d.planner.candidates.approach_height);
   CHECK(c.planner.candidates.timing.velocity_scale == d.planner.candidates.timing.velocity_scale);
+  CHECK(c.settle_time == d.settle_time);
+  CHECK(c.retreat_height == d.retreat_height);
+  const auto& r = c.filter.resample;
+  const auto& rd = d.filter.resample;
+  CHECK(r.weight_floor_factor == rd.weight_floor_factor);
+  CHECK(r.contact_samples == rd.contact_samples);
+  CHECK(r.contact_noise.x == rd.contact_noise.x);
+  CHECK(r.contact_noise.yaw == rd.contact_noise.yaw);
+  CHECK(r.contact_replace_share == rd.contact_replace_share);
+  CHECK(r.score_sequence == rd.score_sequence);
+  CHECK(r.systematic_jitter.y == rd.systematic_jitter.y);
 }
 
 TEST_CASE("values from the file override the base, and bad files are one-line errors") {
@@ -78,6 +89,12 @@ TEST_CASE("values from the file override the base, and bad files are one-line er
       {"alpha_tp: 1.5\n", "alpha"},
       {"grasp_threshold: 2\n", "grasp_threshold"},
       {"weight_term: fancy\n", "'weight_term'"},
+      {"retreat_height: -0.1\n", "'retreat_height'"},
+      {"contact_noise: [0.01, 0.01]\n", "'contact_noise'"},
+      {"contact_noise: [0.01, .nan, 0.1]\n", "'contact_noise'"},
+      {"contact_replace_share: 1.5\n", "'contact_replace_share'"},
+      {"score_sequence: maybe\n", "'score_sequence'"},
+      {"weight_floor_factor: 2\n", "'weight_floor_factor'"},
       {"prior_offset: 3\n", "'prior_offset'"},
       {"unknown_thing: 1\n", "unknown key 'unknown_thing'"},
       {"particles: [1\n", "not valid YAML"},

@@ -363,6 +363,74 @@ TEST_CASE("particle filter: a contact at a known place concentrates the weight")
   CHECK(r.update.ess_after < r.update.ess_before);
 }
 
+TEST_CASE("particle filter: a contact no particle explains moves particles onto it") {
+  RolloutPool pool(panda_scene().model, 2);
+  PandaRollouts truth_ro(panda_scene(), pool);
+  JointState start;
+  const JointTrajectory& push = push_trajectory(start);
+  const Pose truth{{0.5, 0.0, 0.03}, {1, 0, 0, 0}};
+  const ExecutedMotion full = measured_motion(truth_ro, push, start, truth);
+  // The motion as a robot that stops at its first contact reports it.
+  const auto first =
+      static_cast<std::size_t>(std::find(full.z.begin(), full.z.end(), 1) - full.z.begin());
+  REQUIRE(first < full.z.size());
+  const std::size_t period = ParticleFilterConfig{}.measurement.period_steps;
+  ExecutedMotion mo;
+  mo.start = start;
+  mo.commands = push.prefix((first + 1) * period);
+  mo.z.assign(full.z.begin(), full.z.begin() + static_cast<long>(first) + 1);
+  // Every particle 6 to 8 cm beside the truth: none explains the contact.
+  const std::size_t n = 40;
+  Belief far(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double c = static_cast<double>(i % 10);
+    far.set_pose(i, {{0.49 + 0.002 * c, 0.06 + 0.002 * c, 0.03}, with_yaw(0.03 * (c - 4.5))});
+  }
+  // Mean sequence log-likelihood of the set, under uniform weights: how well it explains the
+  // whole motion.
+  const auto mean_log_lik = [&](const Belief& b) {
+    ParticleFilterConfig ec;
+    ec.resample_enabled = false;
+    ParticleFilter eval(panda_scene(), pool, ec);
+    Belief u = b;
+    for (double& lw : u.log_w) lw = 0;
+    eval.predict(u, mo);
+    std::vector<double> ll(n);
+    const auto d = eval.predicted_distances();
+    sequence_log_likelihood(ec.measurement, mo.z, d.subspan(n, mo.z.size() * n), ll);
+    double m = 0;
+    for (double v : ll) m += v / static_cast<double>(n);
+    return m;
+  };
+  double score_last = 0, score_seq = 0;
+  for (const bool sequence : {false, true}) {
+    ParticleFilterConfig cfg;
+    cfg.resample.score_sequence = sequence;
+    ParticleFilter pf(panda_scene(), pool, cfg);
+    Belief b = far;
+    const FilterReport r = pf.step(b, mo, Rng(5).split(0));
+    CHECK(r.resample.kind == ResampleKind::contact_aware);
+    CHECK(r.resample.replaced >= n / 2);
+    check_invariants(b);
+    (sequence ? score_seq : score_last) = mean_log_lik(b);
+  }
+  const double before = mean_log_lik(far);
+  MESSAGE("mean log-likelihood of the motion: before ", before, ", after (last measurement) ",
+          score_last, ", after (whole motion) ", score_seq);
+  // Scored on the last measurement alone (the paper), the replacements touch the hand at the end
+  // but often sit where it passed earlier without a contact: the set explains the whole motion
+  // worse than before. Scored on every measurement, better.
+  CHECK(score_seq > before);
+  CHECK(score_seq > score_last);
+  // Without the share, the paper's floor rule alone: no weight is low, nothing happens.
+  ParticleFilterConfig paper;
+  paper.resample.contact_replace_share = 0;
+  paper.resample.weight_floor_factor = 1e-3;
+  ParticleFilter pf(panda_scene(), pool, paper);
+  Belief b = far;
+  CHECK(pf.step(b, mo, Rng(5).split(0)).resample.kind == ResampleKind::none);
+}
+
 TEST_CASE("particle filter: a diverged particle rollout is dropped, the filter stays valid") {
   RolloutPool pool(panda_scene().model, 2);
   ParticleFilterConfig cfg;

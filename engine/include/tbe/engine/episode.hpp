@@ -51,6 +51,9 @@ struct EpisodeConfig {
   double measurement_period = 0.02;                     // s; a whole number of planning steps
   double contact_threshold = kDefaultContactThreshold;  // Nm on ||tau_ext[1..5]||
   double settle_time = 0.3;  // s held after each motion before the filter runs
+  // m: after a motion that measured a contact, the tcp is lifted straight up this far (and the
+  // filter steps through that withdrawal) before the next plan; 0 = stay where the motion ended.
+  double retreat_height = 0.08;
   double grasp_threshold = 0.75;
   std::size_t max_iterations = 15;
   GraspConfig grasp{};
@@ -80,14 +83,16 @@ struct IterationRecord {
   double expected_gain = 0;  // of the chosen candidate (0: uninformed)
   std::size_t chosen = 0;
   std::size_t prune_step = 0;
-  std::size_t executed_steps = 0;  // planning-model steps executed
-  std::string motion_end;          // how the motion ended (tbe::MotionEnd name)
-  bool contact = false;            // any contact measured during the motion
-  std::size_t contacts = 0;        // measurements with z = 1
-  double grasp_probability = 0;    // after the filter
-  double spread = 0;               // m: weighted std of the particles' positions
-  double ess = 0;                  // effective sample size after the filter
-  std::string resample;            // none / systematic / contact_aware
+  std::size_t executed_steps = 0;    // planning-model steps executed
+  std::string motion_end;            // how the motion ended (tbe::MotionEnd name)
+  bool contact = false;              // any contact measured during the motion
+  std::size_t contacts = 0;          // measurements with z = 1
+  double grasp_probability = 0;      // after the filter
+  double spread = 0;                 // m: weighted std of the particles' positions
+  double ess = 0;                    // effective sample size after the filter
+  std::string resample;              // none / systematic / contact_aware
+  bool retreat = false;              // the hand was withdrawn after the motion
+  std::size_t retreat_contacts = 0;  // measurements with z = 1 during the withdrawal
   // For logs:
   PlanResult plan;              // candidates, gain curves, chosen trajectory
   std::vector<std::uint8_t> z;  // measured contact signal

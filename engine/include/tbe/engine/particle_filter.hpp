@@ -23,10 +23,13 @@
 // the weights as they were (reported as `all_rejected`).
 //
 // Resampling rule (the paper's "one or more particles have a low weight"): resample when any
-// normalised weight is below weight_floor_factor / N (default 1e-3 / N, i.e. a particle a
-// thousand times less likely than the average). Then, if the last measurement z_K is a contact
-// (the robot stops at a contact, so the executed motion ends in it), the contact-aware strategy;
-// otherwise systematic resampling. Effective sample size 1 / sum w^2 is reported before and after.
+// normalised weight is below weight_floor_factor / N (default 0.1 / N, a particle ten times less
+// likely than the average), and (ResampleConfig::contact_replace_share) after every motion that
+// ends in a contact. Then, if the last measurement z_K is a contact (the robot stops at a
+// contact, so the executed motion ends in it), the contact-aware strategy, which replaces the
+// low-weight particles and at least contact_replace_share of all, scoring its candidates against
+// the whole motion's measurements (ResampleConfig::score_sequence); otherwise systematic
+// resampling. Effective sample size 1 / sum w^2 is reported before and after.
 //
 // Randomness only through tbe::Rng: the caller passes the stream of one filter iteration (e.g.
 // Rng(seed).split(iteration)); the pieces split it by purpose (RngPurpose::resample for ancestor
@@ -112,17 +115,36 @@ struct ContactResampleReport {
 // and replaces the low-weight particles (normalised weight < weight_floor_factor / N), lowest
 // weight first, by the best-scoring candidates, best first (ties: lower candidate index). Each
 // replacement gets weight 1/N before the weights are normalised again; the other particles keep
-// theirs. At most min(M, number of low-weight particles) are replaced. Throws InputError on an
-// empty belief or M == 0; rethrows what `score` throws. A non-finite score ranks last.
+// theirs. min(M, max(number of low-weight particles, min_replaced)) are replaced, lowest weight
+// first (min_replaced > 0 replaces that many even when no weight is below the floor). Throws
+// InputError on an empty belief or M == 0; rethrows what `score` throws. A non-finite score ranks
+// last.
 ContactResampleReport contact_aware_resample(Belief& b, const ScoreFn& score, std::size_t M,
                                              const PoseNoise& noise, const Rng& rng,
-                                             double weight_floor_factor);
+                                             double weight_floor_factor,
+                                             std::size_t min_replaced = 0);
 
+// Defaults are the Panda filter's (tuned on simulated episodes, tbe_sim experiment grasp); the
+// Table II experiment sets its own (filter_ablation.hpp).
 struct ResampleConfig {
-  double weight_floor_factor = 1e-3;         // trigger: any weight < factor / N
-  std::size_t contact_samples = 0;           // M of the contact-aware strategy; 0 = N
-  PoseNoise contact_noise{0.01, 0.01, 0.1};  // noise of the contact-aware candidates (m, m, rad)
+  double weight_floor_factor = 0.1;          // trigger: any weight < factor / N
+  std::size_t contact_samples = 2000;        // M of the contact-aware strategy; 0 = N
+  PoseNoise contact_noise{0.03, 0.03, 0.3};  // noise of the contact-aware candidates (m, m, rad)
   PoseNoise systematic_jitter{0.002, 0.002, 0.02};  // jitter of duplicate copies (m, m, rad)
+  // ParticleFilter only (the pieces above take their arguments explicitly):
+  // Share of the particles the contact-aware strategy replaces at least (lowest weight first)
+  // after a motion that ends in a contact, whether or not a weight is below the floor; such a
+  // contact then always triggers resampling. 0: the paper's floor rule alone. A contact carries
+  // only alpha_tp / alpha_fp = 5 times more likelihood near the hand than far from it, so on a
+  // particle set with none near the contact no weight falls below the floor, and the set would
+  // never move onto the contact (particle starvation, Appendix C).
+  double contact_replace_share = 0.5;
+  // Score the contact-aware candidates against every measurement of the motion (distances along
+  // the arm-only rollout, where the box rests: exact up to the first touch; the last measurement
+  // at the robot's final configuration), not only the last: a candidate the hand would have
+  // touched earlier, while the robot measured no contact, scores low. false: the paper's score,
+  // the last measurement alone.
+  bool score_sequence = true;
 };
 
 // ------------------------------------------------------------------------------------------------
@@ -233,7 +255,8 @@ class ParticleFilter {
   // with the smooth model, whatever the update's model, against z_K = 1 at the last robot
   // configuration: motion.end, else the last predict's arm-only final state), else systematic
   // (also when a contact has no configuration to score against: no end state and a failed
-  // arm-only rollout).
+  // arm-only rollout). With contact_replace_share > 0 a motion ending in a contact resamples
+  // whatever the weights.
   ResampleReport resample(Belief& b, const ExecutedMotion& motion, const Rng& iteration_rng);
 
   // The last predict's distances: (S x N) sample-major, S = K + 1, row j = time t_j (row 0 the
@@ -261,6 +284,8 @@ class ParticleFilter {
   std::vector<RolloutStatus> status_;           // (N)
   std::vector<kernels::Primitive> last_prims_;  // (P) scratch for the scoring configuration
   std::vector<kernels::Primitive> arm_end_;     // (P) arm-only primitives at the motion's end
+  std::vector<kernels::Primitive> arm_path_;    // (S x P) arm-only primitives at every sample
+  std::vector<double> score_dist_;              // (M) scratch of the contact-aware score
   bool have_arm_end_ = false;
   std::size_t samples_ = 0;
   std::size_t particles_ = 0;
