@@ -6,6 +6,7 @@
 #include <set>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -17,19 +18,25 @@ using tbe::test::run_process;
 
 namespace {
 
-std::set<std::string> csv_rows(const fs::path& p) {
+// The machine-independent columns of every row, in file order.
+std::vector<std::string> csv_keys_in_order(const fs::path& p) {
   std::ifstream in(p);
   std::string line;
-  std::getline(in, line);  // header
-  std::set<std::string> rows;
+  std::vector<std::string> rows;
   while (std::getline(in, line)) {
-    // method, episode, success, iterations, grasp_probability: the machine-independent columns.
+    // method, episode, success, iterations, grasp_probability
     std::stringstream ss(line);
     std::string field, key;
     for (int c = 0; c < 5 && std::getline(ss, field, ','); ++c) key += field + ",";
-    rows.insert(key);
+    rows.push_back(key);
   }
   return rows;
+}
+
+// The same as a set, without the header: rows that shards must add up to.
+std::set<std::string> csv_rows(const fs::path& p) {
+  const auto keys = csv_keys_in_order(p);
+  return {keys.begin() + (keys.empty() ? 0 : 1), keys.end()};
 }
 
 std::vector<std::string> args(const fs::path& out, const std::string& shard) {
@@ -60,6 +67,41 @@ TEST_CASE("experiment grasp writes its table, and shards add up to the single ru
   auto merged = csv_rows(dir / "s1" / "grasp.csv");
   for (const auto& row : csv_rows(dir / "s2" / "grasp.csv")) merged.insert(row);
   CHECK(merged == csv_rows(dir / "all" / "grasp.csv"));
+
+  // `experiment merge` gives the single run's rows, in its order, and its table.
+  const std::vector<std::string> merge = {TBE_SIM_EXE,
+                                          "experiment",
+                                          "merge",
+                                          (dir / "s2").string(),
+                                          (dir / "s1").string(),
+                                          "--out",
+                                          (dir / "merged").string(),
+                                          "--no-plot"};
+  r = run_process(merge, "", 60);
+  REQUIRE(r.status == 0);
+  CHECK(csv_keys_in_order(dir / "merged" / "grasp.csv") ==
+        csv_keys_in_order(dir / "all" / "grasp.csv"));
+  std::ifstream mj(dir / "merged" / "summary.json");
+  const auto m = nlohmann::json::parse(mj);
+  for (const char* k :
+       {"episodes", "success_rate", "success_ci95", "iterations_mean", "iterations_std"}) {
+    CHECK(m["proposed"][k] == j["proposed"][k]);
+  }
+  CHECK(m["shard"] == "1/1");
+
+  // One shard missing, a shard given twice, or a shard of another sweep: refused.
+  for (const auto& dirs : std::vector<std::vector<std::string>>{
+           {(dir / "s1").string()},
+           {(dir / "s1").string(), (dir / "s1").string(), (dir / "s2").string()},
+           {(dir / "s1").string(), (dir / "nope").string()}}) {
+    std::vector<std::string> a = {TBE_SIM_EXE, "experiment", "merge"};
+    a.insert(a.end(), dirs.begin(), dirs.end());
+    a.insert(a.end(), {"--out", (dir / "bad").string(), "--no-plot"});
+    const auto b = run_process(a, "", 60);
+    CHECK(b.status == 2);
+    CHECK(count_lines(b.err) == 1);
+    CHECK(!fs::exists(dir / "bad" / "grasp.csv"));
+  }
 }
 
 TEST_CASE("experiment grasp rejects a bad shard and a bad output directory") {

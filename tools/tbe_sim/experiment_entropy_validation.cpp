@@ -101,19 +101,6 @@ json summary_json(const EntropyValidationConfig& c, const EntropyValidationResul
   return out;
 }
 
-// Single-quotes `s` for /bin/sh.
-std::string shell_quote(const std::string& s) {
-  std::string q = "'";
-  for (const char ch : s) {
-    if (ch == '\'') {
-      q += "'\\''";
-    } else {
-      q += ch;
-    }
-  }
-  return q + "'";
-}
-
 void run_entropy_validation_command(const EntropyValidationOptions& o) {
   const EntropyValidationConfig config = to_config(o);
   const std::filesystem::path dir = o.out;
@@ -129,8 +116,7 @@ void run_entropy_validation_command(const EntropyValidationOptions& o) {
   const auto png_path = dir / "entropy_validation.png";
   write_file_atomically(csv_path, rows_csv(result));
   write_file_atomically(json_path, summary_json(config, result).dump(2) + "\n");
-  const bool plotted =
-      !o.no_plot && run_plot_script("plot_entropy_validation.py", shell_quote(dir.string()));
+  const bool plotted = !o.no_plot && run_plot_script("plot_entropy_validation.py", dir);
 
   fmt::print(
       "entropy validation: {} betas in [{:g}, {:g}] x {} seeds, {} particles, rho {}, "

@@ -58,12 +58,6 @@ constexpr const char* kActiveDefinition =
     "share of particles whose normalised weight after the last step is >= active_threshold = "
     "weight_floor_factor / N, the low-weight floor that also triggers resampling";
 
-std::string shell_quote(const std::string& s) {
-  std::string q = "'";
-  for (const char ch : s) q += ch == '\'' ? std::string("'\\''") : std::string(1, ch);
-  return q + "'";
-}
-
 std::string duration_text(double seconds) {
   const auto s = static_cast<long>(seconds + 0.5);
   return s >= 3600 ? fmt::format("{}:{:02}:{:02}", s / 3600, (s / 60) % 60, s % 60)
@@ -338,8 +332,7 @@ void run_filter_ablation_command(const FilterAblationOptions& o) {
                        {"physics_steps", r.physics_steps},
                        {"physics_steps_per_s", static_cast<double>(r.physics_steps) / seconds}};
   write_file_atomically(dir / "timing.json", timing.dump(2) + "\n");
-  const bool plotted =
-      !o.no_plot && run_plot_script("plot_filter_ablation.py", shell_quote(dir.string()));
+  const bool plotted = !o.no_plot && run_plot_script("plot_filter_ablation.py", dir);
 
   if (o.quiet) return;
   fmt::print(

@@ -7,19 +7,31 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <exception>
+#include <fstream>
+#include <iterator>
 #include <memory>
+#include <mutex>
+#include <set>
+#include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <fmt/core.h>
+#include <oneapi/tbb/blocked_range.h>
+#include <oneapi/tbb/parallel_for.h>
+#include <oneapi/tbb/task_arena.h>
 #include <nlohmann/json.hpp>
 
 #include "errors.hpp"
 #include "experiment_commands.hpp"
 #include "output_files.hpp"
+#include "tbe/engine/config.hpp"
 #include "tbe/engine/simulated_episode.hpp"
 
 namespace tbe::cli {
@@ -30,6 +42,7 @@ struct GraspOptions {
   std::string scene;
   std::string method = "both";
   std::string shard = "1/1";
+  std::string config;
   int episodes = 100;
   int particles = 100;
   int candidates = 20;
@@ -37,6 +50,7 @@ struct GraspOptions {
   int threads = 0;
   unsigned long long seed = 1;
   bool quiet = false;
+  bool no_plot = false;
 };
 
 struct Row {
@@ -56,81 +70,79 @@ std::array<double, 2> wilson95(int k, int n) {
   return {std::max(0.0, centre - half), std::min(1.0, centre + half)};
 }
 
-void run_grasp(const GraspOptions& o) {
-  int shard_k = 0, shard_n = 0;
-  if (std::sscanf(o.shard.c_str(), "%d/%d", &shard_k, &shard_n) != 2 || shard_n < 1 ||
-      shard_k < 1 || shard_k > shard_n) {
-    throw UsageError("--shard must be K/N with 1 <= K <= N");
-  }
-  const std::filesystem::path out(o.out);
-  ensure_output_dir(out);
-  const auto path =
-      o.scene.empty() ? default_scene_dir() / "panda_box.xml" : std::filesystem::path(o.scene);
-  const PandaScene scene = PandaScene::load(path);
+Row run_one(const PandaScene& scene, const GraspOptions& o, const EpisodeConfig& base,
+            const std::string& method, int episode) {
+  SimulatedEpisodeConfig cfg;
+  cfg.episode = base;
+  cfg.episode.particles = static_cast<std::size_t>(o.particles);
+  cfg.episode.planner.candidates.count = static_cast<std::size_t>(o.candidates);
+  cfg.episode.max_iterations = static_cast<std::size_t>(o.max_iterations);
+  cfg.episode.planner.method =
+      method == "proposed" ? SelectionMethod::proposed : SelectionMethod::uninformed;
+  const Rng rng = Rng(o.seed).split(static_cast<std::uint64_t>(episode));
+  const auto e0 = std::chrono::steady_clock::now();
+  const EpisodeResult r = run_simulated_episode(scene, cfg, rng, 1);
+  Row row;
+  row.method = method;
+  row.episode = episode;
+  row.success = r.success;
+  row.iterations = r.iterations;
+  row.grasp_probability = r.grasp_probability;
+  row.error_mm = 1000 * std::hypot(r.estimate.pos[0] - r.true_pose.pos[0],
+                                   r.estimate.pos[1] - r.true_pose.pos[1]);
+  row.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - e0).count();
+  double lat = 0;
+  for (double l : r.planning_latency_s) lat += l;
+  row.mean_latency_s =
+      r.planning_latency_s.empty() ? 0 : lat / static_cast<double>(r.planning_latency_s.size());
+  return row;
+}
+
+// The settings a run's outputs depend on; shards of one sweep must agree on all of them.
+struct RunMeta {
+  unsigned long long seed = 1;
+  int episodes = 0;  // of the whole sweep, over all shards
+  int particles = 0, candidates = 0, max_iterations = 0;
+  std::string config;  // the --config file's name, "" for none
   std::vector<std::string> methods;
-  if (o.method == "both" || o.method == "proposed") methods.push_back("proposed");
-  if (o.method == "both" || o.method == "uninformed") methods.push_back("uninformed");
-
-  std::vector<int> episodes;
-  for (int e = 0; e < o.episodes; ++e) {
-    if (e % shard_n == shard_k - 1) episodes.push_back(e);
+  [[nodiscard]] nlohmann::json json() const {
+    return {{"seed", seed},
+            {"episodes_total", episodes},
+            {"particles", particles},
+            {"candidates", candidates},
+            {"max_iterations", max_iterations},
+            {"config", config},
+            {"methods", methods}};
   }
-  const bool progress = !o.quiet && ::isatty(STDERR_FILENO) && ::isatty(STDOUT_FILENO);
-  const std::size_t total = episodes.size() * methods.size();
-  const auto t0 = std::chrono::steady_clock::now();
-  std::vector<Row> rows;
-  for (const std::string& m : methods) {
-    SimulatedEpisodeConfig cfg;
-    cfg.episode.particles = static_cast<std::size_t>(o.particles);
-    cfg.episode.planner.candidates.count = static_cast<std::size_t>(o.candidates);
-    cfg.episode.max_iterations = static_cast<std::size_t>(o.max_iterations);
-    cfg.episode.planner.method =
-        m == "proposed" ? SelectionMethod::proposed : SelectionMethod::uninformed;
-    for (int e : episodes) {
-      const Rng rng = Rng(o.seed).split(static_cast<std::uint64_t>(e));
-      const auto e0 = std::chrono::steady_clock::now();
-      const EpisodeResult r = run_simulated_episode(scene, cfg, rng, o.threads);
-      Row row;
-      row.method = m;
-      row.episode = e;
-      row.success = r.success;
-      row.iterations = r.iterations;
-      row.grasp_probability = r.grasp_probability;
-      row.error_mm = 1000 * std::hypot(r.estimate.pos[0] - r.true_pose.pos[0],
-                                       r.estimate.pos[1] - r.true_pose.pos[1]);
-      row.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - e0).count();
-      double lat = 0;
-      for (double l : r.planning_latency_s) lat += l;
-      row.mean_latency_s = r.planning_latency_s.empty() ? 0 : lat / r.planning_latency_s.size();
-      rows.push_back(row);
-      if (progress) {
-        const double el =
-            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        const double left = el / rows.size() * (total - rows.size());
-        std::fprintf(stderr, "\r%zu/%zu episodes, %.2f /min, %.0f s left   ", rows.size(), total,
-                     60.0 * rows.size() / el, left);
-      }
-    }
-  }
-  if (progress) std::fprintf(stderr, "\n");
+};
 
-  std::string csv =
-      "method,episode,success,iterations,grasp_probability,estimate_error_mm,wall_s,"
-      "mean_planning_latency_s\n";
+const char* const kCsvHeader =
+    "method,episode,success,iterations,grasp_probability,estimate_error_mm,wall_s,"
+    "mean_planning_latency_s";
+
+// DIR/grasp.csv, DIR/summary.json and DIR/table.md from `rows` (sorted by method, then
+// episode); prints the table.
+void write_grasp_outputs(const std::filesystem::path& out, std::vector<Row> rows,
+                         const RunMeta& meta, const std::string& shard, bool no_plot) {
+  const auto method_rank = [&](const std::string& m) {
+    return std::find(meta.methods.begin(), meta.methods.end(), m) - meta.methods.begin();
+  };
+  std::stable_sort(rows.begin(), rows.end(), [&](const Row& a, const Row& b) {
+    const auto ra = method_rank(a.method), rb = method_rank(b.method);
+    return ra != rb ? ra < rb : a.episode < b.episode;
+  });
+  std::string csv = std::string(kCsvHeader) + "\n";
   for (const Row& r : rows) {
     csv += fmt::format("{},{},{},{},{:.6f},{:.3f},{:.3f},{:.4f}\n", r.method, r.episode,
                        r.success ? 1 : 0, r.iterations, r.grasp_probability, r.error_mm, r.wall_s,
                        r.mean_latency_s);
   }
-  nlohmann::json summary = {{"seed", o.seed},
-                            {"shard", o.shard},
-                            {"particles", o.particles},
-                            {"candidates", o.candidates},
-                            {"max_iterations", o.max_iterations}};
+  nlohmann::json summary = meta.json();
+  summary["shard"] = shard;
   std::string md =
       "| method | episodes | success rate | 95 % CI | iterations (mean +- std) |\n"
       "|---|---|---|---|---|\n";
-  for (const std::string& m : methods) {
+  for (const std::string& m : meta.methods) {
     int n = 0, k = 0;
     double s = 0, s2 = 0;
     std::vector<double> walls;
@@ -161,7 +173,164 @@ void run_grasp(const GraspOptions& o) {
   write_file_atomically(out / "grasp.csv", csv);
   write_file_atomically(out / "summary.json", summary.dump(2) + "\n");
   write_file_atomically(out / "table.md", md);
+  if (!no_plot) run_plot_script("plot_grasp.py", out);
   fmt::print("{}", md);
+}
+
+void run_grasp(const GraspOptions& o) {
+  int shard_k = 0, shard_n = 0;
+  if (std::sscanf(o.shard.c_str(), "%d/%d", &shard_k, &shard_n) != 2 || shard_n < 1 ||
+      shard_k < 1 || shard_k > shard_n) {
+    throw UsageError("--shard must be K/N with 1 <= K <= N");
+  }
+  const std::filesystem::path out(o.out);
+  ensure_output_dir(out);
+  const auto path =
+      o.scene.empty() ? default_scene_dir() / "panda_box.xml" : std::filesystem::path(o.scene);
+  const PandaScene scene = PandaScene::load(path);
+  const EpisodeConfig base = o.config.empty() ? EpisodeConfig{} : load_episode_config(o.config);
+  std::vector<std::string> methods;
+  if (o.method == "both" || o.method == "proposed") methods.push_back("proposed");
+  if (o.method == "both" || o.method == "uninformed") methods.push_back("uninformed");
+
+  std::vector<int> episodes;
+  for (int e = 0; e < o.episodes; ++e) {
+    if (e % shard_n == shard_k - 1) episodes.push_back(e);
+  }
+  const bool progress = !o.quiet && ::isatty(STDERR_FILENO) && ::isatty(STDOUT_FILENO);
+  const std::size_t total = episodes.size() * methods.size();
+  const auto t0 = std::chrono::steady_clock::now();
+  // Episodes run side by side, one thread each (a planning iteration has too little work to keep
+  // several threads busy as well as whole episodes do); rows are written by index.
+  struct Job {
+    std::string method;
+    int episode;
+  };
+  std::vector<Job> jobs;
+  for (const std::string& m : methods) {
+    for (int e : episodes) jobs.push_back({m, e});
+  }
+  std::vector<Row> rows(jobs.size());
+  std::vector<std::exception_ptr> errors(jobs.size());
+  std::atomic<std::size_t> done{0};
+  std::mutex print;
+  tbb::task_arena arena(o.threads == 0 ? tbb::task_arena::automatic : o.threads);
+  arena.execute([&] {
+    tbb::parallel_for(
+        tbb::blocked_range<std::size_t>(0, jobs.size(), 1),
+        [&](const tbb::blocked_range<std::size_t>& range) {
+          for (std::size_t j = range.begin(); j != range.end(); ++j) {
+            try {
+              rows[j] = run_one(scene, o, base, jobs[j].method, jobs[j].episode);
+            } catch (...) {
+              errors[j] = std::current_exception();
+            }
+            const std::size_t n = ++done;
+            if (progress) {
+              const std::lock_guard lock(print);
+              const double el =
+                  std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+              const double left = el / static_cast<double>(n) * static_cast<double>(total - n);
+              std::fprintf(stderr, "\r%zu/%zu episodes, %.2f /min, %.0f s left   ", n, total,
+                           60.0 * static_cast<double>(n) / el, left);
+            }
+          }
+        },
+        tbb::simple_partitioner{});
+  });
+  for (const auto& e : errors) {
+    if (e) std::rethrow_exception(e);
+  }
+  if (progress) std::fprintf(stderr, "\n");
+
+  RunMeta meta;
+  meta.seed = o.seed;
+  meta.episodes = o.episodes;
+  meta.particles = o.particles;
+  meta.candidates = o.candidates;
+  meta.max_iterations = o.max_iterations;
+  meta.config = o.config.empty() ? "" : std::filesystem::path(o.config).filename().string();
+  meta.methods = methods;
+  write_grasp_outputs(out, std::move(rows), meta, o.shard, o.no_plot);
+}
+
+// Reads one shard's outputs: DIR/summary.json (its settings) and DIR/grasp.csv (its rows).
+void read_shard(const std::filesystem::path& dir, RunMeta& meta, std::vector<Row>& rows) {
+  const auto read = [&](const std::filesystem::path& f) {
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(f, ec)) throw UsageError(f.string() + ": no such file");
+    std::ifstream in(f);
+    if (!in) throw UsageError(f.string() + ": cannot be read");
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  };
+  const auto summary_path = dir / "summary.json";
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(read(summary_path));
+    meta.seed = j.at("seed").get<unsigned long long>();
+    meta.episodes = j.at("episodes_total").get<int>();
+    meta.particles = j.at("particles").get<int>();
+    meta.candidates = j.at("candidates").get<int>();
+    meta.max_iterations = j.at("max_iterations").get<int>();
+    meta.config = j.at("config").get<std::string>();
+    meta.methods = j.at("methods").get<std::vector<std::string>>();
+  } catch (const nlohmann::json::exception&) {
+    throw UsageError(summary_path.string() + ": not a tbe_sim experiment grasp summary");
+  }
+  const auto csv_path = dir / "grasp.csv";
+  std::istringstream csv(read(csv_path));
+  std::string line;
+  if (!std::getline(csv, line) || line != kCsvHeader) {
+    throw UsageError(csv_path.string() + ": not a tbe_sim experiment grasp table");
+  }
+  for (int n = 2; std::getline(csv, line); ++n) {
+    if (line.empty()) continue;
+    Row r;
+    char method[32] = {};
+    int success = 0;
+    std::size_t iterations = 0;
+    if (std::sscanf(line.c_str(), "%31[a-z],%d,%d,%zu,%lf,%lf,%lf,%lf", method, &r.episode,
+                    &success, &iterations, &r.grasp_probability, &r.error_mm, &r.wall_s,
+                    &r.mean_latency_s) != 8 ||
+        std::find(meta.methods.begin(), meta.methods.end(), method) == meta.methods.end() ||
+        r.episode < 0 || r.episode >= meta.episodes || (success != 0 && success != 1)) {
+      throw UsageError(fmt::format("{}:{}: malformed row", csv_path.string(), n));
+    }
+    r.method = method;
+    r.success = success == 1;
+    r.iterations = iterations;
+    rows.push_back(r);
+  }
+}
+
+void run_merge(const std::vector<std::string>& dirs, const std::string& out_dir, bool no_plot) {
+  RunMeta meta;
+  std::vector<Row> rows;
+  for (std::size_t d = 0; d < dirs.size(); ++d) {
+    RunMeta m;
+    read_shard(dirs[d], m, rows);
+    if (d == 0) {
+      meta = m;
+    } else if (m.json() != meta.json()) {
+      throw UsageError(dirs[d] + ": its settings differ from " + dirs[0] +
+                       "'s (seed, episodes, particles, candidates, iterations, config, methods)");
+    }
+  }
+  std::set<std::pair<std::string, int>> seen;
+  for (const Row& r : rows) {
+    if (!seen.insert({r.method, r.episode}).second) {
+      throw UsageError(
+          fmt::format("episode {} of {} appears in more than one shard", r.episode, r.method));
+    }
+  }
+  const std::size_t expected = meta.methods.size() * static_cast<std::size_t>(meta.episodes);
+  if (rows.size() != expected) {
+    throw UsageError(fmt::format("the shards hold {} of the sweep's {} episodes: one is missing",
+                                 rows.size(), expected));
+  }
+  const std::filesystem::path out(out_dir);
+  ensure_output_dir(out);
+  write_grasp_outputs(out, std::move(rows), meta, "1/1", no_plot);
 }
 
 }  // namespace
@@ -179,12 +348,32 @@ void add_grasp_experiment_command(CLI::App& experiment) {
   cmd->add_option("--candidates", o->candidates, "N_cand")->check(CLI::Range(1, 10000));
   cmd->add_option("--max-iterations", o->max_iterations, "localising motions per episode")
       ->check(CLI::Range(0, 1000));
-  cmd->add_option("--threads", o->threads, "worker threads (0: all cores)")
+  cmd->add_option("--threads", o->threads,
+                  "episodes run side by side, one thread each (0: all cores)")
       ->check(CLI::Range(0, 1024));
   cmd->add_option("--scene", o->scene, "MJCF scene (default: scenes/panda_box.xml)");
+  cmd->add_option("--config", o->config,
+                  "YAML episode parameters (as for the main job); --particles, --candidates, "
+                  "--max-iterations and --method override it");
   cmd->add_option("--seed", o->seed, "random seed");
   cmd->add_flag("--quiet", o->quiet, "no progress line");
+  cmd->add_flag("--no-plot", o->no_plot, "skip the PNG");
   cmd->callback([o] { run_grasp(*o); });
+
+  struct MergeOptions {
+    std::vector<std::string> dirs;
+    std::string out;
+    bool no_plot = false;
+  };
+  auto m = std::make_shared<MergeOptions>();
+  CLI::App* merge = experiment.add_subcommand(
+      "merge",
+      "Combines the output directories of `experiment grasp --shard K/N` runs into the table one "
+      "run gives");
+  merge->add_option("dirs", m->dirs, "shard output directories")->required();
+  merge->add_option("--out", m->out, "output directory")->required();
+  merge->add_flag("--no-plot", m->no_plot, "skip the PNG");
+  merge->callback([m] { run_merge(m->dirs, m->out, m->no_plot); });
 }
 
 }  // namespace tbe::cli

@@ -40,12 +40,24 @@ void ensure_output_dir(const std::filesystem::path& dir) {
   if (::access(dir.c_str(), W_OK) != 0) throw UsageError(dir.string() + ": not writable");
 }
 
-bool run_plot_script(const std::string& script, const std::string& args) {
+namespace {
+
+// Single-quotes `s` for /bin/sh.
+std::string shell_quote(const std::string& s) {
+  std::string q = "'";
+  for (const char ch : s) q += ch == '\'' ? std::string("'\\''") : std::string(1, ch);
+  return q + "'";
+}
+
+}  // namespace
+
+bool run_plot_script(const std::string& script, const std::filesystem::path& dir) {
   const std::string py = "/usr/bin/python3";
   const std::filesystem::path tools = TBE_TOOLS_DIR;
   if (::access(py.c_str(), X_OK) != 0) return false;
   const std::string cmd = py + " -c 'import matplotlib' 2>/dev/null && " + py + " '" +
-                          (tools / script).string() + "' " + args + " >/dev/null 2>&1";
+                          (tools / script).string() + "' " + shell_quote(dir.string()) +
+                          " >/dev/null 2>&1";
   return std::system(cmd.c_str()) == 0;
 }
 

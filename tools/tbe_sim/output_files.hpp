@@ -14,8 +14,8 @@ void write_file_atomically(const std::filesystem::path& path, const std::string&
 // Creates `dir` (and parents) if needed; throws UsageError if it is not a writable directory.
 void ensure_output_dir(const std::filesystem::path& dir);
 
-// Runs `/usr/bin/python3 <tools>/<script> <args...>` to draw a figure if Debian's python3 with
+// Runs `/usr/bin/python3 <tools>/<script> <dir>` to draw a figure if Debian's python3 with
 // matplotlib is present; returns false (and draws nothing) otherwise. Never throws.
-bool run_plot_script(const std::string& script, const std::string& args);
+bool run_plot_script(const std::string& script, const std::filesystem::path& dir);
 
 }  // namespace tbe::cli
