@@ -37,8 +37,8 @@ nlohmann::json iteration_json(const IterationRecord& r) {
     }
     cands.push_back(j);
   }
+  // No timings: the log of a seed is the same, byte for byte, at any thread count.
   return {{"iteration", r.iteration},
-          {"planning_latency_s", r.planning_latency_s},
           {"chosen", r.chosen},
           {"prune_step", r.prune_step},
           {"expected_gain", r.expected_gain},
@@ -51,6 +51,8 @@ nlohmann::json iteration_json(const IterationRecord& r) {
           {"spread", r.spread},
           {"ess", r.ess},
           {"resample", r.resample},
+          {"retreat", r.retreat},
+          {"retreat_contacts", r.retreat_contacts},
           {"candidates", cands},
           {"belief", belief_json(r.belief)}};
 }
@@ -61,6 +63,7 @@ int run_main_job(const MainOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
   const auto path =
       o.scene.empty() ? default_scene_dir() / "panda_box.xml" : std::filesystem::path(o.scene);
+  if (!o.log.empty()) check_output_file(o.log);
   const PandaScene scene = PandaScene::load(path);
   EpisodeConfig cfg;
   const bool from_file = !o.config.empty();

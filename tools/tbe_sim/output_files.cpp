@@ -31,6 +31,17 @@ void write_file_atomically(const std::filesystem::path& path, const std::string&
   }
 }
 
+void check_output_file(const std::filesystem::path& file) {
+  std::error_code ec;
+  const std::filesystem::path dir =
+      file.has_parent_path() ? file.parent_path() : std::filesystem::path(".");
+  if (!std::filesystem::is_directory(dir, ec)) {
+    throw UsageError(file.string() + ": directory " + dir.string() + " does not exist");
+  }
+  if (::access(dir.c_str(), W_OK) != 0) throw UsageError(file.string() + ": not writable");
+  if (std::filesystem::is_directory(file, ec)) throw UsageError(file.string() + ": is a directory");
+}
+
 void ensure_output_dir(const std::filesystem::path& dir) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);

@@ -11,6 +11,10 @@ namespace tbe::cli {
 // Throws UsageError naming the path if it cannot be written.
 void write_file_atomically(const std::filesystem::path& path, const std::string& content);
 
+// Checks, before any work, that `file` can be written later: its directory exists and is
+// writable and `file` is not a directory. Throws UsageError naming the problem.
+void check_output_file(const std::filesystem::path& file);
+
 // Creates `dir` (and parents) if needed; throws UsageError if it is not a writable directory.
 void ensure_output_dir(const std::filesystem::path& dir);
 

@@ -1,0 +1,101 @@
+// The main job, `tbe_sim` without a subcommand: the summary's keys, the per-iteration log, the
+// same log at any thread count, and bad input.
+#include <doctest/doctest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "support/subprocess.hpp"
+
+namespace fs = std::filesystem;
+using tbe::test::count_lines;
+using tbe::test::run_process;
+
+namespace {
+
+std::vector<std::string> small_episode(const std::string& threads) {
+  return {TBE_SIM_EXE, "--particles",      "20", "--candidates", "5",    "--seed",
+          "3",         "--max-iterations", "3",  "--threads",    threads};
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), {}};
+}
+
+}  // namespace
+
+TEST_CASE("main job: --json summary and --log, the same log with 1, 2 and 4 threads") {
+  const fs::path dir = fs::temp_directory_path() / "tbe_test_main_job";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  std::string first_log;
+  for (const std::string threads : {"1", "2", "4"}) {
+    const fs::path log = dir / ("log_" + threads + ".jsonl");
+    auto a = small_episode(threads);
+    a.insert(a.end(), {"--json", "--log", log.string()});
+    const auto r = run_process(a, "", 300);
+    REQUIRE(r.status <= 1);  // 0 lifted, 1 the grasp failed
+    const auto j = nlohmann::json::parse(r.out);
+    for (const char* k :
+         {"success", "iterations", "grasp_probability", "planning_latency_s", "wall_s", "method",
+          "rollout", "seed", "particles", "candidates", "threads"}) {
+      CHECK(j.contains(k));
+    }
+    CHECK(j["success"] == (r.status == 0));
+    CHECK(j["particles"] == 20);
+    CHECK(j["candidates"] == 5);
+    CHECK(j["threads"] == std::stoi(threads));
+    const auto iterations = j["iterations"].get<std::size_t>();
+    CHECK(iterations >= 1);
+    CHECK(iterations <= 3);
+    CHECK(j["planning_latency_s"].size() == iterations);
+    // One JSON object per iteration with the belief, the candidates and the measurements.
+    const std::string text = slurp(log);
+    CHECK(count_lines(text) == static_cast<int>(iterations));
+    std::istringstream lines(text);
+    std::string line;
+    std::size_t it = 0;
+    while (std::getline(lines, line)) {
+      const auto rec = nlohmann::json::parse(line);
+      CHECK(rec["iteration"] == ++it);
+      CHECK(rec["belief"].size() == 20);
+      CHECK(rec["candidates"].size() <= 5);
+      CHECK(rec["z"].is_array());
+      CHECK(rec["chosen_trajectory"]["q"].size() % 7 == 0);
+    }
+    if (first_log.empty()) {
+      first_log = text;
+    } else {
+      CHECK_MESSAGE(text == first_log, "the log with ", threads, " threads differs from 1 thread");
+    }
+  }
+}
+
+TEST_CASE("main job: bad config, count and log path are one-line errors, no partial file") {
+  const fs::path dir = fs::temp_directory_path() / "tbe_test_main_job_bad";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  std::ofstream(dir / "nan.yaml") << "sigma_pos: .nan\n";
+  const std::vector<std::vector<std::string>> cases = {
+      {TBE_SIM_EXE, "--config", (dir / "nan.yaml").string()},
+      {TBE_SIM_EXE, "--config", (dir / "missing.yaml").string()},
+      {TBE_SIM_EXE, "--particles", "0"},
+      {TBE_SIM_EXE, "--candidates", "-1"},
+      {TBE_SIM_EXE, "--particles", "1000000000"},
+      {TBE_SIM_EXE, "--log", (dir / "no" / "such" / "dir.jsonl").string()},
+      {TBE_SIM_EXE, "--log", dir.string()},
+  };
+  for (const auto& a : cases) {
+    const auto r = run_process(a, "", 30);
+    CHECK_MESSAGE(r.status == 2, a[1], " ", a[2]);
+    CHECK(count_lines(r.err) == 1);
+  }
+  CHECK(!fs::exists(dir / "no"));
+}
