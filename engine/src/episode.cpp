@@ -9,8 +9,10 @@
 #include <Eigen/Core>
 
 #include "tbe/engine/errors.hpp"
+#include "tbe/engine/information_gain.hpp"
 #include "tbe/engine/inverse_kinematics.hpp"
 #include "tbe/engine/spline.hpp"
+#include "tbe/kernels/weight_entropy.hpp"
 
 namespace tbe {
 namespace {
@@ -279,6 +281,12 @@ EpisodeResult run_episode(const PandaScene& scene, ControlLoop& robot, const Pos
     rec.executed_steps = ex.executed_steps;
     ExecutedMotion motion = executed_motion(start, rec.plan.trajectory, ex, P);
     rec.z = motion.z;
+    // One row per filter measurement (an early stop's last one is on the final state).
+    rec.q_meas = ex.q_meas;
+    rec.q_meas.resize(std::min(rec.q_meas.size(), rec.z.size() * kArmDof));
+    while (rec.q_meas.size() < rec.z.size() * kArmDof) {
+      rec.q_meas.insert(rec.q_meas.end(), ex.final_state.q.begin(), ex.final_state.q.end());
+    }
     rec.contacts = static_cast<std::size_t>(std::count(rec.z.begin(), rec.z.end(), 1));
     rec.contact = rec.contacts > 0;
     rec.resample = filter_step(filter, b, motion, it_rng.split(2));
@@ -306,6 +314,8 @@ EpisodeResult run_episode(const PandaScene& scene, ControlLoop& robot, const Pos
     rec.grasp_probability = p_grasp;
     rec.spread = weighted_spread(b);
     rec.ess = b.effective_sample_size();
+    rec.h_w = kernels::weight_entropy(b.log_w);
+    rec.h_omega = density_term(b, pc.gain.rho, pc.gain.yaw_scale);
     rec.belief = b;
     res.iterations = it;
     if (on_iteration) on_iteration(rec);

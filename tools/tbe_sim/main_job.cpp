@@ -10,6 +10,8 @@
 #include "output_files.hpp"
 #include "tbe/engine/config.hpp"
 #include "tbe/engine/episode.hpp"
+#include "tbe/engine/errors.hpp"
+#include "tbe/engine/inverse_kinematics.hpp"
 #include "tbe/engine/simulated_episode.hpp"
 
 namespace tbe::cli {
@@ -24,11 +26,44 @@ nlohmann::json belief_json(const Belief& b) {
   return ps;  // rows: x y z yaw weight
 }
 
-nlohmann::json iteration_json(const IterationRecord& r) {
+// Forward kinematics of the tcp for the log's pictures.
+class TcpPath {
+ public:
+  explicit TcpPath(const PandaScene& scene) : scene_(scene), d_(mj_makeData(scene.model.get())) {
+    if (!d_) throw MujocoError("mj_makeData failed");
+  }
+  ~TcpPath() { mj_deleteData(d_); }
+  TcpPath(const TcpPath&) = delete;
+  TcpPath& operator=(const TcpPath&) = delete;
+
+  // tcp positions (m) of the rows of q (n x 7), every `stride`-th row and the last.
+  nlohmann::json of(const std::vector<double>& q, std::size_t stride) {
+    nlohmann::json path = nlohmann::json::array();
+    const std::size_t n = q.size() / kArmDof;
+    for (std::size_t k = 0; k < n; ++k) {
+      if (k % stride != 0 && k + 1 != n) continue;
+      ArmConfig a{};
+      std::copy_n(q.begin() + static_cast<long>(k * kArmDof), kArmDof, a.begin());
+      const TcpPose p = tcp_pose(*scene_.model, *d_, scene_.index, a);
+      path.push_back({p.position[0], p.position[1], p.position[2]});
+    }
+    return path;
+  }
+
+ private:
+  const PandaScene& scene_;
+  mjData* d_;
+};
+
+nlohmann::json iteration_json(const IterationRecord& r, const Pose& truth,
+                              const std::array<double, 3>& half, TcpPath& fk) {
   nlohmann::json cands = nlohmann::json::array();
   for (std::size_t c = 0; c < r.plan.candidates.candidates.size(); ++c) {
     const auto& cd = r.plan.candidates.candidates[c];
-    nlohmann::json j = {{"particle", cd.particle}, {"target", cd.target}, {"yaw", cd.yaw}};
+    nlohmann::json j = {{"particle", cd.particle},
+                        {"target", cd.target},
+                        {"yaw", cd.yaw},
+                        {"tcp_path", fk.of(cd.trajectory.q, 10)}};
     if (c < r.plan.gains.size()) {
       j["expected_gain"] = r.plan.gains[c].best_gain;
       j["gain_curve"] = r.plan.gains[c].gain;
@@ -53,6 +88,11 @@ nlohmann::json iteration_json(const IterationRecord& r) {
           {"resample", r.resample},
           {"retreat", r.retreat},
           {"retreat_contacts", r.retreat_contacts},
+          {"h_w", r.h_w},
+          {"h_omega", r.h_omega},
+          {"executed_tcp_path", fk.of(r.q_meas, 1)},  // at the measurements, from measured q
+          {"true_box", {truth.pos[0], truth.pos[1], yaw_of(truth.quat)}},  // simulation only
+          {"box_half_size", half},
           {"candidates", cands},
           {"belief", belief_json(r.belief)}};
 }
@@ -90,6 +130,7 @@ int run_main_job(const MainOptions& o) {
   const Pose true_pose = random_true_pose(scene, rng);
 
   std::string log_text;
+  TcpPath fk(scene);
   if (!o.json) {
     fmt::print("tbe_sim: {} particles, {} candidates, method {}, rollout {}, seed {}\n",
                cfg.particles, cfg.planner.candidates.count, method, rollout, o.seed);
@@ -105,7 +146,9 @@ int run_main_job(const MainOptions& o) {
                  r.grasp_probability, r.spread, r.motion_end);
       std::fflush(stdout);
     }
-    if (!o.log.empty()) log_text += iteration_json(r).dump() + "\n";
+    if (!o.log.empty()) {
+      log_text += iteration_json(r, true_pose, scene.index.box_half_size, fk).dump() + "\n";
+    }
   };
   SimulatedEpisodeConfig sim;
   sim.episode = cfg;

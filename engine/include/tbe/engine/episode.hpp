@@ -93,9 +93,12 @@ struct IterationRecord {
   std::string resample;              // none / systematic / contact_aware
   bool retreat = false;              // the hand was withdrawn after the motion
   std::size_t retreat_contacts = 0;  // measurements with z = 1 during the withdrawal
+  double h_w = 0;                    // weight entropy of the belief after the filter (nats)
+  double h_omega = 0;                // its density term H_Omega (Eq. 8, log m)
   // For logs:
   PlanResult plan;              // candidates, gain curves, chosen trajectory
   std::vector<std::uint8_t> z;  // measured contact signal
+  std::vector<double> q_meas;   // (z.size() x 7) measured joint positions at the measurements, rad
   Belief belief;                // after the filter
 };
 
