@@ -12,6 +12,7 @@ endif()
 
 option(TBE_BUILD_TESTS "Build the doctest suites" ON)
 option(TBE_BUILD_BENCHMARKS "Build the Google Benchmark suites" ON)
+option(TBE_BUILD_FUZZERS "Build the libFuzzer targets instead of the tests (clang; preset fuzz)" OFF)
 
 # Every dependency is a Debian package found through its own CMake config.
 find_package(mujoco 2.2 REQUIRED)
@@ -36,6 +37,8 @@ if(TBE_BUILD_TESTS)
   find_package(doctest REQUIRED)
   enable_testing()
   add_subdirectory(tests)
+elseif(TBE_BUILD_FUZZERS)
+  add_subdirectory(tests/fuzz)
 endif()
 if(TBE_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)

@@ -23,3 +23,6 @@ foreach(area kernels engine tools)
   add_dependencies(${exe} tbe_sim)
   doctest_discover_tests(${exe} TEST_PREFIX "${area}/" WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
 endforeach()
+
+# The fuzz targets' committed inputs, replayed (tests/fuzz/CMakeLists.txt).
+add_subdirectory(fuzz)

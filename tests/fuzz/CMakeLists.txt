@@ -1,0 +1,36 @@
+# Fuzz targets (tests/fuzz/fuzz_*.cpp). Two builds of each:
+#  - always: tbe_fuzz_replay_<t>, a plain executable that runs the committed inputs
+#    (corpus/<t>/ and regressions/<t>/) through the target; a ctest test.
+#  - with TBE_BUILD_FUZZERS (clang, preset `fuzz`): tbe_fuzz_<t>, the libFuzzer binary that
+#    tools/fuzz.sh runs for N seconds.
+set(TBE_FUZZ_TARGETS config scene kernel_json)
+set(kernel_sources ${PROJECT_SOURCE_DIR}/tools/tbe_sim/kernel_commands.cpp)
+
+function(tbe_fuzz_link target name)
+  target_include_directories(${target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
+                                               ${PROJECT_SOURCE_DIR}/tools/tbe_sim)
+  target_link_libraries(${target} PRIVATE tbe::engine CLI11::CLI11 nlohmann_json::nlohmann_json
+                                          fmt::fmt)
+  target_compile_definitions(${target} PRIVATE TBE_SCENE_DIR="${PROJECT_SOURCE_DIR}/scenes")
+  tbe_set_warnings(${target})
+endfunction()
+
+foreach(t ${TBE_FUZZ_TARGETS})
+  set(sources fuzz_${t}.cpp)
+  if(t STREQUAL "kernel_json")
+    list(APPEND sources ${kernel_sources})
+  endif()
+  if(TBE_BUILD_FUZZERS)
+    add_executable(tbe_fuzz_${t} ${sources})
+    tbe_fuzz_link(tbe_fuzz_${t} ${t})
+    target_link_options(tbe_fuzz_${t} PRIVATE -fsanitize=fuzzer)
+  else()
+    add_executable(tbe_fuzz_replay_${t} ${sources} replay_main.cpp)
+    tbe_fuzz_link(tbe_fuzz_replay_${t} ${t})
+    set(dirs ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${t})
+    if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/regressions/${t})
+      list(APPEND dirs ${CMAKE_CURRENT_SOURCE_DIR}/regressions/${t})
+    endif()
+    add_test(NAME fuzz/replay_${t} COMMAND tbe_fuzz_replay_${t} ${dirs})
+  endif()
+endforeach()

@@ -1,0 +1,36 @@
+# Every key tbe_sim --config accepts, at its default (DESIGN.md's defaults and the engine's).
+particles: 100            # N_p
+candidates: 20            # N_cand
+rho: 6                    # nearest neighbours of the kernel Omega
+alpha_tp: 0.5             # smooth measurement model (Eq. 21)
+alpha_fp: 0.1
+gamma: 1000               # 1/m
+grasp_threshold: 0.75     # P(grasp success) that ends localisation
+max_iterations: 15
+sigma_pos: 0.05           # m, prior
+sigma_yaw: 0.4            # rad, prior
+prior_offset: [0.0, 0.1]  # m; the two prior modes are 2 x offset apart
+lambda_w: 1.0             # weight of the weight-entropy term of the gain
+lambda_omega: 1.0         # weight of the density term
+yaw_scale: 0.05           # m per rad in the entropy coordinates
+weight_term: grouped      # grouped | pairwise | history
+measurement_model: smooth # smooth | binary
+method: proposed          # proposed | uninformed
+rollout: lazy             # lazy | naive
+resample: true
+eval_period: 0.04         # s between evaluation steps of Alg. 1
+near_contact_margin: 0.015  # m, lazy rollouts
+planning_dt: 0.004        # s, the planner's and filter's physics step
+measurement_period: 0.02  # s
+contact_threshold: 2.0    # Nm on the norm of tau_ext over joints 1-5
+approach_height: 0.12     # m, candidate approach via-point above the target
+velocity_scale: 0.5       # share of the Panda's velocity limits candidates use
+acceleration_scale: 0.5
+settle_time: 0.3          # s held after each motion before the filter runs
+retreat_height: 0.08      # m the hand is lifted after a motion that measured a contact (0: off)
+weight_floor_factor: 0.1  # resample when any weight < factor / N
+contact_samples: 2000     # M, candidates of the contact-aware resampling
+contact_noise: [0.03, 0.03, 0.3]        # m, m, rad: their noise
+contact_replace_share: 0.5              # share of particles a contact replaces at least
+score_sequence: true      # score them against the whole motion's measurements
+systematic_jitter: [0.002, 0.002, 0.02] # m, m, rad: jitter of duplicates after systematic resampling

@@ -1,0 +1,62 @@
+<!--
+  The default world of tbe: the Franka Panda (scenes/panda.xml, included whole) standing on a table,
+  and a box on a free joint in front of it. MuJoCo 2.2.2 MJCF; units m, kg, s, rad.
+
+  FRAMES: the world frame is the robot base frame. link0 sits at the world origin and the table
+  top is the plane z = 0 (the robot is bolted onto the table top, as in a usual tabletop set-up),
+  so heights above the table are world z coordinates.
+
+  TABLE: static box geom `table`, 1.2 m (x, from -0.25 to 0.95) by 1.2 m (y, from -0.6 to 0.6) by
+  0.04 m thick, top surface at z = 0. link0 is welded to the world, so MuJoCo never tests it
+  against the table (same weld body); links 1-7 stay above it in every pose used here.
+
+  BOX: body `box` with free joint `box_joint` and one box geom `box_geom`, full size
+  0.10 m (x, length) by 0.05 m (y, width) by 0.06 m (z, height): half sizes 0.05 0.025 0.03.
+  Mass 0.2 kg (uniform, inertia from the geom). Sliding friction 1.0 (MuJoCo takes the larger
+  friction of the two geoms in contact, so box-finger and box-table contacts both use 1.0).
+  Default pose: centre at (0.5, 0, 0.03), yaw 0, i.e. resting on the table 0.5 m in front of the
+  robot, its 5 cm width along the world y axis. In the home pose the hand's finger axis (hand y)
+  is parallel to world y, so a top-down grasp closes the fingers across the 5 cm width
+  (opening range of the hand: 0 to 0.08 m).
+
+  OPTIONS: timestep 0.001 s (1 kHz, the Panda's control rate), Euler integrator (semi-implicit
+  Euler; joint damping is integrated implicitly; MuJoCo 2.2 has Euler, RK4 and implicit, no
+  implicitfast). Gravity 9.81 m/s^2 along -z. Contacts: elliptic friction cones with
+  impratio 10 (frictional constraints 10 times stiffer than normal ones): with MuJoCo's default
+  pyramidal cone a box held in the hand creeps out of the soft finger contacts at about 9 mm/s,
+  with these settings at about 0.2 mm/s (see the grasp notes in panda.xml). Otherwise MuJoCo's
+  contact defaults (condim 3, solref 0.02 1, solimp 0.9 0.95 0.001): the resting box sinks
+  0.215 mm into the table, so the keyframe puts its centre at z = 0.029785.
+
+  KEYFRAME `home`: the Panda's usual ready pose q = (0, -0.785, 0, -2.356, 0, 1.571, 0.785),
+  fingers open (0.04 m each, servo targets 0.04), arm torques 0, box resting at its default pose
+  (settled into the table contact).
+  qpos layout (nq = 16): joint1..joint7 (7), finger_joint1, finger_joint2 (2),
+  box_joint (x y z qw qx qy qz) (7). ctrl layout (nu = 9): actuator1..7 (Nm), finger_actuator1,
+  finger_actuator2 (m).
+-->
+<mujoco model="panda_box">
+  <include file="panda.xml"/>
+
+  <option timestep="0.001" integrator="Euler" gravity="0 0 -9.81" cone="elliptic"
+          impratio="10"/>
+
+  <worldbody>
+    <light name="top" pos="0.3 0 2.5" dir="0 0 -1" directional="true"/>
+    <!-- Table: top surface at z = 0. -->
+    <geom name="table" type="box" pos="0.35 0 -0.02" size="0.6 0.6 0.02" contype="1"
+          conaffinity="1" friction="1 0.005 0.0001" rgba="0.6 0.45 0.3 1"/>
+    <!-- Box: 0.10 x 0.05 x 0.06 m, 0.2 kg, resting on the table 0.5 m in front of the robot. -->
+    <body name="box" pos="0.5 0 0.03">
+      <freejoint name="box_joint"/>
+      <geom name="box_geom" type="box" size="0.05 0.025 0.03" mass="0.2" contype="1"
+            conaffinity="1" friction="1 0.005 0.0001" rgba="0.2 0.5 0.9 1"/>
+    </body>
+  </worldbody>
+
+  <keyframe>
+    <key name="home"
+         qpos="0 -0.785 0 -2.356 0 1.571 0.785  0.04 0.04  0.5 0 0.029785 1 0 0 0"
+         ctrl="0 0 0 0 0 0 0  0.04 0.04"/>
+  </keyframe>
+</mujoco>

@@ -1,0 +1,37 @@
+#!/bin/bash
+# Builds the libFuzzer targets (preset `fuzz`: clang, ASan + UBSan) and runs each for SECONDS
+# (default 60) on a scratch copy of its committed corpus, tests/fuzz/corpus/<target>/.
+#   bash tools/fuzz.sh [SECONDS] [TARGET...]      targets: config scene kernel_json
+# Prints each target's executions. A finding (crash, sanitizer report, uncaught exception) is
+# written to build/fuzz/findings/<target>/ and makes this script exit 1: copy it into
+# tests/fuzz/regressions/<target>/, fix the cause, and the normal test run replays it for good.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+seconds="${1:-60}"
+shift || true
+targets=("$@")
+[ ${#targets[@]} -eq 0 ] && targets=(config scene kernel_json)
+if ! [[ "$seconds" =~ ^[0-9]+$ ]] || [ "$seconds" -lt 1 ]; then
+  echo "fuzz.sh: SECONDS must be a positive whole number" >&2
+  exit 2
+fi
+cmake --preset fuzz >/dev/null
+cmake --build --preset fuzz --target $(printf 'tbe_fuzz_%s ' "${targets[@]}") >/dev/null
+status=0
+for t in "${targets[@]}"; do
+  work="build/fuzz/work/$t"
+  findings="build/fuzz/findings/$t"
+  rm -rf "$work"
+  mkdir -p "$work" "$findings"
+  cp tests/fuzz/corpus/"$t"/* "$work"/
+  log="build/fuzz/$t.log"
+  if ! (cd build/fuzz && ASAN_OPTIONS=detect_leaks=1 ./tests/fuzz/tbe_fuzz_"$t" \
+        -max_total_time="$seconds" -print_final_stats=1 -timeout=10 -rss_limit_mb=4096 \
+        -artifact_prefix="findings/$t/" "work/$t") >"$log" 2>&1; then
+    status=1
+    echo "$t: FINDING, see $log and $findings/"
+  fi
+  runs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' || echo 0)
+  echo "$t: $runs executions in $seconds s, corpus $(ls "$work" | wc -l) inputs"
+done
+exit $status
