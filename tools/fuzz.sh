@@ -1,6 +1,7 @@
 #!/bin/bash
 # Builds the libFuzzer targets (preset `fuzz`: clang, ASan + UBSan) and runs each for SECONDS
-# (default 60) on a scratch copy of its committed corpus, tests/fuzz/corpus/<target>/.
+# (default 60) on a scratch copy of its committed corpus, tests/fuzz/corpus/<target>/ (plus the
+# shipped tools/example_config.yaml and scenes/*_box.xml as seeds).
 #   bash tools/fuzz.sh [SECONDS] [TARGET...]      targets: config scene kernel_json
 # Prints each target's executions. A finding (crash, sanitizer report, uncaught exception) is
 # written to build/fuzz/findings/<target>/ and makes this script exit 1: copy it into
@@ -24,6 +25,10 @@ for t in "${targets[@]}"; do
   rm -rf "$work"
   mkdir -p "$work" "$findings"
   cp tests/fuzz/corpus/"$t"/* "$work"/
+  case "$t" in
+    config) cp tools/example_config.yaml "$work"/ ;;
+    scene) cp scenes/panda_box.xml scenes/planar_box.xml "$work"/ ;;
+  esac
   log="build/fuzz/$t.log"
   if ! (cd build/fuzz && ASAN_OPTIONS=detect_leaks=1 ./tests/fuzz/tbe_fuzz_"$t" \
         -max_total_time="$seconds" -print_final_stats=1 -timeout=10 -rss_limit_mb=4096 \

@@ -1,9 +1,13 @@
 # Fuzz targets (tests/fuzz/fuzz_*.cpp). Two builds of each:
 #  - always: tbe_fuzz_replay_<t>, a plain executable that runs the committed inputs
-#    (corpus/<t>/ and regressions/<t>/) through the target; a ctest test.
+#    (corpus/<t>/, the seeds below and regressions/<t>/) through the target; a ctest test.
 #  - with TBE_BUILD_FUZZERS (clang, preset `fuzz`): tbe_fuzz_<t>, the libFuzzer binary that
 #    tools/fuzz.sh runs for N seconds.
 set(TBE_FUZZ_TARGETS config scene kernel_json)
+# Seeds kept elsewhere in the tree (not copied into corpus/): the shipped config and scenes.
+set(TBE_FUZZ_SEEDS_config ${PROJECT_SOURCE_DIR}/tools/example_config.yaml)
+set(TBE_FUZZ_SEEDS_scene ${PROJECT_SOURCE_DIR}/scenes/panda_box.xml
+                         ${PROJECT_SOURCE_DIR}/scenes/planar_box.xml)
 set(kernel_sources ${PROJECT_SOURCE_DIR}/tools/tbe_sim/kernel_commands.cpp)
 
 function(tbe_fuzz_link target name)
@@ -27,7 +31,7 @@ foreach(t ${TBE_FUZZ_TARGETS})
   else()
     add_executable(tbe_fuzz_replay_${t} ${sources} replay_main.cpp)
     tbe_fuzz_link(tbe_fuzz_replay_${t} ${t})
-    set(dirs ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${t})
+    set(dirs ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${t} ${TBE_FUZZ_SEEDS_${t}})
     if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/regressions/${t})
       list(APPEND dirs ${CMAKE_CURRENT_SOURCE_DIR}/regressions/${t})
     endif()
