@@ -70,6 +70,30 @@ TEST_CASE("main job: --json summary and --log, the same log with 1, 2 and 4 thre
       CHECK(rec["z"].is_array());
       CHECK(rec["chosen_trajectory"]["q"].size() % 7 == 0);
     }
+    if (threads == "1") {
+      // The pictures of the episode, where Debian's matplotlib is installed.
+      const auto has_mpl = run_process({"/usr/bin/python3", "-c", "import matplotlib"}, "", 30);
+      if (has_mpl.status == 0) {
+        const fs::path pics = dir / "pictures";
+        const auto p = run_process(
+            {"/usr/bin/python3", std::string(TBE_SCENE_DIR) + "/../tools/plot_episode.py",
+             log.string(), pics.string()},
+            "", 120);
+        CHECK_MESSAGE(p.status == 0, p.err);
+        CHECK(fs::exists(pics / "summary.png"));
+        CHECK(fs::exists(pics / "iteration_01.png"));
+        CHECK(fs::exists(pics / ("iteration_0" + std::to_string(iterations) + ".png")));
+        // A log that is not one gives one line and status 2.
+        const auto bad = run_process(
+            {"/usr/bin/python3", std::string(TBE_SCENE_DIR) + "/../tools/plot_episode.py",
+             (dir / "missing.jsonl").string(), pics.string()},
+            "", 60);
+        CHECK(bad.status == 2);
+        CHECK(count_lines(bad.err) == 1);
+      } else {
+        MESSAGE("no matplotlib for /usr/bin/python3: tools/plot_episode.py not run");
+      }
+    }
     if (first_log.empty()) {
       first_log = text;
     } else {

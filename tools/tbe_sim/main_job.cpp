@@ -56,7 +56,8 @@ class TcpPath {
 };
 
 nlohmann::json iteration_json(const IterationRecord& r, const Pose& truth,
-                              const std::array<double, 3>& half, TcpPath& fk) {
+                              const std::array<double, 3>& half, double grasp_threshold,
+                              TcpPath& fk) {
   nlohmann::json cands = nlohmann::json::array();
   for (std::size_t c = 0; c < r.plan.candidates.candidates.size(); ++c) {
     const auto& cd = r.plan.candidates.candidates[c];
@@ -83,6 +84,7 @@ nlohmann::json iteration_json(const IterationRecord& r, const Pose& truth,
           {"z", r.z},
           {"contact", r.contact},
           {"grasp_probability", r.grasp_probability},
+          {"grasp_threshold", grasp_threshold},
           {"spread", r.spread},
           {"ess", r.ess},
           {"resample", r.resample},
@@ -147,7 +149,9 @@ int run_main_job(const MainOptions& o) {
       std::fflush(stdout);
     }
     if (!o.log.empty()) {
-      log_text += iteration_json(r, true_pose, scene.index.box_half_size, fk).dump() + "\n";
+      log_text +=
+          iteration_json(r, true_pose, scene.index.box_half_size, cfg.grasp_threshold, fk).dump() +
+          "\n";
     }
   };
   SimulatedEpisodeConfig sim;
