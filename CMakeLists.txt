@@ -33,6 +33,29 @@ add_subdirectory(kernels)
 add_subdirectory(engine)
 add_subdirectory(tools)
 
+# cmake --install: headers, libraries, tbe_sim, the scenes and a CMake package,
+# find_package(tbe) -> tbe::engine, tbe::kernels (see examples/embed).
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+set(TBE_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/tbe)
+set(TBE_INSTALL_SCENEDIR ${CMAKE_INSTALL_DATADIR}/tbe/scenes)
+install(TARGETS tbe_engine tbe_kernels EXPORT tbeTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(TARGETS tbe_sim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY engine/include/ kernels/include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(FILES scenes/panda.xml scenes/panda_box.xml scenes/planar_box.xml
+        DESTINATION ${TBE_INSTALL_SCENEDIR})
+install(EXPORT tbeTargets NAMESPACE tbe:: DESTINATION ${TBE_INSTALL_CMAKEDIR})
+configure_package_config_file(cmake/tbeConfig.cmake.in ${PROJECT_BINARY_DIR}/tbeConfig.cmake
+                              INSTALL_DESTINATION ${TBE_INSTALL_CMAKEDIR}
+                              PATH_VARS TBE_INSTALL_SCENEDIR)
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/tbeConfigVersion.cmake
+                                 COMPATIBILITY SameMinorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/tbeConfig.cmake ${PROJECT_BINARY_DIR}/tbeConfigVersion.cmake
+        DESTINATION ${TBE_INSTALL_CMAKEDIR})
+
 if(TBE_BUILD_TESTS)
   find_package(doctest REQUIRED)
   enable_testing()

@@ -44,3 +44,4 @@ target_link_libraries(tbe_kernels PUBLIC xsimd)
 # the SIMD code wants it is written as xsimd::fma).
 target_compile_options(tbe_kernels PRIVATE -ffp-contract=off)
 tbe_set_warnings(tbe_kernels)
+set_target_properties(tbe_kernels PROPERTIES EXPORT_NAME kernels)

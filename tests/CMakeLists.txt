@@ -26,3 +26,12 @@ endforeach()
 
 # The fuzz targets' committed inputs, replayed (tests/fuzz/CMakeLists.txt).
 add_subdirectory(fuzz)
+
+# The installed package, found by a separate project (examples/embed). Not for sanitizer builds:
+# the example links without the sanitizer runtime.
+if(NOT CMAKE_CXX_FLAGS MATCHES "-fsanitize")
+  add_test(NAME package/embed
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/package/test_embed.sh ${PROJECT_BINARY_DIR}
+                   ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/embed-test)
+  set_tests_properties(package/embed PROPERTIES TIMEOUT 300)
+endif()

@@ -291,7 +291,9 @@ PlanarScene PlanarScene::load(const std::filesystem::path& path) {
 
 std::filesystem::path default_scene_dir() {
   if (const char* env = std::getenv("TBE_SCENE_DIR"); env && *env) return env;
-  return TBE_DEFAULT_SCENE_DIR;
+  std::error_code ec;
+  if (std::filesystem::is_directory(TBE_DEFAULT_SCENE_DIR, ec)) return TBE_DEFAULT_SCENE_DIR;
+  return TBE_INSTALLED_SCENE_DIR;
 }
 
 }  // namespace tbe

@@ -96,7 +96,8 @@ struct PlanarScene {
 };
 
 // The directory holding the shipped scenes: $TBE_SCENE_DIR if set, else the source tree's
-// scenes/ recorded at build time.
+// scenes/ recorded at build time if it still exists, else the installed copy
+// (<prefix>/share/tbe/scenes, `cmake --install`).
 std::filesystem::path default_scene_dir();
 
 }  // namespace tbe
