@@ -9,3 +9,19 @@ foreach(src ${bench_sources})
   set_target_properties(${exe} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
   tbe_set_warnings(${exe})
 endforeach()
+
+# Instruction counts of the small kernels under callgrind (bench/regression.py).
+add_executable(tbe_bench_icount icount.cpp)
+target_link_libraries(tbe_bench_icount PRIVATE tbe::kernels)
+set_target_properties(tbe_bench_icount PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
+tbe_set_warnings(tbe_bench_icount)
+
+# The regression check runs with the tests (and so in CI): ratios of one run and callgrind
+# instruction counts against their floors; run alone, since it times things.
+if(TBE_BUILD_TESTS)
+  find_package(Python3 COMPONENTS Interpreter REQUIRED)
+  add_test(NAME bench/regression
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/regression.py
+                   --build ${PROJECT_BINARY_DIR})
+  set_tests_properties(bench/regression PROPERTIES RUN_SERIAL TRUE TIMEOUT 300)
+endif()

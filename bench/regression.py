@@ -1,0 +1,151 @@
+#!/usr/bin/env python3
+"""The benchmark regression check: a short suite whose machine-independent figures must stay
+above their floors.
+
+Usage:
+  regression.py --build BUILD            check (exit 1 if a figure is below its floor)
+  regression.py --build BUILD --update-baseline
+                                         rewrite bench/baseline/callgrind.json from this machine
+
+Figures (bench/floors.json holds the floors):
+  - ratios measured in one run of the Google Benchmark suites (JSON output): SIMD / scalar of
+    the pairwise expected weight entropy and of the distance kernel, grouped / pairwise (both
+    SIMD), lazy / naive planning at 25 particles x 5 candidates, and the rollout throughput of 2
+    threads / 1 (BM_ThreadRatio, wall clock);
+  - instruction counts of the small kernels (tbe_bench_icount, scalar and SSE2 paths) under
+    valgrind's callgrind, against bench/baseline/callgrind.json: a count more than `tolerance`
+    above its baseline fails. Skipped with a note when valgrind is not installed.
+Absolute times are printed, never gated.
+"""
+import argparse
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ICOUNT_KERNELS = ["weight_entropy", "pairwise", "grouped", "likelihood"]
+ICOUNT_ISAS = ["scalar", "sse2"]
+
+
+def run_bench(exe, pattern, extra=()):
+    cmd = [exe, "--benchmark_filter=" + pattern, "--benchmark_format=json"] + list(extra)
+    out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
+    return {b["name"]: b for b in json.loads(out)["benchmarks"]}
+
+
+def find(benchmarks, prefix):
+    hits = [b for n, b in benchmarks.items() if n.startswith(prefix)]
+    if len(hits) != 1:
+        sys.exit(f"regression.py: expected one benchmark named {prefix}*, found {len(hits)}")
+    return hits[0]
+
+
+def ratios(bench_dir):
+    k = run_bench(os.path.join(bench_dir, "tbe_bench_kernels"),
+                  "^BM_ExpectedEntropy(Pairwise|Grouped)/(scalar|simd)/100$",
+                  ["--benchmark_min_time=0.1"])
+    d = run_bench(os.path.join(bench_dir, "tbe_bench_distance"),
+                  "^BM_BoxDistance/panda_(scalar|simd)/100$", ["--benchmark_min_time=0.1"])
+    p = run_bench(os.path.join(bench_dir, "tbe_bench_planner"),
+                  "^BM_Plan/naive:[01]/particles:25/candidates:5/threads:1/")
+    t = run_bench(os.path.join(bench_dir, "tbe_bench_rollouts"), "^BM_ThreadRatio")
+    times = {
+        "pairwise scalar": find(k, "BM_ExpectedEntropyPairwise/scalar/100")["real_time"],
+        "pairwise simd": find(k, "BM_ExpectedEntropyPairwise/simd/100")["real_time"],
+        "grouped simd": find(k, "BM_ExpectedEntropyGrouped/simd/100")["real_time"],
+        "distance scalar": find(d, "BM_BoxDistance/panda_scalar/100")["real_time"],
+        "distance simd": find(d, "BM_BoxDistance/panda_simd/100")["real_time"],
+        "plan lazy": find(p, "BM_Plan/naive:0/")["real_time"],
+        "plan naive": find(p, "BM_Plan/naive:1/")["real_time"],
+    }
+    units = {"pairwise scalar": "ns", "pairwise simd": "ns", "grouped simd": "ns",
+             "distance scalar": "ns", "distance simd": "ns", "plan lazy": "ms",
+             "plan naive": "ms"}
+    for name, v in times.items():
+        print(f"  time  {name:<18} {v:12.1f} {units[name]}  (printed, not gated)")
+    thread = find(t, "BM_ThreadRatio")
+    return {
+        "pairwise_simd_over_scalar": times["pairwise scalar"] / times["pairwise simd"],
+        "grouped_over_pairwise": times["pairwise simd"] / times["grouped simd"],
+        "distance_simd_over_scalar": times["distance scalar"] / times["distance simd"],
+        "lazy_over_naive": times["plan naive"] / times["plan lazy"],
+        "threads_2_over_1": thread["ratio_2_over_1"],
+    }
+
+
+def icounts(bench_dir):
+    exe = os.path.join(bench_dir, "tbe_bench_icount")
+    counts = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        out = os.path.join(tmp, "callgrind.out")
+        for k in ICOUNT_KERNELS:
+            for isa in ICOUNT_ISAS:
+                subprocess.run(["valgrind", "--tool=callgrind", "--collect-atstart=no",
+                                "--callgrind-out-file=" + out, exe, k, isa],
+                               check=True, capture_output=True)
+                with open(out) as f:
+                    line = next(l for l in f if l.startswith("summary:"))
+                counts[f"{k}/{isa}"] = int(line.split()[1])
+    return counts
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--build", required=True, help="the CMake build directory")
+    ap.add_argument("--update-baseline", action="store_true",
+                    help="write bench/baseline/callgrind.json from this run")
+    a = ap.parse_args()
+    bench_dir = os.path.join(a.build, "bench")
+    if not os.path.isfile(os.path.join(bench_dir, "tbe_bench_icount")):
+        sys.exit(f"regression.py: no benchmarks under {bench_dir} (build with benchmarks on)")
+    with open(os.path.join(HERE, "floors.json")) as f:
+        floors = json.load(f)
+    baseline_path = os.path.join(HERE, "baseline", "callgrind.json")
+    have_valgrind = shutil.which("valgrind") is not None
+
+    if a.update_baseline:
+        if not have_valgrind:
+            sys.exit("regression.py: valgrind is needed to update the baseline")
+        counts = icounts(bench_dir)
+        tmp = baseline_path + ".tmp"
+        with open(tmp, "w") as f:
+            json.dump(counts, f, indent=2, sort_keys=True)
+            f.write("\n")
+        os.replace(tmp, baseline_path)
+        print(f"wrote {baseline_path}")
+        return 0
+
+    failed = []
+    print("ratios (same run), floor:")
+    for name, value in ratios(bench_dir).items():
+        floor = floors["ratios"][name]
+        ok = value >= floor
+        print(f"  {'ok  ' if ok else 'FAIL'}  {name:<28} {value:8.2f}  >= {floor}")
+        if not ok:
+            failed.append(name)
+    if have_valgrind:
+        with open(baseline_path) as f:
+            baseline = json.load(f)
+        tol = floors["instruction_tolerance"]
+        print(f"instruction counts (callgrind), at most +{tol:.0%} over the baseline:")
+        for name, count in icounts(bench_dir).items():
+            base = baseline[name]
+            ok = count <= base * (1 + tol)
+            note = "  (well below: update the baseline)" if count < base * (1 - tol) else ""
+            print(f"  {'ok  ' if ok else 'FAIL'}  {name:<22} {count:12d}  baseline {base}{note}")
+            if not ok:
+                failed.append(name)
+    else:
+        print("instruction counts: skipped, valgrind is not installed")
+    if failed:
+        print("regression.py: below the floor: " + ", ".join(failed))
+        return 1
+    print("regression.py: every figure at or above its floor")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
