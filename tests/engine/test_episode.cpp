@@ -1,0 +1,89 @@
+// The episode loop against the simulated Panda: every iteration leaves a valid belief, the hand
+// is withdrawn after a contact, sensor faults do not corrupt the belief, and a robot that stops
+// ends the episode with a typed error.
+#include <doctest/doctest.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "support/panda_paths.hpp"
+#include "tbe/engine/errors.hpp"
+#include "tbe/engine/simulated_episode.hpp"
+
+using namespace tbe;
+using tbe::test::panda_scene;
+
+namespace {
+
+SimulatedEpisodeConfig small_episode() {
+  SimulatedEpisodeConfig c;
+  c.episode.particles = 20;
+  c.episode.planner.candidates.count = 4;
+  c.episode.max_iterations = 3;
+  return c;
+}
+
+void check_belief(const Belief& b, std::size_t n) {
+  REQUIRE(b.size() == n);
+  const auto w = b.weights();
+  double sum = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    CHECK(std::isfinite(b.x[i]));
+    CHECK(std::isfinite(b.y[i]));
+    CHECK(std::isfinite(b.z[i]));
+    CHECK(w[i] >= 0);
+    CHECK(w[i] <= 1);
+    sum += w[i];
+  }
+  CHECK(sum == doctest::Approx(1.0));
+}
+
+}  // namespace
+
+TEST_CASE("episode: valid beliefs, records and a withdrawal after each contact") {
+  const SimulatedEpisodeConfig c = small_episode();
+  std::size_t seen = 0, contacts = 0;
+  const EpisodeResult r =
+      run_simulated_episode(panda_scene(), c, Rng(1), 2, [&](const IterationRecord& rec) {
+        ++seen;
+        CHECK(rec.iteration == seen);
+        check_belief(rec.belief, 20);
+        CHECK(rec.q_meas.size() == rec.z.size() * kArmDof);
+        CHECK(rec.ess >= 1.0);
+        CHECK(rec.ess <= 20.0 + 1e-9);
+        CHECK(std::isfinite(rec.h_w));
+        CHECK(std::isfinite(rec.h_omega));
+        CHECK(rec.grasp_probability >= 0);
+        CHECK(rec.grasp_probability <= 1);
+        // A motion that measured a contact is followed by the withdrawal (its IK cannot fail
+        // 8 cm above the table in front of the robot).
+        CHECK(rec.retreat == rec.contact);
+        contacts += rec.contact;
+      });
+  CHECK(seen == r.iterations);
+  CHECK(r.iterations >= 1);
+  CHECK(r.iterations <= 3);
+  CHECK(r.planning_latency_s.size() == r.iterations);
+  CHECK(contacts >= 1);  // seed 1 touches the box within three motions
+  MESSAGE("iterations ", r.iterations, ", with contact ", contacts, ", grasp ", r.grasp_end);
+}
+
+TEST_CASE("episode: sensor dropouts and bias drift leave a valid belief") {
+  SimulatedEpisodeConfig c = small_episode();
+  c.robot.faults.sensor_dropout_rate = 0.02;
+  c.robot.faults.torque_bias_drift = {0.02, 0.02, 0.02, 0.02, 0.02, 0.0, 0.0};
+  std::size_t seen = 0;
+  const EpisodeResult r =
+      run_simulated_episode(panda_scene(), c, Rng(4), 2, [&](const IterationRecord& rec) {
+        ++seen;
+        check_belief(rec.belief, 20);
+      });
+  CHECK(seen == r.iterations);
+  CHECK(r.iterations >= 1);
+}
+
+TEST_CASE("episode: a robot that stops (missed cycles) ends it with a typed error") {
+  SimulatedEpisodeConfig c = small_episode();
+  c.robot.faults.missed_cycles = {{200, 50}};  // 50 lost commands in a row, early in motion 1
+  CHECK_THROWS_AS(run_simulated_episode(panda_scene(), c, Rng(4), 2), InputError);
+}
