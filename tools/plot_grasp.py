@@ -60,6 +60,7 @@ def main(d):
                           label=f"{m}, {'lifted' if ok else 'failed'}")
     ax[2].set_xticks(range(len(methods)), methods)
     ax[2].set_yscale("symlog", linthresh=10)
+    ax[2].set_ylim(bottom=0)
     ax[2].set_ylabel("estimate error at the grasp (mm)")
     ax[2].legend(fontsize=8)
 
