@@ -435,12 +435,32 @@ ResampleReport ParticleFilter::resample(Belief& b, const ExecutedMotion& motion,
       kernels::contact_log_likelihood(kernels::ContactModel::smooth, params, true, score_dist_,
                                       out);
       if (!sequence) return;
-      // Measurements 1..K-1 along the arm-only path (sample j is measurement j).
-      for (std::size_t j = 1; j < motion.z.size(); ++j) {
-        kernels::box_distance({arm_path_.data() + j * P, P}, half, box_poses(c), score_dist_);
-        kernels::accumulate_contact_log_likelihood(kernels::ContactModel::smooth, params,
-                                                   motion.z[j - 1] != 0, score_dist_, out);
+      // Measurements 1..K-1 along the arm-only path (sample j is measurement j), as
+      // log-likelihood ratios against a box far from the robot (log P(z_j | d_j) -
+      // log P(z_j | inf): 0 where the hand passed far from the candidate), for the candidates
+      // that explain the contact at all (within 5 / gamma of the hand at the end: P(z = 1)
+      // above alpha_fp + 0.7 % of alpha_tp - alpha_fp). The others keep their low
+      // last-measurement score. The ratio ranks as the full sequence likelihood does.
+      near_.clear();
+      const double reach = 5.0 / std::max(params.gamma, 1e-9);
+      for (std::size_t m = 0; m < c.size(); ++m) {
+        if (score_dist_[m] < reach) near_.push_back(m);
       }
+      if (near_.empty()) return;
+      near_belief_.resize(near_.size());
+      for (std::size_t k = 0; k < near_.size(); ++k) near_belief_.set_pose(k, c.pose(near_[k]));
+      near_score_.assign(near_.size(), 0.0);
+      score_dist_.resize(near_.size());
+      double far_log_lik = 0;  // sum_j log P(z_j | inf)
+      for (std::size_t j = 1; j < motion.z.size(); ++j) {
+        far_log_lik +=
+            motion.z[j - 1] != 0 ? std::log(params.alpha_fp) : std::log1p(-params.alpha_fp);
+        kernels::box_distance({arm_path_.data() + j * P, P}, half, box_poses(near_belief_),
+                              score_dist_);
+        kernels::accumulate_contact_log_likelihood(kernels::ContactModel::smooth, params,
+                                                   motion.z[j - 1] != 0, score_dist_, near_score_);
+      }
+      for (std::size_t k = 0; k < near_.size(); ++k) out[near_[k]] += near_score_[k] - far_log_lik;
     };
     const std::size_t M = rc.contact_samples ? rc.contact_samples : b.size();
     const ContactResampleReport cr = contact_aware_resample(

@@ -286,6 +286,9 @@ class ParticleFilter {
   std::vector<kernels::Primitive> arm_end_;     // (P) arm-only primitives at the motion's end
   std::vector<kernels::Primitive> arm_path_;    // (S x P) arm-only primitives at every sample
   std::vector<double> score_dist_;              // (M) scratch of the contact-aware score
+  std::vector<std::size_t> near_;               // candidates near the hand at the end
+  Belief near_belief_;                          // their poses
+  std::vector<double> near_score_;              // their sequence log-likelihood
   bool have_arm_end_ = false;
   std::size_t samples_ = 0;
   std::size_t particles_ = 0;
