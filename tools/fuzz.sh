@@ -16,6 +16,10 @@ if ! [[ "$seconds" =~ ^[0-9]+$ ]] || [ "$seconds" -lt 1 ]; then
   echo "fuzz.sh: SECONDS must be a positive whole number" >&2
   exit 2
 fi
+if ! command -v clang++ >/dev/null; then
+  echo "fuzz.sh: clang++ is needed (Debian: apt-get install clang)" >&2
+  exit 2
+fi
 cmake --preset fuzz >/dev/null
 cmake --build --preset fuzz --target $(printf 'tbe_fuzz_%s ' "${targets[@]}") >/dev/null
 status=0
