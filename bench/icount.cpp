@@ -21,8 +21,9 @@ namespace tk = tbe::kernels;
 
 int main(int argc, char** argv) {
   if (argc != 3) {
-    std::fprintf(stderr, "usage: tbe_bench_icount weight_entropy|pairwise|grouped|likelihood "
-                         "scalar|sse2\n");
+    std::fprintf(stderr,
+                 "usage: tbe_bench_icount weight_entropy|pairwise|grouped|likelihood "
+                 "scalar|sse2\n");
     return 2;
   }
   const std::string kernel = argv[1], isa_name = argv[2];
