@@ -13,7 +13,11 @@
 #include "tbe/engine/impedance.hpp"
 #include "tbe/engine/robot_interface.hpp"
 
+#include "support/panda_paths.hpp"
+
 namespace {
+
+using tbe::test::quintic;
 
 using tbe::JointImpedanceCommand;
 using tbe::JointVector;
@@ -100,23 +104,6 @@ tbe::ControlLoop::Callback hold_for(JointVector q, std::uint64_t n) {
     cmd.motion_finished = c + 1 >= n;
     return cmd;
   };
-}
-
-// Quintic point-to-point trajectory at the cycle period, (steps x 7).
-tbe::JointTrajectory quintic(const JointVector& a, const JointVector& b, double duration) {
-  tbe::JointTrajectory t;
-  t.dt = kDt;
-  const auto n = static_cast<std::size_t>(std::llround(duration / kDt)) + 1;
-  for (std::size_t k = 0; k < n; ++k) {
-    const double s = static_cast<double>(k) / static_cast<double>(n - 1);
-    const double p = s * s * s * (10 - 15 * s + 6 * s * s);
-    const double v = 30 * s * s * (1 - s) * (1 - s) / duration;
-    for (int j = 0; j < 7; ++j) {
-      t.q.push_back(a[j] + (b[j] - a[j]) * p);
-      t.dq.push_back((b[j] - a[j]) * v);
-    }
-  }
-  return t;
 }
 
 }  // namespace

@@ -17,7 +17,11 @@
 #include "tbe/engine/robot_interface.hpp"
 #include "tbe/engine/simulated_panda.hpp"
 
+#include "support/panda_paths.hpp"
+
 namespace {
+
+using tbe::test::quintic;
 
 using tbe::JointVector;
 using tbe::MotionEnd;
@@ -98,25 +102,6 @@ JointVector tcp_ik(const mjModel& m, const tbe::PandaIndex& ix, const JointVecto
   }
   mj_deleteData(d);
   return q;
-}
-
-// Quintic point-to-point trajectory at 1 ms.
-tbe::JointTrajectory quintic(const JointVector& a, const JointVector& b, double duration,
-                             double finger_width = 0.08) {
-  tbe::JointTrajectory t;
-  t.dt = 0.001;
-  t.finger_width = finger_width;
-  const auto n = static_cast<std::size_t>(std::llround(duration / t.dt)) + 1;
-  for (std::size_t k = 0; k < n; ++k) {
-    const double s = static_cast<double>(k) / static_cast<double>(n - 1);
-    const double p = s * s * s * (10 - 15 * s + 6 * s * s);
-    const double v = 30 * s * s * (1 - s) * (1 - s) / duration;
-    for (int j = 0; j < 7; ++j) {
-      t.q.push_back(a[j] + (b[j] - a[j]) * p);
-      t.dq.push_back((b[j] - a[j]) * v);
-    }
-  }
-  return t;
 }
 
 // Number of contacts between a robot geom and anything (ground truth).

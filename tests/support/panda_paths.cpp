@@ -11,6 +11,24 @@
 
 namespace tbe::test {
 
+JointTrajectory quintic(const JointVector& a, const JointVector& b, double duration,
+                        double finger_width) {
+  JointTrajectory t;
+  t.dt = 0.001;
+  t.finger_width = finger_width;
+  const auto n = static_cast<std::size_t>(std::llround(duration / t.dt)) + 1;
+  for (std::size_t k = 0; k < n; ++k) {
+    const double s = static_cast<double>(k) / static_cast<double>(n - 1);
+    const double p = s * s * s * (10 - 15 * s + 6 * s * s);
+    const double v = 30 * s * s * (1 - s) * (1 - s) / duration;
+    for (int j = 0; j < kPandaJoints; ++j) {
+      t.q.push_back(a[j] + (b[j] - a[j]) * p);
+      t.dq.push_back((b[j] - a[j]) * v);
+    }
+  }
+  return t;
+}
+
 const PandaScene& panda_scene() {
   static const PandaScene s = PandaScene::load(std::string(TBE_SCENE_DIR) + "/panda_box.xml");
   return s;

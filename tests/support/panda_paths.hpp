@@ -5,10 +5,15 @@
 #include <vector>
 
 #include "tbe/engine/impedance.hpp"
+#include "tbe/engine/robot_interface.hpp"
 #include "tbe/engine/rollout_pool.hpp"
 #include "tbe/engine/scene.hpp"
 
 namespace tbe::test {
+
+// Quintic point-to-point joint trajectory from a to b (rest to rest) at 1 ms, (steps x 7).
+JointTrajectory quintic(const JointVector& a, const JointVector& b, double duration,
+                        double finger_width = 0.08);
 
 // The default scene, loaded once.
 const PandaScene& panda_scene();
