@@ -6,9 +6,13 @@
   top is the plane z = 0 (the robot is bolted onto the table top, as in a usual tabletop set-up),
   so heights above the table are world z coordinates.
 
-  TABLE: static box geom `table`, 1.2 m (x, from -0.25 to 0.95) by 1.2 m (y, from -0.6 to 0.6) by
-  0.04 m thick, top surface at z = 0. link0 is welded to the world, so MuJoCo never tests it
-  against the table (same weld body); links 1-7 stay above it in every pose used here.
+  TABLE: static plane geom `table`, the plane z = 0 (drawn as 1.2 m in x, from -0.25 to 0.95, by
+  1.2 m in y, from -0.6 to 0.6). A plane rather than a thin box: MuJoCo rejects a geom wholly
+  above a plane with one dot product, while a 1.2 m box passes the bounding-sphere test of every
+  link and costs a box-capsule test each, a third of a physics step in free motion. The table is
+  therefore unbounded; every box pose used here lies well inside the drawn area. link0 is welded
+  to the world, so MuJoCo never tests it against the table (same weld body); links 1-7 stay above
+  it in every pose used here.
 
   BOX: body `box` with free joint `box_joint` and one box geom `box_geom`, full size
   0.10 m (x, length) by 0.05 m (y, width) by 0.06 m (z, height): half sizes 0.05 0.025 0.03.
@@ -26,7 +30,7 @@
   pyramidal cone a box held in the hand creeps out of the soft finger contacts at about 9 mm/s,
   with these settings at about 0.2 mm/s (see the grasp notes in panda.xml). Otherwise MuJoCo's
   contact defaults (condim 3, solref 0.02 1, solimp 0.9 0.95 0.001): the resting box sinks
-  0.215 mm into the table, so the keyframe puts its centre at z = 0.029785.
+  0.108 mm into the table, so the keyframe puts its centre at z = 0.029892.
 
   KEYFRAME `home`: the Panda's usual ready pose q = (0, -0.785, 0, -2.356, 0, 1.571, 0.785),
   fingers open (0.04 m each, servo targets 0.04), arm torques 0, box resting at its default pose
@@ -44,7 +48,7 @@
   <worldbody>
     <light name="top" pos="0.3 0 2.5" dir="0 0 -1" directional="true"/>
     <!-- Table: top surface at z = 0. -->
-    <geom name="table" type="box" pos="0.35 0 -0.02" size="0.6 0.6 0.02" contype="1"
+    <geom name="table" type="plane" pos="0.35 0 0" size="0.6 0.6 0.05" contype="1"
           conaffinity="1" friction="1 0.005 0.0001" rgba="0.6 0.45 0.3 1"/>
     <!-- Box: 0.10 x 0.05 x 0.06 m, 0.2 kg, resting on the table 0.5 m in front of the robot. -->
     <body name="box" pos="0.5 0 0.03">
@@ -56,7 +60,7 @@
 
   <keyframe>
     <key name="home"
-         qpos="0 -0.785 0 -2.356 0 1.571 0.785  0.04 0.04  0.5 0 0.029785 1 0 0 0"
+         qpos="0 -0.785 0 -2.356 0 1.571 0.785  0.04 0.04  0.5 0 0.029892 1 0 0 0"
          ctrl="0 0 0 0 0 0 0  0.04 0.04"/>
   </keyframe>
 </mujoco>

@@ -314,24 +314,15 @@ PredictReport ParticleFilter::predict(Belief& b, const ExecutedMotion& motion,
     const double margin = cfg_.near_contact_margin;
     for (std::size_t i = 0; i < n; ++i) {
       if (!status_[i].valid()) continue;
-      // Samples s whose interval [s, s + 1] may hold a touch of the resting box.
-      std::size_t first = n_samples, last = 0;
-      for (std::size_t s = 0; s + 1 < n_samples; ++s) {
-        const double lo = std::min(dist_[s * n + i], dist_[(s + 1) * n + i]);
-        if (!(lo >= sweep_[s] + margin)) {
-          first = std::min(first, s);
-          last = s;
-        }
-      }
-      if (n_samples == 1 && !(dist_[i] >= margin)) first = last = 0;
-      if (first == n_samples) continue;  // never near: the box rests, the kernel distances stand
-      PandaRolloutSpec spec{&motion.commands, first * period, arm->robot_state_at(ai, first),
+      const TouchWindow w = touch_window(dist_.data() + i, n, sweep_, margin);
+      if (!w.any) continue;  // never near: the box rests, the kernel distances stand
+      PandaRolloutSpec spec{&motion.commands, w.first * period, arm->robot_state_at(ai, w.first),
                             b.pose(i)};
       // Past the last interval that may hold a touch, an untouched box stays at rest.
-      spec.stop_if_untouched_at = std::min(steps, (last + 1) * period);
+      spec.stop_if_untouched_at = std::min(steps, (w.last + 1) * period);
       specs_.push_back(spec);
       spec_particle_.push_back(i);
-      spec_sample_.push_back(first);
+      spec_sample_.push_back(w.first);
     }
   } else {
     for (std::size_t i = 0; i < n; ++i) {

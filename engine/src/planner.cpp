@@ -139,6 +139,7 @@ void Planner::predict_naive(const Belief& b, const JointState& robot, const Cand
   for (std::size_t c = 0; c < C; ++c) {
     for (std::size_t i = 0; i < n; ++i) {
       specs_[c * n + i] = {&set.candidates[c].trajectory, 0, robot, b.pose(i)};
+      specs_[c * n + i].end_at = pred[c].n_steps * eval_every_;
     }
   }
   PandaRolloutOptions opt;
@@ -174,21 +175,23 @@ void Planner::predict_lazy(const Belief& b, const JointState& robot, const Candi
   opt.steps = max_steps(set);
   opt.stop_force = cfg_.stop_force;
 
-  // 1. The arm alone along every candidate.
+  // 1. The arm alone along every candidate, each to its own last evaluation step.
   arm_specs_.resize(C);
-  for (std::size_t c = 0; c < C; ++c) arm_specs_[c] = {&set.candidates[c].trajectory, 0, robot};
+  for (std::size_t c = 0; c < C; ++c) {
+    arm_specs_[c] = {&set.candidates[c].trajectory, 0, robot, pred[c].n_steps * eval_every_};
+    stats.arm_only_steps += arm_specs_[c].end_at;
+  }
   rollouts_.run_arm_only(arm_specs_, opt, arm_);
   stats.arm_only_rollouts += C;
-  stats.arm_only_steps += C * opt.steps;
 
-  // 2. Every particle's distance at every evaluation step, from the distance kernel; the first
-  //    step it comes near the hand decides where its full physics starts.
+  // 2. Every particle's distance at every sample along it (the distance kernel); the samples
+  //    between which the hand may touch the resting box decide where its full physics starts
+  //    and where an untouched one may stop (touch_window).
   const kernels::BoxPoses boxes{b.x, b.y, b.z, b.qw, b.qx, b.qy, b.qz};
   const auto& half = scene_->index.box_half_size;
-  std::vector<std::size_t> start_sample(C * n, 0);  // 0: never near (sample 0 is the start)
-  std::vector<std::size_t> last_near(C * n, 0);     // last sample closer than the margin
   specs_.clear();
-  std::vector<std::size_t> spec_row;  // (specs) c * n + i
+  spec_row_.clear();
+  spec_first_.clear();
   for (std::size_t c = 0; c < C; ++c) {
     PredictedBelief& p = pred[c];
     const bool arm_ok = arm_.status[c].valid();
@@ -200,38 +203,41 @@ void Planner::predict_lazy(const Belief& b, const JointState& robot, const Candi
       }
       continue;
     }
-    for (std::size_t k = 0; k < p.n_steps; ++k) {
-      double* dist = p.distance.data() + k * n;
-      kernels::box_distance(arm_.primitives_at(c, k + 1), half, boxes, {dist, n});
-      for (std::size_t i = 0; i < n; ++i) {
-        set_static(b, i, p, k, dist[i]);
-        if (dist[i] < cfg_.near_contact_margin) last_near[c * n + i] = k + 1;
-        if (start_sample[c * n + i] == 0 && dist[i] < cfg_.near_contact_margin) {
-          // Resume from the sample before it came near (the arm-only state is exact there).
-          start_sample[c * n + i] = k + 1;
-          const std::size_t s0 = k;
-          specs_.push_back({&set.candidates[c].trajectory, s0 * eval_every_,
-                            arm_.robot_state_at(c, s0), b.pose(i)});
-          spec_row.push_back(c * n + i);
-        }
-      }
+    const std::size_t S = p.n_steps;  // samples 0..S
+    dist_.resize((S + 1) * n);
+    for (std::size_t s = 0; s <= S; ++s) {
+      kernels::box_distance(arm_.primitives_at(c, s), half, boxes, {dist_.data() + s * n, n});
     }
-  }
-  // A box never touched by the sample after its last near one will not be touched later: its
-  // full physics may stop there.
-  for (std::size_t r = 0; r < specs_.size(); ++r) {
-    specs_[r].stop_if_untouched_at = (last_near[spec_row[r]] + 1) * eval_every_;
+    for (std::size_t k = 0; k < S; ++k) {
+      for (std::size_t i = 0; i < n; ++i) set_static(b, i, p, k, dist_[(k + 1) * n + i]);
+    }
+    sweep_.resize(S);
+    PandaRollouts::primitive_sweep(arm_, c, sweep_);
+    for (std::size_t i = 0; i < n; ++i) {
+      const TouchWindow w = touch_window(dist_.data() + i, n, sweep_, cfg_.near_contact_margin);
+      if (!w.any) continue;
+      // From the window's first sample (the arm-only state is exact there) to the candidate's
+      // end, or untouched to the sample after the window.
+      PandaRolloutSpec spec{&set.candidates[c].trajectory, w.first * eval_every_,
+                            arm_.robot_state_at(c, w.first), b.pose(i)};
+      spec.stop_if_untouched_at = (w.last + 1) * eval_every_;
+      spec.end_at = S * eval_every_;
+      specs_.push_back(spec);
+      spec_row_.push_back(c * n + i);
+      spec_first_.push_back(w.first);
+    }
   }
   if (specs_.empty()) return;
 
-  // 3. Full physics for the pairs that come near, from their resume step.
+  // 3. Full physics for the pairs that may touch, over their window.
   rollouts_.run(specs_, opt, full_);
   stats.full_rollouts += specs_.size();
   for (std::size_t r = 0; r < specs_.size(); ++r) {
-    const std::size_t c = spec_row[r] / n, i = spec_row[r] % n;
+    const std::size_t c = spec_row_[r] / n, i = spec_row_[r] % n;
     PredictedBelief& p = pred[c];
-    stats.full_physics_steps += full_.status[r].end_step - specs_[r].start_step;
-    if (!full_.status[r].valid()) {
+    const RolloutStatus& st = full_.status[r];
+    stats.full_physics_steps += st.end_step - specs_[r].start_step;
+    if (!st.valid()) {
       p.valid[i] = 0;
       ++stats.invalid_rollouts;
       for (std::size_t k = 0; k < p.n_steps; ++k) set_static(b, i, p, k, kFarDistance);
@@ -239,9 +245,8 @@ void Planner::predict_lazy(const Belief& b, const JointState& robot, const Candi
     }
     // An untouched rollout that stopped early left its later samples unwritten: there the box
     // rests where it was and the arm-only distances stand.
-    const RolloutStatus& st = full_.status[r];
-    const bool untouched_stop = !st.touched && st.end_step < opt.steps;
-    for (std::size_t k = start_sample[spec_row[r]] - 1; k < p.n_steps; ++k) {
+    const bool untouched_stop = !st.touched && st.end_step < specs_[r].end_at;
+    for (std::size_t k = spec_first_[r]; k < p.n_steps; ++k) {
       if (untouched_stop && (k + 1) * eval_every_ > st.end_step) break;
       set_from_full(full_, r, k + 1, p, k, i);
     }

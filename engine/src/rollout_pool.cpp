@@ -73,8 +73,9 @@ void set_box(const PandaIndex& ix, mjData& d, const Pose& p) {
   std::fill(d.qvel + ix.box_dof, d.qvel + ix.box_dof + 6, 0.0);
 }
 
-// Arm-only rollouts park the box far below the table, at rest, before every step.
-const Pose kParkedBox{{0.0, 0.0, -50.0}, {1.0, 0.0, 0.0, 0.0}};
+// Arm-only rollouts park the box far above the table (out of every geom's reach; below a plane
+// table it would collide with it), at rest, before every step.
+const Pose kParkedBox{{0.0, 0.0, 50.0}, {1.0, 0.0, 0.0, 0.0}};
 
 kernels::Primitive nan_primitive() {
   kernels::Primitive p;
@@ -228,7 +229,7 @@ void RolloutPool::run_erased(std::size_t count, ErasedBody fn, void* ctx) {
 
   errors_.assign(count, nullptr);  // keeps its capacity
   if (count == 0) return;
-  const std::size_t grain = std::max<std::size_t>(1, count / (10 * slots()));
+  const std::size_t grain = 1;  // rollouts differ in length by 100x: balance them one by one
   const mjModel& m = *model_;
   arena_->execute([&] {
     tbb::parallel_for(
@@ -403,6 +404,24 @@ void PandaRollouts::primitive_sweep(const ArmOnlyBuffers& arm, std::size_t b,
   }
 }
 
+TouchWindow touch_window(const double* dist, std::size_t stride, std::span<const double> sweep,
+                         double margin) {
+  TouchWindow w;
+  if (sweep.empty()) {
+    if (!(dist[0] >= margin)) w.any = true;
+    return w;
+  }
+  for (std::size_t s = 0; s < sweep.size(); ++s) {
+    const double a = dist[s * stride], b = dist[(s + 1) * stride];
+    if (std::isnan(a) || std::isnan(b) || !(std::min(a, b) >= sweep[s] + margin)) {
+      if (!w.any) w.first = s;
+      w.any = true;
+      w.last = s;
+    }
+  }
+  return w;
+}
+
 void PandaRollouts::primitives_for_state(const JointState& state,
                                          std::span<kernels::Primitive> out) {
   if (out.size() != primitive_count()) {
@@ -456,6 +475,9 @@ void PandaRollouts::run_impl(std::span<const Spec> specs, const PandaRolloutOpti
   if (!specs.empty() && steps == 0) throw InputError("PandaRollouts: the batch has no steps");
   for (const Spec& s : specs) {
     if (s.start_step > steps) throw InputError("PandaRollouts: a start step is past the horizon");
+    if (s.end_at != kNoStop && s.end_at < s.start_step) {
+      throw InputError("PandaRollouts: a rollout ends before its start step");
+    }
   }
   const std::size_t n_samples = sample_count(steps, every);
   const std::size_t n_prims = primitive_count();
@@ -474,6 +496,7 @@ void PandaRollouts::run_impl(std::span<const Spec> specs, const PandaRolloutOpti
     const Spec& sp = specs[b];
     const JointTrajectory& tr = *sp.trajectory;
     const std::size_t traj_steps = tr.steps();
+    const std::size_t horizon = std::min(steps, sp.end_at);  // the step this rollout ends at
     const double finger_target = 0.5 * tr.finger_width;
     std::span<kernels::Primitive> prims(slot_prims_.data() + slot * n_prims, n_prims);
 
@@ -526,10 +549,10 @@ void PandaRollouts::run_impl(std::span<const Spec> specs, const PandaRolloutOpti
       status.failed_step = static_cast<std::uint32_t>(k);
     };
 
-    std::size_t end = steps;  // step at which the rollout ends
+    std::size_t end = horizon;  // step at which the rollout ends
     bool stopped_early = false;
     bool force_stop = false;  // the robot's early stop was triggered by the last step
-    for (std::size_t k = sp.start_step; k < steps; ++k) {
+    for (std::size_t k = sp.start_step; k < horizon; ++k) {
       if constexpr (kArmOnly) set_box(ix, d, kParkedBox);
       guarded([&] { mj_step1(&m, &d); });
       if (RolloutFailure f = check_step(m, d); f != RolloutFailure::none) {
@@ -539,7 +562,8 @@ void PandaRollouts::run_impl(std::span<const Spec> specs, const PandaRolloutOpti
       if (force_stop) {
         // The robot holds where it stopped: every later sample is the state now.
         try {
-          for (std::size_t s = next_sample; s < n_samples; ++s) write_sample(s);
+          const std::size_t own_samples = sample_count(horizon, every);
+          for (std::size_t s = next_sample; s < own_samples; ++s) write_sample(s);
         } catch (const std::invalid_argument&) {
           fail(RolloutFailure::non_finite_state, k);
           break;
@@ -589,17 +613,18 @@ void PandaRollouts::run_impl(std::span<const Spec> specs, const PandaRolloutOpti
       // The state after the last step: positions, kinematics and contacts.
       if constexpr (kArmOnly) set_box(ix, d, kParkedBox);
       guarded([&] { mj_fwdPosition(&m, &d); });
-      if (RolloutFailure f = check_step(m, d); f != RolloutFailure::none) fail(f, steps);
+      if (RolloutFailure f = check_step(m, d); f != RolloutFailure::none) fail(f, horizon);
       if constexpr (!kArmOnly) {
         if (touches_robot(d, is_robot_geom_, ix.box_geom)) status.touched = true;
       }
     }
-    if (status.valid() && !stopped_early && steps % every == 0 && next_sample * every == steps) {
+    if (status.valid() && !stopped_early && horizon % every == 0 &&
+        next_sample * every == horizon) {
       try {
-        write_sample(steps / every);
-        next_sample = steps / every + 1;
+        write_sample(horizon / every);
+        next_sample = horizon / every + 1;
       } catch (const std::invalid_argument&) {
-        fail(RolloutFailure::non_finite_state, steps);
+        fail(RolloutFailure::non_finite_state, horizon);
       }
     }
     status.end_step = static_cast<std::uint32_t>(status.valid() ? end : status.failed_step);

@@ -399,6 +399,68 @@ TEST_CASE("panda rollouts: bad input is rejected at the boundary") {
   zero.sample_every = 0;
   PandaRolloutSpec ok{&tr, 0, start, box_at(0.5, 0)};
   CHECK_THROWS_AS(ro.run({&ok, 1}, zero, out), InputError);
+  PandaRolloutSpec backwards{&tr, 200, start, box_at(0.5, 0)};
+  backwards.end_at = 100;
+  CHECK_THROWS_AS(ro.run({&backwards, 1}, {}, out), InputError);
+}
+
+TEST_CASE("panda rollouts: a rollout ended at end_at is the first end_at steps of a full one") {
+  RolloutPool pool(panda_scene().model, 2);
+  PandaRollouts ro(panda_scene(), pool);
+  JointState start;
+  const JointTrajectory& tr = push_trajectory(start);
+  const std::size_t every = 10, cut = 40 * every;  // mid-push: the box is moving there
+  PandaRolloutSpec full{&tr, 0, start, box_at(0.5, 0.0)};
+  PandaRolloutSpec part = full;
+  part.end_at = cut;
+  ArmOnlySpec arm_full{&tr, 0, start};
+  ArmOnlySpec arm_part = arm_full;
+  arm_part.end_at = cut;
+  PandaRolloutBuffers out;
+  ro.run(std::vector<PandaRolloutSpec>{full, part}, {}, out);
+  ArmOnlyBuffers arm;
+  ro.run_arm_only(std::vector<ArmOnlySpec>{arm_full, arm_part}, {}, arm);
+  REQUIRE(out.status[0].valid());
+  REQUIRE(out.status[1].valid());
+  REQUIRE(arm.status[1].valid());
+  CHECK(out.status[0].end_step == tr.steps());
+  CHECK(out.status[1].end_step == cut);
+  CHECK(arm.status[1].end_step == cut);
+  for (std::size_t s = 0; s <= cut / every; ++s) {
+    CHECK(std::memcmp(out.box_pose_at(0, s), out.box_pose_at(1, s), 7 * sizeof(double)) == 0);
+    CHECK(out.contact_at(0, s) == out.contact_at(1, s));
+    CHECK(arm.robot_state_at(0, s).q == arm.robot_state_at(1, s).q);
+  }
+  // The final state is the state at end_at.
+  CHECK(std::memcmp(out.final_box_pose.data() + 7, out.box_pose_at(0, cut / every),
+                    7 * sizeof(double)) == 0);
+  CHECK(unflatten(arm.final_robot.data() + kRobotStateSize).q ==
+        arm.robot_state_at(0, cut / every).q);
+}
+
+TEST_CASE("touch_window: the intervals where the hand may reach a resting box") {
+  // Distances at 6 samples, the hand moving 2 cm per interval, margin 1 cm.
+  const std::vector<double> sweep(5, 0.02);
+  auto window = [&](std::vector<double> d) { return touch_window(d.data(), 1, sweep, 0.01); };
+  CHECK_FALSE(window({0.5, 0.4, 0.3, 0.3, 0.4, 0.5}).any);  // always beyond 3 cm
+  const TouchWindow w = window({0.2, 0.1, 0.025, 0.05, 0.035, 0.029});
+  CHECK(w.any);
+  CHECK(w.first == 1);  // [1, 2] and [2, 3]: min 2.5 cm < 3 cm
+  CHECK(w.last == 4);   // [3, 4] is clear (3.5 cm), [4, 5] is not (2.9 cm)
+  const TouchWindow nan = window({0.5, 0.5, std::nan(""), 0.5, 0.5, 0.5});
+  CHECK(nan.any);  // a missing distance may hide a touch
+  CHECK(nan.first == 1);
+  CHECK(nan.last == 2);
+  // A strided column (sample-major, 2 particles) and the one-sample case.
+  const std::vector<double> two{0.5, 0.0, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5};
+  CHECK_FALSE(touch_window(two.data(), 2, sweep, 0.01).any);
+  const TouchWindow second = touch_window(two.data() + 1, 2, sweep, 0.01);
+  CHECK(second.any);
+  CHECK(second.first == 0);
+  CHECK(second.last == 0);
+  const double one = 0.005;
+  CHECK(touch_window(&one, 1, {}, 0.01).any);
+  CHECK_FALSE(touch_window(&one, 1, {}, 0.001).any);
 }
 
 TEST_CASE("panda rollouts: an untouched rollout stops early, a touched one runs on; the sweep") {

@@ -173,7 +173,7 @@ struct ParticleFilterConfig {
   bool resample_enabled = true;
   PredictMode mode = PredictMode::lazy;
   // Lazy mode, m: clearance added to the sweep between samples (covers the resting box's settling,
-  // ~0.2 mm in panda_box.xml, the curvature of the motion between samples and soft contacts).
+  // ~0.1 mm in panda_box.xml, the curvature of the motion between samples and soft contacts).
   double near_contact_margin = 0.01;
   ImpedanceGains gains = localisation_gains();
   // N: the robot's early stop, modelled in the prediction (PandaRolloutOptions::stop_force). A

@@ -3,13 +3,15 @@
 // expected information gain, choose the best and prune it at its best step.
 //
 // Two rollout modes give the same answers up to contact-timing noise:
-//   naive: full physics for every candidate x particle pair over the whole horizon;
+//   naive: full physics for every candidate x particle pair over the candidate's horizon;
 //   lazy:  one arm-only rollout per candidate (the box out of reach); the SIMD distance kernel
 //          gives every particle's distance at every evaluation step along it; a particle gets full
-//          physics only from the evaluation step before its distance first drops below
-//          `near_contact_margin`. Before that its box rests and the impedance-controlled arm
-//          moves as if it were absent, so the arm-only state is the state the full rollout
-//          would have had (DESIGN "Making it fast").
+//          physics only over the samples where the hand may touch its resting box
+//          (tbe::touch_window with `near_contact_margin`): from the first such sample to the
+//          candidate's end if the box is touched, else to the sample after the last such one.
+//          Before a touch the box rests and the impedance-controlled arm moves as if it were
+//          absent, so the arm-only state is the state the full rollout would have had (DESIGN
+//          "Making it fast").
 //
 // Threading: all rollouts run in the RolloutPool's arena; the result does not depend on the
 // thread count. Randomness: only from the Rng passed to plan().
@@ -41,11 +43,10 @@ struct PlannerConfig {
   // Seconds between evaluation steps of Alg. 1 (and between rollout samples); rounded to a whole
   // number of planning-model steps. It is also the granularity of pruning.
   double eval_period = 0.04;
-  // m: the lazy mode starts full physics for a particle from the evaluation step before its
-  // distance first drops below this. It must exceed the distance the hand can close in one
-  // evaluation period (about 0.3 m/s x 0.04 s at the default timing), so that no contact can
-  // start between the resume sample and the step that triggered it.
-  double near_contact_margin = 0.015;
+  // m, lazy mode: clearance added to the hand's largest displacement between two evaluation
+  // steps (tbe::touch_window); it covers the curvature of the motion between samples and the
+  // resting box's settling (~0.1 mm in panda_box.xml). As ParticleFilterConfig's.
+  double near_contact_margin = 0.01;
   // N: rollouts model the robot's early stop (ControlLoopConfig::early_stop_force): above this
   // robot-box normal force the robot holds where it is. 0 = never stop.
   double stop_force = 10.0;
@@ -112,6 +113,10 @@ class Planner {
   ArmOnlyBuffers arm_;
   std::vector<PandaRolloutSpec> specs_;
   std::vector<ArmOnlySpec> arm_specs_;
+  std::vector<std::size_t> spec_row_;    // (full specs) c * n + i
+  std::vector<std::size_t> spec_first_;  // (full specs) first sample of the touch window
+  std::vector<double> dist_;             // (samples x particles) one candidate's distances
+  std::vector<double> sweep_;            // (samples - 1) one candidate's primitive sweep
   std::vector<GainWorkspace> gain_ws_;
 
  public:

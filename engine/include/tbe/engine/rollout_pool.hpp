@@ -118,7 +118,7 @@ class RolloutPool {
   [[nodiscard]] std::size_t slots() const { return data_.size(); }
 
   // Runs body(index, slot, d) for every index in [0, count) as oneTBB tasks (parallel_for over a
-  // blocked_range with grain max(1, count / (10 * slots))). Before each call d (the slot's mjData)
+  // blocked_range with grain 1: one task per index). Before each call d (the slot's mjData)
   // is reset by reset_rollout_data. The body must write its results by index, call MuJoCo only
   // through tbe::guarded / step_checked, and must not start a nested parallel algorithm (it would
   // let another task take the same slot). Exceptions thrown by a body are caught in the task; the
@@ -171,8 +171,9 @@ inline constexpr std::size_t kPoseSize = 7;
 struct RolloutStatus {
   RolloutFailure failure = RolloutFailure::none;
   std::uint32_t failed_step = 0;  // trajectory step whose physics step failed (if any)
-  std::uint32_t end_step = 0;     // trajectory step at which the rollout ended (the batch's
-                                  // steps, or the early stop of an untouched rollout)
+  std::uint32_t end_step = 0;     // trajectory step at which the rollout ended (its end_at or
+                                  // the batch's steps, a force stop, or the early stop of an
+                                  // untouched rollout)
   bool touched = false;           // full physics: a robot-box contact (dist <= 0) occurred
   [[nodiscard]] bool valid() const { return failure == RolloutFailure::none; }
 };
@@ -191,6 +192,10 @@ struct PandaRolloutSpec {
   // the box without touching it, the rest is the arm-only motion". Samples after the stop are
   // left as they were; final_* hold the state at the stop. kNoStop = run to the end.
   std::size_t stop_if_untouched_at = kNoStop;
+  // The rollout ends at this trajectory step (at most the batch's steps): a batch of motions of
+  // different lengths need not run each one to the longest. Samples after it are left as they
+  // were; final_* hold the state there. kNoStop = the batch's steps.
+  std::size_t end_at = kNoStop;
 };
 
 // One arm-only rollout (no box within reach).
@@ -198,6 +203,7 @@ struct ArmOnlySpec {
   const JointTrajectory* trajectory = nullptr;
   std::size_t start_step = 0;
   JointState start;
+  std::size_t end_at = kNoStop;  // as PandaRolloutSpec::end_at
 };
 
 struct PandaRolloutOptions {
@@ -212,8 +218,8 @@ struct PandaRolloutOptions {
   ImpedanceGains gains = localisation_gains();
   // Full physics, N: the robot's early stop. When the normal force between the robot and the box
   // exceeds this after a step, the robot is taken to stop and hold there, as the real one does
-  // above its contact-force threshold: the rollout ends and its remaining samples repeat the
-  // state at the stop. 0 = never stop.
+  // above its contact-force threshold: the rollout ends and its remaining samples (up to its
+  // end_at) repeat the state at the stop. 0 = never stop.
   double stop_force = 0.0;
 };
 
@@ -304,7 +310,7 @@ class PandaRollouts {
   void run(std::span<const PandaRolloutSpec> specs, const PandaRolloutOptions& opt,
            PandaRolloutBuffers& out);
 
-  // The arm alone: the box is parked 50 m below the table and held there, so only the robot
+  // The arm alone: the box is parked 50 m above the table and held there, so only the robot
   // (and its contacts with the table) is simulated. Same errors as run().
   void run_arm_only(std::span<const ArmOnlySpec> specs, const PandaRolloutOptions& opt,
                     ArmOnlyBuffers& out);
@@ -337,5 +343,21 @@ class PandaRollouts {
   std::vector<std::uint8_t> is_robot_geom_;        // (ngeom)
   std::vector<kernels::Primitive> slot_prims_;     // (slots x P) per-slot scratch
 };
+
+// The samples of an arm-only rollout between which the hand may touch a resting box: the
+// interval [s, s + 1] may hold a touch unless min(d_s, d_(s+1)) >= sweep_s + margin (d: the
+// box's kernel distance at each sample, sweep: PandaRollouts::primitive_sweep, margin: clearance
+// for the curvature of the motion between samples, the resting box's settling and soft contacts;
+// a NaN distance or sweep counts as a possible touch). The lazy rollouts of the planner and the
+// filter give a particle full physics from `first` and stop it untouched after `last + 1`.
+struct TouchWindow {
+  bool any = false;       // some interval may hold a touch
+  std::size_t first = 0;  // first such interval's start sample
+  std::size_t last = 0;   // last such interval's start sample
+};
+// dist[s * stride] is the distance at sample s, for s in [0, sweep.size()] (sweep.size() + 1
+// samples). With no interval (one sample) a touch counts as possible if d_0 < margin.
+TouchWindow touch_window(const double* dist, std::size_t stride, std::span<const double> sweep,
+                         double margin);
 
 }  // namespace tbe
