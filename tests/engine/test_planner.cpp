@@ -88,6 +88,57 @@ TEST_CASE("lazy rollouts choose what naive rollouts choose, on 50 random beliefs
   CHECK(worst_curve <= 1.0);
 }
 
+TEST_CASE("lazy predictions: every pair naive touches, lazy touches at the same step") {
+  // The touch window (tbe::touch_window) must never skip a touch: compare the two modes pair by
+  // pair on the same candidates, the contact flags at every evaluation step.
+  const auto& scene = setup().scene;
+  tbe::RolloutPool pool(scene.model, 0);
+  tbe::Planner lazy(scene, pool, small_config(tbe::RolloutMode::lazy));
+  tbe::Planner naive(scene, pool, small_config(tbe::RolloutMode::naive));
+  const tbe::JointState robot = tbe::home_state(scene);
+  std::size_t touched = 0, first_differs = 0, missed = 0, pairs = 0;
+  double worst_pose = 0;
+  for (int t = 0; t < 20; ++t) {
+    const tbe::Belief b = random_belief(scene, 16, 2000 + t);
+    auto cfg = small_config(tbe::RolloutMode::lazy).candidates;
+    cfg.timing.dt = scene.model->opt.timestep;
+    const tbe::CandidateSet set =
+        tbe::sample_candidates(scene, b, robot.q, cfg, tbe::Rng(300 + t));
+    std::vector<tbe::PredictedBelief> pl, pn;
+    tbe::PlanStats sl, sn;
+    lazy.predict(b, robot, set, pl, sl);
+    naive.predict(b, robot, set, pn, sn);
+    for (std::size_t c = 0; c < set.candidates.size(); ++c) {
+      const std::size_t n = b.size(), S = pn[c].n_steps;
+      REQUIRE(pl[c].n_steps == S);
+      for (std::size_t i = 0; i < n; ++i) {
+        ++pairs;
+        auto first = [&](const tbe::PredictedBelief& p) {
+          for (std::size_t k = 0; k < S; ++k) {
+            if (p.contact[k * n + i]) return k;
+          }
+          return S;
+        };
+        const std::size_t fl = first(pl[c]), fn = first(pn[c]);
+        touched += fn < S;
+        missed += fn < S && fl == S;
+        first_differs += fl != fn;
+        for (std::size_t k = 0; k < S; ++k) {
+          worst_pose = std::max({worst_pose, std::abs(pl[c].x[k * n + i] - pn[c].x[k * n + i]),
+                                 std::abs(pl[c].y[k * n + i] - pn[c].y[k * n + i])});
+        }
+      }
+    }
+  }
+  MESSAGE(touched << " of " << pairs << " pairs touched in naive; lazy missed " << missed
+                  << ", first contact step differs in " << first_differs
+                  << "; largest pose difference " << worst_pose << " m");
+  CHECK(touched > 20);
+  CHECK(missed == 0);
+  CHECK(first_differs <= pairs / 100);
+  CHECK(worst_pose < 0.01);
+}
+
 TEST_CASE("planning is identical at 1, 2 and 4 threads") {
   const auto& scene = setup().scene;
   const tbe::Belief b = random_belief(scene, 24, 5);

@@ -172,9 +172,9 @@ struct ParticleFilterConfig {
   ResampleConfig resample{};
   bool resample_enabled = true;
   PredictMode mode = PredictMode::lazy;
-  // Lazy mode, m: clearance added to the sweep between samples (covers the resting box's settling,
-  // ~0.1 mm in panda_box.xml, the curvature of the motion between samples and soft contacts).
-  double near_contact_margin = 0.01;
+  // Lazy mode, m: clearance added to the sweep between samples (tbe::touch_window; the reasoning
+  // of PlannerConfig::near_contact_margin).
+  double near_contact_margin = 0.003;
   ImpedanceGains gains = localisation_gains();
   // N: the robot's early stop, modelled in the prediction (PandaRolloutOptions::stop_force). A
   // particle on which the robot would have stopped more than one measurement period before the

@@ -44,9 +44,13 @@ struct PlannerConfig {
   // number of planning-model steps. It is also the granularity of pruning.
   double eval_period = 0.04;
   // m, lazy mode: clearance added to the hand's largest displacement between two evaluation
-  // steps (tbe::touch_window); it covers the curvature of the motion between samples and the
-  // resting box's settling (~0.1 mm in panda_box.xml). As ParticleFilterConfig's.
-  double near_contact_margin = 0.01;
+  // steps (tbe::touch_window). A touch at time t within [s, s + 1] puts the hand within its
+  // path length from s to t of the box at s, and within the rest of the path of it at s + 1;
+  // the smaller of the two is at most half the path, so the sweep alone leaves a slack of half
+  // a sweep. The margin covers what that slack may not: the resting box's settling (~0.1 mm in
+  // panda_box.xml) and a path that bends within one period. Checked pair by pair against naive
+  // rollouts (tests/engine/test_planner.cpp). As ParticleFilterConfig's.
+  double near_contact_margin = 0.003;
   // N: rollouts model the robot's early stop (ControlLoopConfig::early_stop_force): above this
   // robot-box normal force the robot holds where it is. 0 = never stop.
   double stop_force = 10.0;
