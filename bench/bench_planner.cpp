@@ -6,7 +6,8 @@
 // absolute times. The cost sweep over N_p and N_cand runs in lazy mode.
 //
 // Counter allocations_per_plan: heap allocations (global operator new, all threads) during a
-// steady planning iteration, i.e. after one warm-up plan() that sizes the planner's buffers.
+// steady planning iteration into a reused PlanResult, i.e. after one warm-up plan() that sizes
+// the planner's buffers (tests/engine/test_allocations.cpp counts malloc too, on new seeds).
 #include <benchmark/benchmark.h>
 
 #include <atomic>
@@ -60,11 +61,12 @@ void BM_Plan(benchmark::State& state) {
   const tbe::Belief belief = tbe::sample_prior(tbe::bimodal_prior(tbe::nominal_box_pose(scene)),
                                                particles, rng.split(tbe::RngPurpose::prior));
   const tbe::JointState robot = tbe::home_state(scene);
-  (void)planner.plan(belief, robot, rng.split(0));  // warm-up: sizes the buffers
+  tbe::PlanResult res;  // reused, as a host that plans again and again would
+  planner.plan(belief, robot, rng.split(0), res);  // warm-up: sizes the buffers
   std::size_t steps = 0;
   const std::size_t alloc0 = g_allocations.load();
   for (auto _ : state) {
-    const auto res = planner.plan(belief, robot, rng.split(0));
+    planner.plan(belief, robot, rng.split(0), res);
     steps += res.stats.full_physics_steps + res.stats.arm_only_steps;
     benchmark::DoNotOptimize(res.chosen);
   }

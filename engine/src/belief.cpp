@@ -60,15 +60,20 @@ bool Belief::normalise() {
 }
 
 std::vector<double> Belief::weights() const {
+  std::vector<double> w;
+  weights(w);
+  return w;
+}
+
+void Belief::weights(std::vector<double>& w) const {
   // Non-finite log-weights count as zero weight, as in normalise().
-  std::vector<double> w(log_w.begin(), log_w.end());
+  w.assign(log_w.begin(), log_w.end());
   for (double& l : w) {
     if (!std::isfinite(l)) l = -std::numeric_limits<double>::infinity();
   }
   const double lse = kernels::log_sum_exp(w);
   const double n = static_cast<double>(w.size());
   for (double& l : w) l = std::isfinite(lse) ? std::exp(l - lse) : 1.0 / n;
-  return w;
 }
 
 double Belief::effective_sample_size() const {
@@ -96,11 +101,18 @@ std::size_t Belief::argmax_weight() const {
 }
 
 void entropy_coordinates(const Belief& b, double yaw_scale, double* xs, double* ys, double* yaws) {
-  const auto w = b.weights();
+  // The weighted circular mean of the yaws; the weights' common factor does not change atan2,
+  // so they are taken relative to the largest (weights(), without its copy).
+  double top = -std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < b.size(); ++i) {
+    if (std::isfinite(b.log_w[i])) top = std::max(top, b.log_w[i]);
+  }
   double c = 0, s = 0;
   for (std::size_t i = 0; i < b.size(); ++i) {
-    c += w[i] * std::cos(b.yaw(i));
-    s += w[i] * std::sin(b.yaw(i));
+    const double l = b.log_w[i];
+    const double w = !std::isfinite(top) ? 1.0 : std::isfinite(l) ? std::exp(l - top) : 0.0;
+    c += w * std::cos(b.yaw(i));
+    s += w * std::sin(b.yaw(i));
   }
   const double ref = (c == 0 && s == 0) ? 0.0 : std::atan2(s, c);
   for (std::size_t i = 0; i < b.size(); ++i) {

@@ -97,8 +97,9 @@ std::optional<std::size_t> first_table_contact(const mjModel& m, const PandaInde
     d.qpos[ix.finger_qpos[f]] =
         std::clamp(0.5 * traj.finger_width, m.jnt_range[2 * jnt], m.jnt_range[2 * jnt + 1]);
   }
-  std::vector<char> robot(static_cast<std::size_t>(m.ngeom), 0);  // (ngeom) robot geom mask
-  for (int g : ix.robot_geoms) robot[static_cast<std::size_t>(g)] = 1;
+  auto is_robot = [&ix](int g) {  // a handful of geoms: a scan, no mask to allocate
+    return std::find(ix.robot_geoms.begin(), ix.robot_geoms.end(), g) != ix.robot_geoms.end();
+  };
   const int table = ix.table_geom;
   double top = 0;
   bool have_top = false;
@@ -130,8 +131,8 @@ std::optional<std::size_t> first_table_contact(const mjModel& m, const PandaInde
     guarded([mp, dp] { mj_collision(mp, dp); });
     for (int c = 0; c < d.ncon; ++c) {
       const mjContact& con = d.contact[c];
-      const bool robot_table = (con.geom1 == table && robot[static_cast<std::size_t>(con.geom2)]) ||
-                               (con.geom2 == table && robot[static_cast<std::size_t>(con.geom1)]);
+      const bool robot_table = (con.geom1 == table && is_robot(con.geom2)) ||
+                               (con.geom2 == table && is_robot(con.geom1));
       if (robot_table && con.dist < 0) return true;
     }
     return false;
@@ -153,9 +154,9 @@ std::optional<ArmConfig> home_posture(const mjModel& m, const PandaIndex& ix) {
   return q;
 }
 
-CandidateSet sample_candidates(const mjModel& m, const PandaIndex& ix, mjData& scratch,
-                               const Belief& belief, const ArmConfig& q0,
-                               const CandidateConfig& cfg, const Rng& rng) {
+void sample_candidates(const mjModel& m, const PandaIndex& ix, mjData& scratch,
+                       const Belief& belief, const ArmConfig& q0, const CandidateConfig& cfg,
+                       const Rng& rng, CandidateWorkspace& ws, CandidateSet& out) {
   check_config(cfg);
   if (belief.size() == 0) throw InputError("candidates: the belief has no particles");
   for (double v : q0) {
@@ -163,10 +164,10 @@ CandidateSet sample_candidates(const mjModel& m, const PandaIndex& ix, mjData& s
   }
 
   // Inverse CDF of the normalised weights for multinomial importance sampling.
-  const std::vector<double> w = belief.weights();
-  std::vector<double> cdf(w.size());  // (N_p)
+  belief.weights(ws.cdf);  // (N_p)
   double acc = 0;
-  for (std::size_t i = 0; i < w.size(); ++i) cdf[i] = (acc += w[i]);
+  for (double& c : ws.cdf) c = (acc += c);
+  const std::vector<double>& cdf = ws.cdf;
 
   const Rng particle_rng = rng.split(RngPurpose::candidate_particle);
   const Rng point_rng = rng.split(RngPurpose::candidate_point);
@@ -179,14 +180,19 @@ CandidateSet sample_candidates(const mjModel& m, const PandaIndex& ix, mjData& s
   if (!approach_ik.rest_posture) approach_ik.rest_posture = q0;
   const auto stride =
       static_cast<std::size_t>(std::max(1.0, std::round(cfg.sweep_period / cfg.timing.dt)));
-  const Eigen::VectorXd q0v = Eigen::Map<const Eigen::VectorXd>(q0.data(), kArmDof);
+  ws.q0.resize(kArmDof);
+  for (int j = 0; j < kArmDof; ++j) ws.q0[j] = q0[static_cast<std::size_t>(j)];
+  ws.rest.setZero(kArmDof);
+  ws.via.resize(2, kArmDof);  // (N_via x 7)
 
-  CandidateSet out;
+  // Accepted candidates are swapped into out.candidates, so every slot keeps its storage.
+  std::size_t accepted = 0;
+  out.counts = {};
   out.requested = cfg.count;
   const std::size_t max_attempts = cfg.max_attempts_factor * cfg.count;
-  for (std::size_t a = 0; a < max_attempts && out.candidates.size() < cfg.count; ++a) {
+  for (std::size_t a = 0; a < max_attempts && accepted < cfg.count; ++a) {
     ++out.counts.attempted;
-    Candidate c;
+    Candidate& c = ws.attempt;
     c.attempt = a;
 
     // Importance-sampled particle and a point in its box.
@@ -226,18 +232,26 @@ CandidateSet sample_candidates(const mjModel& m, const PandaIndex& ix, mjData& s
     c.goal_position_error = rg.position_error;
 
     // Rest-to-rest spline q0 -> approach -> goal.
-    Eigen::MatrixXd via(2, kArmDof);  // (N_via x 7)
     for (int j = 0; j < kArmDof; ++j) {
-      via(0, j) = c.q_approach[j];
-      via(1, j) = c.q_goal[j];
+      ws.via(0, j) = c.q_approach[static_cast<std::size_t>(j)];
+      ws.via(1, j) = c.q_goal[static_cast<std::size_t>(j)];
     }
-    const ViaPointSpline spline(q0v, via);
-    c.trajectory = sample_trajectory(spline, cfg.timing);
+    if (ws.spline) {
+      ws.spline->assign(ws.q0, ws.via, ws.rest, ws.rest);
+    } else {
+      ws.spline.emplace(ws.q0, ws.via);
+    }
+    // Every slot gets room for the longest trajectory seen (plus headroom), so that swapping
+    // candidates between slots never makes one grow.
+    c.trajectory.q.reserve(ws.longest * kArmDof);
+    c.trajectory.dq.reserve(ws.longest * kArmDof);
+    sample_trajectory(*ws.spline, cfg.timing, c.trajectory);
+    if (c.trajectory.steps() > ws.longest) ws.longest = c.trajectory.steps() * 3 / 2;
     c.trajectory.finger_width = cfg.finger_width;
-    c.via_points.resize(static_cast<std::size_t>(via.size()));
-    for (int n = 0; n < via.rows(); ++n) {
+    c.via_points.resize(static_cast<std::size_t>(ws.via.size()));
+    for (int n = 0; n < ws.via.rows(); ++n) {
       for (int j = 0; j < kArmDof; ++j) {
-        c.via_points[static_cast<std::size_t>(n * kArmDof + j)] = via(n, j);
+        c.via_points[static_cast<std::size_t>(n * kArmDof + j)] = ws.via(n, j);
       }
     }
     if (!within_joint_limits(ix, c.trajectory, cfg.timing)) {
@@ -249,8 +263,23 @@ CandidateSet sample_candidates(const mjModel& m, const PandaIndex& ix, mjData& s
       continue;
     }
     ++out.counts.accepted;
-    out.candidates.push_back(std::move(c));
+    if (accepted < out.candidates.size()) {
+      std::swap(out.candidates[accepted], c);
+    } else {
+      out.candidates.push_back(c);
+    }
+    ++accepted;
   }
+  // A shortfall drops the slots beyond it (and their storage): they were not filled this time.
+  out.candidates.resize(accepted);
+}
+
+CandidateSet sample_candidates(const mjModel& m, const PandaIndex& ix, mjData& scratch,
+                               const Belief& belief, const ArmConfig& q0,
+                               const CandidateConfig& cfg, const Rng& rng) {
+  CandidateWorkspace ws;
+  CandidateSet out;
+  sample_candidates(m, ix, scratch, belief, q0, cfg, rng, ws, out);
   return out;
 }
 

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "headroom.hpp"
 #include "tbe/engine/errors.hpp"
 
 namespace tbe {
@@ -31,12 +32,16 @@ void apply_joint_impedance(const mjModel& m, mjData& d, const PandaIndex& ix,
 
 JointTrajectory JointTrajectory::prefix(std::size_t n) const {
   JointTrajectory t;
+  prefix(n, t);
+  return t;
+}
+
+void JointTrajectory::prefix(std::size_t n, JointTrajectory& t) const {
   t.dt = dt;
   t.finger_width = finger_width;
   n = std::min(n, steps());
-  t.q.assign(q.begin(), q.begin() + static_cast<long>(n * kArmDof));
-  t.dq.assign(dq.begin(), dq.begin() + static_cast<long>(n * kArmDof));
-  return t;
+  detail::assign_with_headroom(t.q, q.begin(), n * kArmDof);
+  detail::assign_with_headroom(t.dq, dq.begin(), n * kArmDof);
 }
 
 JointTrajectory resample(const JointTrajectory& traj, const double* q0, double dt) {

@@ -6,6 +6,7 @@
 #include <numbers>
 #include <stdexcept>
 
+#include "headroom.hpp"
 #include "tbe/engine/errors.hpp"
 #include "tbe/kernels/expected_entropy.hpp"
 #include "tbe/kernels/uniform_kernel.hpp"
@@ -29,13 +30,18 @@ void PredictedBelief::resize(std::size_t particles, std::size_t steps) {
   n_particles = particles;
   n_steps = steps;
   const std::size_t n = particles * steps;
-  x.resize(n);
-  y.resize(n);
-  yaw.resize(n);
-  distance.resize(n);
-  contact.resize(n);
-  moved.resize(steps);
-  valid.resize(particles);
+  for (auto* v : {&x, &y, &yaw, &distance}) detail::resize_with_headroom(*v, n);
+  detail::resize_with_headroom(contact, n);
+  detail::resize_with_headroom(moved, steps);
+  detail::resize_with_headroom(valid, particles);
+}
+
+void PredictedBelief::reserve(std::size_t particles, std::size_t steps) {
+  const std::size_t n = particles * steps;
+  for (auto* v : {&x, &y, &yaw, &distance}) v->reserve(n);
+  contact.reserve(n);
+  moved.reserve(steps);
+  valid.reserve(particles);
 }
 
 void GainWorkspace::reserve(std::size_t n, WeightTerm term) {
@@ -67,9 +73,9 @@ void information_gain(const Belief& b0, const PredictedBelief& pred, const GainC
     ws.log_w0[i] = pred.valid[i] ? b0.log_w[i] : kNegInf;
     any_valid = any_valid || (pred.valid[i] && std::isfinite(b0.log_w[i]));
   }
-  out.expected_hw.assign(K, 0.0);
-  out.h_omega.assign(K, 0.0);
-  out.gain.assign(K, 0.0);
+  detail::assign_with_headroom(out.expected_hw, K, 0.0);
+  detail::assign_with_headroom(out.h_omega, K, 0.0);
+  detail::assign_with_headroom(out.gain, K, 0.0);
   out.best_step = 0;
   out.best_gain = 0.0;
   if (!any_valid) {

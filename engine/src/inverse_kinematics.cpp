@@ -162,9 +162,16 @@ IkResult solve_ik(const mjModel& m, mjData& d, const PandaIndex& ix, const IkTar
   const Eigen::Vector3d p_target(target.position[0], target.position[1], target.position[2]);
   const int rows = task_rows(target.orientation);
   const int nv = m.nv;
-  std::vector<double> jac(6 * static_cast<std::size_t>(nv));  // jacp (3 x nv), jacr (3 x nv)
-  double* jacp = jac.data();
-  double* jacr = jac.data() + 3 * nv;
+  // jacp (3 x nv), jacr (3 x nv) on d's own stack (no heap allocation), released on every exit.
+  struct StackMark {
+    mjData& d;
+    int mark;
+    ~StackMark() { d.pstack = mark; }
+  } stack_mark{d, d.pstack};
+  mjtNum* jac = nullptr;
+  guarded([&] { jac = mj_stackAlloc(&d, 6 * nv); });
+  double* jacp = jac;
+  double* jacr = jac + 3 * nv;
 
   const Rng restarts = rng;
   // One damped-least-squares descent from q_start.

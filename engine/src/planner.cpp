@@ -24,10 +24,14 @@ std::size_t samples_of(const JointTrajectory& t, std::size_t every) {
 }
 
 // Marks, per evaluation step, whether any particle moved beyond the tolerances since the last
-// step that was marked (the poses the density term was last computed from).
-void mark_moved(const Belief& b, PredictedBelief& p) {
+// step that was marked (the poses the density term was last computed from). rx, ry, ryaw:
+// scratch (n).
+void mark_moved(const Belief& b, PredictedBelief& p, std::vector<double>& rx,
+                std::vector<double>& ry, std::vector<double>& ryaw) {
   const std::size_t n = p.n_particles;
-  std::vector<double> rx(b.x.begin(), b.x.end()), ry(b.y.begin(), b.y.end()), ryaw(n);
+  rx.assign(b.x.begin(), b.x.end());
+  ry.assign(b.y.begin(), b.y.end());
+  ryaw.resize(n);
   for (std::size_t i = 0; i < n; ++i) ryaw[i] = b.yaw(i);
   for (std::size_t k = 0; k < p.n_steps; ++k) {
     const std::size_t o = k * n;
@@ -121,7 +125,14 @@ Planner::~Planner() {
 void Planner::predict(const Belief& b, const JointState& robot, const CandidateSet& set,
                       std::vector<PredictedBelief>& pred, PlanStats& stats) {
   pred.resize(set.candidates.size());
+  // Every candidate's buffers get room for the longest candidate seen (plus headroom), so a
+  // host's steady iterations stop allocating although each candidate's length varies.
+  for (const auto& c : set.candidates) {
+    const std::size_t steps = samples_of(c.trajectory, eval_every_);
+    if (steps > longest_steps_) longest_steps_ = steps * 3 / 2;
+  }
   for (std::size_t c = 0; c < set.candidates.size(); ++c) {
+    pred[c].reserve(b.size(), longest_steps_);
     pred[c].resize(b.size(), samples_of(set.candidates[c].trajectory, eval_every_));
   }
   if (cfg_.rollout == RolloutMode::naive) {
@@ -129,7 +140,7 @@ void Planner::predict(const Belief& b, const JointState& robot, const CandidateS
   } else {
     predict_lazy(b, robot, set, pred, stats);
   }
-  for (auto& p : pred) mark_moved(b, p);
+  for (auto& p : pred) mark_moved(b, p, ref_x_, ref_y_, ref_yaw_);
 }
 
 void Planner::predict_naive(const Belief& b, const JointState& robot, const CandidateSet& set,
@@ -254,51 +265,66 @@ void Planner::predict_lazy(const Belief& b, const JointState& robot, const Candi
 }
 
 PlanResult Planner::plan(const Belief& b, const JointState& robot, const Rng& rng) {
-  if (b.size() == 0) throw InputError("planner: the belief is empty");
   PlanResult res;
-  res.candidates = sample_candidates(scene_->model.operator*(), scene_->index, *scratch_, b,
-                                     robot.q, cfg_.candidates, rng);
+  plan(b, robot, rng, res);
+  return res;
+}
+
+void Planner::plan(const Belief& b, const JointState& robot, const Rng& rng, PlanResult& res) {
+  if (b.size() == 0) throw InputError("planner: the belief is empty");
+  res.stats = {};
+  sample_candidates(*scene_->model, scene_->index, *scratch_, b, robot.q, cfg_.candidates, rng,
+                    cand_ws_, res.candidates);
   const std::size_t C = res.candidates.candidates.size();
   if (C == 0) throw InputError("planner: no feasible candidate motion was found");
+  res.ranking.resize(C);
+  std::iota(res.ranking.begin(), res.ranking.end(), 0);
 
   if (cfg_.method == SelectionMethod::uninformed) {
     Rng pick = rng.split(RngPurpose::uninformed_choice);
     res.chosen = static_cast<std::size_t>(pick.below(C));
-    res.ranking.resize(C);
-    std::iota(res.ranking.begin(), res.ranking.end(), 0);
+    res.gains.clear();
     const auto& traj = res.candidates.candidates[res.chosen].trajectory;
     res.prune_step = samples_of(traj, eval_every_);
-    res.trajectory = traj;
-    return res;
+    traj.prefix(traj.steps(), res.trajectory);
+    return;
   }
 
-  std::vector<PredictedBelief> pred;
-  predict(b, robot, res.candidates, pred, res.stats);
+  predict(b, robot, res.candidates, pred_, res.stats);
   res.gains.resize(C);
+  for (GainCurve& g : res.gains) {
+    for (auto* v : {&g.expected_hw, &g.h_omega, &g.gain}) v->reserve(longest_steps_);
+  }
   gain_ws_.resize(1);
   for (std::size_t c = 0; c < C; ++c) {
-    if (pred[c].n_steps == 0) {
-      res.gains[c].best_gain = -std::numeric_limits<double>::infinity();
+    if (pred_[c].n_steps == 0) {  // shorter than one evaluation period: never chosen
+      GainCurve& gc = res.gains[c];
+      gc.expected_hw.clear();
+      gc.h_omega.clear();
+      gc.gain.clear();
+      gc.h_w0 = gc.h_omega0 = 0.0;
+      gc.best_step = 0;
+      gc.best_gain = -std::numeric_limits<double>::infinity();
       continue;
     }
-    information_gain(b, pred[c], cfg_.gain, gain_ws_[0], res.gains[c]);
+    information_gain(b, pred_[c], cfg_.gain, gain_ws_[0], res.gains[c]);
   }
-  res.ranking.resize(C);
-  std::iota(res.ranking.begin(), res.ranking.end(), 0);
-  std::stable_sort(res.ranking.begin(), res.ranking.end(), [&](std::size_t a, std::size_t c) {
-    return res.gains[a].best_gain > res.gains[c].best_gain;
+  // Best expected gain first; ties keep the candidates' order (a stable order without
+  // std::stable_sort's temporary buffer).
+  std::sort(res.ranking.begin(), res.ranking.end(), [&](std::size_t a, std::size_t c) {
+    const double ga = res.gains[a].best_gain, gc = res.gains[c].best_gain;
+    return ga > gc || (!(gc > ga) && a < c);
   });
   res.chosen = res.ranking.front();
   const auto& traj = res.candidates.candidates[res.chosen].trajectory;
   const GainCurve& g = res.gains[res.chosen];
   if (g.best_gain > kInformativeGain) {
     res.prune_step = g.best_step + 1;
-    res.trajectory = traj.prefix(res.prune_step * eval_every_);
+    traj.prefix(res.prune_step * eval_every_, res.trajectory);
   } else {
     res.prune_step = samples_of(traj, eval_every_);
-    res.trajectory = traj;
+    traj.prefix(traj.steps(), res.trajectory);
   }
-  return res;
 }
 
 }  // namespace tbe

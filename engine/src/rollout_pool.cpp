@@ -10,6 +10,7 @@
 #include <oneapi/tbb/parallel_for.h>
 #include <oneapi/tbb/partitioner.h>
 
+#include "headroom.hpp"
 #include "tbe/engine/errors.hpp"
 
 namespace tbe {
@@ -227,7 +228,7 @@ void RolloutPool::run_erased(std::size_t count, ErasedBody fn, void* ctx) {
     ~Release() { flag.store(false); }
   } release{busy_};
 
-  errors_.assign(count, nullptr);  // keeps its capacity
+  detail::assign_with_headroom(errors_, count, std::exception_ptr{});
   if (count == 0) return;
   const std::size_t grain = 1;  // rollouts differ in length by 100x: balance them one by one
   const mjModel& m = *model_;
@@ -282,25 +283,25 @@ JointState unflatten(const double* in) {
 void PandaRolloutBuffers::resize(std::size_t b, std::size_t s, bool with_q) {
   batch = b;
   samples = s;
-  box_pose.resize(b * s * kPoseSize);
-  contact.resize(b * s);
-  distance.resize(b * s);
-  robot_q.resize(with_q ? b * s * kArmDof : 0);
-  final_box_pose.resize(b * kPoseSize);
-  final_robot.resize(b * kRobotStateSize);
-  status.resize(b);
+  detail::resize_with_headroom(box_pose, b * s * kPoseSize);
+  detail::resize_with_headroom(contact, b * s);
+  detail::resize_with_headroom(distance, b * s);
+  detail::resize_with_headroom(robot_q, with_q ? b * s * kArmDof : 0);
+  detail::resize_with_headroom(final_box_pose, b * kPoseSize);
+  detail::resize_with_headroom(final_robot, b * kRobotStateSize);
+  detail::resize_with_headroom(status, b);
 }
 
 void ArmOnlyBuffers::resize(std::size_t b, std::size_t s, std::size_t p) {
   batch = b;
   samples = s;
   primitives = p;
-  primitive.resize(b * s * p);
-  robot_state.resize(b * s * kRobotStateSize);
-  contact.resize(b * s);
-  final_robot.resize(b * kRobotStateSize);
-  final_primitive.resize(b * p);
-  status.resize(b);
+  detail::resize_with_headroom(primitive, b * s * p);
+  detail::resize_with_headroom(robot_state, b * s * kRobotStateSize);
+  detail::resize_with_headroom(contact, b * s);
+  detail::resize_with_headroom(final_robot, b * kRobotStateSize);
+  detail::resize_with_headroom(final_primitive, b * p);
+  detail::resize_with_headroom(status, b);
 }
 
 PandaRollouts::PandaRollouts(const PandaScene& scene, RolloutPool& pool)

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <string>
 
+#include "headroom.hpp"
 #include "tbe/engine/errors.hpp"
 
 namespace tbe {
@@ -25,7 +26,8 @@ std::array<double, 4> hermite(double t, int order) {
   }
 }
 
-void check_finite(const Eigen::MatrixXd& a, const char* what) {
+template <class Derived>  // any dense expression: no temporary copy of a vector
+void check_finite(const Eigen::DenseBase<Derived>& a, const char* what) {
   if (!a.allFinite()) throw InputError(std::string("spline: non-finite value in ") + what);
 }
 
@@ -115,6 +117,12 @@ ViaPointSpline::ViaPointSpline(const Eigen::VectorXd& q0, const Eigen::MatrixXd&
 ViaPointSpline::ViaPointSpline(const Eigen::VectorXd& q0, const Eigen::MatrixXd& via,
                                const Eigen::VectorXd& dq0_phase, const Eigen::VectorXd& dq1_phase)
     : basis_(static_cast<int>(via.rows())) {
+  assign(q0, via, dq0_phase, dq1_phase);
+}
+
+void ViaPointSpline::assign(const Eigen::VectorXd& q0, const Eigen::MatrixXd& via,
+                            const Eigen::VectorXd& dq0_phase, const Eigen::VectorXd& dq1_phase) {
+  if (via.rows() != basis_.n_via()) basis_ = SplineBasis(static_cast<int>(via.rows()));
   const long dof = q0.size();
   if (dof < 1 || via.cols() != dof || dq0_phase.size() != dof || dq1_phase.size() != dof) {
     throw InputError("spline: q0, via-point columns and end velocities must have the same size");
@@ -135,7 +143,9 @@ ViaPointSpline::ViaPointSpline(const Eigen::VectorXd& q0, const Eigen::MatrixXd&
   knots_.resize(n + 1, dof);
   knots_.row(0) = params_.row(n);
   knots_.bottomRows(n) = via;
-  hslopes_ = h * (basis_.knot_slope_map() * params_);  // (N+1 x dof)
+  hslopes_.resize(n + 1, dof);  // (N+1 x dof)
+  hslopes_.noalias() = basis_.knot_slope_map() * params_;
+  hslopes_ *= h;
   coeff_.resize(4 * n, dof);
   for (int i = 0; i < n; ++i) {
     const auto p0 = knots_.row(i), p1 = knots_.row(i + 1);
@@ -184,9 +194,21 @@ Eigen::VectorXd ViaPointSpline::acceleration(double s) const {
 }
 
 Eigen::VectorXd ViaPointSpline::max_abs_velocity() const {
+  Eigen::VectorXd mx(dof());
+  max_abs_velocity(mx.data());
+  return mx;
+}
+
+Eigen::VectorXd ViaPointSpline::max_abs_acceleration() const {
+  Eigen::VectorXd mx(dof());
+  max_abs_acceleration(mx.data());
+  return mx;
+}
+
+void ViaPointSpline::max_abs_velocity(double* mx) const {
   const int n = basis_.n_via();
   const double h = 1.0 / n;
-  Eigen::VectorXd mx = Eigen::VectorXd::Zero(dof());
+  std::fill(mx, mx + dof(), 0.0);
   for (int i = 0; i < n; ++i) {
     for (int j = 0; j < dof(); ++j) {
       const double c1 = coeff_(4 * i + 1, j), c2 = coeff_(4 * i + 2, j), c3 = coeff_(4 * i + 3, j);
@@ -200,13 +222,12 @@ Eigen::VectorXd ViaPointSpline::max_abs_velocity() const {
       mx[j] = std::max(mx[j], m / h);
     }
   }
-  return mx;
 }
 
-Eigen::VectorXd ViaPointSpline::max_abs_acceleration() const {
+void ViaPointSpline::max_abs_acceleration(double* mx) const {
   const int n = basis_.n_via();
   const double h = 1.0 / n;
-  Eigen::VectorXd mx = Eigen::VectorXd::Zero(dof());
+  std::fill(mx, mx + dof(), 0.0);
   for (int i = 0; i < n; ++i) {
     for (int j = 0; j < dof(); ++j) {
       // d2u/dt2 = 2 c2 + 6 c3 t is linear: extremes at the segment ends.
@@ -215,7 +236,6 @@ Eigen::VectorXd ViaPointSpline::max_abs_acceleration() const {
       mx[j] = std::max(mx[j], m / (h * h));
     }
   }
-  return mx;
 }
 
 TrajectoryTiming timing_from_model(const mjModel& m, TrajectoryTiming base) {
@@ -236,7 +256,9 @@ TrajectoryTiming timing_from_model(const mjModel& m, TrajectoryTiming base) {
 double minimum_duration(const ViaPointSpline& spline, const TrajectoryTiming& timing) {
   if (spline.dof() != kArmDof) throw InputError("trajectory timing: the spline must have 7 joints");
   check_timing(timing);
-  const Eigen::VectorXd v = spline.max_abs_velocity(), a = spline.max_abs_acceleration();
+  std::array<double, kArmDof> v{}, a{};
+  spline.max_abs_velocity(v.data());
+  spline.max_abs_acceleration(a.data());
   double t_v = 0, t_a2 = 0;
   for (int j = 0; j < kArmDof; ++j) {
     t_v = std::max(t_v, v[j] / (timing.velocity_scale * timing.velocity_limit[j]));
@@ -245,7 +267,9 @@ double minimum_duration(const ViaPointSpline& spline, const TrajectoryTiming& ti
   return std::max(t_v, std::sqrt(t_a2));
 }
 
-JointTrajectory sample_trajectory(const ViaPointSpline& spline, double duration, double dt) {
+namespace {
+
+void sample_into(const ViaPointSpline& spline, double duration, double dt, JointTrajectory& traj) {
   if (spline.dof() != kArmDof)
     throw InputError("trajectory sampling: the spline must have 7 joints");
   if (!(dt > 0) || !std::isfinite(dt)) throw InputError("trajectory sampling: dt must be > 0");
@@ -256,10 +280,9 @@ JointTrajectory sample_trajectory(const ViaPointSpline& spline, double duration,
   if (steps_real > 1e8) throw InputError("trajectory sampling: more than 1e8 samples");
   const auto steps = static_cast<std::size_t>(std::max(1.0, steps_real));
   const double total = static_cast<double>(steps) * dt;  // T rounded up to whole periods
-  JointTrajectory traj;
   traj.dt = dt;
-  traj.q.resize(steps * kArmDof);
-  traj.dq.resize(steps * kArmDof);
+  detail::resize_with_headroom(traj.q, steps * kArmDof);
+  detail::resize_with_headroom(traj.dq, steps * kArmDof);
   for (std::size_t k = 0; k < steps; ++k) {
     const double s = static_cast<double>(k + 1) / static_cast<double>(steps);  // exactly 1 at end
     double* q = traj.q.data() + kArmDof * k;
@@ -268,12 +291,26 @@ JointTrajectory sample_trajectory(const ViaPointSpline& spline, double duration,
     spline.evaluate(s, 1, dq);
     for (int j = 0; j < kArmDof; ++j) dq[j] /= total;
   }
+}
+
+}  // namespace
+
+JointTrajectory sample_trajectory(const ViaPointSpline& spline, double duration, double dt) {
+  JointTrajectory traj;
+  sample_into(spline, duration, dt, traj);
   return traj;
 }
 
-JointTrajectory sample_trajectory(const ViaPointSpline& spline, const TrajectoryTiming& timing) {
+void sample_trajectory(const ViaPointSpline& spline, const TrajectoryTiming& timing,
+                       JointTrajectory& out) {
   const double t = std::max(minimum_duration(spline, timing), timing.min_duration);
-  return sample_trajectory(spline, t > 0 ? t : timing.dt, timing.dt);
+  sample_into(spline, t > 0 ? t : timing.dt, timing.dt, out);
+}
+
+JointTrajectory sample_trajectory(const ViaPointSpline& spline, const TrajectoryTiming& timing) {
+  JointTrajectory traj;
+  sample_trajectory(spline, timing, traj);
+  return traj;
 }
 
 }  // namespace tbe

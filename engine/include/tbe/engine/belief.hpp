@@ -47,6 +47,8 @@ class Belief {
   bool normalise();
   // Linear weights (normalised copy), shape (n).
   [[nodiscard]] std::vector<double> weights() const;
+  // The same into `out` (resized to n; no allocation once its capacity suffices).
+  void weights(std::vector<double>& out) const;
   // Effective sample size 1 / sum w^2 of the normalised weights, in [1, n].
   [[nodiscard]] double effective_sample_size() const;
   // The weighted mean position and circular-mean yaw.

@@ -85,6 +85,17 @@ struct CandidateSet {
   [[nodiscard]] bool shortfall() const { return candidates.size() < requested; }
 };
 
+// Scratch of sample_candidates, reused across calls so that a steady planning iteration does not
+// allocate. Its contents are internal.
+struct CandidateWorkspace {
+  std::vector<double> cdf;  // (N_p)
+  Candidate attempt;        // the attempt being built; swapped with an accepted slot
+  Eigen::VectorXd q0, rest;
+  Eigen::MatrixXd via;  // (N_via x 7)
+  std::optional<ViaPointSpline> spline;
+  std::size_t longest = 0;  // steps every trajectory slot reserves (high-water mark + half)
+};
+
 // Samples candidates for `belief` (box half sizes from ix.box_half_size) from the arm at rest at
 // q0. `scratch` is any mjData of m; its state is overwritten (qpos, kinematics, contacts) and
 // must be reset before it is used for dynamics. Throws InputError for an empty belief, a
@@ -92,6 +103,12 @@ struct CandidateSet {
 CandidateSet sample_candidates(const mjModel& m, const PandaIndex& ix, mjData& scratch,
                                const Belief& belief, const ArmConfig& q0,
                                const CandidateConfig& cfg, const Rng& rng);
+// The same into `out`, whose candidates' storage is reused: with a warm workspace and an `out`
+// from an earlier call it allocates nothing unless a trajectory is longer than any before or the
+// set grows. The result equals the returning overload's.
+void sample_candidates(const mjModel& m, const PandaIndex& ix, mjData& scratch,
+                       const Belief& belief, const ArmConfig& q0, const CandidateConfig& cfg,
+                       const Rng& rng, CandidateWorkspace& ws, CandidateSet& out);
 // Same, with a scratch mjData of its own.
 CandidateSet sample_candidates(const PandaScene& scene, const Belief& belief, const ArmConfig& q0,
                                const CandidateConfig& cfg, const Rng& rng);

@@ -44,6 +44,8 @@ struct JointTrajectory {
   [[nodiscard]] double duration() const { return dt * static_cast<double>(steps()); }
   // The first `steps` samples.
   [[nodiscard]] JointTrajectory prefix(std::size_t steps) const;
+  // The same into `out` (its storage reused; out must not be *this).
+  void prefix(std::size_t steps, JointTrajectory& out) const;
 };
 
 // The same motion sampled every `dt` seconds: cubic Hermite interpolation of the samples'

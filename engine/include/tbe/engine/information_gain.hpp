@@ -48,6 +48,8 @@ struct PredictedBelief {
   std::vector<std::uint8_t> valid;    // (n_particles) rollout did not diverge
 
   void resize(std::size_t particles, std::size_t steps);
+  // Capacity for `particles` x `steps` without changing the size.
+  void reserve(std::size_t particles, std::size_t steps);
 };
 
 struct GainCurve {

@@ -90,6 +90,10 @@ class Planner {
   // One planning iteration from `belief` with the robot at rest in `robot`. Throws InputError
   // for an empty belief or no feasible candidate, MujocoError if MuJoCo fails.
   PlanResult plan(const Belief& belief, const JointState& robot, const Rng& rng);
+  // The same into `out`, whose storage is reused: a host that keeps one PlanResult and plans
+  // again and again (same N_p, N_cand) allocates nothing in a steady iteration, once the
+  // buffers have grown to the longest candidate seen (bench/bench_planner.cpp counts it).
+  void plan(const Belief& belief, const JointState& robot, const Rng& rng, PlanResult& out);
 
   // Predicts the belief along every candidate of `set` (the rollout stage of plan()). pred:
   // one PredictedBelief per candidate, evaluation steps 1..S_c of that candidate.
@@ -122,6 +126,10 @@ class Planner {
   std::vector<double> dist_;             // (samples x particles) one candidate's distances
   std::vector<double> sweep_;            // (samples - 1) one candidate's primitive sweep
   std::vector<GainWorkspace> gain_ws_;
+  CandidateWorkspace cand_ws_;
+  std::vector<PredictedBelief> pred_;              // (candidates) the last predictions
+  std::vector<double> ref_x_, ref_y_, ref_yaw_;  // (particles) mark_moved's reference poses
+  std::size_t longest_steps_ = 0;  // evaluation steps every candidate's buffers reserve
 
  public:
   ~Planner();

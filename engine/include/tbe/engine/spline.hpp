@@ -75,6 +75,10 @@ class ViaPointSpline {
                  const Eigen::VectorXd& dq0_phase, const Eigen::VectorXd& dq1_phase);
   // Rest-to-rest: zero start and end velocity.
   ViaPointSpline(const Eigen::VectorXd& q0, const Eigen::MatrixXd& via);
+  // Re-targets this spline (same checks and result as constructing it anew) and reuses its
+  // storage: no allocation when the number of via-points and joints are unchanged.
+  void assign(const Eigen::VectorXd& q0, const Eigen::MatrixXd& via,
+              const Eigen::VectorXd& dq0_phase, const Eigen::VectorXd& dq1_phase);
 
   [[nodiscard]] int dof() const { return static_cast<int>(params_.cols()); }
   [[nodiscard]] const SplineBasis& basis() const { return basis_; }
@@ -93,6 +97,9 @@ class ViaPointSpline {
   // max over s in [0, 1] of |du_j/ds| and |d2u_j/ds2| per joint (exact), each (dof).
   [[nodiscard]] Eigen::VectorXd max_abs_velocity() const;
   [[nodiscard]] Eigen::VectorXd max_abs_acceleration() const;
+  // The same into out (dof), without allocating.
+  void max_abs_velocity(double* out) const;
+  void max_abs_acceleration(double* out) const;
 
  private:
   SplineBasis basis_;
@@ -138,6 +145,9 @@ double minimum_duration(const ViaPointSpline& spline, const TrajectoryTiming& ti
 // dq = u'(t / T) / T. Rounding T up only lowers velocities and accelerations, so the limits
 // still hold. Throws InputError for dof != 7 or invalid timing.
 JointTrajectory sample_trajectory(const ViaPointSpline& spline, const TrajectoryTiming& timing);
+// The same into `out`, reusing its storage (no allocation once its capacity suffices).
+void sample_trajectory(const ViaPointSpline& spline, const TrajectoryTiming& timing,
+                       JointTrajectory& out);
 // Same with a given duration (s, > 0; rounded up to a whole number of periods dt).
 JointTrajectory sample_trajectory(const ViaPointSpline& spline, double duration, double dt);
 
