@@ -1,10 +1,19 @@
+# Motions and paths on panda_box.xml shared with the tests (tests/support/panda_paths).
+add_library(tbe_bench_support STATIC support/panda_motions.cpp
+                                     ${PROJECT_SOURCE_DIR}/tests/support/panda_paths.cpp)
+target_include_directories(tbe_bench_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
+                                                    ${PROJECT_SOURCE_DIR}/tests)
+target_link_libraries(tbe_bench_support PUBLIC tbe::engine)
+target_compile_definitions(tbe_bench_support PRIVATE TBE_SCENE_DIR="${PROJECT_SOURCE_DIR}/scenes")
+tbe_set_warnings(tbe_bench_support)
+
 # One Google Benchmark executable per area: bench/bench_<area>.cpp -> tbe_bench_<area>.
 file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp)
 foreach(src ${bench_sources})
   get_filename_component(stem ${src} NAME_WE)
   string(REPLACE "bench_" "tbe_bench_" exe ${stem})
   add_executable(${exe} ${src})
-  target_link_libraries(${exe} PRIVATE tbe::engine benchmark::benchmark_main)
+  target_link_libraries(${exe} PRIVATE tbe::engine tbe_bench_support benchmark::benchmark_main)
   target_compile_definitions(${exe} PRIVATE TBE_SCENE_DIR="${PROJECT_SOURCE_DIR}/scenes")
   set_target_properties(${exe} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
   tbe_set_warnings(${exe})

@@ -1,9 +1,8 @@
 #include "support/panda_paths.hpp"
 
-#include <doctest/doctest.h>
-
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 #include <string>
 
 #include "tbe/engine/inverse_kinematics.hpp"
@@ -36,6 +35,16 @@ const PandaScene& panda_scene() {
 
 JointTrajectory cartesian_path(const std::vector<std::array<double, 3>>& points, double seconds,
                                double finger_width, JointState& start) {
+  const std::vector<double> each(points.empty() ? 0 : points.size() - 1, seconds);
+  return cartesian_path(points, each, finger_width, start);
+}
+
+JointTrajectory cartesian_path(const std::vector<std::array<double, 3>>& points,
+                               const std::vector<double>& seconds, double finger_width,
+                               JointState& start) {
+  if (points.size() < 2 || seconds.size() != points.size() - 1) {
+    throw std::runtime_error("cartesian_path: need n >= 2 points and n - 1 segment durations");
+  }
   const PandaScene& sc = panda_scene();
   const mjModel& m = *sc.model;
   mjData* d = mj_makeData(&m);
@@ -48,7 +57,10 @@ JointTrajectory cartesian_path(const std::vector<std::array<double, 3>>& points,
     t.position = p;
     t.orientation = TcpOrientation::down_fixed_yaw;
     const IkResult r = solve_ik(m, *d, sc.index, t, q, cfg, Rng(7));
-    REQUIRE(r.success);
+    if (!r.success) {
+      mj_deleteData(d);
+      throw std::runtime_error("cartesian_path: no IK solution on the path");
+    }
     q = r.q;
     return r.q;
   };
@@ -72,8 +84,8 @@ JointTrajectory cartesian_path(const std::vector<std::array<double, 3>>& points,
   JointTrajectory tr;
   tr.dt = m.opt.timestep;
   tr.finger_width = finger_width;
-  const std::size_t per_seg = static_cast<std::size_t>(std::lround(seconds / tr.dt));
   for (std::size_t s = 0; s + 1 < seg_begin.size(); ++s) {
+    const auto per_seg = static_cast<std::size_t>(std::lround(seconds[s] / tr.dt));
     const double a = static_cast<double>(seg_begin[s]), b = static_cast<double>(seg_begin[s + 1]);
     for (std::size_t k = 0; k < per_seg; ++k) {
       const double t = static_cast<double>(k + 1) / static_cast<double>(per_seg);

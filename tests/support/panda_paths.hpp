@@ -1,4 +1,5 @@
-// Test fixtures on scenes/panda_box.xml shared by the rollout and filter tests.
+// Fixtures on scenes/panda_box.xml shared by the rollout and filter tests and the benchmarks
+// (no test framework: failures throw).
 #pragma once
 
 #include <array>
@@ -19,8 +20,13 @@ JointTrajectory quintic(const JointVector& a, const JointVector& b, double durat
 const PandaScene& panda_scene();
 
 // A fingers-down Cartesian path through `points` (tcp positions, m), one IK solution per 5 mm
-// seeded by the previous one, joint-linear between them, timed with a smoothstep profile per
-// segment of `seconds`. Returns the trajectory and writes the start configuration.
+// seeded by the previous one, joint-linear between them, timed with a smoothstep profile over
+// seconds[s] for segment s (points.size() - 1 entries). Returns the trajectory and writes the
+// start configuration. Throws std::runtime_error if an IK solve fails or the sizes disagree.
+JointTrajectory cartesian_path(const std::vector<std::array<double, 3>>& points,
+                               const std::vector<double>& seconds, double finger_width,
+                               JointState& start);
+// The same with every segment taking `seconds`.
 JointTrajectory cartesian_path(const std::vector<std::array<double, 3>>& points, double seconds,
                                double finger_width, JointState& start);
 
