@@ -17,6 +17,7 @@
 #define TBE_COUNT_ALLOCATIONS 1
 #endif
 
+#ifdef TBE_COUNT_ALLOCATIONS
 namespace {
 std::atomic<bool> g_counting{false};
 std::atomic<std::size_t> g_allocations{0};
@@ -27,7 +28,6 @@ void count() {
 }
 }  // namespace
 
-#ifdef TBE_COUNT_ALLOCATIONS
 extern "C" {
 void* __libc_malloc(std::size_t) noexcept;
 void* __libc_calloc(std::size_t, std::size_t) noexcept;
@@ -55,11 +55,10 @@ int posix_memalign(void** out, std::size_t alignment, std::size_t n) noexcept {
   return *out ? 0 : 12;  // ENOMEM
 }
 }
-#endif
 
 namespace {
 
-// Allocations during `body`, or 0 where they cannot be counted.
+// Allocations during `body`.
 template <class Body>
 std::size_t allocations_during(Body&& body) {
   g_allocations = 0;
@@ -70,6 +69,7 @@ std::size_t allocations_during(Body&& body) {
 }
 
 }  // namespace
+#endif
 
 TEST_CASE("a steady planning iteration allocates nothing (reused PlanResult, new seeds)") {
 #ifndef TBE_COUNT_ALLOCATIONS
@@ -97,8 +97,8 @@ TEST_CASE("a steady planning iteration allocates nothing (reused PlanResult, new
     const std::size_t steady = allocations_during([&] {
       for (std::uint64_t s = 100; s < 104; ++s) planner.plan(belief, robot, rng.split(s), res);
     });
-    MESSAGE(std::string(tbe::to_string(method)), ": first iteration ", first, " allocations, next four after ",
-            "two more warm-ups ", steady);
+    MESSAGE(std::string(tbe::to_string(method)), ": first iteration ", first,
+            " allocations, next four after ", "two more warm-ups ", steady);
     CHECK(first > 0);  // the counter sees allocations at all
     CHECK(steady == 0);
     CHECK(res.candidates.candidates.size() == 8);
