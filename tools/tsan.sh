@@ -22,6 +22,12 @@ if [ -z "$upstream" ]; then
   exit 2
 fi
 if [ ! -f "$tbb/install/lib/cmake/TBB/TBBConfig.cmake" ]; then
+  for tool in curl xz; do
+    if ! command -v "$tool" >/dev/null; then
+      echo "tsan.sh: $tool is needed to fetch oneTBB (Debian: apt-get install curl xz-utils)" >&2
+      exit 2
+    fi
+  done
   mkdir -p "$tbb"
   tarball="onetbb_${upstream}.orig.tar.xz"
   if [ ! -f "$tbb/$tarball" ]; then
