@@ -6,11 +6,12 @@
 // absolute times. The cost sweep over N_p and N_cand runs in lazy mode.
 //
 // Counter allocations_per_plan: heap allocations (global operator new, all threads) during a
-// steady planning iteration into a reused PlanResult, i.e. after one warm-up plan() that sizes
-// the planner's buffers (tests/engine/test_allocations.cpp counts malloc too, on new seeds).
+// steady planning iteration into a reused PlanResult, i.e. after three warm-up plan() calls that
+// size the planner's buffers (tests/engine/test_allocations.cpp counts malloc too, on new seeds).
 #include <benchmark/benchmark.h>
 
 #include <atomic>
+#include <chrono>
 #include <cstdlib>
 #include <memory>
 #include <new>
@@ -62,7 +63,10 @@ void BM_Plan(benchmark::State& state) {
                                                particles, rng.split(tbe::RngPurpose::prior));
   const tbe::JointState robot = tbe::home_state(scene);
   tbe::PlanResult res;  // reused, as a host that plans again and again would
-  planner.plan(belief, robot, rng.split(0), res);  // warm-up: sizes the buffers
+  // Warm-up: the first iterations size the buffers (the second gives every candidate slot room
+  // for the longest trajectory of the first).
+  const int warm_ups = mode == tbe::RolloutMode::lazy ? 3 : 1;
+  for (int w = 0; w < warm_ups; ++w) planner.plan(belief, robot, rng.split(0), res);
   std::size_t steps = 0;
   const std::size_t alloc0 = g_allocations.load();
   for (auto _ : state) {
@@ -77,6 +81,54 @@ void BM_Plan(benchmark::State& state) {
   state.counters["allocations_per_plan"] = per_plan(g_allocations.load() - alloc0);
   state.SetLabel(std::string(tbe::to_string(mode)));
 }
+
+// The paper's size, two setups timed alternately in one loop so that machine drift cancels:
+// which 0: lazy vs naive, both 2 threads (ratio = naive / lazy); which 1: lazy, 1 vs 2 threads
+// (ratio = 1 thread / 2 threads).
+void BM_PlanRatio(benchmark::State& state) {
+  const bool threads_ratio = state.range(0) != 0;
+  const auto& scene = planning_scene();
+  tbe::RolloutPool pool_a(scene.model, threads_ratio ? 1 : 2), pool_b(scene.model, 2);
+  tbe::PlannerConfig cfg_a, cfg_b;
+  if (!threads_ratio) cfg_a.rollout = tbe::RolloutMode::naive;
+  tbe::Planner a(scene, pool_a, cfg_a), b(scene, pool_b, cfg_b);
+  const tbe::Rng rng(1);
+  const tbe::Belief belief = tbe::sample_prior(tbe::bimodal_prior(tbe::nominal_box_pose(scene)),
+                                               100, rng.split(tbe::RngPurpose::prior));
+  const tbe::JointState robot = tbe::home_state(scene);
+  tbe::PlanResult ra, rb;
+  a.plan(belief, robot, rng.split(0), ra);
+  b.plan(belief, robot, rng.split(0), rb);
+  double ta = 0, tb = 0;
+  using clock = std::chrono::steady_clock;
+  for (auto _ : state) {
+    const auto t0 = clock::now();
+    a.plan(belief, robot, rng.split(0), ra);
+    const auto t1 = clock::now();
+    b.plan(belief, robot, rng.split(0), rb);
+    const auto t2 = clock::now();
+    ta += std::chrono::duration<double>(t1 - t0).count();
+    tb += std::chrono::duration<double>(t2 - t1).count();
+  }
+  const double n = static_cast<double>(state.iterations());
+  state.counters["a_s"] = ta / n;
+  state.counters["b_s"] = tb / n;
+  state.counters["ratio"] = ta / tb;
+  state.counters["same_choice"] = ra.chosen == rb.chosen ? 1 : 0;
+  state.SetLabel(threads_ratio ? "lazy 1 thread / 2 threads" : "naive / lazy, 2 threads");
+}
+BENCHMARK(BM_PlanRatio)
+    ->ArgName("threads")
+    ->Arg(1)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Iterations(5);
+BENCHMARK(BM_PlanRatio)
+    ->ArgName("threads")
+    ->Arg(0)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Iterations(2);
 
 // Lazy vs naive at a size where naive is affordable, 1 and 2 threads.
 BENCHMARK(BM_Plan)

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <numeric>
 
+#include "headroom.hpp"
 #include "tbe/engine/errors.hpp"
 #include "tbe/kernels/box_distance.hpp"
 
@@ -200,41 +201,58 @@ void Planner::predict_lazy(const Belief& b, const JointState& robot, const Candi
   //    and where an untouched one may stop (touch_window).
   const kernels::BoxPoses boxes{b.x, b.y, b.z, b.qw, b.qx, b.qy, b.qz};
   const auto& half = scene_->index.box_half_size;
+  // In parallel over the candidates (each writes only its own prediction and window list),
+  // then gathered into one batch in candidate order.
+  const std::size_t slots = rollouts_.pool().slots();
+  slot_dist_.resize(slots);
+  slot_sweep_.resize(slots);
+  windows_.resize(C);
+  rollouts_.pool().for_each(C, [&](std::size_t c, std::size_t slot, mjData&) {
+    PredictedBelief& p = pred[c];
+    std::vector<ParticleWindow>& wins = windows_[c];
+    wins.clear();
+    wins.reserve(n);  // at most one per particle: never grows again
+    const bool arm_ok = arm_.status[c].valid();
+    for (std::size_t i = 0; i < n; ++i) p.valid[i] = arm_ok;
+    if (!arm_ok) {
+      for (std::size_t k = 0; k < p.n_steps; ++k) {
+        for (std::size_t i = 0; i < n; ++i) set_static(b, i, p, k, kFarDistance);
+      }
+      return;
+    }
+    const std::size_t S = p.n_steps;  // samples 0..S
+    std::vector<double>& dist = slot_dist_[slot];
+    std::vector<double>& sweep = slot_sweep_[slot];
+    detail::resize_with_headroom(dist, (S + 1) * n);
+    for (std::size_t s = 0; s <= S; ++s) {
+      kernels::box_distance(arm_.primitives_at(c, s), half, boxes, {dist.data() + s * n, n});
+    }
+    for (std::size_t k = 0; k < S; ++k) {
+      for (std::size_t i = 0; i < n; ++i) set_static(b, i, p, k, dist[(k + 1) * n + i]);
+    }
+    detail::resize_with_headroom(sweep, S);
+    PandaRollouts::primitive_sweep(arm_, c, sweep);
+    for (std::size_t i = 0; i < n; ++i) {
+      const TouchWindow w = touch_window(dist.data() + i, n, sweep, cfg_.near_contact_margin);
+      if (w.any) wins.push_back({i, w});
+    }
+  });
   specs_.clear();
   spec_row_.clear();
   spec_first_.clear();
   for (std::size_t c = 0; c < C; ++c) {
-    PredictedBelief& p = pred[c];
-    const bool arm_ok = arm_.status[c].valid();
-    for (std::size_t i = 0; i < n; ++i) p.valid[i] = arm_ok;
-    if (!arm_ok) {
-      stats.invalid_rollouts += n;
-      for (std::size_t k = 0; k < p.n_steps; ++k) {
-        for (std::size_t i = 0; i < n; ++i) set_static(b, i, p, k, kFarDistance);
-      }
-      continue;
-    }
-    const std::size_t S = p.n_steps;  // samples 0..S
-    dist_.resize((S + 1) * n);
-    for (std::size_t s = 0; s <= S; ++s) {
-      kernels::box_distance(arm_.primitives_at(c, s), half, boxes, {dist_.data() + s * n, n});
-    }
-    for (std::size_t k = 0; k < S; ++k) {
-      for (std::size_t i = 0; i < n; ++i) set_static(b, i, p, k, dist_[(k + 1) * n + i]);
-    }
-    sweep_.resize(S);
-    PandaRollouts::primitive_sweep(arm_, c, sweep_);
-    for (std::size_t i = 0; i < n; ++i) {
-      const TouchWindow w = touch_window(dist_.data() + i, n, sweep_, cfg_.near_contact_margin);
-      if (!w.any) continue;
+    if (!arm_.status[c].valid()) stats.invalid_rollouts += n;
+    const std::size_t S = pred[c].n_steps;
+    for (const ParticleWindow& pw : windows_[c]) {
       // From the window's first sample (the arm-only state is exact there) to the candidate's
       // end, or untouched to the sample after the window.
+      const TouchWindow& w = pw.window;
       PandaRolloutSpec spec{&set.candidates[c].trajectory, w.first * eval_every_,
-                            arm_.robot_state_at(c, w.first), b.pose(i)};
+                            arm_.robot_state_at(c, w.first), b.pose(pw.particle)};
       spec.stop_if_untouched_at = (w.last + 1) * eval_every_;
       spec.end_at = S * eval_every_;
       specs_.push_back(spec);
-      spec_row_.push_back(c * n + i);
+      spec_row_.push_back(c * n + pw.particle);
       spec_first_.push_back(w.first);
     }
   }
@@ -295,8 +313,9 @@ void Planner::plan(const Belief& b, const JointState& robot, const Rng& rng, Pla
   for (GainCurve& g : res.gains) {
     for (auto* v : {&g.expected_hw, &g.h_omega, &g.gain}) v->reserve(longest_steps_);
   }
-  gain_ws_.resize(1);
-  for (std::size_t c = 0; c < C; ++c) {
+  // The candidates' gains in parallel, one workspace per pool slot.
+  gain_ws_.resize(rollouts_.pool().slots());
+  rollouts_.pool().for_each(C, [&](std::size_t c, std::size_t slot, mjData&) {
     if (pred_[c].n_steps == 0) {  // shorter than one evaluation period: never chosen
       GainCurve& gc = res.gains[c];
       gc.expected_hw.clear();
@@ -305,10 +324,10 @@ void Planner::plan(const Belief& b, const JointState& robot, const Rng& rng, Pla
       gc.h_w0 = gc.h_omega0 = 0.0;
       gc.best_step = 0;
       gc.best_gain = -std::numeric_limits<double>::infinity();
-      continue;
+      return;
     }
-    information_gain(b, pred_[c], cfg_.gain, gain_ws_[0], res.gains[c]);
-  }
+    information_gain(b, pred_[c], cfg_.gain, gain_ws_[slot], res.gains[c]);
+  });
   // Best expected gain first; ties keep the candidates' order (a stable order without
   // std::stable_sort's temporary buffer).
   std::sort(res.ranking.begin(), res.ranking.end(), [&](std::size_t a, std::size_t c) {

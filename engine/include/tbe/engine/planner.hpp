@@ -123,11 +123,16 @@ class Planner {
   std::vector<ArmOnlySpec> arm_specs_;
   std::vector<std::size_t> spec_row_;    // (full specs) c * n + i
   std::vector<std::size_t> spec_first_;  // (full specs) first sample of the touch window
-  std::vector<double> dist_;             // (samples x particles) one candidate's distances
-  std::vector<double> sweep_;            // (samples - 1) one candidate's primitive sweep
+  struct ParticleWindow {
+    std::size_t particle;
+    TouchWindow window;
+  };
+  std::vector<std::vector<ParticleWindow>> windows_;  // (candidates) particles that may touch
+  std::vector<std::vector<double>> slot_dist_;        // (slots) (samples x particles) distances
+  std::vector<std::vector<double>> slot_sweep_;       // (slots) (samples - 1) primitive sweep
   std::vector<GainWorkspace> gain_ws_;
   CandidateWorkspace cand_ws_;
-  std::vector<PredictedBelief> pred_;              // (candidates) the last predictions
+  std::vector<PredictedBelief> pred_;            // (candidates) the last predictions
   std::vector<double> ref_x_, ref_y_, ref_yaw_;  // (particles) mark_moved's reference poses
   std::size_t longest_steps_ = 0;  // evaluation steps every candidate's buffers reserve
 
