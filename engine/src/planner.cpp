@@ -206,6 +206,11 @@ void Planner::predict_lazy(const Belief& b, const JointState& robot, const Candi
   const std::size_t slots = rollouts_.pool().slots();
   slot_dist_.resize(slots);
   slot_sweep_.resize(slots);
+  // Any slot may take any candidate: each gets room for the longest one seen.
+  for (std::size_t t = 0; t < slots; ++t) {
+    slot_dist_[t].reserve((longest_steps_ + 1) * n);
+    slot_sweep_[t].reserve(longest_steps_);
+  }
   windows_.resize(C);
   rollouts_.pool().for_each(C, [&](std::size_t c, std::size_t slot, mjData&) {
     PredictedBelief& p = pred[c];
@@ -315,6 +320,7 @@ void Planner::plan(const Belief& b, const JointState& robot, const Rng& rng, Pla
   }
   // The candidates' gains in parallel, one workspace per pool slot.
   gain_ws_.resize(rollouts_.pool().slots());
+  for (GainWorkspace& ws : gain_ws_) ws.reserve(b.size(), cfg_.gain.weight_term);
   rollouts_.pool().for_each(C, [&](std::size_t c, std::size_t slot, mjData&) {
     if (pred_[c].n_steps == 0) {  // shorter than one evaluation period: never chosen
       GainCurve& gc = res.gains[c];
