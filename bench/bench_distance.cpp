@@ -21,8 +21,9 @@
 #include <vector>
 
 #include <benchmark/benchmark.h>
-#include <mujoco/mujoco.h>
 
+#include "tbe/engine/rollout_pool.hpp"
+#include "tbe/engine/scenario.hpp"
 #include "tbe/engine/scene.hpp"
 #include "tbe/kernels/box_distance.hpp"
 
@@ -39,42 +40,18 @@ struct HandSide {
 };
 
 HandSide panda_hand_side() {
+  // The engine's own conversion of the hand-side geoms (PandaRollouts::primitives_for_state).
   const tbe::PandaScene scene =
       tbe::PandaScene::load(std::filesystem::path(TBE_SCENE_DIR) / "panda_box.xml");
-  const mjModel* m = scene.model.get();
-  mjData* d = mj_makeData(m);
-  if (scene.index.home_key >= 0) {
-    mj_resetDataKeyframe(m, d, scene.index.home_key);
-  }
-  mj_kinematics(m, d);
+  tbe::RolloutPool pool(scene.model, 1);
+  tbe::PandaRollouts rollouts(scene, pool);
   HandSide h;
   h.half = scene.index.box_half_size;
-  for (int g : scene.index.hand_side_geoms) {
-    Primitive p;
-    switch (m->geom_type[g]) {
-      case mjGEOM_SPHERE:
-        p.type = PrimitiveType::sphere;
-        break;
-      case mjGEOM_CAPSULE:
-        p.type = PrimitiveType::capsule;
-        break;
-      case mjGEOM_BOX:
-        p.type = PrimitiveType::box;
-        break;
-      default:
-        continue;  // not modelled by the kernel
-    }
-    for (int i = 0; i < 3; ++i) {
-      p.size[i] = m->geom_size[3 * g + i];
-      p.pos[i] = d->geom_xpos[3 * g + i];
-      h.centroid[i] += p.pos[i];
-    }
-    for (int i = 0; i < 9; ++i) {
-      p.mat[i] = d->geom_xmat[9 * g + i];
-    }
-    h.primitives.push_back(p);
+  h.primitives.resize(rollouts.primitive_count());
+  rollouts.primitives_for_state(tbe::home_state(scene), h.primitives);
+  for (const Primitive& p : h.primitives) {
+    for (int i = 0; i < 3; ++i) h.centroid[i] += p.pos[i];
   }
-  mj_deleteData(d);
   for (double& c : h.centroid) {
     c /= static_cast<double>(h.primitives.size());
   }

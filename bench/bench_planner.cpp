@@ -74,11 +74,12 @@ void BM_Plan(benchmark::State& state) {
     steps += res.stats.full_physics_steps + res.stats.arm_only_steps;
     benchmark::DoNotOptimize(res.chosen);
   }
+  const std::size_t allocations = g_allocations.load() - alloc0;  // before the counters' own
   const auto per_plan = [&](std::size_t v) {
     return benchmark::Counter(static_cast<double>(v) / static_cast<double>(state.iterations()));
   };
   state.counters["physics_steps_per_plan"] = per_plan(steps);
-  state.counters["allocations_per_plan"] = per_plan(g_allocations.load() - alloc0);
+  state.counters["allocations_per_plan"] = per_plan(allocations);
   state.SetLabel(std::string(tbe::to_string(mode)));
 }
 
