@@ -182,7 +182,7 @@ void sample_candidates(const mjModel& m, const PandaIndex& ix, mjData& scratch,
       static_cast<std::size_t>(std::max(1.0, std::round(cfg.sweep_period / cfg.timing.dt)));
   ws.q0.resize(kArmDof);
   for (int j = 0; j < kArmDof; ++j) ws.q0[j] = q0[static_cast<std::size_t>(j)];
-  ws.rest.setZero(kArmDof);
+  ws.zero_velocity.setZero(kArmDof);
   ws.via.resize(2, kArmDof);  // (N_via x 7)
 
   // Accepted candidates are swapped into out.candidates, so every slot keeps its storage.
@@ -237,7 +237,7 @@ void sample_candidates(const mjModel& m, const PandaIndex& ix, mjData& scratch,
       ws.via(1, j) = c.q_goal[static_cast<std::size_t>(j)];
     }
     if (ws.spline) {
-      ws.spline->assign(ws.q0, ws.via, ws.rest, ws.rest);
+      ws.spline->assign(ws.q0, ws.via, ws.zero_velocity, ws.zero_velocity);
     } else {
       ws.spline.emplace(ws.q0, ws.via);
     }

@@ -47,14 +47,24 @@ tbe::PlannerConfig small_config(tbe::RolloutMode mode) {
   return cfg;
 }
 
+// A lazy and a naive planner of small_config on one pool, and the robot at home.
+struct LazyAndNaive {
+  explicit LazyAndNaive(const tbe::PandaScene& scene)
+      : pool(scene.model, 0),
+        lazy(scene, pool, small_config(tbe::RolloutMode::lazy)),
+        naive(scene, pool, small_config(tbe::RolloutMode::naive)),
+        robot(tbe::home_state(scene)) {}
+  tbe::RolloutPool pool;
+  tbe::Planner lazy, naive;
+  tbe::JointState robot;
+};
+
 }  // namespace
 
 TEST_CASE("lazy rollouts choose what naive rollouts choose, on 50 random beliefs") {
   const auto& scene = setup().scene;
-  tbe::RolloutPool pool(scene.model, 0);
-  tbe::Planner lazy(scene, pool, small_config(tbe::RolloutMode::lazy));
-  tbe::Planner naive(scene, pool, small_config(tbe::RolloutMode::naive));
-  const tbe::JointState robot = tbe::home_state(scene);
+  LazyAndNaive both(scene);
+  auto& [pool, lazy, naive, robot] = both;
   int agree = 0, runs = 50;
   double worst_curve = 0;
   std::size_t lazy_steps = 0, naive_steps = 0;
@@ -92,18 +102,15 @@ TEST_CASE("lazy predictions: every pair naive touches, lazy touches at the same 
   // The touch window (tbe::touch_window) must never skip a touch: compare the two modes pair by
   // pair on the same candidates, the contact flags at every evaluation step.
   const auto& scene = setup().scene;
-  tbe::RolloutPool pool(scene.model, 0);
-  tbe::Planner lazy(scene, pool, small_config(tbe::RolloutMode::lazy));
-  tbe::Planner naive(scene, pool, small_config(tbe::RolloutMode::naive));
-  const tbe::JointState robot = tbe::home_state(scene);
+  LazyAndNaive both(scene);
+  auto& [pool, lazy, naive, robot] = both;
   std::size_t touched = 0, first_differs = 0, missed = 0, pairs = 0;
   double worst_pose = 0;
   for (int t = 0; t < 20; ++t) {
     const tbe::Belief b = random_belief(scene, 16, 2000 + t);
     auto cfg = small_config(tbe::RolloutMode::lazy).candidates;
     cfg.timing.dt = scene.model->opt.timestep;
-    const tbe::CandidateSet set =
-        tbe::sample_candidates(scene, b, robot.q, cfg, tbe::Rng(300 + t));
+    const tbe::CandidateSet set = tbe::sample_candidates(scene, b, robot.q, cfg, tbe::Rng(300 + t));
     std::vector<tbe::PredictedBelief> pl, pn;
     tbe::PlanStats sl, sn;
     lazy.predict(b, robot, set, pl, sl);

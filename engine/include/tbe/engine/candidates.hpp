@@ -88,10 +88,10 @@ struct CandidateSet {
 // Scratch of sample_candidates, reused across calls so that a steady planning iteration does not
 // allocate. Its contents are internal.
 struct CandidateWorkspace {
-  std::vector<double> cdf;  // (N_p)
-  Candidate attempt;        // the attempt being built; swapped with an accepted slot
-  Eigen::VectorXd q0, rest;
-  Eigen::MatrixXd via;  // (N_via x 7)
+  std::vector<double> cdf;            // (N_p)
+  Candidate attempt;                  // the attempt being built; swapped with an accepted slot
+  Eigen::VectorXd q0, zero_velocity;  // (7) start; rest-to-rest end velocities
+  Eigen::MatrixXd via;                // (N_via x 7)
   std::optional<ViaPointSpline> spline;
   std::size_t longest = 0;  // steps every trajectory slot reserves (high-water mark + half)
 };
