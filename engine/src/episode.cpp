@@ -217,6 +217,50 @@ double grasp_success_probability(const Belief& b, const std::array<double, 3>& h
   return std::clamp(p, 0.0, 1.0);
 }
 
+std::string execute_grasp(const PandaScene& model, ControlLoop& robot, const Pose& est,
+                          const EpisodeConfig& cfg, const Rng& rng, mjData& d) {
+  const double dt = cfg.planning_dt;
+  const ArmConfig q_now = robot.read_state().q;
+  IkTarget target;
+  target.orientation = TcpOrientation::down_fixed_yaw;
+  target.yaw = yaw_of(est.quat);
+  target.yaw_modulo_pi = true;
+  const std::array<double, 3> grasp_point{est.pos[0], est.pos[1],
+                                          est.pos[2] + cfg.grasp.grasp_height};
+  IkConfig ik;
+  const Rng ik_rng = rng.split(RngPurpose::ik_restart).split(1000);
+  target.position = {grasp_point[0], grasp_point[1], grasp_point[2] + cfg.grasp.approach_height};
+  const IkResult pre = solve_ik(*model.model, d, model.index, target, q_now, ik, ik_rng.split(0));
+  target.position = grasp_point;
+  const IkResult at = solve_ik(*model.model, d, model.index, target, pre.q, ik, ik_rng.split(1));
+  target.position = {grasp_point[0], grasp_point[1], grasp_point[2] + cfg.grasp.lift_height};
+  const IkResult up = solve_ik(*model.model, d, model.index, target, at.q, ik, ik_rng.split(2));
+  if (!pre.success || !at.success || !up.success) return "ik_failed";
+  ExecutionConfig gc;
+  gc.gains = JointGains{grasp_gains().stiffness, grasp_gains().damping};
+  gc.contact_threshold = cfg.contact_threshold;
+  // Over the estimate, at rest, then straight down: one spline through both via-points keeps
+  // its speed at the pre-grasp point and overshoots sideways while descending, onto the box.
+  const auto over =
+      execute_trajectory(robot, motion_through(q_now, {pre.q}, dt, cfg.grasp.open_width), gc);
+  const auto approach =
+      over.outcome.reason == MotionEnd::finished
+          ? execute_trajectory(
+                robot, motion_through(robot.read_state().q, {at.q}, dt, cfg.grasp.open_width), gc)
+          : over;
+  gc.grasp_force = cfg.grasp.grasp_force;
+  const auto close =
+      execute_trajectory(robot, hold_at(robot.read_state().q, cfg.grasp.close_time, dt, 0.0), gc);
+  const auto lift =
+      execute_trajectory(robot, motion_through(robot.read_state().q, {up.q}, dt, 0.0), gc);
+  const auto hold = execute_trajectory(robot, hold_at(up.q, cfg.grasp.hold_time, dt, 0.0), gc);
+  std::string end = to_string(over.outcome.reason);
+  for (const auto* e : {&approach, &close, &lift, &hold}) {
+    end += std::string(",") + to_string(e->outcome.reason);
+  }
+  return end;
+}
+
 EpisodeResult run_episode(const PandaScene& scene, ControlLoop& robot, const Pose& true_pose,
                           const EpisodeConfig& cfg, const Rng& rng, int threads,
                           const SuccessJudge& judge, const IterationCallback& on_iteration) {
@@ -323,44 +367,9 @@ EpisodeResult run_episode(const PandaScene& scene, ControlLoop& robot, const Pos
   res.grasp_probability = p_grasp;
 
   // The open-loop grasp on the estimate.
-  const Pose est = belief_estimate(b);
-  res.estimate = est;
-  const double dt = cfg.planning_dt;
-  const ArmConfig q_now = robot.read_state().q;
-  IkTarget target;
-  target.orientation = TcpOrientation::down_fixed_yaw;
-  target.yaw = yaw_of(est.quat);
-  target.yaw_modulo_pi = true;
-  const std::array<double, 3> grasp_point{est.pos[0], est.pos[1],
-                                          est.pos[2] + cfg.grasp.grasp_height};
-  IkConfig ik;
-  const Rng ik_rng = rng.split(RngPurpose::ik_restart).split(1000);
-  target.position = {grasp_point[0], grasp_point[1], grasp_point[2] + cfg.grasp.approach_height};
-  const IkResult pre = solve_ik(*model.model, *d, model.index, target, q_now, ik, ik_rng.split(0));
-  target.position = grasp_point;
-  const IkResult at = solve_ik(*model.model, *d, model.index, target, pre.q, ik, ik_rng.split(1));
-  target.position = {grasp_point[0], grasp_point[1], grasp_point[2] + cfg.grasp.lift_height};
-  const IkResult up = solve_ik(*model.model, *d, model.index, target, at.q, ik, ik_rng.split(2));
-  if (!pre.success || !at.success || !up.success) {
-    res.grasp_end = "ik_failed";
-    res.success = false;
-    return res;
-  }
-  ExecutionConfig gc;
-  gc.gains = JointGains{grasp_gains().stiffness, grasp_gains().damping};
-  gc.contact_threshold = cfg.contact_threshold;
-  const auto approach =
-      execute_trajectory(robot, motion_through(q_now, {pre.q, at.q}, dt, cfg.grasp.open_width), gc);
-  gc.grasp_force = cfg.grasp.grasp_force;
-  const auto close =
-      execute_trajectory(robot, hold_at(robot.read_state().q, cfg.grasp.close_time, dt, 0.0), gc);
-  const auto lift =
-      execute_trajectory(robot, motion_through(robot.read_state().q, {up.q}, dt, 0.0), gc);
-  const auto hold = execute_trajectory(robot, hold_at(up.q, cfg.grasp.hold_time, dt, 0.0), gc);
-  res.grasp_end = std::string(to_string(approach.outcome.reason)) + "," +
-                  to_string(close.outcome.reason) + "," + to_string(lift.outcome.reason) + "," +
-                  to_string(hold.outcome.reason);
-  res.success = judge ? judge() : false;
+  res.estimate = belief_estimate(b);
+  res.grasp_end = execute_grasp(model, robot, res.estimate, cfg, rng, *d);
+  res.success = res.grasp_end != "ik_failed" && judge && judge();
   return res;
 }
 

@@ -19,9 +19,19 @@ EpisodeResult run_simulated_episode(const PandaScene& scene, const SimulatedEpis
                        scene.path.string());
   panda.reset(true_pose, home_state(scene).q);
   ControlLoop loop(panda, cfg.episode.loop);
-  return run_episode(
+  Pose before_grasp = true_pose;  // where the box is when the grasp starts
+  EpisodeResult res = run_episode(
       scene, loop, true_pose, cfg.episode, rng.split(RngPurpose::experiment), threads,
-      [&] { return panda.box_lifted(cfg.episode.grasp.min_rise); }, on_iteration);
+      [&] { return panda.box_lifted(cfg.episode.grasp.min_rise); },
+      [&](const IterationRecord& r) {
+        before_grasp = panda.true_box_pose();
+        if (!on_iteration) return;
+        IterationRecord with_truth = r;
+        with_truth.true_box = before_grasp;
+        on_iteration(with_truth);
+      });
+  res.true_pose_at_grasp = before_grasp;
+  return res;
 }
 
 }  // namespace tbe

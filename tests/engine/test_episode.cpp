@@ -8,6 +8,8 @@
 
 #include "support/panda_paths.hpp"
 #include "tbe/engine/errors.hpp"
+#include "tbe/engine/inverse_kinematics.hpp"
+#include "tbe/engine/scenario.hpp"
 #include "tbe/engine/simulated_episode.hpp"
 
 using namespace tbe;
@@ -86,4 +88,38 @@ TEST_CASE("episode: a robot that stops (missed cycles) ends it with a typed erro
   SimulatedEpisodeConfig c = small_episode();
   c.robot.faults.missed_cycles = {{200, 50}};  // 50 lost commands in a row, early in motion 1
   CHECK_THROWS_AS(run_simulated_episode(panda_scene(), c, Rng(4), 2), InputError);
+}
+
+TEST_CASE("episode: the grasp on the true pose lifts the box from a hand far to the side") {
+  // Where seed 1 of the main job grasped from after a push: the hand 18 cm to the side of the
+  // box, 15 cm up. A single spline through the pre-grasp and grasp points overshot sideways
+  // while descending and landed a finger on the box top; over it at rest, then straight down,
+  // the fingers pass either side.
+  const PandaScene& scene = panda_scene();
+  const EpisodeConfig cfg;
+  const PandaScene model = with_timestep(scene, cfg.planning_dt);
+  Pose truth = nominal_box_pose(scene);
+  truth.pos[0] = 0.507;
+  truth.pos[1] = -0.071;
+  truth.quat = with_yaw(0.018, truth.quat);
+  SimulatedPanda sim(scene.model, {}, Rng(21));
+  const JointState home = home_state(scene);
+  sim.reset(truth, home.q);
+  ControlLoop loop(sim);
+
+  mjData* d = mj_makeData(model.model.get());
+  REQUIRE(d != nullptr);
+  IkTarget side;
+  side.position = {0.497, -0.249, 0.148};
+  side.orientation = TcpOrientation::down_fixed_yaw;
+  const IkResult to_side = solve_ik(*model.model, *d, model.index, side, home.q, {}, Rng(2));
+  REQUIRE(to_side.success);
+  REQUIRE(execute_trajectory(loop, tbe::test::quintic(home.q, to_side.q, 2.0)).outcome.reason ==
+          MotionEnd::finished);
+
+  const std::string end = execute_grasp(model, loop, truth, cfg, Rng(1), *d);
+  mj_deleteData(d);
+  MESSAGE("grasp: ", end, ", box z ", sim.true_box_pose().pos[2], " m");
+  CHECK(end == "finished,finished,finished,finished,finished");
+  CHECK(sim.box_lifted(cfg.grasp.min_rise));
 }

@@ -88,8 +88,10 @@ Row run_one(const PandaScene& scene, const GraspOptions& o, const EpisodeConfig&
   row.success = r.success;
   row.iterations = r.iterations;
   row.grasp_probability = r.grasp_probability;
-  row.error_mm = 1000 * std::hypot(r.estimate.pos[0] - r.true_pose.pos[0],
-                                   r.estimate.pos[1] - r.true_pose.pos[1]);
+  // Against where the box was when the grasp started: a localising motion may have pushed it.
+  const Pose& truth = r.true_pose_at_grasp.value_or(r.true_pose);
+  row.error_mm =
+      1000 * std::hypot(r.estimate.pos[0] - truth.pos[0], r.estimate.pos[1] - truth.pos[1]);
   row.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - e0).count();
   double lat = 0;
   for (double l : r.planning_latency_s) lat += l;

@@ -58,6 +58,7 @@ class TcpPath {
 nlohmann::json iteration_json(const IterationRecord& r, const Pose& truth,
                               const std::array<double, 3>& half, double grasp_threshold,
                               TcpPath& fk) {
+  const std::optional<Pose>& now = r.true_box;
   nlohmann::json cands = nlohmann::json::array();
   for (std::size_t c = 0; c < r.plan.candidates.candidates.size(); ++c) {
     const auto& cd = r.plan.candidates.candidates[c];
@@ -93,7 +94,10 @@ nlohmann::json iteration_json(const IterationRecord& r, const Pose& truth,
           {"h_w", r.h_w},
           {"h_omega", r.h_omega},
           {"executed_tcp_path", fk.of(r.q_meas, 1)},  // at the measurements, from measured q
-          {"true_box", {truth.pos[0], truth.pos[1], yaw_of(truth.quat)}},  // simulation only
+          // Simulation only: the box's pose at the start and after this iteration.
+          {"true_box", {truth.pos[0], truth.pos[1], yaw_of(truth.quat)}},
+          {"true_box_now", now ? nlohmann::json{now->pos[0], now->pos[1], yaw_of(now->quat)}
+                               : nlohmann::json(nullptr)},
           {"box_half_size", half},
           {"candidates", cands},
           {"belief", belief_json(r.belief)}};
@@ -173,8 +177,12 @@ int run_main_job(const MainOptions& o) {
                                 {"threads", o.threads}};
     fmt::print("{}\n", out.dump());
   } else {
-    const double ex = res.estimate.pos[0] - true_pose.pos[0];
-    const double ey = res.estimate.pos[1] - true_pose.pos[1];
+    // The error is against where the box was when the grasp started (it may have been pushed).
+    const Pose& truth = res.true_pose_at_grasp.value_or(true_pose);
+    const double ex = res.estimate.pos[0] - truth.pos[0];
+    const double ey = res.estimate.pos[1] - truth.pos[1];
+    fmt::print("box at grasp: x {:.3f} y {:.3f} yaw {:.3f}\n", truth.pos[0], truth.pos[1],
+               yaw_of(truth.quat));
     fmt::print("grasp at x {:.3f} y {:.3f} yaw {:.3f} (error {:.1f} mm): {} [{}]\n",
                res.estimate.pos[0], res.estimate.pos[1], yaw_of(res.estimate.quat),
                1000 * std::hypot(ex, ey), res.success ? "lifted" : "failed", res.grasp_end);

@@ -10,6 +10,7 @@
 
 #include <cstddef>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -100,6 +101,9 @@ struct IterationRecord {
   std::vector<std::uint8_t> z;  // measured contact signal
   std::vector<double> q_meas;   // (z.size() x 7) measured joint positions at the measurements, rad
   Belief belief;                // after the filter
+  // Simulation only: where the box really is after the iteration (it may have been pushed);
+  // set by run_simulated_episode, empty against a real robot.
+  std::optional<Pose> true_box;
 };
 
 struct EpisodeResult {
@@ -108,8 +112,11 @@ struct EpisodeResult {
   double grasp_probability = 0;  // at the moment of grasping
   std::vector<double> planning_latency_s;
   Pose true_pose;
+  // Simulation only: the true pose when the grasp started (a localising motion may have pushed
+  // the box); set by run_simulated_episode.
+  std::optional<Pose> true_pose_at_grasp;
   Pose estimate;          // where the grasp went
-  std::string grasp_end;  // how the grasp motions ended
+  std::string grasp_end;  // how the grasp motions ended (tbe::execute_grasp)
   Belief initial_belief;
 };
 
@@ -117,6 +124,15 @@ using IterationCallback = std::function<void(const IterationRecord&)>;
 
 // Judges, after the lift, whether the box is held (ground truth: the simulator, or a person).
 using SuccessJudge = std::function<bool()>;
+
+// The open-loop grasp on `est` from where the robot is: over it at approach_height (at rest),
+// straight down to grasp_height, close with grasp_force, lift by lift_height, hold (cfg.grasp);
+// every motion at the grasp gains, contact early stop on. `model` is the planner's (its timestep is
+// the trajectories' dt); `d` is scratch for the inverse kinematics. Returns how the five motions
+// ended, comma-separated (tbe::MotionEnd names), or "ik_failed" (then nothing moved). Whether
+// the box is held is the caller's to judge.
+std::string execute_grasp(const PandaScene& model, ControlLoop& robot, const Pose& est,
+                          const EpisodeConfig& cfg, const Rng& rng, mjData& d);
 
 // Runs one episode on `robot` (already reset with the box at `true_pose` and the arm at rest).
 // `scene` is the world as the planner knows it (names, box size); the planner and the filter
