@@ -33,4 +33,5 @@ contact_samples: 2000     # M, candidates of the contact-aware resampling
 contact_noise: [0.03, 0.03, 0.3]        # m, m, rad: their noise
 contact_replace_share: 0.5              # share of particles a contact replaces at least
 score_sequence: true      # score them against the whole motion's measurements
+score_history: 0          # and against this many earlier motions' (0: off)
 systematic_jitter: [0.002, 0.002, 0.02] # m, m, rad: jitter of duplicates after systematic resampling

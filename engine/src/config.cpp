@@ -185,6 +185,13 @@ EpisodeConfig load_episode_config(const std::filesystem::path& path, const Episo
        }},
       {"score_sequence",
        [&](auto& n, auto& k) { c.filter.resample.score_sequence = r.boolean(n, k); }},
+      {"score_history",
+       [&](auto& n, auto& k) {
+         const double v = r.number(n, k);
+         if (v != std::floor(v) || v < 0 || v > 100)
+           r.fail(k, "must be a whole number in [0, 100]");
+         c.filter.resample.score_history = static_cast<std::size_t>(v);
+       }},
       {"systematic_jitter",
        [&](auto& n, auto& k) {
          const auto v = r.triple(n, k);

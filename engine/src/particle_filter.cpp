@@ -242,6 +242,7 @@ PredictReport ParticleFilter::predict(Belief& b, const ExecutedMotion& motion,
   opt.gains = cfg_.gains;
   opt.stop_force = cfg_.stop_force;
   stopped_early_.assign(n, 0);
+  shift_.assign(n, 0.0);
 
   particles_ = n;
   samples_ = n_samples;
@@ -361,6 +362,7 @@ PredictReport ParticleFilter::predict(Belief& b, const ExecutedMotion& motion,
     const Pose before = b.pose(i);
     const Pose after{{f[0], f[1], f[2]}, {f[3], f[4], f[5], f[6]}};
     if (after.pos != before.pos || after.quat != before.quat) ++report.moved;
+    shift_[i] = std::hypot(after.pos[0] - before.pos[0], after.pos[1] - before.pos[1]);
     b.set_pose(i, after);
   }
   // An invalid particle has no distances: its likelihood will be -inf (dropped).
@@ -451,6 +453,16 @@ ResampleReport ParticleFilter::resample(Belief& b, const ExecutedMotion& motion,
         kernels::accumulate_contact_log_likelihood(kernels::ContactModel::smooth, params,
                                                    motion.z[j - 1] != 0, score_dist_, near_score_);
       }
+      // Earlier motions, the same way, with each candidate's box where it is now.
+      for (const PastMotion& past : history_) {
+        for (std::size_t j = 0; j < past.z.size(); ++j) {
+          far_log_lik += past.z[j] != 0 ? std::log(params.alpha_fp) : std::log1p(-params.alpha_fp);
+          kernels::box_distance({past.path.data() + j * P, P}, half, box_poses(near_belief_),
+                                score_dist_);
+          kernels::accumulate_contact_log_likelihood(kernels::ContactModel::smooth, params,
+                                                     past.z[j] != 0, score_dist_, near_score_);
+        }
+      }
       for (std::size_t k = 0; k < near_.size(); ++k) out[near_[k]] += near_score_[k] - far_log_lik;
     };
     const std::size_t M = rc.contact_samples ? rc.contact_samples : b.size();
@@ -472,12 +484,40 @@ FilterReport ParticleFilter::step(Belief& b, const ExecutedMotion& motion, const
   FilterReport r;
   r.predict = predict(b, motion, arm_only);
   r.update = update(b, motion);
+  // Whether this motion pushed the boxes of most of the weight, on the weights after the update.
+  double pushed = 0;
+  const auto w = b.weights();
+  for (std::size_t i = 0; i < w.size() && i < shift_.size(); ++i) {
+    if (shift_[i] > 0.005) pushed += w[i];
+  }
+  if (pushed > 0.5) history_.clear();
   if (cfg_.resample_enabled) {
     r.resample = resample(b, motion, iteration_rng);
   } else {
     r.resample.ess_before = r.resample.ess_after = b.effective_sample_size();
   }
+  record_motion(motion);
   return r;
+}
+
+void ParticleFilter::record_motion(const ExecutedMotion& motion) {
+  const std::size_t limit = cfg_.resample.score_history;
+  const std::size_t P = rollouts_.primitive_count();
+  const std::size_t K = motion.z.size();
+  if (limit == 0 || K == 0 || !have_arm_end_ || arm_path_.size() != (K + 1) * P) return;
+  if (history_.size() >= limit) history_.erase(history_.begin());
+  PastMotion past;
+  past.z = motion.z;
+  // Measurements 1..K-1 along the arm-only path, measurement K at the measured end state.
+  past.path.assign(arm_path_.begin() + static_cast<std::ptrdiff_t>(P),
+                   arm_path_.end() - static_cast<std::ptrdiff_t>(P));
+  if (motion.end) {
+    rollouts_.primitives_for_state(*motion.end, last_prims_);
+    past.path.insert(past.path.end(), last_prims_.begin(), last_prims_.end());
+  } else {
+    past.path.insert(past.path.end(), arm_end_.begin(), arm_end_.end());
+  }
+  history_.push_back(std::move(past));
 }
 
 }  // namespace tbe

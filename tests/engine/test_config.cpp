@@ -64,6 +64,7 @@ TEST_CASE("tools/example_config.yaml holds exactly the defaults") {
   CHECK(r.contact_noise.yaw == rd.contact_noise.yaw);
   CHECK(r.contact_replace_share == rd.contact_replace_share);
   CHECK(r.score_sequence == rd.score_sequence);
+  CHECK(r.score_history == rd.score_history);
   CHECK(r.systematic_jitter.y == rd.systematic_jitter.y);
 }
 
@@ -94,6 +95,8 @@ TEST_CASE("values from the file override the base, and bad files are one-line er
       {"contact_noise: [0.01, .nan, 0.1]\n", "'contact_noise'"},
       {"contact_replace_share: 1.5\n", "'contact_replace_share'"},
       {"score_sequence: maybe\n", "'score_sequence'"},
+      {"score_history: 1.5\n", "'score_history'"},
+      {"score_history: -1\n", "'score_history'"},
       {"weight_floor_factor: 2\n", "'weight_floor_factor'"},
       {"prior_offset: 3\n", "'prior_offset'"},
       {"unknown_thing: 1\n", "unknown key 'unknown_thing'"},

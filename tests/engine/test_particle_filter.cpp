@@ -431,6 +431,77 @@ TEST_CASE("particle filter: a contact no particle explains moves particles onto 
   CHECK(pf.step(b, mo, Rng(5).split(0)).resample.kind == ResampleKind::none);
 }
 
+TEST_CASE("particle filter: contact-aware candidates scored against earlier motions too") {
+  RolloutPool pool(panda_scene().model, 2);
+  PandaRollouts truth_ro(panda_scene(), pool);
+  const Pose truth{{0.5, 0.0, 0.03}, {1, 0, 0, 0}};
+  // Earlier: closed fingers poked down at (0.47, 0.045), 2 cm beside the true box, no contact.
+  JointState poke_start;
+  const JointTrajectory poke =
+      cartesian_path({{0.47, 0.045, 0.12}, {0.47, 0.045, 0.035}}, 1.0, 0.0, poke_start);
+  const ExecutedMotion earlier = measured_motion(truth_ro, poke, poke_start, truth);
+  REQUIRE(std::count(earlier.z.begin(), earlier.z.end(), 1) == 0);
+  // Then: the push, stopped at its first contact with the true box's -x face.
+  JointState start;
+  const JointTrajectory& push = push_trajectory(start);
+  const ExecutedMotion full = measured_motion(truth_ro, push, start, truth);
+  const auto first =
+      static_cast<std::size_t>(std::find(full.z.begin(), full.z.end(), 1) - full.z.begin());
+  REQUIRE(first < full.z.size());
+  const std::size_t period = ParticleFilterConfig{}.measurement.period_steps;
+  ExecutedMotion mo;
+  mo.start = start;
+  mo.commands = push.prefix((first + 1) * period);
+  mo.z.assign(full.z.begin(), full.z.begin() + static_cast<long>(first) + 1);
+  // Every particle 6 to 8 cm behind the truth, clear of both motions: none explains the contact.
+  const std::size_t n = 40;
+  Belief far(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double c = static_cast<double>(i % 10);
+    far.set_pose(i, {{0.56 + 0.002 * c, 0.002 * c, 0.03}, with_yaw(0.03 * (c - 4.5))});
+  }
+  // Mean log-likelihood of the earlier motion's measurements on a set, at uniform weights.
+  const auto explains_earlier = [&](const Belief& b) {
+    ParticleFilterConfig ec;
+    ec.resample_enabled = false;
+    ParticleFilter eval(panda_scene(), pool, ec);
+    Belief u = b;
+    for (double& lw : u.log_w) lw = 0;
+    eval.predict(u, earlier);
+    std::vector<double> ll(b.size());
+    const auto d = eval.predicted_distances();
+    sequence_log_likelihood(ec.measurement, earlier.z,
+                            d.subspan(b.size(), earlier.z.size() * b.size()), ll);
+    double m = 0;
+    for (double v : ll) m += v / static_cast<double>(b.size());
+    return m;
+  };
+  double without = 0, with = 0;
+  for (const std::size_t history : {std::size_t{0}, std::size_t{4}}) {
+    ParticleFilterConfig cfg;
+    cfg.resample.score_history = history;
+    ParticleFilter pf(panda_scene(), pool, cfg);
+    Belief b = far;
+    pf.step(b, earlier, Rng(5).split(0));
+    CHECK(pf.history_size() == std::min<std::size_t>(history, 1));
+    const FilterReport r = pf.step(b, mo, Rng(5).split(1));
+    CHECK(r.resample.kind == ResampleKind::contact_aware);
+    check_invariants(b);
+    (history ? with : without) = explains_earlier(b);
+    if (history) {
+      CHECK(pf.history_size() == 2);
+      pf.clear_history();
+      CHECK(pf.history_size() == 0);
+    }
+  }
+  MESSAGE(
+      "mean log-likelihood of the earlier poke after the contact: scored on the contact's "
+      "motion alone ",
+      without, ", with the earlier motion too ", with);
+  // Replacements that would have been poked while no contact was measured score low.
+  CHECK(with > without);
+}
+
 TEST_CASE("particle filter: a diverged particle rollout is dropped, the filter stays valid") {
   RolloutPool pool(panda_scene().model, 2);
   ParticleFilterConfig cfg;

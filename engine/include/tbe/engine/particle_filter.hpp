@@ -145,6 +145,18 @@ struct ResampleConfig {
   // touched earlier, while the robot measured no contact, scores low. false: the paper's score,
   // the last measurement alone.
   bool score_sequence = true;
+  // ParticleFilter::step only: also score them against the measurements of up to this many
+  // earlier motions (each along its own arm-only path, its last measurement at its measured end
+  // configuration), as log-likelihood ratios against a box far from the robot, with the
+  // candidate's box where it is now. Without it every contact replaces at least
+  // contact_replace_share of the particles by candidates that fit this motion alone, and what
+  // earlier contacts established is lost with the particles they replace. The history is
+  // cleared after a motion that moved the boxes of more than half the weight by over 5 mm (a
+  // push: earlier measurements then describe boxes that are no longer where they were).
+  // 0 (the default): this motion alone. On 30 simulated episodes (tbe_sim experiment grasp, the
+  // defaults otherwise) 8 cut the mean iterations from 13.0 to 11.2 but not the failures (success
+  // 0.60 against 0.63): the belief concentrates sooner, more often on a wrong hypothesis.
+  std::size_t score_history = 0;
 };
 
 // ------------------------------------------------------------------------------------------------
@@ -258,6 +270,10 @@ class ParticleFilter {
   // arm-only rollout). With contact_replace_share > 0 a motion ending in a contact resamples
   // whatever the weights.
   ResampleReport resample(Belief& b, const ExecutedMotion& motion, const Rng& iteration_rng);
+  // Forgets the earlier motions step() recorded for the contact-aware score (e.g. when the
+  // belief is replaced). step() records each motion after resampling.
+  void clear_history() { history_.clear(); }
+  [[nodiscard]] std::size_t history_size() const { return history_.size(); }
 
   // The last predict's distances: (S x N) sample-major, S = K + 1, row j = time t_j (row 0 the
   // start), m; NaN for invalid particles.
@@ -289,6 +305,15 @@ class ParticleFilter {
   std::vector<std::size_t> near_;               // candidates near the hand at the end
   Belief near_belief_;                          // their poses
   std::vector<double> near_score_;              // their sequence log-likelihood
+  std::vector<double> shift_;                   // (N) planar box displacement of the last
+                                                //     predict, m
+  // Earlier motions for the contact-aware score (ResampleConfig::score_history), oldest first.
+  struct PastMotion {
+    std::vector<kernels::Primitive> path;  // (K x P) at measurements 1..K; the last at the end
+    std::vector<std::uint8_t> z;           // (K)
+  };
+  std::vector<PastMotion> history_;
+  void record_motion(const ExecutedMotion& motion);
   bool have_arm_end_ = false;
   std::size_t samples_ = 0;
   std::size_t particles_ = 0;
