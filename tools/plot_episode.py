@@ -111,7 +111,10 @@ def parse_record(rec):
         "motion_end": str(rec.get("motion_end", "")),
         "resample": str(rec.get("resample", "")),
         "retreat": bool(rec.get("retreat", False)),
-        "true_box": _vector(_get(rec, "true_box"), 3, "true_box"),
+        # Where the box is after the iteration (it may have been pushed); older logs: the start.
+        "true_box": (_vector(rec["true_box_now"], 3, "true_box_now")
+                     if rec.get("true_box_now") is not None
+                     else _vector(_get(rec, "true_box"), 3, "true_box")),
         "half": _vector(_get(rec, "box_half_size"), 2, "box_half_size"),
     }
     belief = _get(rec, "belief")
