@@ -176,13 +176,14 @@ void validate(const EpisodeConfig& c) {
   validate(c.planner);
 }
 
-Pose belief_estimate(const Belief& b) {
-  const std::size_t best = b.argmax_weight();
-  const auto w = b.weights();
-  const double yaw0 = b.yaw(best);
+namespace {
+
+// The weighted mean pose of the particles within 3 cm and 0.3 rad (yaw modulo pi) of particle c.
+Pose local_mean(const Belief& b, std::span<const double> w, std::size_t c) {
+  const double yaw0 = b.yaw(c);
   double sw = 0, mx = 0, my = 0, mz = 0, dyaw = 0;
   for (std::size_t i = 0; i < b.size(); ++i) {
-    const double dx = b.x[i] - b.x[best], dy = b.y[i] - b.y[best];
+    const double dx = b.x[i] - b.x[c], dy = b.y[i] - b.y[c];
     const double e = yaw_error_mod_pi(b.yaw(i), yaw0);
     if (dx * dx + dy * dy > 0.03 * 0.03 || std::abs(e) > 0.3) continue;
     sw += w[i];
@@ -191,7 +192,35 @@ Pose belief_estimate(const Belief& b) {
     mz += w[i] * b.z[i];
     dyaw += w[i] * e;
   }
+  if (!(sw > 0)) return b.pose(c);  // a zero-weight neighbourhood: the particle itself
   return {{mx / sw, my / sw, mz / sw}, with_yaw(yaw0 + dyaw / sw)};
+}
+
+double success_share(const Belief& b, std::span<const double> w, const Pose& est,
+                     const std::array<double, 3>& half, const GraspConfig& g) {
+  double p = 0;
+  for (std::size_t i = 0; i < b.size(); ++i) {
+    if (grasp_succeeds_on(est, b.pose(i), half, g)) p += w[i];
+  }
+  return std::clamp(p, 0.0, 1.0);
+}
+
+}  // namespace
+
+GraspEstimate grasp_estimate(const Belief& b, const std::array<double, 3>& half,
+                             const GraspConfig& g) {
+  if (b.size() == 0) throw InputError("grasp_estimate: the belief is empty");
+  const auto w = b.weights();
+  // At most kMaxCentres centres, evenly spread over the particle indices.
+  constexpr std::size_t kMaxCentres = 200;
+  const std::size_t stride = (b.size() + kMaxCentres - 1) / kMaxCentres;
+  GraspEstimate best{local_mean(b, w, 0), -1.0};
+  for (std::size_t c = 0; c < b.size(); c += stride) {
+    const Pose est = local_mean(b, w, c);
+    const double p = success_share(b, w, est, half, g);
+    if (p > best.probability) best = {est, p};  // ties: the lower index
+  }
+  return best;
 }
 
 bool grasp_succeeds_on(const Pose& est, const Pose& p, const std::array<double, 3>& half,
@@ -208,13 +237,7 @@ bool grasp_succeeds_on(const Pose& est, const Pose& p, const std::array<double, 
 
 double grasp_success_probability(const Belief& b, const std::array<double, 3>& half,
                                  const GraspConfig& g) {
-  const Pose est = belief_estimate(b);
-  const auto w = b.weights();
-  double p = 0;
-  for (std::size_t i = 0; i < b.size(); ++i) {
-    if (grasp_succeeds_on(est, b.pose(i), half, g)) p += w[i];
-  }
-  return std::clamp(p, 0.0, 1.0);
+  return grasp_estimate(b, half, g).probability;
 }
 
 std::string execute_grasp(const PandaScene& model, ControlLoop& robot, const Pose& est,
@@ -367,7 +390,7 @@ EpisodeResult run_episode(const PandaScene& scene, ControlLoop& robot, const Pos
   res.grasp_probability = p_grasp;
 
   // The open-loop grasp on the estimate.
-  res.estimate = belief_estimate(b);
+  res.estimate = grasp_estimate(b, half, cfg.grasp).pose;
   res.grasp_end = execute_grasp(model, robot, res.estimate, cfg, rng, *d);
   res.success = res.grasp_end != "ik_failed" && judge && judge();
   return res;

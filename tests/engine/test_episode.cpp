@@ -123,3 +123,30 @@ TEST_CASE("episode: the grasp on the true pose lifts the box from a hand far to 
   CHECK(end == "finished,finished,finished,finished,finished");
   CHECK(sim.box_lifted(cfg.grasp.min_rise));
 }
+
+TEST_CASE("grasp_estimate: the mode the grasp succeeds on most, whatever the particle order") {
+  // Uniform weights, as after a systematic resampling: 40 particles in mode A listed first, 60
+  // in mode B 10 cm away. "The highest-weight particle" would be particle 0, in A.
+  const PandaScene& scene = panda_scene();
+  const auto& half = scene.index.box_half_size;
+  const GraspConfig g;
+  Belief b(100);
+  for (std::size_t i = 0; i < 100; ++i) {
+    const double jitter = 0.0005 * static_cast<double>(i % 5);
+    const double y = i < 40 ? 0.1 : 0.0;
+    b.set_pose(i, {{0.5 + jitter, y - jitter, 0.03}, with_yaw(0.01 * static_cast<double>(i % 3))});
+  }
+  const GraspEstimate e = grasp_estimate(b, half, g);
+  CHECK(std::abs(e.pose.pos[1] - 0.0) < 0.005);
+  CHECK(e.probability == doctest::Approx(0.6));
+  CHECK(grasp_success_probability(b, half, g) == e.probability);
+  // The probability is the share on which that grasp succeeds, checked particle by particle.
+  double share = 0;
+  for (std::size_t i = 0; i < b.size(); ++i) share += grasp_succeeds_on(e.pose, b.pose(i), half, g);
+  CHECK(e.probability == doctest::Approx(share / 100.0));
+  // Weight decides between the modes, not the count.
+  for (std::size_t i = 0; i < 40; ++i) b.log_w[i] = std::log(3.0);
+  b.normalise();
+  CHECK(std::abs(grasp_estimate(b, half, g).pose.pos[1] - 0.1) < 0.005);
+  CHECK_THROWS_AS(grasp_estimate(Belief{}, half, g), InputError);
+}

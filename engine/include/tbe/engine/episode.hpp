@@ -64,17 +64,25 @@ struct EpisodeConfig {
 // Throws InputError naming the first invalid field.
 void validate(const EpisodeConfig& cfg);
 
-// Where the open-loop grasp would go: the weighted mean pose of the particles within 3 cm and
-// 0.3 rad (yaw modulo pi) of the highest-weight particle, so the estimate is one mode's centre
-// and never the midpoint of two modes.
-Pose belief_estimate(const Belief& b);
+// Where the open-loop grasp goes, and P(grasp success | belief) for it. Each candidate is the
+// weighted mean pose of the particles within 3 cm and 0.3 rad (yaw modulo pi) of one particle (a
+// mode's centre, never the midpoint of two modes); the one on which the grasp succeeds for the
+// largest weighted share of particles wins (ties: the lower particle index). Centres: every
+// particle up to 200, else 200 spread evenly over the indices. After a systematic resampling all
+// weights are equal, so "the highest-weight particle" would be an arbitrary one. Throws
+// InputError on an empty belief.
+struct GraspEstimate {
+  Pose pose;
+  double probability = 0;  // the weighted share of particles on which the grasp succeeds
+};
+GraspEstimate grasp_estimate(const Belief& b, const std::array<double, 3>& half_size,
+                             const GraspConfig& g);
 
 // Whether a grasp planned on `estimate` would succeed if the box were at `particle`.
 bool grasp_succeeds_on(const Pose& estimate, const Pose& particle,
                        const std::array<double, 3>& half_size, const GraspConfig& g);
 
-// P(grasp success | belief): the weighted share of particles on which the grasp planned on
-// belief_estimate(b) succeeds.
+// P(grasp success | belief): grasp_estimate(b, half_size, g).probability.
 double grasp_success_probability(const Belief& b, const std::array<double, 3>& half_size,
                                  const GraspConfig& g);
 
