@@ -484,13 +484,15 @@ FilterReport ParticleFilter::step(Belief& b, const ExecutedMotion& motion, const
   FilterReport r;
   r.predict = predict(b, motion, arm_only);
   r.update = update(b, motion);
-  // Whether this motion pushed the boxes of most of the weight, on the weights after the update.
-  double pushed = 0;
-  const auto w = b.weights();
-  for (std::size_t i = 0; i < w.size() && i < shift_.size(); ++i) {
-    if (shift_[i] > 0.005) pushed += w[i];
+  // Whether this motion pushed the boxes of most of the weight, on the weights after the update:
+  // then the earlier motions no longer describe where the boxes are.
+  if (!history_.empty()) {
+    double pushed = 0;
+    for (std::size_t i = 0; i < b.size() && i < shift_.size(); ++i) {
+      if (shift_[i] > 0.005) pushed += std::exp(b.log_w[i]);
+    }
+    if (pushed > 0.5) history_.clear();
   }
-  if (pushed > 0.5) history_.clear();
   if (cfg_.resample_enabled) {
     r.resample = resample(b, motion, iteration_rng);
   } else {
