@@ -24,10 +24,12 @@ std::vector<std::string> csv_keys_in_order(const fs::path& p) {
   std::string line;
   std::vector<std::string> rows;
   while (std::getline(in, line)) {
-    // method, episode, success, iterations, grasp_probability
+    // method, episode, success, iterations, grasp_probability, and grasp_end (the last)
     std::stringstream ss(line);
     std::string field, key;
-    for (int c = 0; c < 5 && std::getline(ss, field, ','); ++c) key += field + ",";
+    for (int c = 0; std::getline(ss, field, ','); ++c) {
+      if (c < 5 || c == 8) key += field + ",";
+    }
     rows.push_back(key);
   }
   return rows;

@@ -59,6 +59,7 @@ struct Row {
   bool success = false;
   std::size_t iterations = 0;
   double grasp_probability = 0, error_mm = 0, wall_s = 0, mean_latency_s = 0;
+  std::string grasp_end;  // how the grasp's motions ended (tbe::execute_grasp), '+'-separated
 };
 
 // Wilson score interval for k successes in n trials at 95 %.
@@ -88,6 +89,8 @@ Row run_one(const PandaScene& scene, const GraspOptions& o, const EpisodeConfig&
   row.success = r.success;
   row.iterations = r.iterations;
   row.grasp_probability = r.grasp_probability;
+  row.grasp_end = r.grasp_end;
+  std::replace(row.grasp_end.begin(), row.grasp_end.end(), ',', '+');
   // Against where the box was when the grasp started: a localising motion may have pushed it.
   const Pose& truth = r.true_pose_at_grasp.value_or(r.true_pose);
   row.error_mm =
@@ -120,7 +123,7 @@ struct RunMeta {
 
 const char* const kCsvHeader =
     "method,episode,success,iterations,grasp_probability,estimate_error_mm,wall_s,"
-    "mean_planning_latency_s";
+    "mean_planning_latency_s,grasp_end";
 
 // DIR/grasp.csv, DIR/summary.json and DIR/table.md from `rows` (sorted by method, then
 // episode); prints the table.
@@ -135,9 +138,9 @@ void write_grasp_outputs(const std::filesystem::path& out, std::vector<Row> rows
   });
   std::string csv = std::string(kCsvHeader) + "\n";
   for (const Row& r : rows) {
-    csv += fmt::format("{},{},{},{},{:.6f},{:.3f},{:.3f},{:.4f}\n", r.method, r.episode,
+    csv += fmt::format("{},{},{},{},{:.6f},{:.3f},{:.3f},{:.4f},{}\n", r.method, r.episode,
                        r.success ? 1 : 0, r.iterations, r.grasp_probability, r.error_mm, r.wall_s,
-                       r.mean_latency_s);
+                       r.mean_latency_s, r.grasp_end);
   }
   nlohmann::json summary = meta.json();
   summary["shard"] = shard;
@@ -291,14 +294,16 @@ void read_shard(const std::filesystem::path& dir, RunMeta& meta, std::vector<Row
     char method[32] = {};
     int success = 0;
     std::size_t iterations = 0;
-    if (std::sscanf(line.c_str(), "%31[a-z],%d,%d,%zu,%lf,%lf,%lf,%lf", method, &r.episode,
-                    &success, &iterations, &r.grasp_probability, &r.error_mm, &r.wall_s,
-                    &r.mean_latency_s) != 8 ||
+    char grasp_end[128] = {};
+    if (std::sscanf(line.c_str(), "%31[a-z],%d,%d,%zu,%lf,%lf,%lf,%lf,%127[a-z_+]", method,
+                    &r.episode, &success, &iterations, &r.grasp_probability, &r.error_mm, &r.wall_s,
+                    &r.mean_latency_s, grasp_end) != 9 ||
         std::find(meta.methods.begin(), meta.methods.end(), method) == meta.methods.end() ||
         r.episode < 0 || r.episode >= meta.episodes || (success != 0 && success != 1)) {
       throw UsageError(fmt::format("{}:{}: malformed row", csv_path.string(), n));
     }
     r.method = method;
+    r.grasp_end = grasp_end;
     r.success = success == 1;
     r.iterations = iterations;
     rows.push_back(r);
