@@ -41,10 +41,11 @@ struct Reader {
     if (v < 0) fail(key, "must not be negative");
     return v;
   }
-  std::size_t count(const YAML::Node& n, const std::string& key, double max) const {
+  std::size_t count(const YAML::Node& n, const std::string& key, double max, double min = 1) const {
     const double v = number(n, key);
-    if (v != std::floor(v) || v < 1 || v > max) {
-      fail(key, "must be a whole number in [1, " + std::to_string(static_cast<long>(max)) + "]");
+    if (v != std::floor(v) || v < min || v > max) {
+      fail(key, "must be a whole number in [" + std::to_string(static_cast<long>(min)) + ", " +
+                    std::to_string(static_cast<long>(max)) + "]");
     }
     return static_cast<std::size_t>(v);
   }
@@ -186,12 +187,7 @@ EpisodeConfig load_episode_config(const std::filesystem::path& path, const Episo
       {"score_sequence",
        [&](auto& n, auto& k) { c.filter.resample.score_sequence = r.boolean(n, k); }},
       {"score_history",
-       [&](auto& n, auto& k) {
-         const double v = r.number(n, k);
-         if (v != std::floor(v) || v < 0 || v > 100)
-           r.fail(k, "must be a whole number in [0, 100]");
-         c.filter.resample.score_history = static_cast<std::size_t>(v);
-       }},
+       [&](auto& n, auto& k) { c.filter.resample.score_history = r.count(n, k, 100, 0); }},
       {"systematic_jitter",
        [&](auto& n, auto& k) {
          const auto v = r.triple(n, k);

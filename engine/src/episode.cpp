@@ -327,8 +327,9 @@ EpisodeResult run_episode(const PandaScene& scene, ControlLoop& robot, const Pos
     ~Free() { mj_deleteData(d); }
   } free_d{d};
 
-  double p_grasp = grasp_success_probability(b, half, cfg.grasp);
-  for (std::size_t it = 1; it <= cfg.max_iterations && p_grasp < cfg.grasp_threshold; ++it) {
+  GraspEstimate grasp = grasp_estimate(b, half, cfg.grasp);  // where to grasp, P(success)
+  for (std::size_t it = 1; it <= cfg.max_iterations && grasp.probability < cfg.grasp_threshold;
+       ++it) {
     const Rng it_rng = rng.split(it);
     IterationRecord rec;
     rec.iteration = it;
@@ -377,8 +378,8 @@ EpisodeResult run_episode(const PandaScene& scene, ControlLoop& robot, const Pos
         filter_step(filter, b, back, it_rng.split(3));
       }
     }
-    p_grasp = grasp_success_probability(b, half, cfg.grasp);
-    rec.grasp_probability = p_grasp;
+    grasp = grasp_estimate(b, half, cfg.grasp);
+    rec.grasp_probability = grasp.probability;
     rec.spread = weighted_spread(b);
     rec.ess = b.effective_sample_size();
     rec.h_w = kernels::weight_entropy(b.log_w);
@@ -387,10 +388,10 @@ EpisodeResult run_episode(const PandaScene& scene, ControlLoop& robot, const Pos
     res.iterations = it;
     if (on_iteration) on_iteration(rec);
   }
-  res.grasp_probability = p_grasp;
+  res.grasp_probability = grasp.probability;
 
   // The open-loop grasp on the estimate.
-  res.estimate = grasp_estimate(b, half, cfg.grasp).pose;
+  res.estimate = grasp.pose;
   res.grasp_end = execute_grasp(model, robot, res.estimate, cfg, rng, *d);
   res.success = res.grasp_end != "ik_failed" && judge && judge();
   return res;

@@ -75,6 +75,41 @@ ExecutedMotion measured_motion(PandaRollouts& ro, const JointTrajectory& tr,
   return mo;
 }
 
+// The push of push_trajectory against the true box as a robot that stops at its first contact
+// reports it: the commands and measurements up to that measurement.
+ExecutedMotion push_to_first_contact(PandaRollouts& ro, const Pose& truth) {
+  JointState start;
+  const JointTrajectory& push = push_trajectory(start);
+  const ExecutedMotion full = measured_motion(ro, push, start, truth);
+  const auto first =
+      static_cast<std::size_t>(std::find(full.z.begin(), full.z.end(), 1) - full.z.begin());
+  REQUIRE(first < full.z.size());
+  const std::size_t period = ParticleFilterConfig{}.measurement.period_steps;
+  ExecutedMotion mo;
+  mo.start = start;
+  mo.commands = push.prefix((first + 1) * period);
+  mo.z.assign(full.z.begin(), full.z.begin() + static_cast<long>(first) + 1);
+  return mo;
+}
+
+// Mean sequence log-likelihood of motion m's measurements over b's particles, at uniform
+// weights: how well the set explains the motion.
+double mean_log_likelihood(RolloutPool& pool, const Belief& b, const ExecutedMotion& m) {
+  ParticleFilterConfig ec;
+  ec.resample_enabled = false;
+  ParticleFilter eval(panda_scene(), pool, ec);
+  Belief u = b;
+  for (double& lw : u.log_w) lw = 0;
+  eval.predict(u, m);
+  const std::size_t n = b.size();
+  std::vector<double> ll(n);
+  const auto d = eval.predicted_distances();
+  sequence_log_likelihood(ec.measurement, m.z, d.subspan(n, m.z.size() * n), ll);
+  double mean = 0;
+  for (double v : ll) mean += v / static_cast<double>(n);
+  return mean;
+}
+
 }  // namespace
 
 TEST_CASE("update_weights: invariants hold under adversarial likelihoods") {
@@ -366,19 +401,8 @@ TEST_CASE("particle filter: a contact at a known place concentrates the weight")
 TEST_CASE("particle filter: a contact no particle explains moves particles onto it") {
   RolloutPool pool(panda_scene().model, 2);
   PandaRollouts truth_ro(panda_scene(), pool);
-  JointState start;
-  const JointTrajectory& push = push_trajectory(start);
   const Pose truth{{0.5, 0.0, 0.03}, {1, 0, 0, 0}};
-  const ExecutedMotion full = measured_motion(truth_ro, push, start, truth);
-  // The motion as a robot that stops at its first contact reports it.
-  const auto first =
-      static_cast<std::size_t>(std::find(full.z.begin(), full.z.end(), 1) - full.z.begin());
-  REQUIRE(first < full.z.size());
-  const std::size_t period = ParticleFilterConfig{}.measurement.period_steps;
-  ExecutedMotion mo;
-  mo.start = start;
-  mo.commands = push.prefix((first + 1) * period);
-  mo.z.assign(full.z.begin(), full.z.begin() + static_cast<long>(first) + 1);
+  const ExecutedMotion mo = push_to_first_contact(truth_ro, truth);
   // Every particle 6 to 8 cm beside the truth: none explains the contact.
   const std::size_t n = 40;
   Belief far(n);
@@ -386,22 +410,7 @@ TEST_CASE("particle filter: a contact no particle explains moves particles onto 
     const double c = static_cast<double>(i % 10);
     far.set_pose(i, {{0.49 + 0.002 * c, 0.06 + 0.002 * c, 0.03}, with_yaw(0.03 * (c - 4.5))});
   }
-  // Mean sequence log-likelihood of the set, under uniform weights: how well it explains the
-  // whole motion.
-  const auto mean_log_lik = [&](const Belief& b) {
-    ParticleFilterConfig ec;
-    ec.resample_enabled = false;
-    ParticleFilter eval(panda_scene(), pool, ec);
-    Belief u = b;
-    for (double& lw : u.log_w) lw = 0;
-    eval.predict(u, mo);
-    std::vector<double> ll(n);
-    const auto d = eval.predicted_distances();
-    sequence_log_likelihood(ec.measurement, mo.z, d.subspan(n, mo.z.size() * n), ll);
-    double m = 0;
-    for (double v : ll) m += v / static_cast<double>(n);
-    return m;
-  };
+  const auto mean_log_lik = [&](const Belief& b) { return mean_log_likelihood(pool, b, mo); };
   double score_last = 0, score_seq = 0;
   for (const bool sequence : {false, true}) {
     ParticleFilterConfig cfg;
@@ -442,17 +451,7 @@ TEST_CASE("particle filter: contact-aware candidates scored against earlier moti
   const ExecutedMotion earlier = measured_motion(truth_ro, poke, poke_start, truth);
   REQUIRE(std::count(earlier.z.begin(), earlier.z.end(), 1) == 0);
   // Then: the push, stopped at its first contact with the true box's -x face.
-  JointState start;
-  const JointTrajectory& push = push_trajectory(start);
-  const ExecutedMotion full = measured_motion(truth_ro, push, start, truth);
-  const auto first =
-      static_cast<std::size_t>(std::find(full.z.begin(), full.z.end(), 1) - full.z.begin());
-  REQUIRE(first < full.z.size());
-  const std::size_t period = ParticleFilterConfig{}.measurement.period_steps;
-  ExecutedMotion mo;
-  mo.start = start;
-  mo.commands = push.prefix((first + 1) * period);
-  mo.z.assign(full.z.begin(), full.z.begin() + static_cast<long>(first) + 1);
+  const ExecutedMotion mo = push_to_first_contact(truth_ro, truth);
   // Every particle 6 to 8 cm behind the truth, clear of both motions: none explains the contact.
   const std::size_t n = 40;
   Belief far(n);
@@ -460,22 +459,6 @@ TEST_CASE("particle filter: contact-aware candidates scored against earlier moti
     const double c = static_cast<double>(i % 10);
     far.set_pose(i, {{0.56 + 0.002 * c, 0.002 * c, 0.03}, with_yaw(0.03 * (c - 4.5))});
   }
-  // Mean log-likelihood of the earlier motion's measurements on a set, at uniform weights.
-  const auto explains_earlier = [&](const Belief& b) {
-    ParticleFilterConfig ec;
-    ec.resample_enabled = false;
-    ParticleFilter eval(panda_scene(), pool, ec);
-    Belief u = b;
-    for (double& lw : u.log_w) lw = 0;
-    eval.predict(u, earlier);
-    std::vector<double> ll(b.size());
-    const auto d = eval.predicted_distances();
-    sequence_log_likelihood(ec.measurement, earlier.z,
-                            d.subspan(b.size(), earlier.z.size() * b.size()), ll);
-    double m = 0;
-    for (double v : ll) m += v / static_cast<double>(b.size());
-    return m;
-  };
   double without = 0, with = 0;
   for (const std::size_t history : {std::size_t{0}, std::size_t{4}}) {
     ParticleFilterConfig cfg;
@@ -487,7 +470,7 @@ TEST_CASE("particle filter: contact-aware candidates scored against earlier moti
     const FilterReport r = pf.step(b, mo, Rng(5).split(1));
     CHECK(r.resample.kind == ResampleKind::contact_aware);
     check_invariants(b);
-    (history ? with : without) = explains_earlier(b);
+    (history ? with : without) = mean_log_likelihood(pool, b, earlier);
     if (history) {
       CHECK(pf.history_size() == 2);
       pf.clear_history();
