@@ -226,13 +226,39 @@ GraspEstimate grasp_estimate(const Belief& b, const std::array<double, 3>& half,
 bool grasp_succeeds_on(const Pose& est, const Pose& p, const std::array<double, 3>& half,
                        const GraspConfig& g) {
   const double ye = yaw_of(est.quat);
-  const double dx = p.pos[0] - est.pos[0], dy = p.pos[1] - est.pos[1];
-  const double u = std::cos(ye) * dx + std::sin(ye) * dy;   // along the estimate's long side
-  const double v = -std::sin(ye) * dx + std::cos(ye) * dy;  // across: the closing direction
   const double d = yaw_error_mod_pi(yaw_of(p.quat), ye);
-  if (std::abs(d) > g.yaw_tolerance || std::abs(u) > g.axial_tolerance) return false;
-  const double half_width = half[0] * std::abs(std::sin(d)) + half[1] * std::abs(std::cos(d));
-  return std::abs(v) + half_width <= 0.5 * g.open_width - g.lateral_margin;
+  if (std::abs(d) > g.yaw_tolerance) return false;
+  // The grasp frame: x along the estimate's long side, y the closing direction, origin at the
+  // grasp point. Into the frame of the particle's box (rotated by d about its centre, which
+  // lies at (u, v) in the grasp frame):
+  const double dx = est.pos[0] - p.pos[0], dy = est.pos[1] - p.pos[1];
+  const double pb = yaw_of(p.quat);
+  const double cb = std::cos(pb), sb = std::sin(pb);
+  const std::array<double, 2> centre{cb * dx + sb * dy, -sb * dx + cb * dy};
+  const double cd = std::cos(d), sd = std::sin(d);
+  const std::array<double, 2> across{sd, cd};  // the closing direction, in the box's frame
+  const double L = half[0], W = half[1];
+  // The fingers' axes sit finger_radius outside the open pads, either side of the grasp point.
+  const double reach = 0.5 * g.open_width + g.finger_radius;
+  for (const double side : {-1.0, 1.0}) {
+    const double fx = centre[0] + side * reach * across[0];
+    const double fy = centre[1] + side * reach * across[1];
+    const double ox = std::max(std::abs(fx) - L, 0.0), oy = std::max(std::abs(fy) - W, 0.0);
+    // Inside the outline the finger lands on the box; outside, its distance to the outline.
+    if ((ox == 0 && oy == 0) || std::hypot(ox, oy) < g.finger_radius + g.lateral_margin) {
+      return false;
+    }
+  }
+  // Where the closing line crosses the long sides y = +-W (parallel to them: never): between
+  // the fingers (the box lies between them, not beside both), end_margin inside the ends.
+  if (std::abs(across[1]) < 1e-9) return false;
+  for (const double side : {-W, W}) {
+    const double t = (side - centre[1]) / across[1];  // m from the grasp point
+    if (std::abs(t) >= reach || std::abs(centre[0] + t * across[0]) > L - g.end_margin) {
+      return false;
+    }
+  }
+  return true;
 }
 
 double grasp_success_probability(const Belief& b, const std::array<double, 3>& half,

@@ -1,5 +1,10 @@
 #include "tbe/engine/simulated_episode.hpp"
 
+#include <cmath>
+#include <memory>
+
+#include "tbe/engine/errors.hpp"
+
 namespace tbe {
 
 Pose random_true_pose(const PandaScene& scene, const Rng& rng) {
@@ -32,6 +37,36 @@ EpisodeResult run_simulated_episode(const PandaScene& scene, const SimulatedEpis
       });
   res.true_pose_at_grasp = before_grasp;
   return res;
+}
+
+GraspTrial simulate_grasp_trial(const PandaScene& scene, const SimulatedEpisodeConfig& cfg,
+                                double along, double across, double yaw, const Rng& rng) {
+  if (!std::isfinite(along) || !std::isfinite(across) || !std::isfinite(yaw)) {
+    throw InputError("simulate_grasp_trial: the offsets must be finite");
+  }
+  GraspTrial t;
+  t.along = along;
+  t.across = across;
+  t.yaw = yaw;
+  const Pose target = nominal_box_pose(scene);
+  const double ye = yaw_of(target.quat);
+  Pose box = target;
+  box.pos[0] += std::cos(ye) * along - std::sin(ye) * across;
+  box.pos[1] += std::sin(ye) * along + std::cos(ye) * across;
+  box.quat = with_yaw(yaw, target.quat);  // turned by yaw about the vertical
+  t.predicted = grasp_succeeds_on(target, box, scene.index.box_half_size, cfg.episode.grasp);
+
+  SimulatedPanda panda(scene.model, cfg.robot, rng.split(RngPurpose::sensor_noise),
+                       scene.path.string());
+  panda.reset(box, home_state(scene).q);
+  ControlLoop loop(panda, cfg.episode.loop);
+  const PandaScene model = with_timestep(scene, cfg.episode.planning_dt);
+  const std::unique_ptr<mjData, decltype(&mj_deleteData)> d(mj_makeData(model.model.get()),
+                                                            &mj_deleteData);
+  if (!d) throw InputError("simulate_grasp_trial: MuJoCo could not allocate mjData");
+  t.grasp_end = execute_grasp(model, loop, target, cfg.episode, rng, *d);
+  t.lifted = panda.box_lifted(cfg.episode.grasp.min_rise);
+  return t;
 }
 
 }  // namespace tbe

@@ -124,6 +124,65 @@ TEST_CASE("episode: the grasp on the true pose lifts the box from a hand far to 
   CHECK(sim.box_lifted(cfg.grasp.min_rise));
 }
 
+TEST_CASE("grasp_succeeds_on: the fingers' clearance and the box's ends, exactly") {
+  // A box straight under the grasp: the finger capsules (axes at 0.04 + 0.009 m) clear its
+  // 0.025 m half-width up to 0.015 m across; the closing line stays 0.005 m inside its 0.05 m
+  // half-length up to 0.045 m along. Turning either box by pi changes nothing.
+  const std::array<double, 3> half{0.05, 0.025, 0.03};
+  const GraspConfig g;
+  const Pose est{{0.5, 0.0, 0.03}, with_yaw(0.4)};
+  const auto at = [&](double along, double across, double yaw) {
+    const double c = std::cos(0.4), s = std::sin(0.4);
+    return Pose{{0.5 + c * along - s * across, s * along + c * across, 0.03}, with_yaw(0.4 + yaw)};
+  };
+  CHECK(grasp_succeeds_on(est, est, half, g));
+  CHECK(grasp_succeeds_on(est, at(0, 0.0149, 0), half, g));
+  CHECK_FALSE(grasp_succeeds_on(est, at(0, 0.0151, 0), half, g));
+  CHECK(grasp_succeeds_on(est, at(0, -0.0149, 0), half, g));
+  CHECK_FALSE(grasp_succeeds_on(est, at(0, -0.0151, 0), half, g));
+  CHECK(grasp_succeeds_on(est, at(0.0449, 0, 0), half, g));
+  CHECK_FALSE(grasp_succeeds_on(est, at(0.0451, 0, 0), half, g));
+  CHECK(grasp_succeeds_on(est, at(0, 0, 0.69), half, g));
+  CHECK_FALSE(grasp_succeeds_on(est, at(0, 0, 0.71), half, g));
+  for (const double along : {0.0, 0.02, 0.04}) {
+    for (const double yaw : {-0.5, 0.0, 0.3}) {
+      const Pose p = at(along, 0.005, yaw);
+      Pose turned = p;
+      turned.quat = with_yaw(3.14159265358979, p.quat);
+      Pose est_turned = est;
+      est_turned.quat = with_yaw(3.14159265358979, est.quat);
+      CHECK(grasp_succeeds_on(est, p, half, g) == grasp_succeeds_on(est, turned, half, g));
+      CHECK(grasp_succeeds_on(est, p, half, g) == grasp_succeeds_on(est_turned, p, half, g));
+    }
+  }
+}
+
+TEST_CASE("grasp_succeeds_on agrees with simulated grasps on either side of its boundary") {
+  // Offsets from the grasp-tolerance grid (README) where the truth world's grasp and the
+  // prediction agree, away from the boundary. The earlier predicate (5 mm clearance on the whole
+  // box outline, 3 cm along, 0.3 rad) called the first, third and fifth of these failures.
+  const PandaScene& scene = panda_scene();
+  const SimulatedEpisodeConfig cfg;
+  struct Offset {
+    double along, across, yaw;
+    bool lifts;
+  };
+  const Offset offsets[] = {
+      {0.0, 0.007, 0.5, true},   {0.0, 0.0, 0.0, true},   {0.02, 0.01, 0.3, true},
+      {0.03, -0.01, -0.2, true}, {0.04, 0.0, 0.0, true},  {0.0, 0.02, 0.0, false},
+      {0.0, 0.0, 0.8, false},    {0.05, 0.0, 0.0, false}, {0.02, 0.015, -0.3, false},
+  };
+  int k = 0;
+  for (const Offset& o : offsets) {
+    const GraspTrial t =
+        simulate_grasp_trial(scene, cfg, o.along, o.across, o.yaw, Rng(7).split(k++));
+    INFO("along ", o.along, " across ", o.across, " yaw ", o.yaw, ": ", t.grasp_end);
+    CHECK(t.lifted == o.lifts);
+    CHECK(t.predicted == o.lifts);
+  }
+  CHECK_THROWS_AS(simulate_grasp_trial(scene, cfg, std::nan(""), 0, 0, Rng(1)), InputError);
+}
+
 TEST_CASE("grasp_estimate: the mode the grasp succeeds on most, whatever the particle order") {
   // Uniform weights, as after a systematic resampling: 40 particles in mode A listed first, 60
   // in mode B 10 cm away. "The highest-weight particle" would be particle 0, in A.

@@ -119,3 +119,34 @@ TEST_CASE("experiment grasp rejects a bad shard and a bad output directory") {
   CHECK(r.status == 2);
   CHECK(count_lines(r.err) == 1);
 }
+
+TEST_CASE("experiment grasp-tolerance: a small grid writes its table; bad grids exit 2") {
+  const fs::path dir = fs::temp_directory_path() / "tbe_test_grasp_tolerance";
+  fs::remove_all(dir);
+  // Straight under the grasp (lifts, predicted), 2 cm across (a finger lands on it), 0.8 rad
+  // turned (beyond the yaw tolerance).
+  const auto grid = [&](const std::string& across_stop, const std::string& yaw_stop) {
+    return std::vector<std::string>{
+        TBE_SIM_EXE, "experiment", "grasp-tolerance", "--along", "0",        "0", "0.01",
+        "--across",  "0",          across_stop,       "0.02",    "--yaw",    "0", yaw_stop,
+        "0.8",       "--out",      dir.string(),      "--quiet", "--no-plot"};
+  };
+  auto r = run_process(grid("0.02", "0.8"), "", 120);
+  REQUIRE(r.status == 0);
+  std::ifstream in(dir / "summary.json");
+  const auto s = nlohmann::json::parse(in);
+  CHECK(s.at("grasps") == 4);
+  CHECK(s.at("lifted") == 1);
+  CHECK(s.at("predicted") == 1);
+  CHECK(s.at("agreement") == 1.0);
+  CHECK(s.at("grasp").contains("yaw_tolerance"));
+  CHECK(csv_keys_in_order(dir / "grasp_tolerance.csv").size() == 5);  // header and 4 rows
+
+  fs::remove_all(dir);
+  for (const auto& bad : {grid("-0.02", "0.8"), grid("0.02", "nan")}) {
+    r = run_process(bad, "", 30);
+    CHECK(r.status == 2);
+    CHECK(count_lines(r.err) == 1);
+    CHECK(!fs::exists(dir / "summary.json"));
+  }
+}

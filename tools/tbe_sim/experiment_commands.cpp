@@ -9,6 +9,7 @@ CLI::App* add_experiment_commands(CLI::App& app) {
   add_entropy_validation_command(*exp);
   add_filter_ablation_command(*exp);
   add_grasp_experiment_command(*exp);
+  add_grasp_tolerance_command(*exp);
   return exp;
 }
 

@@ -37,6 +37,10 @@ int main(int argc, char** argv) {
       app.add_option("--candidates", o.candidates, "number of candidate motions N_cand")
           ->check(CLI::Range(1, 10000));
   app.add_option("--seed", o.seed, "random seed");
+  app.add_option("--episode", o.episode,
+                 "replay episode E of `experiment grasp --seed S` (its true pose and randomness), "
+                 "e.g. with --log")
+      ->check(CLI::Range(0, 99999));
   app.add_option("--threads", o.threads, "worker threads (0: all cores)")
       ->check(CLI::Range(0, 1024));
   CLI::Option* method =

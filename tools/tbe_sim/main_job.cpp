@@ -132,7 +132,9 @@ int run_main_job(const MainOptions& o) {
   const std::string method = to_string(cfg.planner.method);
   const std::string rollout = to_string(cfg.planner.rollout);
 
-  const Rng rng(o.seed);
+  // experiment grasp runs episode e from Rng(seed).split(e).
+  const Rng rng = o.episode >= 0 ? Rng(o.seed).split(static_cast<std::uint64_t>(o.episode))
+                                 : Rng(o.seed);
   const Pose true_pose = random_true_pose(scene, rng);
 
   std::string log_text;

@@ -10,6 +10,7 @@ struct MainOptions {
   int particles = 100;
   int candidates = 20;
   unsigned long long seed = 1;
+  int episode = -1;  // >= 0: the randomness of that episode of `experiment grasp --seed seed`
   int threads = 0;
   std::string method = "proposed";
   std::string rollout = "lazy";

@@ -33,12 +33,22 @@ struct GraspConfig {
   double close_time = 0.8;        // s spent closing before the lift
   double hold_time = 0.5;         // s held at the top before success is judged
   double min_rise = 0.05;         // m, the box must rise at least this much to count as lifted
-  // Predicted success on a particle (grasp_succeeds_on): the open fingers must pass either side
-  // of its box with this clearance, its centre must lie within axial_tolerance of the grasp
-  // point along the estimate's long side, and its yaw within yaw_tolerance (modulo pi).
-  double lateral_margin = 0.005;  // m kept between a finger and the box when approaching
-  double axial_tolerance = 0.03;  // m along the box's long side from its centre
-  double yaw_tolerance = 0.3;     // rad, |yaw error| modulo pi
+  // Predicted success on a particle (grasp_succeeds_on), a check in the table plane, in the
+  // frame of the particle's box:
+  // - both fingers pass beside the box as they descend: each finger is a vertical capsule of
+  //   finger_radius whose axis lies finger_radius outside its open pad (the scene's Panda), and
+  //   the capsule keeps at least lateral_margin from the box's outline;
+  // - the closing line (through the grasp point, across the estimate) meets both long sides of
+  //   the box between the fingers and at least end_margin from its ends, so the pads squeeze
+  //   the long sides;
+  // - the yaw error, modulo pi, is at most yaw_tolerance.
+  // Calibrated against execute_grasp in the truth world (tbe_sim experiment grasp-tolerance): on
+  // 2,499 grasps with the box up to 6 cm along, 2.5 cm across and 0.8 rad off the estimate, these
+  // defaults agree with 97.6 % of the outcomes and predict no grasp to succeed that failed.
+  double finger_radius = 0.009;  // m
+  double lateral_margin = 0.0;   // m between a descending finger capsule and the box
+  double end_margin = 0.005;     // m between the closing line and the box's ends
+  double yaw_tolerance = 0.7;    // rad, |yaw error| modulo pi
 };
 
 struct EpisodeConfig {
