@@ -123,12 +123,39 @@ void entropy_coordinates(const Belief& b, double yaw_scale, double* xs, double* 
   }
 }
 
-Belief sample_prior(const PriorConfig& cfg, std::size_t n, const Rng& rng) {
-  if (n == 0) throw InputError("the prior needs at least one particle");
+namespace {
+
+void validate_prior(const PriorConfig& cfg) {
   if (!(cfg.sigma_pos >= 0) || !(cfg.sigma_yaw >= 0) || !std::isfinite(cfg.sigma_pos) ||
       !std::isfinite(cfg.sigma_yaw)) {
     throw InputError("prior standard deviations must be finite and non-negative");
   }
+}
+
+}  // namespace
+
+double prior_log_density(const PriorConfig& cfg, const Pose& p) {
+  validate_prior(cfg);
+  if (!(cfg.sigma_pos > 0) || !(cfg.sigma_yaw > 0)) {
+    throw InputError("prior_log_density: the prior's standard deviations must be positive");
+  }
+  const double yaw = yaw_of(p.quat);
+  double e[2];
+  for (int k = 0; k < 2; ++k) {
+    const Pose& m = cfg.modes[static_cast<std::size_t>(k)];
+    const double dx = (p.pos[0] - m.pos[0]) / cfg.sigma_pos;
+    const double dy = (p.pos[1] - m.pos[1]) / cfg.sigma_pos;
+    const double dyaw =
+        std::remainder(yaw - yaw_of(m.quat), 2.0 * std::numbers::pi) / cfg.sigma_yaw;
+    e[k] = -0.5 * (dx * dx + dy * dy + dyaw * dyaw);
+  }
+  const double top = std::max(e[0], e[1]);
+  return top + std::log(0.5 * (std::exp(e[0] - top) + std::exp(e[1] - top)));
+}
+
+Belief sample_prior(const PriorConfig& cfg, std::size_t n, const Rng& rng) {
+  if (n == 0) throw InputError("the prior needs at least one particle");
+  validate_prior(cfg);
   Belief b(n);
   for (std::size_t i = 0; i < n; ++i) {
     Rng r = rng.split(i);

@@ -188,6 +188,12 @@ EpisodeConfig load_episode_config(const std::filesystem::path& path, const Episo
        [&](auto& n, auto& k) { c.filter.resample.score_sequence = r.boolean(n, k); }},
       {"score_history",
        [&](auto& n, auto& k) { c.filter.resample.score_history = r.count(n, k, 100, 0); }},
+      {"move_steps",
+       [&](auto& n, auto& k) { c.filter.resample.move_steps = r.count(n, k, 100, 0); }},
+      {"move_scale",
+       [&](auto& n, auto& k) { c.filter.resample.move_scale = r.non_negative(n, k); }},
+      {"move_history",
+       [&](auto& n, auto& k) { c.filter.resample.move_history = r.count(n, k, 1000); }},
       {"systematic_jitter",
        [&](auto& n, auto& k) {
          const auto v = r.triple(n, k);

@@ -119,11 +119,14 @@ ExecutedMotion executed_motion(const JointState& start, const JointTrajectory& t
   return motion;
 }
 
-// One filter step on an executed motion; returns the resampling done ("none" for an empty one).
+// One filter step on an executed motion; returns the resampling done ("none" for an empty one)
+// and adds the Metropolis-Hastings moves it accepted to `moves`.
 std::string filter_step(ParticleFilter& filter, Belief& b, const ExecutedMotion& motion,
-                        const Rng& rng) {
+                        const Rng& rng, std::size_t& moves) {
   if (motion.z.empty()) return "none";
-  return resample_name(filter.step(b, motion, rng).resample.kind);
+  const ResampleReport r = filter.step(b, motion, rng).resample;
+  moves += r.moves_accepted;
+  return resample_name(r.kind);
 }
 
 // A rest-to-rest motion lifting the tcp straight up by `height` from q (orientation kept), or
@@ -332,8 +335,9 @@ EpisodeResult run_episode(const PandaScene& scene, ControlLoop& robot, const Pos
   for (int k = 0; k < 2; ++k) centre.pos[k] -= side * cfg.prior.offset[k];
   PriorModes modes;
   modes.offset = {side * cfg.prior.offset[0], side * cfg.prior.offset[1]};
-  Belief b = sample_prior(bimodal_prior(centre, modes, cfg.sigma_pos, cfg.sigma_yaw), cfg.particles,
-                          prior_rng.split(1));
+  const PriorConfig prior = bimodal_prior(centre, modes, cfg.sigma_pos, cfg.sigma_yaw);
+  Belief b = sample_prior(prior, cfg.particles, prior_rng.split(1));
+  if (prior.sigma_pos > 0 && prior.sigma_yaw > 0) filter.set_prior(prior);
 
   EpisodeResult res;
   res.true_pose = true_pose;
@@ -383,7 +387,7 @@ EpisodeResult run_episode(const PandaScene& scene, ControlLoop& robot, const Pos
     }
     rec.contacts = static_cast<std::size_t>(std::count(rec.z.begin(), rec.z.end(), 1));
     rec.contact = rec.contacts > 0;
-    rec.resample = filter_step(filter, b, motion, it_rng.split(2));
+    rec.resample = filter_step(filter, b, motion, it_rng.split(2), rec.moves_accepted);
 
     // After a touch the hand is withdrawn straight up before the next plan, so that the next
     // motion does not start in (or pressed against) the box: a start in contact would read as
@@ -401,7 +405,7 @@ EpisodeResult run_episode(const PandaScene& scene, ControlLoop& robot, const Pos
         rec.retreat_contacts =
             static_cast<std::size_t>(std::count(back.z.begin(), back.z.end(), 1));
         rec.retreat = true;
-        filter_step(filter, b, back, it_rng.split(3));
+        filter_step(filter, b, back, it_rng.split(3), rec.moves_accepted);
       }
     }
     grasp = grasp_estimate(b, half, cfg.grasp);

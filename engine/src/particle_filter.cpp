@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <numeric>
 
 #include "tbe/engine/errors.hpp"
@@ -48,6 +49,21 @@ Pose perturbed(Pose p, const PoseNoise& n, Rng r) {
   p.pos[1] += n.y * ey;
   if (n.yaw != 0.0) p.quat = with_yaw(n.yaw * eyaw, p.quat);
   return p;
+}
+
+// The weighted standard deviations of x, y and yaw (about the weighted circular mean yaw), for
+// normalised weights w.
+PoseNoise weighted_spread(const Belief& b, std::span<const double> w) {
+  const Pose mean = b.weighted_mean();
+  const double mean_yaw = yaw_of(mean.quat);
+  double vx = 0, vy = 0, vyaw = 0;
+  for (std::size_t i = 0; i < b.size(); ++i) {
+    const double dyaw = std::remainder(b.yaw(i) - mean_yaw, 2.0 * std::numbers::pi);
+    vx += w[i] * (b.x[i] - mean.pos[0]) * (b.x[i] - mean.pos[0]);
+    vy += w[i] * (b.y[i] - mean.pos[1]) * (b.y[i] - mean.pos[1]);
+    vyaw += w[i] * dyaw * dyaw;
+  }
+  return {std::sqrt(vx), std::sqrt(vy), std::sqrt(vyaw)};
 }
 
 bool is_zero(const PoseNoise& n) {
@@ -217,6 +233,12 @@ ParticleFilter::ParticleFilter(const PandaScene& scene, RolloutPool& pool, Parti
   }
   validate_noise(cfg_.resample.contact_noise, "ParticleFilter");
   validate_noise(cfg_.resample.systematic_jitter, "ParticleFilter");
+  if (!(cfg_.resample.move_scale >= 0) || !std::isfinite(cfg_.resample.move_scale)) {
+    throw InputError("ParticleFilter: move_scale must be finite and >= 0");
+  }
+  if (cfg_.resample.move_steps > 0 && cfg_.resample.move_history == 0) {
+    throw InputError("ParticleFilter: move_history must be >= 1 when move_steps > 0");
+  }
   if (!(cfg_.resample.contact_replace_share >= 0 && cfg_.resample.contact_replace_share <= 1)) {
     throw InputError("ParticleFilter: contact_replace_share must be in [0, 1]");
   }
@@ -453,8 +475,11 @@ ResampleReport ParticleFilter::resample(Belief& b, const ExecutedMotion& motion,
         kernels::accumulate_contact_log_likelihood(kernels::ContactModel::smooth, params,
                                                    motion.z[j - 1] != 0, score_dist_, near_score_);
       }
-      // Earlier motions, the same way, with each candidate's box where it is now.
-      for (const PastMotion& past : history_) {
+      // Earlier motions (the last score_history of them), the same way, with each candidate's
+      // box where it is now.
+      const std::size_t first = history_.size() - std::min(history_.size(), rc.score_history);
+      for (std::size_t h = first; h < history_.size(); ++h) {
+        const PastMotion& past = history_[h];
         for (std::size_t j = 0; j < past.z.size(); ++j) {
           far_log_lik += past.z[j] != 0 ? std::log(params.alpha_fp) : std::log1p(-params.alpha_fp);
           kernels::box_distance({past.path.data() + j * P, P}, half, box_poses(near_belief_),
@@ -485,13 +510,16 @@ FilterReport ParticleFilter::step(Belief& b, const ExecutedMotion& motion, const
   r.predict = predict(b, motion, arm_only);
   r.update = update(b, motion);
   // Whether this motion pushed the boxes of most of the weight, on the weights after the update:
-  // then the earlier motions no longer describe where the boxes are.
-  if (!history_.empty()) {
-    double pushed = 0;
-    for (std::size_t i = 0; i < b.size() && i < shift_.size(); ++i) {
-      if (shift_[i] > 0.005) pushed += std::exp(b.log_w[i]);
-    }
-    if (pushed > 0.5) history_.clear();
+  // then the earlier motions and the prior no longer describe where the boxes are, and the
+  // moves' target starts again from the belief as it is now.
+  double pushed = 0;
+  for (std::size_t i = 0; i < b.size() && i < shift_.size(); ++i) {
+    if (shift_[i] > 0.005) pushed += std::exp(b.log_w[i]);
+  }
+  if (pushed > 0.5) {
+    history_.clear();
+    prior_.reset();
+    if (cfg_.resample.move_steps > 0) set_anchor(b);
   }
   if (cfg_.resample_enabled) {
     r.resample = resample(b, motion, iteration_rng);
@@ -499,11 +527,126 @@ FilterReport ParticleFilter::step(Belief& b, const ExecutedMotion& motion, const
     r.resample.ess_before = r.resample.ess_after = b.effective_sample_size();
   }
   record_motion(motion);
+  if (cfg_.resample_enabled) {
+    const auto [proposed, accepted] = move(b, iteration_rng.split(RngPurpose::move));
+    r.resample.moves_proposed = proposed;
+    r.resample.moves_accepted = accepted;
+  }
   return r;
 }
 
+void ParticleFilter::set_prior(const PriorConfig& prior) {
+  if (!(prior.sigma_pos > 0) || !(prior.sigma_yaw > 0) || !std::isfinite(prior.sigma_pos) ||
+      !std::isfinite(prior.sigma_yaw)) {
+    throw InputError("ParticleFilter::set_prior: standard deviations must be finite and > 0");
+  }
+  prior_ = prior;
+  anchor_.resize(0);
+}
+
+void ParticleFilter::set_anchor(const Belief& b) {
+  anchor_ = b;
+  anchor_.normalise();
+  anchor_w_ = anchor_.weights();
+  // Silverman's rule in d = 3: (4 / (d + 2))^(1 / (d + 4)) n^(-1 / (d + 4)) sigma per coordinate,
+  // n the effective sample size; at least the systematic jitter.
+  const double n_eff = anchor_.effective_sample_size();
+  const double factor = std::pow(0.8, 1.0 / 7.0) * std::pow(n_eff, -1.0 / 7.0);
+  const PoseNoise sd = weighted_spread(anchor_, anchor_w_);
+  const PoseNoise& floor = cfg_.resample.systematic_jitter;
+  anchor_bw_ = {std::max(factor * sd.x, std::max(floor.x, 1e-6)),
+                std::max(factor * sd.y, std::max(floor.y, 1e-6)),
+                std::max(factor * sd.yaw, std::max(floor.yaw, 1e-6))};
+  anchor_yaw_.resize(anchor_.size());
+  for (std::size_t i = 0; i < anchor_.size(); ++i) anchor_yaw_[i] = anchor_.yaw(i);
+}
+
+double ParticleFilter::anchor_log_density(const Pose& p) const {
+  const double yaw = yaw_of(p.quat);
+  // log w_i - |p - anchor_i|^2 / 2 in bandwidths, then their log-sum-exp.
+  const auto term = [&](std::size_t i) {
+    const double dx = (p.pos[0] - anchor_.x[i]) / anchor_bw_.x;
+    const double dy = (p.pos[1] - anchor_.y[i]) / anchor_bw_.y;
+    const double dyaw =
+        std::remainder(yaw - anchor_yaw_[i], 2.0 * std::numbers::pi) / anchor_bw_.yaw;
+    return anchor_w_[i] > 0 ? std::log(anchor_w_[i]) - 0.5 * (dx * dx + dy * dy + dyaw * dyaw)
+                            : kNegInf;
+  };
+  double top = kNegInf;
+  for (std::size_t i = 0; i < anchor_.size(); ++i) top = std::max(top, term(i));
+  if (top == kNegInf) return kNegInf;
+  double sum = 0;
+  for (std::size_t i = 0; i < anchor_.size(); ++i) sum += std::exp(term(i) - top);
+  return top + std::log(sum);
+}
+
+void ParticleFilter::move_target(const Belief& c, std::span<double> out) {
+  if (out.size() != c.size())
+    throw InputError("ParticleFilter::move_target: out has the wrong size");
+  std::fill(out.begin(), out.end(), 0.0);
+  const std::array<double, 3> half = rollouts_.index().box_half_size;
+  const std::size_t P = rollouts_.primitive_count();
+  const std::size_t first = history_.size() - std::min(history_.size(), cfg_.resample.move_history);
+  score_dist_.resize(c.size());
+  for (std::size_t h = first; h < history_.size(); ++h) {
+    const PastMotion& past = history_[h];
+    for (std::size_t j = 0; j < past.z.size(); ++j) {
+      kernels::box_distance({past.path.data() + j * P, P}, half, box_poses(c), score_dist_);
+      kernels::accumulate_contact_log_likelihood(
+          kernels::ContactModel::smooth, cfg_.measurement.params, past.z[j] != 0, score_dist_, out);
+    }
+  }
+  if (prior_) {
+    for (std::size_t i = 0; i < c.size(); ++i) out[i] += prior_log_density(*prior_, c.pose(i));
+  } else if (anchor_.size() > 0) {
+    for (std::size_t i = 0; i < c.size(); ++i) out[i] += anchor_log_density(c.pose(i));
+  }
+}
+
+std::pair<std::size_t, std::size_t> ParticleFilter::move(Belief& b, const Rng& rng) {
+  const ResampleConfig& rc = cfg_.resample;
+  const std::size_t n = b.size();
+  if (rc.move_steps == 0 || n == 0 || (history_.empty() && !prior_ && anchor_.size() == 0)) {
+    return {0, 0};
+  }
+  // The proposal: move_scale x the weighted spread per coordinate, within [jitter, contact noise].
+  b.normalise();
+  const PoseNoise sd = weighted_spread(b, b.weights());
+  const auto scaled = [&](double spread, double lo, double hi) {
+    return std::clamp(rc.move_scale * spread, lo, std::max(lo, hi));
+  };
+  const PoseNoise step{scaled(sd.x, rc.systematic_jitter.x, rc.contact_noise.x),
+                       scaled(sd.y, rc.systematic_jitter.y, rc.contact_noise.y),
+                       scaled(sd.yaw, rc.systematic_jitter.yaw, rc.contact_noise.yaw)};
+  target_now_.resize(n);
+  target_new_.resize(n);
+  proposal_.resize(n);
+  move_target(b, target_now_);
+  std::size_t accepted = 0;
+  for (std::size_t s = 0; s < rc.move_steps; ++s) {
+    const Rng sweep = rng.split(s);
+    const Rng noises = sweep.split(RngPurpose::resample_noise);
+    const Rng coins = sweep.split(RngPurpose::resample);
+    for (std::size_t i = 0; i < n; ++i)
+      proposal_.set_pose(i, perturbed(b.pose(i), step, noises.split(i)));
+    move_target(proposal_, target_new_);
+    for (std::size_t i = 0; i < n; ++i) {
+      const double now = target_now_[i], next = target_new_[i];
+      if (!(next > kNegInf)) continue;  // -inf or NaN: never move there
+      Rng coin = coins.split(i);
+      if (now == kNegInf || next - now >= std::log(coin.uniform())) {
+        b.set_pose(i, proposal_.pose(i));
+        target_now_[i] = next;
+        ++accepted;
+      }
+    }
+  }
+  return {rc.move_steps * n, accepted};
+}
+
 void ParticleFilter::record_motion(const ExecutedMotion& motion) {
-  const std::size_t limit = cfg_.resample.score_history;
+  const ResampleConfig& rc = cfg_.resample;
+  const std::size_t limit = std::max(rc.score_history, rc.move_steps > 0 ? rc.move_history : 0);
   const std::size_t P = rollouts_.primitive_count();
   const std::size_t K = motion.z.size();
   if (limit == 0 || K == 0 || !have_arm_end_ || arm_path_.size() != (K + 1) * P) return;

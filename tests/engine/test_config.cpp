@@ -65,6 +65,9 @@ TEST_CASE("tools/example_config.yaml holds exactly the defaults") {
   CHECK(r.contact_replace_share == rd.contact_replace_share);
   CHECK(r.score_sequence == rd.score_sequence);
   CHECK(r.score_history == rd.score_history);
+  CHECK(r.move_steps == rd.move_steps);
+  CHECK(r.move_scale == rd.move_scale);
+  CHECK(r.move_history == rd.move_history);
   CHECK(r.systematic_jitter.y == rd.systematic_jitter.y);
 }
 
@@ -97,6 +100,10 @@ TEST_CASE("values from the file override the base, and bad files are one-line er
       {"score_sequence: maybe\n", "'score_sequence'"},
       {"score_history: 1.5\n", "'score_history'"},
       {"score_history: -1\n", "'score_history'"},
+      {"move_steps: 2.5\n", "'move_steps'"},
+      {"move_scale: .nan\n", "'move_scale' must be finite"},
+      {"move_scale: -0.5\n", "'move_scale'"},
+      {"move_history: 0\n", "'move_history'"},
       {"weight_floor_factor: 2\n", "'weight_floor_factor'"},
       {"prior_offset: 3\n", "'prior_offset'"},
       {"unknown_thing: 1\n", "unknown key 'unknown_thing'"},

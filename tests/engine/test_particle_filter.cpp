@@ -92,6 +92,16 @@ ExecutedMotion push_to_first_contact(PandaRollouts& ro, const Pose& truth) {
   return mo;
 }
 
+// Closed fingers poking down at (0.47, 0.045), 2 cm beside a true box at (0.5, 0): no contact.
+ExecutedMotion poke_beside(PandaRollouts& ro, const Pose& truth) {
+  JointState start;
+  const JointTrajectory poke =
+      cartesian_path({{0.47, 0.045, 0.12}, {0.47, 0.045, 0.035}}, 1.0, 0.0, start);
+  const ExecutedMotion mo = measured_motion(ro, poke, start, truth);
+  REQUIRE(std::count(mo.z.begin(), mo.z.end(), 1) == 0);
+  return mo;
+}
+
 // Mean sequence log-likelihood of motion m's measurements over b's particles, at uniform
 // weights: how well the set explains the motion.
 double mean_log_likelihood(RolloutPool& pool, const Belief& b, const ExecutedMotion& m) {
@@ -444,12 +454,8 @@ TEST_CASE("particle filter: contact-aware candidates scored against earlier moti
   RolloutPool pool(panda_scene().model, 2);
   PandaRollouts truth_ro(panda_scene(), pool);
   const Pose truth{{0.5, 0.0, 0.03}, {1, 0, 0, 0}};
-  // Earlier: closed fingers poked down at (0.47, 0.045), 2 cm beside the true box, no contact.
-  JointState poke_start;
-  const JointTrajectory poke =
-      cartesian_path({{0.47, 0.045, 0.12}, {0.47, 0.045, 0.035}}, 1.0, 0.0, poke_start);
-  const ExecutedMotion earlier = measured_motion(truth_ro, poke, poke_start, truth);
-  REQUIRE(std::count(earlier.z.begin(), earlier.z.end(), 1) == 0);
+  // Earlier: a poke 2 cm beside the true box, no contact.
+  const ExecutedMotion earlier = poke_beside(truth_ro, truth);
   // Then: the push, stopped at its first contact with the true box's -x face.
   const ExecutedMotion mo = push_to_first_contact(truth_ro, truth);
   // Every particle 6 to 8 cm behind the truth, clear of both motions: none explains the contact.
@@ -463,6 +469,7 @@ TEST_CASE("particle filter: contact-aware candidates scored against earlier moti
   for (const std::size_t history : {std::size_t{0}, std::size_t{4}}) {
     ParticleFilterConfig cfg;
     cfg.resample.score_history = history;
+    cfg.resample.move_steps = 0;  // the history here is the score's alone
     ParticleFilter pf(panda_scene(), pool, cfg);
     Belief b = far;
     pf.step(b, earlier, Rng(5).split(0));
@@ -483,6 +490,163 @@ TEST_CASE("particle filter: contact-aware candidates scored against earlier moti
       without, ", with the earlier motion too ", with);
   // Replacements that would have been poked while no contact was measured score low.
   CHECK(with > without);
+}
+
+TEST_CASE("particle filter: the moves' target is the recorded motions' likelihood plus the prior") {
+  RolloutPool pool(panda_scene().model, 2);
+  PandaRollouts truth_ro(panda_scene(), pool);
+  const Pose truth{{0.5, 0.0, 0.03}, {1, 0, 0, 0}};
+  const ExecutedMotion earlier = poke_beside(truth_ro, truth);
+  PriorConfig prior;
+  prior.modes[0] = truth;
+  prior.modes[1] = {{0.5, 0.2, 0.03}, with_yaw(0.3)};
+  ParticleFilterConfig cfg;
+  cfg.resample.move_steps = 1;
+  ParticleFilter pf(panda_scene(), pool, cfg);
+  pf.set_prior(prior);
+  // Probes in front of the poke, their near ends 0 to 8.7 cm from it.
+  const std::size_t n = 30;
+  Belief probe(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double c = static_cast<double>(i);
+    probe.set_pose(i, {{0.47 + 0.05 + 0.003 * c, 0.045, 0.03}, with_yaw(0.01 * (c - 15))});
+  }
+  std::vector<double> target(n);
+  pf.move_target(probe, target);
+  for (std::size_t i = 0; i < n; ++i) {
+    CHECK(target[i] == doctest::Approx(prior_log_density(prior, probe.pose(i))).epsilon(1e-12));
+  }
+  Belief b = probe;
+  pf.step(b, earlier, Rng(3).split(0));
+  REQUIRE(pf.history_size() == 1);
+  REQUIRE(pf.prior_active());
+  // The second way: the poke's sequence log-likelihood from a separate filter's prediction.
+  ParticleFilterConfig ec;
+  ec.resample_enabled = false;
+  ParticleFilter eval(panda_scene(), pool, ec);
+  Belief u = probe;
+  const PredictReport pr = eval.predict(u, earlier);
+  CHECK(pr.touched < n / 2);
+  std::vector<double> ll(n);
+  sequence_log_likelihood(ec.measurement, earlier.z,
+                          eval.predicted_distances().subspan(n, earlier.z.size() * n), ll);
+  pf.move_target(probe, target);
+  // On the probes the poke left where they were (the target assumes a resting box). The target
+  // measures along the arm-only path; the prediction rolls a probe near the hand out with full
+  // physics, where a graze changes the arm's path a little: 0.1 % apart at most.
+  std::size_t compared = 0;
+  double lo = 0, hi = -kInf;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (u.x[i] != probe.x[i] || u.y[i] != probe.y[i] || u.qz[i] != probe.qz[i]) continue;
+    const double expected = ll[i] + prior_log_density(prior, probe.pose(i));
+    CHECK(target[i] == doctest::Approx(expected).epsilon(1e-3));
+    lo = std::min(lo, ll[i]);
+    hi = std::max(hi, ll[i]);
+    ++compared;
+  }
+  CHECK(compared >= n / 2);
+  CHECK(hi - lo > 1.0);  // the poke tells them apart
+  CHECK_THROWS_AS(pf.set_prior(PriorConfig{{}, 0.0, 0.4}), InputError);
+  CHECK_THROWS_AS(pf.move_target(probe, std::span<double>(target).first(3)), InputError);
+}
+
+TEST_CASE("particle filter: after a push the moves' target is the pushed belief's kernel density") {
+  RolloutPool pool(panda_scene().model, 2);
+  PandaRollouts truth_ro(panda_scene(), pool);
+  const Pose truth{{0.5, 0.0, 0.03}, {1, 0, 0, 0}};
+  JointState start;
+  const JointTrajectory& push = push_trajectory(start);
+  ExecutedMotion mo;
+  mo.start = start;
+  mo.commands = push;
+  mo.z.assign(push.steps() / ParticleFilterConfig{}.measurement.period_steps, 1);
+  // Every particle in the way of the push: all are pushed.
+  const std::size_t n = 20;
+  Belief b(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double c = static_cast<double>(i);
+    b.set_pose(i, {{0.5 + 0.0005 * c, 0.001 * (c - 10), 0.03}, with_yaw(0.005 * (c - 10))});
+  }
+  ParticleFilterConfig cfg;
+  cfg.stop_force = 0;  // the push goes through
+  cfg.resample.move_steps = 1;
+  ParticleFilter pf(panda_scene(), pool, cfg);
+  const PriorConfig prior{{truth, truth}, 0.05, 0.4};
+  pf.set_prior(prior);
+  pf.step(b, mo, Rng(4).split(0));
+  CHECK_FALSE(pf.prior_active());
+  CHECK(pf.history_size() == 1);
+  const Belief& a = pf.move_anchor();
+  REQUIRE(a.size() == n);
+  CHECK(a.x[0] > 0.55);  // where the push left the boxes
+  const PoseNoise h = pf.move_anchor_bandwidth();
+  CHECK(h.x >= cfg.resample.systematic_jitter.x);
+  CHECK(h.yaw >= cfg.resample.systematic_jitter.yaw);
+  // Probes 30 cm beside the push, where the motion's likelihood is the same for all: target
+  // differences are the kernel density's, computed here from the anchor.
+  const std::size_t m = 8;
+  Belief probe(m);
+  for (std::size_t k = 0; k < m; ++k) {
+    const double c = static_cast<double>(k);
+    probe.set_pose(k, {{0.56 + 0.004 * c, 0.30, 0.03}, with_yaw(0.05 * c)});
+  }
+  std::vector<double> target(m);
+  pf.move_target(probe, target);
+  const auto w = a.weights();
+  const auto kde = [&](const Pose& p) {  // log sum_i w_i N(p; anchor_i, h), by log-sum-exp
+    std::vector<double> e(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      const double dx = (p.pos[0] - a.x[i]) / h.x, dy = (p.pos[1] - a.y[i]) / h.y;
+      const double dyaw = std::remainder(yaw_of(p.quat) - a.yaw(i), 2 * 3.141592653589793) / h.yaw;
+      e[i] = std::log(w[i]) - 0.5 * (dx * dx + dy * dy + dyaw * dyaw);
+    }
+    const double top = *std::max_element(e.begin(), e.end());
+    double sum = 0;
+    for (double v : e) sum += std::exp(v - top);
+    return top + std::log(sum);
+  };
+  for (std::size_t k = 1; k < m; ++k) {
+    CHECK(target[k] - target[0] ==
+          doctest::Approx(kde(probe.pose(k)) - kde(probe.pose(0))).epsilon(1e-6));
+  }
+  // A later set_prior drops the anchor.
+  pf.set_prior(prior);
+  CHECK(pf.move_anchor().size() == 0);
+}
+
+TEST_CASE("particle filter: the moves keep a sample of the prior a sample of the prior") {
+  // Metropolis-Hastings against the prior alone (no motion recorded): 20 sweeps with steps of
+  // half the spread leave the sample's spread where it was. Accepting every step instead would
+  // inflate the standard deviation by sqrt(1 + 20 / 4) = 2.4.
+  RolloutPool pool(panda_scene().model, 1);
+  PriorConfig prior;
+  prior.modes[0] = {{0.5, 0.0, 0.03}, {1, 0, 0, 0}};
+  prior.modes[1] = {{0.5, 0.2, 0.03}, {1, 0, 0, 0}};
+  ParticleFilterConfig cfg;
+  cfg.resample.move_steps = 20;
+  ParticleFilter pf(panda_scene(), pool, cfg);
+  const std::size_t n = 4000;
+  Belief b = sample_prior(prior, n, Rng(11));
+  const auto moments = [&](const AlignedVector& v) {
+    double m = 0, m2 = 0;
+    for (double x : v) m += x / static_cast<double>(n);
+    for (double x : v) m2 += (x - m) * (x - m) / static_cast<double>(n - 1);
+    return std::array<double, 2>{m, std::sqrt(m2)};
+  };
+  const auto x0 = moments(b.x), y0 = moments(b.y);
+  CHECK(pf.move(b, Rng(12)) == std::pair<std::size_t, std::size_t>{0, 0});  // no prior yet
+  pf.set_prior(prior);
+  const auto [proposed, accepted] = pf.move(b, Rng(12));
+  CHECK(proposed == 20 * n);
+  const double rate = static_cast<double>(accepted) / static_cast<double>(proposed);
+  MESSAGE("acceptance ", rate);
+  CHECK(rate > 0.3);
+  const auto x1 = moments(b.x), y1 = moments(b.y);
+  CHECK(x1[0] == doctest::Approx(x0[0]).epsilon(0.01));
+  CHECK(x1[1] == doctest::Approx(x0[1]).epsilon(0.08));
+  CHECK(y1[0] == doctest::Approx(y0[0]).epsilon(0.05));
+  CHECK(y1[1] == doctest::Approx(y0[1]).epsilon(0.08));
+  check_invariants(b);
 }
 
 TEST_CASE("particle filter: a diverged particle rollout is dropped, the filter stays valid") {

@@ -89,6 +89,7 @@ nlohmann::json iteration_json(const IterationRecord& r, const Pose& truth,
           {"spread", r.spread},
           {"ess", r.ess},
           {"resample", r.resample},
+          {"moves_accepted", r.moves_accepted},
           {"retreat", r.retreat},
           {"retreat_contacts", r.retreat_contacts},
           {"h_w", r.h_w},
@@ -133,8 +134,8 @@ int run_main_job(const MainOptions& o) {
   const std::string rollout = to_string(cfg.planner.rollout);
 
   // experiment grasp runs episode e from Rng(seed).split(e).
-  const Rng rng = o.episode >= 0 ? Rng(o.seed).split(static_cast<std::uint64_t>(o.episode))
-                                 : Rng(o.seed);
+  const Rng rng =
+      o.episode >= 0 ? Rng(o.seed).split(static_cast<std::uint64_t>(o.episode)) : Rng(o.seed);
   const Pose true_pose = random_true_pose(scene, rng);
 
   std::string log_text;

@@ -77,4 +77,8 @@ struct PriorConfig {
 // Draws n particles; particle i uses stream rng.split(i), so the set is independent of order.
 Belief sample_prior(const PriorConfig& cfg, std::size_t n, const Rng& rng);
 
+// The prior's log-density at `p` in (x, y, yaw), up to a constant: log of the two modes' equal
+// mixture, the yaw error to each mode wrapped into (-pi, pi]. Throws InputError as sample_prior.
+double prior_log_density(const PriorConfig& cfg, const Pose& p);
+
 }  // namespace tbe

@@ -110,6 +110,7 @@ struct IterationRecord {
   double spread = 0;                 // m: weighted std of the particles' positions
   double ess = 0;                    // effective sample size after the filter
   std::string resample;              // none / systematic / contact_aware
+  std::size_t moves_accepted = 0;    // Metropolis-Hastings moves accepted (motion and withdrawal)
   bool retreat = false;              // the hand was withdrawn after the motion
   std::size_t retreat_contacts = 0;  // measurements with z = 1 during the withdrawal
   double h_w = 0;                    // weight entropy of the belief after the filter (nats)

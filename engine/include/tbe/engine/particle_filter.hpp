@@ -42,6 +42,7 @@
 #include <functional>
 #include <optional>
 #include <span>
+#include <utility>
 #include <vector>
 
 #include "tbe/engine/belief.hpp"
@@ -157,6 +158,25 @@ struct ResampleConfig {
   // defaults otherwise) 8 cut the mean iterations from 13.0 to 11.2 but not the failures (success
   // 0.60 against 0.63): the belief concentrates sooner, more often on a wrong hypothesis.
   std::size_t score_history = 0;
+  // ParticleFilter::step only: Metropolis-Hastings moves after resampling (resample-move, Gilks
+  // and Berzuini 2001), against particle depletion. Systematic resampling leaves copies 2 mm
+  // apart, and a run of no-contact motions then removes every particle near the box while
+  // nothing refills the gap between the survivors. Each of move_steps sweeps proposes, for
+  // every particle, a Gaussian step in x, y and yaw whose standard deviations are move_scale
+  // times the belief's weighted spread in that coordinate, kept between systematic_jitter and
+  // contact_noise, and accepts it with probability min(1, pi(x') / pi(x)). pi is the smooth
+  // model's likelihood of every measurement of the motions recorded since a push last cleared
+  // the history (at most move_history motions, each box resting where it is now), times the
+  // prior of set_prior() until the first push, and after a push times a kernel density of the
+  // belief that push left (ParticleFilter::move_anchor). The moves keep the belief a sample of
+  // that posterior while they spread copies apart. 0: no moves (the paper). On 100 simulated
+  // episodes (tbe_sim experiment grasp) 2 sweeps took the successes from 73 to 76 and the grasps
+  // made confident (P(grasp) >= 0.75) in a wrong pose from 21 to 3, at about three more
+  // iterations; 5 sweeps (30 episodes) kept the belief so wide that P(grasp) seldom reached its
+  // threshold.
+  std::size_t move_steps = 2;
+  double move_scale = 0.5;
+  std::size_t move_history = 32;
 };
 
 // ------------------------------------------------------------------------------------------------
@@ -214,7 +234,9 @@ struct ResampleReport {
   ResampleKind kind = ResampleKind::none;
   double ess_before = 0;
   double ess_after = 0;
-  std::size_t replaced = 0;  // contact-aware: particles replaced; systematic: N
+  std::size_t replaced = 0;        // contact-aware: particles replaced; systematic: N
+  std::size_t moves_proposed = 0;  // step() only: Metropolis-Hastings moves (move_steps x N)
+  std::size_t moves_accepted = 0;
 };
 
 struct PredictReport {
@@ -270,10 +292,29 @@ class ParticleFilter {
   // arm-only rollout). With contact_replace_share > 0 a motion ending in a contact resamples
   // whatever the weights.
   ResampleReport resample(Belief& b, const ExecutedMotion& motion, const Rng& iteration_rng);
-  // Forgets the earlier motions step() recorded for the contact-aware score (e.g. when the
-  // belief is replaced). step() records each motion after resampling.
+  // Forgets the earlier motions step() recorded for the contact-aware score and the moves (e.g.
+  // when the belief is replaced). step() records each motion after resampling.
   void clear_history() { history_.clear(); }
   [[nodiscard]] std::size_t history_size() const { return history_.size(); }
+  // The prior the belief was drawn from: the moves' target includes it until a push clears the
+  // history (a pushed box is no longer distributed as the prior says). Throws InputError for a
+  // prior without positive standard deviations.
+  void set_prior(const PriorConfig& prior);
+  [[nodiscard]] bool prior_active() const { return prior_.has_value(); }
+  // After a push (move_steps > 0): the belief as the push left it, which replaces the prior in
+  // the moves' target as a kernel density: weights as held, Gaussian kernels with bandwidth
+  // move_anchor_bandwidth() per coordinate (Silverman's rule on the weighted spread and the
+  // effective sample size, at least systematic_jitter). Empty before the first push.
+  [[nodiscard]] const Belief& move_anchor() const { return anchor_; }
+  [[nodiscard]] PoseNoise move_anchor_bandwidth() const { return anchor_bw_; }
+  // The moves' target log-density (ResampleConfig::move_steps) at every particle of `c`, up to a
+  // constant, into out (c.size()): the recorded motions' log-likelihood plus the active prior's
+  // log-density, or after a push the anchor's.
+  void move_target(const Belief& c, std::span<double> out);
+  // Metropolis-Hastings moves of every particle (ResampleConfig::move_steps sweeps) with
+  // randomness from `rng`; weights are kept. Returns {proposed, accepted}. No-op without a
+  // recorded motion and without an active prior (the target would be flat).
+  std::pair<std::size_t, std::size_t> move(Belief& b, const Rng& rng);
 
   // The last predict's distances: (S x N) sample-major, S = K + 1, row j = time t_j (row 0 the
   // start), m; NaN for invalid particles.
@@ -313,6 +354,18 @@ class ParticleFilter {
     std::vector<std::uint8_t> z;           // (K)
   };
   std::vector<PastMotion> history_;
+  std::optional<PriorConfig> prior_;
+  // After a push: the belief as the push left it, as a kernel density (weights, bandwidth per
+  // coordinate), in place of the prior in the moves' target.
+  Belief anchor_;
+  std::vector<double> anchor_w_;
+  std::vector<double> anchor_yaw_;
+  PoseNoise anchor_bw_{};
+  void set_anchor(const Belief& b);
+  [[nodiscard]] double anchor_log_density(const Pose& p) const;
+  Belief proposal_;                 // (N) the moves' proposals
+  std::vector<double> target_now_;  // (N) the moves' target at the current poses
+  std::vector<double> target_new_;  // (N) and at the proposals
   void record_motion(const ExecutedMotion& motion);
   bool have_arm_end_ = false;
   std::size_t samples_ = 0;

@@ -25,6 +25,7 @@ enum class RngPurpose : std::uint64_t {
   sensor_noise = 8,
   experiment = 9,
   true_pose = 10,
+  move = 11,
 };
 
 class Rng {
