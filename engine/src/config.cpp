@@ -209,7 +209,9 @@ EpisodeConfig load_episode_config(const std::filesystem::path& path, const Episo
        }},
   };
   for (const auto& kv : root) {
-    const std::string key = kv.first.as<std::string>();
+    // A key that is not a scalar (`[]: 1`, `{a: b}: 1`) has no string value.
+    if (!kv.first.IsScalar()) throw InputError(file + ": every key must be a plain name");
+    const std::string key = kv.first.Scalar();
     const auto it = keys.find(key);
     if (it == keys.end()) throw InputError(file + ": unknown key '" + key + "'");
     it->second(kv.second, key);

@@ -107,6 +107,8 @@ TEST_CASE("values from the file override the base, and bad files are one-line er
       {"weight_floor_factor: 2\n", "'weight_floor_factor'"},
       {"prior_offset: 3\n", "'prior_offset'"},
       {"unknown_thing: 1\n", "unknown key 'unknown_thing'"},
+      {"\n[]: \n", "every key must be a plain name"},
+      {"{a: b}: 1\n", "every key must be a plain name"},
       {"particles: [1\n", "not valid YAML"},
       {"- a\n- b\n", "mapping"},
       {"planning_dt: 0.003\n", "measurement_period"},
