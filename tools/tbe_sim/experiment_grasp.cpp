@@ -7,15 +7,12 @@
 
 #include <algorithm>
 #include <array>
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <exception>
 #include <fstream>
 #include <iterator>
 #include <memory>
-#include <mutex>
 #include <set>
 #include <sstream>
 #include <string>
@@ -23,14 +20,12 @@
 #include <vector>
 
 #include <fmt/core.h>
-#include <oneapi/tbb/blocked_range.h>
-#include <oneapi/tbb/parallel_for.h>
-#include <oneapi/tbb/task_arena.h>
 #include <nlohmann/json.hpp>
 
 #include "errors.hpp"
 #include "experiment_commands.hpp"
 #include "output_files.hpp"
+#include "parallel_jobs.hpp"
 #include "tbe/engine/config.hpp"
 #include "tbe/engine/simulated_episode.hpp"
 
@@ -203,8 +198,6 @@ void run_grasp(const GraspOptions& o) {
     if (e % shard_n == shard_k - 1) episodes.push_back(e);
   }
   const bool progress = !o.quiet && ::isatty(STDERR_FILENO) && ::isatty(STDOUT_FILENO);
-  const std::size_t total = episodes.size() * methods.size();
-  const auto t0 = std::chrono::steady_clock::now();
   // Episodes run side by side, one thread each (a planning iteration has too little work to keep
   // several threads busy as well as whole episodes do); rows are written by index.
   struct Job {
@@ -216,37 +209,9 @@ void run_grasp(const GraspOptions& o) {
     for (int e : episodes) jobs.push_back({m, e});
   }
   std::vector<Row> rows(jobs.size());
-  std::vector<std::exception_ptr> errors(jobs.size());
-  std::atomic<std::size_t> done{0};
-  std::mutex print;
-  tbb::task_arena arena(o.threads == 0 ? tbb::task_arena::automatic : o.threads);
-  arena.execute([&] {
-    tbb::parallel_for(
-        tbb::blocked_range<std::size_t>(0, jobs.size(), 1),
-        [&](const tbb::blocked_range<std::size_t>& range) {
-          for (std::size_t j = range.begin(); j != range.end(); ++j) {
-            try {
-              rows[j] = run_one(scene, o, base, jobs[j].method, jobs[j].episode);
-            } catch (...) {
-              errors[j] = std::current_exception();
-            }
-            const std::size_t n = ++done;
-            if (progress) {
-              const std::lock_guard lock(print);
-              const double el =
-                  std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-              const double left = el / static_cast<double>(n) * static_cast<double>(total - n);
-              std::fprintf(stderr, "\r%zu/%zu episodes, %.2f /min, %.0f s left   ", n, total,
-                           60.0 * static_cast<double>(n) / el, left);
-            }
-          }
-        },
-        tbb::simple_partitioner{});
+  run_jobs(jobs.size(), o.threads, progress, "episodes", [&](std::size_t j) {
+    rows[j] = run_one(scene, o, base, jobs[j].method, jobs[j].episode);
   });
-  for (const auto& e : errors) {
-    if (e) std::rethrow_exception(e);
-  }
-  if (progress) std::fprintf(stderr, "\n");
 
   RunMeta meta;
   meta.seed = o.seed;

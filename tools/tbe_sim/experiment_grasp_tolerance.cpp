@@ -7,27 +7,20 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <atomic>
-#include <chrono>
 #include <cmath>
-#include <cstdio>
-#include <exception>
 #include <filesystem>
 #include <memory>
-#include <mutex>
 #include <string>
 #include <vector>
 
 #include <fmt/core.h>
-#include <oneapi/tbb/blocked_range.h>
-#include <oneapi/tbb/parallel_for.h>
-#include <oneapi/tbb/task_arena.h>
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
 #include "errors.hpp"
 #include "experiment_commands.hpp"
 #include "output_files.hpp"
+#include "parallel_jobs.hpp"
 #include "tbe/engine/config.hpp"
 #include "tbe/engine/scene.hpp"
 #include "tbe/engine/simulated_episode.hpp"
@@ -81,42 +74,14 @@ void run_grasp_tolerance(const GraspToleranceOptions& o) {
   if (!o.config.empty()) cfg.episode = load_episode_config(o.config);
 
   std::vector<GraspTrial> trials(total);
-  std::vector<std::exception_ptr> errors(total);
   const bool progress = !o.quiet && ::isatty(STDERR_FILENO) && ::isatty(STDOUT_FILENO);
-  std::atomic<std::size_t> done{0};
-  std::mutex print;
   const Rng root(o.seed);
-  const auto t0 = std::chrono::steady_clock::now();
-  tbb::task_arena arena(o.threads == 0 ? tbb::task_arena::automatic : o.threads);
-  arena.execute([&] {
-    tbb::parallel_for(
-        tbb::blocked_range<std::size_t>(0, total, 1),
-        [&](const tbb::blocked_range<std::size_t>& range) {
-          for (std::size_t k = range.begin(); k != range.end(); ++k) {
-            const std::size_t i = k / (across.size() * yaw.size());
-            const std::size_t j = k / yaw.size() % across.size();
-            try {
-              trials[k] = simulate_grasp_trial(scene, cfg, along[i], across[j], yaw[k % yaw.size()],
-                                               root.split(k));
-            } catch (...) {
-              errors[k] = std::current_exception();
-            }
-            const std::size_t n = ++done;
-            if (progress) {
-              const std::lock_guard lock(print);
-              const double el =
-                  std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-              std::fprintf(stderr, "\r%zu/%zu grasps, %.0f s left   ", n, total,
-                           el / static_cast<double>(n) * static_cast<double>(total - n));
-            }
-          }
-        },
-        tbb::simple_partitioner{});
+  run_jobs(total, o.threads, progress, "grasps", [&](std::size_t k) {
+    const std::size_t i = k / (across.size() * yaw.size());
+    const std::size_t j = k / yaw.size() % across.size();
+    trials[k] =
+        simulate_grasp_trial(scene, cfg, along[i], across[j], yaw[k % yaw.size()], root.split(k));
   });
-  for (const auto& e : errors) {
-    if (e) std::rethrow_exception(e);
-  }
-  if (progress) std::fprintf(stderr, "\n");
 
   std::size_t lifted = 0, predicted = 0, fp = 0, fn = 0;
   std::string csv = "along_m,across_m,yaw_rad,lifted,predicted,grasp_end\n";
