@@ -32,6 +32,13 @@
   contact defaults (condim 3, solref 0.02 1, solimp 0.9 0.95 0.001): the resting box sinks
   0.108 mm into the table, so the keyframe puts its centre at z = 0.029892.
 
+  SIZES: at most 50 contacts and 200 scalar constraints (MuJoCo's defaults are 100 and 500). A
+  rollout's mjData is cleared at its start, and mj_resetData clears the njmax x njmax efc_AR block
+  with it: 2 MB (36 us, three physics steps) at the defaults, 0.3 MB (7 us) here. The most seen in
+  6,000 naive planning rollouts is 6 contacts and 20 rows (box on the table, hand on the box);
+  a fuller buffer raises MuJoCo's contact_full / constraint_full warning, which marks a rollout
+  invalid.
+
   KEYFRAME `home`: the Panda's usual ready pose q = (0, -0.785, 0, -2.356, 0, 1.571, 0.785),
   fingers open (0.04 m each, servo targets 0.04), arm torques 0, box resting at its default pose
   (settled into the table contact).
@@ -44,6 +51,7 @@
 
   <option timestep="0.001" integrator="Euler" gravity="0 0 -9.81" cone="elliptic"
           impratio="10"/>
+  <size nconmax="50" njmax="200"/>
 
   <worldbody>
     <light name="top" pos="0.3 0 2.5" dir="0 0 -1" directional="true"/>

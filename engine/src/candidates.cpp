@@ -5,43 +5,12 @@
 #include <limits>
 #include <memory>
 
+#include "table_clearance.hpp"
 #include "tbe/engine/errors.hpp"
 #include "tbe/engine/mujoco_guard.hpp"
 
 namespace tbe {
 namespace {
-
-// Lowest world z of a geom from its current pose (geom_xpos, geom_xmat); row 2 of xmat holds the
-// world z components of the geom's local axes.
-double lowest_z(const mjModel& m, const mjData& d, int g) {
-  const double z = d.geom_xpos[3 * g + 2];
-  const mjtNum* r = d.geom_xmat + 9 * g;
-  const mjtNum* s = m.geom_size + 3 * g;
-  switch (m.geom_type[g]) {
-    case mjGEOM_SPHERE:
-      return z - s[0];
-    case mjGEOM_CAPSULE:
-      return z - std::abs(r[8]) * s[1] - s[0];
-    case mjGEOM_CYLINDER:
-      return z - std::abs(r[8]) * s[1] - s[0] * std::sqrt(std::max(0.0, 1 - r[8] * r[8]));
-    case mjGEOM_BOX:
-      return z - std::abs(r[6]) * s[0] - std::abs(r[7]) * s[1] - std::abs(r[8]) * s[2];
-    default:
-      return z - m.geom_rbound[g];
-  }
-}
-
-// Highest world z of the table geom (a box, or a plane whose top is its origin).
-double table_top(const mjModel& m, const mjData& d, int g) {
-  const double z = d.geom_xpos[3 * g + 2];
-  const mjtNum* r = d.geom_xmat + 9 * g;
-  const mjtNum* s = m.geom_size + 3 * g;
-  if (m.geom_type[g] == mjGEOM_BOX) {
-    return z + std::abs(r[6]) * s[0] + std::abs(r[7]) * s[1] + std::abs(r[8]) * s[2];
-  }
-  if (m.geom_type[g] == mjGEOM_PLANE) return z;
-  return z + m.geom_rbound[g];
-}
 
 void check_config(const CandidateConfig& c) {
   if (c.count == 0) throw InputError("candidates: count must be at least 1");
@@ -101,33 +70,16 @@ std::optional<std::size_t> first_table_contact(const mjModel& m, const PandaInde
     return std::find(ix.robot_geoms.begin(), ix.robot_geoms.end(), g) != ix.robot_geoms.end();
   };
   const int table = ix.table_geom;
-  double top = 0;
-  bool have_top = false;
 
   // The exact contact check (mj_collision, about 20 us here) only matters where a robot geom
-  // comes near the table top: for an axis-aligned box or plane table every table point lies at or
-  // below the top, so a geom wholly above it cannot touch the table. The cheap bound runs first.
-  const mjtNum* tr = d.geom_xmat + 9 * table;  // valid after the first mj_kinematics
-  bool axis_aligned = false;
-  constexpr double kNear = 0.01;  // m above the top where MuJoCo's own contact test also runs
-
+  // comes near the table top (detail::table_clearance). The cheap bound runs first.
   auto hit_at = [&](std::size_t k) {
     const double* q = traj.q_at(k);
     for (int j = 0; j < kArmDof; ++j) d.qpos[ix.arm_qpos[j]] = q[j];
     guarded([mp, dp] { mj_kinematics(mp, dp); });
-    if (!have_top) {
-      top = table_top(m, d, table);
-      const int type = m.geom_type[table];
-      axis_aligned = (type == mjGEOM_BOX || type == mjGEOM_PLANE) && std::abs(tr[8]) > 1 - 1e-12;
-      have_top = true;
-    }
-    double lowest = std::numeric_limits<double>::infinity();
-    for (int g : ix.robot_geoms) {
-      if (m.body_weldid[m.geom_bodyid[g]] == 0) continue;  // welded to the world (link0)
-      lowest = std::min(lowest, lowest_z(m, d, g));
-    }
-    if (lowest < top) return true;
-    if (axis_aligned && lowest >= top + kNear) return false;
+    const detail::TableClearance clear = detail::table_clearance(m, ix, d);
+    if (clear.gap < 0) return true;
+    if (clear.axis_aligned && clear.gap >= detail::kTableNear) return false;
     guarded([mp, dp] { mj_collision(mp, dp); });
     for (int c = 0; c < d.ncon; ++c) {
       const mjContact& con = d.contact[c];

@@ -161,7 +161,11 @@ EpisodeConfig load_episode_config(const std::filesystem::path& path, const Episo
       {"resample", [&](auto& n, auto& k) { c.filter.resample_enabled = r.boolean(n, k); }},
       {"eval_period", [&](auto& n, auto& k) { c.planner.eval_period = r.positive(n, k); }},
       {"near_contact_margin",
-       [&](auto& n, auto& k) { c.planner.near_contact_margin = r.non_negative(n, k); }},
+       [&](auto& n, auto& k) {
+         c.planner.near_contact_margin = c.filter.near_contact_margin = r.non_negative(n, k);
+       }},
+      {"touch_step_margin",
+       [&](auto& n, auto& k) { c.planner.touch_step_margin = r.non_negative(n, k); }},
       {"planning_dt", [&](auto& n, auto& k) { c.planning_dt = r.positive(n, k); }},
       {"measurement_period", [&](auto& n, auto& k) { c.measurement_period = r.positive(n, k); }},
       {"contact_threshold", [&](auto& n, auto& k) { c.contact_threshold = r.positive(n, k); }},

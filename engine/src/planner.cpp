@@ -94,6 +94,9 @@ void validate(const PlannerConfig& c) {
   if (!std::isfinite(c.near_contact_margin) || c.near_contact_margin < 0) {
     throw InputError("planner: near_contact_margin must be finite and >= 0");
   }
+  if (!std::isfinite(c.touch_step_margin) || c.touch_step_margin < 0) {
+    throw InputError("planner: touch_step_margin must be finite and >= 0");
+  }
   if (c.gain.rho < 2) throw InputError("planner: rho must be at least 2");
   if (!std::isfinite(c.gain.lambda_w) || !std::isfinite(c.gain.lambda_omega)) {
     throw InputError("planner: lambda_w and lambda_omega must be finite");
@@ -187,18 +190,23 @@ void Planner::predict_lazy(const Belief& b, const JointState& robot, const Candi
   opt.steps = max_steps(set);
   opt.stop_force = cfg_.stop_force;
 
-  // 1. The arm alone along every candidate, each to its own last evaluation step.
+  // 1. The arm alone along every candidate, each to its own last evaluation step, its state
+  //    recorded at every physics step.
   arm_specs_.resize(C);
   for (std::size_t c = 0; c < C; ++c) {
     arm_specs_[c] = {&set.candidates[c].trajectory, 0, robot, pred[c].n_steps * eval_every_};
     stats.arm_only_steps += arm_specs_[c].end_at;
   }
-  rollouts_.run_arm_only(arm_specs_, opt, arm_);
+  PandaRolloutOptions arm_opt = opt;
+  arm_opt.record_steps = true;
+  rollouts_.run_arm_only(arm_specs_, arm_opt, arm_);
   stats.arm_only_rollouts += C;
 
   // 2. Every particle's distance at every sample along it (the distance kernel); the samples
-  //    between which the hand may touch the resting box decide where its full physics starts
-  //    and where an untouched one may stop (touch_window).
+  //    between which the hand may touch the resting box (touch_window) are searched step by
+  //    step for the first step at which the hand comes within touch_step_margin of it
+  //    (first_near_steps): its full physics starts at that step, and an
+  //    untouched one stops after the window. A particle with no such step is never touched.
   const kernels::BoxPoses boxes{b.x, b.y, b.z, b.qw, b.qx, b.qy, b.qz};
   const auto& half = scene_->index.box_half_size;
   // In parallel over the candidates (each writes only its own prediction and window list),
@@ -212,7 +220,12 @@ void Planner::predict_lazy(const Belief& b, const JointState& robot, const Candi
     slot_sweep_[t].reserve(longest_steps_);
   }
   windows_.resize(C);
-  rollouts_.pool().for_each(C, [&](std::size_t c, std::size_t slot, mjData&) {
+  slot_near_.resize(slots);
+  for (SlotNearSearch& sn : slot_near_) {
+    if (sn.queries.capacity() < n) sn.queries.reserve(n + n / 2);
+    if (sn.steps.capacity() < n) sn.steps.reserve(n + n / 2);
+  }
+  rollouts_.pool().for_each(C, [&](std::size_t c, std::size_t slot, mjData& d) {
     PredictedBelief& p = pred[c];
     std::vector<ParticleWindow>& wins = windows_[c];
     wins.clear();
@@ -237,10 +250,26 @@ void Planner::predict_lazy(const Belief& b, const JointState& robot, const Candi
     }
     detail::resize_with_headroom(sweep, S);
     PandaRollouts::primitive_sweep(arm_, c, sweep);
+    SlotNearSearch& sn = slot_near_[slot];
+    sn.queries.clear();
+    const std::size_t end_step = S * eval_every_;
     for (std::size_t i = 0; i < n; ++i) {
       const TouchWindow w = touch_window(dist.data() + i, n, sweep, cfg_.near_contact_margin);
-      if (w.any) wins.push_back({i, w});
+      if (!w.any) continue;
+      wins.push_back({i, w, 0});
+      sn.queries.push_back(
+          {i, w.first * eval_every_, std::min((w.last + 1) * eval_every_, end_step)});
     }
+    sn.steps.resize(sn.queries.size());
+    rollouts_.first_near_steps(arm_, c, boxes, sn.queries, cfg_.touch_step_margin, d, sn.ws,
+                               sn.steps);
+    std::size_t kept = 0;
+    for (std::size_t q = 0; q < wins.size(); ++q) {
+      if (sn.steps[q] == kNoStop) continue;  // never within the margin at a step: untouched
+      wins[q].start_step = sn.steps[q];
+      wins[kept++] = wins[q];
+    }
+    wins.resize(kept);
   });
   specs_.clear();
   spec_row_.clear();
@@ -249,16 +278,18 @@ void Planner::predict_lazy(const Belief& b, const JointState& robot, const Candi
     if (!arm_.status[c].valid()) stats.invalid_rollouts += n;
     const std::size_t S = pred[c].n_steps;
     for (const ParticleWindow& pw : windows_[c]) {
-      // From the window's first sample (the arm-only state is exact there) to the candidate's
-      // end, or untouched to the sample after the window.
+      // From the start step (the arm-only state is exact there) to the candidate's end, or
+      // untouched to the sample after the window. Its first sample is the first at or after
+      // the start step; evaluation step k holds sample k + 1.
       const TouchWindow& w = pw.window;
-      PandaRolloutSpec spec{&set.candidates[c].trajectory, w.first * eval_every_,
-                            arm_.robot_state_at(c, w.first), b.pose(pw.particle)};
+      PandaRolloutSpec spec{&set.candidates[c].trajectory, pw.start_step,
+                            unflatten(arm_.step_state_at(c, pw.start_step)), b.pose(pw.particle)};
       spec.stop_if_untouched_at = (w.last + 1) * eval_every_;
       spec.end_at = S * eval_every_;
       specs_.push_back(spec);
       spec_row_.push_back(c * n + pw.particle);
-      spec_first_.push_back(w.first);
+      const std::size_t first_sample = (pw.start_step + eval_every_ - 1) / eval_every_;
+      spec_first_.push_back(std::max<std::size_t>(first_sample, 1) - 1);
     }
   }
   if (specs_.empty()) return;

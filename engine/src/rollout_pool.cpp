@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numeric>
 #include <stdexcept>
 #include <string>
 
@@ -11,6 +12,7 @@
 #include <oneapi/tbb/partitioner.h>
 
 #include "headroom.hpp"
+#include "table_clearance.hpp"
 #include "tbe/engine/errors.hpp"
 
 namespace tbe {
@@ -292,10 +294,12 @@ void PandaRolloutBuffers::resize(std::size_t b, std::size_t s, bool with_q) {
   detail::resize_with_headroom(status, b);
 }
 
-void ArmOnlyBuffers::resize(std::size_t b, std::size_t s, std::size_t p) {
+void ArmOnlyBuffers::resize(std::size_t b, std::size_t s, std::size_t p, std::size_t t) {
   batch = b;
   samples = s;
   primitives = p;
+  steps = t;
+  detail::resize_with_headroom(step_state, b * t * kRobotStateSize);
   detail::resize_with_headroom(primitive, b * s * p);
   detail::resize_with_headroom(robot_state, b * s * kRobotStateSize);
   detail::resize_with_headroom(contact, b * s);
@@ -337,6 +341,48 @@ PandaRollouts::PandaRollouts(const PandaScene& scene, RolloutPool& pool)
                      std::abs(gq[2]) + std::abs(gq[3]) + std::abs(gq[0] - 1.0);
   if (off > 1e-12) {
     throw SceneError(scene.path.string() + ": the box geom must sit at the box body's origin");
+  }
+  // The model the rollouts step: the same, with each finger joint's upper limit kFingerLimitSlack
+  // higher. An open hand's finger servo targets the joint's upper limit, so the finger rests on
+  // it and its limit constraint is active at almost every step, which makes MuJoCo run its
+  // constraint solver at every arm-only step (half of such a step's cost). Only jnt_range
+  // differs: the sizes, and so the pool's mjData, fit both models.
+  mjModel* sim = nullptr;
+  guarded([&] { sim = mj_copyModel(nullptr, &m); });
+  if (!sim) throw MujocoError("PandaRollouts: mj_copyModel failed");
+  for (int j : ix_.finger_joint) sim->jnt_range[2 * j + 1] += kFingerLimitSlack;
+  sim_model_ = ModelPtr(sim, [](const mjModel* p) { mj_deleteModel(const_cast<mjModel*>(p)); });
+
+  // Arm-only steps skip MuJoCo's collision detection while the robot is clear of the table
+  // (detail::table_clearance): with the box parked, the table is the only thing the robot could
+  // touch, if the scene has no explicit contact pairs, no other colliding geom, no robot geoms
+  // that may collide with each other, and geom margins well inside the bound.
+  bool only_table = ix_.table_geom >= 0 && m.npair == 0;
+  auto collides = [&m](int g) { return m.geom_contype[g] != 0 || m.geom_conaffinity[g] != 0; };
+  auto is_robot = [&](int g) {
+    return std::find(ix_.robot_geoms.begin(), ix_.robot_geoms.end(), g) != ix_.robot_geoms.end();
+  };
+  for (int g = 0; g < m.ngeom && only_table; ++g) {
+    if (!collides(g)) continue;
+    if (m.geom_margin[g] > 0.5 * detail::kTableNear) only_table = false;
+    if (!is_robot(g) && g != ix_.box_geom && g != ix_.table_geom) only_table = false;
+  }
+  for (int a : ix_.robot_geoms) {
+    for (int b : ix_.robot_geoms) {
+      if (m.geom_bodyid[a] == m.geom_bodyid[b]) continue;
+      if ((m.geom_contype[a] & m.geom_conaffinity[b]) ||
+          (m.geom_contype[b] & m.geom_conaffinity[a])) {
+        only_table = false;
+      }
+    }
+  }
+  if (only_table) {
+    mjModel* fast = nullptr;
+    guarded([&] { fast = mj_copyModel(nullptr, sim); });
+    if (!fast) throw MujocoError("PandaRollouts: mj_copyModel failed");
+    fast->opt.disableflags |= mjDSBL_CONTACT;
+    no_contact_model_ =
+        ModelPtr(fast, [](const mjModel* p) { mj_deleteModel(const_cast<mjModel*>(p)); });
   }
   is_robot_geom_.assign(static_cast<std::size_t>(m.ngeom), 0);
   for (int g : ix_.robot_geoms) is_robot_geom_[static_cast<std::size_t>(g)] = 1;
@@ -428,13 +474,101 @@ void PandaRollouts::primitives_for_state(const JointState& state,
   if (out.size() != primitive_count()) {
     throw InputError("primitives_for_state: out must hold primitive_count() primitives");
   }
+  double flat[kRobotStateSize];
+  flatten(state, flat);
+  pool_->for_each(1, [&](std::size_t, std::size_t, mjData& d) { pose_primitives(d, flat, out); });
+}
+
+void PandaRollouts::pose_primitives(mjData& d, const double* state,
+                                    std::span<kernels::Primitive> out) const {
+  if (out.size() != primitive_count()) {
+    throw InputError("pose_primitives: out must hold primitive_count() primitives");
+  }
   const mjModel& m = *model_;
-  pool_->for_each(1, [&](std::size_t, std::size_t, mjData& d) {
-    set_robot_state(ix_, d, state);
-    set_box(ix_, d, kParkedBox);
-    guarded([&] { mj_kinematics(&m, &d); });
-    hand_side_primitives(d, out);
+  set_robot_state(ix_, d, unflatten(state));
+  set_box(ix_, d, kParkedBox);
+  guarded([&] { mj_kinematics(&m, &d); });
+  hand_side_primitives(d, out);
+}
+
+void PandaRollouts::first_near_steps(const ArmOnlyBuffers& arm, std::size_t b,
+                                     const kernels::BoxPoses& boxes,
+                                     std::span<const NearQuery> queries, double margin, mjData& d,
+                                     NearSearchWorkspace& ws, std::span<std::size_t> out) const {
+  if (out.size() != queries.size()) {
+    throw InputError("first_near_steps: out must hold one step per query");
+  }
+  if (b >= arm.batch || arm.steps == 0) {
+    throw InputError("first_near_steps: the arm-only rollout's steps were not recorded");
+  }
+  for (const NearQuery& q : queries) {
+    if (q.first_step > q.last_step || q.last_step >= arm.steps || q.particle >= boxes.x.size()) {
+      throw InputError("first_near_steps: a query's steps or particle are out of range");
+    }
+  }
+  std::fill(out.begin(), out.end(), kNoStop);
+  const std::size_t nq = queries.size();
+  if (nq == 0) return;
+  detail::resize_with_headroom(ws.order, nq);
+  std::iota(ws.order.begin(), ws.order.end(), std::size_t{0});
+  std::sort(ws.order.begin(), ws.order.end(), [&](std::size_t a, std::size_t c) {
+    return queries[a].first_step < queries[c].first_step ||
+           (queries[a].first_step == queries[c].first_step && a < c);
   });
+  if (ws.active.capacity() < nq) ws.active.reserve(nq + nq / 2);
+  ws.active.clear();
+  for (auto* v : {&ws.x, &ws.y, &ws.z, &ws.qw, &ws.qx, &ws.qy, &ws.qz, &ws.dist}) {
+    detail::resize_with_headroom(*v, nq);
+  }
+  detail::resize_with_headroom(ws.prims, primitive_count());
+
+  std::size_t next = 0;  // the next query (in ws.order) to open
+  std::size_t k = queries[ws.order[0]].first_step;
+  for (;;) {
+    while (next < nq && queries[ws.order[next]].first_step <= k)
+      ws.active.push_back(ws.order[next++]);
+    std::erase_if(ws.active, [&](std::size_t q) { return queries[q].last_step < k; });
+    if (ws.active.empty()) {
+      if (next == nq) break;
+      k = queries[ws.order[next]].first_step;
+      continue;
+    }
+    const double* state = arm.step_state_at(b, k);
+    const std::size_t m = ws.active.size();
+    if (!all_finite(state, static_cast<int>(kRobotStateSize))) {
+      std::fill_n(ws.dist.begin(), m, kNaN);  // a missing step may hold a touch
+    } else {
+      pose_primitives(d, state, ws.prims);
+      for (std::size_t j = 0; j < m; ++j) {
+        const std::size_t i = queries[ws.active[j]].particle;
+        ws.x[j] = boxes.x[i];
+        ws.y[j] = boxes.y[i];
+        ws.z[j] = boxes.z[i];
+        ws.qw[j] = boxes.qw[i];
+        ws.qx[j] = boxes.qx[i];
+        ws.qy[j] = boxes.qy[i];
+        ws.qz[j] = boxes.qz[i];
+      }
+      const auto col = [m](const std::vector<double>& v) {
+        return std::span<const double>(v.data(), m);
+      };
+      kernels::box_distance(
+          ws.prims, ix_.box_half_size,
+          {col(ws.x), col(ws.y), col(ws.z), col(ws.qw), col(ws.qx), col(ws.qy), col(ws.qz)},
+          {ws.dist.data(), m});
+    }
+    std::size_t kept = 0;
+    for (std::size_t j = 0; j < m; ++j) {
+      const std::size_t q = ws.active[j];
+      if (!(ws.dist[j] > margin)) {
+        out[q] = k;  // near (or unknown): full physics from here
+      } else {
+        ws.active[kept++] = q;
+      }
+    }
+    ws.active.resize(kept);
+    ++k;
+  }
 }
 
 void PandaRollouts::run(std::span<const PandaRolloutSpec> specs, const PandaRolloutOptions& opt,
@@ -482,13 +616,16 @@ void PandaRollouts::run_impl(std::span<const Spec> specs, const PandaRolloutOpti
   }
   const std::size_t n_samples = sample_count(steps, every);
   const std::size_t n_prims = primitive_count();
+  const std::size_t n_steps = opt.record_steps ? steps + 1 : 0;  // arm-only step records
   if constexpr (kArmOnly) {
-    out.resize(specs.size(), n_samples, n_prims);
+    out.resize(specs.size(), n_samples, n_prims, n_steps);
   } else {
     out.resize(specs.size(), n_samples, opt.record_robot_q);
   }
 
-  const mjModel& m = *model_;
+  const mjModel& m = *sim_model_;
+  // Arm-only steps clear of the table skip collision detection on this model; null: never.
+  const mjModel* fast = kArmOnly && opt.skip_clear_collisions ? no_contact_model_.get() : nullptr;
   const PandaIndex& ix = ix_;
   const std::array<double, kArmDof> zero_velocity{};
   const std::array<double, 3> half = ix.box_half_size;
@@ -543,6 +680,16 @@ void PandaRollouts::run_impl(std::span<const Spec> specs, const PandaRolloutOpti
       }
     };
 
+    // Arm-only with record_steps: the state at trajectory step k (kinematics need not be current).
+    auto write_step = [&](std::size_t k) {
+      if constexpr (kArmOnly) {
+        if (n_steps > 0) {
+          flatten(get_robot_state(ix, d),
+                  out.step_state.data() + (b * n_steps + k) * kRobotStateSize);
+        }
+      }
+    };
+
     RolloutStatus status;
     std::size_t next_sample = (sp.start_step + every - 1) / every;  // first s with s*every >= k0
     auto fail = [&](RolloutFailure f, std::size_t k) {
@@ -554,8 +701,17 @@ void PandaRollouts::run_impl(std::span<const Spec> specs, const PandaRolloutOpti
     bool stopped_early = false;
     bool force_stop = false;  // the robot's early stop was triggered by the last step
     for (std::size_t k = sp.start_step; k < horizon; ++k) {
-      if constexpr (kArmOnly) set_box(ix, d, kParkedBox);
-      guarded([&] { mj_step1(&m, &d); });
+      const mjModel* step_model = &m;  // the model of this step's two halves
+      if constexpr (kArmOnly) {
+        set_box(ix, d, kParkedBox);
+        if (fast) {
+          // Without collision detection; again with it if the robot may reach the table.
+          guarded([&] { mj_step1(fast, &d); });
+          const detail::TableClearance c = detail::table_clearance(m, ix, d);
+          if (c.axis_aligned && c.gap >= detail::kTableNear) step_model = fast;
+        }
+      }
+      if (step_model == &m) guarded([&] { mj_step1(&m, &d); });
       if (RolloutFailure f = check_step(m, d); f != RolloutFailure::none) {
         fail(f, k);
         break;
@@ -574,6 +730,7 @@ void PandaRollouts::run_impl(std::span<const Spec> specs, const PandaRolloutOpti
         stopped_early = true;
         break;
       }
+      write_step(k);
       if (k % every == 0) {
         try {
           write_sample(k / every);
@@ -597,7 +754,7 @@ void PandaRollouts::run_impl(std::span<const Spec> specs, const PandaRolloutOpti
       guarded([&] {
         apply_joint_impedance(m, d, ix, opt.gains, q_d, dq_d);
         for (int a : ix.finger_actuator) d.ctrl[a] = finger_target;
-        mj_step2(&m, &d);
+        mj_step2(step_model, &d);
       });
       if (RolloutFailure f = check_step(m, d); f != RolloutFailure::none) {
         fail(f, k);
@@ -615,6 +772,7 @@ void PandaRollouts::run_impl(std::span<const Spec> specs, const PandaRolloutOpti
       if constexpr (kArmOnly) set_box(ix, d, kParkedBox);
       guarded([&] { mj_fwdPosition(&m, &d); });
       if (RolloutFailure f = check_step(m, d); f != RolloutFailure::none) fail(f, horizon);
+      if (status.valid()) write_step(horizon);
       if constexpr (!kArmOnly) {
         if (touches_robot(d, is_robot_geom_, ix.box_geom)) status.touched = true;
       }
@@ -631,6 +789,15 @@ void PandaRollouts::run_impl(std::span<const Spec> specs, const PandaRolloutOpti
     status.end_step = static_cast<std::uint32_t>(status.valid() ? end : status.failed_step);
     if (!status.valid()) {
       for (std::size_t s = next_sample; s < n_samples; ++s) write_nan_sample(s);
+      if constexpr (kArmOnly) {
+        if (n_steps > 0) {
+          const std::size_t k0 = std::max<std::size_t>(status.failed_step, sp.start_step);
+          std::fill(
+              out.step_state.begin() + static_cast<long>((b * n_steps + k0) * kRobotStateSize),
+              out.step_state.begin() + static_cast<long>((b + 1) * n_steps * kRobotStateSize),
+              kNaN);
+        }
+      }
     }
 
     double* fr = out.final_robot.data() + b * kRobotStateSize;

@@ -49,6 +49,8 @@ TEST_CASE("tools/example_config.yaml holds exactly the defaults") {
   CHECK(c.planner.gain.yaw_scale == d.planner.gain.yaw_scale);
   CHECK(c.planner.eval_period == d.planner.eval_period);
   CHECK(c.planner.near_contact_margin == d.planner.near_contact_margin);
+  CHECK(c.filter.near_contact_margin == d.filter.near_contact_margin);
+  CHECK(c.planner.touch_step_margin == d.planner.touch_step_margin);
   CHECK(c.planning_dt == d.planning_dt);
   CHECK(c.measurement_period == d.measurement_period);
   CHECK(c.contact_threshold == d.contact_threshold);
@@ -72,12 +74,16 @@ TEST_CASE("tools/example_config.yaml holds exactly the defaults") {
 }
 
 TEST_CASE("values from the file override the base, and bad files are one-line errors") {
-  const auto ok =
-      write("ok.yaml", "particles: 40\nweight_term: history\nprior_offset: [0.01, 0.2]\n");
+  const auto ok = write("ok.yaml",
+                        "particles: 40\nweight_term: history\nprior_offset: [0.01, 0.2]\n"
+                        "near_contact_margin: 0.005\ntouch_step_margin: 0.002\n");
   const auto c = tbe::load_episode_config(ok);
   CHECK(c.particles == 40);
   CHECK(c.planner.gain.weight_term == tbe::WeightTerm::history);
   CHECK(c.prior.offset[1] == 0.2);
+  CHECK(c.planner.near_contact_margin == 0.005);  // the planner's and the filter's
+  CHECK(c.filter.near_contact_margin == 0.005);
+  CHECK(c.planner.touch_step_margin == 0.002);
   struct Case {
     std::string text, mentions;
   };
@@ -94,6 +100,7 @@ TEST_CASE("values from the file override the base, and bad files are one-line er
       {"grasp_threshold: 2\n", "grasp_threshold"},
       {"weight_term: fancy\n", "'weight_term'"},
       {"retreat_height: -0.1\n", "'retreat_height'"},
+      {"touch_step_margin: -0.001\n", "'touch_step_margin'"},
       {"contact_noise: [0.01, 0.01]\n", "'contact_noise'"},
       {"contact_noise: [0.01, .nan, 0.1]\n", "'contact_noise'"},
       {"contact_replace_share: 1.5\n", "'contact_replace_share'"},

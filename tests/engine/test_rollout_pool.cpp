@@ -500,3 +500,152 @@ TEST_CASE("panda rollouts: an untouched rollout stops early, a touched one runs 
   std::vector<double> wrong(arm.samples);  // one more than there are intervals
   CHECK_THROWS_AS(PandaRollouts::primitive_sweep(arm, 0, wrong), InputError);
 }
+
+TEST_CASE(
+    "panda rollouts: arm-only steps that skip collision detection clear of the table are "
+    "bit-identical, and every step's state is recorded") {
+  RolloutPool pool(panda_scene().model, 2);
+  PandaRollouts ro(panda_scene(), pool);
+  // Down from 25 cm above the table to the push height and along it: clear of the table first,
+  // the fingers within 1 cm of it later (MuJoCo's collision test runs there again).
+  JointState start;
+  const JointTrajectory tr =
+      cartesian_path({{0.4, 0.0, 0.25}, {0.45, 0.0, 0.02}, {0.5, 0.0, 0.02}}, 0.6, 0.08, start);
+  const ArmOnlySpec spec{&tr, 0, start};
+  PandaRolloutOptions skip, detect;
+  skip.record_steps = detect.record_steps = true;
+  detect.skip_clear_collisions = false;
+  ArmOnlyBuffers a, b;
+  ro.run_arm_only({&spec, 1}, skip, a);
+  ro.run_arm_only({&spec, 1}, detect, b);
+  REQUIRE(a.status[0].valid());
+  REQUIRE(b.status[0].valid());
+  CHECK(same_bits(a.step_state, b.step_state));
+  CHECK(same_bits(a.robot_state, b.robot_state));
+  CHECK(same_bits(a.final_robot, b.final_robot));
+  CHECK(std::memcmp(a.primitive.data(), b.primitive.data(),
+                    a.primitive.size() * sizeof(kernels::Primitive)) == 0);
+  // Both regimes occur: some sample has every hand-side primitive 5 cm or more above the table,
+  // some has one within 1 cm.
+  bool clear = false, near = false;
+  double lowest_seen = 1e9;
+  for (std::size_t s = 0; s < a.samples; ++s) {
+    double lowest = 1e9;
+    for (const kernels::Primitive& p : a.primitives_at(0, s)) {
+      lowest = std::min(
+          lowest,
+          p.pos[2] - p.size[0] -
+              (p.type == kernels::PrimitiveType::capsule ? p.size[1] * std::abs(p.mat[8]) : 0.0));
+    }
+    clear = clear || lowest > 0.05;
+    near = near || lowest < 0.01;
+    lowest_seen = std::min(lowest_seen, lowest);
+  }
+  MESSAGE("lowest hand-side point above the table: " << lowest_seen << " m");
+  CHECK(clear);
+  CHECK(near);
+  // T + 1 recorded steps; the state at sample s is the state at step s * sample_every.
+  REQUIRE(a.steps == tr.steps() + 1);
+  for (std::size_t s = 0; s < a.samples; ++s) {
+    CHECK(std::memcmp(a.step_state_at(0, s * 10), a.robot_state.data() + s * kRobotStateSize,
+                      kRobotStateSize * sizeof(double)) == 0);
+  }
+  CHECK(std::memcmp(a.step_state_at(0, tr.steps()), a.final_robot.data(),
+                    kRobotStateSize * sizeof(double)) == 0);
+  ArmOnlyBuffers none;
+  ro.run_arm_only({&spec, 1}, {}, none);
+  CHECK(none.steps == 0);
+}
+
+TEST_CASE(
+    "first_near_steps: the first step within the margin, as posing the hand step by step "
+    "finds it; touches in full physics start there") {
+  RolloutPool pool(panda_scene().model, 1);
+  PandaRollouts ro(panda_scene(), pool);
+  JointState start;
+  const JointTrajectory& tr = push_trajectory(start);
+  const ArmOnlySpec spec{&tr, 0, start};
+  PandaRolloutOptions opt;
+  opt.record_steps = true;
+  ArmOnlyBuffers arm;
+  ro.run_arm_only({&spec, 1}, opt, arm);
+  REQUIRE(arm.status[0].valid());
+  // Boxes across the push's path, some never reached.
+  std::vector<double> x, y, z, qw, qx, qy, qz;
+  for (int i = 0; i < 12; ++i) {
+    const Pose p = box_at(0.47 + 0.01 * i, -0.09 + 0.015 * i, 0.3 * std::sin(i));
+    x.push_back(p.pos[0]);
+    y.push_back(p.pos[1]);
+    z.push_back(p.pos[2]);
+    qw.push_back(p.quat[0]);
+    qx.push_back(p.quat[1]);
+    qy.push_back(p.quat[2]);
+    qz.push_back(p.quat[3]);
+  }
+  const kernels::BoxPoses boxes{x, y, z, qw, qx, qy, qz};
+  std::vector<NearQuery> queries;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    queries.push_back({i, 100 + 20 * i, std::min<std::size_t>(tr.steps(), 500 + 40 * i)});
+  }
+  const double margin = 0.001;
+  std::vector<std::size_t> found(queries.size());
+  NearSearchWorkspace ws;
+  pool.for_each(1, [&](std::size_t, std::size_t, mjData& d) {
+    ro.first_near_steps(arm, 0, boxes, queries, margin, d, ws, found);
+  });
+  // Brute force: pose the hand at every step of each query's range.
+  std::vector<kernels::Primitive> prims(ro.primitive_count());
+  std::size_t near = 0;
+  for (std::size_t q = 0; q < queries.size(); ++q) {
+    std::size_t expect = kNoStop;
+    for (std::size_t k = queries[q].first_step; k <= queries[q].last_step; ++k) {
+      ro.primitives_for_state(unflatten(arm.step_state_at(0, k)), prims);
+      double d = 0;
+      const std::size_t i = queries[q].particle;
+      kernels::box_distance(
+          prims, panda_scene().index.box_half_size,
+          {{&x[i], 1}, {&y[i], 1}, {&z[i], 1}, {&qw[i], 1}, {&qx[i], 1}, {&qy[i], 1}, {&qz[i], 1}},
+          {&d, 1});
+      if (d <= margin) {
+        expect = k;
+        break;
+      }
+    }
+    CHECK(found[q] == expect);
+    near += expect != kNoStop;
+  }
+  MESSAGE(near << " of " << queries.size() << " boxes come within 1 mm of the hand");
+  CHECK(near >= 3);
+  CHECK(near < queries.size());
+  // Full physics from a near step touches where a rollout from the start does, with the same
+  // box motion.
+  for (std::size_t q = 0; q < queries.size(); ++q) {
+    if (found[q] == kNoStop) continue;
+    const Pose box{{x[q], y[q], z[q]}, {qw[q], qx[q], qy[q], qz[q]}};
+    const std::size_t k0 = found[q];
+    const PandaRolloutSpec from_start{&tr, 0, start, box};
+    const PandaRolloutSpec resumed{&tr, k0, unflatten(arm.step_state_at(0, k0)), box};
+    PandaRolloutBuffers a, b;
+    ro.run({&from_start, 1}, {}, a);
+    ro.run({&resumed, 1}, {}, b);
+    REQUIRE(a.status[0].valid());
+    REQUIRE(b.status[0].valid());
+    CHECK(a.status[0].touched == b.status[0].touched);
+    for (int k = 0; k < 3; ++k) CHECK(std::abs(a.final_box_pose[k] - b.final_box_pose[k]) < 2e-3);
+  }
+  // Errors: steps not recorded, a range past them, a particle out of range, a short output.
+  ArmOnlyBuffers unrecorded;
+  ro.run_arm_only({&spec, 1}, {}, unrecorded);
+  pool.for_each(1, [&](std::size_t, std::size_t, mjData& d) {
+    CHECK_THROWS_AS(ro.first_near_steps(unrecorded, 0, boxes, queries, margin, d, ws, found),
+                    InputError);
+    const std::vector<NearQuery> past{{0, 0, arm.steps}};
+    std::vector<std::size_t> one(1);
+    CHECK_THROWS_AS(ro.first_near_steps(arm, 0, boxes, past, margin, d, ws, one), InputError);
+    const std::vector<NearQuery> who{{x.size(), 0, 10}};
+    CHECK_THROWS_AS(ro.first_near_steps(arm, 0, boxes, who, margin, d, ws, one), InputError);
+    std::vector<std::size_t> shorter(queries.size() - 1);
+    CHECK_THROWS_AS(ro.first_near_steps(arm, 0, boxes, queries, margin, d, ws, shorter),
+                    InputError);
+  });
+}

@@ -7,8 +7,11 @@
 //   lazy:  one arm-only rollout per candidate (the box out of reach); the SIMD distance kernel
 //          gives every particle's distance at every evaluation step along it; a particle gets full
 //          physics only over the samples where the hand may touch its resting box
-//          (tbe::touch_window with `near_contact_margin`): from the first such sample to the
-//          candidate's end if the box is touched, else to the sample after the last such one.
+//          (tbe::touch_window with `near_contact_margin`), searched step by step for the first
+//          physics step at which the hand comes within `touch_step_margin` of the box
+//          (PandaRollouts::first_near_steps): from that step to the candidate's end
+//          if the box is touched, else to the sample after the last such sample; a particle
+//          never that near gets no full physics.
 //          Before a touch the box rests and the impedance-controlled arm moves as if it were
 //          absent, so the arm-only state is the state the full rollout would have had (DESIGN
 //          "Making it fast").
@@ -51,6 +54,11 @@ struct PlannerConfig {
   // panda_box.xml) and a path that bends within one period. Checked pair by pair against naive
   // rollouts (tests/engine/test_planner.cpp). As ParticleFilterConfig's.
   double near_contact_margin = 0.003;
+  // m, lazy mode: within such a window a particle's full physics starts at the first physics
+  // step at which the arm-only hand comes within this of its resting box
+  // (PandaRollouts::first_near_steps; MuJoCo detects contacts only at steps, and the resting box
+  // settles ~0.1 mm); with no such step the particle is untouched and gets no full physics.
+  double touch_step_margin = 0.001;
   // N: rollouts model the robot's early stop (ControlLoopConfig::early_stop_force): above this
   // robot-box normal force the robot holds where it is. 0 = never stop.
   double stop_force = 10.0;
@@ -126,7 +134,14 @@ class Planner {
   struct ParticleWindow {
     std::size_t particle;
     TouchWindow window;
+    std::size_t start_step;  // the full rollout's first trajectory step
   };
+  struct SlotNearSearch {  // first_near_steps' queries, answers and scratch of one pool slot
+    std::vector<NearQuery> queries;
+    std::vector<std::size_t> steps;
+    NearSearchWorkspace ws;
+  };
+  std::vector<SlotNearSearch> slot_near_;             // (slots)
   std::vector<std::vector<ParticleWindow>> windows_;  // (candidates) particles that may touch
   std::vector<std::vector<double>> slot_dist_;        // (slots) (samples x particles) distances
   std::vector<std::vector<double>> slot_sweep_;       // (slots) (samples - 1) primitive sweep

@@ -215,6 +215,12 @@ struct PandaRolloutOptions {
   // set-point with zero velocity set-point.
   std::size_t steps = 0;
   bool record_robot_q = false;  // fill PandaRolloutBuffers::robot_q
+  // Arm-only: also record the robot state at every physics step (ArmOnlyBuffers::step_state),
+  // so that a planner can search the steps between two samples (PandaRollouts::first_near_steps).
+  bool record_steps = false;
+  // Arm-only: skip MuJoCo's collision detection at steps where the robot is clear of the table
+  // (see run_arm_only); false detects at every step. The two give bit-identical rollouts.
+  bool skip_clear_collisions = true;
   ImpedanceGains gains = localisation_gains();
   // Full physics, N: the robot's early stop. When the normal force between the robot and the box
   // exceeds this after a step, the robot is taken to stop and hold there, as the real one does
@@ -261,19 +267,24 @@ struct PandaRolloutBuffers {
   void resize(std::size_t b, std::size_t s, bool with_q);
 };
 
-// Outputs of PandaRollouts::run_arm_only, B rollouts x S samples x P hand-side primitives.
-// Unwritten samples (before the start step) are left as they were; after a failure the
-// remaining samples hold NaN states and primitives with NaN positions.
+// Outputs of PandaRollouts::run_arm_only, B rollouts x S samples x P hand-side primitives, and
+// with PandaRolloutOptions::record_steps the robot state at each of the T + 1 trajectory steps
+// 0..T of the batch (T = its steps). Unwritten samples and steps (before the start step, after
+// the rollout's end_at) are left as they were; after a failure the remaining samples and steps
+// hold NaN states and primitives with NaN positions.
 struct ArmOnlyBuffers {
   std::size_t batch = 0;                      // B
   std::size_t samples = 0;                    // S
   std::size_t primitives = 0;                 // P (PandaRollouts::primitive_count())
+  std::size_t steps = 0;                      // T + 1 if steps were recorded, else 0
   std::vector<kernels::Primitive> primitive;  // (B x S x P) hand-side primitives posed at sample s
   std::vector<double> robot_state;            // (B x S x 18) robot state at sample s (flatten())
   std::vector<std::uint8_t> contact;          // (B x S) 1 if the robot touches anything (table)
   std::vector<double> final_robot;            // (B x 18) robot state after the last step
   std::vector<kernels::Primitive> final_primitive;  // (B x P) primitives after the last step
   std::vector<RolloutStatus> status;                // (B)
+  std::vector<double> step_state;  // (B x (T + 1) x 18) robot state at trajectory step k (the
+                                   // state the k-th physics step starts from; flatten())
 
   [[nodiscard]] std::span<const kernels::Primitive> primitives_at(std::size_t b,
                                                                   std::size_t s) const {
@@ -282,13 +293,43 @@ struct ArmOnlyBuffers {
   [[nodiscard]] JointState robot_state_at(std::size_t b, std::size_t s) const {
     return unflatten(robot_state.data() + (b * samples + s) * kRobotStateSize);
   }
-  void resize(std::size_t b, std::size_t s, std::size_t p);
+  // The state at trajectory step k (k < steps; needs record_steps).
+  [[nodiscard]] const double* step_state_at(std::size_t b, std::size_t k) const {
+    return step_state.data() + (b * steps + k) * kRobotStateSize;
+  }
+  // Sizes the buffers for B x S x P and, if t > 0, t recorded steps; keeps capacity.
+  void resize(std::size_t b, std::size_t s, std::size_t p, std::size_t t = 0);
 };
+
+// One particle's search of PandaRollouts::first_near_steps: its box's index in the poses and
+// the trajectory steps [first_step, last_step] to search.
+struct NearQuery {
+  std::size_t particle = 0;
+  std::size_t first_step = 0;
+  std::size_t last_step = 0;
+};
+
+// Scratch of first_near_steps, reused so that a steady planning iteration allocates nothing.
+struct NearSearchWorkspace {
+  std::vector<std::size_t> order;               // (queries) by first step
+  std::vector<std::size_t> active;              // (queries) open searches at the current step
+  std::vector<double> x, y, z, qw, qx, qy, qz;  // (queries) gathered box poses
+  std::vector<double> dist;                     // (queries)
+  std::vector<kernels::Primitive> prims;        // (P)
+};
+
+// m: how much higher PandaRollouts puts each finger joint's upper limit than the scene does.
+inline constexpr double kFingerLimitSlack = 0.0005;
 
 // Rollouts of the Panda-and-box world (scenes/panda_box.xml or any scene with the names of
 // DESIGN.md "Scene conventions"). Control at every step k: joint impedance with gravity
 // compensation (tbe::apply_joint_impedance) towards the trajectory's set-point k, each finger
-// servo's target = trajectory.finger_width / 2.
+// servo's target = trajectory.finger_width / 2. The rollouts step a copy of the scene's model
+// whose finger joints' upper limits are kFingerLimitSlack higher: an open hand's servo targets
+// the limit itself, and a finger resting on its limit keeps a limit constraint active at
+// almost every step, for which MuJoCo runs its constraint solver (half the cost of an arm-only
+// step). With the slack the open fingers rest just inside the range, as the arm-only rollouts
+// and the full ones alike see them; a finger pushed open stops 0.5 mm later.
 class PandaRollouts {
  public:
   // `pool` must hold scene.model (the same model object). Throws InputError otherwise, SceneError
@@ -311,7 +352,10 @@ class PandaRollouts {
            PandaRolloutBuffers& out);
 
   // The arm alone: the box is parked 50 m above the table and held there, so only the robot
-  // (and its contacts with the table) is simulated. Same errors as run().
+  // (and its contacts with the table) is simulated. Where the table is the only thing left to
+  // touch (no other colliding geom, no explicit pairs, no robot self-collision), a step whose
+  // robot geoms are all 1 cm or more above the table's top skips MuJoCo's collision detection,
+  // which would find nothing there (a third of an arm-only step's cost). Same errors as run().
   void run_arm_only(std::span<const ArmOnlySpec> specs, const PandaRolloutOptions& opt,
                     ArmOnlyBuffers& out);
 
@@ -331,12 +375,33 @@ class PandaRollouts {
   // Poses the robot in `state` (kinematics only, on a pool slot) and writes its hand-side
   // primitives. out: (P). Throws MujocoError.
   void primitives_for_state(const JointState& state, std::span<kernels::Primitive> out);
+  // The same on `d` (a pool slot's mjData, inside a RolloutPool body), the state flattened
+  // (18, flatten()). Throws MujocoError.
+  void pose_primitives(mjData& d, const double* state, std::span<kernels::Primitive> out) const;
+
+  // The lazy mode's step-exact start. For each query, the first trajectory step k in
+  // [first_step, last_step] at which the hand-side primitives of arm-only rollout b (its steps
+  // recorded: PandaRolloutOptions::record_steps) are within `margin` of the query's box resting
+  // at boxes[particle] (tbe::kernels::box_distance); kNoStop where there is none. MuJoCo detects
+  // contacts at physics steps only, so a resting box that the arm-only motion never brings within
+  // `margin` (the box's settling, ~0.1 mm in panda_box.xml) at a step is not touched in full
+  // physics either, and before step k the full rollout's robot is the arm-only one. The steps
+  // are searched in order, the primitives posed once per step for all open queries (kinematics
+  // on `d`, a pool slot's mjData: call inside a RolloutPool body). out: (queries). Throws
+  // InputError if the steps were not recorded or a query's steps are past them, MujocoError.
+  void first_near_steps(const ArmOnlyBuffers& arm, std::size_t b, const kernels::BoxPoses& boxes,
+                        std::span<const NearQuery> queries, double margin, mjData& d,
+                        NearSearchWorkspace& ws, std::span<std::size_t> out) const;
 
  private:
   template <bool kArmOnly, class Spec, class Out>
   void run_impl(std::span<const Spec> specs, const PandaRolloutOptions& opt, Out& out);
 
   ModelPtr model_;
+  ModelPtr sim_model_;  // what the rollouts step: model_ with the finger limits relaxed
+  // sim_model_ without collision detection, for arm-only steps clear of the table; null where
+  // the scene has something else the robot could touch (see the constructor).
+  ModelPtr no_contact_model_;
   RolloutPool* pool_;
   PandaIndex ix_;
   std::vector<kernels::PrimitiveType> prim_type_;  // (P)
