@@ -205,8 +205,8 @@ void Planner::predict_lazy(const Belief& b, const JointState& robot, const Candi
   // 2. Every particle's distance at every sample along it (the distance kernel); the samples
   //    between which the hand may touch the resting box (touch_window) are searched step by
   //    step for the first step at which the hand comes within touch_step_margin of it
-  //    (first_near_steps): its full physics starts at that step, and an
-  //    untouched one stops after the window. A particle with no such step is never touched.
+  //    (first_near_steps): its full physics starts at that step, and an untouched one stops
+  //    after the window. A particle with no such step is never touched.
   const kernels::BoxPoses boxes{b.x, b.y, b.z, b.qw, b.qx, b.qy, b.qz};
   const auto& half = scene_->index.box_half_size;
   // In parallel over the candidates (each writes only its own prediction and window list),

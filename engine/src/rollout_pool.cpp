@@ -342,16 +342,6 @@ PandaRollouts::PandaRollouts(const PandaScene& scene, RolloutPool& pool)
   if (off > 1e-12) {
     throw SceneError(scene.path.string() + ": the box geom must sit at the box body's origin");
   }
-  // The model the rollouts step: the same, with each finger joint's upper limit kFingerLimitSlack
-  // higher. An open hand's finger servo targets the joint's upper limit, so the finger rests on
-  // it and its limit constraint is active at almost every step, which makes MuJoCo run its
-  // constraint solver at every arm-only step (half of such a step's cost). Only jnt_range
-  // differs: the sizes, and so the pool's mjData, fit both models.
-  mjModel* sim = nullptr;
-  guarded([&] { sim = mj_copyModel(nullptr, &m); });
-  if (!sim) throw MujocoError("PandaRollouts: mj_copyModel failed");
-  for (int j : ix_.finger_joint) sim->jnt_range[2 * j + 1] += kFingerLimitSlack;
-  sim_model_ = ModelPtr(sim, [](const mjModel* p) { mj_deleteModel(const_cast<mjModel*>(p)); });
 
   // Arm-only steps skip MuJoCo's collision detection while the robot is clear of the table
   // (detail::table_clearance): with the box parked, the table is the only thing the robot could
@@ -378,7 +368,7 @@ PandaRollouts::PandaRollouts(const PandaScene& scene, RolloutPool& pool)
   }
   if (only_table) {
     mjModel* fast = nullptr;
-    guarded([&] { fast = mj_copyModel(nullptr, sim); });
+    guarded([&] { fast = mj_copyModel(nullptr, &m); });
     if (!fast) throw MujocoError("PandaRollouts: mj_copyModel failed");
     fast->opt.disableflags |= mjDSBL_CONTACT;
     no_contact_model_ =
@@ -623,7 +613,7 @@ void PandaRollouts::run_impl(std::span<const Spec> specs, const PandaRolloutOpti
     out.resize(specs.size(), n_samples, opt.record_robot_q);
   }
 
-  const mjModel& m = *sim_model_;
+  const mjModel& m = *model_;
   // Arm-only steps clear of the table skip collision detection on this model; null: never.
   const mjModel* fast = kArmOnly && opt.skip_clear_collisions ? no_contact_model_.get() : nullptr;
   const PandaIndex& ix = ix_;

@@ -318,18 +318,10 @@ struct NearSearchWorkspace {
   std::vector<kernels::Primitive> prims;        // (P)
 };
 
-// m: how much higher PandaRollouts puts each finger joint's upper limit than the scene does.
-inline constexpr double kFingerLimitSlack = 0.0005;
-
 // Rollouts of the Panda-and-box world (scenes/panda_box.xml or any scene with the names of
 // DESIGN.md "Scene conventions"). Control at every step k: joint impedance with gravity
 // compensation (tbe::apply_joint_impedance) towards the trajectory's set-point k, each finger
-// servo's target = trajectory.finger_width / 2. The rollouts step a copy of the scene's model
-// whose finger joints' upper limits are kFingerLimitSlack higher: an open hand's servo targets
-// the limit itself, and a finger resting on its limit keeps a limit constraint active at
-// almost every step, for which MuJoCo runs its constraint solver (half the cost of an arm-only
-// step). With the slack the open fingers rest just inside the range, as the arm-only rollouts
-// and the full ones alike see them; a finger pushed open stops 0.5 mm later.
+// servo's target = trajectory.finger_width / 2.
 class PandaRollouts {
  public:
   // `pool` must hold scene.model (the same model object). Throws InputError otherwise, SceneError
@@ -355,7 +347,8 @@ class PandaRollouts {
   // (and its contacts with the table) is simulated. Where the table is the only thing left to
   // touch (no other colliding geom, no explicit pairs, no robot self-collision), a step whose
   // robot geoms are all 1 cm or more above the table's top skips MuJoCo's collision detection,
-  // which would find nothing there (a third of an arm-only step's cost). Same errors as run().
+  // which would find nothing there (a quarter of an arm-only step's instructions). Same errors as
+  // run().
   void run_arm_only(std::span<const ArmOnlySpec> specs, const PandaRolloutOptions& opt,
                     ArmOnlyBuffers& out);
 
@@ -398,8 +391,7 @@ class PandaRollouts {
   void run_impl(std::span<const Spec> specs, const PandaRolloutOptions& opt, Out& out);
 
   ModelPtr model_;
-  ModelPtr sim_model_;  // what the rollouts step: model_ with the finger limits relaxed
-  // sim_model_ without collision detection, for arm-only steps clear of the table; null where
+  // model_ without collision detection, for arm-only steps clear of the table; null where
   // the scene has something else the robot could touch (see the constructor).
   ModelPtr no_contact_model_;
   RolloutPool* pool_;
