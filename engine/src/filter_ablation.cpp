@@ -44,7 +44,7 @@ ModelPtr copy_with_timestep(const mjModel& m, double timestep, bool small_buffer
     copy->njmax = std::min(copy->njmax, kFilterNjmax);
     copy->nconmax = std::min(copy->nconmax, kFilterNconmax);
   }
-  return ModelPtr(copy, [](const mjModel* p) { mj_deleteModel(const_cast<mjModel*>(p)); });
+  return adopt_model(copy);
 }
 
 struct DataDeleter {

@@ -343,19 +343,20 @@ PandaRollouts::PandaRollouts(const PandaScene& scene, RolloutPool& pool)
     throw SceneError(scene.path.string() + ": the box geom must sit at the box body's origin");
   }
 
+  is_robot_geom_.assign(static_cast<std::size_t>(m.ngeom), 0);
+  for (int g : ix_.robot_geoms) is_robot_geom_[static_cast<std::size_t>(g)] = 1;
+
   // Arm-only steps skip MuJoCo's collision detection while the robot is clear of the table
   // (detail::table_clearance): with the box parked, the table is the only thing the robot could
   // touch, if the scene has no explicit contact pairs, no other colliding geom, no robot geoms
   // that may collide with each other, and geom margins well inside the bound.
   bool only_table = ix_.table_geom >= 0 && m.npair == 0;
   auto collides = [&m](int g) { return m.geom_contype[g] != 0 || m.geom_conaffinity[g] != 0; };
-  auto is_robot = [&](int g) {
-    return std::find(ix_.robot_geoms.begin(), ix_.robot_geoms.end(), g) != ix_.robot_geoms.end();
-  };
   for (int g = 0; g < m.ngeom && only_table; ++g) {
     if (!collides(g)) continue;
     if (m.geom_margin[g] > 0.5 * detail::kTableNear) only_table = false;
-    if (!is_robot(g) && g != ix_.box_geom && g != ix_.table_geom) only_table = false;
+    if (!is_robot_geom_[static_cast<std::size_t>(g)] && g != ix_.box_geom && g != ix_.table_geom)
+      only_table = false;
   }
   for (int a : ix_.robot_geoms) {
     for (int b : ix_.robot_geoms) {
@@ -371,11 +372,8 @@ PandaRollouts::PandaRollouts(const PandaScene& scene, RolloutPool& pool)
     guarded([&] { fast = mj_copyModel(nullptr, &m); });
     if (!fast) throw MujocoError("PandaRollouts: mj_copyModel failed");
     fast->opt.disableflags |= mjDSBL_CONTACT;
-    no_contact_model_ =
-        ModelPtr(fast, [](const mjModel* p) { mj_deleteModel(const_cast<mjModel*>(p)); });
+    no_contact_model_ = adopt_model(fast);
   }
-  is_robot_geom_.assign(static_cast<std::size_t>(m.ngeom), 0);
-  for (int g : ix_.robot_geoms) is_robot_geom_[static_cast<std::size_t>(g)] = 1;
   slot_prims_.resize(pool.slots() * primitive_count());
 }
 

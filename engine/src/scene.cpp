@@ -20,10 +20,6 @@ std::mutex& loader_mutex() {
   return m;
 }
 
-ModelPtr wrap(mjModel* m) {
-  return ModelPtr(m, [](const mjModel* p) { mj_deleteModel(const_cast<mjModel*>(p)); });
-}
-
 std::string one_line(std::string s) {
   for (char& c : s) {
     if (c == '\n' || c == '\r') c = ' ';
@@ -60,6 +56,10 @@ int first_box_geom(const mjModel& m, int body, const std::string& scene) {
 }
 
 }  // namespace
+
+ModelPtr adopt_model(mjModel* m) {
+  return ModelPtr(m, [](const mjModel* p) { mj_deleteModel(const_cast<mjModel*>(p)); });
+}
 
 void validate_finite(const mjModel& m, const std::string& name) {
   // Walk every real-valued array of mjModel through MuJoCo's own X-macro list of its buffers.
@@ -122,7 +122,7 @@ ModelPtr load_model(const std::filesystem::path& path) {
     guarded([&] { raw = mj_loadXML(name.c_str(), nullptr, error, sizeof(error)); });
   }
   if (!raw) throw SceneError(name + ": " + one_line(error[0] ? error : "MuJoCo could not load it"));
-  ModelPtr model = wrap(raw);
+  ModelPtr model = adopt_model(raw);
   if (error[0]) throw SceneError(name + ": MuJoCo warning: " + one_line(error));
   const std::string warning = take_last_warning();
   if (!warning.empty()) throw SceneError(name + ": MuJoCo warning: " + one_line(warning));
@@ -149,7 +149,7 @@ ModelPtr load_model_from_string(const std::string& xml, const std::string& name)
     mj_deleteVFS(vfs.get());
   }
   if (!raw) throw SceneError(name + ": " + one_line(error[0] ? error : "MuJoCo could not load it"));
-  ModelPtr model = wrap(raw);
+  ModelPtr model = adopt_model(raw);
   if (error[0]) throw SceneError(name + ": MuJoCo warning: " + one_line(error));
   const std::string warning = take_last_warning();
   if (!warning.empty()) throw SceneError(name + ": MuJoCo warning: " + one_line(warning));
@@ -248,7 +248,7 @@ PandaScene with_timestep(const PandaScene& scene, double timestep) {
   if (!copy) throw MujocoError("mj_copyModel failed");
   copy->opt.timestep = timestep;
   PandaScene out = scene;
-  out.model = wrap(copy);
+  out.model = adopt_model(copy);
   return out;
 }
 

@@ -16,6 +16,10 @@ namespace tbe {
 
 using ModelPtr = std::shared_ptr<const mjModel>;
 
+// Takes ownership of a model MuJoCo allocated (mj_loadXML, mj_copyModel): mj_deleteModel frees it
+// with the last ModelPtr.
+ModelPtr adopt_model(mjModel* m);
+
 inline constexpr int kArmDof = 7;
 
 // Compiles an MJCF file. Rejects a file that is missing, unreadable, a directory, not MJCF, that
