@@ -15,6 +15,7 @@ lambda_omega: 1.0         # weight of the density term
 yaw_scale: 0.05           # m per rad in the entropy coordinates
 weight_term: grouped      # grouped | pairwise | history
 measurement_model: smooth # smooth | binary
+reading_grouping: runs    # runs | each: how a motion's readings combine in the filter
 method: proposed          # proposed | uninformed
 rollout: lazy             # lazy | naive
 resample: true

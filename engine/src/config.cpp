@@ -147,6 +147,12 @@ EpisodeConfig load_episode_config(const std::filesystem::path& path, const Episo
          c.filter.measurement.model =
              w == "smooth" ? kernels::ContactModel::smooth : kernels::ContactModel::binary;
        }},
+      {"reading_grouping",
+       [&](auto& n, auto& k) {
+         c.filter.measurement.grouping = r.word(n, k, {"each", "runs"}) == "each"
+                                             ? ReadingGrouping::each
+                                             : ReadingGrouping::runs;
+       }},
       {"method",
        [&](auto& n, auto& k) {
          c.planner.method = r.word(n, k, {"proposed", "uninformed"}) == "proposed"

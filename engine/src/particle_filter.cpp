@@ -66,6 +66,52 @@ PoseNoise weighted_spread(const Belief& b, std::span<const double> w) {
   return {std::sqrt(vx), std::sqrt(vy), std::sqrt(vyaw)};
 }
 
+using detail::ReadingFactor;
+
+// A motion's likelihood factors, as MeasurementConfig::grouping says.
+void reading_factors(ReadingGrouping grouping, std::span<const std::uint8_t> z,
+                     bool contact_follows, std::vector<ReadingFactor>& out) {
+  out.clear();
+  for (std::size_t j = 0; j < z.size(); ++j) {
+    const bool contact = z[j] != 0;
+    if (grouping == ReadingGrouping::each || contact) {
+      out.push_back({contact, j, j});
+      continue;
+    }
+    std::size_t last = j;  // the run of no-contact readings j..last
+    while (last + 1 < z.size() && z[last + 1] == 0) ++last;
+    const bool followed = last + 1 < z.size() || contact_follows;
+    if (followed && last == j) {  // only the reading the touch's lag may explain
+      continue;
+    }
+    out.push_back({false, j, followed ? last - 1 : last});
+    j = last;
+  }
+}
+
+// Adds the log-likelihood of the readings z to out (n = out.size() particles); row(j) gives the
+// n distances at reading j (a span valid until the next call). Scratch: factors, run_min.
+template <class Row>
+void accumulate_readings(const MeasurementConfig& cfg, std::span<const std::uint8_t> z,
+                         bool contact_follows, Row&& row, std::vector<ReadingFactor>& factors,
+                         std::vector<double>& run_min, std::span<double> out) {
+  reading_factors(cfg.grouping, z, contact_follows, factors);
+  for (const ReadingFactor& f : factors) {
+    std::span<const double> d = row(f.first);
+    if (f.last > f.first) {
+      run_min.assign(d.begin(), d.end());
+      for (std::size_t j = f.first + 1; j <= f.last; ++j) {
+        d = row(j);
+        for (std::size_t i = 0; i < d.size(); ++i) {
+          if (std::isnan(d[i]) || d[i] < run_min[i]) run_min[i] = d[i];  // NaN sticks
+        }
+      }
+      d = run_min;
+    }
+    kernels::accumulate_contact_log_likelihood(cfg.model, cfg.params, f.contact, d, out);
+  }
+}
+
 bool is_zero(const PoseNoise& n) {
   return n.x == 0.0 && n.y == 0.0 && n.yaw == 0.0;
 }
@@ -83,17 +129,19 @@ void validate_noise(const PoseNoise& n, const char* what) {
 // ------------------------------------------------------------------------------------------------
 
 void sequence_log_likelihood(const MeasurementConfig& cfg, std::span<const std::uint8_t> z,
-                             std::span<const double> distance, std::span<double> log_lik) {
+                             std::span<const double> distance, std::span<double> log_lik,
+                             bool contact_follows) {
   const std::size_t n = log_lik.size();
   const std::size_t k = z.size();
   if (distance.size() != k * n) {
     throw InputError("sequence_log_likelihood: distance must hold K x N values");
   }
   std::fill(log_lik.begin(), log_lik.end(), 0.0);
-  for (std::size_t j = 0; j < k; ++j) {
-    kernels::accumulate_contact_log_likelihood(cfg.model, cfg.params, z[j] != 0,
-                                               distance.subspan(j * n, n), log_lik);
-  }
+  std::vector<ReadingFactor> factors;
+  std::vector<double> run_min;
+  accumulate_readings(
+      cfg, z, contact_follows, [&](std::size_t j) { return distance.subspan(j * n, n); }, factors,
+      run_min, log_lik);
   for (double& l : log_lik) {
     if (std::isnan(l)) l = kNegInf;
   }
@@ -441,6 +489,8 @@ ResampleReport ParticleFilter::resample(Belief& b, const ExecutedMotion& motion,
   if (contact && have_config) {
     const std::array<double, 3> half = rollouts_.index().box_half_size;
     const kernels::ContactModelParams params = cfg_.measurement.params;
+    MeasurementConfig smooth = cfg_.measurement;  // the score's model, whatever the update's
+    smooth.model = kernels::ContactModel::smooth;
     const std::size_t P = rollouts_.primitive_count();
     const bool sequence =
         rc.score_sequence && have_arm_end_ && arm_path_.size() == (motion.z.size() + 1) * P;
@@ -466,27 +516,27 @@ ResampleReport ParticleFilter::resample(Belief& b, const ExecutedMotion& motion,
       for (std::size_t k = 0; k < near_.size(); ++k) near_belief_.set_pose(k, c.pose(near_[k]));
       near_score_.assign(near_.size(), 0.0);
       score_dist_.resize(near_.size());
-      double far_log_lik = 0;  // sum_j log P(z_j | inf)
-      for (std::size_t j = 1; j < motion.z.size(); ++j) {
-        far_log_lik +=
-            motion.z[j - 1] != 0 ? std::log(params.alpha_fp) : std::log1p(-params.alpha_fp);
-        kernels::box_distance({arm_path_.data() + j * P, P}, half, box_poses(near_belief_),
-                              score_dist_);
-        kernels::accumulate_contact_log_likelihood(kernels::ContactModel::smooth, params,
-                                                   motion.z[j - 1] != 0, score_dist_, near_score_);
-      }
+      // Minus the same readings' log-likelihood with the box far from the hand.
+      double far_log_lik = 0;
+      const auto add = [&](std::span<const std::uint8_t> z, const kernels::Primitive* path,
+                           bool contact_follows) {
+        const auto row = [&](std::size_t j) {
+          kernels::box_distance({path + j * P, P}, half, box_poses(near_belief_), score_dist_);
+          return std::span<const double>(score_dist_);
+        };
+        accumulate_readings(smooth, z, contact_follows, row, factors_, run_min_, near_score_);
+        for (const ReadingFactor& f : factors_) {
+          far_log_lik += f.contact ? std::log(params.alpha_fp) : std::log1p(-params.alpha_fp);
+        }
+      };
+      // This motion's readings 1..K-1; reading K, a contact, is the score above.
+      add(std::span<const std::uint8_t>(motion.z).first(motion.z.size() - 1), arm_path_.data() + P,
+          true);
       // Earlier motions (the last score_history of them), the same way, with each candidate's
       // box where it is now.
       const std::size_t first = history_.size() - std::min(history_.size(), rc.score_history);
       for (std::size_t h = first; h < history_.size(); ++h) {
-        const PastMotion& past = history_[h];
-        for (std::size_t j = 0; j < past.z.size(); ++j) {
-          far_log_lik += past.z[j] != 0 ? std::log(params.alpha_fp) : std::log1p(-params.alpha_fp);
-          kernels::box_distance({past.path.data() + j * P, P}, half, box_poses(near_belief_),
-                                score_dist_);
-          kernels::accumulate_contact_log_likelihood(kernels::ContactModel::smooth, params,
-                                                     past.z[j] != 0, score_dist_, near_score_);
-        }
+        add(history_[h].z, history_[h].path.data(), false);
       }
       for (std::size_t k = 0; k < near_.size(); ++k) out[near_[k]] += near_score_[k] - far_log_lik;
     };
@@ -588,13 +638,15 @@ void ParticleFilter::move_target(const Belief& c, std::span<double> out) {
   const std::size_t P = rollouts_.primitive_count();
   const std::size_t first = history_.size() - std::min(history_.size(), cfg_.resample.move_history);
   score_dist_.resize(c.size());
+  MeasurementConfig smooth = cfg_.measurement;
+  smooth.model = kernels::ContactModel::smooth;
   for (std::size_t h = first; h < history_.size(); ++h) {
     const PastMotion& past = history_[h];
-    for (std::size_t j = 0; j < past.z.size(); ++j) {
+    const auto row = [&](std::size_t j) {
       kernels::box_distance({past.path.data() + j * P, P}, half, box_poses(c), score_dist_);
-      kernels::accumulate_contact_log_likelihood(
-          kernels::ContactModel::smooth, cfg_.measurement.params, past.z[j] != 0, score_dist_, out);
-    }
+      return std::span<const double>(score_dist_);
+    };
+    accumulate_readings(smooth, past.z, false, row, factors_, run_min_, out);
   }
   if (prior_) {
     for (std::size_t i = 0; i < c.size(); ++i) out[i] += prior_log_density(*prior_, c.pose(i));

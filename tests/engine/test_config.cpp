@@ -41,6 +41,7 @@ TEST_CASE("tools/example_config.yaml holds exactly the defaults") {
   CHECK(c.planner.gain.params.alpha_fp == d.planner.gain.params.alpha_fp);
   CHECK(c.planner.gain.params.gamma == d.planner.gain.params.gamma);
   CHECK(c.filter.measurement.params.gamma == d.filter.measurement.params.gamma);
+  CHECK(c.filter.measurement.grouping == d.filter.measurement.grouping);
   CHECK(c.grasp_threshold == d.grasp_threshold);
   CHECK(c.max_iterations == d.max_iterations);
   CHECK(c.sigma_pos == d.sigma_pos);
@@ -76,7 +77,8 @@ TEST_CASE("tools/example_config.yaml holds exactly the defaults") {
 TEST_CASE("values from the file override the base, and bad files are one-line errors") {
   const auto ok = write("ok.yaml",
                         "particles: 40\nweight_term: history\nprior_offset: [0.01, 0.2]\n"
-                        "near_contact_margin: 0.005\ntouch_step_margin: 0.002\n");
+                        "near_contact_margin: 0.005\ntouch_step_margin: 0.002\n"
+                        "reading_grouping: each\n");
   const auto c = tbe::load_episode_config(ok);
   CHECK(c.particles == 40);
   CHECK(c.planner.gain.weight_term == tbe::WeightTerm::history);
@@ -84,6 +86,7 @@ TEST_CASE("values from the file override the base, and bad files are one-line er
   CHECK(c.planner.near_contact_margin == 0.005);  // the planner's and the filter's
   CHECK(c.filter.near_contact_margin == 0.005);
   CHECK(c.planner.touch_step_margin == 0.002);
+  CHECK(c.filter.measurement.grouping == tbe::ReadingGrouping::each);
   struct Case {
     std::string text, mentions;
   };
@@ -99,6 +102,7 @@ TEST_CASE("values from the file override the base, and bad files are one-line er
       {"alpha_tp: 1.5\n", "alpha"},
       {"grasp_threshold: 2\n", "grasp_threshold"},
       {"weight_term: fancy\n", "'weight_term'"},
+      {"reading_grouping: pairs\n", "'reading_grouping' must be one of each, runs"},
       {"retreat_height: -0.1\n", "'retreat_height'"},
       {"touch_step_margin: -0.001\n", "'touch_step_margin'"},
       {"contact_noise: [0.01, 0.01]\n", "'contact_noise'"},

@@ -180,8 +180,9 @@ TEST_CASE("update_weights: invariants hold under adversarial likelihoods") {
   }
 }
 
-TEST_CASE("sequence_log_likelihood: sums Eq. 21 over the measurements, NaN distances drop") {
+TEST_CASE("sequence_log_likelihood, each: sums Eq. 21 over the readings, NaN distances drop") {
   MeasurementConfig cfg;
+  cfg.grouping = ReadingGrouping::each;
   const std::vector<std::uint8_t> z{0, 1, 1, 0};
   const std::size_t n = 3;
   // (K x n)
@@ -206,6 +207,90 @@ TEST_CASE("sequence_log_likelihood: sums Eq. 21 over the measurements, NaN dista
   CHECK(ll[0] == doctest::Approx(2 * std::log(0.9) + 2 * std::log(0.1)));
   std::vector<double> short_d(5);
   CHECK_THROWS_AS(sequence_log_likelihood(cfg, z, short_d, ll), InputError);
+}
+
+TEST_CASE("sequence_log_likelihood, runs: one factor per no-contact run, the lagging reading out") {
+  MeasurementConfig cfg;
+  cfg.grouping = ReadingGrouping::runs;
+  auto log_p = [](bool z, double dist) {
+    const double p = 0.1 + 0.4 * std::exp(-1000.0 * std::max(dist, 0.0));
+    return std::log(z ? p : 1 - p);
+  };
+  // Readings 0-1 a run (reading 2 lags the touch of reading 3), 3 a contact, 4-5 a run.
+  const std::vector<std::uint8_t> z{0, 0, 0, 1, 0, 0};
+  const std::size_t n = 2;
+  const std::vector<double> d{0.004,  0.01,   //
+                              0.0005, 0.02,   //
+                              -0.001, 0.03,   //
+                              -0.002, 0.001,  //
+                              0.003,  0.002,  //
+                              0.001,  kNaN};
+  std::vector<double> ll(n);
+  sequence_log_likelihood(cfg, z, d, ll);
+  CHECK(ll[0] == doctest::Approx(log_p(false, 0.0005) + log_p(true, -0.002) + log_p(false, 0.001))
+                     .epsilon(1e-12));
+  CHECK(ll[1] == -kInf);  // a NaN anywhere in a run drops the particle
+  // A contact right after the readings: the trailing run loses its last reading.
+  sequence_log_likelihood(cfg, std::span(z).first(5), std::span(d).first(5 * n), ll, true);
+  CHECK(ll[0] == doctest::Approx(log_p(false, 0.0005) + log_p(true, -0.002)).epsilon(1e-12));
+  CHECK(ll[1] == doctest::Approx(log_p(false, 0.01) + log_p(true, 0.001)).epsilon(1e-12));
+  // A lone no-contact reading before a contact is no factor; every reading a contact: as each.
+  const std::vector<std::uint8_t> ones{1, 1, 0, 1};
+  std::vector<double> each(n);
+  sequence_log_likelihood(cfg, ones, std::span(d).first(4 * n), ll);
+  MeasurementConfig independent;
+  independent.grouping = ReadingGrouping::each;
+  const std::vector<std::uint8_t> three{1, 1, 1};
+  const std::vector<double> d3{0.004, 0.01, 0.0005, 0.02, -0.002, 0.001};
+  sequence_log_likelihood(independent, three, d3, each);
+  CHECK(ll[0] == doctest::Approx(each[0]).epsilon(1e-12));
+  CHECK(ll[1] == doctest::Approx(each[1]).epsilon(1e-12));
+}
+
+TEST_CASE(
+    "sequence_log_likelihood, runs: equals the readings' minimum per run, on random sequences") {
+  // The second way: cut z into runs here, take each run's minimum distance by hand, and score
+  // the shortened sequence reading by reading (ReadingGrouping::each).
+  const MeasurementConfig runs;  // the default
+  REQUIRE(runs.grouping == ReadingGrouping::runs);
+  MeasurementConfig each;
+  each.grouping = ReadingGrouping::each;
+  Rng rng(41);
+  const std::size_t n = 5;
+  for (int trial = 0; trial < 200; ++trial) {
+    const auto k = static_cast<std::size_t>(1 + rng.uniform() * 30);
+    const bool contact_follows = rng.uniform() < 0.5;
+    std::vector<std::uint8_t> z(k);
+    for (auto& v : z) v = rng.uniform() < 0.3 ? 1 : 0;
+    std::vector<double> d(k * n);
+    for (double& v : d) v = 0.006 * rng.uniform() - 0.002;
+    std::vector<double> ll(n);
+    sequence_log_likelihood(runs, z, d, ll, contact_follows);
+
+    std::vector<std::uint8_t> z_short;
+    std::vector<double> d_short;
+    for (std::size_t j = 0; j < k;) {
+      std::size_t end = j + 1;  // readings j..end-1: one contact, or a no-contact run
+      if (z[j] == 0) {
+        while (end < k && z[end] == 0) ++end;
+        if (end < k || contact_follows) --end;  // the lagging reading
+      }
+      if (end > j) {
+        z_short.push_back(z[j]);
+        for (std::size_t i = 0; i < n; ++i) {
+          double m = d[j * n + i];
+          for (std::size_t r = j + 1; r < end; ++r) m = std::min(m, d[r * n + i]);
+          d_short.push_back(m);
+        }
+      }
+      j = std::max(end, j + 1);
+    }
+    std::vector<double> expect(n);
+    sequence_log_likelihood(each, z_short, d_short, expect);
+    for (std::size_t i = 0; i < n; ++i) {
+      REQUIRE(ll[i] == doctest::Approx(expect[i]).epsilon(1e-12));
+    }
+  }
 }
 
 TEST_CASE("systematic resampling: uniform weights, proportional copies, never a zero weight") {
@@ -500,54 +585,60 @@ TEST_CASE("particle filter: the moves' target is the recorded motions' likelihoo
   PriorConfig prior;
   prior.modes[0] = truth;
   prior.modes[1] = {{0.5, 0.2, 0.03}, with_yaw(0.3)};
-  ParticleFilterConfig cfg;
-  cfg.resample.move_steps = 1;
-  ParticleFilter pf(panda_scene(), pool, cfg);
-  pf.set_prior(prior);
-  // Probes in front of the poke, their near ends 0 to 8.7 cm from it.
-  const std::size_t n = 30;
-  Belief probe(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    const double c = static_cast<double>(i);
-    probe.set_pose(i, {{0.47 + 0.05 + 0.003 * c, 0.045, 0.03}, with_yaw(0.01 * (c - 15))});
+  for (const ReadingGrouping grouping : {ReadingGrouping::each, ReadingGrouping::runs}) {
+    ParticleFilterConfig cfg;
+    cfg.resample.move_steps = 1;
+    cfg.measurement.grouping = grouping;
+    ParticleFilter pf(panda_scene(), pool, cfg);
+    pf.set_prior(prior);
+    // Probes in front of the poke, their near ends 0 to 8.7 cm from it.
+    const std::size_t n = 30;
+    Belief probe(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      const double c = static_cast<double>(i);
+      probe.set_pose(i, {{0.47 + 0.05 + 0.003 * c, 0.045, 0.03}, with_yaw(0.01 * (c - 15))});
+    }
+    std::vector<double> target(n);
+    pf.move_target(probe, target);
+    for (std::size_t i = 0; i < n; ++i) {
+      CHECK(target[i] == doctest::Approx(prior_log_density(prior, probe.pose(i))).epsilon(1e-12));
+    }
+    Belief b = probe;
+    pf.step(b, earlier, Rng(3).split(0));
+    REQUIRE(pf.history_size() == 1);
+    REQUIRE(pf.prior_active());
+    // The second way: the poke's sequence log-likelihood from a separate filter's prediction.
+    ParticleFilterConfig ec;
+    ec.resample_enabled = false;
+    ec.measurement.grouping = grouping;
+    ParticleFilter eval(panda_scene(), pool, ec);
+    Belief u = probe;
+    const PredictReport pr = eval.predict(u, earlier);
+    CHECK(pr.touched < n / 2);
+    std::vector<double> ll(n);
+    sequence_log_likelihood(ec.measurement, earlier.z,
+                            eval.predicted_distances().subspan(n, earlier.z.size() * n), ll);
+    pf.move_target(probe, target);
+    // On the probes the poke left where they were (the target assumes a resting box). The target
+    // measures along the arm-only path; the prediction rolls a probe near the hand out with full
+    // physics, where a graze changes the arm's path a little: 0.1 % apart at most.
+    std::size_t compared = 0;
+    double lo = 0, hi = -kInf;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (u.x[i] != probe.x[i] || u.y[i] != probe.y[i] || u.qz[i] != probe.qz[i]) continue;
+      const double expected = ll[i] + prior_log_density(prior, probe.pose(i));
+      CHECK(target[i] == doctest::Approx(expected).epsilon(1e-3));
+      lo = std::min(lo, ll[i]);
+      hi = std::max(hi, ll[i]);
+      ++compared;
+    }
+    CHECK(compared >= n / 2);
+    // The poke tells them apart (runs: its no-contact readings are one factor, at each probe's
+    // closest approach to the hand, 0.05 nats apart here; each: more than 1).
+    CHECK(hi - lo > (grouping == ReadingGrouping::each ? 1.0 : 0.02));
+    CHECK_THROWS_AS(pf.set_prior(PriorConfig{{}, 0.0, 0.4}), InputError);
+    CHECK_THROWS_AS(pf.move_target(probe, std::span<double>(target).first(3)), InputError);
   }
-  std::vector<double> target(n);
-  pf.move_target(probe, target);
-  for (std::size_t i = 0; i < n; ++i) {
-    CHECK(target[i] == doctest::Approx(prior_log_density(prior, probe.pose(i))).epsilon(1e-12));
-  }
-  Belief b = probe;
-  pf.step(b, earlier, Rng(3).split(0));
-  REQUIRE(pf.history_size() == 1);
-  REQUIRE(pf.prior_active());
-  // The second way: the poke's sequence log-likelihood from a separate filter's prediction.
-  ParticleFilterConfig ec;
-  ec.resample_enabled = false;
-  ParticleFilter eval(panda_scene(), pool, ec);
-  Belief u = probe;
-  const PredictReport pr = eval.predict(u, earlier);
-  CHECK(pr.touched < n / 2);
-  std::vector<double> ll(n);
-  sequence_log_likelihood(ec.measurement, earlier.z,
-                          eval.predicted_distances().subspan(n, earlier.z.size() * n), ll);
-  pf.move_target(probe, target);
-  // On the probes the poke left where they were (the target assumes a resting box). The target
-  // measures along the arm-only path; the prediction rolls a probe near the hand out with full
-  // physics, where a graze changes the arm's path a little: 0.1 % apart at most.
-  std::size_t compared = 0;
-  double lo = 0, hi = -kInf;
-  for (std::size_t i = 0; i < n; ++i) {
-    if (u.x[i] != probe.x[i] || u.y[i] != probe.y[i] || u.qz[i] != probe.qz[i]) continue;
-    const double expected = ll[i] + prior_log_density(prior, probe.pose(i));
-    CHECK(target[i] == doctest::Approx(expected).epsilon(1e-3));
-    lo = std::min(lo, ll[i]);
-    hi = std::max(hi, ll[i]);
-    ++compared;
-  }
-  CHECK(compared >= n / 2);
-  CHECK(hi - lo > 1.0);  // the poke tells them apart
-  CHECK_THROWS_AS(pf.set_prior(PriorConfig{{}, 0.0, 0.4}), InputError);
-  CHECK_THROWS_AS(pf.move_target(probe, std::span<double>(target).first(3)), InputError);
 }
 
 TEST_CASE("particle filter: after a push the moves' target is the pushed belief's kernel density") {
