@@ -221,9 +221,12 @@ void Planner::predict_lazy(const Belief& b, const JointState& robot, const Candi
   }
   windows_.resize(C);
   slot_near_.resize(slots);
+  // Every slot gets room for a search of every particle: which worker takes which candidate
+  // depends on the scheduling, and a slot sized only by what it happened to run would grow.
   for (SlotNearSearch& sn : slot_near_) {
     if (sn.queries.capacity() < n) sn.queries.reserve(n + n / 2);
     if (sn.steps.capacity() < n) sn.steps.reserve(n + n / 2);
+    sn.ws.reserve(n, rollouts_.primitive_count());
   }
   rollouts_.pool().for_each(C, [&](std::size_t c, std::size_t slot, mjData& d) {
     PredictedBelief& p = pred[c];

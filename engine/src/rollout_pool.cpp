@@ -479,6 +479,16 @@ void PandaRollouts::pose_primitives(mjData& d, const double* state,
   hand_side_primitives(d, out);
 }
 
+void NearSearchWorkspace::reserve(std::size_t queries, std::size_t primitives) {
+  const auto room = [](auto& v, std::size_t n) {
+    if (v.capacity() < n) v.reserve(n + n / 2);
+  };
+  room(order, queries);
+  room(active, queries);
+  for (auto* v : {&x, &y, &z, &qw, &qx, &qy, &qz, &dist}) room(*v, queries);
+  room(prims, primitives);
+}
+
 void PandaRollouts::first_near_steps(const ArmOnlyBuffers& arm, std::size_t b,
                                      const kernels::BoxPoses& boxes,
                                      std::span<const NearQuery> queries, double margin, mjData& d,

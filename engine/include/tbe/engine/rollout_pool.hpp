@@ -316,6 +316,9 @@ struct NearSearchWorkspace {
   std::vector<double> x, y, z, qw, qx, qy, qz;  // (queries) gathered box poses
   std::vector<double> dist;                     // (queries)
   std::vector<kernels::Primitive> prims;        // (P)
+  // Room for `queries` searches of `primitives` primitives (with headroom), so that a search
+  // of at most that many never allocates, whichever worker ran the earlier ones.
+  void reserve(std::size_t queries, std::size_t primitives);
 };
 
 // Rollouts of the Panda-and-box world (scenes/panda_box.xml or any scene with the names of
