@@ -205,11 +205,12 @@ struct ResampleConfig {
   // every particle, a Gaussian step in x, y and yaw whose standard deviations are move_scale
   // times the belief's weighted spread in that coordinate, kept between systematic_jitter and
   // contact_noise, and accepts it with probability min(1, pi(x') / pi(x)). pi is the smooth
-  // model's likelihood of every measurement of the motions recorded since a push last cleared
-  // the history (at most move_history motions, each box resting where it is now), times the
-  // prior of set_prior() until the first push, and after a push times a kernel density of the
-  // belief that push left (ParticleFilter::move_anchor). The moves keep the belief a sample of
-  // that posterior while they spread copies apart. 0: no moves (the paper). On 100 simulated
+  // model's likelihood of the motions recorded since a push last cleared the history (their
+  // readings combined as MeasurementConfig::grouping says; at most move_history motions, each
+  // box resting where it is now), times the prior of set_prior() until the first push, and
+  // after a push times a kernel density of the belief that push left
+  // (ParticleFilter::move_anchor). The moves keep the belief a sample of that posterior while
+  // they spread copies apart. 0: no moves (the paper). On 100 simulated
   // episodes (tbe_sim experiment grasp) 2 sweeps took the successes from 73 to 76 and the grasps
   // made confident (P(grasp) >= 0.75) in a wrong pose from 21 to 3, at about three more
   // iterations; 5 sweeps (30 episodes) kept the belief so wide that P(grasp) seldom reached its
