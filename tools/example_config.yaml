@@ -40,3 +40,13 @@ move_steps: 2             # Metropolis-Hastings moves after resampling (0: off)
 move_scale: 0.5           # their step: this share of the belief's spread per coordinate
 move_history: 32          # earlier motions their target's likelihood covers
 systematic_jitter: [0.002, 0.002, 0.02] # m, m, rad: jitter of duplicates after systematic resampling
+# The simulated robot (tbe_sim; tbe::load_simulated_config). How the truth world differs from
+# the planner's model, its sensors and injected faults:
+truth_box_mass_scale: 1.0               # multiplies the true box's mass and inertia
+truth_friction_scale: 1.0               # multiplies every geom's sliding friction
+truth_box_size_error: [0.0, 0.0, 0.0]   # m, added to the true box's half sizes
+torque_noise_std: 0.05                  # Nm per joint and cycle
+torque_bias_max: 0.1                    # Nm, per-joint bias drawn from U(-max, max)
+observer_gain: 100.0                    # 1/s, the external-torque observer's K_O
+sensor_dropout_rate: 0.0                # stale states per cycle, [0, 1]
+torque_bias_drift: [0, 0, 0, 0, 0, 0, 0]  # Nm/s per joint

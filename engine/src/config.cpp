@@ -1,5 +1,6 @@
 #include "tbe/engine/config.hpp"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <fstream>
@@ -67,6 +68,16 @@ struct Reader {
     for (std::size_t i = 0; i < 3; ++i) v[i] = non_negative(n[i], key);
     return v;
   }
+  // A list of N finite numbers.
+  template <std::size_t N>
+  std::array<double, N> list(const YAML::Node& n, const std::string& key) const {
+    if (!n.IsSequence() || n.size() != N) {
+      fail(key, "must be a list of " + std::to_string(N) + " numbers");
+    }
+    std::array<double, N> v{};
+    for (std::size_t i = 0; i < N; ++i) v[i] = number(n[i], key);
+    return v;
+  }
   bool boolean(const YAML::Node& n, const std::string& key) const {
     try {
       return n.as<bool>();
@@ -76,9 +87,13 @@ struct Reader {
   }
 };
 
-}  // namespace
+// The simulated robot's keys (load_simulated_config).
+constexpr std::array<const char*, 8> kRobotKeys = {
+    "truth_box_mass_scale", "truth_friction_scale", "truth_box_size_error", "torque_noise_std",
+    "torque_bias_max",      "observer_gain",        "sensor_dropout_rate",  "torque_bias_drift"};
 
-EpisodeConfig load_episode_config(const std::filesystem::path& path, const EpisodeConfig& base) {
+// Reads `path` into c and, if robot is given, the simulated robot's keys into *robot.
+void load_into(const std::filesystem::path& path, EpisodeConfig& c, SimulatedPandaConfig* robot) {
   const std::string file = path.string();
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) throw InputError(file + ": no such file");
@@ -91,12 +106,11 @@ EpisodeConfig load_episode_config(const std::filesystem::path& path, const Episo
   } catch (const YAML::Exception& e) {
     throw InputError(file + ": not valid YAML (line " + std::to_string(e.mark.line + 1) + ")");
   }
-  EpisodeConfig c = base;
-  if (root.IsNull()) return c;
+  if (root.IsNull()) return;
   if (!root.IsMap()) throw InputError(file + ": must be a mapping of key: value");
   const Reader r{file};
   using Setter = std::function<void(const YAML::Node&, const std::string&)>;
-  const std::map<std::string, Setter> keys = {
+  std::map<std::string, Setter> keys = {
       {"particles", [&](auto& n, auto& k) { c.particles = r.count(n, k, 100000); }},
       {"candidates", [&](auto& n, auto& k) { c.planner.candidates.count = r.count(n, k, 10000); }},
       {"rho",
@@ -218,12 +232,39 @@ EpisodeConfig load_episode_config(const std::filesystem::path& path, const Episo
          c.planner.candidates.timing.acceleration_scale = r.positive(n, k);
        }},
   };
+  if (robot) {
+    SimulatedPandaConfig& p = *robot;
+    const std::map<std::string, Setter> robot_keys = {
+        {"truth_box_mass_scale",
+         [&](auto& n, auto& k) { p.truth.box_mass_scale = r.positive(n, k); }},
+        {"truth_friction_scale",
+         [&](auto& n, auto& k) { p.truth.friction_scale = r.positive(n, k); }},
+        {"truth_box_size_error",
+         [&](auto& n, auto& k) { p.truth.box_size_error = r.list<3>(n, k); }},
+        {"torque_noise_std",
+         [&](auto& n, auto& k) { p.sensor.torque_noise_std = r.non_negative(n, k); }},
+        {"torque_bias_max",
+         [&](auto& n, auto& k) { p.sensor.torque_bias_max = r.non_negative(n, k); }},
+        {"observer_gain", [&](auto& n, auto& k) { p.sensor.observer_gain = r.positive(n, k); }},
+        {"sensor_dropout_rate",
+         [&](auto& n, auto& k) { p.faults.sensor_dropout_rate = r.non_negative(n, k); }},
+        {"torque_bias_drift",
+         [&](auto& n, auto& k) { p.faults.torque_bias_drift = r.list<7>(n, k); }},
+    };
+    keys.insert(robot_keys.begin(), robot_keys.end());
+  }
   for (const auto& kv : root) {
     // A key that is not a scalar (`[]: 1`, `{a: b}: 1`) has no string value.
     if (!kv.first.IsScalar()) throw InputError(file + ": every key must be a plain name");
     const std::string key = kv.first.Scalar();
     const auto it = keys.find(key);
-    if (it == keys.end()) throw InputError(file + ": unknown key '" + key + "'");
+    if (it == keys.end()) {
+      if (std::find(kRobotKeys.begin(), kRobotKeys.end(), key) != kRobotKeys.end()) {
+        throw InputError(file + ": key '" + key +
+                         "' configures the simulated robot (tbe::load_simulated_config)");
+      }
+      throw InputError(file + ": unknown key '" + key + "'");
+    }
     it->second(kv.second, key);
   }
   const double vs = c.planner.candidates.timing.velocity_scale;
@@ -232,9 +273,24 @@ EpisodeConfig load_episode_config(const std::filesystem::path& path, const Episo
   if (as > 1) r.fail("acceleration_scale", "must be in (0, 1]");
   try {
     validate(c);
+    if (robot) validate(*robot);
   } catch (const InputError& e) {
     throw InputError(file + ": " + e.what());
   }
+}
+
+}  // namespace
+
+EpisodeConfig load_episode_config(const std::filesystem::path& path, const EpisodeConfig& base) {
+  EpisodeConfig c = base;
+  load_into(path, c, nullptr);
+  return c;
+}
+
+SimulatedEpisodeConfig load_simulated_config(const std::filesystem::path& path,
+                                             const SimulatedEpisodeConfig& base) {
+  SimulatedEpisodeConfig c = base;
+  load_into(path, c.episode, &c.robot);
   return c;
 }
 

@@ -52,7 +52,16 @@ void check_nonnegative(double v, const char* what) {
     throw InputError(std::string("simulated panda: ") + what + " must be >= 0");
 }
 
-void validate_config(const SimulatedPandaConfig& c) {
+ImpedanceGains to_impedance(const JointGains& g) {
+  ImpedanceGains out;
+  out.stiffness = g.stiffness;
+  out.damping = g.damping;
+  return out;
+}
+
+}  // namespace
+
+void validate(const SimulatedPandaConfig& c) {
   check_positive(c.truth.box_mass_scale, "truth.box_mass_scale");
   check_positive(c.truth.friction_scale, "truth.friction_scale");
   for (double e : c.truth.box_size_error) {
@@ -81,15 +90,6 @@ void validate_config(const SimulatedPandaConfig& c) {
   }
 }
 
-ImpedanceGains to_impedance(const JointGains& g) {
-  ImpedanceGains out;
-  out.stiffness = g.stiffness;
-  out.damping = g.damping;
-  return out;
-}
-
-}  // namespace
-
 void SimulatedPanda::ModelDeleter::operator()(mjModel* m) const {
   mj_deleteModel(m);
 }
@@ -104,7 +104,7 @@ SimulatedPanda::SimulatedPanda(const std::filesystem::path& scene, const Simulat
 SimulatedPanda::SimulatedPanda(const ModelPtr& model, const SimulatedPandaConfig& cfg,
                                const Rng& rng, const std::string& name)
     : cfg_(cfg), rng_(rng), torque_limiter_(cfg.limits, kCycle) {
-  validate_config(cfg_);
+  validate(cfg_);
   if (!model) throw InputError("simulated panda: no model");
   if (std::abs(model->opt.timestep - kCycle) > 1e-12) {
     throw SceneError(name + ": the truth world needs a 0.001 s timestep (the Panda's 1 kHz cycle)");

@@ -2,6 +2,7 @@
 // with one line naming the file and the key.
 #include <doctest/doctest.h>
 
+#include <array>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -28,12 +29,34 @@ std::string error_of(const fs::path& p) {
   return "";
 }
 
+std::string simulated_error_of(const fs::path& p) {
+  try {
+    tbe::load_simulated_config(p);
+  } catch (const tbe::InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
 }  // namespace
 
 TEST_CASE("tools/example_config.yaml holds exactly the defaults") {
   const fs::path example = fs::path(TBE_SCENE_DIR).parent_path() / "tools" / "example_config.yaml";
   const tbe::EpisodeConfig d;
-  const tbe::EpisodeConfig c = tbe::load_episode_config(example);
+  const tbe::SimulatedEpisodeConfig sim = tbe::load_simulated_config(example);
+  const tbe::EpisodeConfig& c = sim.episode;
+  const tbe::SimulatedPandaConfig robot;
+  CHECK(sim.robot.truth.box_mass_scale == robot.truth.box_mass_scale);
+  CHECK(sim.robot.truth.friction_scale == robot.truth.friction_scale);
+  CHECK(sim.robot.truth.box_size_error == robot.truth.box_size_error);
+  CHECK(sim.robot.sensor.torque_noise_std == robot.sensor.torque_noise_std);
+  CHECK(sim.robot.sensor.torque_bias_max == robot.sensor.torque_bias_max);
+  CHECK(sim.robot.sensor.observer_gain == robot.sensor.observer_gain);
+  CHECK(sim.robot.faults.sensor_dropout_rate == robot.faults.sensor_dropout_rate);
+  CHECK(sim.robot.faults.torque_bias_drift == robot.faults.torque_bias_drift);
+  // The episode loader refuses the simulated robot's keys by name.
+  CHECK(error_of(example).find("'truth_box_mass_scale' configures the simulated robot") !=
+        std::string::npos);
   CHECK(c.particles == d.particles);
   CHECK(c.planner.candidates.count == d.planner.candidates.count);
   CHECK(c.planner.gain.rho == d.planner.gain.rho);
@@ -135,4 +158,47 @@ TEST_CASE("values from the file override the base, and bad files are one-line er
   }
   CHECK(error_of("/nonexistent/config.yaml").find("no such file") != std::string::npos);
   CHECK(error_of(fs::temp_directory_path()).find("is a directory") != std::string::npos);
+}
+
+TEST_CASE("the simulated robot's keys: truth-world mismatch, sensors and faults") {
+  const auto ok = write("robot.yaml",
+                        "particles: 30\ntruth_box_mass_scale: 1.5\ntruth_friction_scale: 0.7\n"
+                        "truth_box_size_error: [0.002, -0.001, 0]\ntorque_noise_std: 0.1\n"
+                        "torque_bias_max: 0.2\nobserver_gain: 50\nsensor_dropout_rate: 0.01\n"
+                        "torque_bias_drift: [0.01, 0, 0, 0, 0, 0, -0.01]\n");
+  const tbe::SimulatedEpisodeConfig c = tbe::load_simulated_config(ok);
+  CHECK(c.episode.particles == 30);
+  CHECK(c.robot.truth.box_mass_scale == 1.5);
+  CHECK(c.robot.truth.friction_scale == 0.7);
+  CHECK(c.robot.truth.box_size_error == std::array<double, 3>{0.002, -0.001, 0});
+  CHECK(c.robot.sensor.torque_noise_std == 0.1);
+  CHECK(c.robot.sensor.torque_bias_max == 0.2);
+  CHECK(c.robot.sensor.observer_gain == 50);
+  CHECK(c.robot.faults.sensor_dropout_rate == 0.01);
+  CHECK(c.robot.faults.torque_bias_drift[0] == 0.01);
+  CHECK(c.robot.faults.torque_bias_drift[6] == -0.01);
+  struct Case {
+    std::string text, mentions;
+  };
+  const Case cases[] = {
+      {"truth_box_mass_scale: 0\n", "'truth_box_mass_scale' must be positive"},
+      {"truth_friction_scale: .nan\n", "'truth_friction_scale' must be finite"},
+      {"truth_box_size_error: [0.01, 0.01]\n", "'truth_box_size_error' must be a list of 3"},
+      {"torque_noise_std: -1\n", "'torque_noise_std'"},
+      {"observer_gain: 2000\n", "observer_gain must be below 1000"},
+      {"sensor_dropout_rate: 1.5\n", "sensor_dropout_rate must be in [0, 1]"},
+      {"torque_bias_drift: [0, 0, 0]\n", "'torque_bias_drift' must be a list of 7"},
+      {"torque_bias_drift: [0, 0, 0, 0, 0, 0, .inf]\n", "'torque_bias_drift' must be finite"},
+      {"particles: 0\n", "'particles'"},
+      {"truth_gravity: 3\n", "unknown key 'truth_gravity'"},
+  };
+  int i = 0;
+  for (const Case& k : cases) {
+    const auto p = write("robot_bad" + std::to_string(i++) + ".yaml", k.text);
+    CAPTURE(k.text);
+    const std::string msg = simulated_error_of(p);
+    CHECK(msg.find(p.string()) == 0);
+    CHECK(msg.find(k.mentions) != std::string::npos);
+    CHECK(msg.find('\n') == std::string::npos);
+  }
 }

@@ -1,4 +1,5 @@
-// libFuzzer target: the YAML episode config loader (tbe::load_episode_config). Any input must
+// libFuzzer target: the YAML config loaders (tbe::load_simulated_config, which reads every key,
+// and tbe::load_episode_config). Any input must
 // give a config or a tbe::InputError; anything else (another exception, a crash, a sanitizer
 // report) is a finding.
 #include <cstddef>
@@ -10,6 +11,10 @@
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const auto path = tbe::fuzz::write_input("config.yaml", data, size);
+  try {
+    (void)tbe::load_simulated_config(path);
+  } catch (const tbe::InputError&) {
+  }
   try {
     (void)tbe::load_episode_config(path);
   } catch (const tbe::InputError&) {

@@ -66,10 +66,9 @@ std::array<double, 2> wilson95(int k, int n) {
   return {std::max(0.0, centre - half), std::min(1.0, centre + half)};
 }
 
-Row run_one(const PandaScene& scene, const GraspOptions& o, const EpisodeConfig& base,
+Row run_one(const PandaScene& scene, const GraspOptions& o, const SimulatedEpisodeConfig& base,
             const std::string& method, int episode) {
-  SimulatedEpisodeConfig cfg;
-  cfg.episode = base;
+  SimulatedEpisodeConfig cfg = base;
   cfg.episode.particles = static_cast<std::size_t>(o.particles);
   cfg.episode.planner.candidates.count = static_cast<std::size_t>(o.candidates);
   cfg.episode.max_iterations = static_cast<std::size_t>(o.max_iterations);
@@ -188,7 +187,8 @@ void run_grasp(const GraspOptions& o) {
   const auto path =
       o.scene.empty() ? default_scene_dir() / "panda_box.xml" : std::filesystem::path(o.scene);
   const PandaScene scene = PandaScene::load(path);
-  const EpisodeConfig base = o.config.empty() ? EpisodeConfig{} : load_episode_config(o.config);
+  const SimulatedEpisodeConfig base =
+      o.config.empty() ? SimulatedEpisodeConfig{} : load_simulated_config(o.config);
   std::vector<std::string> methods;
   if (o.method == "both" || o.method == "proposed") methods.push_back("proposed");
   if (o.method == "both" || o.method == "uninformed") methods.push_back("uninformed");
@@ -325,7 +325,8 @@ void add_grasp_experiment_command(CLI::App& experiment) {
       ->check(CLI::Range(0, 1024));
   cmd->add_option("--scene", o->scene, "MJCF scene (default: scenes/panda_box.xml)");
   cmd->add_option("--config", o->config,
-                  "YAML episode parameters (as for the main job); --particles, --candidates, "
+                  "YAML episode and simulated-robot parameters (as for the main job); --particles, "
+                  "--candidates, "
                   "--max-iterations and --method override it");
   cmd->add_option("--seed", o->seed, "random seed");
   cmd->add_flag("--quiet", o->quiet, "no progress line");

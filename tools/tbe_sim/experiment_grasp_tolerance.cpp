@@ -71,7 +71,7 @@ void run_grasp_tolerance(const GraspToleranceOptions& o) {
       o.scene.empty() ? default_scene_dir() / "panda_box.xml" : std::filesystem::path(o.scene);
   const PandaScene scene = PandaScene::load(path);
   SimulatedEpisodeConfig cfg;
-  if (!o.config.empty()) cfg.episode = load_episode_config(o.config);
+  if (!o.config.empty()) cfg = load_simulated_config(o.config);
 
   std::vector<GraspTrial> trials(total);
   const bool progress = !o.quiet && ::isatty(STDERR_FILENO) && ::isatty(STDOUT_FILENO);
@@ -149,7 +149,8 @@ void add_grasp_tolerance_command(CLI::App& experiment) {
       ->check(CLI::Range(0, 1024));
   cmd->add_option("--seed", o->seed, "random seed (sensor noise)")->capture_default_str();
   cmd->add_option("--scene", o->scene, "MJCF scene (default: scenes/panda_box.xml)");
-  cmd->add_option("--config", o->config, "YAML episode parameters (as for the main job)");
+  cmd->add_option("--config", o->config,
+                  "YAML episode and simulated-robot parameters (as for the main job)");
   cmd->add_flag("--quiet", o->quiet, "no progress line");
   cmd->add_flag("--no-plot", o->no_plot, "skip the PNG");
   cmd->callback([o] { run_grasp_tolerance(*o); });

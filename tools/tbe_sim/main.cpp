@@ -55,7 +55,8 @@ int main(int argc, char** argv) {
   app.add_option("--log", o.log, "write a JSONL log, one line per iteration");
   app.add_flag("--json", o.json, "print the final summary as one JSON object");
   app.add_option("--config", o.config,
-                 "YAML file of episode parameters (tools/example_config.yaml lists every key); "
+                 "YAML file of episode and simulated-robot parameters (tools/example_config.yaml "
+                 "lists every key); "
                  "flags given here override it");
 
   const CLI::App* kernel = tbe::cli::add_kernel_commands(app);

@@ -112,9 +112,10 @@ int run_main_job(const MainOptions& o) {
       o.scene.empty() ? default_scene_dir() / "panda_box.xml" : std::filesystem::path(o.scene);
   if (!o.log.empty()) check_output_file(o.log);
   const PandaScene scene = PandaScene::load(path);
-  EpisodeConfig cfg;
+  SimulatedEpisodeConfig sim;
   const bool from_file = !o.config.empty();
-  if (from_file) cfg = load_episode_config(o.config);
+  if (from_file) sim = load_simulated_config(o.config);
+  EpisodeConfig& cfg = sim.episode;
   if (!from_file || o.particles_given) cfg.particles = static_cast<std::size_t>(o.particles);
   if (!from_file || o.candidates_given) {
     cfg.planner.candidates.count = static_cast<std::size_t>(o.candidates);
@@ -161,8 +162,6 @@ int run_main_job(const MainOptions& o) {
           "\n";
     }
   };
-  SimulatedEpisodeConfig sim;
-  sim.episode = cfg;
   const EpisodeResult res = run_simulated_episode(scene, sim, rng, o.threads, on_iteration);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (!o.log.empty()) write_file_atomically(o.log, log_text);

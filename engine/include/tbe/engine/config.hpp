@@ -9,10 +9,22 @@
 #include <filesystem>
 
 #include "tbe/engine/episode.hpp"
+#include "tbe/engine/simulated_episode.hpp"
 
 namespace tbe {
 
+// The episode's keys. A key of the simulated robot (below) is an InputError here.
 EpisodeConfig load_episode_config(const std::filesystem::path& path,
                                   const EpisodeConfig& base = {});
+
+// The episode's keys and the simulated robot's (SimulatedPandaConfig, tbe_sim reads these):
+//   truth_box_mass_scale, truth_friction_scale (> 0), truth_box_size_error [dx, dy, dz] (m, on
+//   the half sizes): how the truth world differs from the planner's model;
+//   torque_noise_std, torque_bias_max (Nm, >= 0), observer_gain (1/s, in (0, 1000)): sensors;
+//   sensor_dropout_rate ([0, 1] per cycle), torque_bias_drift [7 values, Nm/s]: faults.
+// Values are checked by tbe::validate(SimulatedPandaConfig) too; a box size error that leaves a
+// half size below 1 mm is caught when the simulated robot loads the scene.
+SimulatedEpisodeConfig load_simulated_config(const std::filesystem::path& path,
+                                             const SimulatedEpisodeConfig& base = {});
 
 }  // namespace tbe

@@ -99,6 +99,9 @@ struct SimulatedPandaConfig {
   std::optional<JointGains> default_gains;  // unset: tbe::localisation_gains()
 };
 
+// Throws InputError (one line, naming the field) for a non-finite or out-of-range value.
+void validate(const SimulatedPandaConfig& c);
+
 class SimulatedPanda final : public RobotBackend {
  public:
   // Loads the scene (tbe::PandaScene::load: validated, names checked), copies its model and
