@@ -5,6 +5,7 @@
 #include <array>
 #include <filesystem>
 #include <fstream>
+#include <span>
 #include <string>
 
 #include "tbe/engine/config.hpp"
@@ -20,22 +21,37 @@ fs::path write(const std::string& name, const std::string& text) {
   return p;
 }
 
-std::string error_of(const fs::path& p) {
+// The one-line message of the InputError `load(p)` throws, "" if it throws none.
+template <class Load>
+std::string error_of(const fs::path& p, Load load) {
   try {
-    tbe::load_episode_config(p);
+    load(p);
   } catch (const tbe::InputError& e) {
     return e.what();
   }
   return "";
 }
 
-std::string simulated_error_of(const fs::path& p) {
-  try {
-    tbe::load_simulated_config(p);
-  } catch (const tbe::InputError& e) {
-    return e.what();
+std::string error_of(const fs::path& p) {
+  return error_of(p, [](const fs::path& f) { tbe::load_episode_config(f); });
+}
+
+struct BadFile {
+  std::string text, mentions;  // the file, and what its error message must say
+};
+
+// Each file is an error of one line that starts with the file's name and says `mentions`.
+template <class Load>
+void check_bad_files(const std::string& tag, std::span<const BadFile> cases, Load load) {
+  int i = 0;
+  for (const BadFile& k : cases) {
+    const auto p = write(tag + std::to_string(i++) + ".yaml", k.text);
+    CAPTURE(k.text);
+    const std::string msg = error_of(p, load);
+    CHECK(msg.find(p.string()) == 0);
+    CHECK(msg.find(k.mentions) != std::string::npos);
+    CHECK(msg.find('\n') == std::string::npos);
   }
-  return "";
 }
 
 }  // namespace
@@ -110,10 +126,7 @@ TEST_CASE("values from the file override the base, and bad files are one-line er
   CHECK(c.filter.near_contact_margin == 0.005);
   CHECK(c.planner.touch_step_margin == 0.002);
   CHECK(c.filter.measurement.grouping == tbe::ReadingGrouping::each);
-  struct Case {
-    std::string text, mentions;
-  };
-  const Case cases[] = {
+  const BadFile cases[] = {
       {"particles: .nan\n", "'particles' must be finite"},
       {"sigma_pos: .inf\n", "'sigma_pos' must be finite"},
       {"particles: 0\n", "'particles'"},
@@ -147,15 +160,7 @@ TEST_CASE("values from the file override the base, and bad files are one-line er
       {"- a\n- b\n", "mapping"},
       {"planning_dt: 0.003\n", "measurement_period"},
   };
-  int i = 0;
-  for (const Case& k : cases) {
-    const auto p = write("bad" + std::to_string(i++) + ".yaml", k.text);
-    CAPTURE(k.text);
-    const std::string msg = error_of(p);
-    CHECK(msg.find(p.string()) == 0);
-    CHECK(msg.find(k.mentions) != std::string::npos);
-    CHECK(msg.find('\n') == std::string::npos);
-  }
+  check_bad_files("bad", cases, [](const fs::path& f) { tbe::load_episode_config(f); });
   CHECK(error_of("/nonexistent/config.yaml").find("no such file") != std::string::npos);
   CHECK(error_of(fs::temp_directory_path()).find("is a directory") != std::string::npos);
 }
@@ -177,10 +182,7 @@ TEST_CASE("the simulated robot's keys: truth-world mismatch, sensors and faults"
   CHECK(c.robot.faults.sensor_dropout_rate == 0.01);
   CHECK(c.robot.faults.torque_bias_drift[0] == 0.01);
   CHECK(c.robot.faults.torque_bias_drift[6] == -0.01);
-  struct Case {
-    std::string text, mentions;
-  };
-  const Case cases[] = {
+  const BadFile cases[] = {
       {"truth_box_mass_scale: 0\n", "'truth_box_mass_scale' must be positive"},
       {"truth_friction_scale: .nan\n", "'truth_friction_scale' must be finite"},
       {"truth_box_size_error: [0.01, 0.01]\n", "'truth_box_size_error' must be a list of 3"},
@@ -192,13 +194,5 @@ TEST_CASE("the simulated robot's keys: truth-world mismatch, sensors and faults"
       {"particles: 0\n", "'particles'"},
       {"truth_gravity: 3\n", "unknown key 'truth_gravity'"},
   };
-  int i = 0;
-  for (const Case& k : cases) {
-    const auto p = write("robot_bad" + std::to_string(i++) + ".yaml", k.text);
-    CAPTURE(k.text);
-    const std::string msg = simulated_error_of(p);
-    CHECK(msg.find(p.string()) == 0);
-    CHECK(msg.find(k.mentions) != std::string::npos);
-    CHECK(msg.find('\n') == std::string::npos);
-  }
+  check_bad_files("robot_bad", cases, [](const fs::path& f) { tbe::load_simulated_config(f); });
 }
