@@ -196,3 +196,13 @@ TEST_CASE("the simulated robot's keys: truth-world mismatch, sensors and faults"
   };
   check_bad_files("robot_bad", cases, [](const fs::path& f) { tbe::load_simulated_config(f); });
 }
+
+TEST_CASE("the shipped experiment configs in tools/configs load") {
+  const fs::path dir = fs::path(TBE_SCENE_DIR).parent_path() / "tools" / "configs";
+  const auto mismatch = tbe::load_simulated_config(dir / "model_mismatch.yaml");
+  CHECK(mismatch.robot.truth.box_mass_scale == 1.5);
+  CHECK(mismatch.robot.truth.friction_scale == 0.8);
+  const auto faults = tbe::load_simulated_config(dir / "sensor_faults.yaml");
+  CHECK(faults.robot.faults.sensor_dropout_rate == 0.01);
+  CHECK(faults.robot.faults.torque_bias_drift[4] == 0.01);
+}
