@@ -1,6 +1,5 @@
 #include "tbe/engine/config.hpp"
 
-#include <algorithm>
 #include <array>
 #include <cmath>
 #include <fstream>
@@ -87,11 +86,6 @@ struct Reader {
   }
 };
 
-// The simulated robot's keys (load_simulated_config).
-constexpr std::array<const char*, 8> kRobotKeys = {
-    "truth_box_mass_scale", "truth_friction_scale", "truth_box_size_error", "torque_noise_std",
-    "torque_bias_max",      "observer_gain",        "sensor_dropout_rate",  "torque_bias_drift"};
-
 // Reads `path` into c and, if robot is given, the simulated robot's keys into *robot.
 void load_into(const std::filesystem::path& path, EpisodeConfig& c, SimulatedPandaConfig* robot) {
   const std::string file = path.string();
@@ -110,7 +104,7 @@ void load_into(const std::filesystem::path& path, EpisodeConfig& c, SimulatedPan
   if (!root.IsMap()) throw InputError(file + ": must be a mapping of key: value");
   const Reader r{file};
   using Setter = std::function<void(const YAML::Node&, const std::string&)>;
-  std::map<std::string, Setter> keys = {
+  const std::map<std::string, Setter> keys = {
       {"particles", [&](auto& n, auto& k) { c.particles = r.count(n, k, 100000); }},
       {"candidates", [&](auto& n, auto& k) { c.planner.candidates.count = r.count(n, k, 10000); }},
       {"rho",
@@ -232,38 +226,38 @@ void load_into(const std::filesystem::path& path, EpisodeConfig& c, SimulatedPan
          c.planner.candidates.timing.acceleration_scale = r.positive(n, k);
        }},
   };
-  if (robot) {
-    SimulatedPandaConfig& p = *robot;
-    const std::map<std::string, Setter> robot_keys = {
-        {"truth_box_mass_scale",
-         [&](auto& n, auto& k) { p.truth.box_mass_scale = r.positive(n, k); }},
-        {"truth_friction_scale",
-         [&](auto& n, auto& k) { p.truth.friction_scale = r.positive(n, k); }},
-        {"truth_box_size_error",
-         [&](auto& n, auto& k) { p.truth.box_size_error = r.list<3>(n, k); }},
-        {"torque_noise_std",
-         [&](auto& n, auto& k) { p.sensor.torque_noise_std = r.non_negative(n, k); }},
-        {"torque_bias_max",
-         [&](auto& n, auto& k) { p.sensor.torque_bias_max = r.non_negative(n, k); }},
-        {"observer_gain", [&](auto& n, auto& k) { p.sensor.observer_gain = r.positive(n, k); }},
-        {"sensor_dropout_rate",
-         [&](auto& n, auto& k) { p.faults.sensor_dropout_rate = r.non_negative(n, k); }},
-        {"torque_bias_drift",
-         [&](auto& n, auto& k) { p.faults.torque_bias_drift = r.list<7>(n, k); }},
-    };
-    keys.insert(robot_keys.begin(), robot_keys.end());
-  }
+  // The simulated robot's keys: parsed only for load_simulated_config, named in the error of
+  // load_episode_config.
+  SimulatedPandaConfig unused;
+  SimulatedPandaConfig& p = robot ? *robot : unused;
+  const std::map<std::string, Setter> robot_keys = {
+      {"truth_box_mass_scale",
+       [&](auto& n, auto& k) { p.truth.box_mass_scale = r.positive(n, k); }},
+      {"truth_friction_scale",
+       [&](auto& n, auto& k) { p.truth.friction_scale = r.positive(n, k); }},
+      {"truth_box_size_error", [&](auto& n, auto& k) { p.truth.box_size_error = r.list<3>(n, k); }},
+      {"torque_noise_std",
+       [&](auto& n, auto& k) { p.sensor.torque_noise_std = r.non_negative(n, k); }},
+      {"torque_bias_max",
+       [&](auto& n, auto& k) { p.sensor.torque_bias_max = r.non_negative(n, k); }},
+      {"observer_gain", [&](auto& n, auto& k) { p.sensor.observer_gain = r.positive(n, k); }},
+      {"sensor_dropout_rate",
+       [&](auto& n, auto& k) { p.faults.sensor_dropout_rate = r.non_negative(n, k); }},
+      {"torque_bias_drift",
+       [&](auto& n, auto& k) { p.faults.torque_bias_drift = r.list<7>(n, k); }},
+  };
   for (const auto& kv : root) {
     // A key that is not a scalar (`[]: 1`, `{a: b}: 1`) has no string value.
     if (!kv.first.IsScalar()) throw InputError(file + ": every key must be a plain name");
     const std::string key = kv.first.Scalar();
-    const auto it = keys.find(key);
+    auto it = keys.find(key);
     if (it == keys.end()) {
-      if (std::find(kRobotKeys.begin(), kRobotKeys.end(), key) != kRobotKeys.end()) {
+      it = robot_keys.find(key);
+      if (it == robot_keys.end()) throw InputError(file + ": unknown key '" + key + "'");
+      if (!robot) {
         throw InputError(file + ": key '" + key +
                          "' configures the simulated robot (tbe::load_simulated_config)");
       }
-      throw InputError(file + ": unknown key '" + key + "'");
     }
     it->second(kv.second, key);
   }

@@ -61,6 +61,15 @@ ImpedanceGains to_impedance(const JointGains& g) {
 
 }  // namespace
 
+void check_box_size_error(const TruthWorldConfig& t, const std::array<double, 3>& half,
+                          const std::string& name) {
+  for (int k = 0; k < 3; ++k) {
+    if (!(half[k] + t.box_size_error[k] > 1e-3)) {
+      throw InputError(name + ": truth.box_size_error leaves a box half size below 1 mm");
+    }
+  }
+}
+
 void validate(const SimulatedPandaConfig& c) {
   check_positive(c.truth.box_mass_scale, "truth.box_mass_scale");
   check_positive(c.truth.friction_scale, "truth.friction_scale");
@@ -175,13 +184,9 @@ void SimulatedPanda::apply_truth_config(const std::string& name) {
   // Box size; the inertia about each axis follows (h_a^2 + h_b^2) of the two other half sizes.
   std::array<double, 3> h_old{};
   std::array<double, 3> h_new{};
-  for (int k = 0; k < 3; ++k) {
-    h_old[k] = m.geom_size[3 * g + k];
-    h_new[k] = h_old[k] + t.box_size_error[k];
-    if (!(h_new[k] > 1e-3)) {
-      throw InputError(name + ": truth.box_size_error leaves a box half size below 1 mm");
-    }
-  }
+  for (int k = 0; k < 3; ++k) h_old[k] = m.geom_size[3 * g + k];
+  check_box_size_error(cfg_.truth, h_old, name);
+  for (int k = 0; k < 3; ++k) h_new[k] = h_old[k] + t.box_size_error[k];
   for (int k = 0; k < 3; ++k) {
     m.geom_size[3 * g + k] = h_new[k];
     const int a1 = (k + 1) % 3;

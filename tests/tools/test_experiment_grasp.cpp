@@ -118,6 +118,16 @@ TEST_CASE("experiment grasp rejects a bad shard and a bad output directory") {
   r = run_process(args(file / "sub", "1/1"), "", 30);
   CHECK(r.status == 2);
   CHECK(count_lines(r.err) == 1);
+  // A config the truth world cannot take fails before the output directory is made.
+  const fs::path tiny = fs::temp_directory_path() / "tbe_test_grasp_tiny.yaml";
+  std::ofstream(tiny) << "truth_box_size_error: [0, -0.03, 0]\n";
+  std::vector<std::string> a = args(dir, "1/1");
+  a.insert(a.end(), {"--config", tiny.string()});
+  r = run_process(a, "", 30);
+  CHECK(r.status == 2);
+  CHECK(count_lines(r.err) == 1);
+  CHECK(r.err.find("box_size_error") != std::string::npos);
+  CHECK(!fs::exists(dir));
 }
 
 TEST_CASE("experiment grasp-tolerance: a small grid writes its table; bad grids exit 2") {

@@ -107,8 +107,10 @@ TEST_CASE("main job: bad config, count and log path are one-line errors, no part
   fs::remove_all(dir);
   fs::create_directories(dir);
   std::ofstream(dir / "nan.yaml") << "sigma_pos: .nan\n";
+  std::ofstream(dir / "tiny.yaml") << "truth_box_size_error: [-0.06, 0, 0]\n";
   const std::vector<std::vector<std::string>> cases = {
       {TBE_SIM_EXE, "--config", (dir / "nan.yaml").string()},
+      {TBE_SIM_EXE, "--config", (dir / "tiny.yaml").string()},
       {TBE_SIM_EXE, "--config", (dir / "missing.yaml").string()},
       {TBE_SIM_EXE, "--particles", "0"},
       {TBE_SIM_EXE, "--candidates", "-1"},
@@ -120,6 +122,7 @@ TEST_CASE("main job: bad config, count and log path are one-line errors, no part
     const auto r = run_process(a, "", 30);
     CHECK_MESSAGE(r.status == 2, a[1], " ", a[2]);
     CHECK(count_lines(r.err) == 1);
+    CHECK(r.out.empty());  // the check comes before the run's first line
   }
   CHECK(!fs::exists(dir / "no"));
 }

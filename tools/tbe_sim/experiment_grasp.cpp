@@ -182,13 +182,14 @@ void run_grasp(const GraspOptions& o) {
       shard_k < 1 || shard_k > shard_n) {
     throw UsageError("--shard must be K/N with 1 <= K <= N");
   }
-  const std::filesystem::path out(o.out);
-  ensure_output_dir(out);
   const auto path =
       o.scene.empty() ? default_scene_dir() / "panda_box.xml" : std::filesystem::path(o.scene);
   const PandaScene scene = PandaScene::load(path);
   const SimulatedEpisodeConfig base =
       o.config.empty() ? SimulatedEpisodeConfig{} : load_simulated_config(o.config);
+  check_box_size_error(base.robot.truth, scene.index.box_half_size, o.config);
+  const std::filesystem::path out(o.out);
+  ensure_output_dir(out);  // after the inputs are checked: a bad one leaves no directory
   std::vector<std::string> methods;
   if (o.method == "both" || o.method == "proposed") methods.push_back("proposed");
   if (o.method == "both" || o.method == "uninformed") methods.push_back("uninformed");

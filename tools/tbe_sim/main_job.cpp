@@ -115,6 +115,7 @@ int run_main_job(const MainOptions& o) {
   SimulatedEpisodeConfig sim;
   const bool from_file = !o.config.empty();
   if (from_file) sim = load_simulated_config(o.config);
+  check_box_size_error(sim.robot.truth, scene.index.box_half_size, o.config);
   EpisodeConfig& cfg = sim.episode;
   if (!from_file || o.particles_given) cfg.particles = static_cast<std::size_t>(o.particles);
   if (!from_file || o.candidates_given) {

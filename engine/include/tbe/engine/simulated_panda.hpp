@@ -44,6 +44,7 @@
 #include <filesystem>
 #include <memory>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include <mujoco/mujoco.h>
@@ -101,6 +102,11 @@ struct SimulatedPandaConfig {
 
 // Throws InputError (one line, naming the field) for a non-finite or out-of-range value.
 void validate(const SimulatedPandaConfig& c);
+// Throws InputError (prefixed by `name`) if t.box_size_error leaves a half size of a box with
+// half sizes `half` at or below 1 mm: the check SimulatedPanda makes on its scene, for a caller
+// that wants the error before it starts anything.
+void check_box_size_error(const TruthWorldConfig& t, const std::array<double, 3>& half,
+                          const std::string& name);
 
 class SimulatedPanda final : public RobotBackend {
  public:
