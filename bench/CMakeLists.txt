@@ -32,5 +32,5 @@ if(TBE_BUILD_TESTS)
   add_test(NAME bench/regression
            COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/regression.py
                    --build ${PROJECT_BINARY_DIR})
-  set_tests_properties(bench/regression PROPERTIES RUN_SERIAL TRUE TIMEOUT 300)
+  set_tests_properties(bench/regression PROPERTIES RUN_SERIAL TRUE TIMEOUT 300 LABELS bench)
 endif()

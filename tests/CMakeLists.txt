@@ -1,6 +1,7 @@
 # One doctest executable per source layer (tests/kernels, tests/engine, tests/tools); each test
-# case is registered with ctest by doctest_discover_tests.
-include(doctest)
+# case is one ctest entry, labelled `quick` or `slow` (cmake/TbeDoctest.cmake). Other labels:
+# `bench` (bench/regression). `ctest -L quick` is the developer's fast answer.
+include(cmake/TbeDoctest.cmake)
 add_library(tbe_doctest_main OBJECT doctest_main.cpp support/subprocess.cpp support/panda_paths.cpp)
 target_include_directories(tbe_doctest_main PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(tbe_doctest_main PUBLIC doctest::doctest tbe::engine)
@@ -21,8 +22,14 @@ foreach(area kernels engine tools)
                                             TBE_SIM_EXE="$<TARGET_FILE:tbe_sim>")
   tbe_set_warnings(${exe})
   add_dependencies(${exe} tbe_sim)
-  doctest_discover_tests(${exe} TEST_PREFIX "${area}/" WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
+  tbe_discover_doctests(${exe} PREFIX "${area}/" WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
 endforeach()
+
+# The guard against entries that run nothing: a filter that selects no test case fails.
+add_test(NAME "tests/a filter that selects no test case fails"
+         COMMAND ${CMAKE_COMMAND} -D EXE=$<TARGET_FILE:tbe_tests_kernels>
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/check_empty_filter.cmake)
+set_tests_properties("tests/a filter that selects no test case fails" PROPERTIES LABELS quick)
 
 # The fuzz targets' committed inputs, replayed (tests/fuzz/CMakeLists.txt).
 add_subdirectory(fuzz)
@@ -33,5 +40,5 @@ if(NOT CMAKE_CXX_FLAGS MATCHES "-fsanitize")
   add_test(NAME package/embed
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/package/test_embed.sh ${PROJECT_BINARY_DIR}
                    ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/embed-test)
-  set_tests_properties(package/embed PROPERTIES TIMEOUT 300)
+  set_tests_properties(package/embed PROPERTIES TIMEOUT 300 LABELS slow)
 endif()

@@ -60,7 +60,7 @@ void check_same_run(const AblationRun& a, const AblationRun& b) {
 
 }  // namespace
 
-TEST_CASE("filter ablation, 300 runs: active share binary < smooth < resampled, MSE criterion") {
+TEST_CASE("filter ablation, 300 runs: active share binary < smooth < resampled, MSE criterion" * doctest::test_suite("slow")) {
   const FilterAblationResult& r = short_experiment();
   REQUIRE(r.runs.size() == 300);
   CHECK(r.valid_runs == 300);
@@ -96,7 +96,7 @@ TEST_CASE("filter ablation, 300 runs: active share binary < smooth < resampled, 
   }
 }
 
-TEST_CASE("filter ablation: a run depends only on (seed, index), not on threads or batches") {
+TEST_CASE("filter ablation: a run depends only on (seed, index), not on threads or batches" * doctest::test_suite("slow")) {
   const FilterAblationResult& full = short_experiment();
   FilterAblationConfig c = config(24);
   c.record_runs = 3;

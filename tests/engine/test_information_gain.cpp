@@ -73,7 +73,7 @@ double direct_expected_hw(const tbe::Belief& b, const tbe::PredictedBelief& p, s
 
 }  // namespace
 
-TEST_CASE("grouped, pairwise and direct E[H_w] agree; static particles give no density change") {
+TEST_CASE("grouped, pairwise and direct E[H_w] agree, and static particles give no density change") {
   World w = make_world(40, 6, 15, 3, 5);
   tbe::GainConfig cfg;
   tbe::GainWorkspace ws;
@@ -104,7 +104,7 @@ TEST_CASE("the history variant equals Eq. 10 at the first step and accumulates a
   CHECK(hist.expected_hw[3] < hist.expected_hw[0] - 1e-6);
 }
 
-TEST_CASE("moving particles apart raises H_Omega and lowers the gain; diverged ones are excluded") {
+TEST_CASE("moving particles apart raises H_Omega and lowers the gain, and diverged ones are excluded") {
   World w = make_world(30, 3, 0, 0, 2);
   for (std::size_t i = 0; i < 30; ++i) w.pred.y[2 * 30 + i] *= 3.0;
   w.pred.moved[2] = 1;

@@ -61,7 +61,7 @@ struct LazyAndNaive {
 
 }  // namespace
 
-TEST_CASE("lazy rollouts choose what naive rollouts choose, on 50 random beliefs") {
+TEST_CASE("lazy rollouts choose what naive rollouts choose, on 50 random beliefs" * doctest::test_suite("slow")) {
   const auto& scene = setup().scene;
   LazyAndNaive both(scene);
   auto& [pool, lazy, naive, robot] = both;
@@ -98,7 +98,7 @@ TEST_CASE("lazy rollouts choose what naive rollouts choose, on 50 random beliefs
   CHECK(worst_curve <= 1.0);
 }
 
-TEST_CASE("lazy predictions: every pair naive touches, lazy touches at the same step") {
+TEST_CASE("lazy predictions: every pair naive touches, lazy touches at the same step" * doctest::test_suite("slow")) {
   // The touch window (tbe::touch_window) must never skip a touch: compare the two modes pair by
   // pair on the same candidates, the contact flags at every evaluation step.
   const auto& scene = setup().scene;
@@ -166,7 +166,7 @@ TEST_CASE("planning is identical at 1, 2 and 4 threads") {
   }
 }
 
-TEST_CASE("the chosen candidate is the best one, pruned at its best step; uninformed draws one") {
+TEST_CASE("the chosen candidate is the best one, pruned at its best step, and uninformed draws one") {
   const auto& scene = setup().scene;
   tbe::RolloutPool pool(scene.model, 0);
   tbe::Planner planner(scene, pool, small_config(tbe::RolloutMode::lazy));

@@ -463,7 +463,7 @@ TEST_CASE("touch_window: the intervals where the hand may reach a resting box") 
   CHECK_FALSE(touch_window(&one, 1, {}, 0.001).any);
 }
 
-TEST_CASE("panda rollouts: an untouched rollout stops early, a touched one runs on; the sweep") {
+TEST_CASE("panda rollouts: an untouched rollout stops early, a touched one runs on, and the sweep") {
   RolloutPool pool(panda_scene().model, 2);
   PandaRollouts ro(panda_scene(), pool);
   JointState start;
@@ -559,7 +559,7 @@ TEST_CASE(
 
 TEST_CASE(
     "first_near_steps: the first step within the margin, as posing the hand step by step "
-    "finds it; touches in full physics start there") {
+    "finds it, and touches in full physics start there") {
   RolloutPool pool(panda_scene().model, 1);
   PandaRollouts ro(panda_scene(), pool);
   JointState start;

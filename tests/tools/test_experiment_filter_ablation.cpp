@@ -51,7 +51,7 @@ tbe::test::ProcessResult ablation(const std::vector<std::string>& args) {
 
 }  // namespace
 
-TEST_CASE("filter-ablation: a tiny run writes every output") {
+TEST_CASE("filter-ablation: a tiny run writes every output" * doctest::test_suite("slow")) {
   TempDir dir("tbe_filter_ablation_cli");
   const auto r = ablation(
       {"--runs", "12", "--out", dir.path.string(), "--seed", "3", "--quiet", "--threads", "2"});

@@ -50,7 +50,7 @@ std::vector<std::string> args(const fs::path& out, const std::string& shard) {
 
 }  // namespace
 
-TEST_CASE("experiment grasp writes its table, and shards add up to the single run") {
+TEST_CASE("experiment grasp writes its table, and shards add up to the single run" * doctest::test_suite("slow")) {
   const fs::path dir = fs::temp_directory_path() / "tbe_test_grasp";
   fs::remove_all(dir);
   auto r = run_process(args(dir / "all", "1/1"), "", 300);
@@ -130,7 +130,7 @@ TEST_CASE("experiment grasp rejects a bad shard and a bad output directory") {
   CHECK(!fs::exists(dir));
 }
 
-TEST_CASE("experiment grasp-tolerance: a small grid writes its table; bad grids exit 2") {
+TEST_CASE("experiment grasp-tolerance: a small grid writes its table, and bad grids exit 2") {
   const fs::path dir = fs::temp_directory_path() / "tbe_test_grasp_tolerance";
   fs::remove_all(dir);
   // Straight under the grasp (lifts, predicted), 2 cm across (a finger lands on it), 0.8 rad

@@ -31,7 +31,7 @@ std::string slurp(const fs::path& p) {
 
 }  // namespace
 
-TEST_CASE("main job: --json summary and --log, the same log with 1, 2 and 4 threads") {
+TEST_CASE("main job: --json summary and --log, the same log with 1, 2 and 4 threads" * doctest::test_suite("slow")) {
   const fs::path dir = fs::temp_directory_path() / "tbe_test_main_job";
   fs::remove_all(dir);
   fs::create_directories(dir);
