@@ -31,6 +31,7 @@ include(cmake/TbeWarnings.cmake)
 
 add_subdirectory(kernels)
 add_subdirectory(engine)
+add_subdirectory(experiments)
 add_subdirectory(tools)
 
 # cmake --install: headers, libraries, tbe_sim, the scenes and a CMake package,

@@ -22,9 +22,10 @@
 
 #include <benchmark/benchmark.h>
 
-#include "tbe/engine/rollout_pool.hpp"
-#include "tbe/engine/scenario.hpp"
-#include "tbe/engine/scene.hpp"
+#include "tbe/engine/mujoco/scene.hpp"
+#include "tbe/engine/rollouts/panda_rollouts.hpp"
+#include "tbe/engine/rollouts/rollout_pool.hpp"
+#include "tbe/engine/task/scenario.hpp"
 #include "tbe/kernels/box_distance.hpp"
 
 namespace {

@@ -7,9 +7,10 @@
 
 #include <string>
 
-#include "tbe/engine/belief.hpp"
-#include "tbe/engine/particle_filter.hpp"
-#include "tbe/engine/rollout_pool.hpp"
+#include "tbe/engine/core/belief.hpp"
+#include "tbe/engine/filter/particle_filter.hpp"
+#include "tbe/engine/rollouts/panda_rollouts.hpp"
+#include "tbe/engine/rollouts/rollout_pool.hpp"
 
 #include "support/panda_motions.hpp"
 #include "support/panda_paths.hpp"

@@ -35,8 +35,8 @@ void operator delete(void* p, std::size_t) noexcept {
   std::free(p);
 }
 
-#include "tbe/engine/planner.hpp"
-#include "tbe/engine/scenario.hpp"
+#include "tbe/engine/planning/planner.hpp"
+#include "tbe/engine/task/scenario.hpp"
 
 namespace {
 

@@ -9,8 +9,9 @@
 #include <ctime>
 #include <string>
 
-#include "tbe/engine/rollout_pool.hpp"
-#include "tbe/engine/scene.hpp"
+#include "tbe/engine/mujoco/scene.hpp"
+#include "tbe/engine/rollouts/panda_rollouts.hpp"
+#include "tbe/engine/rollouts/rollout_pool.hpp"
 
 #include "support/panda_motions.hpp"
 #include "support/panda_paths.hpp"

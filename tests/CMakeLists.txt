@@ -8,15 +8,15 @@ target_link_libraries(tbe_doctest_main PUBLIC doctest::doctest tbe::engine)
 target_compile_definitions(tbe_doctest_main PRIVATE TBE_SCENE_DIR="${PROJECT_SOURCE_DIR}/scenes")
 tbe_set_warnings(tbe_doctest_main)
 
-foreach(area kernels engine tools)
-  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/*.cpp)
+foreach(area kernels engine experiments tools)
+  file(GLOB_RECURSE sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/*.cpp)
   if(NOT sources)
     continue()
   endif()
   set(exe tbe_tests_${area})
   add_executable(${exe} ${sources})
   target_include_directories(${exe} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  target_link_libraries(${exe} PRIVATE tbe_doctest_main tbe::engine nlohmann_json::nlohmann_json
+  target_link_libraries(${exe} PRIVATE tbe_doctest_main tbe::engine tbe::experiments nlohmann_json::nlohmann_json
                                        fmt::fmt)
   target_compile_definitions(${exe} PRIVATE TBE_SCENE_DIR="${PROJECT_SOURCE_DIR}/scenes"
                                             TBE_SIM_EXE="$<TARGET_FILE:tbe_sim>")
@@ -42,3 +42,11 @@ if(NOT CMAKE_CXX_FLAGS MATCHES "-fsanitize")
                    ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/embed-test)
   set_tests_properties(package/embed PROPERTIES TIMEOUT 300 LABELS slow)
 endif()
+
+# The engine's layers keep their order, and the check finds planted violations.
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+add_test(NAME layout/layers COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tools/check_layers.py
+                                    ${PROJECT_SOURCE_DIR})
+add_test(NAME layout/layers-self-test
+         COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tools/check_layers.py --self-test)
+set_tests_properties(layout/layers layout/layers-self-test PROPERTIES LABELS quick)

@@ -1,4 +1,4 @@
-# Every key tbe_sim --config accepts, at its default (DESIGN.md's defaults and the engine's).
+# Every key tbe_sim --config accepts, at its default (docs/design.md's defaults and the engine's).
 particles: 100            # N_p
 candidates: 20            # N_cand
 rho: 6                    # nearest neighbours of the kernel Omega

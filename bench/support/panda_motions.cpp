@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "support/panda_paths.hpp"
+#include "tbe/engine/rollouts/panda_rollouts.hpp"
 
 namespace tbe::bench {
 

@@ -5,9 +5,10 @@
 #include <cstdint>
 #include <vector>
 
-#include "tbe/engine/belief.hpp"
-#include "tbe/engine/rollout_pool.hpp"
-#include "tbe/engine/scene.hpp"
+#include "tbe/engine/core/belief.hpp"
+#include "tbe/engine/mujoco/scene.hpp"
+#include "tbe/engine/rollouts/panda_rollouts.hpp"
+#include "tbe/engine/rollouts/rollout_pool.hpp"
 
 namespace tbe::bench {
 

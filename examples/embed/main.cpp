@@ -6,12 +6,12 @@
 
 #include <oneapi/tbb/task_arena.h>
 
-#include "tbe/engine/belief.hpp"
-#include "tbe/engine/errors.hpp"
-#include "tbe/engine/planner.hpp"
-#include "tbe/engine/rollout_pool.hpp"
-#include "tbe/engine/scenario.hpp"
-#include "tbe/engine/scene.hpp"
+#include "tbe/engine/core/belief.hpp"
+#include "tbe/engine/core/errors.hpp"
+#include "tbe/engine/mujoco/scene.hpp"
+#include "tbe/engine/planning/planner.hpp"
+#include "tbe/engine/rollouts/rollout_pool.hpp"
+#include "tbe/engine/task/scenario.hpp"
 
 int main(int argc, char** argv) {
   try {

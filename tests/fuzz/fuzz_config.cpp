@@ -6,8 +6,8 @@
 #include <cstdint>
 
 #include "fuzz_support.hpp"
-#include "tbe/engine/config.hpp"
-#include "tbe/engine/errors.hpp"
+#include "tbe/engine/core/errors.hpp"
+#include "tbe/engine/task/config.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const auto path = tbe::fuzz::write_input("config.yaml", data, size);

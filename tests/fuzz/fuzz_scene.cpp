@@ -5,8 +5,8 @@
 #include <cstdint>
 
 #include "fuzz_support.hpp"
-#include "tbe/engine/errors.hpp"
-#include "tbe/engine/scene.hpp"
+#include "tbe/engine/core/errors.hpp"
+#include "tbe/engine/mujoco/scene.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const auto path = tbe::fuzz::write_input("scene.xml", data, size);

@@ -5,8 +5,9 @@
 #include <stdexcept>
 #include <string>
 
-#include "tbe/engine/inverse_kinematics.hpp"
-#include "tbe/engine/rng.hpp"
+#include "tbe/engine/core/joint_trajectory.hpp"
+#include "tbe/engine/core/rng.hpp"
+#include "tbe/engine/kinematics/inverse_kinematics.hpp"
 
 namespace tbe::test {
 

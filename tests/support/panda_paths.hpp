@@ -5,10 +5,10 @@
 #include <array>
 #include <vector>
 
-#include "tbe/engine/impedance.hpp"
-#include "tbe/engine/robot_interface.hpp"
-#include "tbe/engine/rollout_pool.hpp"
-#include "tbe/engine/scene.hpp"
+#include "tbe/engine/mujoco/impedance.hpp"
+#include "tbe/engine/mujoco/scene.hpp"
+#include "tbe/engine/robot/robot_interface.hpp"
+#include "tbe/engine/rollouts/rollout_pool.hpp"
 
 namespace tbe::test {
 

@@ -17,7 +17,7 @@
 #include "errors.hpp"
 #include "experiment_commands.hpp"
 #include "output_files.hpp"
-#include "tbe/engine/entropy_validation.hpp"
+#include "tbe/experiments/entropy_validation.hpp"
 
 namespace tbe::cli {
 namespace {

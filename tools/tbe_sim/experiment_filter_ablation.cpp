@@ -18,8 +18,8 @@
 #include "errors.hpp"
 #include "experiment_commands.hpp"
 #include "output_files.hpp"
-#include "tbe/engine/filter_ablation.hpp"
-#include "tbe/engine/scene.hpp"
+#include "tbe/engine/mujoco/scene.hpp"
+#include "tbe/experiments/filter_ablation.hpp"
 
 namespace tbe::cli {
 namespace {
@@ -86,7 +86,7 @@ std::string rows_csv(const FilterAblationResult& r) {
     const AblationRun& run = r.runs[i];
     for (AblationVariant v : kAllAblationVariants) {
       const AblationOutcome& o = run.outcome[static_cast<std::size_t>(v)];
-      s += fmt::format("{},{},{},{},{},{},{},{},{},{},{}\n", i, variant_name(v), run.valid ? 1 : 0,
+      s += fmt::format("{},{},{},{},{},{},{},{},{},{},{}\n", i, to_string(v), run.valid ? 1 : 0,
                        o.mse * kCm2PerM2, o.active_share, o.ess, run.contact_steps, run.positives,
                        o.resample_systematic, o.resample_contact, o.dropped);
     }
@@ -98,7 +98,7 @@ json summary_json(const FilterAblationResult& r, const std::string& scene) {
   const FilterAblationConfig& c = r.config;
   json out;
   for (AblationVariant v : kAllAblationVariants) {
-    out[std::string(variant_name(v))] = stats_json(r.stats[static_cast<std::size_t>(v)]);
+    out[std::string(to_string(v))] = stats_json(r.stats[static_cast<std::size_t>(v)]);
   }
   out["runs"] = c.runs;
   out["particles"] = c.particles;
@@ -107,12 +107,12 @@ json summary_json(const FilterAblationResult& r, const std::string& scene) {
   out["contact_runs"] = r.contact_runs;
   json contact_only;
   for (AblationVariant v : kAllAblationVariants) {
-    contact_only[std::string(variant_name(v))] = stats_json(summarise(r.runs, v, true));
+    contact_only[std::string(to_string(v))] = stats_json(summarise(r.runs, v, true));
   }
   out["contact_runs_only"] = contact_only;
   json ess;
   for (AblationVariant v : kAllAblationVariants) {
-    ess[std::string(variant_name(v))] = r.stats[static_cast<std::size_t>(v)].ess_mean;
+    ess[std::string(to_string(v))] = r.stats[static_cast<std::size_t>(v)].ess_mean;
   }
   out["ess_mean"] = ess;
   out["initial_mse_mean"] = r.initial_mse_mean * kCm2PerM2;  // the prior, same formula, cm^2
@@ -173,10 +173,10 @@ json summary_json(const FilterAblationResult& r, const std::string& scene) {
   json paper;
   for (AblationVariant v : kAllAblationVariants) {
     const PaperRow& p = kPaper[static_cast<std::size_t>(v)];
-    paper[std::string(variant_name(v))] = {{"mse_mean", p.mse_mean},
-                                           {"mse_std", p.mse_std},
-                                           {"ap_mean", p.ap_mean},
-                                           {"ap_std", p.ap_std}};
+    paper[std::string(to_string(v))] = {{"mse_mean", p.mse_mean},
+                                        {"mse_std", p.mse_std},
+                                        {"ap_mean", p.ap_mean},
+                                        {"ap_std", p.ap_std}};
   }
   paper["note"] = "Table II of the paper; its MSE unit is not stated";
   out["paper"] = paper;
@@ -276,7 +276,7 @@ json examples_json(const FilterAblationResult& r) {
               {"z", t.z},
               {"initial", particles_json(t.initial)}};
     for (AblationVariant v : kAllAblationVariants) {
-      e[std::string(variant_name(v))] = particles_json(t.final[static_cast<std::size_t>(v)]);
+      e[std::string(to_string(v))] = particles_json(t.final[static_cast<std::size_t>(v)]);
     }
     runs.push_back(e);
   }
@@ -343,7 +343,7 @@ void run_filter_ablation_command(const FilterAblationOptions& o) {
   fmt::print("{:<18} {:>22} {:>14}\n", "variant", "MSE (cm^2)", "active share");
   for (AblationVariant v : kAllAblationVariants) {
     const AblationStats& s = r.stats[static_cast<std::size_t>(v)];
-    fmt::print("{:<18} {:>10.3f} +- {:<8.3f} {:>5.2f} +- {:.2f}\n", variant_name(v),
+    fmt::print("{:<18} {:>10.3f} +- {:<8.3f} {:>5.2f} +- {:.2f}\n", to_string(v),
                s.mse_mean * kCm2PerM2, s.mse_std * kCm2PerM2, s.ap_mean, s.ap_std);
   }
   fmt::print("AP ordering binary < smooth < resampled: {}; resampled MSE <= binary + 1 std: {}\n",

@@ -21,9 +21,9 @@
 #include "experiment_commands.hpp"
 #include "output_files.hpp"
 #include "parallel_jobs.hpp"
-#include "tbe/engine/config.hpp"
-#include "tbe/engine/scene.hpp"
-#include "tbe/engine/simulated_episode.hpp"
+#include "tbe/engine/mujoco/scene.hpp"
+#include "tbe/engine/task/config.hpp"
+#include "tbe/experiments/simulated_episode.hpp"
 
 namespace tbe::cli {
 namespace {
@@ -91,8 +91,7 @@ void run_grasp_tolerance(const GraspToleranceOptions& o) {
     predicted += t.predicted;
     fp += t.predicted && !t.lifted;
     fn += !t.predicted && t.lifted;
-    std::string end = t.grasp_end;
-    std::replace(end.begin(), end.end(), ',', '+');
+    std::string end = to_string(t.grasp_end, '+');
     csv += fmt::format("{:.6f},{:.6f},{:.6f},{},{},{}\n", t.along, t.across, t.yaw,
                        t.lifted ? 1 : 0, t.predicted ? 1 : 0, end);
   }

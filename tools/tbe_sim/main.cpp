@@ -15,7 +15,7 @@
 #include "kernel_commands.hpp"
 #include "main_job.hpp"
 #include "plan_command.hpp"
-#include "tbe/engine/errors.hpp"
+#include "tbe/engine/core/errors.hpp"
 
 namespace {
 

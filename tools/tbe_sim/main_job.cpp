@@ -8,11 +8,12 @@
 #include <nlohmann/json.hpp>
 
 #include "output_files.hpp"
-#include "tbe/engine/config.hpp"
-#include "tbe/engine/episode.hpp"
-#include "tbe/engine/errors.hpp"
-#include "tbe/engine/inverse_kinematics.hpp"
-#include "tbe/engine/simulated_episode.hpp"
+#include "tbe/engine/core/errors.hpp"
+#include "tbe/engine/kinematics/inverse_kinematics.hpp"
+#include "tbe/engine/mujoco/data.hpp"
+#include "tbe/engine/task/config.hpp"
+#include "tbe/engine/task/episode.hpp"
+#include "tbe/experiments/simulated_episode.hpp"
 
 namespace tbe::cli {
 namespace {
@@ -29,12 +30,7 @@ nlohmann::json belief_json(const Belief& b) {
 // Forward kinematics of the tcp for the log's pictures.
 class TcpPath {
  public:
-  explicit TcpPath(const PandaScene& scene) : scene_(scene), d_(mj_makeData(scene.model.get())) {
-    if (!d_) throw MujocoError("mj_makeData failed");
-  }
-  ~TcpPath() { mj_deleteData(d_); }
-  TcpPath(const TcpPath&) = delete;
-  TcpPath& operator=(const TcpPath&) = delete;
+  explicit TcpPath(const PandaScene& scene) : scene_(scene), d_(make_data(*scene.model)) {}
 
   // tcp positions (m) of the rows of q (n x 7), every `stride`-th row and the last.
   nlohmann::json of(const std::vector<double>& q, std::size_t stride) {
@@ -52,7 +48,7 @@ class TcpPath {
 
  private:
   const PandaScene& scene_;
-  mjData* d_;
+  DataPtr d_;
 };
 
 nlohmann::json iteration_json(const IterationRecord& r, const Pose& truth,
@@ -81,14 +77,14 @@ nlohmann::json iteration_json(const IterationRecord& r, const Pose& truth,
           {"expected_gain", r.expected_gain},
           {"chosen_trajectory", {{"dt", r.plan.trajectory.dt}, {"q", r.plan.trajectory.q}}},
           {"executed_steps", r.executed_steps},
-          {"motion_end", r.motion_end},
+          {"motion_end", std::string(to_string(r.motion_end))},
           {"z", r.z},
           {"contact", r.contact},
           {"grasp_probability", r.grasp_probability},
           {"grasp_threshold", grasp_threshold},
           {"spread", r.spread},
           {"ess", r.ess},
-          {"resample", r.resample},
+          {"resample", std::string(to_string(r.resample))},
           {"moves_accepted", r.moves_accepted},
           {"retreat", r.retreat},
           {"retreat_contacts", r.retreat_contacts},
@@ -132,8 +128,8 @@ int run_main_job(const MainOptions& o) {
     cfg.max_iterations = static_cast<std::size_t>(o.max_iterations);
   }
   validate(cfg);
-  const std::string method = to_string(cfg.planner.method);
-  const std::string rollout = to_string(cfg.planner.rollout);
+  const std::string method(to_string(cfg.planner.method));
+  const std::string rollout(to_string(cfg.planner.rollout));
 
   // experiment grasp runs episode e from Rng(seed).split(e).
   const Rng rng =
@@ -154,7 +150,7 @@ int run_main_job(const MainOptions& o) {
     if (!o.json) {
       fmt::print("{:>4} {:>10.3f} {:>9.4f} {:>8} {:>8.3f} {:>9.4f} {:>8}\n", r.iteration,
                  r.planning_latency_s, r.expected_gain, r.contact ? "yes" : "no",
-                 r.grasp_probability, r.spread, r.motion_end);
+                 r.grasp_probability, r.spread, to_string(r.motion_end));
       std::fflush(stdout);
     }
     if (!o.log.empty()) {
@@ -188,7 +184,8 @@ int run_main_job(const MainOptions& o) {
                yaw_of(truth.quat));
     fmt::print("grasp at x {:.3f} y {:.3f} yaw {:.3f} (error {:.1f} mm): {} [{}]\n",
                res.estimate.pos[0], res.estimate.pos[1], yaw_of(res.estimate.quat),
-               1000 * std::hypot(ex, ey), res.success ? "lifted" : "failed", res.grasp_end);
+               1000 * std::hypot(ex, ey), res.success ? "lifted" : "failed",
+               to_string(res.grasp_end));
     fmt::print("summary: success {}, {} iterations, P(grasp) {:.3f}, wall {:.1f} s\n",
                res.success ? "yes" : "no", res.iterations, res.grasp_probability, wall);
   }

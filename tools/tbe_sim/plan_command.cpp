@@ -9,8 +9,8 @@
 #include <nlohmann/json.hpp>
 
 #include "errors.hpp"
-#include "tbe/engine/planner.hpp"
-#include "tbe/engine/scenario.hpp"
+#include "tbe/engine/planning/planner.hpp"
+#include "tbe/engine/task/scenario.hpp"
 
 namespace tbe::cli {
 namespace {
@@ -59,7 +59,7 @@ void run_plan(const PlanOptions& o) {
                           {"chosen", res.chosen},
                           {"prune_step", res.prune_step},
                           {"expected_gain", gains},
-                          {"rollout", to_string(cfg.rollout)},
+                          {"rollout", std::string(to_string(cfg.rollout))},
                           {"threads", static_cast<int>(pool.slots())},
                           {"particles", o.particles},
                           {"candidates", res.candidates.candidates.size()},

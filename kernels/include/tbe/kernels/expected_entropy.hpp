@@ -1,4 +1,4 @@
-// Expected weight entropy E[H_w,k] of a predicted belief (paper Eq. 9-10, DESIGN.md).
+// Expected weight entropy E[H_w,k] of a predicted belief (paper Eq. 9-10; docs/design.md).
 //
 // With particle j taken as the true state, the hypothetical measurement is z_j = hyp_contact[j]
 // and the posterior over particles is w_hat_ij ∝ w0_i P(z_j | x_i), where P(z=1 | x_i) =

@@ -1,0 +1,84 @@
+// The particle belief over the box pose, stored structure-of-arrays.
+//
+// Each particle is a full 6-D pose (position, unit quaternion w x y z, world frame) and a
+// log-weight. Columns are 64-byte aligned so kernels can load them with aligned SIMD loads.
+// Entropy terms do not use the full pose but a coordinate view (default x, y, yaw * yaw_scale),
+// see `entropy_coordinates`.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <vector>
+
+#include <xsimd/xsimd.hpp>
+
+#include "tbe/engine/core/rng.hpp"
+
+namespace tbe {
+
+using AlignedVector = std::vector<double, xsimd::aligned_allocator<double, 64>>;
+
+struct Pose {
+  std::array<double, 3> pos{0, 0, 0};      // m, world frame
+  std::array<double, 4> quat{1, 0, 0, 0};  // w x y z, unit
+};
+
+// Yaw (rad, in (-pi, pi]) of a quaternion: rotation about world z of its x axis.
+double yaw_of(const std::array<double, 4>& quat);
+// The quaternion of a rotation by `yaw` about world z applied after `base`.
+std::array<double, 4> with_yaw(double yaw, const std::array<double, 4>& base = {1, 0, 0, 0});
+
+class Belief {
+ public:
+  Belief() = default;
+  explicit Belief(std::size_t n);
+
+  [[nodiscard]] std::size_t size() const { return x.size(); }
+  void resize(std::size_t n);
+
+  [[nodiscard]] Pose pose(std::size_t i) const;
+  void set_pose(std::size_t i, const Pose& p);
+  [[nodiscard]] double yaw(std::size_t i) const { return yaw_of({qw[i], qx[i], qy[i], qz[i]}); }
+
+  // Shifts log-weights so that they sum to one in linear space (log-sum-exp = 0). Non-finite
+  // log-weights other than -inf are treated as -inf; if every weight is zero the weights are
+  // reset to uniform (a belief never holds an all-zero weight vector). Returns true if it had
+  // to reset.
+  bool normalise();
+  // Linear weights (normalised copy), shape (n).
+  [[nodiscard]] std::vector<double> weights() const;
+  // The same into `out` (resized to n; no allocation once its capacity suffices).
+  void weights(std::vector<double>& out) const;
+  // Effective sample size 1 / sum w^2 of the normalised weights, in [1, n].
+  [[nodiscard]] double effective_sample_size() const;
+  // The weighted mean position and circular-mean yaw.
+  [[nodiscard]] Pose weighted_mean() const;
+  // Whether particle i's position and quaternion are all finite.
+  [[nodiscard]] bool pose_is_finite(std::size_t i) const;
+
+  AlignedVector x, y, z;         // (n) position, m
+  AlignedVector qw, qx, qy, qz;  // (n) orientation quaternion
+  AlignedVector log_w;           // (n) log-weights
+};
+
+// Writes the entropy coordinates (x, y, yaw * yaw_scale) of every particle into the three
+// columns (each of length belief.size()). Yaw is unwrapped onto the branch within pi of the
+// belief's weighted circular mean, so a belief straddling +-pi is not split in two.
+void entropy_coordinates(const Belief& b, double yaw_scale, double* xs, double* ys, double* yaws);
+
+// The paper's prior: a two-component Gaussian mixture in (x, y, yaw) around two mode poses
+// (equal mixture weights), z and roll/pitch from the mode pose, uniform particle weights.
+struct PriorConfig {
+  std::array<Pose, 2> modes{};
+  double sigma_pos = 0.05;  // m, per horizontal axis
+  double sigma_yaw = 0.4;   // rad
+};
+
+// Draws n particles; particle i uses stream rng.split(i), so the set is independent of order.
+Belief sample_prior(const PriorConfig& cfg, std::size_t n, const Rng& rng);
+
+// The prior's log-density at `p` in (x, y, yaw), up to a constant: log of the two modes' equal
+// mixture, the yaw error to each mode wrapped into (-pi, pi]. Throws InputError as sample_prior.
+double prior_log_density(const PriorConfig& cfg, const Pose& p);
+
+}  // namespace tbe

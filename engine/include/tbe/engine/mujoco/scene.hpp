@@ -1,0 +1,107 @@
+// Loading and validating MJCF scenes, and the index lookups the engine needs.
+//
+// A loaded model is immutable and shared (`ModelPtr`); every worker makes its own mjData from it.
+// All loaders throw tbe::SceneError with a one-line message naming the file and the reason.
+#pragma once
+
+#include <array>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <mujoco/mujoco.h>
+
+#include "tbe/engine/core/joint_state.hpp"
+
+namespace tbe {
+
+using ModelPtr = std::shared_ptr<const mjModel>;
+
+// Takes ownership of a model MuJoCo allocated (mj_loadXML, mj_copyModel): mj_deleteModel frees it
+// with the last ModelPtr.
+ModelPtr adopt_model(mjModel* m);
+
+// Compiles an MJCF file. Rejects a file that is missing, unreadable, a directory, not MJCF, that
+// MuJoCo's compiler reports an error or a warning for, or whose model holds a NaN or inf.
+ModelPtr load_model(const std::filesystem::path& path);
+// Same, from an MJCF string (for tests and tiny worlds); `name` is used in messages.
+ModelPtr load_model_from_string(const std::string& xml, const std::string& name = "<string>");
+
+// Throws SceneError if any real-valued array of the model holds a NaN or inf.
+void validate_finite(const mjModel& m, const std::string& name);
+
+// Indices into a Panda-and-box model (names as in docs/design.md, "Scene conventions").
+struct PandaIndex {
+  std::array<int, kArmDof> arm_joint{};     // joint ids of joint1..joint7
+  std::array<int, kArmDof> arm_qpos{};      // qpos addresses of joint1..joint7
+  std::array<int, kArmDof> arm_dof{};       // dof addresses of joint1..joint7
+  std::array<int, kArmDof> arm_actuator{};  // actuator ids driving joint1..joint7
+  std::array<double, kArmDof> q_min{};      // joint lower limits (rad)
+  std::array<double, kArmDof> q_max{};      // joint upper limits (rad)
+  std::array<double, kArmDof> tau_max{};    // actuator torque limits (Nm)
+  std::array<int, 2> finger_joint{};        // finger_joint1, finger_joint2
+  std::array<int, 2> finger_qpos{};
+  std::array<int, 2> finger_dof{};
+  std::vector<int> finger_actuator;  // actuators driving the fingers (may be empty)
+  std::vector<int> robot_bodies;     // link0..link7, hand, fingers
+  std::vector<int> robot_geoms;      // every collision geom on the robot
+  std::vector<int> hand_side_geoms;  // geoms of link5, link6, link7, hand, fingers
+  int flange_site = -1;
+  int tcp_site = -1;
+  int hand_body = -1;
+  int box_body = -1;
+  int box_joint = -1;                     // the box's free joint
+  int box_qpos = -1;                      // qpos address of the free joint (x y z qw qx qy qz)
+  int box_dof = -1;                       // dof address of the free joint (6 dofs)
+  int box_geom = -1;                      // the box's box-type collision geom
+  std::array<double, 3> box_half_size{};  // half sizes of box_geom (m)
+  int table_geom = -1;                    // geom named "table", -1 if the scene has none
+  int home_key = -1;                      // keyframe named "home", -1 if none
+};
+
+// Builds the index; throws SceneError naming the first required name that is missing.
+PandaIndex index_panda_scene(const mjModel& m, const std::string& name);
+
+// A validated Panda-and-box scene.
+struct PandaScene {
+  ModelPtr model;
+  PandaIndex index;
+  std::filesystem::path path;
+
+  static PandaScene load(const std::filesystem::path& path);
+};
+
+// A copy of `scene` whose model steps at `timestep` seconds (same names and indices), e.g. the
+// coarser model the planner and the filter predict with. Throws InputError unless
+// 0 < timestep <= 0.02.
+PandaScene with_timestep(const PandaScene& scene, double timestep);
+
+// Indices into the planar ablation world (scenes/planar_box.xml).
+struct PlanarIndex {
+  std::array<int, 2> probe_qpos{};  // probe slide x, y
+  std::array<int, 2> probe_dof{};
+  std::array<int, 2> probe_actuator{};
+  std::array<int, 3> box_qpos{};  // box_x, box_y, box_yaw
+  std::array<int, 3> box_dof{};
+  int probe_geom = -1;
+  int box_geom = -1;
+  std::array<double, 3> box_half_size{};
+};
+
+PlanarIndex index_planar_scene(const mjModel& m, const std::string& name);
+
+struct PlanarScene {
+  ModelPtr model;
+  PlanarIndex index;
+  std::filesystem::path path;
+
+  static PlanarScene load(const std::filesystem::path& path);
+};
+
+// The directory holding the shipped scenes: $TBE_SCENE_DIR if set, else the source tree's
+// scenes/ recorded at build time if it still exists, else the installed copy
+// (<prefix>/share/tbe/scenes, `cmake --install`).
+std::filesystem::path default_scene_dir();
+
+}  // namespace tbe

@@ -1,0 +1,139 @@
+// Belief-dependent candidate trajectories (paper IV-C, Fig. 3).
+//
+// Each attempt a = 0, 1, 2, ... draws, from streams keyed by a alone (so the result does not
+// depend on thread scheduling or on earlier attempts' outcomes):
+//   1. a particle i by multinomial importance sampling on the normalised weights (inverse CDF of
+//      one uniform from rng.split(candidate_particle).split(a));
+//   2. a target point uniform in the volume of the box at particle i's pose
+//      (rng.split(candidate_point).split(a));
+//   3. the approach configuration: IK for the tcp `approach_height` above the target, fingers
+//      down, free yaw, seeded at q0 (restarts: rng.split(ik_restart).split(a).split(0));
+//      then the goal configuration: IK for the tcp at the target with the approach's yaw, seeded
+//      at and pulled toward the approach configuration (rng.split(ik_restart).split(a).split(1)),
+//      so the last segment is a short, nearly vertical descent onto the box;
+//   4. the trajectory: the rest-to-rest VP-STO spline q0 -> q_approach (s = 1/2) -> q_goal
+//      (s = 1), timed by `timing` (see spline.hpp), sampled at timing.dt.
+// An attempt is rejected, in this order, when an IK fails (ik_failed), when a sample leaves the
+// joint range or exceeds the (unscaled) velocity limit (limit_violation), or when the arm touches
+// the table along the trajectory (table_collision: a kinematic sweep every `sweep_period` and at
+// the last sample, with the box moved out of the world; a contact with dist < 0 between a robot
+// geom and the `table` geom, or a robot geom that is not welded to the world reaching below the
+// table top). Attempts stop when `count` candidates are accepted or after
+// max_attempts_factor * count attempts; a shortfall is reported, never looped on.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <optional>
+#include <vector>
+
+#include <mujoco/mujoco.h>
+
+#include "tbe/engine/core/belief.hpp"
+#include "tbe/engine/core/rng.hpp"
+#include "tbe/engine/kinematics/inverse_kinematics.hpp"
+#include "tbe/engine/kinematics/spline.hpp"
+#include "tbe/engine/mujoco/impedance.hpp"
+#include "tbe/engine/mujoco/scene.hpp"
+
+namespace tbe {
+
+struct CandidateConfig {
+  std::size_t count = 20;                // N_cand
+  std::size_t max_attempts_factor = 10;  // at most factor * count attempts
+  double approach_height = 0.12;         // m, tcp above the target point at the approach via-point
+  TrajectoryTiming timing{};             // limits, safety scale (default 0.5) and dt (1 ms)
+  IkConfig ik{};                         // tolerances and restarts for both IK solves
+  double sweep_period = 0.01;            // s between kinematic collision checks
+  double finger_width = 0.08;            // m, hand opening during the motion (both fingers)
+  // m, world z: a target point sampled lower than this is raised to it, so that the hand
+  // comes at the box from above and the fingertips never press on the table (a table contact
+  // would read as a box contact). Default: the top 1.5 cm of the 6 cm box of
+  // scenes/panda_box.xml, whose table top is at z = 0.
+  double min_target_z = 0.045;
+  // The posture the approach IK's null-space term pulls toward: ik.rest_posture if set, else this,
+  // else the scene's `home` keyframe (if it has one), else q0. The goal IK always pulls toward the
+  // approach configuration.
+  std::optional<ArmConfig> rest_posture;
+};
+
+struct Candidate {
+  std::size_t particle = 0;        // index of the sampled particle in the belief
+  std::size_t attempt = 0;         // the attempt index a that produced it
+  std::array<double, 3> target{};  // m, world: the sampled point inside that particle's box
+  ArmConfig q_approach{};          // rad, tcp approach_height above target
+  ArmConfig q_goal{};              // rad, tcp at target (fingers down)
+  double yaw = 0;                  // rad, tcp yaw at both via-points (inverse_kinematics.hpp)
+  double goal_position_error = 0;  // m, IK residual at q_goal
+  std::vector<double> via_points;  // (N_via x 7) rad: q_approach, q_goal
+  JointTrajectory trajectory;      // (steps x 7), ends exactly at q_goal with zero velocity
+};
+
+struct CandidateCounts {
+  std::size_t attempted = 0;
+  std::size_t ik_failed = 0;
+  std::size_t limit_violation = 0;
+  std::size_t table_collision = 0;
+  std::size_t accepted =
+      0;  // attempted == ik_failed + limit_violation + table_collision + accepted
+};
+
+struct CandidateSet {
+  std::vector<Candidate> candidates;  // in attempt order
+  CandidateCounts counts;
+  std::size_t requested = 0;
+  [[nodiscard]] bool shortfall() const { return candidates.size() < requested; }
+};
+
+// Scratch of sample_candidates, reused across calls so that a steady planning iteration does not
+// allocate. Its contents are internal.
+struct CandidateWorkspace {
+  std::vector<double> cdf;            // (N_p)
+  Candidate attempt;                  // the attempt being built; swapped with an accepted slot
+  Eigen::VectorXd q0, zero_velocity;  // (7) start; rest-to-rest end velocities
+  Eigen::MatrixXd via;                // (N_via x 7)
+  std::optional<ViaPointSpline> spline;
+  std::size_t longest = 0;  // steps every trajectory slot reserves (high-water mark + half)
+};
+
+// Samples candidates for `belief` (box half sizes from ix.box_half_size) from the arm at rest at
+// q0. `scratch` is any mjData of m; its state is overwritten (qpos, kinematics, contacts) and
+// must be reset before it is used for dynamics. Throws InputError for an empty belief, a
+// non-finite q0 or an invalid config; MujocoError if MuJoCo fails.
+CandidateSet sample_candidates(const mjModel& m, const PandaIndex& ix, mjData& scratch,
+                               const Belief& belief, const ArmConfig& q0,
+                               const CandidateConfig& cfg, const Rng& rng);
+// The same into `out`, whose candidates' storage is reused: with a warm workspace and an `out`
+// from an earlier call it allocates nothing unless a trajectory is longer than any before or the
+// set grows. The result equals the returning overload's.
+void sample_candidates(const mjModel& m, const PandaIndex& ix, mjData& scratch,
+                       const Belief& belief, const ArmConfig& q0, const CandidateConfig& cfg,
+                       const Rng& rng, CandidateWorkspace& ws, CandidateSet& out);
+// Same, with a scratch mjData of its own.
+CandidateSet sample_candidates(const PandaScene& scene, const Belief& belief, const ArmConfig& q0,
+                               const CandidateConfig& cfg, const Rng& rng);
+
+// A point uniform in the box with half sizes `half` (m) at `pose`, from three uniforms of rng.
+std::array<double, 3> sample_point_in_box(const Pose& pose, const std::array<double, 3>& half,
+                                          Rng& rng);
+
+// Whether every sample of `traj` is inside the joint range [q_min, q_max] and within the
+// unscaled velocity limit of `timing`.
+bool within_joint_limits(const PandaIndex& ix, const JointTrajectory& traj,
+                         const TrajectoryTiming& timing);
+
+// The first sample index, checking every `stride` samples and the last one, at which a robot
+// geom touches the `table` geom (dist < 0) or a robot geom not welded to the world is below the
+// table top, with the box moved out of the world and the fingers at traj.finger_width / 2 each;
+// nullopt if none (or if the scene has no table). The below-the-top bound is evaluated from the
+// geoms' shapes at every checked sample; MuJoCo's mj_collision runs only where a robot geom is
+// within 1 cm of the top (or always, for a table that is not an axis-aligned box or plane), since
+// a geom wholly above an axis-aligned table's top cannot touch it. Overwrites `scratch`'s state.
+std::optional<std::size_t> first_table_contact(const mjModel& m, const PandaIndex& ix,
+                                               mjData& scratch, const JointTrajectory& traj,
+                                               std::size_t stride);
+
+// The arm qpos of the scene's `home` keyframe, if it has one.
+std::optional<ArmConfig> home_posture(const mjModel& m, const PandaIndex& ix);
+
+}  // namespace tbe

@@ -1,0 +1,154 @@
+// The information-gathering planner (paper IV, Alg. 1): sample belief-dependent candidate
+// motions, predict the belief along each by rolling every particle through it, score each by its
+// expected information gain, choose the best and prune it at its best step.
+//
+// Two rollout modes give the same answers up to contact-timing noise:
+//   naive: full physics for every candidate x particle pair over the candidate's horizon;
+//   lazy:  one arm-only rollout per candidate (the box out of reach); the SIMD distance kernel
+//          gives every particle's distance at every evaluation step along it; a particle gets full
+//          physics only over the samples where the hand may touch its resting box
+//          (tbe::touch_window with `near_contact_margin`), searched step by step for the first
+//          physics step at which the hand comes within `touch_step_margin` of the box
+//          (tbe::LazyPredictor with LazyStart::near_step): from that step to the candidate's end
+//          if the box is touched, else to the sample after the last such sample; a particle
+//          never that near gets no full physics.
+//          Before a touch the box rests and the impedance-controlled arm moves as if it were
+//          absent, so the arm-only state is the state the full rollout would have had
+//          (docs/design.md, "Making it fast").
+//
+// Threading: all rollouts run in the RolloutPool's arena; the result does not depend on the
+// thread count. Randomness: only from the Rng passed to plan().
+//
+// Lifetimes: a Planner keeps pointers to its scene and its pool (through its rollouts); both must
+// outlive it. plan() and predict() are not re-entrant: one Planner serves one caller at a time
+// (its buffers are reused; the pool runs one batch at a time). Two planners on two pools may
+// plan concurrently.
+#pragma once
+
+#include <cstddef>
+#include <string_view>
+#include <vector>
+
+#include "tbe/engine/core/belief.hpp"
+#include "tbe/engine/core/rng.hpp"
+#include "tbe/engine/mujoco/data.hpp"
+#include "tbe/engine/mujoco/scene.hpp"
+#include "tbe/engine/planning/candidates.hpp"
+#include "tbe/engine/planning/information_gain.hpp"
+#include "tbe/engine/rollouts/lazy_prediction.hpp"
+#include "tbe/engine/rollouts/panda_rollouts.hpp"
+#include "tbe/engine/rollouts/rollout_pool.hpp"
+
+namespace tbe {
+
+enum class RolloutMode { lazy, naive };
+enum class SelectionMethod { proposed, uninformed };
+
+std::string_view to_string(RolloutMode m) noexcept;
+std::string_view to_string(SelectionMethod m) noexcept;
+
+struct PlannerConfig {
+  CandidateConfig candidates{};
+  GainConfig gain{};
+  RolloutMode rollout = RolloutMode::lazy;
+  SelectionMethod method = SelectionMethod::proposed;
+  // Seconds between evaluation steps of Alg. 1 (and between rollout samples); rounded to a whole
+  // number of planning-model steps. It is also the granularity of pruning.
+  double eval_period = 0.04;
+  // m, lazy mode: clearance added to the hand's largest displacement between two evaluation
+  // steps (tbe::touch_window). A touch at time t within [s, s + 1] puts the hand within its
+  // path length from s to t of the box at s, and within the rest of the path of it at s + 1;
+  // the smaller of the two is at most half the path, so the sweep alone leaves a slack of half
+  // a sweep. The margin covers what that slack may not: the resting box's settling (~0.1 mm in
+  // panda_box.xml) and a path that bends within one period. Checked pair by pair against naive
+  // rollouts (tests/engine/test_planner.cpp). As ParticleFilterConfig's.
+  double near_contact_margin = 0.003;
+  // m, lazy mode: within such a window a particle's full physics starts at the first physics
+  // step at which the arm-only hand comes within this of its resting box
+  // (tbe::first_near_steps; MuJoCo detects contacts only at steps, and the resting box
+  // settles ~0.1 mm); with no such step the particle is untouched and gets no full physics.
+  double touch_step_margin = 0.001;
+  // N: rollouts model the robot's early stop (ControlLoopConfig::early_stop_force): above this
+  // robot-box normal force the robot holds where it is. 0 = never stop.
+  double stop_force = 10.0;
+};
+
+// Throws InputError naming the first invalid field.
+void validate(const PlannerConfig& cfg);
+
+struct PlanStats {
+  std::size_t arm_only_rollouts = 0;
+  std::size_t full_rollouts = 0;       // candidate x particle pairs given full physics
+  std::size_t full_physics_steps = 0;  // physics steps of those
+  std::size_t arm_only_steps = 0;
+  std::size_t invalid_rollouts = 0;  // diverged pairs (excluded from the gain)
+};
+
+struct PlanResult {
+  CandidateSet candidates;           // the sampled candidates and their rejection counts
+  std::vector<GainCurve> gains;      // (candidates) gain curve per candidate; empty: uninformed
+  std::vector<std::size_t> ranking;  // candidate indices, best expected gain first
+  std::size_t chosen = 0;            // index into candidates.candidates
+  std::size_t prune_step = 0;        // evaluation step (1-based sample) the choice is pruned at
+  JointTrajectory trajectory;        // the chosen candidate's trajectory, pruned
+  PlanStats stats;
+  [[nodiscard]] double expected_gain() const {
+    return gains.empty() ? 0.0 : gains[chosen].best_gain;
+  }
+};
+
+class Planner {
+ public:
+  // `pool` must hold scene.model, the planning model (often a coarser copy of the robot's world,
+  // see with_timestep); candidate trajectories are sampled at its timestep, so resample the
+  // chosen one for a robot that runs at another rate. Throws InputError on an invalid config.
+  Planner(const PandaScene& scene, RolloutPool& pool, PlannerConfig cfg);
+
+  // One planning iteration from `belief` with the robot at rest in `robot`. Throws InputError
+  // for an empty belief or no feasible candidate, MujocoError if MuJoCo fails.
+  PlanResult plan(const Belief& belief, const JointState& robot, const Rng& rng);
+  // The same into `out`, whose storage is reused: a host that keeps one PlanResult and plans
+  // again and again (same N_p, N_cand) allocates nothing in a steady iteration, once the
+  // buffers have grown to the longest candidate seen (bench/bench_planner.cpp counts it).
+  void plan(const Belief& belief, const JointState& robot, const Rng& rng, PlanResult& out);
+
+  // Predicts the belief along every candidate of `set` (the rollout stage of plan()). pred:
+  // one PredictedBelief per candidate, evaluation steps 1..S_c of that candidate.
+  void predict(const Belief& belief, const JointState& robot, const CandidateSet& set,
+               std::vector<PredictedBelief>& pred, PlanStats& stats);
+
+  [[nodiscard]] const PlannerConfig& config() const { return cfg_; }
+  // Planning-model steps between evaluation steps.
+  [[nodiscard]] std::size_t eval_every() const { return eval_every_; }
+  [[nodiscard]] PandaRollouts& rollouts() { return rollouts_; }
+
+ private:
+  void predict_naive(const Belief& b, const JointState& robot, const CandidateSet& set,
+                     std::vector<PredictedBelief>& pred, PlanStats& stats);
+  void predict_lazy(const Belief& b, const JointState& robot, const CandidateSet& set,
+                    std::vector<PredictedBelief>& pred, PlanStats& stats);
+
+  const PandaScene* scene_;
+  PlannerConfig cfg_;
+  std::size_t eval_every_ = 1;
+  PandaRollouts rollouts_;
+  DataPtr scratch_;  // kinematics for the candidates' IK
+  // Buffers reused across iterations.
+  PandaRolloutBuffers full_;
+  ArmOnlyBuffers arm_;
+  std::vector<PandaRolloutSpec> specs_;
+  std::vector<ArmOnlySpec> arm_specs_;
+  std::vector<std::size_t> spec_row_;    // (full specs) c * n + i
+  std::vector<std::size_t> spec_first_;  // (full specs) first sample of the touch window
+  LazyPredictor lazy_;
+  std::vector<LazyWorkspace> slot_lazy_;              // (slots)
+  std::vector<std::vector<LazyRollout>> lazy_pairs_;  // (candidates) particles that may touch
+  std::vector<std::vector<double>> slot_dist_;        // (slots) (samples x particles) distances
+  std::vector<GainWorkspace> gain_ws_;
+  CandidateWorkspace cand_ws_;
+  std::vector<PredictedBelief> pred_;            // (candidates) the last predictions
+  std::vector<double> ref_x_, ref_y_, ref_yaw_;  // (particles) mark_moved's reference poses
+  std::size_t longest_steps_ = 0;  // evaluation steps every candidate's buffers reserve
+};
+
+}  // namespace tbe

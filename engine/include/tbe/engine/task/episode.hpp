@@ -1,0 +1,115 @@
+// The blind-grasp episode (paper Fig. 5): starting from the bimodal prior, repeat
+//   plan (information gain) -> execute through the robot interface -> filter -> P(grasp success)
+// until P >= grasp_threshold or max_iterations localising motions have run, then grasp open-loop
+// on the belief's estimate: approach from above, close the hand, lift.
+//
+// The robot is any tbe::RobotBackend behind a tbe::ControlLoop; the planner and the filter
+// predict with their own (coarser) copy of the scene's model. The episode is a library function:
+// it prints nothing; a callback sees each iteration as it ends (on the calling thread).
+#pragma once
+
+#include <cstddef>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "tbe/engine/core/belief.hpp"
+#include "tbe/engine/filter/particle_filter.hpp"
+#include "tbe/engine/mujoco/scene.hpp"
+#include "tbe/engine/planning/planner.hpp"
+#include "tbe/engine/robot/robot_interface.hpp"
+#include "tbe/engine/task/grasp.hpp"
+#include "tbe/engine/task/scenario.hpp"
+
+namespace tbe {
+
+struct EpisodeConfig {
+  std::size_t particles = 100;  // N_p
+  PriorModes prior{};           // the two modes around the true pose (one at the truth)
+  double sigma_pos = 0.05;      // m
+  double sigma_yaw = 0.4;       // rad
+  double planning_dt = 0.004;   // s, the planner's and filter's physics step
+  PlannerConfig planner{};
+  ParticleFilterConfig filter{};
+  double measurement_period = 0.02;                     // s; a whole number of planning steps
+  double contact_threshold = kDefaultContactThreshold;  // Nm on ||tau_ext[1..5]||
+  double settle_time = 0.3;  // s held after each motion before the filter runs
+  // m: after a motion that measured a contact, the tcp is lifted straight up this far (and the
+  // filter steps through that withdrawal) before the next plan; 0 = stay where the motion ended.
+  double retreat_height = 0.08;
+  double grasp_threshold = 0.75;
+  std::size_t max_iterations = 15;
+  GraspConfig grasp{};
+  ControlLoopConfig loop{};
+};
+
+// Throws InputError naming the first invalid field.
+void validate(const EpisodeConfig& cfg);
+
+struct IterationRecord {
+  std::size_t iteration = 0;  // 1-based
+  double planning_latency_s = 0;
+  double expected_gain = 0;  // of the chosen candidate (0: uninformed)
+  std::size_t chosen = 0;
+  std::size_t prune_step = 0;
+  std::size_t executed_steps = 0;              // planning-model steps executed
+  MotionEnd motion_end = MotionEnd::finished;  // how the motion ended
+  bool contact = false;                        // any contact measured during the motion
+  std::size_t contacts = 0;                    // measurements with z = 1
+  double grasp_probability = 0;                // after the filter
+  double spread = 0;                           // m: weighted std of the particles' positions
+  double ess = 0;                              // effective sample size after the filter
+  ResampleKind resample = ResampleKind::none;  // the filter's resampling after the motion
+  std::size_t moves_accepted = 0;    // Metropolis-Hastings moves accepted (motion and withdrawal)
+  bool retreat = false;              // the hand was withdrawn after the motion
+  std::size_t retreat_contacts = 0;  // measurements with z = 1 during the withdrawal
+  double h_w = 0;                    // weight entropy of the belief after the filter (nats)
+  double h_omega = 0;                // its density term H_Omega (Eq. 8, log m)
+  // For logs:
+  PlanResult plan;              // candidates, gain curves, chosen trajectory
+  std::vector<std::uint8_t> z;  // measured contact signal
+  std::vector<double> q_meas;   // (z.size() x 7) measured joint positions at the measurements, rad
+  Belief belief;                // after the filter
+  // Simulation only: where the box really is after the iteration (it may have been pushed);
+  // set by run_simulated_episode, empty against a real robot.
+  std::optional<Pose> true_box;
+};
+
+struct EpisodeResult {
+  bool success = false;          // the box was lifted and held
+  std::size_t iterations = 0;    // localising motions executed
+  double grasp_probability = 0;  // at the moment of grasping
+  std::vector<double> planning_latency_s;
+  Pose true_pose;
+  // Simulation only: the true pose when the grasp started (a localising motion may have pushed
+  // the box); set by run_simulated_episode.
+  std::optional<Pose> true_pose_at_grasp;
+  Pose estimate;           // where the grasp went
+  GraspOutcome grasp_end;  // how the grasp motions ended (tbe::execute_grasp)
+  Belief initial_belief;
+};
+
+using IterationCallback = std::function<void(const IterationRecord&)>;
+
+// Judges, after the lift, whether the box is held (ground truth: the simulator, or a person).
+using SuccessJudge = std::function<bool()>;
+
+// The open-loop grasp on `est` from where the robot is: over it at approach_height (at rest),
+// straight down to grasp_height, close with grasp_force, lift by lift_height, hold (cfg.grasp);
+// every motion at the grasp gains, contact early stop on. `model` is the planner's (its timestep is
+// the trajectories' dt); `d` is scratch for the inverse kinematics. Returns how the five motions
+// ended, or ik_failed (then nothing moved). Whether the box is held is the caller's to judge.
+GraspOutcome execute_grasp(const PandaScene& model, ControlLoop& robot, const Pose& est,
+                           const EpisodeConfig& cfg, const Rng& rng, mjData& d);
+
+// Runs one episode on `robot` (already reset with the box at `true_pose` and the arm at rest).
+// `scene` is the world as the planner knows it (names, box size); the planner and the filter
+// run on a copy stepping at cfg.planning_dt, in a rollout pool of `threads` threads (0: all
+// cores). The prior is drawn around `true_pose` (one mode at it, the other 2 |offset| away, on
+// a side drawn from rng). Throws InputError for a bad config, MujocoError if MuJoCo fails.
+EpisodeResult run_episode(const PandaScene& scene, ControlLoop& robot, const Pose& true_pose,
+                          const EpisodeConfig& cfg, const Rng& rng, int threads,
+                          const SuccessJudge& judge, const IterationCallback& on_iteration = {});
+
+}  // namespace tbe

@@ -1,0 +1,299 @@
+#include "tbe/engine/mujoco/scene.hpp"
+
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <mutex>
+#include <system_error>
+
+#include <mujoco/mjxmacro.h>
+
+#include "tbe/engine/core/errors.hpp"
+#include "tbe/engine/mujoco/guard.hpp"
+
+namespace tbe {
+namespace {
+
+// mj_loadXML goes through MuJoCo's global virtual file system and parser state; serialise it.
+std::mutex& loader_mutex() {
+  static std::mutex m;
+  return m;
+}
+
+std::string one_line(std::string s) {
+  for (char& c : s) {
+    if (c == '\n' || c == '\r') c = ' ';
+  }
+  while (!s.empty() && s.back() == ' ') s.pop_back();
+  return s;
+}
+
+int require_id(const mjModel& m, mjtObj type, const char* what, const std::string& n,
+               const std::string& scene) {
+  const int id = mj_name2id(&m, type, n.c_str());
+  if (id < 0) throw SceneError(scene + ": required " + what + " '" + n + "' is missing");
+  return id;
+}
+
+int actuator_for_joint(const mjModel& m, int joint) {
+  for (int a = 0; a < m.nu; ++a) {
+    if (m.actuator_trntype[a] == mjTRN_JOINT && m.actuator_trnid[2 * a] == joint) return a;
+  }
+  return -1;
+}
+
+bool is_collision_geom(const mjModel& m, int g) {
+  return m.geom_contype[g] != 0 || m.geom_conaffinity[g] != 0;
+}
+
+int first_box_geom(const mjModel& m, int body, const std::string& scene) {
+  for (int g = 0; g < m.ngeom; ++g) {
+    if (m.geom_bodyid[g] == body && m.geom_type[g] == mjGEOM_BOX && is_collision_geom(m, g)) {
+      return g;
+    }
+  }
+  throw SceneError(scene + ": body 'box' has no collision geom of type box");
+}
+
+}  // namespace
+
+ModelPtr adopt_model(mjModel* m) {
+  return ModelPtr(m, [](const mjModel* p) { mj_deleteModel(const_cast<mjModel*>(p)); });
+}
+
+void validate_finite(const mjModel& m, const std::string& name) {
+  // Walk every real-valued array of mjModel through MuJoCo's own X-macro list of its buffers.
+  auto check = [&](const char* field, const auto* data, long n) {
+    for (long i = 0; i < n; ++i) {
+      if (!std::isfinite(static_cast<double>(data[i]))) {
+        throw SceneError(name + ": non-finite value in model field '" + field + "'");
+      }
+    }
+  };
+  const mjModel* mp = &m;
+  MJMODEL_POINTERS_PREAMBLE(mp)
+  const int njmax = m.njmax;
+  (void)njmax;
+#define TBE_CHECK_mjtNum(name_, nr, nc) check(#name_, m.name_, static_cast<long>(nr) * (nc));
+#define TBE_CHECK_float(name_, nr, nc) check(#name_, m.name_, static_cast<long>(nr) * (nc));
+#define TBE_CHECK_int(name_, nr, nc)
+#define TBE_CHECK_mjtByte(name_, nr, nc)
+#define TBE_CHECK_char(name_, nr, nc)
+#define X(type, name_, nr, nc) TBE_CHECK_##type(name_, m.nr, nc)
+  MJMODEL_POINTERS
+#undef X
+#undef TBE_CHECK_mjtNum
+#undef TBE_CHECK_float
+#undef TBE_CHECK_int
+#undef TBE_CHECK_mjtByte
+#undef TBE_CHECK_char
+  const mjOption& o = m.opt;
+#define X(type, name_) check(#name_, &o.name_, 1);
+  MJOPTION_FLOATS
+#undef X
+#define X(name_, n) check(#name_, o.name_, n);
+  MJOPTION_VECTORS
+#undef X
+  if (!(o.timestep > 0)) throw SceneError(name + ": option timestep must be positive");
+}
+
+ModelPtr load_model(const std::filesystem::path& path) {
+  const std::string name = path.string();
+  std::error_code ec;
+  const auto status = std::filesystem::status(path, ec);
+  if (ec || !std::filesystem::exists(status)) throw SceneError(name + ": no such file");
+  if (std::filesystem::is_directory(status)) throw SceneError(name + ": is a directory");
+  {
+    std::ifstream probe(path, std::ios::binary);
+    if (!probe) throw SceneError(name + ": cannot be read");
+    char first[4] = {};
+    probe.read(first, sizeof(first));
+    // A compiled .mjb model starts with the int 54321 (0x0000d431); MJCF is text.
+    if (probe.gcount() == 4 && first[0] == '\x31' && first[1] == '\xd4' && first[2] == 0 &&
+        first[3] == 0) {
+      throw SceneError(name + ": is a binary .mjb model; tbe loads MJCF (.xml) scenes only");
+    }
+  }
+  char error[1024] = "";
+  mjModel* raw = nullptr;
+  {
+    std::lock_guard lock(loader_mutex());
+    take_last_warning();  // drop a warning left over from an earlier call on this thread
+    guarded([&] { raw = mj_loadXML(name.c_str(), nullptr, error, sizeof(error)); });
+  }
+  if (!raw) throw SceneError(name + ": " + one_line(error[0] ? error : "MuJoCo could not load it"));
+  ModelPtr model = adopt_model(raw);
+  if (error[0]) throw SceneError(name + ": MuJoCo warning: " + one_line(error));
+  const std::string warning = take_last_warning();
+  if (!warning.empty()) throw SceneError(name + ": MuJoCo warning: " + one_line(warning));
+  validate_finite(*model, name);
+  return model;
+}
+
+ModelPtr load_model_from_string(const std::string& xml, const std::string& name) {
+  // MuJoCo 2.2 parses XML only from files or its VFS; the VFS keeps it in memory.
+  char error[1024] = "";
+  mjModel* raw = nullptr;
+  {
+    std::lock_guard lock(loader_mutex());
+    auto vfs = std::make_unique<mjVFS>();
+    mj_defaultVFS(vfs.get());
+    const char* file = "tbe_inline_model.xml";
+    if (mj_makeEmptyFileVFS(vfs.get(), file, static_cast<int>(xml.size())) != 0) {
+      throw SceneError(name + ": cannot stage the model in MuJoCo's VFS");
+    }
+    const int slot = mj_findFileVFS(vfs.get(), file);
+    std::copy(xml.begin(), xml.end(), static_cast<char*>(vfs->filedata[slot]));
+    take_last_warning();
+    guarded([&] { raw = mj_loadXML(file, vfs.get(), error, sizeof(error)); });
+    mj_deleteVFS(vfs.get());
+  }
+  if (!raw) throw SceneError(name + ": " + one_line(error[0] ? error : "MuJoCo could not load it"));
+  ModelPtr model = adopt_model(raw);
+  if (error[0]) throw SceneError(name + ": MuJoCo warning: " + one_line(error));
+  const std::string warning = take_last_warning();
+  if (!warning.empty()) throw SceneError(name + ": MuJoCo warning: " + one_line(warning));
+  validate_finite(*model, name);
+  return model;
+}
+
+PandaIndex index_panda_scene(const mjModel& m, const std::string& scene) {
+  PandaIndex ix;
+  for (int j = 0; j < kArmDof; ++j) {
+    const std::string jn = "joint" + std::to_string(j + 1);
+    const int id = require_id(m, mjOBJ_JOINT, "joint", jn, scene);
+    if (m.jnt_type[id] != mjJNT_HINGE)
+      throw SceneError(scene + ": joint '" + jn + "' is not a hinge");
+    ix.arm_joint[j] = id;
+    ix.arm_qpos[j] = m.jnt_qposadr[id];
+    ix.arm_dof[j] = m.jnt_dofadr[id];
+    ix.q_min[j] = m.jnt_range[2 * id];
+    ix.q_max[j] = m.jnt_range[2 * id + 1];
+    if (!m.jnt_limited[id] || !(ix.q_min[j] < ix.q_max[j])) {
+      throw SceneError(scene + ": joint '" + jn + "' has no valid range");
+    }
+    const int act = actuator_for_joint(m, id);
+    if (act < 0) throw SceneError(scene + ": joint '" + jn + "' has no actuator");
+    ix.arm_actuator[j] = act;
+    ix.tau_max[j] = m.actuator_ctrllimited[act] ? m.actuator_ctrlrange[2 * act + 1] : 0.0;
+  }
+  for (int f = 0; f < 2; ++f) {
+    const std::string jn = "finger_joint" + std::to_string(f + 1);
+    const int id = require_id(m, mjOBJ_JOINT, "joint", jn, scene);
+    if (m.jnt_type[id] != mjJNT_SLIDE)
+      throw SceneError(scene + ": joint '" + jn + "' is not a slide");
+    ix.finger_joint[f] = id;
+    ix.finger_qpos[f] = m.jnt_qposadr[id];
+    ix.finger_dof[f] = m.jnt_dofadr[id];
+    for (int a = 0; a < m.nu; ++a) {
+      if (m.actuator_trntype[a] == mjTRN_JOINT && m.actuator_trnid[2 * a] == id) {
+        ix.finger_actuator.push_back(a);
+      }
+    }
+  }
+  const char* robot_bodies[] = {"link0", "link1", "link2", "link3",       "link4",       "link5",
+                                "link6", "link7", "hand",  "left_finger", "right_finger"};
+  std::vector<int> hand_side;
+  for (const char* b : robot_bodies) {
+    const int id = require_id(m, mjOBJ_BODY, "body", b, scene);
+    ix.robot_bodies.push_back(id);
+    const std::string bn = b;
+    if (bn == "link5" || bn == "link6" || bn == "link7" || bn == "hand" || bn == "left_finger" ||
+        bn == "right_finger") {
+      hand_side.push_back(id);
+    }
+  }
+  ix.hand_body = require_id(m, mjOBJ_BODY, "body", "hand", scene);
+  for (int g = 0; g < m.ngeom; ++g) {
+    if (!is_collision_geom(m, g)) continue;
+    for (int b : ix.robot_bodies) {
+      if (m.geom_bodyid[g] == b) ix.robot_geoms.push_back(g);
+    }
+    for (int b : hand_side) {
+      if (m.geom_bodyid[g] == b) ix.hand_side_geoms.push_back(g);
+    }
+  }
+  if (ix.hand_side_geoms.empty())
+    throw SceneError(scene + ": the hand-side links have no collision geoms");
+  ix.flange_site = require_id(m, mjOBJ_SITE, "site", "flange", scene);
+  ix.tcp_site = require_id(m, mjOBJ_SITE, "site", "tcp", scene);
+  ix.box_body = require_id(m, mjOBJ_BODY, "body", "box", scene);
+  if (m.body_jntnum[ix.box_body] != 1 || m.jnt_type[m.body_jntadr[ix.box_body]] != mjJNT_FREE) {
+    throw SceneError(scene + ": body 'box' must have exactly one free joint");
+  }
+  ix.box_joint = m.body_jntadr[ix.box_body];
+  ix.box_qpos = m.jnt_qposadr[ix.box_joint];
+  ix.box_dof = m.jnt_dofadr[ix.box_joint];
+  ix.box_geom = first_box_geom(m, ix.box_body, scene);
+  for (int k = 0; k < 3; ++k) ix.box_half_size[k] = m.geom_size[3 * ix.box_geom + k];
+  ix.table_geom = mj_name2id(&m, mjOBJ_GEOM, "table");
+  ix.home_key = mj_name2id(&m, mjOBJ_KEY, "home");
+  return ix;
+}
+
+PandaScene PandaScene::load(const std::filesystem::path& path) {
+  PandaScene s;
+  s.model = load_model(path);
+  s.index = index_panda_scene(*s.model, path.string());
+  s.path = path;
+  return s;
+}
+
+PandaScene with_timestep(const PandaScene& scene, double timestep) {
+  if (!(timestep > 0 && timestep <= 0.02)) {
+    throw InputError("physics timestep must be in (0, 0.02] s");
+  }
+  mjModel* copy = nullptr;
+  guarded([&] { copy = mj_copyModel(nullptr, scene.model.get()); });
+  if (!copy) throw MujocoError("mj_copyModel failed");
+  copy->opt.timestep = timestep;
+  PandaScene out = scene;
+  out.model = adopt_model(copy);
+  return out;
+}
+
+PlanarIndex index_planar_scene(const mjModel& m, const std::string& scene) {
+  PlanarIndex ix;
+  const char* probe_joints[] = {"probe_x", "probe_y"};
+  for (int k = 0; k < 2; ++k) {
+    const int id = require_id(m, mjOBJ_JOINT, "joint", probe_joints[k], scene);
+    ix.probe_qpos[k] = m.jnt_qposadr[id];
+    ix.probe_dof[k] = m.jnt_dofadr[id];
+    ix.probe_actuator[k] = actuator_for_joint(m, id);
+    if (ix.probe_actuator[k] < 0) {
+      throw SceneError(scene + ": joint '" + probe_joints[k] + "' has no actuator");
+    }
+  }
+  const char* box_joints[] = {"box_x", "box_y", "box_yaw"};
+  for (int k = 0; k < 3; ++k) {
+    const int id = require_id(m, mjOBJ_JOINT, "joint", box_joints[k], scene);
+    ix.box_qpos[k] = m.jnt_qposadr[id];
+    ix.box_dof[k] = m.jnt_dofadr[id];
+  }
+  const int probe = require_id(m, mjOBJ_BODY, "body", "probe", scene);
+  for (int g = 0; g < m.ngeom && ix.probe_geom < 0; ++g) {
+    if (m.geom_bodyid[g] == probe && is_collision_geom(m, g)) ix.probe_geom = g;
+  }
+  if (ix.probe_geom < 0) throw SceneError(scene + ": body 'probe' has no collision geom");
+  const int box = require_id(m, mjOBJ_BODY, "body", "box", scene);
+  ix.box_geom = first_box_geom(m, box, scene);
+  for (int k = 0; k < 3; ++k) ix.box_half_size[k] = m.geom_size[3 * ix.box_geom + k];
+  return ix;
+}
+
+PlanarScene PlanarScene::load(const std::filesystem::path& path) {
+  PlanarScene s;
+  s.model = load_model(path);
+  s.index = index_planar_scene(*s.model, path.string());
+  s.path = path;
+  return s;
+}
+
+std::filesystem::path default_scene_dir() {
+  if (const char* env = std::getenv("TBE_SCENE_DIR"); env && *env) return env;
+  std::error_code ec;
+  if (std::filesystem::is_directory(TBE_DEFAULT_SCENE_DIR, ec)) return TBE_DEFAULT_SCENE_DIR;
+  return TBE_INSTALLED_SCENE_DIR;
+}
+
+}  // namespace tbe

@@ -1,0 +1,354 @@
+#include "tbe/engine/planning/planner.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include "core/headroom.hpp"
+#include "tbe/engine/core/angles.hpp"
+#include "tbe/engine/core/errors.hpp"
+#include "tbe/engine/rollouts/panda_rollouts.hpp"
+#include "tbe/kernels/box_distance.hpp"
+
+namespace tbe {
+namespace {
+
+// A particle counts as moved for the density term when its pose changed by more than this since
+// the poses H_Omega was last computed from (resting boxes in MuJoCo creep by ~1e-9 m per step).
+constexpr double kMovedPosTol = 1e-5;  // m
+constexpr double kMovedYawTol = 1e-4;  // rad
+// No candidate is pruned when none is informative: the whole motion is executed.
+constexpr double kInformativeGain = 1e-9;
+// A diverged particle's prediction is replaced by its start pose, far from the hand.
+constexpr double kFarDistance = 1e3;  // m
+
+std::size_t samples_of(const JointTrajectory& t, std::size_t every) {
+  return t.steps() / every;
+}
+
+// Marks, per evaluation step, whether any particle moved beyond the tolerances since the last
+// step that was marked (the poses the density term was last computed from). rx, ry, ryaw:
+// scratch (n).
+void mark_moved(const Belief& b, PredictedBelief& p, std::vector<double>& rx,
+                std::vector<double>& ry, std::vector<double>& ryaw) {
+  const std::size_t n = p.n_particles;
+  rx.assign(b.x.begin(), b.x.end());
+  ry.assign(b.y.begin(), b.y.end());
+  ryaw.resize(n);
+  for (std::size_t i = 0; i < n; ++i) ryaw[i] = b.yaw(i);
+  for (std::size_t k = 0; k < p.n_steps; ++k) {
+    const std::size_t o = k * n;
+    bool moved = false;
+    for (std::size_t i = 0; i < n && !moved; ++i) {
+      moved = std::abs(p.x[o + i] - rx[i]) > kMovedPosTol ||
+              std::abs(p.y[o + i] - ry[i]) > kMovedPosTol ||
+              std::abs(wrap_angle(p.yaw[o + i] - ryaw[i])) > kMovedYawTol;
+    }
+    p.moved[k] = moved;
+    if (moved) {
+      std::copy_n(p.x.begin() + static_cast<long>(o), n, rx.begin());
+      std::copy_n(p.y.begin() + static_cast<long>(o), n, ry.begin());
+      std::copy_n(p.yaw.begin() + static_cast<long>(o), n, ryaw.begin());
+    }
+  }
+}
+
+void set_static(const Belief& b, std::size_t i, PredictedBelief& p, std::size_t k, double dist) {
+  const std::size_t o = k * p.n_particles + i;
+  p.x[o] = b.x[i];
+  p.y[o] = b.y[i];
+  p.yaw[o] = b.yaw(i);
+  p.distance[o] = dist;
+  p.contact[o] = 0;
+}
+
+void set_from_full(const PandaRolloutBuffers& full, std::size_t row, std::size_t s,
+                   PredictedBelief& p, std::size_t k, std::size_t i) {
+  const std::size_t o = k * p.n_particles + i;
+  const double* pose = full.box_pose_at(row, s);
+  p.x[o] = pose[0];
+  p.y[o] = pose[1];
+  p.yaw[o] = yaw_of({pose[3], pose[4], pose[5], pose[6]});
+  p.distance[o] = full.distance_at(row, s);
+  p.contact[o] = full.contact_at(row, s);
+}
+
+std::size_t max_steps(const CandidateSet& set) {
+  std::size_t m = 0;
+  for (const auto& c : set.candidates) m = std::max(m, c.trajectory.steps());
+  return m;
+}
+
+}  // namespace
+
+std::string_view to_string(RolloutMode m) noexcept {
+  return m == RolloutMode::lazy ? "lazy" : "naive";
+}
+std::string_view to_string(SelectionMethod m) noexcept {
+  return m == SelectionMethod::proposed ? "proposed" : "uninformed";
+}
+
+void validate(const PlannerConfig& c) {
+  if (c.candidates.count == 0) throw InputError("planner: candidates must be at least 1");
+  if (!std::isfinite(c.eval_period) || !(c.eval_period > 0)) {
+    throw InputError("planner: eval_period must be positive");
+  }
+  if (!std::isfinite(c.near_contact_margin) || c.near_contact_margin < 0) {
+    throw InputError("planner: near_contact_margin must be finite and >= 0");
+  }
+  if (!std::isfinite(c.touch_step_margin) || c.touch_step_margin < 0) {
+    throw InputError("planner: touch_step_margin must be finite and >= 0");
+  }
+  if (c.gain.rho < 2) throw InputError("planner: rho must be at least 2");
+  if (!std::isfinite(c.gain.lambda_w) || !std::isfinite(c.gain.lambda_omega)) {
+    throw InputError("planner: lambda_w and lambda_omega must be finite");
+  }
+  if (!std::isfinite(c.gain.yaw_scale) || !(c.gain.yaw_scale > 0)) {
+    throw InputError("planner: yaw_scale must be positive");
+  }
+  try {
+    kernels::validate(c.gain.params);
+  } catch (const std::invalid_argument& e) {
+    throw InputError(std::string("planner: ") + e.what());
+  }
+}
+
+Planner::Planner(const PandaScene& scene, RolloutPool& pool, PlannerConfig cfg)
+    : scene_(&scene),
+      cfg_(std::move(cfg)),
+      rollouts_(scene, pool),
+      lazy_(rollouts_, {cfg_.near_contact_margin, LazyStart::near_step, cfg_.touch_step_margin}) {
+  validate(cfg_);
+  // Candidates are sampled at the planning model's own step, one set-point per physics step.
+  cfg_.candidates.timing.dt = scene.model->opt.timestep;
+  eval_every_ = std::max<std::size_t>(
+      1, static_cast<std::size_t>(std::lround(cfg_.eval_period / scene.model->opt.timestep)));
+  scratch_ = make_data(*scene.model, "planner");
+}
+
+void Planner::predict(const Belief& b, const JointState& robot, const CandidateSet& set,
+                      std::vector<PredictedBelief>& pred, PlanStats& stats) {
+  pred.resize(set.candidates.size());
+  // Every candidate's buffers get room for the longest candidate seen (plus headroom), so a
+  // host's steady iterations stop allocating although each candidate's length varies.
+  for (const auto& c : set.candidates) {
+    const std::size_t steps = samples_of(c.trajectory, eval_every_);
+    if (steps > longest_steps_) longest_steps_ = steps * 3 / 2;
+  }
+  for (std::size_t c = 0; c < set.candidates.size(); ++c) {
+    pred[c].reserve(b.size(), longest_steps_);
+    pred[c].resize(b.size(), samples_of(set.candidates[c].trajectory, eval_every_));
+  }
+  if (cfg_.rollout == RolloutMode::naive) {
+    predict_naive(b, robot, set, pred, stats);
+  } else {
+    predict_lazy(b, robot, set, pred, stats);
+  }
+  for (auto& p : pred) mark_moved(b, p, ref_x_, ref_y_, ref_yaw_);
+}
+
+void Planner::predict_naive(const Belief& b, const JointState& robot, const CandidateSet& set,
+                            std::vector<PredictedBelief>& pred, PlanStats& stats) {
+  const std::size_t n = b.size(), C = set.candidates.size();
+  specs_.resize(C * n);
+  for (std::size_t c = 0; c < C; ++c) {
+    for (std::size_t i = 0; i < n; ++i) {
+      specs_[c * n + i] = {&set.candidates[c].trajectory, 0, robot, b.pose(i)};
+      specs_[c * n + i].end_at = pred[c].n_steps * eval_every_;
+    }
+  }
+  PandaRolloutOptions opt;
+  opt.sample_every = eval_every_;
+  opt.steps = max_steps(set);
+  opt.stop_force = cfg_.stop_force;
+  rollouts_.run(specs_, opt, full_);
+  stats.full_rollouts += C * n;
+  for (const auto& st : full_.status) stats.full_physics_steps += st.end_step;
+  for (std::size_t c = 0; c < C; ++c) {
+    PredictedBelief& p = pred[c];
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::size_t row = c * n + i;
+      const bool ok = full_.status[row].valid();
+      p.valid[i] = ok;
+      stats.invalid_rollouts += !ok;
+      for (std::size_t k = 0; k < p.n_steps; ++k) {
+        if (ok) {
+          set_from_full(full_, row, k + 1, p, k, i);
+        } else {
+          set_static(b, i, p, k, kFarDistance);
+        }
+      }
+    }
+  }
+}
+
+void Planner::predict_lazy(const Belief& b, const JointState& robot, const CandidateSet& set,
+                           std::vector<PredictedBelief>& pred, PlanStats& stats) {
+  const std::size_t n = b.size(), C = set.candidates.size();
+  PandaRolloutOptions opt;
+  opt.sample_every = eval_every_;
+  opt.steps = max_steps(set);
+  opt.stop_force = cfg_.stop_force;
+
+  // 1. The arm alone along every candidate, each to its own last evaluation step, its state
+  //    recorded at every physics step.
+  arm_specs_.resize(C);
+  for (std::size_t c = 0; c < C; ++c) {
+    arm_specs_[c] = {&set.candidates[c].trajectory, 0, robot, pred[c].n_steps * eval_every_};
+    stats.arm_only_steps += arm_specs_[c].end_at;
+  }
+  PandaRolloutOptions arm_opt = opt;
+  arm_opt.record_steps = true;
+  rollouts_.run_arm_only(arm_specs_, arm_opt, arm_);
+  stats.arm_only_rollouts += C;
+
+  // 2. Every particle's distance at every sample along it (the distance kernel) and the
+  //    particles that need full physics (the lazy predictor: from the first physics step at
+  //    which the hand comes within touch_step_margin of the resting box). In parallel over the
+  //    candidates (each writes only its own prediction and pair list), then gathered into one
+  //    batch in candidate order.
+  const kernels::BoxPoses boxes{b.x, b.y, b.z, b.qw, b.qx, b.qy, b.qz};
+  const std::size_t slots = rollouts_.pool().slots();
+  slot_dist_.resize(slots);
+  slot_lazy_.resize(slots);
+  // Any slot may take any candidate and a search of every particle: each gets room for the
+  // longest candidate seen and for all particles, so that none grows with the scheduling.
+  for (std::size_t t = 0; t < slots; ++t) {
+    slot_dist_[t].reserve((longest_steps_ + 1) * n);
+    slot_lazy_[t].reserve(n, rollouts_.primitive_count(), longest_steps_);
+  }
+  lazy_pairs_.resize(C);
+  rollouts_.pool().for_each(C, [&](std::size_t c, std::size_t slot, mjData& d) {
+    PredictedBelief& p = pred[c];
+    std::vector<LazyRollout>& pairs = lazy_pairs_[c];
+    pairs.clear();
+    pairs.reserve(n);  // at most one per particle: never grows again
+    const bool arm_ok = arm_.status[c].valid();
+    for (std::size_t i = 0; i < n; ++i) p.valid[i] = arm_ok;
+    if (!arm_ok) {
+      for (std::size_t k = 0; k < p.n_steps; ++k) {
+        for (std::size_t i = 0; i < n; ++i) set_static(b, i, p, k, kFarDistance);
+      }
+      return;
+    }
+    const std::size_t S = p.n_steps;  // samples 0..S
+    std::vector<double>& dist = slot_dist_[slot];
+    detail::resize_with_headroom(dist, (S + 1) * n);
+    lazy_.find(arm_, c, S + 1, eval_every_, S * eval_every_, boxes, dist, {}, &d, slot_lazy_[slot],
+               pairs);
+    for (std::size_t k = 0; k < S; ++k) {
+      for (std::size_t i = 0; i < n; ++i) set_static(b, i, p, k, dist[(k + 1) * n + i]);
+    }
+  });
+  specs_.clear();
+  spec_row_.clear();
+  spec_first_.clear();
+  for (std::size_t c = 0; c < C; ++c) {
+    if (!arm_.status[c].valid()) stats.invalid_rollouts += n;
+    const std::size_t S = pred[c].n_steps;
+    for (const LazyRollout& r : lazy_pairs_[c]) {
+      // From the start step (the arm-only state is exact there) to the candidate's end, or
+      // untouched to the sample after the window. Its first sample is the first at or after
+      // the start step; evaluation step k holds sample k + 1.
+      PandaRolloutSpec spec{&set.candidates[c].trajectory, r.start_step, r.start,
+                            b.pose(r.particle)};
+      spec.stop_if_untouched_at = r.stop_if_untouched_at;
+      spec.end_at = S * eval_every_;
+      specs_.push_back(spec);
+      spec_row_.push_back(c * n + r.particle);
+      const std::size_t first_sample = (r.start_step + eval_every_ - 1) / eval_every_;
+      spec_first_.push_back(std::max<std::size_t>(first_sample, 1) - 1);
+    }
+  }
+  if (specs_.empty()) return;
+
+  // 3. Full physics for the pairs that may touch, over their window.
+  rollouts_.run(specs_, opt, full_);
+  stats.full_rollouts += specs_.size();
+  for (std::size_t r = 0; r < specs_.size(); ++r) {
+    const std::size_t c = spec_row_[r] / n, i = spec_row_[r] % n;
+    PredictedBelief& p = pred[c];
+    const RolloutStatus& st = full_.status[r];
+    stats.full_physics_steps += st.end_step - specs_[r].start_step;
+    if (!st.valid()) {
+      p.valid[i] = 0;
+      ++stats.invalid_rollouts;
+      for (std::size_t k = 0; k < p.n_steps; ++k) set_static(b, i, p, k, kFarDistance);
+      continue;
+    }
+    // An untouched rollout that stopped early left its later samples unwritten: there the box
+    // rests where it was and the arm-only distances stand.
+    const bool untouched_stop = !st.touched && st.end_step < specs_[r].end_at;
+    for (std::size_t k = spec_first_[r]; k < p.n_steps; ++k) {
+      if (untouched_stop && (k + 1) * eval_every_ > st.end_step) break;
+      set_from_full(full_, r, k + 1, p, k, i);
+    }
+  }
+}
+
+PlanResult Planner::plan(const Belief& b, const JointState& robot, const Rng& rng) {
+  PlanResult res;
+  plan(b, robot, rng, res);
+  return res;
+}
+
+void Planner::plan(const Belief& b, const JointState& robot, const Rng& rng, PlanResult& res) {
+  if (b.size() == 0) throw InputError("planner: the belief is empty");
+  res.stats = {};
+  sample_candidates(*scene_->model, scene_->index, *scratch_, b, robot.q, cfg_.candidates, rng,
+                    cand_ws_, res.candidates);
+  const std::size_t C = res.candidates.candidates.size();
+  if (C == 0) throw InputError("planner: no feasible candidate motion was found");
+  res.ranking.resize(C);
+  std::iota(res.ranking.begin(), res.ranking.end(), 0);
+
+  if (cfg_.method == SelectionMethod::uninformed) {
+    Rng pick = rng.split(RngPurpose::uninformed_choice);
+    res.chosen = static_cast<std::size_t>(pick.below(C));
+    res.gains.clear();
+    const auto& traj = res.candidates.candidates[res.chosen].trajectory;
+    res.prune_step = samples_of(traj, eval_every_);
+    traj.prefix(traj.steps(), res.trajectory);
+    return;
+  }
+
+  predict(b, robot, res.candidates, pred_, res.stats);
+  res.gains.resize(C);
+  for (GainCurve& g : res.gains) {
+    for (auto* v : {&g.expected_hw, &g.h_omega, &g.gain}) v->reserve(longest_steps_);
+  }
+  // The candidates' gains in parallel, one workspace per pool slot.
+  gain_ws_.resize(rollouts_.pool().slots());
+  for (GainWorkspace& ws : gain_ws_) ws.reserve(b.size(), cfg_.gain.weight_term);
+  rollouts_.pool().for_each(C, [&](std::size_t c, std::size_t slot, mjData&) {
+    if (pred_[c].n_steps == 0) {  // shorter than one evaluation period: never chosen
+      GainCurve& gc = res.gains[c];
+      gc.expected_hw.clear();
+      gc.h_omega.clear();
+      gc.gain.clear();
+      gc.h_w0 = gc.h_omega0 = 0.0;
+      gc.best_step = 0;
+      gc.best_gain = -std::numeric_limits<double>::infinity();
+      return;
+    }
+    information_gain(b, pred_[c], cfg_.gain, gain_ws_[slot], res.gains[c]);
+  });
+  // Best expected gain first; ties keep the candidates' order (a stable order without
+  // std::stable_sort's temporary buffer).
+  std::sort(res.ranking.begin(), res.ranking.end(), [&](std::size_t a, std::size_t c) {
+    const double ga = res.gains[a].best_gain, gc = res.gains[c].best_gain;
+    return ga > gc || (!(gc > ga) && a < c);
+  });
+  res.chosen = res.ranking.front();
+  const auto& traj = res.candidates.candidates[res.chosen].trajectory;
+  const GainCurve& g = res.gains[res.chosen];
+  if (g.best_gain > kInformativeGain) {
+    res.prune_step = g.best_step + 1;
+    traj.prefix(res.prune_step * eval_every_, res.trajectory);
+  } else {
+    res.prune_step = samples_of(traj, eval_every_);
+    traj.prefix(traj.steps(), res.trajectory);
+  }
+}
+
+}  // namespace tbe

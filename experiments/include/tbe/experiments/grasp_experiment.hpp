@@ -1,0 +1,75 @@
+// The paper's Table I in simulation: blind-grasp episodes against the simulated Panda, their rows,
+// statistics and the merge of sharded sweeps. Episode e of a sweep draws everything from
+// Rng(seed).split(e), so both methods meet the same boxes and a shard K/N (the episodes e with
+// e mod N = K - 1) holds exactly the rows a single run gives for those episodes.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include "tbe/engine/core/belief.hpp"
+#include "tbe/engine/mujoco/scene.hpp"
+#include "tbe/engine/planning/planner.hpp"
+#include "tbe/engine/task/config.hpp"
+
+namespace tbe {
+
+// The settings a sweep's outputs depend on; shards of one sweep agree on all of them.
+struct GraspSweep {
+  unsigned long long seed = 1;
+  int episodes = 0;  // of the whole sweep, over all shards
+  int particles = 100, candidates = 20, max_iterations = 15;
+  std::string config;                // the --config file's name, "" for none
+  std::vector<std::string> methods;  // "proposed", "uninformed", in table order
+};
+
+// One episode's row of grasp.csv.
+struct GraspEpisodeRow {
+  std::string method;
+  int episode = 0;
+  bool success = false;
+  std::size_t iterations = 0;
+  double grasp_probability = 0;
+  double error_mm = 0;  // the estimate against the box where the grasp started, in the plane
+  double wall_s = 0, mean_latency_s = 0;  // measured times
+  std::string grasp_end;  // how the grasp's motions ended, '+'-separated (GraspOutcome)
+};
+
+// "proposed" or "uninformed" -> SelectionMethod. Throws InputError otherwise.
+SelectionMethod selection_method(const std::string& name);
+
+// Runs episode `episode` of `sweep` with `method` on one thread: `base` with the sweep's
+// particles, candidates and max_iterations. Throws what run_simulated_episode throws.
+GraspEpisodeRow run_grasp_episode(const PandaScene& scene, const SimulatedEpisodeConfig& base,
+                                  const GraspSweep& sweep, const std::string& method, int episode);
+
+// Wilson score interval for k successes in n trials at 95 %.
+std::array<double, 2> wilson95(int k, int n);
+
+// Rows in table order: by the sweep's method order, then by episode.
+void sort_rows(const GraspSweep& sweep, std::vector<GraspEpisodeRow>& rows);
+
+// The outputs of a sweep (rows sorted): grasp.csv, summary.json (with `shard`) and table.md.
+struct GraspTables {
+  std::string csv, summary_json, table_md;
+};
+GraspTables grasp_tables(const GraspSweep& sweep, const std::vector<GraspEpisodeRow>& rows,
+                         const std::string& shard);
+
+// A shard's outputs read back: its summary.json text, and its grasp.csv text, whose rows are
+// appended to `rows` (`name`: the file, for messages). Throw InputError naming the file (and
+// row) that is not a sweep's.
+GraspSweep parse_grasp_summary(const std::string& summary_json, const std::string& name);
+void parse_grasp_csv(const std::string& csv, const std::string& name, const GraspSweep& sweep,
+                     std::vector<GraspEpisodeRow>& rows);
+
+// Whether two shards' settings are those of one sweep.
+bool same_sweep(const GraspSweep& a, const GraspSweep& b);
+
+// Checks that the rows of the shards of `sweep` (one sweep: same_sweep) make it whole: no
+// episode twice, none missing. Throws InputError otherwise.
+void check_whole_sweep(const GraspSweep& sweep, const std::vector<GraspEpisodeRow>& rows);
+
+}  // namespace tbe

@@ -1,0 +1,37 @@
+// One blind-grasp episode against the simulated Panda: the driver of `tbe_sim` and of the
+// Table I experiment. The true box pose is drawn from the seed around the scene's nominal pose.
+#pragma once
+
+#include <string>
+
+#include "tbe/engine/robot/simulated_panda.hpp"
+#include "tbe/engine/task/config.hpp"
+#include "tbe/engine/task/episode.hpp"
+
+namespace tbe {
+
+// The true box pose for a run: the scene's nominal pose shifted by up to +-3 cm in x and y and
+// turned by up to +-0.3 rad, uniformly, from rng.split(RngPurpose::true_pose).
+Pose random_true_pose(const PandaScene& scene, const Rng& rng);
+
+// Places the box at random_true_pose(scene, rng), the arm at home, and runs the episode; success
+// is judged on the ground truth (the box lifted by grasp.min_rise and held).
+EpisodeResult run_simulated_episode(const PandaScene& scene, const SimulatedEpisodeConfig& cfg,
+                                    const Rng& rng, int threads,
+                                    const IterationCallback& on_iteration = {});
+
+// One open-loop grasp (execute_grasp) against the simulated Panda with the box off the grasp's
+// target, for calibrating grasp_succeeds_on (tbe_sim experiment grasp-tolerance). The grasp is
+// planned on the scene's nominal box pose; the true box lies `along` its long side and `across`
+// it from there (m) and is turned by `yaw` (rad). The arm starts at home; the truth world's
+// sensor noise comes from rng.split(RngPurpose::sensor_noise).
+struct GraspTrial {
+  double along = 0, across = 0, yaw = 0;  // where the box is, relative to the grasp's target
+  bool lifted = false;                    // the box rose by grasp.min_rise and was held
+  bool predicted = false;                 // grasp_succeeds_on(target, box)
+  GraspOutcome grasp_end;                 // execute_grasp's answer
+};
+GraspTrial simulate_grasp_trial(const PandaScene& scene, const SimulatedEpisodeConfig& cfg,
+                                double along, double across, double yaw, const Rng& rng);
+
+}  // namespace tbe

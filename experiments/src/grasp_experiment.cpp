@@ -1,0 +1,201 @@
+#include "tbe/experiments/grasp_experiment.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <set>
+#include <sstream>
+#include <utility>
+
+#include <fmt/core.h>
+#include <nlohmann/json.hpp>
+
+#include "tbe/engine/core/errors.hpp"
+#include "tbe/experiments/simulated_episode.hpp"
+
+namespace tbe {
+namespace {
+
+const char* const kCsvHeader =
+    "method,episode,success,iterations,grasp_probability,estimate_error_mm,wall_s,"
+    "mean_planning_latency_s,grasp_end";
+
+nlohmann::json sweep_json(const GraspSweep& s) {
+  return {{"seed", s.seed},
+          {"episodes_total", s.episodes},
+          {"particles", s.particles},
+          {"candidates", s.candidates},
+          {"max_iterations", s.max_iterations},
+          {"config", s.config},
+          {"methods", s.methods}};
+}
+
+}  // namespace
+
+SelectionMethod selection_method(const std::string& name) {
+  if (name == "proposed") return SelectionMethod::proposed;
+  if (name == "uninformed") return SelectionMethod::uninformed;
+  throw InputError("unknown method \"" + name + "\" (proposed or uninformed)");
+}
+
+GraspEpisodeRow run_grasp_episode(const PandaScene& scene, const SimulatedEpisodeConfig& base,
+                                  const GraspSweep& sweep, const std::string& method, int episode) {
+  SimulatedEpisodeConfig cfg = base;
+  cfg.episode.particles = static_cast<std::size_t>(sweep.particles);
+  cfg.episode.planner.candidates.count = static_cast<std::size_t>(sweep.candidates);
+  cfg.episode.max_iterations = static_cast<std::size_t>(sweep.max_iterations);
+  cfg.episode.planner.method = selection_method(method);
+  const Rng rng = Rng(sweep.seed).split(static_cast<std::uint64_t>(episode));
+  const auto e0 = std::chrono::steady_clock::now();
+  const EpisodeResult r = run_simulated_episode(scene, cfg, rng, 1);
+  GraspEpisodeRow row;
+  row.method = method;
+  row.episode = episode;
+  row.success = r.success;
+  row.iterations = r.iterations;
+  row.grasp_probability = r.grasp_probability;
+  row.grasp_end = to_string(r.grasp_end, '+');
+  // Against where the box was when the grasp started: a localising motion may have pushed it.
+  const Pose& truth = r.true_pose_at_grasp.value_or(r.true_pose);
+  row.error_mm =
+      1000 * std::hypot(r.estimate.pos[0] - truth.pos[0], r.estimate.pos[1] - truth.pos[1]);
+  row.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - e0).count();
+  double lat = 0;
+  for (double l : r.planning_latency_s) lat += l;
+  row.mean_latency_s =
+      r.planning_latency_s.empty() ? 0 : lat / static_cast<double>(r.planning_latency_s.size());
+  return row;
+}
+
+std::array<double, 2> wilson95(int k, int n) {
+  if (n == 0) return {0.0, 1.0};
+  const double z = 1.959963984540054, p = static_cast<double>(k) / n, z2n = z * z / n;
+  const double centre = (p + z2n / 2) / (1 + z2n);
+  const double half = z * std::sqrt(p * (1 - p) / n + z2n / (4.0 * n)) / (1 + z2n);
+  return {std::max(0.0, centre - half), std::min(1.0, centre + half)};
+}
+
+void sort_rows(const GraspSweep& sweep, std::vector<GraspEpisodeRow>& rows) {
+  const auto method_rank = [&](const std::string& m) {
+    return std::find(sweep.methods.begin(), sweep.methods.end(), m) - sweep.methods.begin();
+  };
+  std::stable_sort(rows.begin(), rows.end(),
+                   [&](const GraspEpisodeRow& a, const GraspEpisodeRow& b) {
+                     const auto ra = method_rank(a.method), rb = method_rank(b.method);
+                     return ra != rb ? ra < rb : a.episode < b.episode;
+                   });
+}
+
+GraspTables grasp_tables(const GraspSweep& sweep, const std::vector<GraspEpisodeRow>& rows,
+                         const std::string& shard) {
+  GraspTables t;
+  t.csv = std::string(kCsvHeader) + "\n";
+  for (const GraspEpisodeRow& r : rows) {
+    t.csv += fmt::format("{},{},{},{},{:.6f},{:.3f},{:.3f},{:.4f},{}\n", r.method, r.episode,
+                         r.success ? 1 : 0, r.iterations, r.grasp_probability, r.error_mm, r.wall_s,
+                         r.mean_latency_s, r.grasp_end);
+  }
+  nlohmann::json summary = sweep_json(sweep);
+  summary["shard"] = shard;
+  t.table_md =
+      "| method | episodes | success rate | 95 % CI | iterations (mean +- std) |\n"
+      "|---|---|---|---|---|\n";
+  for (const std::string& m : sweep.methods) {
+    int n = 0, k = 0;
+    double s = 0, s2 = 0;
+    std::vector<double> walls;
+    for (const GraspEpisodeRow& r : rows) {
+      if (r.method != m) continue;
+      ++n;
+      k += r.success;
+      s += static_cast<double>(r.iterations);
+      s2 += static_cast<double>(r.iterations * r.iterations);
+      walls.push_back(r.wall_s);
+    }
+    const double mean = n ? s / n : 0;
+    const double sd = n > 1 ? std::sqrt(std::max(0.0, (s2 - n * mean * mean) / (n - 1))) : 0;
+    std::sort(walls.begin(), walls.end());
+    const auto ci = wilson95(k, n);
+    summary[m] = {{"episodes", n},
+                  {"success_rate", n ? static_cast<double>(k) / n : 0.0},
+                  {"success_ci95", {ci[0], ci[1]}},
+                  {"iterations_mean", mean},
+                  {"iterations_std", sd},
+                  {"median_wall_s", walls.empty() ? 0.0 : walls[walls.size() / 2]}};
+    t.table_md += fmt::format("| {} | {} | {:.2f} | [{:.2f}, {:.2f}] | {:.1f} +- {:.1f} |\n", m, n,
+                              n ? static_cast<double>(k) / n : 0.0, ci[0], ci[1], mean, sd);
+  }
+  t.table_md +=
+      "\nPaper (real robot, 10 runs each): proposed 80 % success; better than the uninformed "
+      "baseline in success rate and iterations.\n";
+  t.summary_json = summary.dump(2) + "\n";
+  return t;
+}
+
+GraspSweep parse_grasp_summary(const std::string& summary_json, const std::string& name) {
+  GraspSweep sweep;
+  try {
+    const nlohmann::json j = nlohmann::json::parse(summary_json);
+    sweep.seed = j.at("seed").get<unsigned long long>();
+    sweep.episodes = j.at("episodes_total").get<int>();
+    sweep.particles = j.at("particles").get<int>();
+    sweep.candidates = j.at("candidates").get<int>();
+    sweep.max_iterations = j.at("max_iterations").get<int>();
+    sweep.config = j.at("config").get<std::string>();
+    sweep.methods = j.at("methods").get<std::vector<std::string>>();
+  } catch (const nlohmann::json::exception&) {
+    throw InputError(name + ": not a tbe_sim experiment grasp summary");
+  }
+  return sweep;
+}
+
+void parse_grasp_csv(const std::string& csv_text, const std::string& csv_name,
+                     const GraspSweep& sweep, std::vector<GraspEpisodeRow>& rows) {
+  std::istringstream csv(csv_text);
+  std::string line;
+  if (!std::getline(csv, line) || line != kCsvHeader) {
+    throw InputError(csv_name + ": not a tbe_sim experiment grasp table");
+  }
+  for (int n = 2; std::getline(csv, line); ++n) {
+    if (line.empty()) continue;
+    GraspEpisodeRow r;
+    char method[32] = {};
+    int success = 0;
+    std::size_t iterations = 0;
+    char grasp_end[128] = {};
+    if (std::sscanf(line.c_str(), "%31[a-z],%d,%d,%zu,%lf,%lf,%lf,%lf,%127[a-z_+]", method,
+                    &r.episode, &success, &iterations, &r.grasp_probability, &r.error_mm, &r.wall_s,
+                    &r.mean_latency_s, grasp_end) != 9 ||
+        std::find(sweep.methods.begin(), sweep.methods.end(), method) == sweep.methods.end() ||
+        r.episode < 0 || r.episode >= sweep.episodes || (success != 0 && success != 1)) {
+      throw InputError(fmt::format("{}:{}: malformed row", csv_name, n));
+    }
+    r.method = method;
+    r.grasp_end = grasp_end;
+    r.success = success == 1;
+    r.iterations = iterations;
+    rows.push_back(r);
+  }
+}
+
+bool same_sweep(const GraspSweep& a, const GraspSweep& b) {
+  return sweep_json(a) == sweep_json(b);
+}
+
+void check_whole_sweep(const GraspSweep& merged, const std::vector<GraspEpisodeRow>& rows) {
+  std::set<std::pair<std::string, int>> seen;
+  for (const GraspEpisodeRow& r : rows) {
+    if (!seen.insert({r.method, r.episode}).second) {
+      throw InputError(
+          fmt::format("episode {} of {} appears in more than one shard", r.episode, r.method));
+    }
+  }
+  const std::size_t expected = merged.methods.size() * static_cast<std::size_t>(merged.episodes);
+  if (rows.size() != expected) {
+    throw InputError(fmt::format("the shards hold {} of the sweep's {} episodes: one is missing",
+                                 rows.size(), expected));
+  }
+}
+
+}  // namespace tbe

@@ -1,0 +1,70 @@
+#include "tbe/experiments/simulated_episode.hpp"
+
+#include <cmath>
+#include <memory>
+
+#include "tbe/engine/core/errors.hpp"
+
+namespace tbe {
+
+Pose random_true_pose(const PandaScene& scene, const Rng& rng) {
+  Rng truth = rng.split(RngPurpose::true_pose);
+  Pose p = nominal_box_pose(scene);
+  p.pos[0] += truth.uniform(-0.03, 0.03);
+  p.pos[1] += truth.uniform(-0.03, 0.03);
+  p.quat = with_yaw(truth.uniform(-0.3, 0.3), p.quat);
+  return p;
+}
+
+EpisodeResult run_simulated_episode(const PandaScene& scene, const SimulatedEpisodeConfig& cfg,
+                                    const Rng& rng, int threads,
+                                    const IterationCallback& on_iteration) {
+  const Pose true_pose = random_true_pose(scene, rng);
+  SimulatedPanda panda(scene.model, cfg.robot, rng.split(RngPurpose::sensor_noise),
+                       scene.path.string());
+  panda.reset(true_pose, home_state(scene).q);
+  ControlLoop loop(panda, cfg.episode.loop);
+  Pose before_grasp = true_pose;  // where the box is when the grasp starts
+  EpisodeResult res = run_episode(
+      scene, loop, true_pose, cfg.episode, rng.split(RngPurpose::experiment), threads,
+      [&] { return panda.box_lifted(cfg.episode.grasp.min_rise); },
+      [&](const IterationRecord& r) {
+        before_grasp = panda.true_box_pose();
+        if (!on_iteration) return;
+        IterationRecord with_truth = r;
+        with_truth.true_box = before_grasp;
+        on_iteration(with_truth);
+      });
+  res.true_pose_at_grasp = before_grasp;
+  return res;
+}
+
+GraspTrial simulate_grasp_trial(const PandaScene& scene, const SimulatedEpisodeConfig& cfg,
+                                double along, double across, double yaw, const Rng& rng) {
+  if (!std::isfinite(along) || !std::isfinite(across) || !std::isfinite(yaw)) {
+    throw InputError("simulate_grasp_trial: the offsets must be finite");
+  }
+  GraspTrial t;
+  t.along = along;
+  t.across = across;
+  t.yaw = yaw;
+  const Pose target = nominal_box_pose(scene);
+  const double ye = yaw_of(target.quat);
+  Pose box = target;
+  box.pos[0] += std::cos(ye) * along - std::sin(ye) * across;
+  box.pos[1] += std::sin(ye) * along + std::cos(ye) * across;
+  box.quat = with_yaw(yaw, target.quat);  // turned by yaw about the vertical
+  t.predicted = grasp_succeeds_on(target, box, scene.index.box_half_size, cfg.episode.grasp);
+
+  SimulatedPanda panda(scene.model, cfg.robot, rng.split(RngPurpose::sensor_noise),
+                       scene.path.string());
+  panda.reset(box, home_state(scene).q);
+  ControlLoop loop(panda, cfg.episode.loop);
+  const PandaScene model = with_timestep(scene, cfg.episode.planning_dt);
+  const DataPtr d = make_data(*model.model, "simulate_grasp_trial");
+  t.grasp_end = execute_grasp(model, loop, target, cfg.episode, rng, *d);
+  t.lifted = panda.box_lifted(cfg.episode.grasp.min_rise);
+  return t;
+}
+
+}  // namespace tbe

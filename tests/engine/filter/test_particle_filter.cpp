@@ -1,0 +1,794 @@
+// The particle filter: weight invariants under adversarial likelihoods, the measurement sequence
+// against the formula, systematic and contact-aware resampling, and the Panda filter's predict
+// (a pushed box moves), lazy against naive prediction, and an update that concentrates the weight
+// on the particles consistent with a contact at a known place.
+#include <doctest/doctest.h>
+
+#include "support/panda_paths.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <numeric>
+#include <string>
+#include <vector>
+
+#include <mujoco/mujoco.h>
+
+#include "tbe/engine/core/belief.hpp"
+#include "tbe/engine/core/errors.hpp"
+#include "tbe/engine/filter/particle_filter.hpp"
+#include "tbe/engine/kinematics/inverse_kinematics.hpp"
+#include "tbe/engine/mujoco/scene.hpp"
+#include "tbe/engine/rollouts/panda_rollouts.hpp"
+#include "tbe/engine/rollouts/rollout_pool.hpp"
+
+using tbe::test::cartesian_path;
+using tbe::test::panda_scene;
+using tbe::test::push_trajectory;
+
+namespace {
+
+using namespace tbe;
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+void check_invariants(const Belief& b) {
+  const auto w = b.weights();
+  double sum = 0;
+  for (double v : w) {
+    CHECK(std::isfinite(v));
+    CHECK(v >= 0.0);
+    CHECK(v <= 1.0);
+    sum += v;
+  }
+  CHECK(sum == doctest::Approx(1.0).epsilon(1e-12));
+  for (double l : b.log_w) CHECK_FALSE(std::isnan(l));
+  const double ess = b.effective_sample_size();
+  CHECK(ess >= 1.0);
+  CHECK(ess <= static_cast<double>(b.size()));
+}
+
+Belief line_belief(std::size_t n) {
+  Belief b(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    b.set_pose(i, {{0.4 + 0.01 * static_cast<double>(i), 0.0, 0.03},
+                   with_yaw(0.01 * static_cast<double>(i))});
+  }
+  return b;
+}
+
+// The measurements a robot pushing the true box would see: z_j = true contact at t_j.
+ExecutedMotion measured_motion(PandaRollouts& ro, const JointTrajectory& tr,
+                               const JointState& start, const Pose& truth) {
+  ExecutedMotion mo;
+  mo.start = start;
+  mo.commands = tr;
+  PandaRolloutBuffers out;
+  const PandaRolloutSpec spec{&tr, 0, start, truth};
+  PandaRolloutOptions opt;
+  ro.run({&spec, 1}, opt, out);
+  REQUIRE(out.status[0].valid());
+  for (std::size_t j = 1; j < out.samples; ++j) mo.z.push_back(out.contact_at(0, j) ? 1 : 0);
+  return mo;
+}
+
+// The push of push_trajectory against the true box as a robot that stops at its first contact
+// reports it: the commands and measurements up to that measurement.
+ExecutedMotion push_to_first_contact(PandaRollouts& ro, const Pose& truth) {
+  JointState start;
+  const JointTrajectory& push = push_trajectory(start);
+  const ExecutedMotion full = measured_motion(ro, push, start, truth);
+  const auto first =
+      static_cast<std::size_t>(std::find(full.z.begin(), full.z.end(), 1) - full.z.begin());
+  REQUIRE(first < full.z.size());
+  const std::size_t period = ParticleFilterConfig{}.measurement.period_steps;
+  ExecutedMotion mo;
+  mo.start = start;
+  mo.commands = push.prefix((first + 1) * period);
+  mo.z.assign(full.z.begin(), full.z.begin() + static_cast<long>(first) + 1);
+  return mo;
+}
+
+// Closed fingers poking down at (0.47, 0.045), 2 cm beside a true box at (0.5, 0): no contact.
+ExecutedMotion poke_beside(PandaRollouts& ro, const Pose& truth) {
+  JointState start;
+  const JointTrajectory poke =
+      cartesian_path({{0.47, 0.045, 0.12}, {0.47, 0.045, 0.035}}, 1.0, 0.0, start);
+  const ExecutedMotion mo = measured_motion(ro, poke, start, truth);
+  REQUIRE(std::count(mo.z.begin(), mo.z.end(), 1) == 0);
+  return mo;
+}
+
+// Mean sequence log-likelihood of motion m's measurements over b's particles, at uniform
+// weights: how well the set explains the motion.
+double mean_log_likelihood(RolloutPool& pool, const Belief& b, const ExecutedMotion& m) {
+  ParticleFilterConfig ec;
+  ec.resample_enabled = false;
+  ParticleFilter eval(panda_scene(), pool, ec);
+  Belief u = b;
+  for (double& lw : u.log_w) lw = 0;
+  eval.predict(u, m);
+  const std::size_t n = b.size();
+  std::vector<double> ll(n);
+  const auto d = eval.predicted_distances();
+  sequence_log_likelihood(ec.measurement, m.z, d.subspan(n, m.z.size() * n), ll);
+  double mean = 0;
+  for (double v : ll) mean += v / static_cast<double>(n);
+  return mean;
+}
+
+}  // namespace
+
+TEST_CASE("update_weights: invariants hold under adversarial likelihoods") {
+  const std::size_t n = 16;
+  SUBCASE("all zero likelihood (every log-likelihood -inf): weights kept") {
+    Belief b = line_belief(n);
+    std::vector<double> ll(n, -kInf);
+    const WeightUpdate u = update_weights(b, ll);
+    CHECK(u.all_rejected);
+    CHECK(u.dropped == n);
+    check_invariants(b);
+    CHECK(u.ess_after == doctest::Approx(static_cast<double>(n)));
+  }
+  SUBCASE("all tiny likelihoods (log -1e5 and below)") {
+    Belief b = line_belief(n);
+    std::vector<double> ll(n);
+    for (std::size_t i = 0; i < n; ++i) ll[i] = -1e5 - static_cast<double>(i);
+    const WeightUpdate u = update_weights(b, ll);
+    CHECK_FALSE(u.all_rejected);
+    check_invariants(b);
+    CHECK(b.weights()[0] == doctest::Approx((1.0 - std::exp(-1.0)) / (1.0 - std::exp(-16.0))));
+  }
+  SUBCASE("NaN from a diverged rollout, +inf, and a mix") {
+    Belief b = line_belief(n);
+    std::vector<double> ll(n, std::log(0.3));
+    ll[2] = kNaN;
+    ll[5] = kInf;
+    ll[7] = -kInf;
+    const WeightUpdate u = update_weights(b, ll);
+    CHECK(u.dropped == 3);
+    check_invariants(b);
+    const auto w = b.weights();
+    CHECK(w[2] == 0.0);
+    CHECK(w[5] == 0.0);
+    CHECK(w[7] == 0.0);
+    CHECK(w[0] == doctest::Approx(1.0 / 13.0));
+    CHECK(u.ess_after == doctest::Approx(13.0));
+  }
+  SUBCASE("all NaN") {
+    Belief b = line_belief(n);
+    std::vector<double> ll(n, kNaN);
+    CHECK(update_weights(b, ll).all_rejected);
+    check_invariants(b);
+  }
+  SUBCASE("one survivor") {
+    Belief b = line_belief(n);
+    std::vector<double> ll(n, -kInf);
+    ll[9] = -800.0;
+    const WeightUpdate u = update_weights(b, ll);
+    check_invariants(b);
+    CHECK(b.weights()[9] == 1.0);
+    CHECK(u.ess_after == 1.0);
+  }
+  SUBCASE("wrong sizes") {
+    Belief b = line_belief(n);
+    std::vector<double> ll(n - 1, 0.0);
+    CHECK_THROWS_AS(update_weights(b, ll), InputError);
+  }
+}
+
+TEST_CASE("sequence_log_likelihood, each: sums Eq. 21 over the readings, NaN distances drop") {
+  MeasurementConfig cfg;
+  cfg.grouping = ReadingGrouping::each;
+  const std::vector<std::uint8_t> z{0, 1, 1, 0};
+  const std::size_t n = 3;
+  // (K x n)
+  const std::vector<double> d{0.1,  0.002, -0.01,  //
+                              0.05, 0.0,   kNaN,   //
+                              0.02, 0.001, 0.3,    //
+                              0.01, 0.004, 0.3};
+  std::vector<double> ll(n);
+  sequence_log_likelihood(cfg, z, d, ll);
+  auto p1 = [&](double dist) { return 0.1 + 0.4 * std::exp(-1000.0 * std::max(dist, 0.0)); };
+  for (std::size_t i = 0; i < 2; ++i) {
+    double expect = 0;
+    for (std::size_t j = 0; j < z.size(); ++j) {
+      const double p = p1(d[j * n + i]);
+      expect += std::log(z[j] ? p : 1 - p);
+    }
+    CHECK(ll[i] == doctest::Approx(expect).epsilon(1e-12));
+  }
+  CHECK(ll[2] == -kInf);
+  cfg.model = kernels::ContactModel::binary;
+  sequence_log_likelihood(cfg, z, std::vector<double>(z.size() * n, 0.5), ll);
+  CHECK(ll[0] == doctest::Approx(2 * std::log(0.9) + 2 * std::log(0.1)));
+  std::vector<double> short_d(5);
+  CHECK_THROWS_AS(sequence_log_likelihood(cfg, z, short_d, ll), InputError);
+}
+
+TEST_CASE("sequence_log_likelihood, runs: one factor per no-contact run, the lagging reading out") {
+  MeasurementConfig cfg;
+  cfg.grouping = ReadingGrouping::runs;
+  auto log_p = [](bool z, double dist) {
+    const double p = 0.1 + 0.4 * std::exp(-1000.0 * std::max(dist, 0.0));
+    return std::log(z ? p : 1 - p);
+  };
+  // Readings 0-1 a run (reading 2 lags the touch of reading 3), 3 a contact, 4-5 a run.
+  const std::vector<std::uint8_t> z{0, 0, 0, 1, 0, 0};
+  const std::size_t n = 2;
+  const std::vector<double> d{0.004,  0.01,   //
+                              0.0005, 0.02,   //
+                              -0.001, 0.03,   //
+                              -0.002, 0.001,  //
+                              0.003,  0.002,  //
+                              0.001,  kNaN};
+  std::vector<double> ll(n);
+  sequence_log_likelihood(cfg, z, d, ll);
+  CHECK(ll[0] == doctest::Approx(log_p(false, 0.0005) + log_p(true, -0.002) + log_p(false, 0.001))
+                     .epsilon(1e-12));
+  CHECK(ll[1] == -kInf);  // a NaN anywhere in a run drops the particle
+  // A contact right after the readings: the trailing run loses its last reading.
+  sequence_log_likelihood(cfg, std::span(z).first(5), std::span(d).first(5 * n), ll, true);
+  CHECK(ll[0] == doctest::Approx(log_p(false, 0.0005) + log_p(true, -0.002)).epsilon(1e-12));
+  CHECK(ll[1] == doctest::Approx(log_p(false, 0.01) + log_p(true, 0.001)).epsilon(1e-12));
+  // A lone no-contact reading before a contact is no factor; every reading a contact: as each.
+  const std::vector<std::uint8_t> ones{1, 1, 0, 1};
+  std::vector<double> each(n);
+  sequence_log_likelihood(cfg, ones, std::span(d).first(4 * n), ll);
+  MeasurementConfig independent;
+  independent.grouping = ReadingGrouping::each;
+  const std::vector<std::uint8_t> three{1, 1, 1};
+  const std::vector<double> d3{0.004, 0.01, 0.0005, 0.02, -0.002, 0.001};
+  sequence_log_likelihood(independent, three, d3, each);
+  CHECK(ll[0] == doctest::Approx(each[0]).epsilon(1e-12));
+  CHECK(ll[1] == doctest::Approx(each[1]).epsilon(1e-12));
+}
+
+TEST_CASE(
+    "sequence_log_likelihood, runs: equals the readings' minimum per run, on random sequences") {
+  // The second way: cut z into runs here, take each run's minimum distance by hand, and score
+  // the shortened sequence reading by reading (ReadingGrouping::each).
+  const MeasurementConfig runs;  // the default
+  REQUIRE(runs.grouping == ReadingGrouping::runs);
+  MeasurementConfig each;
+  each.grouping = ReadingGrouping::each;
+  Rng rng(41);
+  const std::size_t n = 5;
+  for (int trial = 0; trial < 200; ++trial) {
+    const auto k = static_cast<std::size_t>(1 + rng.uniform() * 30);
+    const bool contact_follows = rng.uniform() < 0.5;
+    std::vector<std::uint8_t> z(k);
+    for (auto& v : z) v = rng.uniform() < 0.3 ? 1 : 0;
+    std::vector<double> d(k * n);
+    for (double& v : d) v = 0.006 * rng.uniform() - 0.002;
+    std::vector<double> ll(n);
+    sequence_log_likelihood(runs, z, d, ll, contact_follows);
+
+    std::vector<std::uint8_t> z_short;
+    std::vector<double> d_short;
+    for (std::size_t j = 0; j < k;) {
+      std::size_t end = j + 1;  // readings j..end-1: one contact, or a no-contact run
+      if (z[j] == 0) {
+        while (end < k && z[end] == 0) ++end;
+        if (end < k || contact_follows) --end;  // the lagging reading
+      }
+      if (end > j) {
+        z_short.push_back(z[j]);
+        for (std::size_t i = 0; i < n; ++i) {
+          double m = d[j * n + i];
+          for (std::size_t r = j + 1; r < end; ++r) m = std::min(m, d[r * n + i]);
+          d_short.push_back(m);
+        }
+      }
+      j = std::max(end, j + 1);
+    }
+    std::vector<double> expect(n);
+    sequence_log_likelihood(each, z_short, d_short, expect);
+    for (std::size_t i = 0; i < n; ++i) {
+      REQUIRE(ll[i] == doctest::Approx(expect[i]).epsilon(1e-12));
+    }
+  }
+}
+
+TEST_CASE("systematic resampling: uniform weights, proportional copies, never a zero weight") {
+  const std::size_t n = 10;
+  Belief b = line_belief(n);
+  std::vector<double> ll(n, -kInf);
+  ll[1] = std::log(0.5);
+  ll[4] = std::log(0.3);
+  ll[8] = std::log(0.2);
+  update_weights(b, ll);
+  CHECK(needs_resampling(b, 1e-3));
+  Belief a = b;
+  systematic_resample(a, Rng(3).split(0));
+  check_invariants(a);
+  CHECK(a.effective_sample_size() == doctest::Approx(10.0));
+  std::array<int, 3> counts{};
+  for (std::size_t i = 0; i < n; ++i) {
+    const double x = a.x[i];
+    if (x == b.x[1])
+      ++counts[0];
+    else if (x == b.x[4])
+      ++counts[1];
+    else if (x == b.x[8])
+      ++counts[2];
+    else
+      FAIL("a zero-weight particle was drawn");
+  }
+  CHECK(counts == std::array<int, 3>{5, 3, 2});
+  CHECK_FALSE(needs_resampling(a, 1e-3));
+  // Deterministic for one stream, and jitter perturbs the duplicates only.
+  Belief again = b;
+  systematic_resample(again, Rng(3).split(0));
+  CHECK(std::equal(a.x.begin(), a.x.end(), again.x.begin()));
+  Belief j = b;
+  systematic_resample(j, Rng(3).split(0), {0.01, 0.01, 0.1});
+  std::size_t exact = 0;
+  for (std::size_t i = 0; i < n; ++i) exact += (j.x[i] == a.x[i] && j.y[i] == a.y[i]);
+  CHECK(exact == 3);  // the first copy of each of the three ancestors
+  check_invariants(j);
+}
+
+TEST_CASE("contact-aware resampling: low-weight particles replaced by the best-scoring samples") {
+  const std::size_t n = 20;
+  Belief b = line_belief(n);
+  // Most of the weight on particles 10..12; the rest below the floor.
+  std::vector<double> ll(n, -50.0);
+  ll[10] = ll[11] = ll[12] = 0.0;
+  update_weights(b, ll);
+  const double target_x = b.x[11] + 0.004;
+  // Score: a narrow "contact" likelihood around x = target_x.
+  const ScoreFn score = [&](const Belief& c, std::span<double> out) {
+    for (std::size_t m = 0; m < c.size(); ++m) out[m] = -std::abs(c.x[m] - target_x) * 1000.0;
+  };
+  Belief a = b;
+  const ContactResampleReport r =
+      contact_aware_resample(a, score, 40, {0.01, 0.01, 0.1}, Rng(11), 1e-3);
+  CHECK(r.samples == 40);
+  CHECK(r.replaced == 17);
+  check_invariants(a);
+  CHECK_FALSE(needs_resampling(a, 1e-3));
+  // The kept particles are unchanged, the replacements are near the scored target.
+  for (std::size_t i : {10u, 11u, 12u}) CHECK(a.x[i] == b.x[i]);
+  double worst = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (i >= 10 && i <= 12) continue;
+    worst = std::max(worst, std::abs(a.x[i] - target_x));
+  }
+  CHECK(worst < 0.01);
+  // Deterministic.
+  Belief again = b;
+  contact_aware_resample(again, score, 40, {0.01, 0.01, 0.1}, Rng(11), 1e-3);
+  CHECK(std::equal(a.x.begin(), a.x.end(), again.x.begin()));
+  CHECK(std::equal(a.log_w.begin(), a.log_w.end(), again.log_w.begin()));
+  // NaN scores rank last and never break the invariants.
+  Belief c = b;
+  const ScoreFn nan_score = [](const Belief&, std::span<double> out) {
+    std::fill(out.begin(), out.end(), kNaN);
+  };
+  contact_aware_resample(c, nan_score, 5, {0.01, 0.01, 0.1}, Rng(1), 1e-3);
+  check_invariants(c);
+  CHECK_THROWS_AS(contact_aware_resample(c, score, 0, {}, Rng(1), 1e-3), InputError);
+}
+
+TEST_CASE("particle filter: predict moves a pushed box and leaves an untouched one") {
+  RolloutPool pool(panda_scene().model, 2);
+  ParticleFilterConfig cfg;
+  cfg.stop_force = 0;  // this push is meant to go through: no modelled early stop
+  ParticleFilter pf(panda_scene(), pool, cfg);
+  JointState start;
+  const JointTrajectory& tr = push_trajectory(start);
+  Belief b(2);
+  b.set_pose(0, {{0.5, 0.0, 0.03}, {1, 0, 0, 0}});
+  b.set_pose(1, {{0.5, 0.25, 0.03}, {1, 0, 0, 0}});
+  ExecutedMotion mo;
+  mo.start = start;
+  mo.commands = tr;
+  mo.z.assign(tr.steps() / 10, 0);
+  const PredictReport r = pf.predict(b, mo);
+  CHECK(r.invalid == 0);
+  CHECK(r.full_physics == 1);  // lazy: only the particle in the way
+  CHECK(b.x[0] > 0.55);
+  CHECK(b.x[1] == 0.5);
+  CHECK(b.y[1] == 0.25);
+  CHECK(pf.predicted_samples() == tr.steps() / 10 + 1);
+}
+
+TEST_CASE("particle filter: lazy and naive prediction agree") {
+  RolloutPool pool(panda_scene().model, 2);
+  JointState start;
+  const JointTrajectory& tr = push_trajectory(start);
+  Belief prior = sample_prior(
+      {{Pose{{0.5, 0.0, 0.03}, {1, 0, 0, 0}}, Pose{{0.5, 0.12, 0.03}, {1, 0, 0, 0}}}, 0.03, 0.3},
+      24, Rng(5));
+  ExecutedMotion mo;
+  mo.start = start;
+  mo.commands = tr;
+  mo.z.assign(tr.steps() / 10, 0);
+  ParticleFilterConfig lazy_cfg, naive_cfg;
+  naive_cfg.mode = PredictMode::naive;
+  ParticleFilter lazy(panda_scene(), pool, lazy_cfg), naive(panda_scene(), pool, naive_cfg);
+  Belief bl = prior, bn = prior;
+  const PredictReport rl = lazy.predict(bl, mo);
+  const PredictReport rn = naive.predict(bn, mo);
+  CHECK(rn.full_physics == 24);
+  CHECK(rl.full_physics < 24);
+  CHECK(rl.invalid == 0);
+  double max_pos = 0, max_d = 0;
+  for (std::size_t i = 0; i < prior.size(); ++i) {
+    max_pos = std::max({max_pos, std::abs(bl.x[i] - bn.x[i]), std::abs(bl.y[i] - bn.y[i])});
+  }
+  const auto dl = lazy.predicted_distances(), dn = naive.predicted_distances();
+  for (std::size_t k = 0; k < dl.size(); ++k) max_d = std::max(max_d, std::abs(dl[k] - dn[k]));
+  MESSAGE("lazy vs naive: max |pose| diff ", max_pos, " m, max |distance| diff ", max_d, " m, ",
+          rl.full_physics, " of 24 particles with full physics");
+  CHECK(max_pos < 5e-3);
+  CHECK(max_d < 5e-3);
+}
+
+TEST_CASE("particle filter: a planner's arm-only rollout as a hint gives the same prediction") {
+  RolloutPool pool(panda_scene().model, 2);
+  JointState start;
+  const JointTrajectory& tr = push_trajectory(start);
+  // The planner rolled a longer candidate; the robot executed its first 800 steps.
+  ExecutedMotion mo;
+  mo.start = start;
+  mo.commands = tr.prefix(800);
+  mo.z.assign(80, 0);
+  PandaRollouts planner_rollouts(panda_scene(), pool);
+  ArmOnlyBuffers planned;
+  const ArmOnlySpec spec{&tr, 0, start};
+  planner_rollouts.run_arm_only({&spec, 1}, {}, planned);
+  const Belief prior = sample_prior(
+      {{Pose{{0.5, 0.0, 0.03}, {1, 0, 0, 0}}, Pose{{0.5, 0.12, 0.03}, {1, 0, 0, 0}}}, 0.03, 0.3},
+      16, Rng(8));
+  ParticleFilter pf(panda_scene(), pool);
+  Belief own = prior, hinted = prior;
+  const PredictReport a = pf.predict(own, mo);
+  const std::vector<double> own_d(pf.predicted_distances().begin(), pf.predicted_distances().end());
+  const PredictReport b = pf.predict(hinted, mo, {&planned, 0});
+  CHECK(a.full_physics == b.full_physics);
+  CHECK(b.physics_steps + 800 == a.physics_steps);
+  CHECK(std::equal(own.x.begin(), own.x.end(), hinted.x.begin()));
+  CHECK(std::equal(own_d.begin(), own_d.end(), pf.predicted_distances().begin(),
+                   [](double u, double v) { return u == v || (std::isnan(u) && std::isnan(v)); }));
+  ArmOnlyBuffers tiny;
+  CHECK_THROWS_AS(pf.predict(hinted, mo, {&tiny, 0}), InputError);
+}
+
+TEST_CASE("particle filter: a contact at a known place concentrates the weight") {
+  RolloutPool pool(panda_scene().model, 2);
+  ParticleFilterConfig cfg;
+  ParticleFilter pf(panda_scene(), pool, cfg);
+  PandaRollouts truth_ro(panda_scene(), pool);
+  JointState start;
+  const JointTrajectory& tr = push_trajectory(start);
+  const Pose truth{{0.5, 0.0, 0.03}, {1, 0, 0, 0}};
+  const ExecutedMotion mo = measured_motion(truth_ro, tr, start, truth);
+  REQUIRE(std::count(mo.z.begin(), mo.z.end(), 1) > 5);
+  // Half the particles in the way of the push (consistent), half beside it (never touched).
+  const std::size_t n = 20;
+  Belief b(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double c = static_cast<double>(i % 10);
+    const double y = i < 10 ? 0.0 + 0.002 * (c - 4.5) : 0.2 + 0.01 * c;
+    b.set_pose(i, {{0.495 + 0.001 * c, y, 0.03}, with_yaw(0.02 * (c - 4.5))});
+  }
+  const FilterReport r = pf.step(b, mo, Rng(99).split(0));
+  CHECK(r.predict.invalid == 0);
+  CHECK_FALSE(r.update.all_rejected);
+  check_invariants(b);
+  const auto w = b.weights();
+  double consistent = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (std::abs(b.y[i]) < 0.1) consistent += w[i];
+  }
+  MESSAGE("weight on the consistent particles: ", consistent, ", ESS ", r.update.ess_before, " -> ",
+          r.update.ess_after, " -> ", r.resample.ess_after, " (resample kind ",
+          static_cast<int>(r.resample.kind), ", replaced ", r.resample.replaced, ")");
+  CHECK(consistent > 0.99);
+  CHECK(r.update.ess_after < r.update.ess_before);
+}
+
+TEST_CASE("particle filter: a contact no particle explains moves particles onto it") {
+  RolloutPool pool(panda_scene().model, 2);
+  PandaRollouts truth_ro(panda_scene(), pool);
+  const Pose truth{{0.5, 0.0, 0.03}, {1, 0, 0, 0}};
+  const ExecutedMotion mo = push_to_first_contact(truth_ro, truth);
+  // Every particle 6 to 8 cm beside the truth: none explains the contact.
+  const std::size_t n = 40;
+  Belief far(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double c = static_cast<double>(i % 10);
+    far.set_pose(i, {{0.49 + 0.002 * c, 0.06 + 0.002 * c, 0.03}, with_yaw(0.03 * (c - 4.5))});
+  }
+  const auto mean_log_lik = [&](const Belief& b) { return mean_log_likelihood(pool, b, mo); };
+  double score_last = 0, score_seq = 0;
+  for (const bool sequence : {false, true}) {
+    ParticleFilterConfig cfg;
+    cfg.resample.score_sequence = sequence;
+    ParticleFilter pf(panda_scene(), pool, cfg);
+    Belief b = far;
+    const FilterReport r = pf.step(b, mo, Rng(5).split(0));
+    CHECK(r.resample.kind == ResampleKind::contact_aware);
+    CHECK(r.resample.replaced >= n / 2);
+    check_invariants(b);
+    (sequence ? score_seq : score_last) = mean_log_lik(b);
+  }
+  const double before = mean_log_lik(far);
+  MESSAGE("mean log-likelihood of the motion: before ", before, ", after (last measurement) ",
+          score_last, ", after (whole motion) ", score_seq);
+  // Scored on the last measurement alone (the paper), the replacements touch the hand at the end
+  // but often sit where it passed earlier without a contact: the set explains the whole motion
+  // worse than before. Scored on every measurement, better.
+  CHECK(score_seq > before);
+  CHECK(score_seq > score_last);
+  // Without the share, the paper's floor rule alone: no weight is low, nothing happens.
+  ParticleFilterConfig paper;
+  paper.resample.contact_replace_share = 0;
+  paper.resample.weight_floor_factor = 1e-3;
+  ParticleFilter pf(panda_scene(), pool, paper);
+  Belief b = far;
+  CHECK(pf.step(b, mo, Rng(5).split(0)).resample.kind == ResampleKind::none);
+}
+
+TEST_CASE("particle filter: contact-aware candidates scored against earlier motions too") {
+  RolloutPool pool(panda_scene().model, 2);
+  PandaRollouts truth_ro(panda_scene(), pool);
+  const Pose truth{{0.5, 0.0, 0.03}, {1, 0, 0, 0}};
+  // Earlier: a poke 2 cm beside the true box, no contact.
+  const ExecutedMotion earlier = poke_beside(truth_ro, truth);
+  // Then: the push, stopped at its first contact with the true box's -x face.
+  const ExecutedMotion mo = push_to_first_contact(truth_ro, truth);
+  // Every particle 6 to 8 cm behind the truth, clear of both motions: none explains the contact.
+  const std::size_t n = 40;
+  Belief far(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double c = static_cast<double>(i % 10);
+    far.set_pose(i, {{0.56 + 0.002 * c, 0.002 * c, 0.03}, with_yaw(0.03 * (c - 4.5))});
+  }
+  double without = 0, with = 0;
+  for (const std::size_t history : {std::size_t{0}, std::size_t{4}}) {
+    ParticleFilterConfig cfg;
+    cfg.resample.score_history = history;
+    cfg.resample.move_steps = 0;  // the history here is the score's alone
+    ParticleFilter pf(panda_scene(), pool, cfg);
+    Belief b = far;
+    pf.step(b, earlier, Rng(5).split(0));
+    CHECK(pf.history_size() == std::min<std::size_t>(history, 1));
+    const FilterReport r = pf.step(b, mo, Rng(5).split(1));
+    CHECK(r.resample.kind == ResampleKind::contact_aware);
+    check_invariants(b);
+    (history ? with : without) = mean_log_likelihood(pool, b, earlier);
+    if (history) {
+      CHECK(pf.history_size() == 2);
+      pf.clear_history();
+      CHECK(pf.history_size() == 0);
+    }
+  }
+  MESSAGE(
+      "mean log-likelihood of the earlier poke after the contact: scored on the contact's "
+      "motion alone ",
+      without, ", with the earlier motion too ", with);
+  // Replacements that would have been poked while no contact was measured score low.
+  CHECK(with > without);
+}
+
+TEST_CASE("particle filter: the moves' target is the recorded motions' likelihood plus the prior") {
+  RolloutPool pool(panda_scene().model, 2);
+  PandaRollouts truth_ro(panda_scene(), pool);
+  const Pose truth{{0.5, 0.0, 0.03}, {1, 0, 0, 0}};
+  const ExecutedMotion earlier = poke_beside(truth_ro, truth);
+  PriorConfig prior;
+  prior.modes[0] = truth;
+  prior.modes[1] = {{0.5, 0.2, 0.03}, with_yaw(0.3)};
+  for (const ReadingGrouping grouping : {ReadingGrouping::each, ReadingGrouping::runs}) {
+    ParticleFilterConfig cfg;
+    cfg.resample.move_steps = 1;
+    cfg.measurement.grouping = grouping;
+    ParticleFilter pf(panda_scene(), pool, cfg);
+    pf.set_prior(prior);
+    // Probes in front of the poke, their near ends 0 to 8.7 cm from it.
+    const std::size_t n = 30;
+    Belief probe(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      const double c = static_cast<double>(i);
+      probe.set_pose(i, {{0.47 + 0.05 + 0.003 * c, 0.045, 0.03}, with_yaw(0.01 * (c - 15))});
+    }
+    std::vector<double> target(n);
+    pf.move_target(probe, target);
+    for (std::size_t i = 0; i < n; ++i) {
+      CHECK(target[i] == doctest::Approx(prior_log_density(prior, probe.pose(i))).epsilon(1e-12));
+    }
+    Belief b = probe;
+    pf.step(b, earlier, Rng(3).split(0));
+    REQUIRE(pf.history_size() == 1);
+    REQUIRE(pf.prior_active());
+    // The second way: the poke's sequence log-likelihood from a separate filter's prediction.
+    ParticleFilterConfig ec;
+    ec.resample_enabled = false;
+    ec.measurement.grouping = grouping;
+    ParticleFilter eval(panda_scene(), pool, ec);
+    Belief u = probe;
+    const PredictReport pr = eval.predict(u, earlier);
+    CHECK(pr.touched < n / 2);
+    std::vector<double> ll(n);
+    sequence_log_likelihood(ec.measurement, earlier.z,
+                            eval.predicted_distances().subspan(n, earlier.z.size() * n), ll);
+    pf.move_target(probe, target);
+    // On the probes the poke left where they were (the target assumes a resting box). The target
+    // measures along the arm-only path; the prediction rolls a probe near the hand out with full
+    // physics, where a graze changes the arm's path a little: 0.1 % apart at most.
+    std::size_t compared = 0;
+    double lo = 0, hi = -kInf;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (u.x[i] != probe.x[i] || u.y[i] != probe.y[i] || u.qz[i] != probe.qz[i]) continue;
+      const double expected = ll[i] + prior_log_density(prior, probe.pose(i));
+      CHECK(target[i] == doctest::Approx(expected).epsilon(1e-3));
+      lo = std::min(lo, ll[i]);
+      hi = std::max(hi, ll[i]);
+      ++compared;
+    }
+    CHECK(compared >= n / 2);
+    // The poke tells them apart (runs: its no-contact readings are one factor, at each probe's
+    // closest approach to the hand, 0.05 nats apart here; each: more than 1).
+    CHECK(hi - lo > (grouping == ReadingGrouping::each ? 1.0 : 0.02));
+    CHECK_THROWS_AS(pf.set_prior(PriorConfig{{}, 0.0, 0.4}), InputError);
+    CHECK_THROWS_AS(pf.move_target(probe, std::span<double>(target).first(3)), InputError);
+  }
+}
+
+TEST_CASE("particle filter: after a push the moves' target is the pushed belief's kernel density") {
+  RolloutPool pool(panda_scene().model, 2);
+  PandaRollouts truth_ro(panda_scene(), pool);
+  const Pose truth{{0.5, 0.0, 0.03}, {1, 0, 0, 0}};
+  JointState start;
+  const JointTrajectory& push = push_trajectory(start);
+  ExecutedMotion mo;
+  mo.start = start;
+  mo.commands = push;
+  mo.z.assign(push.steps() / ParticleFilterConfig{}.measurement.period_steps, 1);
+  // Every particle in the way of the push: all are pushed.
+  const std::size_t n = 20;
+  Belief b(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double c = static_cast<double>(i);
+    b.set_pose(i, {{0.5 + 0.0005 * c, 0.001 * (c - 10), 0.03}, with_yaw(0.005 * (c - 10))});
+  }
+  ParticleFilterConfig cfg;
+  cfg.stop_force = 0;  // the push goes through
+  cfg.resample.move_steps = 1;
+  ParticleFilter pf(panda_scene(), pool, cfg);
+  const PriorConfig prior{{truth, truth}, 0.05, 0.4};
+  pf.set_prior(prior);
+  pf.step(b, mo, Rng(4).split(0));
+  CHECK_FALSE(pf.prior_active());
+  CHECK(pf.history_size() == 1);
+  const Belief& a = pf.move_anchor();
+  REQUIRE(a.size() == n);
+  CHECK(a.x[0] > 0.55);  // where the push left the boxes
+  const PoseNoise h = pf.move_anchor_bandwidth();
+  CHECK(h.x >= cfg.resample.systematic_jitter.x);
+  CHECK(h.yaw >= cfg.resample.systematic_jitter.yaw);
+  // Probes 30 cm beside the push, where the motion's likelihood is the same for all: target
+  // differences are the kernel density's, computed here from the anchor.
+  const std::size_t m = 8;
+  Belief probe(m);
+  for (std::size_t k = 0; k < m; ++k) {
+    const double c = static_cast<double>(k);
+    probe.set_pose(k, {{0.56 + 0.004 * c, 0.30, 0.03}, with_yaw(0.05 * c)});
+  }
+  std::vector<double> target(m);
+  pf.move_target(probe, target);
+  const auto w = a.weights();
+  const auto kde = [&](const Pose& p) {  // log sum_i w_i N(p; anchor_i, h), by log-sum-exp
+    std::vector<double> e(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      const double dx = (p.pos[0] - a.x[i]) / h.x, dy = (p.pos[1] - a.y[i]) / h.y;
+      const double dyaw = std::remainder(yaw_of(p.quat) - a.yaw(i), 2 * 3.141592653589793) / h.yaw;
+      e[i] = std::log(w[i]) - 0.5 * (dx * dx + dy * dy + dyaw * dyaw);
+    }
+    const double top = *std::max_element(e.begin(), e.end());
+    double sum = 0;
+    for (double v : e) sum += std::exp(v - top);
+    return top + std::log(sum);
+  };
+  for (std::size_t k = 1; k < m; ++k) {
+    CHECK(target[k] - target[0] ==
+          doctest::Approx(kde(probe.pose(k)) - kde(probe.pose(0))).epsilon(1e-6));
+  }
+  // A later set_prior drops the anchor.
+  pf.set_prior(prior);
+  CHECK(pf.move_anchor().size() == 0);
+}
+
+TEST_CASE("particle filter: the moves keep a sample of the prior a sample of the prior") {
+  // Metropolis-Hastings against the prior alone (no motion recorded): 20 sweeps with steps of
+  // half the spread leave the sample's spread where it was. Accepting every step instead would
+  // inflate the standard deviation by sqrt(1 + 20 / 4) = 2.4.
+  RolloutPool pool(panda_scene().model, 1);
+  PriorConfig prior;
+  prior.modes[0] = {{0.5, 0.0, 0.03}, {1, 0, 0, 0}};
+  prior.modes[1] = {{0.5, 0.2, 0.03}, {1, 0, 0, 0}};
+  ParticleFilterConfig cfg;
+  cfg.resample.move_steps = 20;
+  ParticleFilter pf(panda_scene(), pool, cfg);
+  const std::size_t n = 4000;
+  Belief b = sample_prior(prior, n, Rng(11));
+  const auto moments = [&](const AlignedVector& v) {
+    double m = 0, m2 = 0;
+    for (double x : v) m += x / static_cast<double>(n);
+    for (double x : v) m2 += (x - m) * (x - m) / static_cast<double>(n - 1);
+    return std::array<double, 2>{m, std::sqrt(m2)};
+  };
+  const auto x0 = moments(b.x), y0 = moments(b.y);
+  CHECK(pf.move(b, Rng(12)) == std::pair<std::size_t, std::size_t>{0, 0});  // no prior yet
+  pf.set_prior(prior);
+  const auto [proposed, accepted] = pf.move(b, Rng(12));
+  CHECK(proposed == 20 * n);
+  const double rate = static_cast<double>(accepted) / static_cast<double>(proposed);
+  MESSAGE("acceptance ", rate);
+  CHECK(rate > 0.3);
+  const auto x1 = moments(b.x), y1 = moments(b.y);
+  CHECK(x1[0] == doctest::Approx(x0[0]).epsilon(0.01));
+  CHECK(x1[1] == doctest::Approx(x0[1]).epsilon(0.08));
+  CHECK(y1[0] == doctest::Approx(y0[0]).epsilon(0.05));
+  CHECK(y1[1] == doctest::Approx(y0[1]).epsilon(0.08));
+  check_invariants(b);
+}
+
+TEST_CASE("particle filter: a diverged particle rollout is dropped, the filter stays valid") {
+  RolloutPool pool(panda_scene().model, 2);
+  ParticleFilterConfig cfg;
+  cfg.mode = PredictMode::naive;
+  ParticleFilter pf(panda_scene(), pool, cfg);
+  JointState start;
+  const JointTrajectory& tr = push_trajectory(start);
+  Belief b(6);
+  for (std::size_t i = 0; i < b.size(); ++i) {
+    b.set_pose(i, {{0.5 + 0.01 * static_cast<double>(i), 0.3, 0.03}, {1, 0, 0, 0}});
+  }
+  b.x[3] = kNaN;  // a corrupted particle: its rollout is invalid
+  ExecutedMotion mo;
+  mo.start = start;
+  mo.commands = tr;
+  mo.z.assign(tr.steps() / 10, 0);
+  const FilterReport r = pf.step(b, mo, Rng(1).split(0));
+  CHECK(r.predict.invalid == 1);
+  CHECK(r.update.dropped == 1);
+  CHECK(r.resample.kind == ResampleKind::systematic);
+  check_invariants(b);
+  for (std::size_t i = 0; i < b.size(); ++i) CHECK(std::isfinite(b.x[i]));
+  ExecutedMotion wrong = mo;
+  wrong.z.pop_back();
+  CHECK_THROWS_AS(pf.predict(b, wrong), InputError);
+}
+
+TEST_CASE("particle filter: the same belief for 1 and 2 threads, bit for bit") {
+  JointState start;
+  const JointTrajectory& tr = push_trajectory(start);
+  RolloutPool p1(panda_scene().model, 1), p2(panda_scene().model, 2);
+  PandaRollouts truth_ro(panda_scene(), p1);
+  const ExecutedMotion mo = measured_motion(truth_ro, tr, start, {{0.5, 0.0, 0.03}, {1, 0, 0, 0}});
+  const Belief prior = sample_prior(
+      {{Pose{{0.5, 0.0, 0.03}, {1, 0, 0, 0}}, Pose{{0.5, 0.12, 0.03}, {1, 0, 0, 0}}}, 0.03, 0.3},
+      20, Rng(21));
+  ParticleFilter f1(panda_scene(), p1), f2(panda_scene(), p2);
+  Belief a = prior, b = prior;
+  const FilterReport ra = f1.step(a, mo, Rng(4).split(0));
+  const FilterReport rb = f2.step(b, mo, Rng(4).split(0));
+  CHECK(ra.predict.full_physics == rb.predict.full_physics);
+  CHECK(ra.resample.kind == rb.resample.kind);
+  auto same = [](const AlignedVector& u, const AlignedVector& v) {
+    return std::memcmp(u.data(), v.data(), u.size() * sizeof(double)) == 0;
+  };
+  CHECK(same(a.x, b.x));
+  CHECK(same(a.y, b.y));
+  CHECK(same(a.qz, b.qz));
+  CHECK(same(a.log_w, b.log_w));
+  check_invariants(a);
+}

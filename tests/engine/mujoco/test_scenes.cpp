@@ -1,0 +1,390 @@
+// The MJCF scenes in scenes/: they load and step without a MuJoCo warning, carry the names of
+// docs/design.md, "Scene conventions", and the Panda matches Franka's published tables: the flange and
+// tcp poses against an independent modified-DH forward kinematics, the joint limits and the torque
+// limits. Plain MuJoCo API only, so these tests do not depend on the engine's scene loader.
+#include <doctest/doctest.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <memory>
+#include <numbers>
+#include <random>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <mujoco/mujoco.h>
+#include <Eigen/Dense>
+
+namespace {
+
+struct ModelDeleter {
+  void operator()(mjModel* m) const { mj_deleteModel(m); }
+};
+struct DataDeleter {
+  void operator()(mjData* d) const { mj_deleteData(d); }
+};
+using UniqueModel = std::unique_ptr<mjModel, ModelDeleter>;
+using UniqueData = std::unique_ptr<mjData, DataDeleter>;
+
+std::string scene_path(const std::string& file) {
+  return std::string(TBE_SCENE_DIR) + "/" + file;
+}
+
+// Loads a scene; `message` receives MuJoCo's error or warning text ("" when clean).
+UniqueModel load_scene(const std::string& file, std::string& message) {
+  std::array<char, 1024> buffer{};
+  mjModel* m =
+      mj_loadXML(scene_path(file).c_str(), nullptr, buffer.data(), static_cast<int>(buffer.size()));
+  message = buffer.data();
+  return UniqueModel(m);
+}
+
+// Loads a scene and requires that it compiled with no error and no warning.
+UniqueModel require_scene(const std::string& file) {
+  std::string message;
+  UniqueModel m = load_scene(file, message);
+  INFO("scene: ", file, ", MuJoCo says: ", message);
+  REQUIRE(m != nullptr);
+  REQUIRE(message.empty());
+  return m;
+}
+
+int total_warnings(const mjData& d) {
+  int n = 0;
+  for (int i = 0; i < mjNWARNING; ++i) {
+    n += d.warning[i].number;
+  }
+  return n;
+}
+
+const std::array<std::string, 3> kScenes = {"panda.xml", "panda_box.xml", "planar_box.xml"};
+const std::array<std::string, 2> kPandaScenes = {"panda.xml", "panda_box.xml"};
+
+// Franka's published tables (Franka Control Interface documentation, robot and interface
+// specifications).
+constexpr std::array<double, 7> kQMin = {-2.8973, -1.7628, -2.8973, -3.0718,
+                                         -2.8973, -0.0175, -2.8973};  // rad
+constexpr std::array<double, 7> kQMax = {2.8973, 1.7628, 2.8973, -0.0698,
+                                         2.8973, 3.7525, 2.8973};        // rad
+constexpr std::array<double, 7> kTauMax = {87, 87, 87, 87, 12, 12, 12};  // Nm
+constexpr std::array<double, 7> kDqMax = {2.1750, 2.1750, 2.1750, 2.1750,
+                                          2.6100, 2.6100, 2.6100};  // rad/s
+
+// Modified (Craig) DH rows: frame i = frame i-1 * RotX(alpha) * TransX(a) * RotZ(theta) *
+// TransZ(d). Rows 0..6 are joint1..joint7 (theta = q_i), row 7 the flange (theta = 0).
+struct DhRow {
+  double a;      // m
+  double d;      // m
+  double alpha;  // rad
+};
+constexpr double kHalfPi = std::numbers::pi / 2;
+constexpr std::array<DhRow, 8> kDh = {{{0, 0.333, 0},
+                                       {0, 0, -kHalfPi},
+                                       {0, 0.316, kHalfPi},
+                                       {0.0825, 0, kHalfPi},
+                                       {-0.0825, 0.384, -kHalfPi},
+                                       {0, 0, kHalfPi},
+                                       {0.088, 0, kHalfPi},
+                                       {0, 0.107, 0}}};
+constexpr double kTcpOffset = 0.1034;  // m, tcp beyond the flange along the flange z axis
+constexpr double kHandYaw = -std::numbers::pi / 4;  // rad, hand about the flange z axis
+
+Eigen::Isometry3d dh_transform(const DhRow& row, double theta) {
+  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+  t.rotate(Eigen::AngleAxisd(row.alpha, Eigen::Vector3d::UnitX()));
+  t.translate(Eigen::Vector3d(row.a, 0, 0));
+  t.rotate(Eigen::AngleAxisd(theta, Eigen::Vector3d::UnitZ()));
+  t.translate(Eigen::Vector3d(0, 0, row.d));
+  return t;
+}
+
+// Frames of link1..link7 and the flange (8 entries) in the link0 frame, from the DH table.
+std::array<Eigen::Isometry3d, 8> dh_frames(const std::array<double, 7>& q) {
+  std::array<Eigen::Isometry3d, 8> frames;
+  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+  for (int i = 0; i < 8; ++i) {
+    t = t * dh_transform(kDh[i], i < 7 ? q[i] : 0.0);
+    frames[i] = t;
+  }
+  return frames;
+}
+
+// Rotation angle of a^T b, accurate near zero (atan2 of the skew and symmetric parts).
+double rotation_angle_between(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
+  const Eigen::Matrix3d r = a.transpose() * b;
+  const Eigen::Vector3d skew(r(2, 1) - r(1, 2), r(0, 2) - r(2, 0), r(1, 0) - r(0, 1));
+  return std::atan2(0.5 * skew.norm(), 0.5 * (r.trace() - 1.0));
+}
+
+Eigen::Vector3d site_position(const mjData& d, int site) {
+  return Eigen::Vector3d(d.site_xpos[3 * site], d.site_xpos[3 * site + 1],
+                         d.site_xpos[3 * site + 2]);
+}
+Eigen::Matrix3d site_rotation(const mjData& d, int site) {
+  return Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(d.site_xmat + 9 * site);
+}
+Eigen::Vector3d body_position(const mjData& d, int body) {
+  return Eigen::Vector3d(d.xpos[3 * body], d.xpos[3 * body + 1], d.xpos[3 * body + 2]);
+}
+Eigen::Matrix3d body_rotation(const mjData& d, int body) {
+  return Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(d.xmat + 9 * body);
+}
+
+int id_of(const mjModel& m, mjtObj type, const std::string& name) {
+  return mj_name2id(&m, type, name.c_str());
+}
+
+int joint_id(const mjModel& m, int i) {  // i = 1..7
+  return id_of(m, mjOBJ_JOINT, "joint" + std::to_string(i));
+}
+
+}  // namespace
+
+TEST_CASE("scenes: every scene loads without error or warning and steps without warnings") {
+  for (const std::string& file : kScenes) {
+    CAPTURE(file);
+    UniqueModel m = require_scene(file);
+    UniqueData d(mj_makeData(m.get()));
+    REQUIRE(d != nullptr);
+    if (m->nkey > 0) {
+      mj_resetDataKeyframe(m.get(), d.get(), 0);
+    }
+    CHECK(m->opt.timestep == 0.001);
+    for (int step = 0; step < 1000; ++step) {
+      mj_step(m.get(), d.get());
+    }
+    CHECK(total_warnings(*d) == 0);
+    for (int i = 0; i < m->nq; ++i) {
+      CHECK(std::isfinite(d->qpos[i]));
+    }
+  }
+}
+
+TEST_CASE("scenes: the Panda scenes carry the names of the scene conventions") {
+  for (const std::string& file : kPandaScenes) {
+    CAPTURE(file);
+    UniqueModel m = require_scene(file);
+    for (const char* body : {"link0", "link1", "link2", "link3", "link4", "link5", "link6", "link7",
+                             "hand", "left_finger", "right_finger"}) {
+      CAPTURE(body);
+      CHECK(id_of(*m, mjOBJ_BODY, body) >= 0);
+    }
+    for (int i = 1; i <= 7; ++i) {
+      const int j = joint_id(*m, i);
+      CAPTURE(i);
+      REQUIRE(j >= 0);
+      CHECK(m->jnt_type[j] == mjJNT_HINGE);
+    }
+    for (const char* finger : {"finger_joint1", "finger_joint2"}) {
+      CAPTURE(finger);
+      const int j = id_of(*m, mjOBJ_JOINT, finger);
+      REQUIRE(j >= 0);
+      CHECK(m->jnt_type[j] == mjJNT_SLIDE);
+    }
+    CHECK(id_of(*m, mjOBJ_SITE, "flange") >= 0);
+    CHECK(id_of(*m, mjOBJ_SITE, "tcp") >= 0);
+
+    // link0 at the origin of the world frame.
+    const int link0 = id_of(*m, mjOBJ_BODY, "link0");
+    CHECK(m->body_parentid[link0] == 0);
+    for (int k = 0; k < 3; ++k) {
+      CHECK(m->body_pos[3 * link0 + k] == 0.0);
+    }
+    CHECK(m->body_quat[4 * link0] == 1.0);
+
+    // The hand-side collision geoms the distance kernel reads: capsules, contype 4.
+    for (const char* geom : {"link5_c0", "link5_c1", "link6_c0", "link7_c0", "hand_c0",
+                             "left_finger_c0", "right_finger_c0"}) {
+      CAPTURE(geom);
+      const int g = id_of(*m, mjOBJ_GEOM, geom);
+      REQUIRE(g >= 0);
+      CHECK(m->geom_type[g] == mjGEOM_CAPSULE);
+      CHECK(m->geom_contype[g] == 4);
+      CHECK(m->geom_conaffinity[g] == 1);
+    }
+    int hand_side_geoms = 0;
+    for (const char* body : {"link5", "link6", "link7", "hand", "left_finger", "right_finger"}) {
+      hand_side_geoms += m->body_geomnum[id_of(*m, mjOBJ_BODY, body)];
+    }
+    CHECK(hand_side_geoms == 7);
+  }
+
+  UniqueModel m = require_scene("panda_box.xml");
+  const int box = id_of(*m, mjOBJ_BODY, "box");
+  REQUIRE(box >= 0);
+  REQUIRE(m->body_jntnum[box] == 1);
+  CHECK(m->jnt_type[m->body_jntadr[box]] == mjJNT_FREE);
+  const int box_geom = id_of(*m, mjOBJ_GEOM, "box_geom");
+  REQUIRE(box_geom >= 0);
+  CHECK(m->geom_type[box_geom] == mjGEOM_BOX);
+  CHECK(m->geom_size[3 * box_geom + 1] == doctest::Approx(0.025));  // 5 cm wide
+  CHECK(m->body_mass[box] == doctest::Approx(0.2));
+  CHECK(id_of(*m, mjOBJ_GEOM, "table") >= 0);
+  const int home = id_of(*m, mjOBJ_KEY, "home");
+  REQUIRE(home >= 0);
+  const std::array<double, 7> ready = {0, -0.785, 0, -2.356, 0, 1.571, 0.785};
+  for (int i = 0; i < 7; ++i) {
+    CHECK(m->key_qpos[home * m->nq + m->jnt_qposadr[joint_id(*m, i + 1)]] == ready[i]);
+  }
+}
+
+TEST_CASE("scenes: the planar world has a probe and a box with x, y, yaw") {
+  UniqueModel m = require_scene("planar_box.xml");
+  CHECK(id_of(*m, mjOBJ_BODY, "box") >= 0);
+  CHECK(id_of(*m, mjOBJ_BODY, "probe") >= 0);
+  const std::array<std::pair<const char*, int>, 5> joints = {{{"box_x", mjJNT_SLIDE},
+                                                              {"box_y", mjJNT_SLIDE},
+                                                              {"box_yaw", mjJNT_HINGE},
+                                                              {"probe_x", mjJNT_SLIDE},
+                                                              {"probe_y", mjJNT_SLIDE}}};
+  for (const auto& [name, type] : joints) {
+    CAPTURE(name);
+    const int j = id_of(*m, mjOBJ_JOINT, name);
+    REQUIRE(j >= 0);
+    CHECK(m->jnt_type[j] == type);
+  }
+  CHECK(m->nq == 5);
+  CHECK(m->nu == 2);
+  CHECK(id_of(*m, mjOBJ_GEOM, "box_geom") >= 0);
+  CHECK(id_of(*m, mjOBJ_GEOM, "probe_geom") >= 0);
+}
+
+TEST_CASE("scenes: Panda link frames, flange and tcp equal the modified-DH kinematics") {
+  constexpr int kConfigurations = 200;
+  constexpr double kTolerance = 1e-9;  // m and rad
+  for (const std::string& file : kPandaScenes) {
+    CAPTURE(file);
+    UniqueModel m = require_scene(file);
+    UniqueData d(mj_makeData(m.get()));
+    const int flange = id_of(*m, mjOBJ_SITE, "flange");
+    const int tcp = id_of(*m, mjOBJ_SITE, "tcp");
+    std::array<int, 7> link{};
+    std::array<int, 7> qadr{};
+    for (int i = 0; i < 7; ++i) {
+      link[i] = id_of(*m, mjOBJ_BODY, "link" + std::to_string(i + 1));
+      qadr[i] = m->jnt_qposadr[joint_id(*m, i + 1)];
+    }
+    // tcp = flange * RotZ(-pi/4) * TransZ(0.1034): the hand's orientation, Franka's F_T_EE.
+    Eigen::Isometry3d flange_to_tcp = Eigen::Isometry3d::Identity();
+    flange_to_tcp.rotate(Eigen::AngleAxisd(kHandYaw, Eigen::Vector3d::UnitZ()));
+    flange_to_tcp.translate(Eigen::Vector3d(0, 0, kTcpOffset));
+
+    std::mt19937_64 rng(20190704);
+    double worst_position = 0;
+    double worst_angle = 0;
+    for (int sample = 0; sample < kConfigurations; ++sample) {
+      std::array<double, 7> q{};
+      for (int i = 0; i < 7; ++i) {
+        q[i] = std::uniform_real_distribution<double>(kQMin[i], kQMax[i])(rng);
+        d->qpos[qadr[i]] = q[i];
+      }
+      mj_kinematics(m.get(), d.get());
+      const std::array<Eigen::Isometry3d, 8> frames = dh_frames(q);
+      const Eigen::Isometry3d tcp_dh = frames[7] * flange_to_tcp;
+
+      auto record = [&](const Eigen::Isometry3d& expected, const Eigen::Vector3d& position,
+                        const Eigen::Matrix3d& rotation) {
+        worst_position = std::max(worst_position, (expected.translation() - position).norm());
+        worst_angle = std::max(worst_angle, rotation_angle_between(expected.linear(), rotation));
+      };
+      for (int i = 0; i < 7; ++i) {
+        record(frames[i], body_position(*d, link[i]), body_rotation(*d, link[i]));
+      }
+      record(frames[7], site_position(*d, flange), site_rotation(*d, flange));
+      record(tcp_dh, site_position(*d, tcp), site_rotation(*d, tcp));
+    }
+    MESSAGE(file, ": worst position error ", worst_position, " m, worst angle ", worst_angle,
+            " rad over ", kConfigurations, " configurations");
+    CHECK(worst_position < kTolerance);
+    CHECK(worst_angle < kTolerance);
+  }
+}
+
+TEST_CASE("scenes: Panda joint limits and actuators equal Franka's published tables") {
+  for (const std::string& file : kPandaScenes) {
+    CAPTURE(file);
+    UniqueModel m = require_scene(file);
+    for (int i = 0; i < 7; ++i) {
+      CAPTURE(i + 1);
+      const int j = joint_id(*m, i + 1);
+      CHECK(m->jnt_limited[j] == 1);
+      CHECK(m->jnt_range[2 * j] == kQMin[i]);
+      CHECK(m->jnt_range[2 * j + 1] == kQMax[i]);
+
+      // Exactly one actuator on the joint: a torque motor, gear 1, |ctrl|, |force| <= tau_max.
+      int found = -1;
+      int count = 0;
+      for (int a = 0; a < m->nu; ++a) {
+        if (m->actuator_trntype[a] == mjTRN_JOINT && m->actuator_trnid[2 * a] == j) {
+          found = a;
+          ++count;
+        }
+      }
+      REQUIRE(count == 1);
+      const int a = found;
+      CHECK(m->actuator_gaintype[a] == mjGAIN_FIXED);
+      CHECK(m->actuator_gainprm[mjNGAIN * a] == 1.0);
+      CHECK(m->actuator_biastype[a] == mjBIAS_NONE);
+      CHECK(m->actuator_gear[6 * a] == 1.0);
+      CHECK(m->actuator_ctrllimited[a] == 1);
+      CHECK(m->actuator_forcelimited[a] == 1);
+      CHECK(m->actuator_ctrlrange[2 * a] == -kTauMax[i]);
+      CHECK(m->actuator_ctrlrange[2 * a + 1] == kTauMax[i]);
+      CHECK(m->actuator_forcerange[2 * a] == -kTauMax[i]);
+      CHECK(m->actuator_forcerange[2 * a + 1] == kTauMax[i]);
+    }
+    for (const char* finger : {"finger_joint1", "finger_joint2"}) {
+      CAPTURE(finger);
+      const int j = id_of(*m, mjOBJ_JOINT, finger);
+      CHECK(m->jnt_limited[j] == 1);
+      CHECK(m->jnt_range[2 * j] == 0.0);
+      CHECK(m->jnt_range[2 * j + 1] == 0.04);
+    }
+    const int dq_max = id_of(*m, mjOBJ_NUMERIC, "panda_dq_max");
+    REQUIRE(dq_max >= 0);
+    REQUIRE(m->numeric_size[dq_max] == 7);
+    for (int i = 0; i < 7; ++i) {
+      CHECK(m->numeric_data[m->numeric_adr[dq_max] + i] == kDqMax[i]);
+    }
+  }
+}
+
+TEST_CASE("scenes: gravity compensation holds the Panda at home and the box rests") {
+  UniqueModel m = require_scene("panda_box.xml");
+  UniqueData d(mj_makeData(m.get()));
+  mj_resetDataKeyframe(m.get(), d.get(), id_of(*m, mjOBJ_KEY, "home"));
+  std::array<int, 7> dof{};
+  std::array<int, 7> qadr{};
+  std::array<int, 7> actuator{};
+  for (int i = 0; i < 7; ++i) {
+    const int j = joint_id(*m, i + 1);
+    dof[i] = m->jnt_dofadr[j];
+    qadr[i] = m->jnt_qposadr[j];
+    actuator[i] = id_of(*m, mjOBJ_ACTUATOR, "actuator" + std::to_string(i + 1));
+    REQUIRE(actuator[i] >= 0);
+  }
+  const int box = id_of(*m, mjOBJ_BODY, "box");
+  const int box_qpos = m->jnt_qposadr[m->body_jntadr[box]];
+  std::vector<double> q_start(d->qpos, d->qpos + m->nq);  // (nq)
+  mj_forward(m.get(), d.get());
+  double arm_drift = 0;
+  for (int step = 0; step < 2000; ++step) {  // 2 s
+    for (int i = 0; i < 7; ++i) {
+      d->ctrl[actuator[i]] = d->qfrc_bias[dof[i]];
+    }
+    mj_step(m.get(), d.get());
+    for (int i = 0; i < 7; ++i) {
+      arm_drift = std::max(arm_drift, std::abs(d->qpos[qadr[i]] - q_start[qadr[i]]));
+    }
+  }
+  double box_shift = 0;
+  for (int k = 0; k < 3; ++k) {
+    box_shift = std::max(box_shift, std::abs(d->qpos[box_qpos + k] - q_start[box_qpos + k]));
+  }
+  MESSAGE("arm drift ", arm_drift, " rad, box shift ", box_shift, " m after 2 s");
+  CHECK(total_warnings(*d) == 0);
+  CHECK(arm_drift < 1e-6);
+  CHECK(box_shift < 1e-5);
+}

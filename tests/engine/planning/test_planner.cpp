@@ -1,0 +1,197 @@
+// The planner: lazy and naive rollouts give the same choices and gain curves; the result does
+// not depend on the thread count; pruning and the uninformed baseline behave as documented.
+#include <doctest/doctest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include "tbe/engine/planning/planner.hpp"
+#include "tbe/engine/rollouts/lazy_prediction.hpp"
+#include "tbe/engine/task/scenario.hpp"
+
+namespace {
+
+// Documented agreement of the two modes' gain curves: lazy and naive differ only by the solver
+// noise of a resting box and by contacts that start between evaluation steps.
+constexpr double kCurveTolerance = 0.02;  // nats, or 2 % of the naive curve's peak if larger
+
+struct Setup {
+  tbe::PandaScene world = tbe::PandaScene::load(std::string(TBE_SCENE_DIR) + "/panda_box.xml");
+  tbe::PandaScene scene = tbe::with_timestep(world, 0.004);
+};
+
+Setup& setup() {
+  static Setup s;
+  return s;
+}
+
+tbe::Belief random_belief(const tbe::PandaScene& scene, std::size_t n, std::uint64_t seed) {
+  tbe::Rng r(seed);
+  tbe::Pose centre = tbe::nominal_box_pose(scene);
+  centre.pos[0] += r.uniform(-0.05, 0.05);
+  centre.pos[1] += r.uniform(-0.05, 0.05);
+  tbe::PriorModes modes;
+  modes.offset = {r.uniform(-0.05, 0.05), r.uniform(0.05, 0.12)};
+  tbe::Belief b = tbe::sample_prior(tbe::bimodal_prior(centre, modes), n, r.split(1));
+  // Unequal weights, as after some filtering.
+  for (std::size_t i = 0; i < n; ++i) b.log_w[i] = r.normal(0.0, 0.7);
+  b.normalise();
+  return b;
+}
+
+tbe::PlannerConfig small_config(tbe::RolloutMode mode) {
+  tbe::PlannerConfig cfg;
+  cfg.candidates.count = 4;
+  cfg.rollout = mode;
+  cfg.gain.yaw_scale = 0.05;
+  return cfg;
+}
+
+// A lazy and a naive planner of small_config on one pool, and the robot at home.
+struct LazyAndNaive {
+  explicit LazyAndNaive(const tbe::PandaScene& scene)
+      : pool(scene.model, 0),
+        lazy(scene, pool, small_config(tbe::RolloutMode::lazy)),
+        naive(scene, pool, small_config(tbe::RolloutMode::naive)),
+        robot(tbe::home_state(scene)) {}
+  tbe::RolloutPool pool;
+  tbe::Planner lazy, naive;
+  tbe::JointState robot;
+};
+
+}  // namespace
+
+TEST_CASE("lazy rollouts choose what naive rollouts choose, on 50 random beliefs" *
+          doctest::test_suite("slow")) {
+  const auto& scene = setup().scene;
+  LazyAndNaive both(scene);
+  auto& [pool, lazy, naive, robot] = both;
+  int agree = 0, runs = 50;
+  double worst_curve = 0;
+  std::size_t lazy_steps = 0, naive_steps = 0;
+  for (int t = 0; t < runs; ++t) {
+    const tbe::Belief b = random_belief(scene, 16, 1000 + t);
+    const tbe::Rng rng(77 + t);
+    const auto rl = lazy.plan(b, robot, rng);
+    const auto rn = naive.plan(b, robot, rng);
+    REQUIRE(rl.candidates.candidates.size() == rn.candidates.candidates.size());
+    const double best = rn.gains[rn.chosen].best_gain;
+    const double of_lazy_choice = rn.gains[rl.chosen].best_gain;
+    if (rl.chosen == rn.chosen || of_lazy_choice >= best - 0.02 * std::abs(best)) ++agree;
+    for (std::size_t c = 0; c < rn.gains.size(); ++c) {
+      const auto& gn = rn.gains[c].gain;
+      const auto& gl = rl.gains[c].gain;
+      REQUIRE(gn.size() == gl.size());
+      double peak = 0;
+      for (double g : gn) peak = std::max(peak, std::abs(g));
+      const double tol = std::max(kCurveTolerance, 0.02 * peak);
+      for (std::size_t k = 0; k < gn.size(); ++k) {
+        worst_curve = std::max(worst_curve, std::abs(gn[k] - gl[k]) / tol);
+      }
+    }
+    lazy_steps += rl.stats.full_physics_steps + rl.stats.arm_only_steps;
+    naive_steps += rn.stats.full_physics_steps;
+  }
+  MESSAGE("lazy agrees with naive on " << agree << "/" << runs << " beliefs; worst curve gap "
+                                       << worst_curve << " x tolerance; physics steps lazy "
+                                       << lazy_steps << " naive " << naive_steps);
+  CHECK(agree >= 0.95 * runs);
+  CHECK(worst_curve <= 1.0);
+}
+
+TEST_CASE("lazy predictions: every pair naive touches, lazy touches at the same step" *
+          doctest::test_suite("slow")) {
+  // The touch window (tbe::touch_window) must never skip a touch: compare the two modes pair by
+  // pair on the same candidates, the contact flags at every evaluation step.
+  const auto& scene = setup().scene;
+  LazyAndNaive both(scene);
+  auto& [pool, lazy, naive, robot] = both;
+  std::size_t touched = 0, first_differs = 0, missed = 0, pairs = 0;
+  double worst_pose = 0;
+  for (int t = 0; t < 20; ++t) {
+    const tbe::Belief b = random_belief(scene, 16, 2000 + t);
+    auto cfg = small_config(tbe::RolloutMode::lazy).candidates;
+    cfg.timing.dt = scene.model->opt.timestep;
+    const tbe::CandidateSet set = tbe::sample_candidates(scene, b, robot.q, cfg, tbe::Rng(300 + t));
+    std::vector<tbe::PredictedBelief> pl, pn;
+    tbe::PlanStats sl, sn;
+    lazy.predict(b, robot, set, pl, sl);
+    naive.predict(b, robot, set, pn, sn);
+    for (std::size_t c = 0; c < set.candidates.size(); ++c) {
+      const std::size_t n = b.size(), S = pn[c].n_steps;
+      REQUIRE(pl[c].n_steps == S);
+      for (std::size_t i = 0; i < n; ++i) {
+        ++pairs;
+        auto first = [&](const tbe::PredictedBelief& p) {
+          for (std::size_t k = 0; k < S; ++k) {
+            if (p.contact[k * n + i]) return k;
+          }
+          return S;
+        };
+        const std::size_t fl = first(pl[c]), fn = first(pn[c]);
+        touched += fn < S;
+        missed += fn < S && fl == S;
+        first_differs += fl != fn;
+        for (std::size_t k = 0; k < S; ++k) {
+          worst_pose = std::max({worst_pose, std::abs(pl[c].x[k * n + i] - pn[c].x[k * n + i]),
+                                 std::abs(pl[c].y[k * n + i] - pn[c].y[k * n + i])});
+        }
+      }
+    }
+  }
+  MESSAGE(touched << " of " << pairs << " pairs touched in naive; lazy missed " << missed
+                  << ", first contact step differs in " << first_differs
+                  << "; largest pose difference " << worst_pose << " m");
+  CHECK(touched > 20);
+  CHECK(missed == 0);
+  CHECK(first_differs <= pairs / 100);
+  CHECK(worst_pose < 0.01);
+}
+
+TEST_CASE("planning is identical at 1, 2 and 4 threads") {
+  const auto& scene = setup().scene;
+  const tbe::Belief b = random_belief(scene, 24, 5);
+  const tbe::JointState robot = tbe::home_state(scene);
+  std::vector<tbe::PlanResult> results;
+  for (int threads : {1, 2, 4}) {
+    tbe::RolloutPool pool(scene.model, threads);
+    tbe::Planner planner(scene, pool, small_config(tbe::RolloutMode::lazy));
+    results.push_back(planner.plan(b, robot, tbe::Rng(3)));
+  }
+  for (const auto& r : results) {
+    CHECK(r.chosen == results[0].chosen);
+    CHECK(r.prune_step == results[0].prune_step);
+    for (std::size_t c = 0; c < r.gains.size(); ++c) {
+      CHECK(r.gains[c].gain == results[0].gains[c].gain);  // bit for bit
+    }
+    CHECK(r.trajectory.q == results[0].trajectory.q);
+  }
+}
+
+TEST_CASE(
+    "the chosen candidate is the best one, pruned at its best step, and uninformed draws one") {
+  const auto& scene = setup().scene;
+  tbe::RolloutPool pool(scene.model, 0);
+  tbe::Planner planner(scene, pool, small_config(tbe::RolloutMode::lazy));
+  const tbe::Belief b = random_belief(scene, 20, 11);
+  const auto res = planner.plan(b, tbe::home_state(scene), tbe::Rng(4));
+  for (const auto& g : res.gains) CHECK(g.best_gain <= res.expected_gain());
+  CHECK(res.ranking.front() == res.chosen);
+  const auto& g = res.gains[res.chosen];
+  CHECK(res.prune_step == g.best_step + 1);
+  CHECK(res.trajectory.steps() == res.prune_step * planner.eval_every());
+  CHECK(g.gain[g.best_step] == g.best_gain);
+
+  auto cfg = small_config(tbe::RolloutMode::lazy);
+  cfg.method = tbe::SelectionMethod::uninformed;
+  tbe::Planner uninformed(scene, pool, cfg);
+  std::vector<int> picked(4, 0);
+  for (int s = 0; s < 40; ++s) {
+    const auto r = uninformed.plan(b, tbe::home_state(scene), tbe::Rng(100 + s));
+    CHECK(r.gains.empty());
+    CHECK(r.trajectory.steps() == r.candidates.candidates[r.chosen].trajectory.steps());
+    ++picked[r.chosen];
+  }
+  for (int p : picked) CHECK(p > 0);
+}

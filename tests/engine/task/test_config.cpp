@@ -1,0 +1,208 @@
+// The YAML episode config: the shipped example states the defaults, and bad files are rejected
+// with one line naming the file and the key.
+#include <doctest/doctest.h>
+
+#include <array>
+#include <filesystem>
+#include <fstream>
+#include <span>
+#include <string>
+
+#include "tbe/engine/core/errors.hpp"
+#include "tbe/engine/task/config.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+fs::path write(const std::string& name, const std::string& text) {
+  const fs::path p = fs::temp_directory_path() / ("tbe_test_config_" + name);
+  std::ofstream(p) << text;
+  return p;
+}
+
+// The one-line message of the InputError `load(p)` throws, "" if it throws none.
+template <class Load>
+std::string error_of(const fs::path& p, Load load) {
+  try {
+    load(p);
+  } catch (const tbe::InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+std::string error_of(const fs::path& p) {
+  return error_of(p, [](const fs::path& f) { tbe::load_episode_config(f); });
+}
+
+struct BadFile {
+  std::string text, mentions;  // the file, and what its error message must say
+};
+
+// Each file is an error of one line that starts with the file's name and says `mentions`.
+template <class Load>
+void check_bad_files(const std::string& tag, std::span<const BadFile> cases, Load load) {
+  int i = 0;
+  for (const BadFile& k : cases) {
+    const auto p = write(tag + std::to_string(i++) + ".yaml", k.text);
+    CAPTURE(k.text);
+    const std::string msg = error_of(p, load);
+    CHECK(msg.find(p.string()) == 0);
+    CHECK(msg.find(k.mentions) != std::string::npos);
+    CHECK(msg.find('\n') == std::string::npos);
+  }
+}
+
+}  // namespace
+
+TEST_CASE("tools/example_config.yaml holds exactly the defaults") {
+  const fs::path example = fs::path(TBE_SCENE_DIR).parent_path() / "tools" / "example_config.yaml";
+  const tbe::EpisodeConfig d;
+  const tbe::SimulatedEpisodeConfig sim = tbe::load_simulated_config(example);
+  const tbe::EpisodeConfig& c = sim.episode;
+  const tbe::SimulatedPandaConfig robot;
+  CHECK(sim.robot.truth.box_mass_scale == robot.truth.box_mass_scale);
+  CHECK(sim.robot.truth.friction_scale == robot.truth.friction_scale);
+  CHECK(sim.robot.truth.box_size_error == robot.truth.box_size_error);
+  CHECK(sim.robot.sensor.torque_noise_std == robot.sensor.torque_noise_std);
+  CHECK(sim.robot.sensor.torque_bias_max == robot.sensor.torque_bias_max);
+  CHECK(sim.robot.sensor.observer_gain == robot.sensor.observer_gain);
+  CHECK(sim.robot.faults.sensor_dropout_rate == robot.faults.sensor_dropout_rate);
+  CHECK(sim.robot.faults.torque_bias_drift == robot.faults.torque_bias_drift);
+  // The episode loader refuses the simulated robot's keys by name.
+  CHECK(error_of(example).find("'truth_box_mass_scale' configures the simulated robot") !=
+        std::string::npos);
+  CHECK(c.particles == d.particles);
+  CHECK(c.planner.candidates.count == d.planner.candidates.count);
+  CHECK(c.planner.gain.rho == d.planner.gain.rho);
+  CHECK(c.planner.gain.params.alpha_tp == d.planner.gain.params.alpha_tp);
+  CHECK(c.planner.gain.params.alpha_fp == d.planner.gain.params.alpha_fp);
+  CHECK(c.planner.gain.params.gamma == d.planner.gain.params.gamma);
+  CHECK(c.filter.measurement.params.gamma == d.filter.measurement.params.gamma);
+  CHECK(c.filter.measurement.grouping == d.filter.measurement.grouping);
+  CHECK(c.grasp_threshold == d.grasp_threshold);
+  CHECK(c.max_iterations == d.max_iterations);
+  CHECK(c.sigma_pos == d.sigma_pos);
+  CHECK(c.sigma_yaw == d.sigma_yaw);
+  CHECK(c.prior.offset == d.prior.offset);
+  CHECK(c.planner.gain.yaw_scale == d.planner.gain.yaw_scale);
+  CHECK(c.planner.eval_period == d.planner.eval_period);
+  CHECK(c.planner.near_contact_margin == d.planner.near_contact_margin);
+  CHECK(c.filter.near_contact_margin == d.filter.near_contact_margin);
+  CHECK(c.planner.touch_step_margin == d.planner.touch_step_margin);
+  CHECK(c.planning_dt == d.planning_dt);
+  CHECK(c.measurement_period == d.measurement_period);
+  CHECK(c.contact_threshold == d.contact_threshold);
+  CHECK(c.planner.candidates.approach_height == d.planner.candidates.approach_height);
+  CHECK(c.planner.candidates.timing.velocity_scale == d.planner.candidates.timing.velocity_scale);
+  CHECK(c.settle_time == d.settle_time);
+  CHECK(c.retreat_height == d.retreat_height);
+  const auto& r = c.filter.resample;
+  const auto& rd = d.filter.resample;
+  CHECK(r.weight_floor_factor == rd.weight_floor_factor);
+  CHECK(r.contact_samples == rd.contact_samples);
+  CHECK(r.contact_noise.x == rd.contact_noise.x);
+  CHECK(r.contact_noise.yaw == rd.contact_noise.yaw);
+  CHECK(r.contact_replace_share == rd.contact_replace_share);
+  CHECK(r.score_sequence == rd.score_sequence);
+  CHECK(r.score_history == rd.score_history);
+  CHECK(r.move_steps == rd.move_steps);
+  CHECK(r.move_scale == rd.move_scale);
+  CHECK(r.move_history == rd.move_history);
+  CHECK(r.systematic_jitter.y == rd.systematic_jitter.y);
+}
+
+TEST_CASE("values from the file override the base, and bad files are one-line errors") {
+  const auto ok = write("ok.yaml",
+                        "particles: 40\nweight_term: history\nprior_offset: [0.01, 0.2]\n"
+                        "near_contact_margin: 0.005\ntouch_step_margin: 0.002\n"
+                        "reading_grouping: each\n");
+  const auto c = tbe::load_episode_config(ok);
+  CHECK(c.particles == 40);
+  CHECK(c.planner.gain.weight_term == tbe::WeightTerm::history);
+  CHECK(c.prior.offset[1] == 0.2);
+  CHECK(c.planner.near_contact_margin == 0.005);  // the planner's and the filter's
+  CHECK(c.filter.near_contact_margin == 0.005);
+  CHECK(c.planner.touch_step_margin == 0.002);
+  CHECK(c.filter.measurement.grouping == tbe::ReadingGrouping::each);
+  const BadFile cases[] = {
+      {"particles: .nan\n", "'particles' must be finite"},
+      {"sigma_pos: .inf\n", "'sigma_pos' must be finite"},
+      {"particles: 0\n", "'particles'"},
+      {"particles: -1\n", "'particles'"},
+      {"particles: 1000000000\n", "'particles'"},
+      {"particles: 2.5\n", "'particles'"},
+      {"gamma: -3\n", "'gamma'"},
+      {"alpha_tp: yes please\n", "'alpha_tp'"},
+      {"alpha_tp: 1.5\n", "alpha"},
+      {"grasp_threshold: 2\n", "grasp_threshold"},
+      {"weight_term: fancy\n", "'weight_term'"},
+      {"reading_grouping: pairs\n", "'reading_grouping' must be one of each, runs"},
+      {"retreat_height: -0.1\n", "'retreat_height'"},
+      {"touch_step_margin: -0.001\n", "'touch_step_margin'"},
+      {"contact_noise: [0.01, 0.01]\n", "'contact_noise'"},
+      {"contact_noise: [0.01, .nan, 0.1]\n", "'contact_noise'"},
+      {"contact_replace_share: 1.5\n", "'contact_replace_share'"},
+      {"score_sequence: maybe\n", "'score_sequence'"},
+      {"score_history: 1.5\n", "'score_history'"},
+      {"score_history: -1\n", "'score_history'"},
+      {"move_steps: 2.5\n", "'move_steps'"},
+      {"move_scale: .nan\n", "'move_scale' must be finite"},
+      {"move_scale: -0.5\n", "'move_scale'"},
+      {"move_history: 0\n", "'move_history'"},
+      {"weight_floor_factor: 2\n", "'weight_floor_factor'"},
+      {"prior_offset: 3\n", "'prior_offset'"},
+      {"unknown_thing: 1\n", "unknown key 'unknown_thing'"},
+      {"\n[]: \n", "every key must be a plain name"},
+      {"{a: b}: 1\n", "every key must be a plain name"},
+      {"particles: [1\n", "not valid YAML"},
+      {"- a\n- b\n", "mapping"},
+      {"planning_dt: 0.003\n", "measurement_period"},
+  };
+  check_bad_files("bad", cases, [](const fs::path& f) { tbe::load_episode_config(f); });
+  CHECK(error_of("/nonexistent/config.yaml").find("no such file") != std::string::npos);
+  CHECK(error_of(fs::temp_directory_path()).find("is a directory") != std::string::npos);
+}
+
+TEST_CASE("the simulated robot's keys: truth-world mismatch, sensors and faults") {
+  const auto ok = write("robot.yaml",
+                        "particles: 30\ntruth_box_mass_scale: 1.5\ntruth_friction_scale: 0.7\n"
+                        "truth_box_size_error: [0.002, -0.001, 0]\ntorque_noise_std: 0.1\n"
+                        "torque_bias_max: 0.2\nobserver_gain: 50\nsensor_dropout_rate: 0.01\n"
+                        "torque_bias_drift: [0.01, 0, 0, 0, 0, 0, -0.01]\n");
+  const tbe::SimulatedEpisodeConfig c = tbe::load_simulated_config(ok);
+  CHECK(c.episode.particles == 30);
+  CHECK(c.robot.truth.box_mass_scale == 1.5);
+  CHECK(c.robot.truth.friction_scale == 0.7);
+  CHECK(c.robot.truth.box_size_error == std::array<double, 3>{0.002, -0.001, 0});
+  CHECK(c.robot.sensor.torque_noise_std == 0.1);
+  CHECK(c.robot.sensor.torque_bias_max == 0.2);
+  CHECK(c.robot.sensor.observer_gain == 50);
+  CHECK(c.robot.faults.sensor_dropout_rate == 0.01);
+  CHECK(c.robot.faults.torque_bias_drift[0] == 0.01);
+  CHECK(c.robot.faults.torque_bias_drift[6] == -0.01);
+  const BadFile cases[] = {
+      {"truth_box_mass_scale: 0\n", "'truth_box_mass_scale' must be positive"},
+      {"truth_friction_scale: .nan\n", "'truth_friction_scale' must be finite"},
+      {"truth_box_size_error: [0.01, 0.01]\n", "'truth_box_size_error' must be a list of 3"},
+      {"torque_noise_std: -1\n", "'torque_noise_std'"},
+      {"observer_gain: 2000\n", "observer_gain must be below 1000"},
+      {"sensor_dropout_rate: 1.5\n", "sensor_dropout_rate must be in [0, 1]"},
+      {"torque_bias_drift: [0, 0, 0]\n", "'torque_bias_drift' must be a list of 7"},
+      {"torque_bias_drift: [0, 0, 0, 0, 0, 0, .inf]\n", "'torque_bias_drift' must be finite"},
+      {"particles: 0\n", "'particles'"},
+      {"truth_gravity: 3\n", "unknown key 'truth_gravity'"},
+  };
+  check_bad_files("robot_bad", cases, [](const fs::path& f) { tbe::load_simulated_config(f); });
+}
+
+TEST_CASE("the shipped experiment configs in tools/configs load") {
+  const fs::path dir = fs::path(TBE_SCENE_DIR).parent_path() / "tools" / "configs";
+  const auto mismatch = tbe::load_simulated_config(dir / "model_mismatch.yaml");
+  CHECK(mismatch.robot.truth.box_mass_scale == 1.5);
+  CHECK(mismatch.robot.truth.friction_scale == 0.8);
+  const auto faults = tbe::load_simulated_config(dir / "sensor_faults.yaml");
+  CHECK(faults.robot.faults.sensor_dropout_rate == 0.01);
+  CHECK(faults.robot.faults.torque_bias_drift[4] == 0.01);
+}
