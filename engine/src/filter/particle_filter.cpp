@@ -255,59 +255,11 @@ ResampleReport ParticleFilter::resample(Belief& b, const ExecutedMotion& motion,
     }
   }
   if (contact && have_config) {
-    const std::array<double, 3> half = rollouts_.index().box_half_size;
-    const kernels::ContactModelParams params = cfg_.measurement.params;
-    MeasurementConfig smooth = cfg_.measurement;  // the score's model, whatever the update's
-    smooth.model = kernels::ContactModel::smooth;
     const std::size_t P = rollouts_.primitive_count();
     const bool sequence =
         rc.score_sequence && have_arm_end_ && arm_path_.size() == (motion.z.size() + 1) * P;
     const ScoreFn score = [&](const Belief& c, std::span<double> out) {
-      score_dist_.resize(c.size());
-      kernels::box_distance(last_prims_, half, box_poses(c), score_dist_);
-      kernels::contact_log_likelihood(kernels::ContactModel::smooth, params, true, score_dist_,
-                                      out);
-      if (!sequence) return;
-      // Measurements 1..K-1 along the arm-only path (sample j is measurement j), as
-      // log-likelihood ratios against a box far from the robot (log P(z_j | d_j) -
-      // log P(z_j | inf): 0 where the hand passed far from the candidate), for the candidates
-      // that explain the contact at all (within 5 / gamma of the hand at the end: P(z = 1)
-      // above alpha_fp + 0.7 % of alpha_tp - alpha_fp). The others keep their low
-      // last-measurement score. The ratio ranks as the full sequence likelihood does.
-      near_.clear();
-      const double reach = 5.0 / std::max(params.gamma, 1e-9);
-      for (std::size_t m = 0; m < c.size(); ++m) {
-        if (score_dist_[m] < reach) near_.push_back(m);
-      }
-      if (near_.empty()) return;
-      near_belief_.resize(near_.size());
-      for (std::size_t k = 0; k < near_.size(); ++k) near_belief_.set_pose(k, c.pose(near_[k]));
-      near_score_.assign(near_.size(), 0.0);
-      score_dist_.resize(near_.size());
-      // Minus the same readings' log-likelihood with the box far from the hand.
-      double far_log_lik = 0;
-      const auto add = [&](std::span<const std::uint8_t> z, const kernels::Primitive* path,
-                           bool contact_follows) {
-        const auto row = [&](std::size_t j) {
-          kernels::box_distance({path + j * P, P}, half, box_poses(near_belief_), score_dist_);
-          return std::span<const double>(score_dist_);
-        };
-        detail::accumulate_readings(smooth, z, contact_follows, row, factors_, run_min_,
-                                    near_score_);
-        for (const ReadingFactor& f : factors_) {
-          far_log_lik += f.contact ? std::log(params.alpha_fp) : std::log1p(-params.alpha_fp);
-        }
-      };
-      // This motion's readings 1..K-1; reading K, a contact, is the score above.
-      add(std::span<const std::uint8_t>(motion.z).first(motion.z.size() - 1), arm_path_.data() + P,
-          true);
-      // Earlier motions (the last score_history of them), the same way, with each candidate's
-      // box where it is now.
-      const std::size_t first = history_.size() - std::min(history_.size(), rc.score_history);
-      for (std::size_t h = first; h < history_.size(); ++h) {
-        add(history_[h].z, history_[h].path.data(), false);
-      }
-      for (std::size_t k = 0; k < near_.size(); ++k) out[near_[k]] += near_score_[k] - far_log_lik;
+      contact_score(c, motion, sequence, out);
     };
     const std::size_t M = rc.contact_samples ? rc.contact_samples : b.size();
     const ContactResampleReport cr = contact_aware_resample(
@@ -321,6 +273,59 @@ ResampleReport ParticleFilter::resample(Belief& b, const ExecutedMotion& motion,
   }
   r.ess_after = b.effective_sample_size();
   return r;
+}
+
+void ParticleFilter::contact_score(const Belief& c, const ExecutedMotion& motion, bool sequence,
+                                   std::span<double> out) {
+  const ResampleConfig& rc = cfg_.resample;
+  const std::array<double, 3> half = rollouts_.index().box_half_size;
+  const kernels::ContactModelParams params = cfg_.measurement.params;
+  MeasurementConfig smooth = cfg_.measurement;  // the score's model, whatever the update's
+  smooth.model = kernels::ContactModel::smooth;
+  const std::size_t P = rollouts_.primitive_count();
+  score_dist_.resize(c.size());
+  kernels::box_distance(last_prims_, half, box_poses(c), score_dist_);
+  kernels::contact_log_likelihood(kernels::ContactModel::smooth, params, true, score_dist_, out);
+  if (!sequence) return;
+  // Measurements 1..K-1 along the arm-only path (sample j is measurement j), as
+  // log-likelihood ratios against a box far from the robot (log P(z_j | d_j) -
+  // log P(z_j | inf): 0 where the hand passed far from the candidate), for the candidates
+  // that explain the contact at all (within 5 / gamma of the hand at the end: P(z = 1)
+  // above alpha_fp + 0.7 % of alpha_tp - alpha_fp). The others keep their low
+  // last-measurement score. The ratio ranks as the full sequence likelihood does.
+  near_.clear();
+  const double reach = 5.0 / std::max(params.gamma, 1e-9);
+  for (std::size_t m = 0; m < c.size(); ++m) {
+    if (score_dist_[m] < reach) near_.push_back(m);
+  }
+  if (near_.empty()) return;
+  near_belief_.resize(near_.size());
+  for (std::size_t k = 0; k < near_.size(); ++k) near_belief_.set_pose(k, c.pose(near_[k]));
+  near_score_.assign(near_.size(), 0.0);
+  score_dist_.resize(near_.size());
+  // Minus the same readings' log-likelihood with the box far from the hand.
+  double far_log_lik = 0;
+  const auto add = [&](std::span<const std::uint8_t> z, const kernels::Primitive* path,
+                       bool contact_follows) {
+    const auto row = [&](std::size_t j) {
+      kernels::box_distance({path + j * P, P}, half, box_poses(near_belief_), score_dist_);
+      return std::span<const double>(score_dist_);
+    };
+    detail::accumulate_readings(smooth, z, contact_follows, row, factors_, run_min_, near_score_);
+    for (const ReadingFactor& f : factors_) {
+      far_log_lik += f.contact ? std::log(params.alpha_fp) : std::log1p(-params.alpha_fp);
+    }
+  };
+  // This motion's readings 1..K-1; reading K, a contact, is the score above.
+  add(std::span<const std::uint8_t>(motion.z).first(motion.z.size() - 1), arm_path_.data() + P,
+      true);
+  // Earlier motions (the last score_history of them), the same way, with each candidate's
+  // box where it is now.
+  const std::size_t first = history_.size() - std::min(history_.size(), rc.score_history);
+  for (std::size_t h = first; h < history_.size(); ++h) {
+    add(history_[h].z, history_[h].path.data(), false);
+  }
+  for (std::size_t k = 0; k < near_.size(); ++k) out[near_[k]] += near_score_[k] - far_log_lik;
 }
 
 FilterReport ParticleFilter::step(Belief& b, const ExecutedMotion& motion, const Rng& iteration_rng,

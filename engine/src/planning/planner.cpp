@@ -184,7 +184,7 @@ void Planner::predict_naive(const Belief& b, const JointState& robot, const Cand
 
 void Planner::predict_lazy(const Belief& b, const JointState& robot, const CandidateSet& set,
                            std::vector<PredictedBelief>& pred, PlanStats& stats) {
-  const std::size_t n = b.size(), C = set.candidates.size();
+  const std::size_t C = set.candidates.size();
   PandaRolloutOptions opt;
   opt.sample_every = eval_every_;
   opt.steps = max_steps(set);
@@ -202,11 +202,24 @@ void Planner::predict_lazy(const Belief& b, const JointState& robot, const Candi
   rollouts_.run_arm_only(arm_specs_, arm_opt, arm_);
   stats.arm_only_rollouts += C;
 
-  // 2. Every particle's distance at every sample along it (the distance kernel) and the
-  //    particles that need full physics (the lazy predictor: from the first physics step at
-  //    which the hand comes within touch_step_margin of the resting box). In parallel over the
-  //    candidates (each writes only its own prediction and pair list), then gathered into one
-  //    batch in candidate order.
+  // 2. Every particle's distance at every sample along it and the pairs that need full
+  //    physics, gathered into one batch in candidate order.
+  find_lazy_pairs(b, set, pred);
+  gather_lazy_specs(b, set, pred, stats);
+  if (specs_.empty()) return;
+
+  // 3. Full physics for the pairs that may touch, over their window.
+  rollouts_.run(specs_, opt, full_);
+  stats.full_rollouts += specs_.size();
+  take_lazy_rollouts(b, pred, stats);
+}
+
+void Planner::find_lazy_pairs(const Belief& b, const CandidateSet& set,
+                              std::vector<PredictedBelief>& pred) {
+  // The lazy predictor: from the first physics step at which the hand comes within
+  // touch_step_margin of the resting box. In parallel over the candidates, each writing only
+  // its own prediction and pair list.
+  const std::size_t n = b.size(), C = set.candidates.size();
   const kernels::BoxPoses boxes{b.x, b.y, b.z, b.qw, b.qx, b.qy, b.qz};
   const std::size_t slots = rollouts_.pool().slots();
   slot_dist_.resize(slots);
@@ -240,6 +253,11 @@ void Planner::predict_lazy(const Belief& b, const JointState& robot, const Candi
       for (std::size_t i = 0; i < n; ++i) set_static(b, i, p, k, dist[(k + 1) * n + i]);
     }
   });
+}
+
+void Planner::gather_lazy_specs(const Belief& b, const CandidateSet& set,
+                                const std::vector<PredictedBelief>& pred, PlanStats& stats) {
+  const std::size_t n = b.size(), C = set.candidates.size();
   specs_.clear();
   spec_row_.clear();
   spec_first_.clear();
@@ -260,11 +278,11 @@ void Planner::predict_lazy(const Belief& b, const JointState& robot, const Candi
       spec_first_.push_back(std::max<std::size_t>(first_sample, 1) - 1);
     }
   }
-  if (specs_.empty()) return;
+}
 
-  // 3. Full physics for the pairs that may touch, over their window.
-  rollouts_.run(specs_, opt, full_);
-  stats.full_rollouts += specs_.size();
+void Planner::take_lazy_rollouts(const Belief& b, std::vector<PredictedBelief>& pred,
+                                 PlanStats& stats) {
+  const std::size_t n = b.size();
   for (std::size_t r = 0; r < specs_.size(); ++r) {
     const std::size_t c = spec_row_[r] / n, i = spec_row_[r] % n;
     PredictedBelief& p = pred[c];

@@ -243,6 +243,11 @@ class ParticleFilter {
   void lazy_specs(const Belief& b, const ExecutedMotion& motion, const ArmOnlyBuffers& arm,
                   std::size_t ai, std::size_t n_samples);
   void take_full_physics(Belief& b, bool lazy, std::size_t steps, PredictReport& report);
+  // The contact-aware candidates' score (resample()): log P(z_K = 1) at the last robot
+  // configuration, and with `sequence` the log-likelihood ratios of the motion's earlier
+  // readings (and score_history earlier motions) against a box far from the hand. out: (c).
+  void contact_score(const Belief& c, const ExecutedMotion& motion, bool sequence,
+                     std::span<double> out);
   bool have_arm_end_ = false;
   std::size_t samples_ = 0;
   std::size_t particles_ = 0;

@@ -127,6 +127,14 @@ class Planner {
                      std::vector<PredictedBelief>& pred, PlanStats& stats);
   void predict_lazy(const Belief& b, const JointState& robot, const CandidateSet& set,
                     std::vector<PredictedBelief>& pred, PlanStats& stats);
+  // predict_lazy's stages after the arm-only rollouts: every particle's distances and the pairs
+  // that need full physics (per candidate, on the pool), their specs in candidate order, and
+  // the full rollouts' samples taken into the predictions.
+  void find_lazy_pairs(const Belief& b, const CandidateSet& set,
+                       std::vector<PredictedBelief>& pred);
+  void gather_lazy_specs(const Belief& b, const CandidateSet& set,
+                         const std::vector<PredictedBelief>& pred, PlanStats& stats);
+  void take_lazy_rollouts(const Belief& b, std::vector<PredictedBelief>& pred, PlanStats& stats);
 
   const PandaScene* scene_;
   PlannerConfig cfg_;
