@@ -11,7 +11,8 @@ Figures (bench/floors.json holds the floors):
   - ratios measured in one run of the Google Benchmark suites (JSON output): SIMD / scalar of
     the pairwise expected weight entropy and of the distance kernel, grouped / pairwise (both
     SIMD), lazy / naive planning at 25 particles x 5 candidates, and the rollout throughput of 2
-    threads / 1 (BM_ThreadRatio, wall clock);
+    threads / 1 (BM_ThreadRatio, wall clock; measured again, up to 3 tries, when below its floor,
+    since other work on the machine lowers it);
   - instruction counts of the small kernels (tbe_bench_icount, scalar and SSE2 paths) under
     valgrind's callgrind, against bench/baseline/callgrind.json: a count more than `tolerance`
     above its baseline fails. Skipped with a note when valgrind is not installed.
@@ -51,7 +52,6 @@ def ratios(bench_dir):
                   "^BM_BoxDistance/panda_(scalar|simd)/100$", ["--benchmark_min_time=0.1"])
     p = run_bench(os.path.join(bench_dir, "tbe_bench_planner"),
                   "^BM_Plan/naive:[01]/particles:25/candidates:5/threads:1/")
-    t = run_bench(os.path.join(bench_dir, "tbe_bench_rollouts"), "^BM_ThreadRatio")
     times = {
         "pairwise scalar": find(k, "BM_ExpectedEntropyPairwise/scalar/100")["real_time"],
         "pairwise simd": find(k, "BM_ExpectedEntropyPairwise/simd/100")["real_time"],
@@ -66,14 +66,27 @@ def ratios(bench_dir):
              "plan naive": "ms"}
     for name, v in times.items():
         print(f"  time  {name:<18} {v:12.1f} {units[name]}  (printed, not gated)")
-    thread = find(t, "BM_ThreadRatio")
     return {
         "pairwise_simd_over_scalar": times["pairwise scalar"] / times["pairwise simd"],
         "grouped_over_pairwise": times["pairwise simd"] / times["grouped simd"],
         "distance_simd_over_scalar": times["distance scalar"] / times["distance simd"],
         "lazy_over_naive": times["plan naive"] / times["plan lazy"],
-        "threads_2_over_1": thread["ratio_2_over_1"],
+        "threads_2_over_1": thread_ratio(bench_dir),
     }
+
+
+def thread_ratio(bench_dir):
+    """The rollout throughput of 2 threads over 1 (BM_ThreadRatio, wall clock)."""
+    t = run_bench(os.path.join(bench_dir, "tbe_bench_rollouts"), "^BM_ThreadRatio")
+    return find(t, "BM_ThreadRatio")["ratio_2_over_1"]
+
+
+# Wall-clock ratios of different thread counts drop when other work shares the cores (the other
+# ratios compare two single-threaded timings and are not affected). Such a ratio below its floor
+# is measured again, up to this many tries in all, each try printed; it passes if one try reaches
+# the floor: a real loss of parallelism fails every try.
+LOAD_SENSITIVE = {"threads_2_over_1": thread_ratio}
+TRIES = 3
 
 
 def icounts(bench_dir):
@@ -123,7 +136,14 @@ def main():
     for name, value in ratios(bench_dir).items():
         floor = floors["ratios"][name]
         ok = value >= floor
-        print(f"  {'ok  ' if ok else 'FAIL'}  {name:<28} {value:8.2f}  >= {floor}")
+        tries = 1
+        while not ok and name in LOAD_SENSITIVE and tries < TRIES:
+            print(f"  try   {name:<28} {value:8.2f}  <  {floor} (try {tries} of {TRIES}: again)")
+            value = LOAD_SENSITIVE[name](bench_dir)
+            tries += 1
+            ok = value >= floor
+        note = f"  (try {tries} of {TRIES})" if tries > 1 else ""
+        print(f"  {'ok  ' if ok else 'FAIL'}  {name:<28} {value:8.2f}  >= {floor}{note}")
         if not ok:
             failed.append(name)
     if have_valgrind:
