@@ -8,6 +8,7 @@
 #include "tbe/engine/core/joint_trajectory.hpp"
 #include "tbe/engine/core/rng.hpp"
 #include "tbe/engine/kinematics/inverse_kinematics.hpp"
+#include "tbe/engine/mujoco/data.hpp"
 
 namespace tbe::test {
 
@@ -48,7 +49,8 @@ JointTrajectory cartesian_path(const std::vector<std::array<double, 3>>& points,
   }
   const PandaScene& sc = panda_scene();
   const mjModel& m = *sc.model;
-  mjData* d = mj_makeData(&m);
+  const DataPtr data = make_data(m);
+  mjData* d = data.get();
   ArmConfig q{0, -0.785, 0, -2.356, 0, 1.571, 0.785};
   IkConfig cfg;
   std::vector<ArmConfig> knots;  // per segment: dense IK points
@@ -59,7 +61,6 @@ JointTrajectory cartesian_path(const std::vector<std::array<double, 3>>& points,
     t.orientation = TcpOrientation::down_fixed_yaw;
     const IkResult r = solve_ik(m, *d, sc.index, t, q, cfg, Rng(7));
     if (!r.success) {
-      mj_deleteData(d);
       throw std::runtime_error("cartesian_path: no IK solution on the path");
     }
     q = r.q;
@@ -80,7 +81,6 @@ JointTrajectory cartesian_path(const std::vector<std::array<double, 3>>& points,
     }
   }
   seg_begin.push_back(knots.size() - 1);
-  mj_deleteData(d);
 
   JointTrajectory tr;
   tr.dt = m.opt.timestep;

@@ -11,13 +11,14 @@
 #include "tbe/engine/core/errors.hpp"
 #include "tbe/engine/core/rng.hpp"
 #include "tbe/engine/kinematics/inverse_kinematics.hpp"
+#include "tbe/engine/mujoco/data.hpp"
 #include "tbe/engine/mujoco/scene.hpp"
 
 namespace {
 
 struct Fixture {
   tbe::PandaScene scene = tbe::PandaScene::load(TBE_SCENE_DIR "/panda_box.xml");
-  std::unique_ptr<mjData, void (*)(mjData*)> data{mj_makeData(scene.model.get()), mj_deleteData};
+  tbe::DataPtr data = tbe::make_data(*scene.model);
   const mjModel& m() const { return *scene.model; }
   mjData& d() { return *data; }
   const tbe::PandaIndex& ix() const { return scene.index; }

@@ -41,6 +41,7 @@
 #include <doctest/doctest.h>
 #include <mujoco/mujoco.h>
 
+#include "tbe/engine/mujoco/data.hpp"
 #include "tbe/engine/mujoco/scene.hpp"
 #include "tbe/kernels/box_distance.hpp"
 
@@ -55,9 +56,6 @@ constexpr double kTol = 1e-6;     // m
 
 struct ModelDeleter {
   void operator()(mjModel* m) const { mj_deleteModel(m); }
-};
-struct DataDeleter {
-  void operator()(mjData* d) const { mj_deleteData(d); }
 };
 
 // The hand-side geoms: every geom of the bodies link5, link6, link7, hand, left_finger,
@@ -432,7 +430,7 @@ TEST_CASE("box_distance vs MuJoCo 2.2 collision: inline world with capsules, box
   const std::vector<int> hand = hand_side_geoms(*m0);
   REQUIRE(hand.size() == 7);
   auto m = with_margin(*m0, box_geom, hand);
-  std::unique_ptr<mjData, DataDeleter> d(mj_makeData(m.get()));
+  const tbe::DataPtr d = tbe::make_data(*m);
   mj_kinematics(m.get(), d.get());
   std::mt19937_64 rng(2024);
   const PoseSet poses = poses_near(*m, *d, hand, 10000, rng);
@@ -459,7 +457,7 @@ TEST_CASE("box_distance vs MuJoCo 2.2 collision: scenes/panda_box.xml") {
   const std::vector<int> hand = hand_side_geoms(*m0);
   REQUIRE(!hand.empty());
   auto m = with_margin(*m0, box_geom, hand);
-  std::unique_ptr<mjData, DataDeleter> d(mj_makeData(m.get()));
+  const tbe::DataPtr d = tbe::make_data(*m);
   std::mt19937_64 rng(2025);
   std::array<Stats, 3> stats{};
   // Five arm configurations (the home keyframe and four random ones within the joint limits),

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "tbe/engine/core/errors.hpp"
+#include "tbe/engine/mujoco/data.hpp"
 #include "tbe/engine/mujoco/guard.hpp"
 #include "tbe/engine/mujoco/scene.hpp"
 
@@ -40,10 +41,9 @@ const char* kTinyWorld = R"(<mujoco><worldbody>
 TEST_CASE("a valid MJCF string loads and steps without warnings") {
   const auto m = tbe::load_model_from_string(kTinyWorld, "tiny");
   REQUIRE(m);
-  mjData* d = mj_makeData(m.get());
-  for (int i = 0; i < 100; ++i) tbe::guarded([&] { mj_step(m.get(), d); });
+  const tbe::DataPtr d = tbe::make_data(*m);
+  for (int i = 0; i < 100; ++i) tbe::guarded([&] { mj_step(m.get(), d.get()); });
   for (int w = 0; w < mjNWARNING; ++w) CHECK(d->warning[w].number == 0);
-  mj_deleteData(d);
 }
 
 TEST_CASE("bad scene files are SceneErrors naming the file, on one line") {

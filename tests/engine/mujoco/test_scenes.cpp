@@ -1,7 +1,7 @@
 // The MJCF scenes in scenes/: they load and step without a MuJoCo warning, carry the names of
-// docs/design.md, "Scene conventions", and the Panda matches Franka's published tables: the flange and
-// tcp poses against an independent modified-DH forward kinematics, the joint limits and the torque
-// limits. Plain MuJoCo API only, so these tests do not depend on the engine's scene loader.
+// docs/design.md, "Scene conventions", and the Panda matches Franka's published tables: the flange
+// and tcp poses against an independent modified-DH forward kinematics, the joint limits and the
+// torque limits. Plain MuJoCo API only, so these tests do not depend on the engine's scene loader.
 #include <doctest/doctest.h>
 
 #include <algorithm>
@@ -16,17 +16,14 @@
 
 #include <mujoco/mujoco.h>
 #include <Eigen/Dense>
+#include "tbe/engine/mujoco/data.hpp"
 
 namespace {
 
 struct ModelDeleter {
   void operator()(mjModel* m) const { mj_deleteModel(m); }
 };
-struct DataDeleter {
-  void operator()(mjData* d) const { mj_deleteData(d); }
-};
 using UniqueModel = std::unique_ptr<mjModel, ModelDeleter>;
-using UniqueData = std::unique_ptr<mjData, DataDeleter>;
 
 std::string scene_path(const std::string& file) {
   return std::string(TBE_SCENE_DIR) + "/" + file;
@@ -146,7 +143,7 @@ TEST_CASE("scenes: every scene loads without error or warning and steps without 
   for (const std::string& file : kScenes) {
     CAPTURE(file);
     UniqueModel m = require_scene(file);
-    UniqueData d(mj_makeData(m.get()));
+    const tbe::DataPtr d = tbe::make_data(*m);
     REQUIRE(d != nullptr);
     if (m->nkey > 0) {
       mj_resetDataKeyframe(m.get(), d.get(), 0);
@@ -257,7 +254,7 @@ TEST_CASE("scenes: Panda link frames, flange and tcp equal the modified-DH kinem
   for (const std::string& file : kPandaScenes) {
     CAPTURE(file);
     UniqueModel m = require_scene(file);
-    UniqueData d(mj_makeData(m.get()));
+    const tbe::DataPtr d = tbe::make_data(*m);
     const int flange = id_of(*m, mjOBJ_SITE, "flange");
     const int tcp = id_of(*m, mjOBJ_SITE, "tcp");
     std::array<int, 7> link{};
@@ -353,7 +350,7 @@ TEST_CASE("scenes: Panda joint limits and actuators equal Franka's published tab
 
 TEST_CASE("scenes: gravity compensation holds the Panda at home and the box rests") {
   UniqueModel m = require_scene("panda_box.xml");
-  UniqueData d(mj_makeData(m.get()));
+  const tbe::DataPtr d = tbe::make_data(*m);
   mj_resetDataKeyframe(m.get(), d.get(), id_of(*m, mjOBJ_KEY, "home"));
   std::array<int, 7> dof{};
   std::array<int, 7> qadr{};

@@ -13,16 +13,17 @@
 #include "tbe/engine/core/belief.hpp"
 #include "tbe/engine/core/errors.hpp"
 #include "tbe/engine/core/rng.hpp"
+#include "tbe/engine/mujoco/data.hpp"
 #include "tbe/engine/mujoco/scene.hpp"
 #include "tbe/engine/planning/candidates.hpp"
 
 namespace {
 
-using DataPtr = std::unique_ptr<mjData, void (*)(mjData*)>;
+using tbe::DataPtr;
 
 struct Fixture {
   tbe::PandaScene scene = tbe::PandaScene::load(TBE_SCENE_DIR "/panda_box.xml");
-  DataPtr data{mj_makeData(scene.model.get()), mj_deleteData};
+  DataPtr data = tbe::make_data(*scene.model);
   const mjModel& m() const { return *scene.model; }
   const tbe::PandaIndex& ix() const { return scene.index; }
   tbe::ArmConfig home() const { return *tbe::home_posture(m(), ix()); }
@@ -55,7 +56,7 @@ bool inside_box(const tbe::Pose& pose, const std::array<double, 3>& half,
 // An independent check of a trajectory against the table: MuJoCo's full mj_forward at every
 // sample (box removed), any active contact between the table and a robot geom.
 bool touches_table(const mjModel& m, const tbe::PandaIndex& ix, const tbe::JointTrajectory& t) {
-  DataPtr d(mj_makeData(&m), mj_deleteData);
+  const DataPtr d = tbe::make_data(m);
   d->qpos[ix.box_qpos + 2] = -5.0;  // under the table and far from the robot
   for (int f = 0; f < 2; ++f) d->qpos[ix.finger_qpos[f]] = 0.5 * t.finger_width;
   for (std::size_t k = 0; k < t.steps(); ++k) {

@@ -18,6 +18,7 @@
 #include "tbe/engine/robot/simulated_panda.hpp"
 
 #include "support/panda_paths.hpp"
+#include "tbe/engine/mujoco/data.hpp"
 
 namespace {
 
@@ -39,7 +40,8 @@ tbe::Pose box_at(double x, double y) {
 // q_ref (rad). Test helper only.
 JointVector tcp_ik(const mjModel& m, const tbe::PandaIndex& ix, const JointVector& q_ref,
                    const std::array<double, 3>& p) {
-  mjData* d = mj_makeData(&m);
+  const tbe::DataPtr data = tbe::make_data(m);
+  mjData* d = data.get();
   for (int j = 0; j < 7; ++j) d->qpos[ix.arm_qpos[j]] = q_ref[j];
   mj_kinematics(&m, d);
   double r_des[9];
@@ -100,7 +102,6 @@ JointVector tcp_ik(const mjModel& m, const tbe::PandaIndex& ix, const JointVecto
       q[j] = std::clamp(q[j] + s, ix.q_min[j], ix.q_max[j]);
     }
   }
-  mj_deleteData(d);
   return q;
 }
 
