@@ -23,7 +23,9 @@ COLOURS = {"proposed": "tab:green", "uninformed": "tab:grey"}
 def main(d):
     with open(os.path.join(d, "summary.json")) as f:
         summary = json.load(f)
-    rows = list(csv.DictReader(open(os.path.join(d, "grasp.csv"))))
+    # Episodes that raised an error (their message in the error column) have no result to draw.
+    rows = [r for r in csv.DictReader(open(os.path.join(d, "grasp.csv")))
+            if not r.get("error")]
     methods = [m for m in summary.get("methods", ["proposed", "uninformed"]) if m in summary]
     fig, ax = plt.subplots(1, 3, figsize=(13, 4))
 

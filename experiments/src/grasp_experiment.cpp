@@ -1,11 +1,15 @@
 #include "tbe/experiments/grasp_experiment.hpp"
 
 #include <algorithm>
+#include <cctype>
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <set>
 #include <sstream>
+#include <string_view>
+#include <type_traits>
 #include <utility>
 
 #include <fmt/core.h>
@@ -19,7 +23,41 @@ namespace {
 
 const char* const kCsvHeader =
     "method,episode,success,iterations,grasp_probability,estimate_error_mm,wall_s,"
-    "mean_planning_latency_s,grasp_end";
+    "mean_planning_latency_s,grasp_end,error";
+
+// An error message as a CSV field: characters that could split or end the field are spaces.
+std::string csv_safe(const std::string& text) {
+  std::string out;
+  for (char c : text) {
+    const bool ok = std::isalnum(static_cast<unsigned char>(c)) ||
+                    std::string_view(" ._:;/()'=<>[]-").find(c) != std::string_view::npos;
+    out += ok ? c : ' ';
+  }
+  return out.empty() ? "error" : out;
+}
+
+// Fields of a CSV line split at every comma.
+std::vector<std::string> split_fields(const std::string& line) {
+  std::vector<std::string> f(1);
+  for (char c : line) {
+    if (c == ',') {
+      f.emplace_back();
+    } else {
+      f.back() += c;
+    }
+  }
+  return f;
+}
+
+template <class T>
+bool parse_number(const std::string& text, T& out) {
+  if (text.empty() || text.size() > 64) return false;
+  const char* end = text.data() + text.size();
+  const auto [p, ec] = std::from_chars(text.data(), end, out);
+  if (ec != std::errc() || p != end) return false;
+  if constexpr (std::is_floating_point_v<T>) return std::isfinite(out);
+  return true;
+}
 
 nlohmann::json sweep_json(const GraspSweep& s) {
   return {{"seed", s.seed},
@@ -48,10 +86,18 @@ GraspEpisodeRow run_grasp_episode(const PandaScene& scene, const SimulatedEpisod
   cfg.episode.planner.method = selection_method(method);
   const Rng rng = Rng(sweep.seed).split(static_cast<std::uint64_t>(episode));
   const auto e0 = std::chrono::steady_clock::now();
-  const EpisodeResult r = run_simulated_episode(scene, cfg, rng, 1);
   GraspEpisodeRow row;
   row.method = method;
   row.episode = episode;
+  EpisodeResult r;
+  try {
+    r = run_simulated_episode(scene, cfg, rng, 1);
+  } catch (const std::exception& e) {
+    row.grasp_end = "none";
+    row.error = csv_safe(fmt::format("episode {} of {}: {}", episode, method, e.what()));
+    row.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - e0).count();
+    return row;
+  }
   row.success = r.success;
   row.iterations = r.iterations;
   row.grasp_probability = r.grasp_probability;
@@ -66,6 +112,22 @@ GraspEpisodeRow run_grasp_episode(const PandaScene& scene, const SimulatedEpisod
   row.mean_latency_s =
       r.planning_latency_s.empty() ? 0 : lat / static_cast<double>(r.planning_latency_s.size());
   return row;
+}
+
+std::array<int, 2> parse_shard(const std::string& text) {
+  const auto slash = text.find('/');
+  int k = 0, n = 0;
+  const auto digits = [](const std::string& t) {
+    return !t.empty() && t.size() <= 6 &&
+           std::all_of(t.begin(), t.end(), [](char c) { return c >= '0' && c <= '9'; });
+  };
+  if (slash == std::string::npos || !digits(text.substr(0, slash)) ||
+      !digits(text.substr(slash + 1)) || !parse_number(text.substr(0, slash), k) ||
+      !parse_number(text.substr(slash + 1), n) || k < 1 || k > n || n > kMaxShards) {
+    throw InputError(fmt::format(
+        "--shard must be K/N, digits only, with 1 <= K <= N <= {} (got {})", kMaxShards, text));
+  }
+  return {k, n};
 }
 
 std::array<double, 2> wilson95(int k, int n) {
@@ -91,22 +153,23 @@ GraspTables grasp_tables(const GraspSweep& sweep, const std::vector<GraspEpisode
                          const std::string& shard) {
   GraspTables t;
   t.csv = std::string(kCsvHeader) + "\n";
-  for (const GraspEpisodeRow& r : rows) {
-    t.csv += fmt::format("{},{},{},{},{:.6f},{:.3f},{:.3f},{:.4f},{}\n", r.method, r.episode,
-                         r.success ? 1 : 0, r.iterations, r.grasp_probability, r.error_mm, r.wall_s,
-                         r.mean_latency_s, r.grasp_end);
-  }
+  for (const GraspEpisodeRow& r : rows) t.csv += grasp_csv_line(r) + "\n";
   nlohmann::json summary = sweep_json(sweep);
   summary["shard"] = shard;
   t.table_md =
       "| method | episodes | success rate | 95 % CI | iterations (mean +- std) |\n"
       "|---|---|---|---|---|\n";
+  std::string errors_md;
   for (const std::string& m : sweep.methods) {
-    int n = 0, k = 0;
+    int n = 0, k = 0, errored = 0;
     double s = 0, s2 = 0;
     std::vector<double> walls;
     for (const GraspEpisodeRow& r : rows) {
       if (r.method != m) continue;
+      if (!r.error.empty()) {
+        ++errored;
+        continue;
+      }
       ++n;
       k += r.success;
       s += static_cast<double>(r.iterations);
@@ -117,15 +180,24 @@ GraspTables grasp_tables(const GraspSweep& sweep, const std::vector<GraspEpisode
     const double sd = n > 1 ? std::sqrt(std::max(0.0, (s2 - n * mean * mean) / (n - 1))) : 0;
     std::sort(walls.begin(), walls.end());
     const auto ci = wilson95(k, n);
-    summary[m] = {{"episodes", n},
+    summary[m] = {{"episodes", n + errored},
+                  {"errored", errored},
                   {"success_rate", n ? static_cast<double>(k) / n : 0.0},
                   {"success_ci95", {ci[0], ci[1]}},
                   {"iterations_mean", mean},
                   {"iterations_std", sd},
                   {"median_wall_s", walls.empty() ? 0.0 : walls[walls.size() / 2]}};
-    t.table_md += fmt::format("| {} | {} | {:.2f} | [{:.2f}, {:.2f}] | {:.1f} +- {:.1f} |\n", m, n,
-                              n ? static_cast<double>(k) / n : 0.0, ci[0], ci[1], mean, sd);
+    t.table_md += fmt::format("| {} | {} | {:.2f} | [{:.2f}, {:.2f}] | {:.1f} +- {:.1f} |\n", m,
+                              n + errored, n ? static_cast<double>(k) / n : 0.0, ci[0], ci[1],
+                              mean, sd);
+    if (errored > 0) {
+      errors_md += fmt::format(
+          "- {}: {} of {} episodes raised an error (grasp.csv, column error); the rates and "
+          "iterations are over the other {}\n",
+          m, errored, n + errored, n);
+    }
   }
+  if (!errors_md.empty()) t.table_md += "\n" + errors_md;
   t.table_md +=
       "\nPaper (real robot, 10 runs each): proposed 80 % success; better than the uninformed "
       "baseline in success rate and iterations.\n";
@@ -150,6 +222,57 @@ GraspSweep parse_grasp_summary(const std::string& summary_json, const std::strin
   return sweep;
 }
 
+std::string grasp_csv_line(const GraspEpisodeRow& r) {
+  return fmt::format("{},{},{},{},{:.6f},{:.3f},{:.3f},{:.4f},{},{}", r.method, r.episode,
+                     r.success ? 1 : 0, r.iterations, r.grasp_probability, r.error_mm, r.wall_s,
+                     r.mean_latency_s, r.grasp_end, r.error);
+}
+
+const char* grasp_csv_header() {
+  return kCsvHeader;
+}
+
+GraspEpisodeRow parse_grasp_row(const std::string& line, const GraspSweep& sweep,
+                                const std::string& name) {
+  const std::vector<std::string> f = split_fields(line);
+  GraspEpisodeRow r;
+  int success = -1;
+  std::size_t iterations = 0;
+  const auto valid_end = [](const std::string& e) {
+    return !e.empty() && e.size() < 128 && std::all_of(e.begin(), e.end(), [](char c) {
+      return (c >= 'a' && c <= 'z') || c == '_' || c == '+';
+    });
+  };
+  const bool ok =
+      f.size() == 10 &&
+      std::find(sweep.methods.begin(), sweep.methods.end(), f[0]) != sweep.methods.end() &&
+      parse_number(f[1], r.episode) && r.episode >= 0 && r.episode < sweep.episodes &&
+      parse_number(f[2], success) && (success == 0 || success == 1) &&
+      parse_number(f[3], iterations) &&
+      iterations <= static_cast<std::size_t>(std::max(0, sweep.max_iterations)) &&
+      parse_number(f[4], r.grasp_probability) && r.grasp_probability >= 0 &&
+      r.grasp_probability <= 1 && parse_number(f[5], r.error_mm) && r.error_mm >= 0 &&
+      parse_number(f[6], r.wall_s) && r.wall_s >= 0 && parse_number(f[7], r.mean_latency_s) &&
+      r.mean_latency_s >= 0 && valid_end(f[8]) && csv_safe(f[9]) == (f[9].empty() ? "error" : f[9]);
+  if (!ok) throw InputError(name + ": malformed row");
+  r.method = f[0];
+  r.success = success == 1;
+  r.iterations = iterations;
+  r.grasp_end = f[8];
+  r.error = f[9];
+  return r;
+}
+
+std::string sweep_identity_json(const GraspSweep& sweep, const std::string& shard,
+                                const std::string& scene_path, const std::string& config_text) {
+  nlohmann::json j = sweep_json(sweep);
+  j["shard"] = shard;
+  j["tbe_version"] = TBE_VERSION;
+  j["scene"] = scene_path;
+  j["config_content"] = config_text;
+  return j.dump(2) + "\n";
+}
+
 void parse_grasp_csv(const std::string& csv_text, const std::string& csv_name,
                      const GraspSweep& sweep, std::vector<GraspEpisodeRow>& rows) {
   std::istringstream csv(csv_text);
@@ -157,25 +280,11 @@ void parse_grasp_csv(const std::string& csv_text, const std::string& csv_name,
   if (!std::getline(csv, line) || line != kCsvHeader) {
     throw InputError(csv_name + ": not a tbe_sim experiment grasp table");
   }
+  if (!csv_text.empty() && csv_text.back() != '\n') {
+    throw InputError(csv_name + ": its last row is cut (no final newline)");
+  }
   for (int n = 2; std::getline(csv, line); ++n) {
-    if (line.empty()) continue;
-    GraspEpisodeRow r;
-    char method[32] = {};
-    int success = 0;
-    std::size_t iterations = 0;
-    char grasp_end[128] = {};
-    if (std::sscanf(line.c_str(), "%31[a-z],%d,%d,%zu,%lf,%lf,%lf,%lf,%127[a-z_+]", method,
-                    &r.episode, &success, &iterations, &r.grasp_probability, &r.error_mm, &r.wall_s,
-                    &r.mean_latency_s, grasp_end) != 9 ||
-        std::find(sweep.methods.begin(), sweep.methods.end(), method) == sweep.methods.end() ||
-        r.episode < 0 || r.episode >= sweep.episodes || (success != 0 && success != 1)) {
-      throw InputError(fmt::format("{}:{}: malformed row", csv_name, n));
-    }
-    r.method = method;
-    r.grasp_end = grasp_end;
-    r.success = success == 1;
-    r.iterations = iterations;
-    rows.push_back(r);
+    rows.push_back(parse_grasp_row(line, sweep, fmt::format("{}:{}", csv_name, n)));
   }
 }
 

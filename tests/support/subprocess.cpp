@@ -6,14 +6,18 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstring>
 #include <stdexcept>
 
 namespace tbe::test {
 
-ProcessResult run_process(const std::vector<std::string>& argv, const std::string& input,
-                          double timeout_s, const std::string& cwd) {
+namespace {
+
+ProcessResult run(const std::vector<std::string>& argv, const std::string& input, double timeout_s,
+                  const std::string& cwd, const std::function<bool()>& when, int signo,
+                  bool* signalled) {
   int in_pipe[2], out_pipe[2], err_pipe[2];
   if (pipe(in_pipe) || pipe(out_pipe) || pipe(err_pipe)) throw std::runtime_error("pipe failed");
   const pid_t pid = fork();
@@ -60,7 +64,15 @@ ProcessResult run_process(const std::vector<std::string>& argv, const std::strin
       kill(pid, SIGKILL);
       break;
     }
-    if (poll(fds, n, static_cast<int>(left.count())) < 0) break;
+    int wait_ms = static_cast<int>(left.count());
+    if (when && signalled && !*signalled) {
+      wait_ms = std::min(wait_ms, 20);
+      if (when()) {
+        kill(pid, signo);
+        *signalled = true;
+      }
+    }
+    if (poll(fds, n, wait_ms) < 0) break;
     for (int i = 0; i < n; ++i) {
       if (!fds[i].revents) continue;
       if (fds[i].fd == in_pipe[1]) {
@@ -97,6 +109,19 @@ ProcessResult run_process(const std::vector<std::string>& argv, const std::strin
   else if (WIFSIGNALED(status))
     r.status = 128 + WTERMSIG(status);
   return r;
+}
+
+}  // namespace
+
+ProcessResult run_process(const std::vector<std::string>& argv, const std::string& input,
+                          double timeout_s, const std::string& cwd) {
+  return run(argv, input, timeout_s, cwd, {}, 0, nullptr);
+}
+
+ProcessResult run_process_signalled(const std::vector<std::string>& argv, double timeout_s,
+                                    const std::function<bool()>& when, int signo, bool& signalled) {
+  signalled = false;
+  return run(argv, "", timeout_s, "", when, signo, &signalled);
 }
 
 int count_lines(const std::string& s) {

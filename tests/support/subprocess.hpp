@@ -2,6 +2,7 @@
 // status, with a wall-clock limit. For the command-line tests in tests/tools.
 #pragma once
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -17,6 +18,11 @@ struct ProcessResult {
 // argv[0] is the executable path. `cwd` empty: inherit.
 ProcessResult run_process(const std::vector<std::string>& argv, const std::string& input = "",
                           double timeout_s = 10.0, const std::string& cwd = "");
+
+// The same, and sends `signo` to the process (by its PID) once, as soon as `when()` returns
+// true (asked every 20 ms while it runs); `signalled` tells whether it was sent.
+ProcessResult run_process_signalled(const std::vector<std::string>& argv, double timeout_s,
+                                    const std::function<bool()>& when, int signo, bool& signalled);
 
 // Number of lines in s (a final line without '\n' counts).
 int count_lines(const std::string& s);

@@ -3,11 +3,23 @@
 #pragma once
 
 #include <stdexcept>
+#include <string>
 
 namespace tbe::cli {
 
 struct UsageError : std::runtime_error {
   using std::runtime_error::runtime_error;
+};
+
+// Exit status of an experiment that finished but some of whose episodes raised an error (each
+// is a row with its message in grasp.csv's error column).
+inline constexpr int kExitErrored = 4;
+
+// A command that ends with a given exit status and one line on stderr (empty: none): an
+// interrupted sweep (128 + the signal), a sweep with errored episodes (kExitErrored).
+struct CommandExit {
+  int status;
+  std::string message;
 };
 
 }  // namespace tbe::cli

@@ -16,6 +16,7 @@
 
 #include "errors.hpp"
 #include "experiment_commands.hpp"
+#include "flags.hpp"
 #include "output_files.hpp"
 #include "tbe/experiments/entropy_validation.hpp"
 
@@ -152,7 +153,9 @@ void add_entropy_validation_command(CLI::App& experiment) {
   cmd->add_option("--out", o->out, "output directory (created if needed)")->required();
   cmd->add_option("--particles", o->particles, "particles per set")->capture_default_str();
   cmd->add_option("--seeds", o->seeds, "particle sets per (family, beta)")->capture_default_str();
-  cmd->add_option("--seed", o->seed, "root random seed")->capture_default_str();
+  cmd->add_option("--seed", o->seed, "root random seed")
+      ->check(seed_check())
+      ->capture_default_str();
   cmd->add_option("--rho", o->rho, "nearest neighbours of the kernel Omega (Eq. 4)")
       ->capture_default_str();
   cmd->add_option("--betas", o->betas, "number of log-spaced beta values")->capture_default_str();

@@ -17,6 +17,7 @@
 
 #include "errors.hpp"
 #include "experiment_commands.hpp"
+#include "flags.hpp"
 #include "output_files.hpp"
 #include "tbe/engine/mujoco/scene.hpp"
 #include "tbe/experiments/filter_ablation.hpp"
@@ -373,7 +374,9 @@ void add_filter_ablation_command(CLI::App& experiment) {
   cmd->add_option("--particles", o->particles, "particles per filter")
       ->check(CLI::Range(1, 10000))
       ->capture_default_str();
-  cmd->add_option("--seed", o->seed, "root random seed")->capture_default_str();
+  cmd->add_option("--seed", o->seed, "root random seed")
+      ->check(seed_check())
+      ->capture_default_str();
   cmd->add_option("--threads", o->threads, "worker threads (0: all cores)")
       ->check(CLI::Range(0, 1024))
       ->capture_default_str();

@@ -19,6 +19,7 @@
 
 #include "errors.hpp"
 #include "experiment_commands.hpp"
+#include "flags.hpp"
 #include "output_files.hpp"
 #include "parallel_jobs.hpp"
 #include "tbe/engine/mujoco/scene.hpp"
@@ -147,7 +148,9 @@ void add_grasp_tolerance_command(CLI::App& experiment) {
       ->capture_default_str();
   cmd->add_option("--threads", o->threads, "grasps run side by side (0: all cores)")
       ->check(CLI::Range(0, 1024));
-  cmd->add_option("--seed", o->seed, "random seed (sensor noise)")->capture_default_str();
+  cmd->add_option("--seed", o->seed, "random seed (sensor noise)")
+      ->check(seed_check())
+      ->capture_default_str();
   cmd->add_option("--scene", o->scene, "MJCF scene (default: scenes/panda_box.xml)");
   cmd->add_option("--config", o->config,
                   "YAML episode and simulated-robot parameters (as for the main job)");

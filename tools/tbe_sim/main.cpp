@@ -1,7 +1,9 @@
 // tbe_sim: the command line of the tactile belief-space exploration engine.
 //
 // Exit status: 0 success, 1 the run finished but failed its goal (reserved for episodes),
-// 2 bad input (flags, files, scenes, JSON), 3 an internal error.
+// 2 bad input (flags, files, scenes, JSON), 3 an internal error, 4 an experiment finished with
+// errored episodes, 130 / 143 an experiment interrupted by SIGINT / SIGTERM (what is done is
+// kept).
 #include <cstdio>
 #include <exception>
 #include <filesystem>
@@ -12,6 +14,7 @@
 
 #include "errors.hpp"
 #include "experiment_commands.hpp"
+#include "flags.hpp"
 #include "kernel_commands.hpp"
 #include "main_job.hpp"
 #include "plan_command.hpp"
@@ -36,7 +39,7 @@ int main(int argc, char** argv) {
   CLI::Option* candidates =
       app.add_option("--candidates", o.candidates, "number of candidate motions N_cand")
           ->check(CLI::Range(1, 10000));
-  app.add_option("--seed", o.seed, "random seed");
+  app.add_option("--seed", o.seed, "random seed")->check(tbe::cli::seed_check());
   app.add_option("--episode", o.episode,
                  "replay episode E of `experiment grasp --seed S` (its true pose and randomness), "
                  "e.g. with --log")
@@ -72,6 +75,9 @@ int main(int argc, char** argv) {
     o.rollout_given = rollout->count() > 0;
     o.max_iterations_given = max_iterations->count() > 0;
     return tbe::cli::run_main_job(o);
+  } catch (const tbe::cli::CommandExit& e) {
+    if (!e.message.empty()) std::fprintf(stderr, "tbe_sim: %s\n", e.message.c_str());
+    return e.status;
   } catch (const CLI::ParseError& e) {
     if (e.get_exit_code() == 0) return app.exit(e);
     std::fprintf(stderr, "tbe_sim: error: %s\n", e.what());

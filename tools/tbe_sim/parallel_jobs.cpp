@@ -13,8 +13,9 @@
 
 namespace tbe::cli {
 
-void run_jobs(std::size_t total, int threads, bool progress, const char* unit,
-              const std::function<void(std::size_t)>& job) {
+std::size_t run_jobs(std::size_t total, int threads, bool progress, const char* unit,
+                     const std::function<void(std::size_t)>& job,
+                     const std::function<bool()>& stop) {
   std::vector<std::exception_ptr> errors(total);
   std::atomic<std::size_t> done{0};
   std::mutex print;
@@ -25,6 +26,7 @@ void run_jobs(std::size_t total, int threads, bool progress, const char* unit,
         tbb::blocked_range<std::size_t>(0, total, 1),
         [&](const tbb::blocked_range<std::size_t>& range) {
           for (std::size_t k = range.begin(); k != range.end(); ++k) {
+            if (stop && stop()) continue;
             try {
               job(k);
             } catch (...) {
@@ -47,6 +49,7 @@ void run_jobs(std::size_t total, int threads, bool progress, const char* unit,
   for (const auto& e : errors) {
     if (e) std::rethrow_exception(e);
   }
+  return done;
 }
 
 }  // namespace tbe::cli

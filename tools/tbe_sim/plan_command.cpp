@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "errors.hpp"
+#include "flags.hpp"
 #include "tbe/engine/planning/planner.hpp"
 #include "tbe/engine/task/scenario.hpp"
 
@@ -94,7 +95,7 @@ CLI::App* add_plan_command(CLI::App& app) {
       ->check(CLI::IsMember({"lazy", "naive"}));
   cmd->add_option("--threads", o->threads, "worker threads (0: all cores)")
       ->check(CLI::Range(0, 1024));
-  cmd->add_option("--seed", o->seed, "random seed");
+  cmd->add_option("--seed", o->seed, "random seed")->check(seed_check());
   cmd->add_option("--repeat", o->repeat, "planning iterations to time")->check(CLI::Range(1, 1000));
   cmd->add_option("--dt", o->dt, "planning model's physics step, s")->check(CLI::Range(1e-4, 0.02));
   cmd->add_flag("--json", o->json, "print one JSON object");

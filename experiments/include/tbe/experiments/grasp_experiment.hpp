@@ -35,13 +35,24 @@ struct GraspEpisodeRow {
   double error_mm = 0;  // the estimate against the box where the grasp started, in the plane
   double wall_s = 0, mean_latency_s = 0;  // measured times
   std::string grasp_end;  // how the grasp's motions ended, '+'-separated (GraspOutcome)
+  // Non-empty: the episode raised this error (naming the episode) and produced no result; its
+  // other fields are zero, grasp_end "none". Letters, digits, spaces and ._:;/()'=<>[]- only.
+  std::string error;
 };
+
+// The largest N of a shard K/N.
+inline constexpr int kMaxShards = 100000;
+
+// "K/N" with digits only and 1 <= K <= N <= kMaxShards, as {K, N}. Throws InputError naming the
+// rule otherwise.
+std::array<int, 2> parse_shard(const std::string& text);
 
 // "proposed" or "uninformed" -> SelectionMethod. Throws InputError otherwise.
 SelectionMethod selection_method(const std::string& name);
 
 // Runs episode `episode` of `sweep` with `method` on one thread: `base` with the sweep's
-// particles, candidates and max_iterations. Throws what run_simulated_episode throws.
+// particles, candidates and max_iterations. An episode that throws gives a row with `error`
+// set (never an exception: the sweep goes on).
 GraspEpisodeRow run_grasp_episode(const PandaScene& scene, const SimulatedEpisodeConfig& base,
                                   const GraspSweep& sweep, const std::string& method, int episode);
 
@@ -51,7 +62,23 @@ std::array<double, 2> wilson95(int k, int n);
 // Rows in table order: by the sweep's method order, then by episode.
 void sort_rows(const GraspSweep& sweep, std::vector<GraspEpisodeRow>& rows);
 
+// One row as a line of grasp.csv (no newline), and back: strictly, every field range-checked
+// against `sweep` (no missing or extra field, nan, inf, negative or out-of-range value). Throws
+// InputError("<name>: malformed row") otherwise.
+std::string grasp_csv_line(const GraspEpisodeRow& row);
+GraspEpisodeRow parse_grasp_row(const std::string& line, const GraspSweep& sweep,
+                                const std::string& name);
+// grasp.csv's header line (no newline).
+const char* grasp_csv_header();
+
+// The settings and provenance that tie a directory to its sweep (sweep.json in an output
+// directory; --resume and merge compare it): the sweep, the shard, the tbe version, the scene
+// file and the config file's content.
+std::string sweep_identity_json(const GraspSweep& sweep, const std::string& shard,
+                                const std::string& scene_path, const std::string& config_text);
+
 // The outputs of a sweep (rows sorted): grasp.csv, summary.json (with `shard`) and table.md.
+// Errored rows count in `episodes` and in `errored`, not in the rates and iterations.
 struct GraspTables {
   std::string csv, summary_json, table_md;
 };

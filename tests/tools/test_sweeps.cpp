@@ -1,0 +1,253 @@
+// `tbe_sim experiment grasp` as a sweep that loses nothing: rows on disk as episodes finish, a
+// real interrupt and --resume, errored episodes as rows, an owned output directory, strict
+// flags, and `merge` that refuses its own input and malformed rows.
+#include <doctest/doctest.h>
+#include <signal.h>
+
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "support/subprocess.hpp"
+
+namespace fs = std::filesystem;
+using tbe::test::count_lines;
+using tbe::test::run_process;
+using tbe::test::run_process_signalled;
+
+namespace {
+
+std::vector<std::string> sweep(const fs::path& out, int episodes,
+                               std::vector<std::string> extra = {}) {
+  std::vector<std::string> a = {
+      TBE_SIM_EXE,   "experiment", "grasp",        "--episodes", std::to_string(episodes),
+      "--particles", "10",         "--candidates", "3",          "--max-iterations",
+      "3",           "--method",   "both",         "--threads",  "1",
+      "--quiet",     "--no-plot",  "--out",        out.string()};
+  a.insert(a.end(), extra.begin(), extra.end());
+  return a;
+}
+
+std::string read(const fs::path& p) {
+  std::ifstream in(p);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+// grasp.csv without its measured times (wall_s and mean_planning_latency_s, columns 7 and 8).
+std::string rows_without_times(const fs::path& csv) {
+  std::istringstream in(read(csv));
+  std::string line, out;
+  while (std::getline(in, line)) {
+    std::stringstream ss(line);
+    std::string field;
+    for (int c = 0; std::getline(ss, field, ','); ++c) {
+      if (c != 6 && c != 7) out += field + ",";
+    }
+    out += "\n";
+  }
+  return out;
+}
+
+// summary.json without the measured median wall time.
+nlohmann::json summary_without_times(const fs::path& dir) {
+  nlohmann::json j = nlohmann::json::parse(read(dir / "summary.json"));
+  for (const char* m : {"proposed", "uninformed"}) {
+    if (j.contains(m)) j[m].erase("median_wall_s");
+  }
+  return j;
+}
+
+std::size_t files_in(const fs::path& dir) {
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) return 0;
+  return static_cast<std::size_t>(std::distance(fs::directory_iterator(dir), {}));
+}
+
+}  // namespace
+
+TEST_CASE(
+    "experiment grasp: SIGINT or SIGTERM keeps the finished episodes, and --resume gives "
+    "the uninterrupted run's tables" *
+    doctest::test_suite("slow")) {
+  const fs::path dir = fs::temp_directory_path() / "tbe_test_sweep_resume";
+  fs::remove_all(dir);
+  REQUIRE(run_process(sweep(dir / "whole", 4), "", 300).status == 0);
+  for (const int sig : {SIGINT, SIGTERM}) {
+    const fs::path cut = dir / ("cut" + std::to_string(sig));
+    bool sent = false;
+    const auto r = run_process_signalled(
+        sweep(cut, 4), 300, [&] { return files_in(cut / "episodes") >= 2; }, sig, sent);
+    REQUIRE(sent);
+    INFO(r.err);
+    CHECK(r.status == 128 + sig);
+    CHECK(count_lines(r.err) == 1);
+    CHECK(r.err.find("--resume") != std::string::npos);
+    const std::size_t kept = files_in(cut / "episodes");
+    CHECK(kept >= 2);
+    CHECK(kept < 8);
+    CHECK(!fs::exists(cut / "grasp.csv"));  // the tables come when the sweep is whole
+    std::vector<std::pair<fs::path, std::string>> before;  // the kept rows, measured times included
+    for (const auto& e : fs::directory_iterator(cut / "episodes")) {
+      before.emplace_back(e.path(), read(e.path()));
+    }
+    // Without --resume the directory is refused; with it the missing episodes run.
+    CHECK(run_process(sweep(cut, 4), "", 60).status == 2);
+    const auto resumed = run_process(sweep(cut, 4, {"--resume"}), "", 300);
+    CHECK(resumed.status == 0);
+    for (const auto& [path, text] : before) CHECK(read(path) == text);  // not run again
+    CHECK(rows_without_times(cut / "grasp.csv") == rows_without_times(dir / "whole" / "grasp.csv"));
+    CHECK(summary_without_times(cut) == summary_without_times(dir / "whole"));
+    CHECK(read(cut / "table.md") == read(dir / "whole" / "table.md"));
+  }
+}
+
+TEST_CASE(
+    "experiment grasp owns its output directory: --resume only of the same sweep, --force "
+    "replaces, anything else in it is refused") {
+  const fs::path dir = fs::temp_directory_path() / "tbe_test_sweep_owned";
+  fs::remove_all(dir);
+  const fs::path out = dir / "out";
+  REQUIRE(run_process(sweep(out, 1), "", 120).status == 0);
+  const std::string first = read(out / "grasp.csv");
+  const std::string first_rows = rows_without_times(out / "grasp.csv");
+  // A second run into it: refused, the first run's files untouched.
+  auto r = run_process(sweep(out, 1), "", 60);
+  CHECK(r.status == 2);
+  CHECK(count_lines(r.err) == 1);
+  CHECK(read(out / "grasp.csv") == first);
+  // --resume of another sweep (another seed): refused.
+  r = run_process(sweep(out, 1, {"--resume", "--seed", "2"}), "", 60);
+  CHECK(r.status == 2);
+  CHECK(r.err.find("another sweep") != std::string::npos);
+  // --resume of a finished sweep runs nothing and writes the same rows.
+  r = run_process(sweep(out, 1, {"--resume"}), "", 60);
+  CHECK(r.status == 0);
+  CHECK(rows_without_times(out / "grasp.csv") == first_rows);
+  // --force replaces it: a one-method sweep leaves no row of the other method behind.
+  std::vector<std::string> one = sweep(out, 1, {"--force"});
+  one[12] = "proposed";  // --method
+  REQUIRE(run_process(one, "", 120).status == 0);
+  CHECK(read(out / "grasp.csv").find("uninformed") == std::string::npos);
+  CHECK(files_in(out / "episodes") == 1);
+  // A file the sweep did not write: --force refuses to remove it.
+  std::ofstream(out / "notes.txt") << "mine";
+  r = run_process(sweep(out, 1, {"--force"}), "", 60);
+  CHECK(r.status == 2);
+  CHECK(fs::exists(out / "notes.txt"));
+  CHECK(run_process(sweep(out, 1, {"--force", "--resume"}), "", 60).status == 2);
+}
+
+TEST_CASE(
+    "experiment grasp: an episode that throws is a row naming it, the sweep goes on, exit 4") {
+  // The default scene with room for 4 contacts only: the truth world's contact buffer fills
+  // during the episode and the simulated robot throws.
+  const fs::path dir = fs::temp_directory_path() / "tbe_test_sweep_errored";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  std::string xml = read(fs::path(TBE_SCENE_DIR) / "panda_box.xml");
+  const auto size = xml.find("nconmax=\"50\"");
+  REQUIRE(size != std::string::npos);
+  xml.replace(size, 12, "nconmax=\"4\"");
+  std::ofstream(dir / "small.xml") << xml;
+  fs::copy_file(fs::path(TBE_SCENE_DIR) / "panda.xml", dir / "panda.xml");  // its include
+  const auto r =
+      run_process(sweep(dir / "out", 2, {"--scene", (dir / "small.xml").string()}), "", 120);
+  INFO(r.err);
+  CHECK(r.status == 4);
+  CHECK(count_lines(r.err) == 1);
+  const std::string csv = read(dir / "out" / "grasp.csv");
+  CHECK(count_lines(csv) == 5);  // header and four rows: every episode ran
+  CHECK(csv.find("episode 1 of uninformed: simulated panda: truth world contact buffer full") !=
+        std::string::npos);
+  const auto j = nlohmann::json::parse(read(dir / "out" / "summary.json"));
+  CHECK(j["proposed"]["errored"] == 2);
+  CHECK(j["proposed"]["episodes"] == 2);
+  CHECK(read(dir / "out" / "table.md").find("raised an error") != std::string::npos);
+}
+
+TEST_CASE("experiment grasp: --shard and --seed are strict") {
+  const fs::path dir = fs::temp_directory_path() / "tbe_test_sweep_flags";
+  fs::remove_all(dir);
+  for (const char* shard :
+       {"1/3/2", "2/3abc", "+1/+3", "1/4294967297", "0/2", "3/2", "1/", "/2", " 1/2", "1/200000"}) {
+    const auto r = run_process(sweep(dir, 1, {"--shard", shard}), "", 30);
+    INFO(shard);
+    CHECK(r.status == 2);
+    CHECK(count_lines(r.err) == 1);
+  }
+  for (const char* seed :
+       {"-1", "99999999999999999999999", "18446744073709551616", "1e3", "0x10", ""}) {
+    const auto r = run_process(sweep(dir, 1, {"--seed", seed}), "", 30);
+    INFO(seed);
+    CHECK(r.status == 2);
+    CHECK(count_lines(r.err) == 1);
+  }
+  CHECK(!fs::exists(dir));
+  const auto ok = run_process({TBE_SIM_EXE, "plan", "--particles", "5", "--candidates", "1",
+                               "--seed", "18446744073709551615", "--json"},
+                              "", 60);
+  CHECK(ok.status == 0);
+}
+
+TEST_CASE("experiment merge refuses its own input as --out, and parses rows strictly") {
+  const fs::path dir = fs::temp_directory_path() / "tbe_test_sweep_merge";
+  fs::remove_all(dir);
+  REQUIRE(run_process(sweep(dir / "s1", 2, {"--shard", "1/2"}), "", 120).status == 0);
+  REQUIRE(run_process(sweep(dir / "s2", 2, {"--shard", "2/2"}), "", 120).status == 0);
+  const std::string s1_csv = read(dir / "s1" / "grasp.csv");
+  auto merge = [&](const std::string& out) {
+    return run_process({TBE_SIM_EXE, "experiment", "merge", (dir / "s1").string(),
+                        (dir / "s2").string(), "--out", out, "--no-plot"},
+                       "", 60);
+  };
+  auto r = merge((dir / "s1").string());
+  CHECK(r.status == 2);
+  CHECK(count_lines(r.err) == 1);
+  CHECK(read(dir / "s1" / "grasp.csv") == s1_csv);
+  REQUIRE(merge((dir / "m").string()).status == 0);
+
+  // Each corruption of one row of s1 is refused, naming the file and line.
+  const std::string header = s1_csv.substr(0, s1_csv.find('\n') + 1);
+  std::string row = s1_csv.substr(header.size());
+  row = row.substr(0, row.find('\n'));
+  std::vector<std::string> fields;
+  {
+    std::stringstream ss(row + ",");
+    std::string f;
+    while (std::getline(ss, f, ',')) fields.push_back(f);
+  }
+  REQUIRE(fields.size() == 10);
+  const auto with = [&](std::size_t i, const std::string& v) {
+    auto g = fields;
+    g[i] = v;
+    std::string line;
+    for (std::size_t k = 0; k < g.size(); ++k) line += (k ? "," : "") + g[k];
+    return line + "\n";
+  };
+  const std::vector<std::string> bad = {
+      header + row.substr(0, row.size() / 2),  // cut inside a field, no final newline
+      header + row + ",extra\n",               // an extra column
+      header + with(3, "-1"),                  // negative iterations
+      header + with(3, "4"),                   // more iterations than max_iterations
+      header + with(4, "nan"),                 // non-finite
+      header + with(3, "1e308"),               // iterations not a count
+      header + with(6, "inf"),                 // infinite time
+      header + with(1, "7"),                   // episode out of range
+      header + with(2, "2"),                   // success not 0 or 1
+      header + with(8, "Finished"),            // grasp_end not as written
+  };
+  for (std::size_t b = 0; b < bad.size(); ++b) {
+    std::ofstream(dir / "s1" / "grasp.csv") << bad[b];
+    r = merge((dir / ("bad" + std::to_string(b))).string());
+    INFO(b, ": ", bad[b]);
+    CHECK(r.status == 2);
+    CHECK(count_lines(r.err) == 1);
+    CHECK(r.err.find("grasp.csv") != std::string::npos);
+    CHECK(!fs::exists(dir / ("bad" + std::to_string(b)) / "grasp.csv"));
+  }
+}
