@@ -5,6 +5,7 @@
 #include <fstream>
 #include <functional>
 #include <map>
+#include <sstream>
 #include <string>
 
 #include <yaml-cpp/yaml.h>
@@ -86,20 +87,19 @@ struct Reader {
   }
 };
 
-// Reads `path` into c and, if robot is given, the simulated robot's keys into *robot.
-void load_into(const std::filesystem::path& path, EpisodeConfig& c, SimulatedPandaConfig* robot) {
-  const std::string file = path.string();
-  std::error_code ec;
-  if (!std::filesystem::exists(path, ec)) throw InputError(file + ": no such file");
-  if (std::filesystem::is_directory(path, ec)) throw InputError(file + ": is a directory");
-  std::ifstream in(path);
-  if (!in) throw InputError(file + ": cannot be read");
-  YAML::Node root;
+// Parses YAML text from `in` (named `file` in messages).
+YAML::Node parse(std::istream& in, const std::string& file) {
   try {
-    root = YAML::Load(in);
+    return YAML::Load(in);
   } catch (const YAML::Exception& e) {
     throw InputError(file + ": not valid YAML (line " + std::to_string(e.mark.line + 1) + ")");
   }
+}
+
+// Reads the parsed document `root` (named `file` in messages) into c and, if robot is given, the
+// simulated robot's keys into *robot.
+void read_into(const YAML::Node& root, const std::string& file, EpisodeConfig& c,
+               SimulatedPandaConfig* robot) {
   if (root.IsNull()) return;
   if (!root.IsMap()) throw InputError(file + ": must be a mapping of key: value");
   const Reader r{file};
@@ -273,6 +273,17 @@ void load_into(const std::filesystem::path& path, EpisodeConfig& c, SimulatedPan
   }
 }
 
+// Reads `path` into c and, if robot is given, the simulated robot's keys into *robot.
+void load_into(const std::filesystem::path& path, EpisodeConfig& c, SimulatedPandaConfig* robot) {
+  const std::string file = path.string();
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) throw InputError(file + ": no such file");
+  if (std::filesystem::is_directory(path, ec)) throw InputError(file + ": is a directory");
+  std::ifstream in(path);
+  if (!in) throw InputError(file + ": cannot be read");
+  read_into(parse(in, file), file, c, robot);
+}
+
 }  // namespace
 
 EpisodeConfig load_episode_config(const std::filesystem::path& path, const EpisodeConfig& base) {
@@ -285,6 +296,14 @@ SimulatedEpisodeConfig load_simulated_config(const std::filesystem::path& path,
                                              const SimulatedEpisodeConfig& base) {
   SimulatedEpisodeConfig c = base;
   load_into(path, c.episode, &c.robot);
+  return c;
+}
+
+SimulatedEpisodeConfig parse_simulated_config(const std::string& yaml, const std::string& name,
+                                              const SimulatedEpisodeConfig& base) {
+  SimulatedEpisodeConfig c = base;
+  std::istringstream in(yaml);
+  read_into(parse(in, name), name, c.episode, &c.robot);
   return c;
 }
 

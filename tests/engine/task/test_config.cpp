@@ -197,6 +197,25 @@ TEST_CASE("the simulated robot's keys: truth-world mismatch, sensors and faults"
   check_bad_files("robot_bad", cases, [](const fs::path& f) { tbe::load_simulated_config(f); });
 }
 
+TEST_CASE("YAML text reads through the same keys as a file") {
+  const tbe::SimulatedEpisodeConfig c =
+      tbe::parse_simulated_config("particles: 12\nobserver_gain: 40\n", "<kwargs>");
+  CHECK(c.episode.particles == 12);
+  CHECK(c.robot.sensor.observer_gain == 40);
+  CHECK(tbe::parse_simulated_config("", "<kwargs>").episode.particles == 100);
+  const auto error = [](const std::string& text) {
+    try {
+      tbe::parse_simulated_config(text, "<kwargs>");
+    } catch (const tbe::InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  CHECK(error("particle: 3\n") == "<kwargs>: unknown key 'particle'");
+  CHECK(error("gamma: -1\n") == "<kwargs>: key 'gamma' must not be negative");
+  CHECK(error("[1, 2\n").find("<kwargs>: not valid YAML") == 0);
+}
+
 TEST_CASE("the shipped experiment configs in tools/configs load") {
   const fs::path dir = fs::path(TBE_SCENE_DIR).parent_path() / "tools" / "configs";
   const auto mismatch = tbe::load_simulated_config(dir / "model_mismatch.yaml");

@@ -7,6 +7,7 @@
 #pragma once
 
 #include <filesystem>
+#include <string>
 
 #include "tbe/engine/robot/simulated_panda.hpp"
 #include "tbe/engine/task/episode.hpp"
@@ -32,5 +33,10 @@ EpisodeConfig load_episode_config(const std::filesystem::path& path,
 // half size below 1 mm is caught when the simulated robot loads the scene.
 SimulatedEpisodeConfig load_simulated_config(const std::filesystem::path& path,
                                              const SimulatedEpisodeConfig& base = {});
+
+// The same keys from YAML text (e.g. built by a host from its own settings); `name` stands for
+// the file in messages.
+SimulatedEpisodeConfig parse_simulated_config(const std::string& yaml, const std::string& name,
+                                              const SimulatedEpisodeConfig& base = {});
 
 }  // namespace tbe
