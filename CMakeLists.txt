@@ -29,6 +29,14 @@ find_package(CLI11 REQUIRED)
 
 include(cmake/TbeWarnings.cmake)
 
+# Every Python script the build runs (tests, bench, the bindings' pytest) runs on Debian's
+# interpreter, the one python3-numpy and python3-pybind11 belong to, unless TBE_PYTHON (or
+# Python3_EXECUTABLE) names another: a python3 earlier on PATH may lack numpy.
+set(TBE_PYTHON /usr/bin/python3 CACHE FILEPATH "The Python interpreter of the tests and bindings")
+if(EXISTS ${TBE_PYTHON} AND NOT DEFINED Python3_EXECUTABLE)
+  set(Python3_EXECUTABLE ${TBE_PYTHON})
+endif()
+
 add_subdirectory(kernels)
 add_subdirectory(engine)
 add_subdirectory(experiments)
@@ -63,6 +71,9 @@ if(TBE_BUILD_TESTS)
   add_subdirectory(tests)
 elseif(TBE_BUILD_FUZZERS)
   add_subdirectory(tests/fuzz)
+endif()
+if(NOT TBE_BUILD_FUZZERS)
+  add_subdirectory(python)  # `import tbe`, when pybind11 is found
 endif()
 if(TBE_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)

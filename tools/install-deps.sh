@@ -5,7 +5,8 @@ set -euo pipefail
 packages=(cmake ninja-build g++ pkg-config
   libmujoco-dev libqhull-dev libeigen3-dev libtbb-dev libxsimd-dev
   libbenchmark-dev doctest-dev libcli11-dev libyaml-cpp-dev nlohmann-json3-dev libfmt-dev
-  python3-matplotlib python3-numpy valgrind clang libclang-rt-14-dev)
+  python3-matplotlib python3-numpy valgrind clang libclang-rt-14-dev
+  pybind11-dev python3-pybind11 python3-dev python3-pytest)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -1,0 +1,150 @@
+// `import tbe`: the module, its exception types and the checks of numpy arguments.
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include "common.hpp"
+#include "tbe/engine/core/errors.hpp"
+
+namespace tbe::python {
+
+namespace {
+
+std::string dtype_name(const py::array& a) {
+  return py::str(a.dtype()).cast<std::string>();
+}
+
+std::string shape_text(const py::array& a) {
+  std::string s = "(";
+  for (py::ssize_t d = 0; d < a.ndim(); ++d) {
+    s += (d ? ", " : "") + std::to_string(a.shape(d));
+  }
+  return s + (a.ndim() == 1 ? ",)" : ")");
+}
+
+std::string shape_text(std::initializer_list<py::ssize_t> shape) {
+  std::string s = "(";
+  bool first = true;
+  for (const py::ssize_t e : shape) {
+    s += (first ? "" : ", ") + (e < 0 ? std::string("n") : std::to_string(e));
+    first = false;
+  }
+  return s + (shape.size() == 1 ? ",)" : ")");
+}
+
+py::array checked_array(const py::handle& obj, const char* name) {
+  if (!py::isinstance<py::array>(obj)) {
+    throw InputError(std::string(name) + " must be a numpy array, not " +
+                     py::str(py::type::handle_of(obj).attr("__name__")).cast<std::string>());
+  }
+  return py::reinterpret_borrow<py::array>(obj);
+}
+
+void check_contiguous(const py::array& a, const char* name) {
+  if (!(a.flags() & py::array::c_style)) {
+    throw InputError(std::string(name) +
+                     " must be C-contiguous (a strided view would need a copy; use "
+                     "numpy.ascontiguousarray)");
+  }
+}
+
+}  // namespace
+
+py::array doubles(const py::handle& obj, const char* name, std::initializer_list<py::ssize_t> shape,
+                  Finite finite) {
+  py::array a = checked_array(obj, name);
+  if (!a.dtype().is(py::dtype::of<double>())) {
+    throw InputError(std::string(name) + " must have dtype float64, not " + dtype_name(a));
+  }
+  bool ok = a.ndim() == static_cast<py::ssize_t>(shape.size());
+  py::ssize_t d = 0;
+  for (const py::ssize_t e : shape) {
+    if (!ok) break;
+    ok = e < 0 || a.shape(d) == e;
+    ++d;
+  }
+  if (!ok) {
+    throw InputError(std::string(name) + " must have shape " + shape_text(shape) + ", not " +
+                     shape_text(a));
+  }
+  check_contiguous(a, name);
+  const double* p = data_of(a);
+  for (py::ssize_t i = 0; i < a.size(); ++i) {
+    const double v = p[i];
+    if (std::isfinite(v) || (finite == Finite::or_minus_inf && v == -INFINITY)) continue;
+    throw InputError(std::string(name) + " holds " + (std::isnan(v) ? "a NaN" : "an infinity") +
+                     " at flat index " + std::to_string(i));
+  }
+  return a;
+}
+
+py::array bytes(const py::handle& obj, const char* name) {
+  py::array a = checked_array(obj, name);
+  if (!a.dtype().is(py::dtype::of<bool>()) && !a.dtype().is(py::dtype::of<std::uint8_t>())) {
+    throw InputError(std::string(name) + " must have dtype bool or uint8, not " + dtype_name(a));
+  }
+  if (a.ndim() != 1) {
+    throw InputError(std::string(name) + " must have shape (n,), not " + shape_text(a));
+  }
+  check_contiguous(a, name);
+  return a;
+}
+
+py::array_t<double> copy_of(const double* src, std::initializer_list<py::ssize_t> shape) {
+  py::array_t<double> out{std::vector<py::ssize_t>(shape)};
+  std::copy_n(src, out.size(), out.mutable_data());
+  return out;
+}
+
+py::array column_view(AlignedVector& column, const py::handle& owner) {
+  return py::array_t<double>({static_cast<py::ssize_t>(column.size())}, {sizeof(double)},
+                             column.data(), owner);
+}
+
+}  // namespace tbe::python
+
+PYBIND11_MODULE(_tbe, m) {
+  namespace py = pybind11;
+  using namespace tbe::python;
+  m.doc() = "tbe: tactile belief-space exploration (the C++ engine, bound with pybind11)";
+  m.attr("__version__") = TBE_VERSION;
+
+  // tbe.Error and its subclasses; InputError and SceneError are ValueErrors, MujocoError a
+  // RuntimeError. Created once, held for the life of the process.
+  static PyObject* error = PyErr_NewException("tbe.Error", PyExc_Exception, nullptr);
+  static PyObject* input = PyErr_NewException(
+      "tbe.InputError", py::make_tuple(py::handle(error), py::handle(PyExc_ValueError)).ptr(),
+      nullptr);
+  static PyObject* scene = PyErr_NewException(
+      "tbe.SceneError", py::make_tuple(py::handle(error), py::handle(PyExc_ValueError)).ptr(),
+      nullptr);
+  static PyObject* mujoco = PyErr_NewException(
+      "tbe.MujocoError", py::make_tuple(py::handle(error), py::handle(PyExc_RuntimeError)).ptr(),
+      nullptr);
+  m.attr("Error") = py::handle(error);
+  m.attr("InputError") = py::handle(input);
+  m.attr("SceneError") = py::handle(scene);
+  m.attr("MujocoError") = py::handle(mujoco);
+  py::register_exception_translator([](std::exception_ptr p) {
+    try {
+      if (p) std::rethrow_exception(p);
+    } catch (const tbe::InputError& e) {
+      PyErr_SetString(input, e.what());
+    } catch (const tbe::SceneError& e) {
+      PyErr_SetString(scene, e.what());
+    } catch (const tbe::MujocoError& e) {
+      PyErr_SetString(mujoco, e.what());
+    } catch (const tbe::Error& e) {
+      PyErr_SetString(error, e.what());
+    } catch (const std::invalid_argument& e) {  // the kernels' argument checks
+      PyErr_SetString(input, e.what());
+    } catch (const std::domain_error& e) {  // a kernel result that would not be a number
+      PyErr_SetString(input, e.what());
+    }
+  });
+
+  bind_belief(m);
+  bind_planning(m);
+  bind_kernels(m);
+  bind_episode(m);
+}
