@@ -2,10 +2,8 @@
 
 import json
 import os
-import signal
 import subprocess
 import sys
-import threading
 
 import numpy as np
 import pytest
@@ -47,27 +45,34 @@ def test_callback_errors_propagate(world):
 
 
 CTRL_C = r"""
-import os, signal, threading, sys, tbe
-seen = []
-def interrupt_soon(rec):
-    if rec.iteration == 1:
-        # Ctrl-C while the engine runs the next iteration (GIL released).
-        threading.Timer(0.2, os.kill, (os.getpid(), signal.SIGINT)).start()
-    seen.append(rec.iteration)
+import os, signal, sys, threading, time, tbe
+# An episode that cannot end early: readings that carry almost no information and no resampling
+# keep P(grasp) below 1, so it would run all 1000 iterations (minutes).
+cfg = dict(particles=10, candidates=2, max_iterations=1000, grasp_threshold=1.0, alpha_tp=0.101,
+           alpha_fp=0.1, resample=False)
+fired, handled = [], []
+def on_sigint(signum, frame):
+    handled.append(time.perf_counter())
+    raise KeyboardInterrupt
+signal.signal(signal.SIGINT, on_sigint)
+def ctrl_c():
+    fired.append(time.perf_counter())
+    os.kill(os.getpid(), signal.SIGINT)
+# Ctrl-C a second in, while the engine runs with the GIL released. No callback: only the module's
+# own signal check between iterations runs the handler before the episode returns.
+threading.Timer(1.0, ctrl_c).start()
 try:
-    tbe.run_simulated_episode(None, dict(particles=10, candidates=2, max_iterations=50,
-                                         grasp_threshold=1.0), seed=1, on_iteration=interrupt_soon)
+    tbe.run_simulated_episode(None, cfg, seed=1)
 except KeyboardInterrupt:
-    print("interrupted after", len(seen))
+    print("interrupted after", handled[0] - fired[0])
     sys.exit(0)
-print("not interrupted", len(seen))
+print("not interrupted")
 sys.exit(1)
 """
 
 
 def test_ctrl_c_stops_an_episode_at_the_next_iteration():
     out = subprocess.run([sys.executable, "-c", CTRL_C], capture_output=True, text=True,
-                         timeout=300, env=os.environ)
+                         timeout=600, env=os.environ)
     assert out.returncode == 0, out.stdout + out.stderr
-    words = out.stdout.split()
-    assert words[:2] == ["interrupted", "after"] and 1 <= int(words[2]) <= 3
+    assert float(out.stdout.split()[-1]) < 10  # one iteration, not the rest of the episode
