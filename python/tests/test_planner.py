@@ -110,3 +110,23 @@ def test_filter_step_keeps_the_views_and_grasp(scene):
     assert 0 <= p <= 1 and isinstance(pose, tbe.Pose)
     assert tbe.grasp_probability(belief, scene.box_half_size) == p
     assert tbe.grasp_succeeds_on(pose, pose, scene.box_half_size)
+
+
+def test_filter_predict_then_update(scene):
+    _, belief, res = plan_as_tbe_sim(scene, threads=1)
+    filt = tbe.ParticleFilter(scene, {"measurement_period": 0.02}, threads=1)
+    assert filt.period_steps == 5
+    k = res.trajectory.shape[0] // filt.period_steps
+    motion = tbe.Motion(scene.home_state(), res.trajectory, res.trajectory_dq,
+                        dt=res.trajectory_dt, z=np.zeros(k, dtype=bool))
+    w_view = belief.log_w
+    with pytest.raises(tbe.InputError):
+        filt.update(belief, motion)  # no predict() for this belief yet
+    p = filt.predict(belief, motion)
+    assert p["invalid"] == 0 and p["physics_steps"] > 0
+    u = filt.update(belief, motion)
+    assert 1 <= u["ess_after"] <= len(belief) and u["dropped"] == 0
+    assert np.shares_memory(w_view, belief.log_w)
+    assert np.isclose(np.exp(w_view).sum(), 1.0)
+    with pytest.raises(tbe.InputError, match="whole number"):
+        tbe.ParticleFilter(scene, measurement_period=0.021)
