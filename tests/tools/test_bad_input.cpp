@@ -4,6 +4,7 @@
 // status 2 and one line on stderr naming the problem, within 10 s, with no crash, no
 // MUJOCO_LOG.TXT in the working directory and no output file (partial or not).
 #include <doctest/doctest.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -52,6 +53,8 @@ TEST_CASE("bad input: exit 2, one stderr line naming it, no crash, hang, log fil
     std::ifstream in(panda_box);
     panda_text.assign(std::istreambuf_iterator<char>(in), {});
   }
+  const fs::path fifo = dir / "fifo";  // no writer: opening it would block for ever
+  REQUIRE(mkfifo(fifo.c_str(), 0600) == 0);
   const auto truncated = put(dir, "truncated.xml", panda_text.substr(0, panda_text.size() / 2));
   const auto not_xml = put(dir, "not_xml.xml", "this is not a scene\n");
   const auto empty = put(dir, "empty.xml", "");
@@ -109,6 +112,9 @@ TEST_CASE("bad input: exit 2, one stderr line naming it, no crash, hang, log fil
        "contact_noise",
        ""},
       {"config missing", {"--config", (dir / "none.yaml").string()}, "", "none.yaml", ""},
+      {"config is a FIFO", {"--config", fifo.string()}, "", "regular file", ""},
+      {"scene is a FIFO", {"--scene", fifo.string()}, "", "regular file", ""},
+      {"scene is a device", {"--scene", "/dev/zero"}, "", "regular file", ""},
       {"config is a directory", {"--config", dir.string()}, "", "directory", ""},
       // counts
       {"zero particles", {"--particles", "0"}, "", "--particles", ""},
@@ -181,4 +187,18 @@ TEST_CASE("bad input: exit 2, one stderr line naming it, no crash, hang, log fil
   // Nothing was left in the working directory.
   CHECK(fs::is_empty(dir / "cwd"));
   fs::permissions(unreadable, fs::perms::owner_all);
+}
+
+TEST_CASE("output that cannot reach standard output is an error, not a success") {
+  // /dev/full takes nothing: every write to it fails with ENOSPC.
+  for (const std::string cmd :
+       {"plan --particles 5 --candidates 1 --json", "kernel likelihood", "--version"}) {
+    const auto r = run_process(
+        {"/bin/sh", "-c", std::string(TBE_SIM_EXE) + " " + cmd + " > /dev/full"},
+        cmd == "kernel likelihood" ? "{\"distance\": [0.0, 0.01], \"model\": \"smooth\"}" : "", 60);
+    INFO(cmd, ": ", r.err);
+    CHECK(r.status == 2);
+    CHECK(count_lines(r.err) == 1);
+    CHECK(r.err.find("standard output") != std::string::npos);
+  }
 }

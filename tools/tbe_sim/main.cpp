@@ -25,6 +25,16 @@ namespace {
 constexpr int kExitBadInput = 2;
 constexpr int kExitInternal = 3;
 
+// `status`, unless what was printed did not reach standard output (a full disk, a closed pipe):
+// then one line on stderr and the bad-input status.
+int flushed(int status) {
+  if (std::fflush(stdout) != 0 || std::ferror(stdout)) {
+    std::fprintf(stderr, "tbe_sim: error: cannot write to standard output\n");
+    return kExitBadInput;
+  }
+  return status;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -68,18 +78,18 @@ int main(int argc, char** argv) {
 
   try {
     app.parse(argc, argv);  // subcommands run as callbacks in here
-    if (kernel->parsed() || plan->parsed() || experiment->parsed()) return 0;
+    if (kernel->parsed() || plan->parsed() || experiment->parsed()) return flushed(0);
     o.particles_given = particles->count() > 0;
     o.candidates_given = candidates->count() > 0;
     o.method_given = method->count() > 0;
     o.rollout_given = rollout->count() > 0;
     o.max_iterations_given = max_iterations->count() > 0;
-    return tbe::cli::run_main_job(o);
+    return flushed(tbe::cli::run_main_job(o));
   } catch (const tbe::cli::CommandExit& e) {
     if (!e.message.empty()) std::fprintf(stderr, "tbe_sim: %s\n", e.message.c_str());
     return e.status;
   } catch (const CLI::ParseError& e) {
-    if (e.get_exit_code() == 0) return app.exit(e);
+    if (e.get_exit_code() == 0) return flushed(app.exit(e));
     std::fprintf(stderr, "tbe_sim: error: %s\n", e.what());
     return kExitBadInput;
   } catch (const tbe::cli::UsageError& e) {

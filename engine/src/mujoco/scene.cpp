@@ -103,6 +103,8 @@ ModelPtr load_model(const std::filesystem::path& path) {
   const auto status = std::filesystem::status(path, ec);
   if (ec || !std::filesystem::exists(status)) throw SceneError(name + ": no such file");
   if (std::filesystem::is_directory(status)) throw SceneError(name + ": is a directory");
+  // A FIFO or a device would block or never end: refused before it is opened.
+  if (!std::filesystem::is_regular_file(status)) throw SceneError(name + ": not a regular file");
   {
     std::ifstream probe(path, std::ios::binary);
     if (!probe) throw SceneError(name + ": cannot be read");

@@ -279,6 +279,10 @@ void load_into(const std::filesystem::path& path, EpisodeConfig& c, SimulatedPan
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) throw InputError(file + ": no such file");
   if (std::filesystem::is_directory(path, ec)) throw InputError(file + ": is a directory");
+  // A FIFO or a device would block or never end: refused before it is opened.
+  if (!std::filesystem::is_regular_file(path, ec)) {
+    throw InputError(file + ": not a regular file");
+  }
   std::ifstream in(path);
   if (!in) throw InputError(file + ": cannot be read");
   read_into(parse(in, file), file, c, robot);
