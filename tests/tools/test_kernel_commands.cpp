@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -198,4 +199,34 @@ TEST_CASE("kernel commands: bad input exits 2 with one line on stderr and nothin
   const auto r = run_process({TBE_SIM_EXE, "kernel"});
   CHECK(r.status == 2);
   CHECK(count_lines(r.err) == 1);
+}
+
+TEST_CASE("kernel commands: inputs past their caps are refused at once, one line naming the cap") {
+  // 20,001 particles for the N x N kernels: refused before the kernel runs.
+  std::string particles = "{\"particles\": [";
+  std::string p_contact = "{\"p_contact\": [", weights = "\"weights\": [",
+              hyp = "\"hyp_contact\": [";
+  for (int i = 0; i <= 20000; ++i) {
+    const std::string sep = i ? "," : "";
+    particles += sep + "[" + std::to_string(i) + "]";
+    p_contact += sep + "0.5";
+    weights += sep + "1";
+    hyp += sep + "0";
+  }
+  particles += "]}";
+  const std::string expected = p_contact + "], " + weights + "], " + hyp + "]}";
+  for (const auto& [cmd, input] : std::vector<std::pair<std::string, std::string>>{
+           {"entropy", particles}, {"expected-entropy", expected}}) {
+    const auto r = run_process({TBE_SIM_EXE, "kernel", cmd}, input, 10);
+    INFO(cmd, ": ", r.err);
+    CHECK(r.status == 2);
+    CHECK(count_lines(r.err) == 1);
+    CHECK(r.err.find("20000") != std::string::npos);
+    CHECK(r.out.empty());
+  }
+  // More than 64 MiB on stdin.
+  const auto big = run_process({TBE_SIM_EXE, "kernel", "likelihood"},
+                               std::string((std::size_t{64} << 20) + 16, ' '), 30);
+  CHECK(big.status == 2);
+  CHECK(big.err.find("64 MiB") != std::string::npos);
 }

@@ -23,13 +23,25 @@ namespace {
 using nlohmann::json;
 namespace tk = tbe::kernels;
 
+// The kernel commands' caps: stdin's size, and the particles of the N x N kernels (the uniform
+// kernel's neighbour search and the pairwise expected entropy take seconds there).
+constexpr std::size_t kMaxKernelInputBytes = std::size_t{64} << 20;
+constexpr std::size_t kMaxPairwiseParticles = 20000;
+
 // One command's view of its JSON input: every complaint names the command and the key, on one
 // line.
 class Input {
  public:
   Input(std::istream& in, std::string command, std::initializer_list<const char*> keys)
       : command_(std::move(command)) {
-    const std::string text{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+    // At most kMaxKernelInputBytes (and one more to tell): a larger input is refused unread.
+    std::string text(kMaxKernelInputBytes + 1, '\0');
+    in.read(text.data(), static_cast<std::streamsize>(text.size()));
+    text.resize(static_cast<std::size_t>(in.gcount()));
+    if (text.size() > kMaxKernelInputBytes) {
+      fail("stdin holds more than " + std::to_string(kMaxKernelInputBytes >> 20) +
+           " MiB (the kernel commands' cap)");
+    }
     try {
       doc_ = json::parse(text);
     } catch (const json::exception& e) {
@@ -146,7 +158,19 @@ auto run_kernel(const Input& input, F&& f) {
   }
 }
 
-void write(std::ostream& out, const json& result) {
+// Whether every number in `v` is finite (nlohmann writes a non-finite one as null).
+bool all_finite(const json& v) {
+  if (v.is_number_float()) return std::isfinite(v.get<double>());
+  if (v.is_array() || v.is_object()) {
+    for (const auto& e : v) {
+      if (!all_finite(e)) return false;
+    }
+  }
+  return true;
+}
+
+void write(const Input& input, std::ostream& out, const json& result) {
+  if (!all_finite(result)) input.fail("the result is not finite (no number to print)");
   out << result.dump() << '\n';
 }
 
@@ -161,6 +185,10 @@ void run_kernel_entropy(std::istream& in, std::ostream& out) {
     input.fail("\"particles\" must be a non-empty array of coordinate arrays");
   }
   const std::size_t n = rows.size();
+  if (n > kMaxPairwiseParticles) {
+    input.fail("more than " + std::to_string(kMaxPairwiseParticles) +
+               " particles (the kernel is N x N; the command's cap)");
+  }
   std::vector<std::vector<double>> columns;
   for (std::size_t i = 0; i < n; ++i) {
     const auto c = input.numbers(rows[i], "\"particles\"[" + std::to_string(i) + "]");
@@ -201,17 +229,22 @@ void run_kernel_entropy(std::istream& in, std::ostream& out) {
   std::vector<double> scratch(tk::uniform_kernel_scratch_size(n, dims));
   const tk::ParticleEntropy e = run_kernel(
       input, [&] { return tk::particle_entropy(coords, n, log_w, rho, omega, scratch); });
-  write(out, json{{"kernel", omega},
-                  {"H_w", e.h_w},
-                  {"H_omega", e.h_omega},
-                  {"log_volume", e.log_volume},
-                  {"H_upper", e.h_upper}});
+  write(input, out,
+        json{{"kernel", omega},
+             {"H_w", e.h_w},
+             {"H_omega", e.h_omega},
+             {"log_volume", e.log_volume},
+             {"H_upper", e.h_upper}});
 }
 
 void run_kernel_expected_entropy(std::istream& in, std::ostream& out) {
   const Input input(in, "expected-entropy", {"weights", "p_contact", "hyp_contact"});
   const auto p = input.numbers("p_contact");
   const std::size_t n = p.size();
+  if (n > kMaxPairwiseParticles) {
+    input.fail("more than " + std::to_string(kMaxPairwiseParticles) +
+               " particles (the pairwise form is N x N; the command's cap)");
+  }
   for (std::size_t i = 0; i < n; ++i) {
     if (!(p[i] >= 0.0 && p[i] <= 1.0)) {
       input.fail("\"p_contact\"[" + std::to_string(i) + "] is outside [0, 1]");
@@ -242,7 +275,7 @@ void run_kernel_expected_entropy(std::istream& in, std::ostream& out) {
       input, [&] { return tk::expected_weight_entropy_pairwise(log_w0, p, z, scratch); });
   const double grouped =
       run_kernel(input, [&] { return tk::expected_weight_entropy_grouped(log_w0, p, z); });
-  write(out, json{{"pairwise", pairwise}, {"grouped", grouped}});
+  write(input, out, json{{"pairwise", pairwise}, {"grouped", grouped}});
 }
 
 void run_kernel_likelihood(std::istream& in, std::ostream& out) {
@@ -263,7 +296,7 @@ void run_kernel_likelihood(std::istream& in, std::ostream& out) {
 
   std::vector<double> p(distance.size());
   run_kernel(input, [&] { tk::contact_probability(model, params, distance, p); });
-  write(out, json{{"p_contact", p}});
+  write(input, out, json{{"p_contact", p}});
 }
 
 CLI::App* add_kernel_commands(CLI::App& app) {

@@ -17,6 +17,8 @@
 // malformed JSON, an unknown or missing key, a wrong type, mismatched lengths, an empty array, a
 // non-finite number (JSON itself has no NaN), a negative weight, all weights zero, a probability
 // outside [0, 1], a hypothesis flag other than 0/1 - throws UsageError with a one-line message.
+// So do an input over 64 MiB, more than 20,000 particles for the two N x N kernels (entropy,
+// expected-entropy), and a result that is not finite (never printed as null).
 #pragma once
 
 #include <iosfwd>
