@@ -12,6 +12,7 @@ endif()
 
 option(TBE_BUILD_TESTS "Build the doctest suites" ON)
 option(TBE_BUILD_BENCHMARKS "Build the Google Benchmark suites" ON)
+option(TBE_WITH_RENDER "Build tbe_sim render when OSMesa and lodepng are found" ON)
 option(TBE_BUILD_FUZZERS "Build the libFuzzer targets instead of the tests (clang; preset fuzz)" OFF)
 
 # Every dependency is a Debian package found through its own CMake config.
@@ -32,6 +33,7 @@ include(cmake/TbeWarnings.cmake)
 add_subdirectory(kernels)
 add_subdirectory(engine)
 add_subdirectory(experiments)
+add_subdirectory(render)  # sets TBE_HAVE_RENDER
 add_subdirectory(tools)
 
 # cmake --install: headers, libraries, tbe_sim, the scenes and a CMake package,

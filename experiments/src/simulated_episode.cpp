@@ -1,11 +1,51 @@
 #include "tbe/experiments/simulated_episode.hpp"
 
 #include <cmath>
+#include <cstdint>
 #include <memory>
+#include <optional>
 
 #include "tbe/engine/core/errors.hpp"
 
 namespace tbe {
+namespace {
+
+// Forwards everything to the simulated Panda and samples its truth world after every
+// trace.every_cycles-th cycle.
+class TracingBackend final : public RobotBackend {
+ public:
+  TracingBackend(SimulatedPanda& panda, TruthTrace& trace) : panda_(panda), trace_(trace) {
+    if (trace.every_cycles == 0) throw InputError("TruthTrace: every_cycles must be > 0");
+  }
+  [[nodiscard]] RobotState read_state() override { return panda_.read_state(); }
+  void write_command(const JointImpedanceCommand& command) override {
+    panda_.write_command(command);
+  }
+  CycleReport advance() override {
+    const CycleReport r = panda_.advance();
+    if (++cycles_ % trace_.every_cycles == 0) sample();
+    return r;
+  }
+  [[nodiscard]] double cycle_period() const override { return panda_.cycle_period(); }
+  [[nodiscard]] const PandaLimits& limits() const override { return panda_.limits(); }
+
+ private:
+  void sample() {
+    const mjData& d = panda_.truth_data();
+    const PandaIndex& ix = panda_.index();
+    trace_.rows.push_back(d.time);
+    for (const int a : ix.arm_qpos) trace_.rows.push_back(d.qpos[a]);
+    for (const int f : ix.finger_qpos) trace_.rows.push_back(d.qpos[f]);
+    for (int k = 0; k < 7; ++k) trace_.rows.push_back(d.qpos[ix.box_qpos + k]);
+  }
+
+  SimulatedPanda& panda_;
+  TruthTrace& trace_;
+  std::uint64_t cycles_ = 0;
+};
+static_assert(TruthTrace::kTraceWidth == 1 + kArmDof + 2 + 7);
+
+}  // namespace
 
 Pose random_true_pose(const PandaScene& scene, const Rng& rng) {
   Rng truth = rng.split(RngPurpose::true_pose);
@@ -18,12 +58,14 @@ Pose random_true_pose(const PandaScene& scene, const Rng& rng) {
 
 EpisodeResult run_simulated_episode(const PandaScene& scene, const SimulatedEpisodeConfig& cfg,
                                     const Rng& rng, int threads,
-                                    const IterationCallback& on_iteration) {
+                                    const IterationCallback& on_iteration, TruthTrace* trace) {
   const Pose true_pose = random_true_pose(scene, rng);
   SimulatedPanda panda(scene.model, cfg.robot, rng.split(RngPurpose::sensor_noise),
                        scene.path.string());
   panda.reset(true_pose, home_state(scene).q);
-  ControlLoop loop(panda, cfg.episode.loop);
+  std::optional<TracingBackend> tracing;
+  if (trace != nullptr) tracing.emplace(panda, *trace);
+  ControlLoop loop(tracing ? static_cast<RobotBackend&>(*tracing) : panda, cfg.episode.loop);
   Pose before_grasp = true_pose;  // where the box is when the grasp starts
   EpisodeResult res = run_episode(
       scene, loop, true_pose, cfg.episode, rng.split(RngPurpose::experiment), threads,

@@ -31,7 +31,8 @@ std::string slurp(const fs::path& p) {
 
 }  // namespace
 
-TEST_CASE("main job: --json summary and --log, the same log with 1, 2 and 4 threads" * doctest::test_suite("slow")) {
+TEST_CASE("main job: --json summary and --log, the same log with 1, 2 and 4 threads" *
+          doctest::test_suite("slow")) {
   const fs::path dir = fs::temp_directory_path() / "tbe_test_main_job";
   fs::remove_all(dir);
   fs::create_directories(dir);
@@ -69,6 +70,12 @@ TEST_CASE("main job: --json summary and --log, the same log with 1, 2 and 4 thre
       CHECK(rec["candidates"].size() <= 5);
       CHECK(rec["z"].is_array());
       CHECK(rec["chosen_trajectory"]["q"].size() % 7 == 0);
+      // What a replay needs (tbe_sim render): the scene, the truth world's motion at 50 Hz.
+      CHECK(rec["scene"]["fingerprint"].is_string());
+      CHECK(rec["replay"]["rows"].size() > 10);
+      CHECK(rec["replay"]["rows"][0].size() == 17);
+      CHECK(rec.contains("initial_belief") == (it == 1));
+      CHECK(rec.contains("grasp") == (it == iterations));
     }
     if (threads == "1") {
       // The pictures of the episode, where Debian's matplotlib is installed.

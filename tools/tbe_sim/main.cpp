@@ -15,6 +15,7 @@
 #include "kernel_commands.hpp"
 #include "main_job.hpp"
 #include "plan_command.hpp"
+#include "render_command.hpp"
 #include "tbe/engine/core/errors.hpp"
 
 namespace {
@@ -52,7 +53,9 @@ int main(int argc, char** argv) {
   CLI::Option* max_iterations =
       app.add_option("--max-iterations", o.max_iterations, "localising motions before grasping")
           ->check(CLI::Range(0, 1000));
-  app.add_option("--log", o.log, "write a JSONL log, one line per iteration");
+  app.add_option(
+      "--log", o.log,
+      "write a JSONL log, one line per iteration (what plot_episode.py and `render` read)");
   app.add_flag("--json", o.json, "print the final summary as one JSON object");
   app.add_option("--config", o.config,
                  "YAML file of episode and simulated-robot parameters (tools/example_config.yaml "
@@ -62,10 +65,11 @@ int main(int argc, char** argv) {
   const CLI::App* kernel = tbe::cli::add_kernel_commands(app);
   const CLI::App* plan = tbe::cli::add_plan_command(app);
   const CLI::App* experiment = tbe::cli::add_experiment_commands(app);
+  const CLI::App* render = tbe::cli::add_render_command(app);
 
   try {
     app.parse(argc, argv);  // subcommands run as callbacks in here
-    if (kernel->parsed() || plan->parsed() || experiment->parsed()) return 0;
+    if (kernel->parsed() || plan->parsed() || experiment->parsed() || render->parsed()) return 0;
     o.particles_given = particles->count() > 0;
     o.candidates_given = candidates->count() > 0;
     o.method_given = method->count() > 0;

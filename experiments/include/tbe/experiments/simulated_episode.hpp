@@ -2,7 +2,9 @@
 // Table I experiment. The true box pose is drawn from the seed around the scene's nominal pose.
 #pragma once
 
+#include <cstddef>
 #include <string>
+#include <vector>
 
 #include "tbe/engine/robot/simulated_panda.hpp"
 #include "tbe/engine/task/config.hpp"
@@ -14,11 +16,26 @@ namespace tbe {
 // turned by up to +-0.3 rad, uniformly, from rng.split(RngPurpose::true_pose).
 Pose random_true_pose(const PandaScene& scene, const Rng& rng);
 
+// The truth world's state sampled every `every_cycles` 1 ms control cycles, for replaying an
+// episode (tbe_sim render). Each sample is kTraceWidth numbers: t (s since the robot's reset, at
+// the end of the cycle), the arm's joint positions q1..q7 (rad), the two finger joints (m), and
+// the box pose x y z (m) qw qx qy qz.
+struct TruthTrace {
+  static constexpr std::size_t kTraceWidth = 17;
+  std::size_t every_cycles = 20;  // > 0
+  std::vector<double> rows;       // (samples x kTraceWidth), appended to; the caller may clear it
+};
+
 // Places the box at random_true_pose(scene, rng), the arm at home, and runs the episode; success
-// is judged on the ground truth (the box lifted by grasp.min_rise and held).
+// is judged on the ground truth (the box lifted by grasp.min_rise and held). With a `trace`, every
+// trace->every_cycles-th cycle of the truth world is appended to trace->rows (recording changes
+// nothing in the episode); on_iteration runs after its iteration's last cycle, so a callback that
+// takes and clears the rows gets each iteration's motion, and the rows left at the end are the
+// final grasp and lift.
 EpisodeResult run_simulated_episode(const PandaScene& scene, const SimulatedEpisodeConfig& cfg,
                                     const Rng& rng, int threads,
-                                    const IterationCallback& on_iteration = {});
+                                    const IterationCallback& on_iteration = {},
+                                    TruthTrace* trace = nullptr);
 
 // One open-loop grasp (execute_grasp) against the simulated Panda with the box off the grasp's
 // target, for calibrating grasp_succeeds_on (tbe_sim experiment grasp-tolerance). The grasp is

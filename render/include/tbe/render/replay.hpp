@@ -1,0 +1,74 @@
+// An episode as `tbe_sim --log` records it, read back for replay (tbe_sim render). No GL: this
+// part is always built.
+//
+// The log is one JSON object per localising iteration. Besides what tools/plot_episode.py reads,
+// each line holds the scene's identity ("scene": file and fingerprint), the measurement period,
+// and "replay": the truth world sampled every few control cycles during that iteration
+// (tbe::TruthTrace rows: t, q1..q7, the two finger joints, the box pose x y z qw qx qy qz). The
+// first line also holds "initial_belief" (the prior), the last one "grasp" (the estimate, how the
+// grasp ended, whether the box was lifted, and the grasp's own replay rows).
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <mujoco/mujoco.h>
+
+#include "tbe/engine/mujoco/scene.hpp"
+
+namespace tbe::render {
+
+// Numbers in one replay row: t (s), q1..q7 (rad), finger joints (m), box x y z (m) qw qx qy qz.
+inline constexpr std::size_t kReplayWidth = 17;
+
+// A hex string identifying a model's structure and geometry (counts, names, body and geom poses,
+// geom types, sizes and colours): two loads of the same scene give the same fingerprint, a
+// different scene (another box, another robot) a different one.
+std::string scene_fingerprint(const mjModel& m);
+
+struct ReplayParticle {
+  double x = 0, y = 0, z = 0;  // m, box centre
+  double yaw = 0;              // rad
+  double weight = 0;           // normalised
+};
+
+// One stretch of the episode: a localising iteration (its motion, settling and withdrawal) or the
+// final grasp and lift.
+struct ReplaySegment {
+  std::size_t iteration = 0;                       // 1-based; 0 for the grasp
+  std::vector<double> rows;                        // (samples x kReplayWidth), time increasing
+  std::vector<ReplayParticle> belief_before;       // the belief during the motion
+  std::vector<ReplayParticle> belief_after;        // after the filter (the grasp: same as before)
+  std::vector<std::array<double, 3>> chosen_path;  // m, the chosen candidate's tcp path
+  // m, the tcp at each contact reading (z = 1) and its time (s since the motion started)
+  std::vector<std::array<double, 3>> contacts;
+  std::vector<double> contact_times;
+  double grasp_probability_before = 0;  // P(grasp) during the motion
+  double grasp_probability = 0;         // after the filter
+  bool contact = false;                 // any contact reading in the motion
+  std::string grasp_end;                // the grasp only: how its motions ended
+  bool lifted = false;                  // the grasp only: the box was lifted and held
+};
+
+struct EpisodeReplay {
+  std::filesystem::path scene_file;       // as the log names it
+  std::string fingerprint;                // scene_fingerprint of the scene the episode ran in
+  std::array<double, 3> box_half_size{};  // m
+  std::size_t iterations = 0;
+  std::vector<ReplaySegment> segments;  // the iterations in order, then the grasp
+};
+
+// Reads and checks a whole log. Throws tbe::InputError (one line naming the file, the line and
+// the field) for a missing or unreadable file, an empty log, malformed JSON, a missing or
+// ill-typed field, a row of the wrong width, non-finite numbers, iterations out of order, or a log
+// written without the replay fields (an older tbe_sim).
+EpisodeReplay read_episode_log(const std::filesystem::path& log);
+
+// Throws tbe::InputError unless `scene` is the scene the log's episode ran in (same fingerprint).
+void check_same_scene(const EpisodeReplay& replay, const PandaScene& scene,
+                      const std::filesystem::path& log);
+
+}  // namespace tbe::render
