@@ -116,8 +116,9 @@ void run_render(const RenderCommandOptions& o) {
   render::check_same_scene(replay, scene, o.log);
 #ifndef TBE_HAVE_RENDER
   throw UsageError(
-      "render: this tbe_sim was built without rendering (OSMesa and lodepng were not found at "
-      "configure time: install libosmesa6-dev and liblodepng-dev, then configure again)");
+      "render: this tbe_sim was built without rendering (OSMesa or lodepng not found at configure "
+      "time, or TBE_WITH_RENDER=OFF: install libosmesa6-dev and liblodepng-dev, then configure "
+      "again)");
 #else
   render::RenderOptions ro;
   ro.width = o.width;
