@@ -25,9 +25,15 @@ def test_episode_equals_tbe_sim(world, tmp_path):
     assert res.grasp_probability == ref["grasp_probability"]
     lines = [json.loads(s) for s in (tmp_path / "ep.jsonl").read_text().splitlines()]
     assert len(lines) == len(records)
+    # The CLI log also carries what `tbe_sim render` replays (the scene's identity, the truth
+    # world's motion, the prior on the first line and the grasp on the last); the record holds
+    # every other field of the log, with its value.
+    replay_only = {"scene", "measurement_period", "replay", "initial_belief", "grasp"}
     for rec, line in zip(records, lines):
         assert isinstance(rec, tbe.IterationRecord)
-        assert rec.to_dict() == line  # every field of the log, every value
+        assert "replay" in line and "scene" in line
+        line = {k: v for k, v in line.items() if k not in replay_only}
+        assert rec.to_dict() == line  # every other field of the log, every value
         assert set(vars(rec)) - {"_line"} == set(line)
         assert rec.belief.shape == (20, 5) and rec.chosen_trajectory["q"].shape[1] == 7
         assert rec.z.dtype == np.uint8 and rec.z.shape == (len(line["z"]),)
