@@ -34,13 +34,16 @@ class Input {
  public:
   Input(std::istream& in, std::string command, std::initializer_list<const char*> keys)
       : command_(std::move(command)) {
-    // At most kMaxKernelInputBytes (and one more to tell): a larger input is refused unread.
-    std::string text(kMaxKernelInputBytes + 1, '\0');
-    in.read(text.data(), static_cast<std::streamsize>(text.size()));
-    text.resize(static_cast<std::size_t>(in.gcount()));
-    if (text.size() > kMaxKernelInputBytes) {
-      fail("stdin holds more than " + std::to_string(kMaxKernelInputBytes >> 20) +
-           " MiB (the kernel commands' cap)");
+    // At most kMaxKernelInputBytes (and one chunk more to tell): a larger input is refused
+    // without reading the rest.
+    std::string text;
+    char chunk[1 << 16];
+    while (in.read(chunk, sizeof(chunk)) || in.gcount() > 0) {
+      text.append(chunk, static_cast<std::size_t>(in.gcount()));
+      if (text.size() > kMaxKernelInputBytes) {
+        fail("stdin holds more than " + std::to_string(kMaxKernelInputBytes >> 20) +
+             " MiB (the kernel commands' cap)");
+      }
     }
     try {
       doc_ = json::parse(text);
