@@ -187,9 +187,9 @@ GraspTables grasp_tables(const GraspSweep& sweep, const std::vector<GraspEpisode
                   {"iterations_mean", mean},
                   {"iterations_std", sd},
                   {"median_wall_s", walls.empty() ? 0.0 : walls[walls.size() / 2]}};
-    t.table_md += fmt::format("| {} | {} | {:.2f} | [{:.2f}, {:.2f}] | {:.1f} +- {:.1f} |\n", m,
-                              n + errored, n ? static_cast<double>(k) / n : 0.0, ci[0], ci[1],
-                              mean, sd);
+    t.table_md +=
+        fmt::format("| {} | {} | {:.2f} | [{:.2f}, {:.2f}] | {:.1f} +- {:.1f} |\n", m, n + errored,
+                    n ? static_cast<double>(k) / n : 0.0, ci[0], ci[1], mean, sd);
     if (errored > 0) {
       errors_md += fmt::format(
           "- {}: {} of {} episodes raised an error (grasp.csv, column error); the rates and "

@@ -79,7 +79,8 @@ std::size_t entries_in(const fs::path& dir) {
 
 }  // namespace
 
-TEST_CASE("experiment entropy-validation writes a CSV, a summary and (with matplotlib) a PNG" * doctest::test_suite("slow")) {
+TEST_CASE("experiment entropy-validation writes a CSV, a summary and (with matplotlib) a PNG" *
+          doctest::test_suite("slow")) {
   const TempDir tmp;
   const fs::path out = tmp.path() / "nested" / "fig4";  // created by the command
   const auto r = run_process(

@@ -50,7 +50,8 @@ std::vector<std::string> args(const fs::path& out, const std::string& shard) {
 
 }  // namespace
 
-TEST_CASE("experiment grasp writes its table, and shards add up to the single run" * doctest::test_suite("slow")) {
+TEST_CASE("experiment grasp writes its table, and shards add up to the single run" *
+          doctest::test_suite("slow")) {
   const fs::path dir = fs::temp_directory_path() / "tbe_test_grasp";
   fs::remove_all(dir);
   auto r = run_process(args(dir / "all", "1/1"), "", 300);

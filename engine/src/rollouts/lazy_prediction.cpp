@@ -5,6 +5,7 @@
 #include <limits>
 #include <numeric>
 
+#include "core/finite.hpp"
 #include "core/headroom.hpp"
 #include "tbe/engine/core/errors.hpp"
 #include "tbe/engine/rollouts/panda_rollouts.hpp"
@@ -14,12 +15,7 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-bool all_finite(const double* v, int n) {
-  for (int i = 0; i < n; ++i) {
-    if (!std::isfinite(v[i])) return false;
-  }
-  return true;
-}
+using detail::all_finite;
 
 }  // namespace
 

@@ -11,6 +11,7 @@
 #include <oneapi/tbb/parallel_for.h>
 #include <oneapi/tbb/partitioner.h>
 
+#include "core/finite.hpp"
 #include "core/headroom.hpp"
 #include "tbe/engine/core/errors.hpp"
 
@@ -29,12 +30,7 @@ constexpr std::pair<int, RolloutFailure> kWarningFailures[] = {
     {mjWARN_INERTIA, RolloutFailure::singular_inertia},
 };
 
-bool all_finite(const double* v, int n) {
-  for (int i = 0; i < n; ++i) {
-    if (!std::isfinite(v[i])) return false;
-  }
-  return true;
-}
+using detail::all_finite;
 
 }  // namespace
 

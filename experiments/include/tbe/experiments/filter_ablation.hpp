@@ -49,8 +49,8 @@
 //     same rollouts (made once) and differ only in their weights.
 //  6. After step K, per filter (normalised weights w):
 //     MSE = sum_i w_i ||(x_i - x, y_i - y, s wrap(yaw_i - yaw))||^2, m^2, against the true final
-//       pose (x, y, yaw), s = yaw_scale m/rad (default half the box's longest side, docs/design.md's
-//       entropy coordinates), wrap to (-pi, pi];
+//       pose (x, y, yaw), s = yaw_scale m/rad (default half the box's longest side,
+//       docs/design.md's entropy coordinates), wrap to (-pi, pi];
 //     active share = #{i : w_i >= weight_floor_factor / N} / N: a particle is active if it is not
 //       a low-weight particle in the sense of the resampling trigger, so after a resampling step
 //       (or a step that did not trigger one) every particle of smooth_resampled is active, up to

@@ -2,11 +2,11 @@
 // it: H_Omega = log(mean_d Omega_d) (Eq. 8), log V(Omega) = sum_d log Omega_d, and the upper bound
 // H_upper = H_w + log V(Omega) (Eq. 5).
 //
-// Omega (docs/design.md): for each particle take its rho nearest particles INCLUDING itself (Euclidean
-// distance in the given coordinates), fit the tight axis-aligned box, average each box side over
-// all particles (unweighted), and scale by 1 / (rho^(1/d) - 1). On a regular 1-D grid of spacing h
-// this is exactly h. Ties in distance are broken by particle index (lower first), so the result
-// does not depend on the code path. Each Omega_d is floored at kUniformKernelSideFloor, so
+// Omega (docs/design.md): for each particle take its rho nearest particles INCLUDING itself
+// (Euclidean distance in the given coordinates), fit the tight axis-aligned box, average each box
+// side over all particles (unweighted), and scale by 1 / (rho^(1/d) - 1). On a regular 1-D grid of
+// spacing h this is exactly h. Ties in distance are broken by particle index (lower first), so the
+// result does not depend on the code path. Each Omega_d is floored at kUniformKernelSideFloor, so
 // duplicate particles (or a single one) never give 0, -inf or NaN downstream.
 //
 // rho >= N_p is clamped to N_p (every box is then the bounding box of the whole set); a single

@@ -1,4 +1,5 @@
-// Expected information gain of one candidate motion (paper Alg. 1; docs/design.md, "Information gain").
+// Expected information gain of one candidate motion (paper Alg. 1; docs/design.md, "Information
+// gain").
 //
 // Given the belief at the start (particles x_0, weights w_0) and the predicted particle states
 // x_k along the candidate at evaluation steps k = 1..K, the gain at step k is
