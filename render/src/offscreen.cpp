@@ -23,35 +23,24 @@ struct ModelDeleter {
   void operator()(mjModel* m) const { mj_deleteModel(m); }
 };
 
+// The free camera of each view: where it looks (m), how far (m), azimuth and elevation (deg).
+struct CameraPreset {
+  double lookat[3], distance, azimuth, elevation;
+};
+constexpr CameraPreset kPresets[] = {
+    {{0.42, 0.0, 0.2}, 1.25, 210, -30},   // oblique
+    {{0.45, 0.0, 0.0}, 1.1, 180, -89.9},  // top
+    {{0.35, 0.0, 0.3}, 1.6, 270, -8},     // side
+};
+
 void look(mjvCamera& cam, CameraView view) {
   mjv_defaultCamera(&cam);
   cam.type = mjCAMERA_FREE;
-  switch (view) {
-    case CameraView::oblique:
-      cam.lookat[0] = 0.42;
-      cam.lookat[1] = 0.0;
-      cam.lookat[2] = 0.2;
-      cam.distance = 1.25;
-      cam.azimuth = 210;
-      cam.elevation = -30;
-      break;
-    case CameraView::top:
-      cam.lookat[0] = 0.45;
-      cam.lookat[1] = 0.0;
-      cam.lookat[2] = 0.0;
-      cam.distance = 1.1;
-      cam.azimuth = 180;
-      cam.elevation = -89.9;
-      break;
-    case CameraView::side:
-      cam.lookat[0] = 0.35;
-      cam.lookat[1] = 0.0;
-      cam.lookat[2] = 0.3;
-      cam.distance = 1.6;
-      cam.azimuth = 270;
-      cam.elevation = -8;
-      break;
-  }
+  const CameraPreset& p = kPresets[static_cast<int>(view)];
+  for (int k = 0; k < 3; ++k) cam.lookat[k] = p.lookat[k];
+  cam.distance = p.distance;
+  cam.azimuth = p.azimuth;
+  cam.elevation = p.elevation;
 }
 
 }  // namespace
