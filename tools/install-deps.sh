@@ -6,7 +6,7 @@
 set -euo pipefail
 packages=(cmake ninja-build g++ pkg-config
   libmujoco-dev libqhull-dev libeigen3-dev libtbb-dev libxsimd-dev
-  libbenchmark-dev doctest-dev libcli11-dev libyaml-cpp-dev nlohmann-json3-dev libfmt-dev
+  libbenchmark-dev doctest-dev libcli11-dev libyaml-cpp-dev nlohmann-json3-dev libfmt-dev libssl-dev
   python3-matplotlib python3-numpy valgrind clang libclang-rt-14-dev
   pybind11-dev python3-pybind11 python3-dev python3-pytest
   libosmesa6-dev liblodepng-dev ffmpeg)

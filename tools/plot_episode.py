@@ -158,7 +158,10 @@ def read_log(path):
         if not line.strip():
             continue
         try:
-            rec = parse_record(json.loads(line))
+            obj = json.loads(line)
+            if isinstance(obj, dict) and "grasp" in obj and "iteration" not in obj:
+                continue  # the grasp line that ends the log
+            rec = parse_record(obj)
         except json.JSONDecodeError as e:
             raise LogError(f"{path}:{n}: invalid JSON: {e.msg} (character {e.pos + 1})") from None
         except (LogError, RecursionError) as e:

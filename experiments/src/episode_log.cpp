@@ -1,15 +1,38 @@
 #include "tbe/experiments/episode_log.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <filesystem>
 #include <string>
+#include <utility>
 
 #include "tbe/engine/kinematics/inverse_kinematics.hpp"
 
 namespace tbe {
 
-TcpPath::TcpPath(const PandaScene& scene) : scene_(scene), d_(make_data(*scene.model)) {}
+nlohmann::json belief_json(const Belief& b) {
+  nlohmann::json ps = nlohmann::json::array();
+  const auto w = b.weights();
+  for (std::size_t i = 0; i < b.size(); ++i) {
+    ps.push_back({b.x[i], b.y[i], b.z[i], b.yaw(i), w[i]});
+  }
+  return ps;  // rows: x y z yaw weight
+}
 
-nlohmann::json TcpPath::of(const std::vector<double>& q, std::size_t stride) {
+EpisodeLog::EpisodeLog(const PandaScene& scene, const Pose& truth, const EpisodeConfig& cfg)
+    : scene_(scene),
+      truth_(truth),
+      grasp_threshold_(cfg.grasp_threshold),
+      measurement_period_(cfg.measurement_period),
+      scene_id_(
+          {{"file",
+            std::filesystem::weakly_canonical(std::filesystem::absolute(scene.path)).string()},
+           {"fingerprint", scene_fingerprint(*scene.model)}}),
+      d_(make_data(*scene.model, "EpisodeLog")) {
+  trace_.every_cycles = 20;  // 50 Hz
+}
+
+nlohmann::json EpisodeLog::tcp_path(const std::vector<double>& q, std::size_t stride) {
   nlohmann::json path = nlohmann::json::array();
   const std::size_t n = q.size() / kArmDof;
   for (std::size_t k = 0; k < n; ++k) {
@@ -22,18 +45,22 @@ nlohmann::json TcpPath::of(const std::vector<double>& q, std::size_t stride) {
   return path;
 }
 
-nlohmann::json belief_json(const Belief& b) {
-  nlohmann::json ps = nlohmann::json::array();
-  const auto w = b.weights();
-  for (std::size_t i = 0; i < b.size(); ++i) {
-    ps.push_back({b.x[i], b.y[i], b.z[i], b.yaw(i), w[i]});
+// The truth world's samples since the last call (TruthTrace rows), rounded to 1e-6 (s, rad, m).
+nlohmann::json EpisodeLog::take_replay() {
+  nlohmann::json rows = nlohmann::json::array();
+  const std::size_t w = TruthTrace::kTraceWidth;
+  for (std::size_t i = 0; i + w <= trace_.rows.size(); i += w) {
+    nlohmann::json row = nlohmann::json::array();
+    for (std::size_t k = 0; k < w; ++k) row.push_back(std::round(trace_.rows[i + k] * 1e6) / 1e6);
+    rows.push_back(std::move(row));
   }
-  return ps;  // rows: x y z yaw weight
+  trace_.rows.clear();
+  return {{"every_s", 0.001 * static_cast<double>(trace_.every_cycles)},
+          {"columns", "t q1 q2 q3 q4 q5 q6 q7 finger1 finger2 box_x box_y box_z qw qx qy qz"},
+          {"rows", std::move(rows)}};
 }
 
-nlohmann::json iteration_json(const IterationRecord& r, const Pose& truth,
-                              const std::array<double, 3>& half, double grasp_threshold,
-                              TcpPath& fk) {
+nlohmann::json EpisodeLog::iteration(const IterationRecord& r) {
   const std::optional<Pose>& now = r.true_box;
   nlohmann::json cands = nlohmann::json::array();
   for (std::size_t c = 0; c < r.plan.candidates.candidates.size(); ++c) {
@@ -41,7 +68,7 @@ nlohmann::json iteration_json(const IterationRecord& r, const Pose& truth,
     nlohmann::json j = {{"particle", cd.particle},
                         {"target", cd.target},
                         {"yaw", cd.yaw},
-                        {"tcp_path", fk.of(cd.trajectory.q, 10)}};
+                        {"tcp_path", tcp_path(cd.trajectory.q, 10)}};
     if (c < r.plan.gains.size()) {
       j["expected_gain"] = r.plan.gains[c].best_gain;
       j["gain_curve"] = r.plan.gains[c].gain;
@@ -50,34 +77,49 @@ nlohmann::json iteration_json(const IterationRecord& r, const Pose& truth,
     }
     cands.push_back(j);
   }
-  // No timings: the log of a seed is the same, byte for byte, at any thread count.
-  return {{"iteration", r.iteration},
-          {"chosen", r.chosen},
-          {"prune_step", r.prune_step},
-          {"expected_gain", r.expected_gain},
-          {"chosen_trajectory", {{"dt", r.plan.trajectory.dt}, {"q", r.plan.trajectory.q}}},
-          {"executed_steps", r.executed_steps},
-          {"motion_end", std::string(to_string(r.motion_end))},
-          {"z", r.z},
-          {"contact", r.contact},
-          {"grasp_probability", r.grasp_probability},
-          {"grasp_threshold", grasp_threshold},
-          {"spread", r.spread},
-          {"ess", r.ess},
-          {"resample", std::string(to_string(r.resample))},
-          {"moves_accepted", r.moves_accepted},
-          {"retreat", r.retreat},
-          {"retreat_contacts", r.retreat_contacts},
-          {"h_w", r.h_w},
-          {"h_omega", r.h_omega},
-          {"executed_tcp_path", fk.of(r.q_meas, 1)},  // at the measurements, from measured q
-          // Simulation only: the box's pose at the start and after this iteration.
-          {"true_box", {truth.pos[0], truth.pos[1], yaw_of(truth.quat)}},
-          {"true_box_now", now ? nlohmann::json{now->pos[0], now->pos[1], yaw_of(now->quat)}
-                               : nlohmann::json(nullptr)},
-          {"box_half_size", half},
-          {"candidates", cands},
-          {"belief", belief_json(r.belief)}};
+  nlohmann::json line = {
+      {"iteration", r.iteration},
+      {"chosen", r.chosen},
+      {"prune_step", r.prune_step},
+      {"expected_gain", r.expected_gain},
+      {"chosen_trajectory", {{"dt", r.plan.trajectory.dt}, {"q", r.plan.trajectory.q}}},
+      {"executed_steps", r.executed_steps},
+      {"motion_end", std::string(to_string(r.motion_end))},
+      {"z", r.z},
+      {"contact", r.contact},
+      {"grasp_probability", r.grasp_probability},
+      {"grasp_threshold", grasp_threshold_},
+      {"spread", r.spread},
+      {"ess", r.ess},
+      {"resample", std::string(to_string(r.resample))},
+      {"moves_accepted", r.moves_accepted},
+      {"retreat", r.retreat},
+      {"retreat_contacts", r.retreat_contacts},
+      {"h_w", r.h_w},
+      {"h_omega", r.h_omega},
+      {"executed_tcp_path", tcp_path(r.q_meas, 1)},  // at the measurements, from measured q
+      // Simulation only: the box's pose at the start and after this iteration.
+      {"true_box", {truth_.pos[0], truth_.pos[1], yaw_of(truth_.quat)}},
+      {"true_box_now",
+       now ? nlohmann::json{now->pos[0], now->pos[1], yaw_of(now->quat)} : nlohmann::json(nullptr)},
+      {"box_half_size", scene_.index.box_half_size},
+      {"candidates", cands},
+      {"belief", belief_json(r.belief)},
+      {"scene", scene_id_},
+      {"measurement_period", measurement_period_},
+      {"replay", take_replay()}};
+  if (r.iteration == 1) line["initial_belief"] = belief_json(r.belief_before);
+  return line;
+}
+
+nlohmann::json EpisodeLog::grasp(const EpisodeResult& res) {
+  const Pose& e = res.estimate;
+  return {{"grasp",
+           {{"estimate", {e.pos[0], e.pos[1], yaw_of(e.quat)}},
+            {"end", std::string(to_string(res.grasp_end))},
+            {"lifted", res.success},
+            {"replay", take_replay()}}},
+          {"scene", scene_id_}};
 }
 
 }  // namespace tbe

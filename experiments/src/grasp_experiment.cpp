@@ -69,7 +69,52 @@ nlohmann::json sweep_json(const GraspSweep& s) {
           {"methods", s.methods}};
 }
 
+nlohmann::json provenance_json(const SweepProvenance& p, bool with_command_line) {
+  nlohmann::json j = {
+      {"tbe_version", p.tbe_version},
+      {"git_commit", p.git_commit},
+      {"scene",
+       {{"path", p.scene_path}, {"sha256", p.scene_sha256}, {"fingerprint", p.scene_fingerprint}}},
+      {"config",
+       {{"path", p.config_path}, {"sha256", p.config_sha256}, {"content", p.config_content}}},
+      {"scenario", p.scenario}};
+  if (with_command_line) j["command_line"] = p.command_line;
+  return j;
+}
+
+SweepProvenance parse_provenance(const nlohmann::json& j) {
+  SweepProvenance p;
+  p.tbe_version = j.at("tbe_version").get<std::string>();
+  p.git_commit = j.at("git_commit").get<std::string>();
+  p.command_line = j.at("command_line").get<std::vector<std::string>>();
+  const nlohmann::json& s = j.at("scene");
+  p.scene_path = s.at("path").get<std::string>();
+  p.scene_sha256 = s.at("sha256").get<std::string>();
+  p.scene_fingerprint = s.at("fingerprint").get<std::string>();
+  const nlohmann::json& c = j.at("config");
+  p.config_path = c.at("path").get<std::string>();
+  p.config_sha256 = c.at("sha256").get<std::string>();
+  p.config_content = c.at("content").get<std::string>();
+  p.scenario = j.at("scenario").get<std::string>();
+  return p;
+}
+
 }  // namespace
+
+std::string provenance_difference(const SweepProvenance& a, const SweepProvenance& b) {
+  const std::pair<const char*, bool> checks[] = {
+      {"the tbe version", a.tbe_version == b.tbe_version},
+      {"the git commit", a.git_commit == b.git_commit},
+      {"the scene's SHA-256", a.scene_sha256 == b.scene_sha256},
+      {"the scene's fingerprint", a.scene_fingerprint == b.scene_fingerprint},
+      {"the config's SHA-256", a.config_sha256 == b.config_sha256},
+      {"the config's content", a.config_content == b.config_content},
+      {"the scenario", a.scenario == b.scenario}};
+  for (const auto& [what, same] : checks) {
+    if (!same) return what;
+  }
+  return "";
+}
 
 SelectionMethod selection_method(const std::string& name) {
   if (name == "proposed") return SelectionMethod::proposed;
@@ -156,6 +201,7 @@ GraspTables grasp_tables(const GraspSweep& sweep, const std::vector<GraspEpisode
   for (const GraspEpisodeRow& r : rows) t.csv += grasp_csv_line(r) + "\n";
   nlohmann::json summary = sweep_json(sweep);
   summary["shard"] = shard;
+  summary["provenance"] = provenance_json(sweep.provenance, true);
   t.table_md =
       "| method | episodes | success rate | 95 % CI | iterations (mean +- std) |\n"
       "|---|---|---|---|---|\n";
@@ -201,7 +247,7 @@ GraspTables grasp_tables(const GraspSweep& sweep, const std::vector<GraspEpisode
   t.table_md +=
       "\nPaper (real robot, 10 runs each): proposed 80 % success; better than the uninformed "
       "baseline in success rate and iterations.\n";
-  t.summary_json = summary.dump(2) + "\n";
+  t.summary = std::move(summary);
   return t;
 }
 
@@ -216,6 +262,7 @@ GraspSweep parse_grasp_summary(const std::string& summary_json, const std::strin
     sweep.max_iterations = j.at("max_iterations").get<int>();
     sweep.config = j.at("config").get<std::string>();
     sweep.methods = j.at("methods").get<std::vector<std::string>>();
+    sweep.provenance = parse_provenance(j.at("provenance"));
   } catch (const nlohmann::json::exception&) {
     throw InputError(name + ": not a tbe_sim experiment grasp summary");
   }
@@ -263,13 +310,10 @@ GraspEpisodeRow parse_grasp_row(const std::string& line, const GraspSweep& sweep
   return r;
 }
 
-std::string sweep_identity_json(const GraspSweep& sweep, const std::string& shard,
-                                const std::string& scene_path, const std::string& config_text) {
+std::string sweep_identity_json(const GraspSweep& sweep, const std::string& shard) {
   nlohmann::json j = sweep_json(sweep);
   j["shard"] = shard;
-  j["tbe_version"] = TBE_VERSION;
-  j["scene"] = scene_path;
-  j["config_content"] = config_text;
+  j["provenance"] = provenance_json(sweep.provenance, false);
   return j.dump(2) + "\n";
 }
 

@@ -1,5 +1,6 @@
 // run_simulated_episode: one blind-grasp episode against the simulated Panda, as `tbe_sim` runs
 // it, with the per-iteration record of its --log handed to a Python callback.
+#include <optional>
 #include <string>
 
 #include "common.hpp"
@@ -102,7 +103,7 @@ void bind_episode(py::module_& m) {
       py::arg("scene"), py::arg("rng"));
 
   // The module's run_simulated_episode (tbe/__init__.py) wraps this: record is called with the
-  // iteration's --log line as a dict.
+  // iteration's --log line as a dict (tbe::EpisodeLog, every field of the CLI's line).
   m.def(
       "_run_simulated_episode",
       [](const PandaScene& scene, const SimulatedEpisodeConfig& cfg, std::uint64_t seed,
@@ -111,22 +112,19 @@ void bind_episode(py::module_& m) {
         const Rng rng =
             episode >= 0 ? Rng(seed).split(static_cast<std::uint64_t>(episode)) : Rng(seed);
         const Pose truth = random_true_pose(scene, rng);
-        TcpPath fk(scene);
+        std::optional<EpisodeLog> log;
+        if (!record.is_none()) log.emplace(scene, truth, cfg.episode);
         const py::module_ json = py::module_::import("json");
         const auto on_iteration = [&](const IterationRecord& r) {
-          std::string line;
-          if (!record.is_none()) {
-            line =
-                iteration_json(r, truth, scene.index.box_half_size, cfg.episode.grasp_threshold, fk)
-                    .dump();
-          }
+          const std::string line = log ? log->iteration(r).dump() : std::string();
           py::gil_scoped_acquire gil;
-          if (!record.is_none()) record(json.attr("loads")(line));
+          if (log) record(json.attr("loads")(line));
           // Ctrl-C (or any pending signal's exception) ends the episode here.
           if (PyErr_CheckSignals() != 0) throw py::error_already_set();
         };
         py::gil_scoped_release release;
-        return run_simulated_episode(scene, cfg, rng, threads, on_iteration);
+        return run_simulated_episode(scene, cfg, rng, threads, on_iteration,
+                                     log ? &log->trace() : nullptr);
       },
       py::arg("scene"), py::arg("config"), py::arg("seed"), py::arg("episode"), py::arg("threads"),
       py::arg("record"));

@@ -12,16 +12,18 @@ from ._tbe import __version__, kernels  # noqa: F401
 from ._tbe import _run_simulated_episode, Config, PandaScene
 
 # Fields of a record (a line of `tbe_sim --log`) given as numpy arrays, with their row width.
-_ARRAYS = {"z": None, "belief": 5, "executed_tcp_path": 3, "true_box": None,
-           "true_box_now": None, "box_half_size": None}
+_ARRAYS = {"z": None, "belief": 5, "initial_belief": 5, "executed_tcp_path": 3,
+           "true_box": None, "true_box_now": None, "box_half_size": None}
 
 
 class IterationRecord:
     """One iteration of an episode: the fields of a `tbe_sim --log` line, as attributes.
 
-    z, belief (n x [x y z yaw weight]), executed_tcp_path (K x 3), chosen_trajectory["q"]
-    (steps x 7) and each candidate's gain_curve, expected_hw, h_omega and tcp_path are numpy
-    arrays; the rest are Python numbers, strings and lists. to_dict() gives the line itself.
+    z, belief and (iteration 1) initial_belief (n x [x y z yaw weight]), executed_tcp_path
+    (K x 3), chosen_trajectory["q"] (steps x 7), replay["rows"] (the truth world during the
+    iteration, samples x 17, columns replay["columns"]) and each candidate's gain_curve,
+    expected_hw, h_omega and tcp_path are numpy arrays; the rest are Python numbers, strings and
+    lists. to_dict() gives the line itself.
     """
 
     def __init__(self, line):
@@ -36,6 +38,8 @@ class IterationRecord:
                          "q": _np.asarray(value["q"], dtype=_np.float64).reshape(-1, 7)}
             elif key == "candidates":
                 value = [_candidate(c) for c in value]
+            elif key == "replay":
+                value = dict(value, rows=_np.asarray(value["rows"], dtype=_np.float64).reshape(-1, 17))
             setattr(self, key, value)
 
     def to_dict(self):

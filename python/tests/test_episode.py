@@ -24,20 +24,25 @@ def test_episode_equals_tbe_sim(world, tmp_path):
     assert res.iterations == ref["iterations"] == len(records)
     assert res.grasp_probability == ref["grasp_probability"]
     lines = [json.loads(s) for s in (tmp_path / "ep.jsonl").read_text().splitlines()]
-    assert len(lines) == len(records)
-    # The CLI log also carries what `tbe_sim render` replays (the scene's identity, the truth
-    # world's motion, the prior on the first line and the grasp on the last); the record holds
-    # every other field of the log, with its value.
-    replay_only = {"scene", "measurement_period", "replay", "initial_belief", "grasp"}
+    # The CLI log: one line per iteration, then the grasp line; a record is its iteration's line,
+    # every field and every value, with what `tbe_sim render` replays (scene, replay, the prior).
+    assert len(lines) == len(records) + 1
+    assert set(lines[-1]) == {"grasp", "scene"}
+    assert lines[-1]["grasp"]["lifted"] == res.success
     for rec, line in zip(records, lines):
         assert isinstance(rec, tbe.IterationRecord)
-        assert "replay" in line and "scene" in line
-        line = {k: v for k, v in line.items() if k not in replay_only}
-        assert rec.to_dict() == line  # every other field of the log, every value
+        assert rec.to_dict() == line
         assert set(vars(rec)) - {"_line"} == set(line)
+        assert ("initial_belief" in line) == (line["iteration"] == 1)
         assert rec.belief.shape == (20, 5) and rec.chosen_trajectory["q"].shape[1] == 7
         assert rec.z.dtype == np.uint8 and rec.z.shape == (len(line["z"]),)
         assert rec.candidates[0]["gain_curve"].dtype == np.float64
+        assert rec.replay["rows"].shape[1] == 17 and len(rec.replay["rows"]) > 10
+        assert rec.scene["fingerprint"] == line["scene"]["fingerprint"]
+    assert records[0].initial_belief.shape == (20, 5)
+    prior = res.initial_belief
+    np.testing.assert_array_equal(records[0].initial_belief[:, :3], prior.position())
+    np.testing.assert_array_equal(records[0].initial_belief[:, 3], prior.yaw())
 
 
 def test_callback_errors_propagate(world):

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdint>
 #include <fstream>
+#include <optional>
 #include <string_view>
 #include <system_error>
 
@@ -15,25 +16,6 @@ namespace tbe::render {
 namespace {
 
 using nlohmann::json;
-
-class Fnv {
- public:
-  void bytes(const void* p, std::size_t n) {
-    const auto* b = static_cast<const unsigned char*>(p);
-    for (std::size_t i = 0; i < n; ++i) {
-      h_ ^= b[i];
-      h_ *= 0x100000001b3ULL;
-    }
-  }
-  template <class T>
-  void array(const T* p, std::size_t n) {
-    bytes(p, n * sizeof(T));
-  }
-  [[nodiscard]] std::uint64_t value() const { return h_; }
-
- private:
-  std::uint64_t h_ = 0xcbf29ce484222325ULL;
-};
 
 // Errors name the file and the line; `where` is "line N" or "line N, field F".
 class Reader {
@@ -107,24 +89,6 @@ class Reader {
 
 }  // namespace
 
-std::string scene_fingerprint(const mjModel& m) {
-  Fnv h;
-  const int counts[] = {m.nq, m.nv, m.nu, m.nbody, m.njnt, m.ngeom, m.nsite, m.nmesh};
-  h.array(counts, std::size(counts));
-  h.array(m.names, static_cast<std::size_t>(m.nnames));
-  h.array(m.body_parentid, static_cast<std::size_t>(m.nbody));
-  h.array(m.body_pos, 3 * static_cast<std::size_t>(m.nbody));
-  h.array(m.body_quat, 4 * static_cast<std::size_t>(m.nbody));
-  h.array(m.jnt_type, static_cast<std::size_t>(m.njnt));
-  h.array(m.geom_type, static_cast<std::size_t>(m.ngeom));
-  h.array(m.geom_bodyid, static_cast<std::size_t>(m.ngeom));
-  h.array(m.geom_size, 3 * static_cast<std::size_t>(m.ngeom));
-  h.array(m.geom_pos, 3 * static_cast<std::size_t>(m.ngeom));
-  h.array(m.geom_quat, 4 * static_cast<std::size_t>(m.ngeom));
-  h.array(m.geom_rgba, 4 * static_cast<std::size_t>(m.ngeom));
-  return fmt::format("{:016x}", h.value());
-}
-
 EpisodeReplay read_episode_log(const std::filesystem::path& log) {
   const Reader rd(log);
   std::error_code ec;
@@ -136,8 +100,8 @@ EpisodeReplay read_episode_log(const std::filesystem::path& log) {
   EpisodeReplay out;
   std::string text;
   std::size_t line_no = 0;
-  const json* last = nullptr;
-  json last_line;
+  std::optional<json> grasp_line;  // the last line
+  std::size_t grasp_line_no = 0;
   std::vector<ReplayParticle> before;
   double p_before = 0;
   while (std::getline(in, text)) {
@@ -151,6 +115,12 @@ EpisodeReplay read_episode_log(const std::filesystem::path& log) {
       rd.fail(where, "not JSON");
     }
     if (!j.is_object()) rd.fail(where, "not a JSON object");
+    if (grasp_line) rd.fail(where, "follows the grasp line, which ends the log");
+    if (j.contains("grasp") && !j.contains("iteration")) {
+      grasp_line = std::move(j);
+      grasp_line_no = line_no;
+      continue;
+    }
     const auto f = [&](const char* key) -> const json& { return rd.field(j, key, where); };
     const auto at = [&](const char* key) { return where + ", field " + key; };
     const json& scene = f("scene");
@@ -208,13 +178,14 @@ EpisodeReplay read_episode_log(const std::filesystem::path& log) {
     before = s.belief_after;
     p_before = s.grasp_probability;
     out.segments.push_back(std::move(s));
-    last_line = std::move(j);
-    last = &last_line;
   }
   if (in.bad()) throw InputError(log.string() + ": cannot be read");
-  if (last == nullptr) throw InputError(log.string() + ": no iterations in the log");
-  const std::string where = fmt::format("line {}, field grasp", line_no);
-  const json& g = rd.field(*last, "grasp", fmt::format("line {}", line_no));
+  if (out.iterations == 0) throw InputError(log.string() + ": no iterations in the log");
+  if (!grasp_line) {
+    throw InputError(log.string() + ": no grasp line (the episode did not finish)");
+  }
+  const std::string where = fmt::format("line {}, field grasp", grasp_line_no);
+  const json& g = rd.field(*grasp_line, "grasp", fmt::format("line {}", grasp_line_no));
   ReplaySegment s;
   s.iteration = 0;
   s.rows = rd.rows(rd.field(g, "replay", where), where);

@@ -29,6 +29,11 @@ struct Case {
   std::string output;             // a path that must not exist afterwards ("" none)
 };
 
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
 fs::path put(const fs::path& dir, const std::string& name, const std::string& text) {
   const fs::path p = dir / name;
   std::ofstream(p, std::ios::binary) << text;
@@ -76,6 +81,15 @@ TEST_CASE("bad input: exit 2, one stderr line naming it, no crash, hang, log fil
   const std::string log = (out / "log.jsonl").string();
   std::ofstream(dir / "a_file") << "x";
   const std::string under_file = (dir / "a_file" / "sub").string();
+  // Outputs that must not be replaced: a symbolic link (to a file that must stay as it is), the
+  // very files given as inputs, and (below) a FIFO and a device.
+  const auto kept = put(dir, "kept.txt", "kept\n");
+  const fs::path link = dir / "link.jsonl";
+  fs::create_symlink(kept, link);
+  const auto input_cfg = put(dir, "input.yaml", "particles: 20\n");
+  const auto input_scene = put(dir, "input_scene.xml", panda_text);
+  fs::create_directories(dir / "ev_out");
+  fs::create_symlink(kept, dir / "ev_out" / "summary.json");
 
   const std::vector<Case> cases = {
       // scenes
@@ -146,6 +160,24 @@ TEST_CASE("bad input: exit 2, one stderr line naming it, no crash, hang, log fil
       // outputs
       {"log into a missing directory", {"--log", log}, "", "log.jsonl", log},
       {"log is a directory", {"--log", dir.string()}, "", "directory", ""},
+      {"log is a symbolic link", {"--log", link.string()}, "", "symbolic link", ""},
+      {"log is a FIFO", {"--log", fifo.string()}, "", "regular file", ""},
+      {"log is a device", {"--log", "/dev/null"}, "", "regular file", ""},
+      {"log is the config",
+       {"--config", input_cfg.string(), "--log", input_cfg.string()},
+       "",
+       "input",
+       ""},
+      {"log is the scene, by another name",
+       {"--scene", input_scene.string(), "--log", (dir / "." / "input_scene.xml").string()},
+       "",
+       "input",
+       ""},
+      {"experiment output file is a symbolic link",
+       {"experiment", "entropy-validation", "--seeds", "1", "--out", (dir / "ev_out").string()},
+       "",
+       "symbolic link",
+       (dir / "ev_out" / "entropy_validation.csv").string()},
       {"experiment output under a file",
        {"experiment", "grasp", "--episodes", "1", "--out", under_file},
        "",
@@ -184,8 +216,17 @@ TEST_CASE("bad input: exit 2, one stderr line naming it, no crash, hang, log fil
     if (!c.output.empty()) CHECK_FALSE(fs::exists(c.output));
     CHECK_FALSE(fs::exists(dir / "cwd" / "MUJOCO_LOG.TXT"));
   }
-  // Nothing was left in the working directory.
+  // Nothing was left in the working directory, and no refused output was replaced.
   CHECK(fs::is_empty(dir / "cwd"));
+  CHECK(fs::is_symlink(link));
+  CHECK(fs::is_symlink(dir / "ev_out" / "summary.json"));
+  CHECK(slurp(kept) == "kept\n");
+  CHECK(slurp(input_cfg) == "particles: 20\n");
+  CHECK(slurp(input_scene) == panda_text);
+  struct stat st {};
+  CHECK(::stat("/dev/null", &st) == 0);
+  CHECK(S_ISCHR(st.st_mode));
+  CHECK(fs::is_fifo(fifo));
   fs::permissions(unreadable, fs::perms::owner_all);
 }
 

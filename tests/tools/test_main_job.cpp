@@ -57,14 +57,22 @@ TEST_CASE("main job: --json summary and --log, the same log with 1, 2 and 4 thre
     CHECK(iterations >= 1);
     CHECK(iterations <= 3);
     CHECK(j["planning_latency_s"].size() == iterations);
-    // One JSON object per iteration with the belief, the candidates and the measurements.
+    // One JSON object per iteration with the belief, the candidates and the measurements, then
+    // the grasp line.
     const std::string text = slurp(log);
-    CHECK(count_lines(text) == static_cast<int>(iterations));
+    CHECK(count_lines(text) == static_cast<int>(iterations) + 1);
     std::istringstream lines(text);
     std::string line;
     std::size_t it = 0;
     while (std::getline(lines, line)) {
       const auto rec = nlohmann::json::parse(line);
+      if (it == iterations) {
+        CHECK_FALSE(rec.contains("iteration"));
+        CHECK(rec["grasp"]["lifted"] == j["success"]);
+        CHECK(rec["grasp"]["replay"]["rows"].size() > 10);
+        CHECK(rec["scene"]["fingerprint"].is_string());
+        break;
+      }
       CHECK(rec["iteration"] == ++it);
       CHECK(rec["belief"].size() == 20);
       CHECK(rec["candidates"].size() <= 5);
@@ -75,7 +83,7 @@ TEST_CASE("main job: --json summary and --log, the same log with 1, 2 and 4 thre
       CHECK(rec["replay"]["rows"].size() > 10);
       CHECK(rec["replay"]["rows"][0].size() == 17);
       CHECK(rec.contains("initial_belief") == (it == 1));
-      CHECK(rec.contains("grasp") == (it == iterations));
+      CHECK_FALSE(rec.contains("grasp"));
     }
     if (threads == "1") {
       // The pictures of the episode, where Debian's matplotlib is installed.

@@ -1,6 +1,7 @@
 // `tbe_sim experiment grasp` as a sweep that loses nothing: rows on disk as episodes finish, a
-// real interrupt and --resume, errored episodes as rows, an owned output directory, strict
-// flags, and `merge` that refuses its own input and malformed rows.
+// real interrupt and --resume, errored episodes as rows, an owned and locked output directory,
+// provenance, strict flags, and `merge` that refuses its own input, a used --out, malformed
+// rows, mixed files and shards of differing provenance.
 #include <doctest/doctest.h>
 #include <signal.h>
 
@@ -53,13 +54,26 @@ std::string rows_without_times(const fs::path& csv) {
   return out;
 }
 
-// summary.json without the measured median wall time.
+// summary.json without what is measured or names the run (as tools/compare_sweeps.py leaves
+// out): the median wall times, the run id, the files' SHA-256 (grasp.csv holds times) and the
+// command line.
 nlohmann::json summary_without_times(const fs::path& dir) {
   nlohmann::json j = nlohmann::json::parse(read(dir / "summary.json"));
   for (const char* m : {"proposed", "uninformed"}) {
     if (j.contains(m)) j[m].erase("median_wall_s");
   }
+  j.erase("run_id");
+  j.erase("files");
+  j.erase("merged_from");
+  j["provenance"].erase("command_line");
   return j;
+}
+
+// The SHA-256 of a file, by Debian's sha256sum.
+std::string sha256_of(const fs::path& file) {
+  const auto r = run_process({"/usr/bin/sha256sum", file.string()}, "", 30);
+  REQUIRE(r.status == 0);
+  return r.out.substr(0, 64);
 }
 
 std::size_t files_in(const fs::path& dir) {
@@ -143,6 +157,73 @@ TEST_CASE(
 }
 
 TEST_CASE(
+    "experiment grasp: a second run into a directory in use is refused, and no file of an "
+    "earlier run stays beside a new run's") {
+  const fs::path dir = fs::temp_directory_path() / "tbe_test_sweep_lock";
+  fs::remove_all(dir);
+  const fs::path out = dir / "out";
+  // While a sweep runs, a second one into its directory (even --resume, even --force) is
+  // refused by the lock and changes nothing.
+  bool sent = false;
+  std::vector<tbe::test::ProcessResult> second;
+  const auto first = run_process_signalled(
+      sweep(out, 6), 300,
+      [&] {
+        if (files_in(out / "episodes") < 1) return false;
+        for (const char* how : {"--resume", "--force"}) {
+          second.push_back(run_process(sweep(out, 6, {how}), "", 60));
+        }
+        return true;
+      },
+      SIGTERM, sent);
+  REQUIRE(sent);
+  CHECK(first.status == 128 + SIGTERM);
+  REQUIRE(second.size() == 2);
+  for (const auto& r : second) {
+    INFO(r.err);
+    CHECK(r.status == 2);
+    CHECK(count_lines(r.err) == 1);
+    CHECK(r.err.find("another tbe_sim run") != std::string::npos);
+  }
+  // The lock died with the first run: --resume finishes the sweep.
+  REQUIRE(run_process(sweep(out, 6, {"--resume"}), "", 300).status == 0);
+  // A picture and a cut write of an earlier commit are removed, by --resume as by --force.
+  for (const char* how : {"--resume", "--force"}) {
+    std::ofstream(out / "grasp.png") << "an earlier run's picture";
+    std::ofstream(out / "summary.json.tmp.12345") << "{";
+    REQUIRE(run_process(sweep(out, 6, {how}), "", 300).status == 0);
+    CHECK_FALSE(fs::exists(out / "grasp.png"));  // --no-plot: no picture of this run
+    CHECK_FALSE(fs::exists(out / "summary.json.tmp.12345"));
+  }
+}
+
+TEST_CASE("experiment grasp records its provenance, and summary.json names its run's files") {
+  const fs::path dir = fs::temp_directory_path() / "tbe_test_sweep_provenance";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  std::ofstream(dir / "c.yaml") << "sigma_yaw: 0.3\n";
+  const auto r =
+      run_process(sweep(dir / "out", 1, {"--config", (dir / "c.yaml").string()}), "", 120);
+  REQUIRE(r.status == 0);
+  const auto j = nlohmann::json::parse(read(dir / "out" / "summary.json"));
+  const auto& p = j["provenance"];
+  CHECK(p["tbe_version"] == TBE_VERSION);
+  CHECK(p["git_commit"].get<std::string>().size() >= 7);
+  CHECK(p["command_line"].size() == sweep(dir / "out", 1).size() + 2);
+  CHECK(p["command_line"][1] == "experiment");
+  const fs::path scene = fs::path(TBE_SCENE_DIR) / "panda_box.xml";
+  CHECK(p["scene"]["path"] == fs::absolute(scene).lexically_normal().string());
+  CHECK(p["scene"]["sha256"] == sha256_of(scene));
+  CHECK(p["scene"]["fingerprint"].get<std::string>().size() == 16);
+  CHECK(p["config"]["sha256"] == sha256_of(dir / "c.yaml"));
+  CHECK(p["config"]["content"] == "sigma_yaw: 0.3\n");
+  CHECK(p["scenario"] == "truth_at_mode_centre");
+  CHECK(j["files"]["grasp.csv"] == sha256_of(dir / "out" / "grasp.csv"));
+  CHECK(j["files"]["table.md"] == sha256_of(dir / "out" / "table.md"));
+  CHECK(j["run_id"].get<std::string>().size() > 10);
+}
+
+TEST_CASE(
     "experiment grasp: an episode that throws is a row naming it, the sweep goes on, exit 4") {
   // The default scene with room for 4 contacts only: the truth world's contact buffer fills
   // during the episode and the simulated robot throws.
@@ -210,6 +291,52 @@ TEST_CASE("experiment merge refuses its own input as --out, and parses rows stri
   CHECK(count_lines(r.err) == 1);
   CHECK(read(dir / "s1" / "grasp.csv") == s1_csv);
   REQUIRE(merge((dir / "m").string()).status == 0);
+  CHECK(summary_without_times(dir / "m")["shard"] == "1/1");
+  CHECK(nlohmann::json::parse(read(dir / "m" / "summary.json"))["merged_from"].size() == 2);
+  // A merge into a directory that holds results: refused without --force.
+  const std::string merged = read(dir / "m" / "grasp.csv");
+  r = merge((dir / "m").string());
+  CHECK(r.status == 2);
+  CHECK(r.err.find("not empty") != std::string::npos);
+  CHECK(read(dir / "m" / "grasp.csv") == merged);
+
+  // Shards whose provenance differs: refused, naming what differs.
+  {
+    const std::string s2_summary = read(dir / "s2" / "summary.json");
+    auto j = nlohmann::json::parse(s2_summary);
+    j["provenance"]["scene"]["sha256"] = std::string(64, '0');
+    std::ofstream(dir / "s2" / "summary.json") << j.dump(2);
+    r = merge((dir / "prov").string());
+    CHECK(r.status == 2);
+    CHECK(r.err.find("provenance differs") != std::string::npos);
+    CHECK(r.err.find("scene's SHA-256") != std::string::npos);
+    j = nlohmann::json::parse(s2_summary);
+    j["provenance"]["config"]["content"] = "gamma: 2\n";
+    std::ofstream(dir / "s2" / "summary.json") << j.dump(2);
+    r = merge((dir / "prov").string());
+    CHECK(r.status == 2);
+    CHECK(r.err.find("config's") != std::string::npos);
+    std::ofstream(dir / "s2" / "summary.json") << s2_summary;
+    CHECK_FALSE(fs::exists(dir / "prov" / "grasp.csv"));
+  }
+  // A grasp.csv that is not the one its summary.json names (valid rows of another run):
+  // refused.
+  {
+    std::string other = s1_csv;
+    const auto at = other.find(",1,", other.find('\n'));  // a success flipped, still a valid row
+    const auto at0 = other.find(",0,", other.find('\n'));
+    REQUIRE((at != std::string::npos || at0 != std::string::npos));
+    if (at != std::string::npos) {
+      other.replace(at, 3, ",0,");
+    } else {
+      other.replace(at0, 3, ",1,");
+    }
+    std::ofstream(dir / "s1" / "grasp.csv") << other;
+    r = merge((dir / "mixed").string());
+    CHECK(r.status == 2);
+    CHECK(r.err.find("not the file its summary.json names") != std::string::npos);
+    CHECK_FALSE(fs::exists(dir / "mixed" / "grasp.csv"));
+  }
 
   // Each corruption of one row of s1 is refused, naming the file and line.
   const std::string header = s1_csv.substr(0, s1_csv.find('\n') + 1);
@@ -248,6 +375,8 @@ TEST_CASE("experiment merge refuses its own input as --out, and parses rows stri
     CHECK(r.status == 2);
     CHECK(count_lines(r.err) == 1);
     CHECK(r.err.find("grasp.csv") != std::string::npos);
+    // The strict row check refuses it, not the SHA-256 check that follows it.
+    CHECK(r.err.find("summary.json names") == std::string::npos);
     CHECK(!fs::exists(dir / ("bad" + std::to_string(b)) / "grasp.csv"));
   }
 }

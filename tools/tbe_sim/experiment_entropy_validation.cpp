@@ -106,6 +106,7 @@ void run_entropy_validation_command(const EntropyValidationOptions& o) {
   const EntropyValidationConfig config = to_config(o);
   const std::filesystem::path dir = o.out;
   ensure_output_dir(dir);
+  check_output_files(dir, {"entropy_validation.csv", "summary.json", "entropy_validation.png"});
 
   const auto t0 = std::chrono::steady_clock::now();
   const EntropyValidationResult result = run_entropy_validation(config);

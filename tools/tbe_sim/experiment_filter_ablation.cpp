@@ -286,9 +286,12 @@ json examples_json(const FilterAblationResult& r) {
 
 void run_filter_ablation_command(const FilterAblationOptions& o) {
   const std::filesystem::path dir = o.out;
-  ensure_output_dir(dir);
   const auto scene_path =
       o.scene.empty() ? default_scene_dir() / "planar_box.xml" : std::filesystem::path(o.scene);
+  note_input(scene_path);
+  ensure_output_dir(dir);
+  check_output_files(dir, {"filter_ablation.csv", "summary.json", "table.md", "example_runs.json",
+                           "timing.json", "filter_ablation.png"});
   const PlanarScene scene = PlanarScene::load(scene_path);
   FilterAblationConfig cfg;
   cfg.runs = static_cast<std::size_t>(o.runs);

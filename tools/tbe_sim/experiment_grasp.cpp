@@ -3,6 +3,8 @@
 // methods meet the same boxes and a shard K/N (episodes e with e mod N = K - 1) gives exactly the
 // rows a single run gives for those episodes.
 // Writes DIR/grasp.csv (one row per method and episode), DIR/summary.json and DIR/table.md.
+#include <fcntl.h>
+#include <sys/file.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -30,6 +32,7 @@
 #include "interrupt.hpp"
 #include "output_files.hpp"
 #include "parallel_jobs.hpp"
+#include "provenance.hpp"
 #include "tbe/engine/task/config.hpp"
 #include "tbe/experiments/grasp_experiment.hpp"
 
@@ -54,24 +57,145 @@ struct GraspOptions {
   bool force = false;
 };
 
-// DIR/grasp.csv, DIR/summary.json and DIR/table.md from `rows`; prints the table.
-void write_grasp_outputs(const std::filesystem::path& out, std::vector<GraspEpisodeRow> rows,
-                         const GraspSweep& sweep, const std::string& shard, bool no_plot) {
-  sort_rows(sweep, rows);
-  const GraspTables t = grasp_tables(sweep, rows, shard);
-  write_file_atomically(out / "grasp.csv", t.csv);
-  write_file_atomically(out / "summary.json", t.summary_json);
-  write_file_atomically(out / "table.md", t.table_md);
-  if (!no_plot) run_plot_script("plot_grasp.py", out);
-  fmt::print("{}", t.table_md);
-}
-
 namespace fs = std::filesystem;
 
-// The files a sweep writes in its output directory: --force removes these and nothing else.
-const char* const kSweepFiles[] = {"sweep.json", "grasp.csv", "summary.json", "table.md",
-                                   "grasp.png"};
-constexpr const char* kEpisodeDir = "episodes";  // one finished row per file
+// The final files of a sweep or a merge, in the order they are committed: summary.json last, for
+// it names the run and the SHA-256 of grasp.csv and table.md.
+const char* const kFinalFiles[] = {"grasp.csv", "table.md", "grasp.png", "summary.json"};
+constexpr const char* kIdentityFile = "sweep.json";  // what --resume compares
+constexpr const char* kEpisodeDir = "episodes";      // one finished row per file
+constexpr const char* kLockFile = ".lock";           // flock'ed while a run writes the directory
+constexpr const char* kStagingPrefix = ".commit-";   // the final files before they are committed
+
+// Whether `name` in an output directory is one experiment grasp or merge writes (--force removes
+// those and refuses a directory holding anything else).
+bool ours(const std::string& name) {
+  if (name == kIdentityFile || name == kEpisodeDir || name == kLockFile ||
+      name.rfind(kStagingPrefix, 0) == 0) {
+    return true;
+  }
+  for (const char* f : kFinalFiles) {
+    if (name == f || name.rfind(std::string(f) + ".tmp.", 0) == 0) return true;
+  }
+  return name.rfind(std::string(kIdentityFile) + ".tmp.", 0) == 0;
+}
+
+// An exclusive flock on DIR/.lock for the object's lifetime: a second run into DIR is refused
+// (the kernel drops the lock when the process ends, however it ends).
+class DirLock {
+ public:
+  explicit DirLock(const fs::path& dir) {
+    fd_ = ::open((dir / kLockFile).c_str(), O_RDWR | O_CREAT | O_CLOEXEC | O_NOFOLLOW, 0644);
+    if (fd_ < 0) throw UsageError(dir.string() + ": cannot create its lock file " + kLockFile);
+    if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+      ::close(fd_);
+      throw UsageError(dir.string() + ": another tbe_sim run is writing into it (" + kLockFile +
+                       " is locked)");
+    }
+  }
+  ~DirLock() { ::close(fd_); }
+  DirLock(const DirLock&) = delete;
+  DirLock& operator=(const DirLock&) = delete;
+
+ private:
+  int fd_ = -1;
+};
+
+// How a run may take a non-empty output directory.
+struct Takeover {
+  bool resume = false;  // continue the sweep in it (its sweep.json must equal `identity`)
+  bool force = false;   // replace what experiment grasp wrote in it
+};
+
+// Makes `out` this run's and locks it. A new or empty directory is taken; a non-empty one is
+// refused unless `how` allows it (--resume: only a directory of this very sweep; --force: only a
+// directory holding nothing but tbe's files, which are removed). Files of an earlier commit and
+// of interrupted writes are removed either way, so that none stays beside this run's. For a
+// sweep (`identity` non-empty) the directory gets sweep.json and episodes/. Throws UsageError
+// naming the problem, before anything in the directory is changed.
+std::unique_ptr<DirLock> own_output_dir(const fs::path& out, const std::string& identity,
+                                        Takeover how) {
+  std::error_code ec;
+  if (fs::exists(fs::symlink_status(out, ec)) && !fs::is_directory(out, ec)) {
+    throw UsageError(out.string() + ": not a directory");
+  }
+  std::string foreign;
+  bool empty = true;
+  if (fs::is_directory(out, ec)) {
+    for (const auto& entry : fs::directory_iterator(out)) {
+      const std::string name = entry.path().filename().string();
+      if (name == kLockFile) continue;
+      empty = false;
+      if (!ours(name) && foreign.empty()) foreign = name;
+    }
+  }
+  const bool resuming = !empty && how.resume && !identity.empty();
+  if (!empty && !how.resume && !how.force) {
+    throw UsageError(out.string() + ": not empty (" +
+                     (identity.empty()
+                          ? std::string("--force replaces it")
+                          : "--resume continues the sweep in it, --force replaces it") +
+                     ")");
+  }
+  if (!empty && how.force && !foreign.empty()) {
+    throw UsageError(out.string() + ": holds " + foreign +
+                     ", which tbe_sim did not write: --force refused");
+  }
+  if (resuming) {
+    std::ifstream in(out / kIdentityFile);
+    const std::string theirs(std::istreambuf_iterator<char>(in), {});
+    if (theirs != identity) {
+      throw UsageError(out.string() +
+                       ": holds another sweep or none (its sweep.json differs from this one's "
+                       "seed, episodes, shard, particles, candidates, iterations, methods, "
+                       "scene, config, scenario, version or commit): --resume refused");
+    }
+  }
+  ensure_output_dir(out);
+  auto lock = std::make_unique<DirLock>(out);
+  for (const auto& entry : fs::directory_iterator(out)) {
+    const std::string name = entry.path().filename().string();
+    if (name == kLockFile || !ours(name)) continue;
+    if (resuming && (name == kIdentityFile || name == kEpisodeDir)) continue;
+    fs::remove_all(entry.path(), ec);
+  }
+  if (!identity.empty()) {
+    ensure_output_dir(out / kEpisodeDir);
+    for (const auto& entry : fs::directory_iterator(out / kEpisodeDir)) {
+      if (entry.path().extension() != ".csv") fs::remove(entry.path(), ec);  // cut writes
+    }
+    if (!resuming) write_file_atomically(out / kIdentityFile, identity);
+  }
+  return lock;
+}
+
+// Writes the final files of `rows` into `out` and prints the table: grasp.csv, table.md and
+// grasp.png are made in a staging directory, then renamed into place, summary.json (the run id,
+// `extra`, and the SHA-256 of grasp.csv and table.md) last.
+void commit_outputs(const fs::path& out, std::vector<GraspEpisodeRow> rows, const GraspSweep& sweep,
+                    const std::string& shard, bool no_plot, const nlohmann::json& extra) {
+  sort_rows(sweep, rows);
+  GraspTables t = grasp_tables(sweep, rows, shard);
+  t.summary["run_id"] = new_run_id();
+  for (const auto& [key, value] : extra.items()) t.summary[key] = value;
+  t.summary["files"] = {{"grasp.csv", sha256_hex(t.csv)}, {"table.md", sha256_hex(t.table_md)}};
+  const fs::path staging = out / (kStagingPrefix + std::to_string(::getpid()));
+  std::error_code ec;
+  fs::remove_all(staging, ec);
+  ensure_output_dir(staging);
+  write_file_atomically(staging / "grasp.csv", t.csv);
+  write_file_atomically(staging / "table.md", t.table_md);
+  write_file_atomically(staging / "summary.json", t.summary.dump(2) + "\n");
+  if (!no_plot) run_plot_script("plot_grasp.py", staging);
+  for (const char* f : kFinalFiles) {
+    if (!fs::exists(staging / f)) continue;
+    check_output_file(out / f);
+    fs::rename(staging / f, out / f, ec);
+    if (ec) throw UsageError((out / f).string() + ": cannot be written (" + ec.message() + ")");
+  }
+  fs::remove_all(staging, ec);
+  fmt::print("{}", t.table_md);
+}
 
 // Reads a small text file whole ("" if it cannot be read).
 std::string read_text(const fs::path& f) {
@@ -84,49 +208,12 @@ fs::path row_file(const fs::path& out, const std::string& method, int episode) {
   return out / kEpisodeDir / fmt::format("{}-{:06d}.csv", method, episode);
 }
 
-// Makes `out` this sweep's directory: a new or empty one gets sweep.json; a non-empty one is
-// refused unless --resume (its sweep.json must be this sweep's) or --force (the earlier sweep's
-// files are removed; anything else in it is refused). Throws UsageError naming the problem.
-void own_output_dir(const fs::path& out, const std::string& identity, bool resume, bool force) {
-  std::error_code ec;
-  const bool exists = fs::exists(out, ec);
-  if (exists && !fs::is_directory(out, ec)) {
-    throw UsageError(out.string() + ": not a directory");
-  }
-  const bool empty = !exists || fs::is_empty(out, ec);
-  if (!empty && resume) {
-    if (read_text(out / "sweep.json") != identity) {
-      throw UsageError(out.string() +
-                       ": holds another sweep or none (its sweep.json differs from this one's "
-                       "seed, episodes, shard, particles, candidates, iterations, methods, "
-                       "scene, config or version): --resume refused");
-    }
-  } else if (!empty && force) {
-    for (const auto& entry : fs::directory_iterator(out)) {
-      const std::string name = entry.path().filename().string();
-      const bool ours =
-          name == kEpisodeDir ||
-          std::find_if(std::begin(kSweepFiles), std::end(kSweepFiles),
-                       [&](const char* f) { return name == f; }) != std::end(kSweepFiles);
-      if (!ours) {
-        throw UsageError(out.string() + ": holds " + name +
-                         ", which experiment grasp did not write: --force refused");
-      }
-    }
-    for (const char* f : kSweepFiles) fs::remove(out / f, ec);
-    fs::remove_all(out / kEpisodeDir, ec);
-  } else if (!empty) {
-    throw UsageError(out.string() +
-                     ": not empty (--resume continues the sweep in it, --force replaces it)");
-  }
-  ensure_output_dir(out / kEpisodeDir);
-  if (!(resume && !empty)) write_file_atomically(out / "sweep.json", identity);
-}
-
 void run_grasp(const GraspOptions& o) {
   const auto [shard_k, shard_n] = parse_shard(o.shard);
   if (o.resume && o.force) throw UsageError("--resume and --force exclude each other");
   const auto path = o.scene.empty() ? default_scene_dir() / "panda_box.xml" : fs::path(o.scene);
+  note_input(path);
+  if (!o.config.empty()) note_input(o.config);
   const PandaScene scene = PandaScene::load(path);
   const SimulatedEpisodeConfig base =
       o.config.empty() ? SimulatedEpisodeConfig{} : load_simulated_config(o.config);
@@ -142,12 +229,10 @@ void run_grasp(const GraspOptions& o) {
   sweep.max_iterations = o.max_iterations;
   sweep.config = o.config.empty() ? "" : fs::path(o.config).filename().string();
   sweep.methods = methods;
+  sweep.provenance = sweep_provenance(scene, path, o.config);
   const fs::path out(o.out);
   // After the inputs are checked: a bad one leaves no directory.
-  own_output_dir(out,
-                 sweep_identity_json(sweep, o.shard, fs::absolute(path).lexically_normal().string(),
-                                     o.config.empty() ? "" : read_text(o.config)),
-                 o.resume, o.force);
+  const auto lock = own_output_dir(out, sweep_identity_json(sweep, o.shard), {o.resume, o.force});
 
   // The episodes of this shard that have no row yet (a resumed sweep keeps its finished ones).
   // Episodes run side by side, one thread each (a planning iteration has too little work to keep
@@ -201,7 +286,7 @@ void run_grasp(const GraspOptions& o) {
   }
   const auto errored = static_cast<std::size_t>(std::count_if(
       rows.begin(), rows.end(), [](const GraspEpisodeRow& r) { return !r.error.empty(); }));
-  write_grasp_outputs(out, std::move(rows), sweep, o.shard, o.no_plot);
+  commit_outputs(out, std::move(rows), sweep, o.shard, o.no_plot, nlohmann::json::object());
   if (errored > 0) {
     throw CommandExit{kExitErrored, fmt::format("{} of {} episodes raised an error (grasp.csv, "
                                                 "column error)",
@@ -218,7 +303,8 @@ std::string read_shard_file(const std::filesystem::path& f) {
   return std::string(std::istreambuf_iterator<char>(in), {});
 }
 
-void run_merge(const std::vector<std::string>& dirs, const std::string& out_dir, bool no_plot) {
+void run_merge(const std::vector<std::string>& dirs, const std::string& out_dir, bool force,
+               bool no_plot) {
   std::error_code ec;
   for (const std::string& d : dirs) {
     if (fs::equivalent(d, out_dir, ec)) {
@@ -227,22 +313,41 @@ void run_merge(const std::vector<std::string>& dirs, const std::string& out_dir,
   }
   GraspSweep sweep;
   std::vector<GraspEpisodeRow> rows;
+  nlohmann::json merged_from = nlohmann::json::array();
   for (std::size_t d = 0; d < dirs.size(); ++d) {
-    const std::filesystem::path dir(dirs[d]);
-    const GraspSweep s =
-        parse_grasp_summary(read_shard_file(dir / "summary.json"), (dir / "summary.json").string());
-    parse_grasp_csv(read_shard_file(dir / "grasp.csv"), (dir / "grasp.csv").string(), s, rows);
+    const fs::path dir(dirs[d]);
+    const std::string summary_text = read_shard_file(dir / "summary.json");
+    const std::string csv_text = read_shard_file(dir / "grasp.csv");
+    const GraspSweep s = parse_grasp_summary(summary_text, (dir / "summary.json").string());
+    parse_grasp_csv(csv_text, (dir / "grasp.csv").string(), s, rows);
+    // summary.json is committed last and names grasp.csv's bytes: a directory whose run was
+    // cut during its commit, or whose files come from two runs, is refused.
+    const nlohmann::json j = nlohmann::json::parse(summary_text);
+    const nlohmann::json* files = j.contains("files") ? &j["files"] : nullptr;
+    if (files == nullptr || !files->contains("grasp.csv") ||
+        (*files)["grasp.csv"] != sha256_hex(csv_text)) {
+      throw UsageError((dir / "grasp.csv").string() +
+                       ": not the file its summary.json names (a run cut while committing, or "
+                       "files of two runs)");
+    }
+    merged_from.push_back({{"dir", fs::absolute(dir).lexically_normal().string()},
+                           {"shard", j.value("shard", "")},
+                           {"run_id", j.value("run_id", "")}});
     if (d == 0) {
       sweep = s;
     } else if (!same_sweep(s, sweep)) {
       throw UsageError(dirs[d] + ": its settings differ from " + dirs[0] +
                        "'s (seed, episodes, particles, candidates, iterations, config, methods)");
+    } else if (const std::string what = provenance_difference(s.provenance, sweep.provenance);
+               !what.empty()) {
+      throw UsageError(dirs[d] + ": its provenance differs from " + dirs[0] + "'s (" + what + ")");
     }
   }
   check_whole_sweep(sweep, rows);
-  const std::filesystem::path out(out_dir);
-  ensure_output_dir(out);
-  write_grasp_outputs(out, std::move(rows), sweep, "1/1", no_plot);
+  sweep.provenance.command_line = command_line();
+  const fs::path out(out_dir);
+  const auto lock = own_output_dir(out, "", {false, force});
+  commit_outputs(out, std::move(rows), sweep, "1/1", no_plot, {{"merged_from", merged_from}});
 }
 
 }  // namespace
@@ -281,6 +386,7 @@ void add_grasp_experiment_command(CLI::App& experiment) {
   struct MergeOptions {
     std::vector<std::string> dirs;
     std::string out;
+    bool force = false;
     bool no_plot = false;
   };
   auto m = std::make_shared<MergeOptions>();
@@ -289,9 +395,11 @@ void add_grasp_experiment_command(CLI::App& experiment) {
       "Combines the output directories of `experiment grasp --shard K/N` runs into the table one "
       "run gives");
   merge->add_option("dirs", m->dirs, "shard output directories")->required();
-  merge->add_option("--out", m->out, "output directory")->required();
+  merge->add_option("--out", m->out, "output directory (new or empty)")->required();
+  merge->add_flag("--force", m->force,
+                  "replace an earlier merge or sweep in a non-empty --out (its files are removed)");
   merge->add_flag("--no-plot", m->no_plot, "skip the PNG");
-  merge->callback([m] { run_merge(m->dirs, m->out, m->no_plot); });
+  merge->callback([m] { run_merge(m->dirs, m->out, m->force, m->no_plot); });
 }
 
 }  // namespace tbe::cli

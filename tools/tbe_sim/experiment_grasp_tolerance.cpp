@@ -68,12 +68,15 @@ void run_grasp_tolerance(const GraspToleranceOptions& o) {
   if (total > 1000000) throw UsageError("the grid holds more than 1,000,000 grasps");
   const auto path =
       o.scene.empty() ? default_scene_dir() / "panda_box.xml" : std::filesystem::path(o.scene);
+  note_input(path);
+  if (!o.config.empty()) note_input(o.config);
   const PandaScene scene = PandaScene::load(path);
   SimulatedEpisodeConfig cfg;
   if (!o.config.empty()) cfg = load_simulated_config(o.config);
   check_box_size_error(cfg.robot.truth, scene.index.box_half_size, o.config);
   const std::filesystem::path out(o.out);
   ensure_output_dir(out);  // after the inputs are checked: a bad one leaves no directory
+  check_output_files(out, {"grasp_tolerance.csv", "summary.json", "grasp_tolerance.png"});
 
   std::vector<GraspTrial> trials(total);
   const bool progress = !o.quiet && ::isatty(STDERR_FILENO) && ::isatty(STDOUT_FILENO);

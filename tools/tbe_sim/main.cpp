@@ -18,6 +18,7 @@
 #include "kernel_commands.hpp"
 #include "main_job.hpp"
 #include "plan_command.hpp"
+#include "provenance.hpp"
 #include "render_command.hpp"
 #include "tbe/engine/core/errors.hpp"
 
@@ -39,6 +40,7 @@ int flushed(int status) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  tbe::cli::record_command_line(argc, argv);
   CLI::App app{
       "tbe_sim: tactile belief-space exploration with a simulated Franka Panda.\n"
       "Without a subcommand, runs the main job on the default scene."};

@@ -3,8 +3,7 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
-#include <sstream>
-#include <vector>
+#include <optional>
 
 #include <fmt/core.h>
 #include <nlohmann/json.hpp>
@@ -15,35 +14,19 @@
 #include "tbe/engine/task/episode.hpp"
 #include "tbe/experiments/episode_log.hpp"
 #include "tbe/experiments/simulated_episode.hpp"
-#include "tbe/render/replay.hpp"
 
 namespace tbe::cli {
-namespace {
-
-// The truth world's samples for a replay (tbe::TruthTrace rows), rounded to 1e-6 (s, rad, m).
-nlohmann::json replay_json(const TruthTrace& trace) {
-  nlohmann::json rows = nlohmann::json::array();
-  const std::size_t w = TruthTrace::kTraceWidth;
-  for (std::size_t i = 0; i + w <= trace.rows.size(); i += w) {
-    nlohmann::json row = nlohmann::json::array();
-    for (std::size_t k = 0; k < w; ++k) row.push_back(std::round(trace.rows[i + k] * 1e6) / 1e6);
-    rows.push_back(std::move(row));
-  }
-  return {{"every_s", 0.001 * static_cast<double>(trace.every_cycles)},
-          {"columns", "t q1 q2 q3 q4 q5 q6 q7 finger1 finger2 box_x box_y box_z qw qx qy qz"},
-          {"rows", std::move(rows)}};
-}
-
-}  // namespace
 
 int run_main_job(const MainOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
   const auto path =
       o.scene.empty() ? default_scene_dir() / "panda_box.xml" : std::filesystem::path(o.scene);
+  const bool from_file = !o.config.empty();
+  note_input(path);
+  if (from_file) note_input(o.config);
   if (!o.log.empty()) check_output_file(o.log);
   const PandaScene scene = PandaScene::load(path);
   SimulatedEpisodeConfig sim;
-  const bool from_file = !o.config.empty();
   if (from_file) sim = load_simulated_config(o.config);
   check_box_size_error(sim.robot.truth, scene.index.box_half_size, o.config);
   EpisodeConfig& cfg = sim.episode;
@@ -70,15 +53,14 @@ int run_main_job(const MainOptions& o) {
       o.episode >= 0 ? Rng(o.seed).split(static_cast<std::uint64_t>(o.episode)) : Rng(o.seed);
   const Pose true_pose = random_true_pose(scene, rng);
 
-  // The log: one JSON object per iteration, each with the scene's identity and the truth world's
-  // motion during it (for tbe_sim render); the first also holds the prior, the last the grasp.
-  std::vector<nlohmann::json> log_lines;
-  TruthTrace trace;
-  trace.every_cycles = 20;  // 50 Hz
-  const nlohmann::json scene_id = {
-      {"file", std::filesystem::weakly_canonical(std::filesystem::absolute(scene.path)).string()},
-      {"fingerprint", render::scene_fingerprint(*scene.model)}};
-  TcpPath fk(scene);
+  // The log (tbe::EpisodeLog): one line per iteration, written as it finishes, then the grasp.
+  // Opened after every input is checked, so that a bad one leaves an earlier log as it was.
+  std::optional<EpisodeLog> log_lines;
+  std::optional<LineFile> log;
+  if (!o.log.empty()) {
+    log_lines.emplace(scene, true_pose, cfg);
+    log.emplace(o.log);
+  }
   if (!o.json) {
     fmt::print("tbe_sim: {} particles, {} candidates, method {}, rollout {}, seed {}\n",
                cfg.particles, cfg.planner.candidates.count, method, rollout, o.seed);
@@ -94,31 +76,14 @@ int run_main_job(const MainOptions& o) {
                  r.grasp_probability, r.spread, to_string(r.motion_end));
       std::fflush(stdout);
     }
-    if (!o.log.empty()) {
-      nlohmann::json line =
-          iteration_json(r, true_pose, scene.index.box_half_size, cfg.grasp_threshold, fk);
-      line["scene"] = scene_id;
-      line["measurement_period"] = cfg.measurement_period;
-      line["replay"] = replay_json(trace);
-      log_lines.push_back(std::move(line));
-    }
-    trace.rows.clear();
+    if (log) log->write_line(log_lines->iteration(r).dump());
   };
   const EpisodeResult res = run_simulated_episode(scene, sim, rng, o.threads, on_iteration,
-                                                  o.log.empty() ? nullptr : &trace);
+                                                  log_lines ? &log_lines->trace() : nullptr);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  if (!o.log.empty()) {
-    if (!log_lines.empty()) {
-      log_lines.front()["initial_belief"] = belief_json(res.initial_belief);
-      const Pose& e = res.estimate;
-      log_lines.back()["grasp"] = {{"estimate", {e.pos[0], e.pos[1], yaw_of(e.quat)}},
-                                   {"end", std::string(to_string(res.grasp_end))},
-                                   {"lifted", res.success},
-                                   {"replay", replay_json(trace)}};
-    }
-    std::string log_text;
-    for (const nlohmann::json& line : log_lines) log_text += line.dump() + "\n";
-    write_file_atomically(o.log, log_text);
+  if (log) {
+    log->write_line(log_lines->grasp(res).dump());
+    log->close();
   }
   if (o.json) {
     const nlohmann::json out = {{"success", res.success},

@@ -1,34 +1,59 @@
 #include "output_files.hpp"
 
 #include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
+#include <mutex>
+#include <set>
 #include <system_error>
 
 #include "errors.hpp"
 
 namespace tbe::cli {
 
-void write_file_atomically(const std::filesystem::path& path, const std::string& content) {
-  const std::filesystem::path tmp = path.string() + ".tmp." + std::to_string(::getpid());
-  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd < 0) throw UsageError(path.string() + ": cannot be written");
-  std::size_t done = 0;
-  while (done < content.size()) {
-    const ssize_t w = ::write(fd, content.data() + done, content.size() - done);
-    if (w <= 0) {
-      ::close(fd);
-      ::unlink(tmp.c_str());
-      throw UsageError(path.string() + ": write failed");
-    }
-    done += static_cast<std::size_t>(w);
+namespace {
+
+struct FileId {
+  dev_t dev;
+  ino_t ino;
+  bool operator<(const FileId& o) const { return dev != o.dev ? dev < o.dev : ino < o.ino; }
+};
+
+std::mutex inputs_mutex;
+std::set<FileId>& inputs() {
+  static std::set<FileId> ids;
+  return ids;
+}
+
+bool is_input(const struct stat& st) {
+  const std::lock_guard<std::mutex> lock(inputs_mutex);
+  return inputs().count(FileId{st.st_dev, st.st_ino}) > 0;
+}
+
+// Writes all of `n` bytes; false on failure.
+bool write_all(int fd, const char* p, std::size_t n) {
+  while (n > 0) {
+    const ssize_t w = ::write(fd, p, n);
+    if (w < 0 && errno == EINTR) continue;
+    if (w <= 0) return false;
+    p += w;
+    n -= static_cast<std::size_t>(w);
   }
-  if (::fsync(fd) != 0 || ::close(fd) != 0 || std::rename(tmp.c_str(), path.c_str()) != 0) {
-    ::unlink(tmp.c_str());
-    throw UsageError(path.string() + ": cannot be written");
-  }
+  return true;
+}
+
+}  // namespace
+
+void note_input(const std::filesystem::path& path) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) return;
+  const std::lock_guard<std::mutex> lock(inputs_mutex);
+  inputs().insert(FileId{st.st_dev, st.st_ino});
 }
 
 void check_output_file(const std::filesystem::path& file) {
@@ -39,7 +64,72 @@ void check_output_file(const std::filesystem::path& file) {
     throw UsageError(file.string() + ": directory " + dir.string() + " does not exist");
   }
   if (::access(dir.c_str(), W_OK) != 0) throw UsageError(file.string() + ": not writable");
-  if (std::filesystem::is_directory(file, ec)) throw UsageError(file.string() + ": is a directory");
+  struct stat st {};
+  if (::lstat(file.c_str(), &st) != 0) return;  // a new path
+  if (S_ISDIR(st.st_mode)) throw UsageError(file.string() + ": is a directory");
+  if (S_ISLNK(st.st_mode)) {
+    throw UsageError(file.string() + ": is a symbolic link (outputs replace only regular files)");
+  }
+  if (!S_ISREG(st.st_mode)) {
+    throw UsageError(file.string() +
+                     ": not a regular file (a FIFO, socket or device; outputs replace only "
+                     "regular files)");
+  }
+  if (is_input(st)) throw UsageError(file.string() + ": is an input of this run");
+}
+
+void check_output_files(const std::filesystem::path& dir,
+                        std::initializer_list<const char*> names) {
+  for (const char* name : names) check_output_file(dir / name);
+}
+
+void write_file_atomically(const std::filesystem::path& path, const std::string& content) {
+  check_output_file(path);
+  const std::filesystem::path tmp = path.string() + ".tmp." + std::to_string(::getpid());
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC | O_NOFOLLOW, 0644);
+  if (fd < 0) throw UsageError(path.string() + ": cannot be written");
+  if (!write_all(fd, content.data(), content.size())) {
+    ::close(fd);
+    ::unlink(tmp.c_str());
+    throw UsageError(path.string() + ": write failed (" + std::strerror(errno) + ")");
+  }
+  if (::fsync(fd) != 0 || ::close(fd) != 0 || std::rename(tmp.c_str(), path.c_str()) != 0) {
+    ::unlink(tmp.c_str());
+    throw UsageError(path.string() + ": cannot be written");
+  }
+}
+
+LineFile::LineFile(const std::filesystem::path& path) : path_(path) {
+  check_output_file(path);
+  // O_NONBLOCK: should the path have become a FIFO since the check, opening does not wait for a
+  // reader; fstat below refuses it.
+  fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_CLOEXEC | O_NOFOLLOW | O_NONBLOCK, 0644);
+  if (fd_ < 0) throw UsageError(path.string() + ": cannot be written");
+  struct stat st {};
+  if (::fstat(fd_, &st) != 0 || !S_ISREG(st.st_mode) || is_input(st) || ::ftruncate(fd_, 0) != 0) {
+    ::close(fd_);
+    fd_ = -1;
+    throw UsageError(path.string() + ": not a regular file that can be written");
+  }
+}
+
+LineFile::~LineFile() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+void LineFile::write_line(const std::string& line) {
+  const std::string text = line + "\n";
+  if (fd_ < 0 || !write_all(fd_, text.data(), text.size())) {
+    throw UsageError(path_.string() + ": write failed (" + std::strerror(errno) + ")");
+  }
+}
+
+void LineFile::close() {
+  if (fd_ < 0) return;
+  const bool ok = ::fsync(fd_) == 0;
+  const bool closed = ::close(fd_) == 0;
+  fd_ = -1;
+  if (!ok || !closed) throw UsageError(path_.string() + ": cannot be written");
 }
 
 void ensure_output_dir(const std::filesystem::path& dir) {

@@ -110,8 +110,10 @@ void remove_stale_frames(const fs::path& dir, std::size_t first) {
 #endif
 
 void run_render(const RenderCommandOptions& o) {
+  note_input(o.log);
   const render::EpisodeReplay replay = render::read_episode_log(o.log);
   const fs::path scene_path = o.scene.empty() ? replay.scene_file : fs::path(o.scene);
+  note_input(scene_path);
   const PandaScene scene = PandaScene::load(scene_path);
   render::check_same_scene(replay, scene, o.log);
 #ifndef TBE_HAVE_RENDER

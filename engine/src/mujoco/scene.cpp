@@ -1,8 +1,11 @@
 #include "tbe/engine/mujoco/scene.hpp"
 
 #include <cmath>
+#include <cstdint>
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <iterator>
 #include <mutex>
 #include <system_error>
 
@@ -55,7 +58,47 @@ int first_box_geom(const mjModel& m, int body, const std::string& scene) {
   throw SceneError(scene + ": body 'box' has no collision geom of type box");
 }
 
+// FNV-1a over raw bytes.
+class Fnv {
+ public:
+  void bytes(const void* p, std::size_t n) {
+    const auto* b = static_cast<const unsigned char*>(p);
+    for (std::size_t i = 0; i < n; ++i) {
+      h_ ^= b[i];
+      h_ *= 0x100000001b3ULL;
+    }
+  }
+  template <class T>
+  void array(const T* p, std::size_t n) {
+    bytes(p, n * sizeof(T));
+  }
+  [[nodiscard]] std::uint64_t value() const { return h_; }
+
+ private:
+  std::uint64_t h_ = 0xcbf29ce484222325ULL;
+};
+
 }  // namespace
+
+std::string scene_fingerprint(const mjModel& m) {
+  Fnv h;
+  const int counts[] = {m.nq, m.nv, m.nu, m.nbody, m.njnt, m.ngeom, m.nsite, m.nmesh};
+  h.array(counts, std::size(counts));
+  h.array(m.names, static_cast<std::size_t>(m.nnames));
+  h.array(m.body_parentid, static_cast<std::size_t>(m.nbody));
+  h.array(m.body_pos, 3 * static_cast<std::size_t>(m.nbody));
+  h.array(m.body_quat, 4 * static_cast<std::size_t>(m.nbody));
+  h.array(m.jnt_type, static_cast<std::size_t>(m.njnt));
+  h.array(m.geom_type, static_cast<std::size_t>(m.ngeom));
+  h.array(m.geom_bodyid, static_cast<std::size_t>(m.ngeom));
+  h.array(m.geom_size, 3 * static_cast<std::size_t>(m.ngeom));
+  h.array(m.geom_pos, 3 * static_cast<std::size_t>(m.ngeom));
+  h.array(m.geom_quat, 4 * static_cast<std::size_t>(m.ngeom));
+  h.array(m.geom_rgba, 4 * static_cast<std::size_t>(m.ngeom));
+  char hex[17];
+  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(h.value()));
+  return hex;
+}
 
 ModelPtr adopt_model(mjModel* m) {
   return ModelPtr(m, [](const mjModel* p) { mj_deleteModel(const_cast<mjModel*>(p)); });

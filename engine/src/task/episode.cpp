@@ -253,6 +253,7 @@ EpisodeResult run_episode(const PandaScene& scene, ControlLoop& robot, const Pos
     const Rng it_rng = rng.split(it);
     IterationRecord rec;
     rec.iteration = it;
+    rec.belief_before = b;
     const JointState start = joint_state_of(robot.read_state());
     const auto t0 = std::chrono::steady_clock::now();
     rec.plan = planner.plan(b, start, it_rng.split(1));

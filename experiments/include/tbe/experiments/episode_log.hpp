@@ -1,5 +1,13 @@
-// The per-iteration record of a simulated episode as JSON: one line of `tbe_sim --log`, and the
-// record `import tbe` hands to an episode's callback (the same fields, one source).
+// The JSONL log of a simulated episode: what `tbe_sim --log` writes, line by line as the episode
+// runs, and the records `import tbe` hands to an episode's callback (the same lines, one source).
+//
+// One JSON object per localising iteration: the plan (candidates, gain curves, chosen
+// trajectory), the motion and its readings, the filter's outcome, the belief after it, the true
+// box, and what `tbe_sim render` replays: the scene's identity ("scene": file and
+// fingerprint), the measurement period and "replay", the truth world sampled during the
+// iteration. The first iteration's line also holds "initial_belief" (the prior). After the last
+// iteration one more line holds "grasp" (the estimate, how the grasp ended, whether the box was
+// lifted, and the grasp's own replay rows) and "scene", and no "iteration".
 #pragma once
 
 #include <array>
@@ -10,30 +18,42 @@
 #include "tbe/engine/mujoco/data.hpp"
 #include "tbe/engine/mujoco/scene.hpp"
 #include "tbe/engine/task/episode.hpp"
+#include "tbe/experiments/simulated_episode.hpp"
 
 namespace tbe {
-
-// Forward kinematics of the tcp for the log's paths.
-class TcpPath {
- public:
-  explicit TcpPath(const PandaScene& scene);
-
-  // tcp positions (m) of the rows of q (n x 7), every `stride`-th row and the last.
-  nlohmann::json of(const std::vector<double>& q, std::size_t stride);
-
- private:
-  const PandaScene& scene_;
-  DataPtr d_;
-};
 
 // The belief as rows x y z yaw weight.
 nlohmann::json belief_json(const Belief& b);
 
-// One iteration: the plan (candidates, gain curves, chosen trajectory), the motion and its
-// readings, the filter's outcome, the belief after it, and the true box at the episode's start
-// (`truth`) and now. No timings: a seed's log is the same at any thread count.
-nlohmann::json iteration_json(const IterationRecord& r, const Pose& truth,
-                              const std::array<double, 3>& half, double grasp_threshold,
-                              TcpPath& fk);
+// Builds the log's lines of one episode in `scene` whose box starts at `truth`. Not thread-safe;
+// `scene` must outlive it.
+class EpisodeLog {
+ public:
+  EpisodeLog(const PandaScene& scene, const Pose& truth, const EpisodeConfig& cfg);
+
+  // The truth world's samples: hand it to run_simulated_episode, and each line replays the
+  // motion sampled since the previous one (50 Hz).
+  TruthTrace& trace() { return trace_; }
+
+  // The line of iteration `r` (takes the trace's rows so far). No timings: a seed's log is the
+  // same at any thread count.
+  nlohmann::json iteration(const IterationRecord& r);
+
+  // The last line: the grasp of `res` (takes the remaining rows).
+  nlohmann::json grasp(const EpisodeResult& res);
+
+ private:
+  // tcp positions (m) of the rows of q (n x 7), every `stride`-th row and the last.
+  nlohmann::json tcp_path(const std::vector<double>& q, std::size_t stride);
+  nlohmann::json take_replay();
+
+  const PandaScene& scene_;
+  Pose truth_;
+  double grasp_threshold_;
+  double measurement_period_;
+  nlohmann::json scene_id_;
+  DataPtr d_;  // forward kinematics of the tcp paths
+  TruthTrace trace_;
+};
 
 }  // namespace tbe

@@ -9,12 +9,28 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "tbe/engine/core/belief.hpp"
 #include "tbe/engine/mujoco/scene.hpp"
 #include "tbe/engine/planning/planner.hpp"
 #include "tbe/engine/task/config.hpp"
 
 namespace tbe {
+
+// Where a sweep's rows come from (summary.json "provenance"; sweep.json without the command line).
+struct SweepProvenance {
+  std::string tbe_version;                // TBE_VERSION
+  std::string git_commit;                 // of the source tree tbe_sim was built from, or "unknown"
+  std::vector<std::string> command_line;  // argv of the run
+  std::string scene_path;                 // absolute
+  std::string scene_sha256;               // of the scene file's bytes
+  std::string scene_fingerprint;          // tbe::scene_fingerprint of the loaded model
+  std::string config_path;                // absolute; "" without --config
+  std::string config_sha256;              // of its bytes ("" without --config)
+  std::string config_content;             // the file itself
+  std::string scenario;                   // how the true box and the prior are drawn
+};
 
 // The settings a sweep's outputs depend on; shards of one sweep agree on all of them.
 struct GraspSweep {
@@ -23,7 +39,18 @@ struct GraspSweep {
   int particles = 100, candidates = 20, max_iterations = 15;
   std::string config;                // the --config file's name, "" for none
   std::vector<std::string> methods;  // "proposed", "uninformed", in table order
+  SweepProvenance provenance;        // recorded in summary.json; compared by provenance_difference
 };
+
+// The scenario of every sweep today: the true box uniform around the scene's nominal pose, the
+// prior's first mode on it and the second at the configured offset on a random side.
+inline constexpr const char* kDefaultScenario = "truth_at_mode_centre";
+
+// "" when `a` and `b` can be shards of one sweep, else what differs ("the scene's SHA-256 ...").
+// Compared: version, git commit, scene SHA-256 and fingerprint, config SHA-256 and content,
+// scenario; not the command line or the paths (the same files may sit elsewhere on another
+// machine).
+std::string provenance_difference(const SweepProvenance& a, const SweepProvenance& b);
 
 // One episode's row of grasp.csv.
 struct GraspEpisodeRow {
@@ -72,22 +99,23 @@ GraspEpisodeRow parse_grasp_row(const std::string& line, const GraspSweep& sweep
 const char* grasp_csv_header();
 
 // The settings and provenance that tie a directory to its sweep (sweep.json in an output
-// directory; --resume and merge compare it): the sweep, the shard, the tbe version, the scene
-// file and the config file's content.
-std::string sweep_identity_json(const GraspSweep& sweep, const std::string& shard,
-                                const std::string& scene_path, const std::string& config_text);
+// directory; --resume compares it): the sweep, the shard and the provenance without the command
+// line.
+std::string sweep_identity_json(const GraspSweep& sweep, const std::string& shard);
 
-// The outputs of a sweep (rows sorted): grasp.csv, summary.json (with `shard`) and table.md.
-// Errored rows count in `episodes` and in `errored`, not in the rates and iterations.
+// The outputs of a sweep (rows sorted): grasp.csv, summary.json (with `shard` and the
+// provenance; the caller adds what identifies the run) and table.md. Errored rows count in
+// `episodes` and in `errored`, not in the rates and iterations.
 struct GraspTables {
-  std::string csv, summary_json, table_md;
+  std::string csv, table_md;
+  nlohmann::json summary;
 };
 GraspTables grasp_tables(const GraspSweep& sweep, const std::vector<GraspEpisodeRow>& rows,
                          const std::string& shard);
 
-// A shard's outputs read back: its summary.json text, and its grasp.csv text, whose rows are
-// appended to `rows` (`name`: the file, for messages). Throw InputError naming the file (and
-// row) that is not a sweep's.
+// A shard's outputs read back: its summary.json text (with the provenance), and its grasp.csv
+// text, whose rows are appended to `rows` (`name`: the file, for messages). Throw InputError
+// naming the file (and row) that is not a sweep's.
 GraspSweep parse_grasp_summary(const std::string& summary_json, const std::string& name);
 void parse_grasp_csv(const std::string& csv, const std::string& name, const GraspSweep& sweep,
                      std::vector<GraspEpisodeRow>& rows);

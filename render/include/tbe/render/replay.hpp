@@ -24,11 +24,6 @@ namespace tbe::render {
 // Numbers in one replay row: t (s), q1..q7 (rad), finger joints (m), box x y z (m) qw qx qy qz.
 inline constexpr std::size_t kReplayWidth = 17;
 
-// A hex string identifying a model's structure and geometry (counts, names, body and geom poses,
-// geom types, sizes and colours): two loads of the same scene give the same fingerprint, a
-// different scene (another box, another robot) a different one.
-std::string scene_fingerprint(const mjModel& m);
-
 struct ReplayParticle {
   double x = 0, y = 0, z = 0;  // m, box centre
   double yaw = 0;              // rad

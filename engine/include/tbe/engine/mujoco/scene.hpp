@@ -99,6 +99,11 @@ struct PlanarScene {
   static PlanarScene load(const std::filesystem::path& path);
 };
 
+// A hex string identifying a model's structure and geometry (counts, names, body and geom poses,
+// geom types, sizes and colours): two loads of the same scene give the same fingerprint, a
+// different scene (another box, another robot) a different one.
+std::string scene_fingerprint(const mjModel& m);
+
 // The directory holding the shipped scenes: $TBE_SCENE_DIR if set, else the source tree's
 // scenes/ recorded at build time if it still exists, else the installed copy
 // (<prefix>/share/tbe/scenes, `cmake --install`).

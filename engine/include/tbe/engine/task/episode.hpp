@@ -70,6 +70,7 @@ struct IterationRecord {
   PlanResult plan;              // candidates, gain curves, chosen trajectory
   std::vector<std::uint8_t> z;  // measured contact signal
   std::vector<double> q_meas;   // (z.size() x 7) measured joint positions at the measurements, rad
+  Belief belief_before;         // the belief the iteration planned on (iteration 1: the prior)
   Belief belief;                // after the filter
   // Simulation only: where the box really is after the iteration (it may have been pushed);
   // set by run_simulated_episode, empty against a real robot.
