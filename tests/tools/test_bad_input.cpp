@@ -238,8 +238,39 @@ TEST_CASE("output that cannot reach standard output is an error, not a success")
         {"/bin/sh", "-c", std::string(TBE_SIM_EXE) + " " + cmd + " > /dev/full"},
         cmd == "kernel likelihood" ? "{\"distance\": [0.0, 0.01], \"model\": \"smooth\"}" : "", 60);
     INFO(cmd, ": ", r.err);
-    CHECK(r.status == 2);
+    CHECK(r.status == 5);
     CHECK(count_lines(r.err) == 1);
     CHECK(r.err.find("standard output") != std::string::npos);
   }
+}
+
+TEST_CASE("a write that fails mid-run (a full disk) ends the run at once: exit 5, one line") {
+  // A file size limit of 1 KiB stands in for a full disk: every write past it fails (EFBIG;
+  // SIGXFSZ is ignored, so the write returns the error instead of killing the process).
+  const fs::path dir = fs::temp_directory_path() / "tbe_test_disk_full";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const auto limited = [&](const std::string& args) {
+    return run_process({"/bin/bash", "-c",
+                        "trap '' XFSZ; ulimit -f 1; exec " + std::string(TBE_SIM_EXE) + " " + args},
+                       "", 300);
+  };
+  // The log's first line (tens of kB) fails: the episode stops at its first iteration.
+  auto r = limited("--particles 20 --candidates 4 --max-iterations 5 --log " +
+                   (dir / "ep.jsonl").string());
+  INFO(r.err);
+  CHECK(r.status == 5);
+  CHECK(count_lines(r.err) == 1);
+  CHECK(r.err.find("ep.jsonl: write failed") != std::string::npos);
+  CHECK(count_lines(r.out) == 4);  // the header lines and iteration 1: nothing ran after it
+  // A sweep whose summary does not fit: the rows are kept, the failure is one line, exit 5.
+  r = limited(
+      "experiment grasp --episodes 2 --particles 10 --candidates 3 --max-iterations 2 "
+      "--threads 1 --quiet --no-plot --out " +
+      (dir / "sweep").string());
+  CHECK(r.status == 5);
+  CHECK(count_lines(r.err) == 1);
+  CHECK(r.err.find("write failed") != std::string::npos);
+  CHECK(std::distance(fs::directory_iterator(dir / "sweep" / "episodes"), {}) == 4);
+  CHECK_FALSE(fs::exists(dir / "sweep" / "summary.json"));
 }

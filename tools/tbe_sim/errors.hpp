@@ -1,5 +1,6 @@
 // Errors of the command line itself (bad flags, bad JSON on stdin): main prints one line and
-// exits with status 2, like it does for the engine's tbe::Error.
+// exits with status 2, like it does for the engine's tbe::Error; and the other statuses it ends
+// with.
 #pragma once
 
 #include <stdexcept>
@@ -10,6 +11,13 @@ namespace tbe::cli {
 struct UsageError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
+
+// An output that could not be written although it was checked beforehand: a full disk, a
+// quota, an I/O error, a closed standard output. main prints one line and exits kExitOutput.
+struct OutputError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+inline constexpr int kExitOutput = 5;
 
 // Exit status of an experiment that finished but some of whose episodes raised an error (each
 // is a row with its message in grasp.csv's error column).

@@ -2,8 +2,8 @@
 //
 // Exit status: 0 success, 1 the run finished but failed its goal (reserved for episodes),
 // 2 bad input (flags, files, scenes, JSON), 3 an internal error, 4 an experiment finished with
-// errored episodes, 130 / 143 an experiment interrupted by SIGINT / SIGTERM (what is done is
-// kept).
+// errored episodes, 5 an output could not be written (a full disk, an I/O error, standard output
+// closed), 130 / 143 an experiment interrupted by SIGINT / SIGTERM (what is done is kept).
 #include <cstdio>
 #include <exception>
 #include <filesystem>
@@ -28,11 +28,11 @@ constexpr int kExitBadInput = 2;
 constexpr int kExitInternal = 3;
 
 // `status`, unless what was printed did not reach standard output (a full disk, a closed pipe):
-// then one line on stderr and the bad-input status.
+// then one line on stderr and the output-error status.
 int flushed(int status) {
   if (std::fflush(stdout) != 0 || std::ferror(stdout)) {
     std::fprintf(stderr, "tbe_sim: error: cannot write to standard output\n");
-    return kExitBadInput;
+    return tbe::cli::kExitOutput;
   }
   return status;
 }
@@ -100,6 +100,9 @@ int main(int argc, char** argv) {
     if (e.get_exit_code() == 0) return flushed(app.exit(e));
     std::fprintf(stderr, "tbe_sim: error: %s\n", e.what());
     return kExitBadInput;
+  } catch (const tbe::cli::OutputError& e) {
+    std::fprintf(stderr, "tbe_sim: error: %s\n", e.what());
+    return tbe::cli::kExitOutput;
   } catch (const tbe::cli::UsageError& e) {
     std::fprintf(stderr, "tbe_sim: error: %s\n", e.what());
     return kExitBadInput;

@@ -91,11 +91,12 @@ void write_file_atomically(const std::filesystem::path& path, const std::string&
   if (!write_all(fd, content.data(), content.size())) {
     ::close(fd);
     ::unlink(tmp.c_str());
-    throw UsageError(path.string() + ": write failed (" + std::strerror(errno) + ")");
+    throw OutputError(path.string() + ": write failed (" + std::strerror(errno) + ")");
   }
   if (::fsync(fd) != 0 || ::close(fd) != 0 || std::rename(tmp.c_str(), path.c_str()) != 0) {
+    const int err = errno;
     ::unlink(tmp.c_str());
-    throw UsageError(path.string() + ": cannot be written");
+    throw OutputError(path.string() + ": write failed (" + std::strerror(err) + ")");
   }
 }
 
@@ -120,7 +121,7 @@ LineFile::~LineFile() {
 void LineFile::write_line(const std::string& line) {
   const std::string text = line + "\n";
   if (fd_ < 0 || !write_all(fd_, text.data(), text.size())) {
-    throw UsageError(path_.string() + ": write failed (" + std::strerror(errno) + ")");
+    throw OutputError(path_.string() + ": write failed (" + std::strerror(errno) + ")");
   }
 }
 
@@ -129,7 +130,8 @@ void LineFile::close() {
   const bool ok = ::fsync(fd_) == 0;
   const bool closed = ::close(fd_) == 0;
   fd_ = -1;
-  if (!ok || !closed) throw UsageError(path_.string() + ": cannot be written");
+  if (!ok || !closed)
+    throw OutputError(path_.string() + ": write failed (" + std::strerror(errno) + ")");
 }
 
 void ensure_output_dir(const std::filesystem::path& dir) {

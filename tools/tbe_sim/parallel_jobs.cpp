@@ -18,6 +18,7 @@ std::size_t run_jobs(std::size_t total, int threads, bool progress, const char* 
                      const std::function<bool()>& stop) {
   std::vector<std::exception_ptr> errors(total);
   std::atomic<std::size_t> done{0};
+  std::atomic<bool> failed{false};  // a job threw: start no more (its error ends the run)
   std::mutex print;
   const auto t0 = std::chrono::steady_clock::now();
   tbb::task_arena arena(threads == 0 ? tbb::task_arena::automatic : threads);
@@ -26,11 +27,12 @@ std::size_t run_jobs(std::size_t total, int threads, bool progress, const char* 
         tbb::blocked_range<std::size_t>(0, total, 1),
         [&](const tbb::blocked_range<std::size_t>& range) {
           for (std::size_t k = range.begin(); k != range.end(); ++k) {
-            if (stop && stop()) continue;
+            if (failed || (stop && stop())) continue;
             try {
               job(k);
             } catch (...) {
               errors[k] = std::current_exception();
+              failed = true;
             }
             const std::size_t n = ++done;
             if (progress) {
