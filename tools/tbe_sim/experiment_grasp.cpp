@@ -2,7 +2,10 @@
 // Panda with random true box poses; episode e draws everything from Rng(seed).split(e), so both
 // methods meet the same boxes and a shard K/N (episodes e with e mod N = K - 1) gives exactly the
 // rows a single run gives for those episodes.
-// Writes DIR/grasp.csv (one row per method and episode), DIR/summary.json and DIR/table.md.
+// DIR holds sweep.json (what --resume compares), episodes/<method>-<NNNNNN>.csv (one row per
+// finished episode), .lock (flock'ed while a run writes DIR), and once the shard is whole
+// grasp.csv (one row per method and episode), table.md, grasp.png and summary.json, committed
+// last (docs/design.md, "Sweeps that lose nothing").
 #include <fcntl.h>
 #include <sys/file.h>
 #include <unistd.h>
