@@ -6,6 +6,7 @@ add_library(tbe_experiments
             src/episode_log.cpp
             src/filter_ablation.cpp
             src/grasp_experiment.cpp
+            src/paired_statistics.cpp
             src/simulated_episode.cpp)
 add_library(tbe::experiments ALIAS tbe_experiments)
 target_include_directories(tbe_experiments PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

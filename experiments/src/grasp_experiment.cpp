@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <map>
 #include <set>
 #include <sstream>
 #include <string_view>
@@ -16,6 +17,7 @@
 #include <nlohmann/json.hpp>
 
 #include "tbe/engine/core/errors.hpp"
+#include "tbe/experiments/paired_statistics.hpp"
 #include "tbe/experiments/simulated_episode.hpp"
 
 namespace tbe {
@@ -203,12 +205,13 @@ GraspTables grasp_tables(const GraspSweep& sweep, const std::vector<GraspEpisode
   summary["shard"] = shard;
   summary["provenance"] = provenance_json(sweep.provenance, true);
   t.table_md =
-      "| method | episodes | success rate | 95 % CI | iterations (mean +- std) |\n"
-      "|---|---|---|---|---|\n";
+      "| method | episodes | success rate | 95 % CI | iterations (mean +- std) | iterations until "
+      "success (mean) |\n"
+      "|---|---|---|---|---|---|\n";
   std::string errors_md;
   for (const std::string& m : sweep.methods) {
     int n = 0, k = 0, errored = 0;
-    double s = 0, s2 = 0;
+    double s = 0, s2 = 0, s_success = 0;
     std::vector<double> walls;
     for (const GraspEpisodeRow& r : rows) {
       if (r.method != m) continue;
@@ -220,10 +223,12 @@ GraspTables grasp_tables(const GraspSweep& sweep, const std::vector<GraspEpisode
       k += r.success;
       s += static_cast<double>(r.iterations);
       s2 += static_cast<double>(r.iterations * r.iterations);
+      if (r.success) s_success += static_cast<double>(r.iterations);
       walls.push_back(r.wall_s);
     }
     const double mean = n ? s / n : 0;
     const double sd = n > 1 ? std::sqrt(std::max(0.0, (s2 - n * mean * mean) / (n - 1))) : 0;
+    const double mean_success = k ? s_success / k : 0;
     std::sort(walls.begin(), walls.end());
     const auto ci = wilson95(k, n);
     summary[m] = {{"episodes", n + errored},
@@ -232,10 +237,11 @@ GraspTables grasp_tables(const GraspSweep& sweep, const std::vector<GraspEpisode
                   {"success_ci95", {ci[0], ci[1]}},
                   {"iterations_mean", mean},
                   {"iterations_std", sd},
+                  {"iterations_successful_mean", mean_success},
                   {"median_wall_s", walls.empty() ? 0.0 : walls[walls.size() / 2]}};
-    t.table_md +=
-        fmt::format("| {} | {} | {:.2f} | [{:.2f}, {:.2f}] | {:.1f} +- {:.1f} |\n", m, n + errored,
-                    n ? static_cast<double>(k) / n : 0.0, ci[0], ci[1], mean, sd);
+    t.table_md += fmt::format("| {} | {} | {:.2f} | [{:.2f}, {:.2f}] | {:.1f} +- {:.1f} | {} |\n",
+                              m, n + errored, n ? static_cast<double>(k) / n : 0.0, ci[0], ci[1],
+                              mean, sd, k ? fmt::format("{:.1f}", mean_success) : "-");
     if (errored > 0) {
       errors_md += fmt::format(
           "- {}: {} of {} episodes raised an error (grasp.csv, column error); the rates and "
@@ -244,6 +250,50 @@ GraspTables grasp_tables(const GraspSweep& sweep, const std::vector<GraspEpisode
     }
   }
   if (!errors_md.empty()) t.table_md += "\n" + errors_md;
+  const bool two_methods =
+      std::find(sweep.methods.begin(), sweep.methods.end(), "proposed") != sweep.methods.end() &&
+      std::find(sweep.methods.begin(), sweep.methods.end(), "uninformed") != sweep.methods.end();
+  if (two_methods) {
+    // Episode e gives both methods the same true box: its two rows are a pair, kept when both
+    // exist and neither raised an error. In episode order.
+    std::map<int, std::array<const GraspEpisodeRow*, 2>> by_episode;
+    for (const GraspEpisodeRow& r : rows) {
+      if (r.method == "proposed" || r.method == "uninformed") {
+        by_episode[r.episode][r.method == "proposed" ? 0 : 1] = &r;
+      }
+    }
+    std::vector<PairedTrial> proposed, uninformed;
+    for (const auto& [episode, pair] : by_episode) {
+      if (!pair[0] || !pair[1] || !pair[0]->error.empty() || !pair[1]->error.empty()) continue;
+      proposed.push_back({pair[0]->success, static_cast<double>(pair[0]->iterations)});
+      uninformed.push_back({pair[1]->success, static_cast<double>(pair[1]->iterations)});
+    }
+    const PairedSummary p = paired_summary(proposed, uninformed);
+    const MeanCi95& d = p.iterations_diff;
+    summary["paired"] = {{"episodes", p.pairs},
+                         {"only_proposed", p.only_a},
+                         {"only_uninformed", p.only_b},
+                         {"both", p.both},
+                         {"neither", p.neither},
+                         {"mcnemar_p", p.mcnemar_p},
+                         {"iterations_diff_mean", d.mean},
+                         {"iterations_diff_ci95", {d.ci95[0], d.ci95[1]}}};
+    t.table_md += fmt::format(
+        "\nPaired over {} episodes (episode e gives both methods the same box; a pair with an "
+        "errored episode is left out):\n"
+        "- success in both {}, only proposed {}, only uninformed {}, neither {}\n"
+        "- McNemar p (exact, two-sided, only proposed against only uninformed): {:.4g}\n",
+        p.pairs, p.both, p.only_a, p.only_b, p.neither, p.mcnemar_p);
+    t.table_md += d.n >= 2
+                      ? fmt::format(
+                            "- iterations, uninformed - proposed: mean {:.2f}, 95 % CI [{:.2f}, "
+                            "{:.2f}] (Student t, over the pairs)\n",
+                            d.mean, d.ci95[0], d.ci95[1])
+                      : fmt::format(
+                            "- iterations, uninformed - proposed: mean {:.2f} (no 95 % CI "
+                            "from fewer than 2 pairs)\n",
+                            d.mean);
+  }
   t.table_md +=
       "\nPaper (real robot, 10 runs each): proposed 80 % success; better than the uninformed "
       "baseline in success rate and iterations.\n";

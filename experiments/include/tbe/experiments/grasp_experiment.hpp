@@ -105,7 +105,15 @@ std::string sweep_identity_json(const GraspSweep& sweep, const std::string& shar
 
 // The outputs of a sweep (rows sorted): grasp.csv, summary.json (with `shard` and the
 // provenance; the caller adds what identifies the run) and table.md. Errored rows count in
-// `episodes` and in `errored`, not in the rates and iterations.
+// `episodes` and in `errored`, not in the rates and iterations. Per method, beside the mean
+// iterations over its non-errored episodes, `iterations_successful_mean`: the mean over its
+// successful episodes only (0 when none succeeded; "-" in table.md).
+// With both "proposed" and "uninformed" in the sweep, summary.json's "paired" (and a block of
+// table.md) compares them over the episodes where both have a row and neither raised an error
+// (episode e gives both the same box; paired_summary): `episodes` (the pairs), the success counts
+// `only_proposed`, `only_uninformed`, `both`, `neither`, `mcnemar_p` (exact, two-sided, of
+// only_proposed against only_uninformed) and `iterations_diff_mean` and `iterations_diff_ci95`
+// (Student t, 95 %) of iterations(uninformed) - iterations(proposed).
 struct GraspTables {
   std::string csv, table_md;
   nlohmann::json summary;
