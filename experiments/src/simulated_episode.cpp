@@ -47,8 +47,14 @@ static_assert(TruthTrace::kTraceWidth == 1 + kArmDof + 2 + 7);
 
 }  // namespace
 
-Pose random_true_pose(const PandaScene& scene, const Rng& rng) {
+Pose random_true_pose(const PandaScene& scene, const EpisodeConfig& cfg, const Rng& rng) {
   Rng truth = rng.split(RngPurpose::true_pose);
+  const ScenarioConfig& s = cfg.scenario;
+  if (s.truth != TruthDraw::nominal_uniform) {
+    PriorConfig prior = scenario_prior(scene, s, cfg.sigma_pos, cfg.sigma_yaw);
+    if (s.truth == TruthDraw::mode_centre) prior.sigma_pos = prior.sigma_yaw = 0;
+    return sample_prior(prior, 1, truth).pose(0);
+  }
   Pose p = nominal_box_pose(scene);
   p.pos[0] += truth.uniform(-0.03, 0.03);
   p.pos[1] += truth.uniform(-0.03, 0.03);
@@ -59,7 +65,7 @@ Pose random_true_pose(const PandaScene& scene, const Rng& rng) {
 EpisodeResult run_simulated_episode(const PandaScene& scene, const SimulatedEpisodeConfig& cfg,
                                     const Rng& rng, int threads,
                                     const IterationCallback& on_iteration, TruthTrace* trace) {
-  const Pose true_pose = random_true_pose(scene, rng);
+  const Pose true_pose = random_true_pose(scene, cfg.episode, rng);
   SimulatedPanda panda(scene.model, cfg.robot, rng.split(RngPurpose::sensor_noise),
                        scene.path.string());
   panda.reset(true_pose, home_state(scene).q);

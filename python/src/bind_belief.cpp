@@ -212,11 +212,12 @@ next. Do not write through a view while another thread runs the engine on the sa
                                  "A writable view of this column (n,), no copy.");
   }
 
-  py::class_<PriorConfig>(m, "PriorConfig", "The two-mode Gaussian mixture prior.")
+  py::class_<PriorConfig>(m, "PriorConfig",
+                          "The Gaussian mixture prior: mode poses, their weights (empty: equal), "
+                          "sigma_pos (m) and sigma_yaw (rad).")
       .def(py::init<>())
-      .def_property(
-          "modes", [](const PriorConfig& p) { return p.modes; },
-          [](PriorConfig& p, std::array<Pose, 2> modes) { p.modes = modes; })
+      .def_readwrite("modes", &PriorConfig::modes)
+      .def_readwrite("weights", &PriorConfig::weights)
       .def_readwrite("sigma_pos", &PriorConfig::sigma_pos)
       .def_readwrite("sigma_yaw", &PriorConfig::sigma_yaw);
   m.def(

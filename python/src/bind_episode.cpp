@@ -99,8 +99,13 @@ void bind_episode(py::module_& m) {
 
   m.def(
       "random_true_pose",
-      [](const PandaScene& scene, const Rng& rng) { return random_true_pose(scene, rng); },
-      py::arg("scene"), py::arg("rng"));
+      [](const PandaScene& scene, const Rng& rng,
+         const std::optional<SimulatedEpisodeConfig>& cfg) {
+        return random_true_pose(scene, cfg ? cfg->episode : EpisodeConfig{}, rng);
+      },
+      py::arg("scene"), py::arg("rng"), py::arg("config") = py::none(),
+      "The true box of an episode drawn from rng, as the config's scenario says (default: the "
+      "default config's).");
 
   // The module's run_simulated_episode (tbe/__init__.py) wraps this: record is called with the
   // iteration's --log line as a dict (tbe::EpisodeLog, every field of the CLI's line).
@@ -111,7 +116,7 @@ void bind_episode(py::module_& m) {
         validate(cfg.episode);
         const Rng rng =
             episode >= 0 ? Rng(seed).split(static_cast<std::uint64_t>(episode)) : Rng(seed);
-        const Pose truth = random_true_pose(scene, rng);
+        const Pose truth = random_true_pose(scene, cfg.episode, rng);
         std::optional<EpisodeLog> log;
         if (!record.is_none()) log.emplace(scene, truth, cfg.episode);
         const py::module_ json = py::module_::import("json");

@@ -87,3 +87,14 @@ def test_ctrl_c_stops_an_episode_at_the_next_iteration():
                          timeout=600, env=os.environ)
     assert out.returncode == 0, out.stdout + out.stderr
     assert float(out.stdout.split()[-1]) < 10  # one iteration, not the rest of the episode
+
+
+def test_scenario_from_a_dict(world):
+    # The YAML config's scenario section as a nested dict: its modes and truth draw are used.
+    cfg = tbe.Config(scenario={"name": "one_mode", "truth": "mode_centre",
+                               "modes": [{"centre": [0.45, 0.12, 0.3]}]})
+    p = tbe.random_true_pose(world, tbe.Rng(1), cfg)
+    assert (p.pos[0], p.pos[1]) == (0.45, 0.12)
+    assert p.yaw == pytest.approx(0.3)
+    with pytest.raises(tbe.InputError, match="scenario.truth"):
+        tbe.Config(scenario={"truth": "anywhere"})

@@ -52,6 +52,8 @@ struct GraspOptions {
   int particles = 100;
   int candidates = 20;
   int max_iterations = 15;
+  // Given on the command line (else a --config file's value, or the default, holds).
+  bool particles_given = false, candidates_given = false, max_iterations_given = false;
   int threads = 0;
   unsigned long long seed = 1;
   bool quiet = false;
@@ -227,12 +229,15 @@ void run_grasp(const GraspOptions& o) {
   GraspSweep sweep;
   sweep.seed = o.seed;
   sweep.episodes = o.episodes;
-  sweep.particles = o.particles;
-  sweep.candidates = o.candidates;
-  sweep.max_iterations = o.max_iterations;
+  const EpisodeConfig& ec = base.episode;
+  sweep.particles = o.particles_given ? o.particles : static_cast<int>(ec.particles);
+  sweep.candidates =
+      o.candidates_given ? o.candidates : static_cast<int>(ec.planner.candidates.count);
+  sweep.max_iterations =
+      o.max_iterations_given ? o.max_iterations : static_cast<int>(ec.max_iterations);
   sweep.config = o.config.empty() ? "" : fs::path(o.config).filename().string();
   sweep.methods = methods;
-  sweep.provenance = sweep_provenance(scene, path, o.config);
+  sweep.provenance = sweep_provenance(scene, path, o.config, ec.scenario.name);
   const fs::path out(o.out);
   // After the inputs are checked: a bad one leaves no directory.
   const auto lock = own_output_dir(out, sweep_identity_json(sweep, o.shard), {o.resume, o.force});
@@ -365,18 +370,21 @@ void add_grasp_experiment_command(CLI::App& experiment) {
       ->check(CLI::IsMember({"proposed", "uninformed", "both"}));
   cmd->add_option("--shard", o->shard,
                   "K/N: run the K-th of N disjoint slices of the episodes (N <= 100000)");
-  cmd->add_option("--particles", o->particles, "N_p")->check(CLI::Range(1, 100000));
-  cmd->add_option("--candidates", o->candidates, "N_cand")->check(CLI::Range(1, 10000));
-  cmd->add_option("--max-iterations", o->max_iterations, "localising motions per episode")
-      ->check(CLI::Range(0, 1000));
+  CLI::Option* particles =
+      cmd->add_option("--particles", o->particles, "N_p (100)")->check(CLI::Range(1, 100000));
+  CLI::Option* candidates =
+      cmd->add_option("--candidates", o->candidates, "N_cand (20)")->check(CLI::Range(1, 10000));
+  CLI::Option* max_iterations =
+      cmd->add_option("--max-iterations", o->max_iterations, "localising motions per episode (15)")
+          ->check(CLI::Range(0, 1000));
   cmd->add_option("--threads", o->threads,
                   "episodes run side by side, one thread each (0: all cores)")
       ->check(CLI::Range(0, 1024));
   cmd->add_option("--scene", o->scene, "MJCF scene (default: scenes/panda_box.xml)");
   cmd->add_option("--config", o->config,
-                  "YAML episode and simulated-robot parameters (as for the main job); --particles, "
-                  "--candidates, "
-                  "--max-iterations and --method override it");
+                  "YAML episode and simulated-robot parameters and the scenario (as for the main "
+                  "job, e.g. tools/scenarios/paper.yaml); --particles, --candidates, "
+                  "--max-iterations and --method given here override it");
   cmd->add_option("--seed", o->seed, "random seed")->check(seed_check());
   cmd->add_flag("--resume", o->resume,
                 "continue the interrupted sweep in --out: run only its missing episodes");
@@ -384,7 +392,12 @@ void add_grasp_experiment_command(CLI::App& experiment) {
                 "replace the sweep in a non-empty --out (its earlier files are removed)");
   cmd->add_flag("--quiet", o->quiet, "no progress line");
   cmd->add_flag("--no-plot", o->no_plot, "skip the PNG");
-  cmd->callback([o] { run_grasp(*o); });
+  cmd->callback([o, particles, candidates, max_iterations] {
+    o->particles_given = particles->count() > 0;
+    o->candidates_given = candidates->count() > 0;
+    o->max_iterations_given = max_iterations->count() > 0;
+    run_grasp(*o);
+  });
 
   struct MergeOptions {
     std::vector<std::string> dirs;

@@ -51,7 +51,7 @@ int run_main_job(const MainOptions& o) {
   // experiment grasp runs episode e from Rng(seed).split(e).
   const Rng rng =
       o.episode >= 0 ? Rng(o.seed).split(static_cast<std::uint64_t>(o.episode)) : Rng(o.seed);
-  const Pose true_pose = random_true_pose(scene, rng);
+  const Pose true_pose = random_true_pose(scene, cfg, rng);
 
   // The log (tbe::EpisodeLog): one line per iteration, written as it finishes, then the grasp.
   // Opened after every input is checked, so that a bad one leaves an earlier log as it was.

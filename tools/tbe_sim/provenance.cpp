@@ -55,7 +55,7 @@ std::string file_sha256(const std::filesystem::path& file) {
 }
 
 SweepProvenance sweep_provenance(const PandaScene& scene, const std::filesystem::path& scene_path,
-                                 const std::string& config_path) {
+                                 const std::string& config_path, const std::string& scenario) {
   SweepProvenance p;
   p.tbe_version = TBE_VERSION;
   p.git_commit = TBE_GIT_COMMIT;
@@ -68,7 +68,7 @@ SweepProvenance sweep_provenance(const PandaScene& scene, const std::filesystem:
     p.config_content = read_whole_file(config_path);
     p.config_sha256 = sha256_hex(p.config_content);
   }
-  p.scenario = kDefaultScenario;
+  p.scenario = scenario;
   return p;
 }
 

@@ -24,9 +24,9 @@ std::string file_sha256(const std::filesystem::path& file);
 std::string read_whole_file(const std::filesystem::path& file);
 
 // The provenance of a sweep over `scene` (loaded from `scene_path`) with the --config file
-// `config_path` ("" for none), run with this process's command line.
+// `config_path` ("" for none) and its scenario's name, run with this process's command line.
 SweepProvenance sweep_provenance(const PandaScene& scene, const std::filesystem::path& scene_path,
-                                 const std::string& config_path);
+                                 const std::string& config_path, const std::string& scenario);
 
 // A new run's id: UTC time, host and process id ("20261218T101500Z-host-1234").
 std::string new_run_id();

@@ -133,6 +133,29 @@ void validate_prior(const PriorConfig& cfg) {
       !std::isfinite(cfg.sigma_yaw)) {
     throw InputError("prior standard deviations must be finite and non-negative");
   }
+  if (cfg.modes.empty()) throw InputError("the prior needs at least one mode");
+  if (!cfg.weights.empty()) {
+    if (cfg.weights.size() != cfg.modes.size()) {
+      throw InputError("the prior needs one weight per mode (or none: equal weights)");
+    }
+    double sum = 0;
+    for (const double w : cfg.weights) {
+      if (!std::isfinite(w) || w < 0) throw InputError("prior weights must be finite and >= 0");
+      sum += w;
+    }
+    if (!(sum > 0)) throw InputError("prior weights must not all be zero");
+  }
+}
+
+// The modes' normalised mixture weights.
+std::vector<double> mode_weights(const PriorConfig& cfg) {
+  const std::size_t m = cfg.modes.size();
+  if (cfg.weights.empty()) return std::vector<double>(m, 1.0 / static_cast<double>(m));
+  double sum = 0;
+  for (const double w : cfg.weights) sum += w;
+  std::vector<double> w(m);
+  for (std::size_t k = 0; k < m; ++k) w[k] = cfg.weights[k] / sum;
+  return w;
 }
 
 }  // namespace
@@ -143,25 +166,36 @@ double prior_log_density(const PriorConfig& cfg, const Pose& p) {
     throw InputError("prior_log_density: the prior's standard deviations must be positive");
   }
   const double yaw = yaw_of(p.quat);
-  double e[2];
-  for (int k = 0; k < 2; ++k) {
-    const Pose& m = cfg.modes[static_cast<std::size_t>(k)];
+  const std::vector<double> w = mode_weights(cfg);
+  std::vector<double> e(cfg.modes.size());
+  double top = -std::numeric_limits<double>::infinity();
+  for (std::size_t k = 0; k < cfg.modes.size(); ++k) {
+    const Pose& m = cfg.modes[k];
     const double dx = (p.pos[0] - m.pos[0]) / cfg.sigma_pos;
     const double dy = (p.pos[1] - m.pos[1]) / cfg.sigma_pos;
     const double dyaw = wrap_angle(yaw - yaw_of(m.quat)) / cfg.sigma_yaw;
     e[k] = -0.5 * (dx * dx + dy * dy + dyaw * dyaw);
+    if (w[k] > 0) top = std::max(top, e[k]);
   }
-  const double top = std::max(e[0], e[1]);
-  return top + std::log(0.5 * (std::exp(e[0] - top) + std::exp(e[1] - top)));
+  double sum = 0;
+  for (std::size_t k = 0; k < e.size(); ++k) {
+    if (w[k] > 0) sum += w[k] * std::exp(e[k] - top);
+  }
+  return top + std::log(sum);
 }
 
 Belief sample_prior(const PriorConfig& cfg, std::size_t n, const Rng& rng) {
   if (n == 0) throw InputError("the prior needs at least one particle");
   validate_prior(cfg);
+  const std::vector<double> w = mode_weights(cfg);
   Belief b(n);
   for (std::size_t i = 0; i < n; ++i) {
     Rng r = rng.split(i);
-    const Pose& mode = cfg.modes[r.uniform() < 0.5 ? 0 : 1];
+    const double u = r.uniform();
+    std::size_t k = 0;
+    double cum = w[0];
+    while (k + 1 < w.size() && !(u < cum)) cum += w[++k];
+    const Pose& mode = cfg.modes[k];
     Pose p = mode;
     p.pos[0] = r.normal(mode.pos[0], cfg.sigma_pos);
     p.pos[1] = r.normal(mode.pos[1], cfg.sigma_pos);

@@ -96,6 +96,67 @@ YAML::Node parse(std::istream& in, const std::string& file) {
   }
 }
 
+// The `scenario:` section into c (c.scenario, and the episode fields it may set).
+void read_scenario(const YAML::Node& n, const Reader& r, EpisodeConfig& c) {
+  if (!n.IsMap()) r.fail("scenario", "must be a mapping (name, modes, truth, ...)");
+  ScenarioConfig s;
+  for (const auto& kv : n) {
+    if (!kv.first.IsScalar()) r.fail("scenario", "must have plain names as keys");
+    const std::string key = "scenario." + kv.first.Scalar();
+    const YAML::Node& v = kv.second;
+    if (key == "scenario.name") {
+      if (!v.IsScalar()) r.fail(key, "must be a name");
+      s.name = v.Scalar();
+    } else if (key == "scenario.modes") {
+      if (!v.IsSequence() || v.size() == 0 || v.size() > 16) {
+        r.fail(key, "must be a list of 1 to 16 modes, each {centre: [x, y, yaw], weight: w}");
+      }
+      for (const auto& m : v) {
+        if (!m.IsMap()) r.fail(key, "must be a list of {centre: [x, y, yaw], weight: w}");
+        ScenarioMode mode;
+        bool centred = false;
+        for (const auto& f : m) {
+          const std::string fk = f.first.IsScalar() ? f.first.Scalar() : "";
+          if (fk == "centre") {
+            const auto xyz = r.list<3>(f.second, key + ".centre");
+            mode = {xyz[0], xyz[1], xyz[2], mode.weight};
+            centred = true;
+          } else if (fk == "weight") {
+            mode.weight = r.non_negative(f.second, key + ".weight");
+          } else {
+            r.fail(key, "has an unknown field '" + fk + "' (centre, weight)");
+          }
+        }
+        if (!centred) r.fail(key, "needs a centre [x, y, yaw] for every mode");
+        s.modes.push_back(mode);
+      }
+    } else if (key == "scenario.truth") {
+      const auto w = r.word(v, key, {"nominal_uniform", "mixture", "mode_centre"});
+      s.truth = w == "mixture"       ? TruthDraw::mixture
+                : w == "mode_centre" ? TruthDraw::mode_centre
+                                     : TruthDraw::nominal_uniform;
+    } else if (key == "scenario.sigma_pos") {
+      c.sigma_pos = r.non_negative(v, key);
+    } else if (key == "scenario.sigma_yaw") {
+      c.sigma_yaw = r.non_negative(v, key);
+    } else if (key == "scenario.max_iterations") {
+      c.max_iterations = r.count(v, key, 1000, 0);
+    } else if (key == "scenario.grasp_threshold") {
+      c.grasp_threshold = r.number(v, key);
+    } else {
+      r.fail(key,
+             "is not a scenario key (name, modes, truth, sigma_pos, sigma_yaw, "
+             "max_iterations, grasp_threshold)");
+    }
+  }
+  try {
+    validate(s);
+  } catch (const InputError& e) {
+    r.fail("scenario", std::string("is invalid: ") + e.what());
+  }
+  c.scenario = s;
+}
+
 // Reads the parsed document `root` (named `file` in messages) into c and, if robot is given, the
 // simulated robot's keys into *robot.
 void read_into(const YAML::Node& root, const std::string& file, EpisodeConfig& c,
@@ -106,6 +167,7 @@ void read_into(const YAML::Node& root, const std::string& file, EpisodeConfig& c
   using Setter = std::function<void(const YAML::Node&, const std::string&)>;
   const std::map<std::string, Setter> keys = {
       {"particles", [&](auto& n, auto& k) { c.particles = r.count(n, k, 100000); }},
+      {"scenario", [&](auto& n, auto&) { read_scenario(n, r, c); }},
       {"candidates", [&](auto& n, auto& k) { c.planner.candidates.count = r.count(n, k, 10000); }},
       {"rho",
        [&](auto& n, auto& k) {

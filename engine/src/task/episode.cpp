@@ -142,6 +142,7 @@ void validate(const EpisodeConfig& c) {
   if (!std::isfinite(c.prior.offset[0]) || !std::isfinite(c.prior.offset[1])) {
     throw InputError("prior mode offset must be finite");
   }
+  validate(c.scenario);
   if (!(c.planning_dt > 0 && c.planning_dt <= 0.01))
     throw InputError("planning_dt must be in (0, 0.01] s");
   if (!(c.measurement_period > 0) || !std::isfinite(c.measurement_period)) {
@@ -223,14 +224,20 @@ EpisodeResult run_episode(const PandaScene& scene, ControlLoop& robot, const Pos
       static_cast<std::size_t>(std::lround(cfg.measurement_period / cfg.planning_dt));
   ParticleFilter filter(model, pool, fc);
 
-  // The prior: one mode at the truth, the other on a random side of it.
+  // The prior: the scenario's modes where it has them, else one mode at the truth and the other
+  // on a random side of it.
   Rng prior_rng = rng.split(RngPurpose::prior);
-  const double side = prior_rng.uniform() < 0.5 ? 1.0 : -1.0;
-  Pose centre = true_pose;
-  for (int k = 0; k < 2; ++k) centre.pos[k] -= side * cfg.prior.offset[k];
-  PriorModes modes;
-  modes.offset = {side * cfg.prior.offset[0], side * cfg.prior.offset[1]};
-  const PriorConfig prior = bimodal_prior(centre, modes, cfg.sigma_pos, cfg.sigma_yaw);
+  PriorConfig prior;
+  if (!cfg.scenario.modes.empty()) {
+    prior = scenario_prior(scene, cfg.scenario, cfg.sigma_pos, cfg.sigma_yaw);
+  } else {
+    const double side = prior_rng.uniform() < 0.5 ? 1.0 : -1.0;
+    Pose centre = true_pose;
+    for (int k = 0; k < 2; ++k) centre.pos[k] -= side * cfg.prior.offset[k];
+    PriorModes modes;
+    modes.offset = {side * cfg.prior.offset[0], side * cfg.prior.offset[1]};
+    prior = bimodal_prior(centre, modes, cfg.sigma_pos, cfg.sigma_yaw);
+  }
   Belief b = sample_prior(prior, cfg.particles, prior_rng.split(1));
   if (prior.sigma_pos > 0 && prior.sigma_yaw > 0) filter.set_prior(prior);
 
@@ -255,6 +262,7 @@ EpisodeResult run_episode(const PandaScene& scene, ControlLoop& robot, const Pos
     rec.iteration = it;
     rec.belief_before = b;
     const JointState start = joint_state_of(robot.read_state());
+    rec.start = start;
     const auto t0 = std::chrono::steady_clock::now();
     rec.plan = planner.plan(b, start, it_rng.split(1));
     rec.planning_latency_s =

@@ -1,5 +1,11 @@
 #include "tbe/engine/task/scenario.hpp"
 
+#include <cctype>
+#include <cmath>
+#include <string>
+
+#include "tbe/engine/core/errors.hpp"
+
 namespace tbe {
 namespace {
 
@@ -30,6 +36,62 @@ PriorConfig bimodal_prior(const Pose& centre, const PriorModes& modes, double si
   for (int k = 0; k < 2; ++k) {
     cfg.modes[0].pos[k] += modes.offset[k];
     cfg.modes[1].pos[k] -= modes.offset[k];
+  }
+  cfg.sigma_pos = sigma_pos;
+  cfg.sigma_yaw = sigma_yaw;
+  return cfg;
+}
+
+std::string_view to_string(TruthDraw t) {
+  switch (t) {
+    case TruthDraw::nominal_uniform:
+      return "nominal_uniform";
+    case TruthDraw::mixture:
+      return "mixture";
+    case TruthDraw::mode_centre:
+      return "mode_centre";
+  }
+  return "?";
+}
+
+void validate(const ScenarioConfig& s) {
+  if (s.name.empty() || s.name.size() > 64)
+    throw InputError("scenario name must be 1-64 characters");
+  for (const char ch : s.name) {
+    if (!std::isalnum(static_cast<unsigned char>(ch)) && ch != '_' && ch != '-') {
+      throw InputError("scenario name may hold letters, digits, '_' and '-' only");
+    }
+  }
+  double sum = 0;
+  for (const ScenarioMode& m : s.modes) {
+    if (!std::isfinite(m.x) || !std::isfinite(m.y) || !std::isfinite(m.yaw)) {
+      throw InputError("scenario mode centres must be finite");
+    }
+    if (!std::isfinite(m.weight) || m.weight < 0) {
+      throw InputError("scenario mode weights must be finite and >= 0");
+    }
+    sum += m.weight;
+  }
+  if (!s.modes.empty() && !(sum > 0)) throw InputError("scenario mode weights must not all be 0");
+  if (s.modes.empty() && s.truth != TruthDraw::nominal_uniform) {
+    throw InputError("scenario truth '" + std::string(to_string(s.truth)) +
+                     "' needs the scenario's modes");
+  }
+}
+
+PriorConfig scenario_prior(const PandaScene& scene, const ScenarioConfig& s, double sigma_pos,
+                           double sigma_yaw) {
+  if (s.modes.empty()) throw InputError("scenario_prior: the scenario has no modes");
+  const Pose nominal = nominal_box_pose(scene);
+  PriorConfig cfg;
+  cfg.modes.clear();
+  for (const ScenarioMode& m : s.modes) {
+    Pose p = nominal;
+    p.pos[0] = m.x;
+    p.pos[1] = m.y;
+    p.quat = with_yaw(m.yaw - yaw_of(nominal.quat), nominal.quat);
+    cfg.modes.push_back(p);
+    cfg.weights.push_back(m.weight);
   }
   cfg.sigma_pos = sigma_pos;
   cfg.sigma_yaw = sigma_yaw;

@@ -5,6 +5,7 @@
 #include <limits>
 #include <numbers>
 #include <set>
+#include <vector>
 
 #include "tbe/engine/core/belief.hpp"
 #include "tbe/engine/core/errors.hpp"
@@ -74,6 +75,66 @@ TEST_CASE("the prior is a two-mode mixture with the paper's spreads and uniform 
   const tbe::Belief c = tbe::sample_prior(cfg, 10, tbe::Rng(3));
   for (std::size_t i = 0; i < 10; ++i) CHECK(c.x[i] == b.x[i]);
   CHECK_THROWS_AS(tbe::sample_prior(cfg, 0, tbe::Rng(3)), tbe::InputError);
+}
+
+TEST_CASE("a weighted mixture prior: mode shares, means and spreads over many draws") {
+  // Three modes, weights 1 : 2 : 1, far enough apart that each draw's mode is plain.
+  tbe::PriorConfig cfg;
+  cfg.modes.assign(3, tbe::Pose{});
+  const double ys[3] = {-0.6, 0.0, 0.6}, yaws[3] = {0.3, -0.2, 1.0};
+  for (int k = 0; k < 3; ++k) {
+    cfg.modes[k].pos = {0.4 + 0.1 * k, ys[k], 0.03};
+    cfg.modes[k].quat = tbe::with_yaw(yaws[k]);
+  }
+  cfg.weights = {1, 2, 1};
+  cfg.sigma_pos = 0.04;
+  cfg.sigma_yaw = 0.2;
+  const std::size_t n = 40000;
+  const tbe::Belief b = tbe::sample_prior(cfg, n, tbe::Rng(11));
+  double count[3] = {}, mx[3] = {}, my[3] = {}, myaw[3] = {}, vx[3] = {}, vyaw[3] = {};
+  for (std::size_t i = 0; i < n; ++i) {
+    const int k = b.y[i] < -0.3 ? 0 : b.y[i] < 0.3 ? 1 : 2;
+    count[k] += 1;
+    const double dx = b.x[i] - (0.4 + 0.1 * k), dyaw = b.yaw(i) - yaws[k];
+    mx[k] += dx;
+    my[k] += b.y[i] - ys[k];
+    myaw[k] += dyaw;
+    vx[k] += dx * dx;
+    vyaw[k] += dyaw * dyaw;
+  }
+  const double share[3] = {0.25, 0.5, 0.25};
+  for (int k = 0; k < 3; ++k) {
+    CAPTURE(k);
+    // Binomial share within 4 standard errors; means within 4 standard errors of 0.
+    CHECK(std::abs(count[k] / n - share[k]) < 4 * std::sqrt(share[k] * (1 - share[k]) / n));
+    CHECK(std::abs(mx[k] / count[k]) < 4 * 0.04 / std::sqrt(count[k]));
+    CHECK(std::abs(my[k] / count[k]) < 4 * 0.04 / std::sqrt(count[k]));
+    CHECK(std::abs(myaw[k] / count[k]) < 4 * 0.2 / std::sqrt(count[k]));
+    CHECK(std::sqrt(vx[k] / count[k]) == doctest::Approx(0.04).epsilon(0.03));
+    CHECK(std::sqrt(vyaw[k] / count[k]) == doctest::Approx(0.2).epsilon(0.03));
+  }
+  // The log-density is the weighted mixture's: at mode 1's centre, against a sum by hand.
+  const tbe::Pose at{{0.5, 0.0, 0.03}, tbe::with_yaw(-0.2)};
+  double sum = 0;
+  for (int k = 0; k < 3; ++k) {
+    const double dx = (0.5 - (0.4 + 0.1 * k)) / 0.04, dy = (0.0 - ys[k]) / 0.04;
+    const double dyaw = (-0.2 - yaws[k]) / 0.2;
+    sum += cfg.weights[k] / 4.0 * std::exp(-0.5 * (dx * dx + dy * dy + dyaw * dyaw));
+  }
+  CHECK(tbe::prior_log_density(cfg, at) == doctest::Approx(std::log(sum)).epsilon(1e-12));
+  // A zero weight draws nothing from its mode.
+  cfg.weights = {1, 0, 1};
+  const tbe::Belief z = tbe::sample_prior(cfg, 2000, tbe::Rng(12));
+  for (std::size_t i = 0; i < z.size(); ++i) CHECK(std::abs(z.y[i]) > 0.3);
+  // Bad weights are refused.
+  for (const std::vector<double>& w :
+       std::vector<std::vector<double>>{{1, 1}, {0, 0, 0}, {1, -1, 1}, {1, NAN, 1}}) {
+    cfg.weights = w;
+    CHECK_THROWS_AS(tbe::sample_prior(cfg, 5, tbe::Rng(1)), tbe::InputError);
+  }
+  cfg.modes.clear();
+  cfg.weights.clear();
+  CHECK_THROWS_AS(tbe::sample_prior(cfg, 5, tbe::Rng(1)), tbe::InputError);
 }
 
 TEST_CASE("normalise never leaves an all-zero or non-finite weight vector") {

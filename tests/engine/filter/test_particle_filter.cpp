@@ -402,9 +402,12 @@ TEST_CASE("particle filter: lazy and naive prediction agree") {
   RolloutPool pool(panda_scene().model, 2);
   JointState start;
   const JointTrajectory& tr = push_trajectory(start);
-  Belief prior = sample_prior(
-      {{Pose{{0.5, 0.0, 0.03}, {1, 0, 0, 0}}, Pose{{0.5, 0.12, 0.03}, {1, 0, 0, 0}}}, 0.03, 0.3},
-      24, Rng(5));
+  Belief prior =
+      sample_prior({{Pose{{0.5, 0.0, 0.03}, {1, 0, 0, 0}}, Pose{{0.5, 0.12, 0.03}, {1, 0, 0, 0}}},
+                    0.03,
+                    0.3,
+                    {}},
+                   24, Rng(5));
   ExecutedMotion mo;
   mo.start = start;
   mo.commands = tr;
@@ -443,9 +446,12 @@ TEST_CASE("particle filter: a planner's arm-only rollout as a hint gives the sam
   ArmOnlyBuffers planned;
   const ArmOnlySpec spec{&tr, 0, start};
   planner_rollouts.run_arm_only({&spec, 1}, {}, planned);
-  const Belief prior = sample_prior(
-      {{Pose{{0.5, 0.0, 0.03}, {1, 0, 0, 0}}, Pose{{0.5, 0.12, 0.03}, {1, 0, 0, 0}}}, 0.03, 0.3},
-      16, Rng(8));
+  const Belief prior =
+      sample_prior({{Pose{{0.5, 0.0, 0.03}, {1, 0, 0, 0}}, Pose{{0.5, 0.12, 0.03}, {1, 0, 0, 0}}},
+                    0.03,
+                    0.3,
+                    {}},
+                   16, Rng(8));
   ParticleFilter pf(panda_scene(), pool);
   Belief own = prior, hinted = prior;
   const PredictReport a = pf.predict(own, mo);
@@ -637,7 +643,7 @@ TEST_CASE("particle filter: the moves' target is the recorded motions' likelihoo
     // The poke tells them apart (runs: its no-contact readings are one factor, at each probe's
     // closest approach to the hand, 0.05 nats apart here; each: more than 1).
     CHECK(hi - lo > (grouping == ReadingGrouping::each ? 1.0 : 0.02));
-    CHECK_THROWS_AS(pf.set_prior(PriorConfig{{}, 0.0, 0.4}), InputError);
+    CHECK_THROWS_AS(pf.set_prior(PriorConfig{{}, 0.0, 0.4, {}}), InputError);
     CHECK_THROWS_AS(pf.move_target(probe, std::span<double>(target).first(3)), InputError);
   }
 }
@@ -663,7 +669,7 @@ TEST_CASE("particle filter: after a push the moves' target is the pushed belief'
   cfg.stop_force = 0;  // the push goes through
   cfg.resample.move_steps = 1;
   ParticleFilter pf(panda_scene(), pool, cfg);
-  const PriorConfig prior{{truth, truth}, 0.05, 0.4};
+  const PriorConfig prior{{truth, truth}, 0.05, 0.4, {}};
   pf.set_prior(prior);
   pf.step(b, mo, Rng(4).split(0));
   CHECK_FALSE(pf.prior_active());
@@ -774,9 +780,12 @@ TEST_CASE("particle filter: the same belief for 1 and 2 threads, bit for bit") {
   RolloutPool p1(panda_scene().model, 1), p2(panda_scene().model, 2);
   PandaRollouts truth_ro(panda_scene(), p1);
   const ExecutedMotion mo = measured_motion(truth_ro, tr, start, {{0.5, 0.0, 0.03}, {1, 0, 0, 0}});
-  const Belief prior = sample_prior(
-      {{Pose{{0.5, 0.0, 0.03}, {1, 0, 0, 0}}, Pose{{0.5, 0.12, 0.03}, {1, 0, 0, 0}}}, 0.03, 0.3},
-      20, Rng(21));
+  const Belief prior =
+      sample_prior({{Pose{{0.5, 0.0, 0.03}, {1, 0, 0, 0}}, Pose{{0.5, 0.12, 0.03}, {1, 0, 0, 0}}},
+                    0.03,
+                    0.3,
+                    {}},
+                   20, Rng(21));
   ParticleFilter f1(panda_scene(), p1), f2(panda_scene(), p2);
   Belief a = prior, b = prior;
   const FilterReport ra = f1.step(a, mo, Rng(4).split(0));

@@ -86,6 +86,9 @@ TEST_CASE("tools/example_config.yaml holds exactly the defaults") {
   CHECK(c.sigma_pos == d.sigma_pos);
   CHECK(c.sigma_yaw == d.sigma_yaw);
   CHECK(c.prior.offset == d.prior.offset);
+  CHECK(c.scenario.name == d.scenario.name);
+  CHECK(c.scenario.modes.empty());
+  CHECK(c.scenario.truth == d.scenario.truth);
   CHECK(c.planner.gain.yaw_scale == d.planner.gain.yaw_scale);
   CHECK(c.planner.eval_period == d.planner.eval_period);
   CHECK(c.planner.near_contact_margin == d.planner.near_contact_margin);
@@ -224,4 +227,62 @@ TEST_CASE("the shipped experiment configs in tools/configs load") {
   const auto faults = tbe::load_simulated_config(dir / "sensor_faults.yaml");
   CHECK(faults.robot.faults.sensor_dropout_rate == 0.01);
   CHECK(faults.robot.faults.torque_bias_drift[4] == 0.01);
+}
+
+TEST_CASE("a scenario section sets the prior's modes, the truth draw and the episode's budget") {
+  const auto p =
+      write("scenario.yaml",
+            "scenario:\n  name: three\n  truth: mixture\n  sigma_pos: 0.04\n"
+            "  sigma_yaw: 0.3\n  max_iterations: 8\n  grasp_threshold: 0.8\n"
+            "  modes:\n    - {centre: [0.5, -0.1, 0.0], weight: 2}\n"
+            "    - {centre: [0.5, 0.1, 0.2]}\n    - {weight: 0, centre: [0.6, 0, -1]}\n");
+  const tbe::EpisodeConfig c = tbe::load_episode_config(p);
+  CHECK(c.scenario.name == "three");
+  CHECK(c.scenario.truth == tbe::TruthDraw::mixture);
+  REQUIRE(c.scenario.modes.size() == 3);
+  CHECK(c.scenario.modes[0].y == -0.1);
+  CHECK(c.scenario.modes[0].weight == 2);
+  CHECK(c.scenario.modes[1].yaw == 0.2);
+  CHECK(c.scenario.modes[1].weight == 1);  // the default weight
+  CHECK(c.scenario.modes[2].weight == 0);
+  CHECK(c.sigma_pos == 0.04);
+  CHECK(c.sigma_yaw == 0.3);
+  CHECK(c.max_iterations == 8);
+  CHECK(c.grasp_threshold == 0.8);
+  // The shipped scenarios load.
+  const fs::path dir = fs::path(TBE_SCENE_DIR).parent_path() / "tools" / "scenarios";
+  for (const char* name : {"paper", "three_modes", "tight_budget", "truth_at_mode_centre"}) {
+    CAPTURE(name);
+    const tbe::EpisodeConfig s = tbe::load_episode_config(dir / (std::string(name) + ".yaml"));
+    CHECK(s.scenario.name == name);
+  }
+  CHECK(tbe::load_episode_config(dir / "tight_budget.yaml").max_iterations == 8);
+  CHECK(tbe::load_episode_config(dir / "three_modes.yaml").scenario.modes.size() == 3);
+  const tbe::EpisodeConfig paper = tbe::load_episode_config(dir / "paper.yaml");
+  CHECK(paper.scenario.truth == tbe::TruthDraw::mixture);
+  CHECK(paper.sigma_pos == 0.05);
+  CHECK(paper.sigma_yaw == 0.4);
+  CHECK(tbe::load_episode_config(fs::path(TBE_SCENE_DIR).parent_path() / "tools" / "configs" /
+                                 "paper_filter.yaml")
+            .filter.resample.move_steps == 0);
+}
+
+TEST_CASE("a bad scenario section is a one-line error naming the key") {
+  const BadFile cases[] = {
+      {"scenario: 3\n", "'scenario' must be a mapping"},
+      {"scenario: {name: a b}\n", "letters, digits"},
+      {"scenario: {nam: x}\n", "'scenario.nam' is not a scenario key"},
+      {"scenario: {truth: mixture}\n", "needs the scenario's modes"},
+      {"scenario: {truth: somewhere}\n", "'scenario.truth' must be one of"},
+      {"scenario: {modes: []}\n", "'scenario.modes' must be a list of 1 to 16 modes"},
+      {"scenario: {modes: [{centre: [0.5, 0]}]}\n", "'scenario.modes.centre' must be a list of 3"},
+      {"scenario: {modes: [{centre: [0.5, 0, .nan]}]}\n", "must be finite"},
+      {"scenario: {modes: [{weight: 1}]}\n", "needs a centre"},
+      {"scenario: {modes: [{centre: [0.5, 0, 0], weight: -1}]}\n", "must not be negative"},
+      {"scenario: {modes: [{centre: [0.5, 0, 0], weight: 0}]}\n", "must not all be 0"},
+      {"scenario: {modes: [{centre: [0.5, 0, 0], size: 1}]}\n", "unknown field 'size'"},
+      {"scenario: {max_iterations: 2.5}\n", "'scenario.max_iterations' must be a whole number"},
+      {"scenario: {sigma_pos: -1}\n", "'scenario.sigma_pos' must not be negative"},
+  };
+  check_bad_files("scenario", cases, [](const fs::path& f) { tbe::load_episode_config(f); });
 }

@@ -29,7 +29,7 @@ struct SweepProvenance {
   std::string config_path;                // absolute; "" without --config
   std::string config_sha256;              // of its bytes ("" without --config)
   std::string config_content;             // the file itself
-  std::string scenario;                   // how the true box and the prior are drawn
+  std::string scenario;                   // the config's scenario name (ScenarioConfig)
 };
 
 // The settings a sweep's outputs depend on; shards of one sweep agree on all of them.
@@ -41,10 +41,6 @@ struct GraspSweep {
   std::vector<std::string> methods;  // "proposed", "uninformed", in table order
   SweepProvenance provenance;        // recorded in summary.json; compared by provenance_difference
 };
-
-// The scenario of every sweep today: the true box uniform around the scene's nominal pose, the
-// prior's first mode on it and the second at the configured offset on a random side.
-inline constexpr const char* kDefaultScenario = "truth_at_mode_centre";
 
 // "" when `a` and `b` can be shards of one sweep, else what differs ("the scene's SHA-256 ...").
 // Compared: version, git commit, scene SHA-256 and fingerprint, config SHA-256 and content,

@@ -12,9 +12,11 @@
 
 namespace tbe {
 
-// The true box pose for a run: the scene's nominal pose shifted by up to +-3 cm in x and y and
-// turned by up to +-0.3 rad, uniformly, from rng.split(RngPurpose::true_pose).
-Pose random_true_pose(const PandaScene& scene, const Rng& rng);
+// The true box pose for a run, drawn from rng.split(RngPurpose::true_pose) as cfg.scenario says:
+// nominal_uniform, the scene's nominal pose shifted by up to +-3 cm in x and y and turned by up
+// to +-0.3 rad, uniformly; mixture, one draw of the scenario's prior (scenario_prior with
+// cfg.sigma_pos and cfg.sigma_yaw); mode_centre, the centre of a mode drawn by weight.
+Pose random_true_pose(const PandaScene& scene, const EpisodeConfig& cfg, const Rng& rng);
 
 // The truth world's state sampled every `every_cycles` 1 ms control cycles, for replaying an
 // episode (tbe_sim render). Each sample is kTraceWidth numbers: t (s since the robot's reset, at

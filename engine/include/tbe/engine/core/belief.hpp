@@ -66,18 +66,23 @@ class Belief {
 // belief's weighted circular mean, so a belief straddling +-pi is not split in two.
 void entropy_coordinates(const Belief& b, double yaw_scale, double* xs, double* ys, double* yaws);
 
-// The paper's prior: a two-component Gaussian mixture in (x, y, yaw) around two mode poses
-// (equal mixture weights), z and roll/pitch from the mode pose, uniform particle weights.
+// The paper's prior: a Gaussian mixture in (x, y, yaw) around mode poses (the paper's has two,
+// with equal weights), z and roll/pitch from the mode pose, uniform particle weights.
 struct PriorConfig {
-  std::array<Pose, 2> modes{};
+  std::vector<Pose> modes = std::vector<Pose>(2);
   double sigma_pos = 0.05;  // m, per horizontal axis
   double sigma_yaw = 0.4;   // rad
+  // The modes' mixture weights (>= 0, not all 0; normalised when used); empty: equal weights.
+  std::vector<double> weights;
 };
 
-// Draws n particles; particle i uses stream rng.split(i), so the set is independent of order.
+// Draws n particles; particle i uses stream rng.split(i), so the set is independent of order:
+// its first uniform picks the mode (by the cumulative weights), then x, y and yaw are normal
+// around it. Throws InputError for no mode, weights that do not match the modes or are negative,
+// non-finite or all zero, or negative standard deviations.
 Belief sample_prior(const PriorConfig& cfg, std::size_t n, const Rng& rng);
 
-// The prior's log-density at `p` in (x, y, yaw), up to a constant: log of the two modes' equal
+// The prior's log-density at `p` in (x, y, yaw), up to a constant: log of the modes' weighted
 // mixture, the yaw error to each mode wrapped into (-pi, pi]. Throws InputError as sample_prior.
 double prior_log_density(const PriorConfig& cfg, const Pose& p);
 

@@ -26,7 +26,8 @@ namespace tbe {
 
 struct EpisodeConfig {
   std::size_t particles = 100;  // N_p
-  PriorModes prior{};           // the two modes around the true pose (one at the truth)
+  ScenarioConfig scenario{};    // where the prior's modes are and how the truth is drawn
+  PriorModes prior{};           // without scenario modes: the two modes around the true pose
   double sigma_pos = 0.05;      // m
   double sigma_yaw = 0.4;       // rad
   double planning_dt = 0.004;   // s, the planner's and filter's physics step
@@ -70,6 +71,7 @@ struct IterationRecord {
   PlanResult plan;              // candidates, gain curves, chosen trajectory
   std::vector<std::uint8_t> z;  // measured contact signal
   std::vector<double> q_meas;   // (z.size() x 7) measured joint positions at the measurements, rad
+  JointState start;             // the robot's state the iteration planned from
   Belief belief_before;         // the belief the iteration planned on (iteration 1: the prior)
   Belief belief;                // after the filter
   // Simulation only: where the box really is after the iteration (it may have been pushed);
@@ -107,8 +109,10 @@ GraspOutcome execute_grasp(const PandaScene& model, ControlLoop& robot, const Po
 // Runs one episode on `robot` (already reset with the box at `true_pose` and the arm at rest).
 // `scene` is the world as the planner knows it (names, box size); the planner and the filter
 // run on a copy stepping at cfg.planning_dt, in a rollout pool of `threads` threads (0: all
-// cores). The prior is drawn around `true_pose` (one mode at it, the other 2 |offset| away, on
-// a side drawn from rng). Throws InputError for a bad config, MujocoError if MuJoCo fails.
+// cores). The prior is cfg.scenario's (scenario_prior) where it has modes; otherwise it is
+// drawn around `true_pose` (one mode at it, the other 2 |offset| away, on a side drawn from
+// rng), and that is the only use of `true_pose`. Throws InputError for a bad config, MujocoError if
+// MuJoCo fails.
 EpisodeResult run_episode(const PandaScene& scene, ControlLoop& robot, const Pose& true_pose,
                           const EpisodeConfig& cfg, const Rng& rng, int threads,
                           const SuccessJudge& judge, const IterationCallback& on_iteration = {});

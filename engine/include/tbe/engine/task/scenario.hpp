@@ -3,6 +3,9 @@
 #pragma once
 
 #include <array>
+#include <string>
+#include <string_view>
+#include <vector>
 
 #include "tbe/engine/core/belief.hpp"
 #include "tbe/engine/mujoco/scene.hpp"
@@ -25,5 +28,38 @@ struct PriorModes {
 // The paper's prior around `centre`: PriorConfig with modes centre +- offset.
 PriorConfig bimodal_prior(const Pose& centre, const PriorModes& modes = {}, double sigma_pos = 0.05,
                           double sigma_yaw = 0.4);
+
+// One mode of a scenario's prior, fixed in the world: centre x, y (m), yaw (rad), mixture weight.
+struct ScenarioMode {
+  double x = 0, y = 0, yaw = 0;
+  double weight = 1;
+};
+
+// How a simulated episode's true box is drawn.
+enum class TruthDraw {
+  nominal_uniform,  // the scene's nominal pose +- 3 cm in x and y, +- 0.3 rad, uniformly
+  mixture,          // from the prior itself (a calibrated prior)
+  mode_centre,      // at the centre of a mode drawn by weight
+};
+std::string_view to_string(TruthDraw t);
+
+// An experiment's scenario: where the prior's modes are and how the truth is drawn (the YAML
+// config's `scenario:` section; its sigma_pos, sigma_yaw, max_iterations and grasp_threshold are
+// EpisodeConfig's own fields). Without modes the prior is placed around the true box: one mode on
+// it, the other 2 |prior_offset| away on a random side (truth_at_mode_centre, the default).
+struct ScenarioConfig {
+  std::string name = "truth_at_mode_centre";  // letters, digits, '_' and '-'
+  std::vector<ScenarioMode> modes;            // empty: around the true box
+  TruthDraw truth = TruthDraw::nominal_uniform;
+};
+
+// Throws InputError naming the field: a bad name, non-finite or negative numbers, weights all
+// zero, or a truth drawn from modes the scenario does not have.
+void validate(const ScenarioConfig& s);
+
+// The prior of `s` in `scene`: its modes at their centres, z and roll/pitch from the scene's
+// nominal box pose, with the given standard deviations. Requires modes (InputError otherwise).
+PriorConfig scenario_prior(const PandaScene& scene, const ScenarioConfig& s, double sigma_pos,
+                           double sigma_yaw);
 
 }  // namespace tbe
