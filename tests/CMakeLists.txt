@@ -57,3 +57,4 @@ add_test(NAME layout/layers COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/
 add_test(NAME layout/layers-self-test
          COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tools/check_layers.py --self-test)
 set_tests_properties(layout/layers layout/layers-self-test PROPERTIES LABELS quick)
+add_subdirectory(slurm)

@@ -9,7 +9,8 @@ packages=(cmake ninja-build g++ pkg-config
   libbenchmark-dev doctest-dev libcli11-dev libyaml-cpp-dev nlohmann-json3-dev libfmt-dev libssl-dev
   python3-matplotlib python3-numpy valgrind clang libclang-rt-14-dev
   pybind11-dev python3-pybind11 python3-dev python3-pytest
-  libosmesa6-dev liblodepng-dev ffmpeg)
+  libosmesa6-dev liblodepng-dev ffmpeg
+  slurm-wlm munge parallel)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -359,9 +359,23 @@ EntropyValidationResult run_entropy_validation(const EntropyValidationConfig& c)
       truth_b[bi] = truth[bi * c.seeds];
       upper_b[bi] = mean_of(std::span<const double>(upper).subspan(bi * c.seeds, c.seeds));
     }
-    result.summaries[fi] = {f, rows.size(), spearman_rank_correlation(truth, upper),
-                            spearman_rank_correlation(truth_b, upper_b),
-                            spearman_rank_correlation(truth, planner)};
+    EntropyValidationSummary& sum = result.summaries[fi];
+    sum = EntropyValidationSummary{};
+    sum.family = f;
+    sum.rows = rows.size();
+    sum.spearman = spearman_rank_correlation(truth, upper);
+    sum.spearman_of_means = spearman_rank_correlation(truth_b, upper_b);
+    sum.spearman_h_w_plus_h_omega = spearman_rank_correlation(truth, planner);
+    std::size_t holds = 0;
+    sum.bound_failure_share_by_beta.assign(c.betas.size(), 0.0);
+    for (std::size_t i = 0; i < rows.size(); ++i) {
+      if (upper[i] >= truth[i]) {
+        ++holds;
+      } else {
+        sum.bound_failure_share_by_beta[i / c.seeds] += 1.0 / static_cast<double>(c.seeds);
+      }
+    }
+    sum.upper_bound_share = static_cast<double>(holds) / static_cast<double>(rows.size());
   }
   return result;
 }

@@ -71,16 +71,20 @@ nlohmann::json sweep_json(const GraspSweep& s) {
           {"methods", s.methods}};
 }
 
-nlohmann::json provenance_json(const SweepProvenance& p, bool with_command_line) {
-  nlohmann::json j = {
-      {"tbe_version", p.tbe_version},
-      {"git_commit", p.git_commit},
-      {"scene",
-       {{"path", p.scene_path}, {"sha256", p.scene_sha256}, {"fingerprint", p.scene_fingerprint}}},
-      {"config",
-       {{"path", p.config_path}, {"sha256", p.config_sha256}, {"content", p.config_content}}},
-      {"scenario", p.scenario}};
-  if (with_command_line) j["command_line"] = p.command_line;
+// The provenance as JSON; without `of_run` only what ties rows to their sweep (sweep.json): not
+// the command line, nor the paths (the same files may sit elsewhere on another node).
+nlohmann::json provenance_json(const SweepProvenance& p, bool of_run) {
+  nlohmann::json scene = {{"sha256", p.scene_sha256}, {"fingerprint", p.scene_fingerprint}};
+  nlohmann::json config = {{"sha256", p.config_sha256}, {"content", p.config_content}};
+  nlohmann::json j = {{"tbe_version", p.tbe_version}, {"git_commit", p.git_commit}};
+  if (of_run) {
+    scene["path"] = p.scene_path;
+    config["path"] = p.config_path;
+    j["command_line"] = p.command_line;
+  }
+  j["scene"] = scene;
+  j["config"] = config;
+  j["scenario"] = p.scenario;
   return j;
 }
 

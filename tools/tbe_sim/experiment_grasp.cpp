@@ -165,11 +165,12 @@ std::unique_ptr<DirLock> own_output_dir(const fs::path& out, const std::string& 
     fs::remove_all(entry.path(), ec);
   }
   if (!identity.empty()) {
+    // sweep.json first: a run killed before its first row leaves a directory --resume takes.
+    if (!resuming) write_file_atomically(out / kIdentityFile, identity);
     ensure_output_dir(out / kEpisodeDir);
     for (const auto& entry : fs::directory_iterator(out / kEpisodeDir)) {
       if (entry.path().extension() != ".csv") fs::remove(entry.path(), ec);  // cut writes
     }
-    if (!resuming) write_file_atomically(out / kIdentityFile, identity);
   }
   return lock;
 }
@@ -276,8 +277,9 @@ void run_grasp(const GraspOptions& o) {
         done += entry.path().extension() == ".csv";
       }
       throw CommandExit{
-          128 + sig, fmt::format("interrupted by {}: {} of {} episodes done and kept in {}; "
-                                 "run the same command with --resume to finish",
+          128 + sig, fmt::format("interrupted by {}: {} of {} episode runs (methods x episodes) "
+                                 "done and kept in {}; run the same command with --resume to "
+                                 "finish",
                                  sig == SIGINT ? "SIGINT" : "SIGTERM", done, total, out.string())};
     }
   }

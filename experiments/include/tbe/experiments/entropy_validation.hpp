@@ -91,6 +91,10 @@ struct EntropyValidationSummary {
   double spearman_of_means = 0.0;
   /// Spearman(ground truth, H_w + H_Omega) over every row.
   double spearman_h_w_plus_h_omega = 0.0;
+  /// Eq. 5 as an upper bound: the share of rows with H_upper >= the ground truth, and per beta
+  /// (config order) the share of its seeds where it is not (H_upper < ground truth).
+  double upper_bound_share = 0.0;
+  std::vector<double> bound_failure_share_by_beta;
 };
 
 struct EntropyValidationResult {

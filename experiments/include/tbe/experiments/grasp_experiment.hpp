@@ -96,7 +96,7 @@ const char* grasp_csv_header();
 
 // The settings and provenance that tie a directory to its sweep (sweep.json in an output
 // directory; --resume compares it): the sweep, the shard and the provenance without the command
-// line.
+// line and the paths (a requeued task on a node that mounts the files elsewhere may resume).
 std::string sweep_identity_json(const GraspSweep& sweep, const std::string& shard);
 
 // The outputs of a sweep (rows sorted): grasp.csv, summary.json (with `shard` and the
