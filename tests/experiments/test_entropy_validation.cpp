@@ -4,6 +4,8 @@
 // issue's requirement: Spearman(ground truth, H_upper) >= 0.95 on each family.
 #include <doctest/doctest.h>
 
+#include <algorithm>
+
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -196,6 +198,24 @@ TEST_CASE("Fig. 4: H_upper ranks like the true entropy (Spearman >= 0.95 on each
       CHECK(s.rows == 120);
       CHECK(s.spearman >= 0.95);
       CHECK(s.spearman_of_means >= 0.95);
+      // The bound's share, counted a second way from the rows.
+      std::size_t holds = 0;
+      std::vector<double> fails(c.betas.size(), 0.0);
+      for (const auto& row : r.rows) {
+        if (row.family != s.family) continue;
+        const auto b = static_cast<std::size_t>(
+            std::find(c.betas.begin(), c.betas.end(), row.beta) - c.betas.begin());
+        if (row.h_upper >= row.ground_truth) {
+          ++holds;
+        } else {
+          fails[b] += 0.1;
+        }
+      }
+      CHECK(s.upper_bound_share == doctest::Approx(holds / 120.0));
+      REQUIRE(s.bound_failure_share_by_beta.size() == fails.size());
+      for (std::size_t b = 0; b < fails.size(); ++b) {
+        CHECK(s.bound_failure_share_by_beta[b] == doctest::Approx(fails[b]));
+      }
     }
   }
 }

@@ -76,6 +76,8 @@ json summary_json(const EntropyValidationConfig& c, const EntropyValidationResul
         {"spearman", s.spearman},
         {"spearman_of_means", s.spearman_of_means},
         {"spearman_h_w_plus_h_omega", s.spearman_h_w_plus_h_omega},
+        {"upper_bound_share", s.upper_bound_share},
+        {"bound_failure_share_by_beta", s.bound_failure_share_by_beta},
         {"rows", s.rows},
         {"ground_truth", std::string(ground_truth_method(s.family))}};
   }
@@ -84,6 +86,9 @@ json summary_json(const EntropyValidationConfig& c, const EntropyValidationResul
       {"spearman_of_means",
        "Spearman(ground_truth, mean of h_upper over the seeds) over the betas"},
       {"spearman_h_w_plus_h_omega", "Spearman(ground_truth, h_w_plus_h_omega) over every row"},
+      {"upper_bound_share", "share of (beta, seed) rows with h_upper >= ground_truth"},
+      {"bound_failure_share_by_beta",
+       "per beta (parameters.betas order), the share of its seeds with h_upper < ground_truth"},
       {"h_upper", "H_w + log V(Omega), Eq. 5, nats"},
       {"h_w_plus_h_omega", "H_w + log(mean_d Omega_d), Eq. 8, nats"}};
   out["parameters"] = {{"particles", c.particles},
@@ -125,11 +130,11 @@ void run_entropy_validation_command(const EntropyValidationOptions& o) {
       "seed {} ({:.2f} s)\n",
       config.betas.size(), config.betas.front(), config.betas.back(), config.seeds,
       config.particles, config.rho, config.seed, seconds);
-  fmt::print("{:<18} {:>6} {:>9} {:>18} {:>22}\n", "family", "rows", "spearman",
-             "spearman_of_means", "spearman(H_w+H_Omega)");
+  fmt::print("{:<18} {:>6} {:>9} {:>18} {:>22} {:>12}\n", "family", "rows", "spearman",
+             "spearman_of_means", "spearman(H_w+H_Omega)", "H_upper>=H");
   for (const auto& s : result.summaries) {
-    fmt::print("{:<18} {:>6} {:>9.4f} {:>18.4f} {:>22.4f}\n", to_string(s.family), s.rows,
-               s.spearman, s.spearman_of_means, s.spearman_h_w_plus_h_omega);
+    fmt::print("{:<18} {:>6} {:>9.4f} {:>18.4f} {:>22.4f} {:>12.3f}\n", to_string(s.family), s.rows,
+               s.spearman, s.spearman_of_means, s.spearman_h_w_plus_h_omega, s.upper_bound_share);
   }
   fmt::print("wrote {}\nwrote {}\n", csv_path.string(), json_path.string());
   if (plotted) {
