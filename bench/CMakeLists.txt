@@ -1,11 +1,21 @@
-# Motions and paths on panda_box.xml shared with the tests (tests/support/panda_paths).
-add_library(tbe_bench_support STATIC support/panda_motions.cpp
+# Motions and paths on panda_box.xml shared with the tests (tests/support/panda_paths), and the
+# in-episode planning corpus (support/corpus.hpp; the committed file is corpus/in_episode.txt).
+add_library(tbe_bench_support STATIC support/panda_motions.cpp support/corpus.cpp
                                      ${PROJECT_SOURCE_DIR}/tests/support/panda_paths.cpp)
 target_include_directories(tbe_bench_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
                                                     ${PROJECT_SOURCE_DIR}/tests)
 target_link_libraries(tbe_bench_support PUBLIC tbe::engine)
-target_compile_definitions(tbe_bench_support PRIVATE TBE_SCENE_DIR="${PROJECT_SOURCE_DIR}/scenes")
+target_compile_definitions(tbe_bench_support PRIVATE TBE_SCENE_DIR="${PROJECT_SOURCE_DIR}/scenes"
+                           TBE_CORPUS_FILE="${CMAKE_CURRENT_SOURCE_DIR}/corpus/in_episode.txt")
 tbe_set_warnings(tbe_bench_support)
+
+# Regenerates the corpus from simulated episodes (corpus/make_corpus.cpp):
+#   tbe_bench_corpus --out bench/corpus/in_episode.txt
+add_executable(tbe_bench_corpus corpus/make_corpus.cpp)
+target_link_libraries(tbe_bench_corpus PRIVATE tbe::experiments tbe_bench_support)
+target_compile_definitions(tbe_bench_corpus PRIVATE TBE_SCENE_DIR="${PROJECT_SOURCE_DIR}/scenes")
+set_target_properties(tbe_bench_corpus PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
+tbe_set_warnings(tbe_bench_corpus)
 
 # One Google Benchmark executable per area: bench/bench_<area>.cpp -> tbe_bench_<area>.
 file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp)

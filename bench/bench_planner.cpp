@@ -5,17 +5,46 @@
 // lazy vs naive and 1 vs 2 threads are separate rows of the same run; compare their ratios, not
 // absolute times. The cost sweep over N_p and N_cand runs in lazy mode.
 //
+// In-episode latency: the same planner over the corpus of beliefs that simulated episodes
+// planned on (bench/corpus/in_episode.txt, bench/support/corpus.hpp; $TBE_BENCH_CORPUS for
+// another file), where the belief has concentrated and most pairs touch. One benchmark
+// iteration is one pass over the corpus, every entry planned once from its robot state with the
+// episode's Rng; the particles are the recorded 100, or the belief systematically resampled to
+// `particles` (support/corpus.hpp, resample_to).
+//
+//   BM_Corpus/<mode>/<particles>/<candidates>/<threads>      latency over the corpus (manual
+//       time: the mean per plan; counters mean_s median_s p95_s worst_s, physics steps per plan,
+//       per phase). particles 100..2000 x 20 and 100 x 10..80 are the growth curves (lazy, 2
+//       threads; 2000 particles take some minutes).
+//   BM_CorpusRatio/<particles>/<candidates>/<threads>        naive and lazy on every entry,
+//       alternately (drift cancels): naive_over_lazy, both latencies, and whether lazy chooses
+//       what naive chooses (the tolerance of tests/engine/planning/test_planner.cpp). At 100 x 20
+//       naive takes several minutes; 25 x 5 on 1 thread is bench/regression.py's gate.
+//   BM_CorpusBreakdown/<particles>/<candidates>/<threads>    where lazy's time goes: its stages
+//       replayed with the public pieces (arm-only rollouts, LazyPredictor::find, full physics)
+//       and the full-physics pairs split by how they end (untouched at the window's end, touched
+//       and force-stopped, touched and run to the candidate's end), each kind timed alone, and
+//       what capping full physics 0.1 / 0.2 / 0.4 s after the first touch would leave.
+//   BM_CorpusVariant/<variant>                               a changed planner (early stop at
+//       5 N, pyramidal cones, 8 ms planning model) against the default, alternately, with the
+//       default's gains judging its choices: what each lead could give.
+//
 // Counter allocations_per_plan: heap allocations (global operator new, all threads) during a
 // steady planning iteration into a reused PlanResult, i.e. after three warm-up plan() calls that
 // size the planner's buffers (tests/engine/test_allocations.cpp counts malloc too, on new seeds).
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <cstdlib>
+#include <ctime>
+#include <fstream>
 #include <memory>
 #include <new>
 #include <string>
+#include <vector>
 
 namespace {
 std::atomic<std::size_t> g_allocations{0};
@@ -35,15 +64,21 @@ void operator delete(void* p, std::size_t) noexcept {
   std::free(p);
 }
 
+#include "support/corpus.hpp"
 #include "tbe/engine/planning/planner.hpp"
+#include "tbe/engine/rollouts/lazy_prediction.hpp"
 #include "tbe/engine/task/scenario.hpp"
 
 namespace {
 
-const tbe::PandaScene& planning_scene() {
+const tbe::PandaScene& world_scene() {
   static const tbe::PandaScene world =
       tbe::PandaScene::load(std::string(TBE_SCENE_DIR) + "/panda_box.xml");
-  static const tbe::PandaScene scene = tbe::with_timestep(world, 0.004);
+  return world;
+}
+
+const tbe::PandaScene& planning_scene() {
+  static const tbe::PandaScene scene = tbe::with_timestep(world_scene(), 0.004);
   return scene;
 }
 
@@ -157,6 +192,504 @@ BENCHMARK(BM_Plan)
     ->ArgNames({"naive", "particles", "candidates", "threads"})
     ->ArgsProduct({{0}, {25, 50, 100, 200, 400}, {20}, {2}})
     ->ArgsProduct({{0}, {100}, {5, 10, 40}, {2}})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Iterations(1);
+
+// ------------------------------------------------------------------------------------------------
+// In-episode corpus
+
+using clock_type = std::chrono::steady_clock;
+
+double seconds_since(clock_type::time_point t0) {
+  return std::chrono::duration<double>(clock_type::now() - t0).count();
+}
+
+// CPU seconds of the whole process, every thread (other work on the machine inflates wall time
+// far more than this, so growth curves compare better on it).
+double process_cpu_s() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+// The corpus's beliefs at `particles` (0 or the recorded size: as recorded; else resampled from
+// the entry's own stream, so every size is a fixed set).
+std::vector<tbe::Belief> corpus_beliefs(std::size_t particles) {
+  std::vector<tbe::Belief> out;
+  for (const auto& e : tbe::bench::in_episode_corpus()) {
+    if (particles == 0 || particles == e.belief.size()) {
+      out.push_back(e.belief);
+    } else {
+      out.push_back(
+          tbe::bench::resample_to(e.belief, particles, tbe::bench::plan_rng(e).split(particles)));
+    }
+  }
+  return out;
+}
+
+double mean_of(const std::vector<double>& v) {
+  double s = 0;
+  for (double x : v) s += x;
+  return v.empty() ? 0.0 : s / static_cast<double>(v.size());
+}
+
+// mean_s median_s p95_s worst_s of per-plan latencies, under `prefix`.
+void latency_counters(benchmark::State& state, const std::string& prefix,
+                      const std::vector<double>& t) {
+  state.counters[prefix + "mean_s"] = mean_of(t);
+  state.counters[prefix + "median_s"] = tbe::bench::quantile(t, 0.5);
+  state.counters[prefix + "p95_s"] = tbe::bench::quantile(t, 0.95);
+  state.counters[prefix + "worst_s"] = t.empty() ? 0.0 : *std::max_element(t.begin(), t.end());
+}
+
+tbe::PlannerConfig corpus_config(tbe::RolloutMode mode, std::size_t candidates) {
+  tbe::PlannerConfig cfg;  // the episode's: EpisodeConfig::planner's defaults
+  cfg.rollout = mode;
+  cfg.candidates.count = candidates;
+  return cfg;
+}
+
+void BM_Corpus(benchmark::State& state) {
+  const auto mode = state.range(0) == 0 ? tbe::RolloutMode::lazy : tbe::RolloutMode::naive;
+  const auto particles = static_cast<std::size_t>(state.range(1));
+  const auto candidates = static_cast<std::size_t>(state.range(2));
+  const int threads = static_cast<int>(state.range(3));
+  const auto& corpus = tbe::bench::in_episode_corpus();
+  const std::vector<tbe::Belief> beliefs = corpus_beliefs(particles);
+  const auto& scene = planning_scene();
+  tbe::RolloutPool pool(scene.model, threads);
+  tbe::Planner planner(scene, pool, corpus_config(mode, candidates));
+  tbe::PlanResult res;
+  planner.plan(beliefs[0], corpus[0].start, tbe::bench::plan_rng(corpus[0]), res);  // warm-up
+  std::vector<double> t;
+  double full = 0, arm = 0, pairs = 0, same = 0, cpu = 0;
+  std::vector<double> phase_sum(3, 0.0), phase_n(3, 0.0);
+  for (auto _ : state) {
+    t.clear();
+    full = arm = pairs = same = 0;
+    const double cpu0 = process_cpu_s();
+    std::fill(phase_sum.begin(), phase_sum.end(), 0.0);
+    std::fill(phase_n.begin(), phase_n.end(), 0.0);
+    for (std::size_t k = 0; k < corpus.size(); ++k) {
+      const auto& e = corpus[k];
+      const auto t0 = clock_type::now();
+      planner.plan(beliefs[k], e.start, tbe::bench::plan_rng(e), res);
+      t.push_back(seconds_since(t0));
+      full += static_cast<double>(res.stats.full_physics_steps);
+      arm += static_cast<double>(res.stats.arm_only_steps);
+      pairs += static_cast<double>(res.stats.full_rollouts) /
+               static_cast<double>(res.candidates.candidates.size() * beliefs[k].size());
+      same += res.chosen == e.chosen ? 1 : 0;
+      const std::size_t ph = e.phase == "early" ? 0 : e.phase == "middle" ? 1 : 2;
+      phase_sum[ph] += t.back();
+      phase_n[ph] += 1;
+    }
+    cpu = process_cpu_s() - cpu0;
+    state.SetIterationTime(mean_of(t));
+  }
+  const double n = static_cast<double>(corpus.size());
+  latency_counters(state, "", t);
+  state.counters["plans"] = n;
+  state.counters["cpu_mean_s"] = cpu / n;  // process CPU time per plan, all threads
+  state.counters["full_steps_per_plan"] = full / n;
+  state.counters["arm_steps_per_plan"] = arm / n;
+  state.counters["full_pair_share"] = pairs / n;  // candidate x particle pairs given full physics
+  const char* names[] = {"early_mean_s", "middle_mean_s", "late_mean_s"};
+  for (int p = 0; p < 3; ++p) state.counters[names[p]] = phase_sum[p] / std::max(phase_n[p], 1.0);
+  // Replays the episode's plan exactly only at its size (100 x 20, lazy; up to the corpus's
+  // rounding of the particles to 1e-6).
+  if (mode == tbe::RolloutMode::lazy && particles == corpus[0].belief.size() && candidates == 20) {
+    state.counters["episode_choice_share"] = same / n;
+  }
+  state.SetLabel(std::string(tbe::to_string(mode)) + ", in-episode corpus");
+}
+
+void BM_CorpusRatio(benchmark::State& state) {
+  const auto particles = static_cast<std::size_t>(state.range(0));
+  const auto candidates = static_cast<std::size_t>(state.range(1));
+  const int threads = static_cast<int>(state.range(2));
+  const auto& corpus = tbe::bench::in_episode_corpus();
+  const std::vector<tbe::Belief> beliefs = corpus_beliefs(particles);
+  const auto& scene = planning_scene();
+  tbe::RolloutPool pool(scene.model, threads);
+  tbe::Planner naive(scene, pool, corpus_config(tbe::RolloutMode::naive, candidates));
+  tbe::Planner lazy(scene, pool, corpus_config(tbe::RolloutMode::lazy, candidates));
+  tbe::PlanResult rn, rl;
+  lazy.plan(beliefs[0], corpus[0].start, tbe::bench::plan_rng(corpus[0]), rl);  // warm-up
+  std::vector<double> tn, tl;
+  double lazy_full = 0, lazy_arm = 0, naive_full = 0, agree = 0, same = 0, cpu_n = 0, cpu_l = 0;
+  double max_regret = 0, max_regret_rel = 0, max_gap = 0, max_gap_rel = 0, worst_curve = 0;
+  constexpr double kCurveTolerance = 0.02;  // nats, or 2 % of the naive peak (test_planner.cpp)
+  for (auto _ : state) {
+    tn.clear();
+    tl.clear();
+    lazy_full = lazy_arm = naive_full = agree = same = cpu_n = cpu_l = 0;
+    max_regret = max_regret_rel = max_gap = max_gap_rel = worst_curve = 0;
+    for (std::size_t k = 0; k < corpus.size(); ++k) {
+      const auto& e = corpus[k];
+      const double c0 = process_cpu_s();
+      const auto t0 = clock_type::now();
+      naive.plan(beliefs[k], e.start, tbe::bench::plan_rng(e), rn);
+      const auto t1 = clock_type::now();
+      const double c1 = process_cpu_s();
+      lazy.plan(beliefs[k], e.start, tbe::bench::plan_rng(e), rl);
+      tl.push_back(seconds_since(t1));
+      cpu_l += process_cpu_s() - c1;
+      cpu_n += c1 - c0;
+      tn.push_back(std::chrono::duration<double>(t1 - t0).count());
+      lazy_full += static_cast<double>(rl.stats.full_physics_steps);
+      lazy_arm += static_cast<double>(rl.stats.arm_only_steps);
+      naive_full += static_cast<double>(rn.stats.full_physics_steps);
+      // As tests/engine/planning/test_planner.cpp: lazy's choice agrees if it is naive's, or if
+      // naive's gain of it is within 2 % of naive's best.
+      const double best = rn.gains[rn.chosen].best_gain;
+      const double of_lazy = rn.gains[rl.chosen].best_gain;
+      same += rl.chosen == rn.chosen ? 1 : 0;
+      agree += rl.chosen == rn.chosen || of_lazy >= best - 0.02 * std::abs(best) ? 1 : 0;
+      const double regret = best - of_lazy;
+      max_regret = std::max(max_regret, regret);
+      if (std::abs(best) > 0) max_regret_rel = std::max(max_regret_rel, regret / std::abs(best));
+      const double gap = std::abs(rl.expected_gain() - rn.expected_gain());
+      max_gap = std::max(max_gap, gap);
+      if (std::abs(rn.expected_gain()) > 0) {
+        max_gap_rel = std::max(max_gap_rel, gap / std::abs(rn.expected_gain()));
+      }
+      for (std::size_t c = 0; c < rn.gains.size() && c < rl.gains.size(); ++c) {
+        const auto& gn = rn.gains[c].gain;
+        const auto& gl = rl.gains[c].gain;
+        double peak = 0;
+        for (double g : gn) peak = std::max(peak, std::abs(g));
+        const double tol = std::max(kCurveTolerance, 0.02 * peak);
+        for (std::size_t s = 0; s < gn.size() && s < gl.size(); ++s) {
+          worst_curve = std::max(worst_curve, std::abs(gn[s] - gl[s]) / tol);
+        }
+      }
+    }
+  }
+  const double n = static_cast<double>(corpus.size());
+  state.counters["plans"] = n;
+  state.counters["naive_over_lazy"] = mean_of(tn) / mean_of(tl);
+  state.counters["naive_over_lazy_cpu"] = cpu_n / cpu_l;  // process CPU time, all threads
+  latency_counters(state, "lazy_", tl);
+  latency_counters(state, "naive_", tn);
+  state.counters["lazy_full_steps_per_plan"] = lazy_full / n;
+  state.counters["lazy_arm_steps_per_plan"] = lazy_arm / n;
+  state.counters["naive_steps_per_plan"] = naive_full / n;
+  state.counters["agree_share"] = agree / n;          // within the tolerance
+  state.counters["same_choice_share"] = same / n;     // the very same candidate
+  state.counters["max_regret"] = max_regret;          // nats: naive's best - naive's gain of lazy's
+  state.counters["max_regret_rel"] = max_regret_rel;  // ... over |naive's best|
+  state.counters["max_gain_gap"] = max_gap;  // nats: |lazy's chosen gain - naive's chosen gain|
+  state.counters["max_gain_gap_rel"] = max_gap_rel;
+  state.counters["worst_curve_gap"] = worst_curve;  // x the gain-curve tolerance
+  state.SetLabel("naive / lazy, in-episode corpus");
+}
+
+// Lazy's stages over the corpus, replayed with the public pieces on the planner's candidates.
+void BM_CorpusBreakdown(benchmark::State& state) {
+  const auto particles = static_cast<std::size_t>(state.range(0));
+  const auto candidates = static_cast<std::size_t>(state.range(1));
+  const int threads = static_cast<int>(state.range(2));
+  const auto& corpus = tbe::bench::in_episode_corpus();
+  const std::vector<tbe::Belief> beliefs = corpus_beliefs(particles);
+  const auto& scene = planning_scene();
+  tbe::RolloutPool pool(scene.model, threads);
+  const tbe::PlannerConfig cfg = corpus_config(tbe::RolloutMode::lazy, candidates);
+  tbe::Planner planner(scene, pool, cfg);
+  tbe::PandaRollouts ro(scene, pool);
+  const tbe::LazyPredictor predictor(
+      ro, {cfg.near_contact_margin, tbe::LazyStart::near_step, cfg.touch_step_margin});
+  const std::size_t every = planner.eval_every();
+  tbe::PlanResult res;
+  tbe::ArmOnlyBuffers arm;
+  tbe::PandaRolloutBuffers full, part;
+  std::vector<tbe::ArmOnlySpec> arm_specs;
+  std::vector<tbe::PandaRolloutSpec> specs, kind_specs[3];
+  std::vector<std::vector<tbe::LazyRollout>> pairs;
+  std::vector<std::vector<double>> dist(pool.slots());
+  std::vector<tbe::LazyWorkspace> ws(pool.slots());
+  // Per entry: plan, arm, find, full (s); steps by kind; the kinds' times.
+  enum Kind { untouched = 0, stopped = 1, pushed = 2 };
+  struct Row {
+    double plan = 0, arm = 0, find = 0, full = 0, kind_t[3] = {0, 0, 0};
+    double arm_steps = 0, full_steps = 0, pairs = 0, all_pairs = 0;
+    double kind_pairs[3] = {0, 0, 0}, kind_steps[3] = {0, 0, 0}, after_contact[3] = {0, 0, 0};
+    double capped[3] = {0, 0, 0};  // full steps left if capped kCaps[j] steps after the touch
+    bool matches = true;
+  };
+  std::vector<Row> rows;
+  // 0.1, 0.2 and 0.4 s of planning-model steps (dt 4 ms).
+  const double kCaps[3] = {0.1 / scene.model->opt.timestep, 0.2 / scene.model->opt.timestep,
+                           0.4 / scene.model->opt.timestep};
+  for (auto _ : state) {
+    rows.clear();
+    for (std::size_t k = 0; k < corpus.size(); ++k) {
+      const auto& e = corpus[k];
+      const tbe::Belief& b = beliefs[k];
+      Row row;
+      auto t0 = clock_type::now();
+      planner.plan(b, e.start, tbe::bench::plan_rng(e), res);
+      row.plan = seconds_since(t0);
+      const auto& set = res.candidates.candidates;
+      const std::size_t C = set.size(), n = b.size();
+      tbe::PandaRolloutOptions opt;
+      opt.sample_every = every;
+      opt.steps = 0;
+      for (const auto& c : set) opt.steps = std::max(opt.steps, c.trajectory.steps());
+      opt.stop_force = cfg.stop_force;
+      arm_specs.resize(C);
+      for (std::size_t c = 0; c < C; ++c) {
+        arm_specs[c] = {&set[c].trajectory, 0, e.start, set[c].trajectory.steps() / every * every};
+        row.arm_steps += static_cast<double>(arm_specs[c].end_at);
+      }
+      tbe::PandaRolloutOptions arm_opt = opt;
+      arm_opt.record_steps = true;
+      t0 = clock_type::now();
+      ro.run_arm_only(arm_specs, arm_opt, arm);
+      row.arm = seconds_since(t0);
+      const tbe::kernels::BoxPoses boxes{b.x, b.y, b.z, b.qw, b.qx, b.qy, b.qz};
+      pairs.resize(C);
+      t0 = clock_type::now();
+      pool.for_each(C, [&](std::size_t c, std::size_t slot, mjData& d) {
+        pairs[c].clear();
+        if (!arm.status[c].valid()) return;
+        const std::size_t S = set[c].trajectory.steps() / every;
+        dist[slot].resize((S + 1) * n);
+        predictor.find(arm, c, S + 1, every, S * every, boxes, dist[slot], {}, &d, ws[slot],
+                       pairs[c]);
+      });
+      row.find = seconds_since(t0);
+      specs.clear();
+      for (std::size_t c = 0; c < C; ++c) {
+        for (const tbe::LazyRollout& r : pairs[c]) {
+          tbe::PandaRolloutSpec spec{&set[c].trajectory, r.start_step, r.start, b.pose(r.particle)};
+          spec.stop_if_untouched_at = r.stop_if_untouched_at;
+          spec.end_at = arm_specs[c].end_at;
+          specs.push_back(spec);
+        }
+      }
+      row.pairs = static_cast<double>(specs.size());
+      row.all_pairs = static_cast<double>(C * n);
+      for (auto& v : kind_specs) v.clear();
+      if (!specs.empty()) {
+        t0 = clock_type::now();
+        ro.run(specs, opt, full);
+        row.full = seconds_since(t0);
+        for (std::size_t r = 0; r < specs.size(); ++r) {
+          const tbe::RolloutStatus& st = full.status[r];
+          const double steps = static_cast<double>(st.end_step - specs[r].start_step);
+          row.full_steps += steps;
+          const Kind kind = !st.touched                     ? untouched
+                            : st.end_step < specs[r].end_at ? stopped
+                                                            : pushed;
+          // The first sample at which the robot touches the box (40 ms samples).
+          double after = 0;
+          if (st.touched) {
+            for (std::size_t s = (specs[r].start_step + every - 1) / every;
+                 s * every <= st.end_step && s < full.samples; ++s) {
+              if (full.contact_at(r, s)) {
+                after = static_cast<double>(st.end_step) - static_cast<double>(s * every);
+                break;
+              }
+            }
+          }
+          row.kind_pairs[kind] += 1;
+          row.kind_steps[kind] += steps;
+          row.after_contact[kind] += std::max(after, 0.0);
+          for (int j = 0; j < 3; ++j) row.capped[j] += steps - after + std::min(after, kCaps[j]);
+          kind_specs[kind].push_back(specs[r]);
+        }
+        // Each kind alone, for its share of the full-physics time.
+        for (int kind = 0; kind < 3; ++kind) {
+          if (kind_specs[kind].empty()) continue;
+          t0 = clock_type::now();
+          ro.run(kind_specs[kind], opt, part);
+          row.kind_t[kind] = seconds_since(t0);
+        }
+      }
+      row.matches = row.full_steps == static_cast<double>(res.stats.full_physics_steps) &&
+                    row.arm_steps == static_cast<double>(res.stats.arm_only_steps);
+      rows.push_back(row);
+    }
+  }
+  // Sums over all entries and over the slowest tenth (by plan time: the tail).
+  std::vector<double> plan_t;
+  for (const Row& r : rows) plan_t.push_back(r.plan);
+  const double p90 = tbe::bench::quantile(plan_t, 0.9);
+  const auto report = [&](const std::string& pre, bool tail_only) {
+    Row s;
+    double count = 0, matches = 0;
+    for (const Row& r : rows) {
+      if (tail_only && r.plan < p90) continue;
+      count += 1;
+      matches += r.matches ? 1 : 0;
+      s.plan += r.plan;
+      s.arm += r.arm;
+      s.find += r.find;
+      s.full += r.full;
+      s.arm_steps += r.arm_steps;
+      s.full_steps += r.full_steps;
+      s.pairs += r.pairs;
+      s.all_pairs += r.all_pairs;
+      for (int kd = 0; kd < 3; ++kd) {
+        s.kind_t[kd] += r.kind_t[kd];
+        s.kind_pairs[kd] += r.kind_pairs[kd];
+        s.kind_steps[kd] += r.kind_steps[kd];
+        s.after_contact[kd] += r.after_contact[kd];
+        s.capped[kd] += r.capped[kd];
+      }
+    }
+    auto& c = state.counters;
+    c[pre + "plans"] = count;
+    c[pre + "plan_mean_s"] = s.plan / count;
+    c[pre + "share_arm_only"] = s.arm / s.plan;  // of the plan's time
+    c[pre + "share_find"] = s.find / s.plan;     // distances, touch windows, near steps
+    c[pre + "share_full"] = s.full / s.plan;     // full physics
+    c[pre + "share_rest"] = 1 - (s.arm + s.find + s.full) / s.plan;  // candidates, gains
+    c[pre + "arm_steps_per_plan"] = s.arm_steps / count;
+    c[pre + "full_steps_per_plan"] = s.full_steps / count;
+    c[pre + "full_pair_share"] = s.pairs / s.all_pairs;
+    // s per step, full over arm-only
+    c[pre + "full_over_arm_step_cost"] = (s.full / s.full_steps) / (s.arm / s.arm_steps);
+    const char* kinds[] = {"untouched", "stopped", "pushed"};
+    const double kt = s.kind_t[0] + s.kind_t[1] + s.kind_t[2];
+    for (int kd = 0; kd < 3; ++kd) {
+      const std::string k = pre + kinds[kd];
+      c[k + "_pair_share"] = s.kind_pairs[kd] / s.all_pairs;   // of all candidate x particle
+      c[k + "_step_share"] = s.kind_steps[kd] / s.full_steps;  // of the full-physics steps
+      c[k + "_time_share"] = s.kind_t[kd] / kt;                // of the kinds' times alone
+      c[k + "_after_contact_share"] =
+          s.kind_steps[kd] > 0 ? s.after_contact[kd] / s.kind_steps[kd] : 0.0;
+    }
+    // What capping each touched pair's full physics some time after its first touched sample
+    // would leave of the full-physics steps (a lead, not what the planner does).
+    const char* caps[] = {"_100ms", "_200ms", "_400ms"};
+    for (int j = 0; j < 3; ++j)
+      c[pre + "full_steps_left_if_capped" + caps[j]] = s.capped[j] / s.full_steps;
+    if (!tail_only) c["replay_matches_planner"] = matches / count;
+  };
+  report("", false);
+  report("tail_", true);
+  // Per-entry rows for a closer look: $TBE_BENCH_BREAKDOWN_CSV.
+  if (const char* path = std::getenv("TBE_BENCH_BREAKDOWN_CSV"); path != nullptr && *path) {
+    std::ofstream f(path);
+    f << "seed,iteration,phase,plan_s,arm_s,find_s,full_s,arm_steps,full_steps,pairs,all_pairs,"
+         "untouched_pairs,stopped_pairs,pushed_pairs,untouched_steps,stopped_steps,pushed_steps,"
+         "untouched_t,stopped_t,pushed_t,pushed_after_contact\n";
+    for (std::size_t k = 0; k < rows.size(); ++k) {
+      const Row& r = rows[k];
+      f << corpus[k].seed << ',' << corpus[k].iteration << ',' << corpus[k].phase << ',' << r.plan
+        << ',' << r.arm << ',' << r.find << ',' << r.full << ',' << r.arm_steps << ','
+        << r.full_steps << ',' << r.pairs << ',' << r.all_pairs;
+      for (double v : r.kind_pairs) f << ',' << v;
+      for (double v : r.kind_steps) f << ',' << v;
+      for (double v : r.kind_t) f << ',' << v;
+      f << ',' << r.after_contact[pushed] << '\n';
+    }
+  }
+  state.SetLabel("lazy stages, in-episode corpus");
+}
+
+// Variants of the planner for the leads of docs/results.md ("In-episode planning"), each timed
+// against the default on every entry alternately (drift cancels) and judged by the default's
+// gains: 1: rollouts' early stop at 5 N instead of 10 N (robot and planner would change
+// together); 2: pyramidal friction cones in the planning model; 3: the planning model at 8 ms
+// (candidates sampled at 8 ms, evaluation every 5 steps). Measurements of what a change could
+// give, not configurations the engine uses.
+void BM_CorpusVariant(benchmark::State& state) {
+  const int variant = static_cast<int>(state.range(0));
+  const auto& corpus = tbe::bench::in_episode_corpus();
+  const auto& ref_scene = planning_scene();
+  // A fresh copy that no pool holds yet, so its options may still change.
+  static tbe::PandaScene scenes[4];
+  tbe::PandaScene& scene = scenes[variant];
+  if (!scene.model) {
+    scene = tbe::with_timestep(world_scene(), variant == 3 ? 0.008 : 0.004);
+    if (variant == 2) const_cast<mjModel*>(scene.model.get())->opt.cone = mjCONE_PYRAMIDAL;
+  }
+  tbe::PlannerConfig cfg = corpus_config(tbe::RolloutMode::lazy, 20);
+  if (variant == 1) cfg.stop_force = 5.0;
+  tbe::RolloutPool ref_pool(ref_scene.model, 2), pool(scene.model, 2);
+  tbe::Planner ref(ref_scene, ref_pool, corpus_config(tbe::RolloutMode::lazy, 20));
+  tbe::Planner var(scene, pool, cfg);
+  tbe::PlanResult rr, rv;
+  var.plan(corpus[0].belief, corpus[0].start, tbe::bench::plan_rng(corpus[0]), rv);  // warm-up
+  std::vector<double> tr, tv;
+  double full = 0, arm = 0, same = 0, agree = 0, max_regret = 0;
+  for (auto _ : state) {
+    tr.clear();
+    tv.clear();
+    full = arm = same = agree = max_regret = 0;
+    for (const auto& e : corpus) {
+      const auto t0 = clock_type::now();
+      ref.plan(e.belief, e.start, tbe::bench::plan_rng(e), rr);
+      const auto t1 = clock_type::now();
+      var.plan(e.belief, e.start, tbe::bench::plan_rng(e), rv);
+      tv.push_back(seconds_since(t1));
+      tr.push_back(std::chrono::duration<double>(t1 - t0).count());
+      full += static_cast<double>(rv.stats.full_physics_steps);
+      arm += static_cast<double>(rv.stats.arm_only_steps);
+      // Candidate c is the same motion in both (the same Rng draws its via-points).
+      const double best = rr.gains[rr.chosen].best_gain;
+      const double of_var = rv.chosen < rr.gains.size() ? rr.gains[rv.chosen].best_gain : 0.0;
+      same += rv.chosen == rr.chosen ? 1 : 0;
+      agree += rv.chosen == rr.chosen || of_var >= best - 0.02 * std::abs(best) ? 1 : 0;
+      max_regret = std::max(max_regret, best - of_var);
+    }
+  }
+  const double n = static_cast<double>(corpus.size());
+  latency_counters(state, "", tv);
+  latency_counters(state, "default_", tr);
+  state.counters["default_over_variant"] = mean_of(tr) / mean_of(tv);
+  state.counters["default_over_variant_p95"] =
+      tbe::bench::quantile(tr, 0.95) / tbe::bench::quantile(tv, 0.95);
+  state.counters["full_steps_per_plan"] = full / n;
+  state.counters["arm_steps_per_plan"] = arm / n;
+  state.counters["same_choice_share"] = same / n;  // as the default's
+  state.counters["agree_share"] = agree / n;       // within 2 % of the default's best gain
+  state.counters["max_regret"] = max_regret;       // nats, by the default's gains
+  const char* names[] = {"default", "stop at 5 N", "pyramidal cones", "planning dt 8 ms"};
+  state.SetLabel(names[variant]);
+}
+
+// The in-episode latency at the paper's size (lazy, 2 threads).
+BENCHMARK(BM_Corpus)
+    ->ArgNames({"naive", "particles", "candidates", "threads"})
+    ->Args({0, 100, 20, 2})
+    ->Unit(benchmark::kMillisecond)
+    ->UseManualTime()
+    ->Iterations(1);
+// Naive and lazy on the corpus in one run: the paper's size (several minutes), and the
+// regression gate's 25 x 5 on 1 thread (bench/regression.py: in_episode_lazy_over_naive).
+BENCHMARK(BM_CorpusRatio)
+    ->ArgNames({"particles", "candidates", "threads"})
+    ->Args({25, 5, 1})
+    ->Args({100, 20, 2})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Iterations(1);
+// Where lazy's in-episode time goes (1000 particles: some minutes).
+BENCHMARK(BM_CorpusBreakdown)
+    ->ArgNames({"particles", "candidates", "threads"})
+    ->Args({100, 20, 2})
+    ->Args({1000, 20, 2})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Iterations(1);
+// The in-episode growth curves in N_p (the corpus resampled) and N_cand (lazy, 2 threads);
+// 1000 x 20 is the large-belief row.
+BENCHMARK(BM_Corpus)
+    ->ArgNames({"naive", "particles", "candidates", "threads"})
+    ->ArgsProduct({{0}, {250, 500, 1000, 2000}, {20}, {2}})
+    ->ArgsProduct({{0}, {100}, {10, 40, 80}, {2}})
+    ->Unit(benchmark::kMillisecond)
+    ->UseManualTime()
+    ->Iterations(1);
+// The leads' variants (lazy, 100 x 20, 2 threads, each with the default alongside).
+BENCHMARK(BM_CorpusVariant)
+    ->ArgName("variant")
+    ->DenseRange(1, 3)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->Iterations(1);

@@ -12,7 +12,11 @@ Figures (bench/floors.json holds the floors):
     the pairwise expected weight entropy and of the distance kernel, grouped / pairwise (both
     SIMD), lazy / naive planning at 25 particles x 5 candidates, and the rollout throughput of 2
     threads / 1 (BM_ThreadRatio, wall clock; measured again, up to 3 tries, when below its floor,
-    since other work on the machine lowers it);
+    since other work on the machine lowers it), and lazy / naive planning in episodes
+    (BM_CorpusRatio over bench/corpus/in_episode.txt, its beliefs resampled to 25 particles, 5
+    candidates, 1 thread: naive and lazy alternately on every entry, 25-35 s). The corpus's
+    full-size rows (BM_Corpus, BM_CorpusBreakdown, BM_CorpusRatio at 100 x 20, the growth
+    curves in N_p and N_cand) take minutes and are not run here;
   - instruction counts of the small kernels (tbe_bench_icount, scalar and SSE2 paths) under
     valgrind's callgrind, against bench/baseline/callgrind.json: a count more than `tolerance`
     above its baseline fails. Skipped with a note when valgrind is not installed.
@@ -71,8 +75,27 @@ def ratios(bench_dir):
         "grouped_over_pairwise": times["pairwise simd"] / times["grouped simd"],
         "distance_simd_over_scalar": times["distance scalar"] / times["distance simd"],
         "lazy_over_naive": times["plan naive"] / times["plan lazy"],
+        "in_episode_lazy_over_naive": in_episode_ratio(bench_dir),
         "threads_2_over_1": thread_ratio(bench_dir),
     }
+
+
+# The in-episode gate's size: the corpus's beliefs resampled to 25 particles, 5 candidates, 1
+# thread (both modes single-threaded, so other work on the machine slows both alike).
+IN_EPISODE = "BM_CorpusRatio/particles:25/candidates:5/threads:1"
+
+
+def in_episode_ratio(bench_dir):
+    """naive / lazy planning time over the in-episode corpus (BM_CorpusRatio, one run)."""
+    p = run_bench(os.path.join(bench_dir, "tbe_bench_planner"), "^" + IN_EPISODE + "/")
+    b = find(p, IN_EPISODE)
+    print(f"  time  in-episode lazy    {1000 * b['lazy_mean_s']:12.1f} ms  mean of "
+          f"{int(b['plans'])} plans, p95 {1000 * b['lazy_p95_s']:.1f} ms  (printed, not gated)")
+    print(f"  time  in-episode naive   {1000 * b['naive_mean_s']:12.1f} ms  mean  "
+          "(printed, not gated)")
+    print(f"  note  in-episode choice  lazy agrees with naive on {b['agree_share']:.0%} of plans, "
+          f"largest regret {b['max_regret']:.4f} nats  (printed, not gated)")
+    return b["naive_over_lazy"]
 
 
 def thread_ratio(bench_dir):

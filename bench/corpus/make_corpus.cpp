@@ -1,0 +1,118 @@
+// tbe_bench_corpus: writes the in-episode planning corpus (bench/support/corpus.hpp).
+//
+//   tbe_bench_corpus --out bench/corpus/in_episode.txt [--seeds 1 6] [--per-episode 8]
+//                    [--threads 2]
+//
+// Runs the main job's episode (tbe_sim --seed S: run_simulated_episode on scenes/panda_box.xml,
+// the default SimulatedEpisodeConfig, 100 particles, 20 candidates, Rng(S)) for every seed and
+// keeps, of an episode of n localising motions, min(per-episode, n) iterations evenly spaced
+// from the first to the last (round(j (n - 1) / (k - 1))): the belief each planned on, the robot
+// state it planned from, and the episode's choice. Episodes do not depend on the thread count,
+// and the file holds no time or path, so a run gives the same bytes each time (on the same
+// engine: a change to the filter or the episode changes the beliefs).
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "support/corpus.hpp"
+#include "tbe/engine/mujoco/scene.hpp"
+#include "tbe/experiments/simulated_episode.hpp"
+
+namespace {
+
+int usage() {
+  std::cerr << "usage: tbe_bench_corpus --out FILE [--seeds FIRST LAST] [--per-episode K] "
+               "[--threads T]\n";
+  return 2;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string out_path;
+  std::uint64_t first = 1, last = 6;
+  std::size_t per_episode = 8;
+  int threads = 2;
+  for (int a = 1; a < argc; ++a) {
+    const std::string arg = argv[a];
+    const auto value = [&]() -> std::string {
+      if (a + 1 >= argc) std::exit(usage());
+      return argv[++a];
+    };
+    if (arg == "--out") {
+      out_path = value();
+    } else if (arg == "--seeds") {
+      first = std::stoull(value());
+      last = std::stoull(value());
+    } else if (arg == "--per-episode") {
+      per_episode = std::stoul(value());
+    } else if (arg == "--threads") {
+      threads = std::stoi(value());
+    } else {
+      return usage();
+    }
+  }
+  if (out_path.empty() || last < first || per_episode == 0) return usage();
+
+  const tbe::PandaScene scene =
+      tbe::PandaScene::load(std::string(TBE_SCENE_DIR) + "/panda_box.xml");
+  tbe::SimulatedEpisodeConfig cfg;  // tbe_sim's defaults: 100 particles, 20 candidates
+  std::ostringstream body;
+  std::size_t entries = 0;
+  double max_tilt = 0;
+  // Boxes tilted by more than 1e-6 rad (stored by their quaternion) and by more than 1 rad.
+  std::size_t particles = 0, tilted = 0, toppled = 0;
+  for (std::uint64_t seed = first; seed <= last; ++seed) {
+    std::vector<tbe::bench::CorpusEntry> its;
+    tbe::run_simulated_episode(scene, cfg, tbe::Rng(seed), threads,
+                               [&](const tbe::IterationRecord& r) {
+                                 tbe::bench::CorpusEntry e;
+                                 e.seed = seed;
+                                 e.iteration = r.iteration;
+                                 e.chosen = r.plan.chosen;
+                                 e.expected_gain = r.expected_gain;
+                                 e.start = r.start;
+                                 e.belief = r.belief_before;
+                                 its.push_back(std::move(e));
+                               });
+    const std::size_t n = its.size();
+    const std::size_t k = std::min(per_episode, n);
+    for (std::size_t j = 0; j < k; ++j) {
+      const std::size_t idx = k == 1 ? 0 : (2 * j * (n - 1) + (k - 1)) / (2 * (k - 1));
+      tbe::bench::CorpusEntry& e = its[idx];
+      e.iterations = n;
+      e.phase = tbe::bench::phase_of(e.iteration, n);
+      const tbe::Belief& b = e.belief;
+      particles += b.size();
+      for (std::size_t i = 0; i < b.size(); ++i) {
+        const double tilt = 2 * std::asin(std::min(1.0, std::hypot(b.qx[i], b.qy[i])));
+        max_tilt = std::max(max_tilt, tilt);
+        tilted += tilt > 1e-6 ? 1 : 0;
+        toppled += tilt > 1.0 ? 1 : 0;
+      }
+      tbe::bench::write_entry(body, e);
+      ++entries;
+    }
+    std::cerr << "seed " << seed << ": " << n << " iterations, " << k << " kept\n";
+  }
+  std::ofstream out(out_path, std::ios::binary);
+  out << "# tbe in-episode planning corpus (format: bench/support/corpus.hpp).\n"
+      << "# Made by: tbe_bench_corpus --out FILE --seeds " << first << ' ' << last
+      << " --per-episode " << per_episode << "\n"
+      << "# " << entries << " entries: the beliefs and robot states of tbe_sim --seed S "
+      << "(100 particles, 20 candidates), iterations evenly spaced over each episode.\n";
+  out << body.str();
+  if (!out.flush()) {
+    std::cerr << "tbe_bench_corpus: cannot write " << out_path << "\n";
+    return 1;
+  }
+  std::cerr << "wrote " << entries << " entries to " << out_path << "; of " << particles
+            << " particles " << tilted << " are tilted, " << toppled
+            << " tilted by more than 1 rad (largest " << max_tilt << " rad)\n";
+  return 0;
+}
