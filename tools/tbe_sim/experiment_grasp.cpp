@@ -85,6 +85,12 @@ bool ours(const std::string& name) {
   return name.rfind(std::string(kIdentityFile) + ".tmp.", 0) == 0;
 }
 
+// Reads a small text file whole ("" if it cannot be read).
+std::string read_text(const fs::path& f) {
+  std::ifstream in(f);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
 // An exclusive flock on DIR/.lock for the object's lifetime: a second run into DIR is refused
 // (the kernel drops the lock when the process ends, however it ends).
 class DirLock {
@@ -147,9 +153,7 @@ std::unique_ptr<DirLock> own_output_dir(const fs::path& out, const std::string& 
                      ", which tbe_sim did not write: --force refused");
   }
   if (resuming) {
-    std::ifstream in(out / kIdentityFile);
-    const std::string theirs(std::istreambuf_iterator<char>(in), {});
-    if (theirs != identity) {
+    if (read_text(out / kIdentityFile) != identity) {
       throw UsageError(out.string() +
                        ": holds another sweep or none (its sweep.json differs from this one's "
                        "seed, episodes, shard, particles, candidates, iterations, methods, "
@@ -201,12 +205,6 @@ void commit_outputs(const fs::path& out, std::vector<GraspEpisodeRow> rows, cons
   }
   fs::remove_all(staging, ec);
   fmt::print("{}", t.table_md);
-}
-
-// Reads a small text file whole ("" if it cannot be read).
-std::string read_text(const fs::path& f) {
-  std::ifstream in(f);
-  return std::string(std::istreambuf_iterator<char>(in), {});
 }
 
 // The row file of one episode.
@@ -308,9 +306,7 @@ void run_grasp(const GraspOptions& o) {
 std::string read_shard_file(const std::filesystem::path& f) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(f, ec)) throw UsageError(f.string() + ": no such file");
-  std::ifstream in(f);
-  if (!in) throw UsageError(f.string() + ": cannot be read");
-  return std::string(std::istreambuf_iterator<char>(in), {});
+  return read_whole_file(f);
 }
 
 void run_merge(const std::vector<std::string>& dirs, const std::string& out_dir, bool force,
