@@ -9,12 +9,13 @@ grasp_threshold: 0.75     # P(grasp success) that ends localisation
 max_iterations: 15
 sigma_pos: 0.05           # m, prior
 sigma_yaw: 0.4            # rad, prior
-prior_offset: [0.0, 0.1]  # m; the two prior modes are 2 x offset apart (scenario without modes)
+prior_offset: [0.0, 0.1]  # m; without scenario modes the two prior modes are 2 x offset apart
 scenario:                 # where the prior's modes are and how the true box is drawn
-  name: truth_at_mode_centre  # recorded in a sweep's provenance
-  truth: nominal_uniform  # nominal_uniform | mixture | mode_centre
+  name: paper             # recorded in a sweep's provenance
+  truth: mixture          # nominal_uniform | mixture | mode_centre
+  prior: fixed            # fixed | around_truth (one mode on the true box; truth nominal_uniform)
   # modes: [{centre: [x, y, yaw], weight: w}, ...] (m, m, rad): fixed in the world; without
-  # them the prior's first mode is on the true box (tools/scenarios/ holds the paper's and others)
+  # them the nominal box -+ prior_offset, equal weights (tools/scenarios/ holds others)
 lambda_w: 1.0             # weight of the weight-entropy term of the gain
 lambda_omega: 1.0         # weight of the density term
 yaw_scale: 0.05           # m per rad in the entropy coordinates

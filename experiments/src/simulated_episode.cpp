@@ -51,7 +51,7 @@ Pose random_true_pose(const PandaScene& scene, const EpisodeConfig& cfg, const R
   Rng truth = rng.split(RngPurpose::true_pose);
   const ScenarioConfig& s = cfg.scenario;
   if (s.truth != TruthDraw::nominal_uniform) {
-    PriorConfig prior = scenario_prior(scene, s, cfg.sigma_pos, cfg.sigma_yaw);
+    PriorConfig prior = scenario_prior(scene, s, cfg.prior, cfg.sigma_pos, cfg.sigma_yaw);
     if (s.truth == TruthDraw::mode_centre) prior.sigma_pos = prior.sigma_yaw = 0;
     return sample_prior(prior, 1, truth).pose(0);
   }

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <string>
 
+#include "tbe/engine/core/errors.hpp"
 #include "tbe/engine/task/config.hpp"
 #include "tbe/engine/task/scenario.hpp"
 #include "tbe/experiments/simulated_episode.hpp"
@@ -46,6 +47,42 @@ TEST_CASE("the paper scenario draws the true box from its own two-mode mixture")
   const Pose b = random_true_pose(scene(), cfg, Rng(5).split(3));
   CHECK(a.pos == b.pos);
   CHECK(a.quat == b.quat);
+}
+
+TEST_CASE("the default scenario is paper.yaml on the default scene: the same prior, the same truth") {
+  const EpisodeConfig def;
+  const EpisodeConfig paper = shipped("paper");
+  CHECK(def.scenario.name == paper.scenario.name);
+  CHECK(def.scenario.prior == PriorPlacement::fixed);
+  const PriorConfig a = scenario_prior(scene(), def.scenario, def.prior, def.sigma_pos, def.sigma_yaw);
+  const PriorConfig b =
+      scenario_prior(scene(), paper.scenario, paper.prior, paper.sigma_pos, paper.sigma_yaw);
+  REQUIRE(a.modes.size() == 2);
+  REQUIRE(b.modes.size() == 2);
+  for (std::size_t k = 0; k < 2; ++k) {
+    CAPTURE(k);
+    CHECK(a.modes[k].pos == b.modes[k].pos);
+    CHECK(a.modes[k].quat == b.modes[k].quat);
+    CHECK(a.weights[k] == b.weights[k]);
+  }
+  CHECK(a.sigma_pos == b.sigma_pos);
+  CHECK(a.sigma_yaw == b.sigma_yaw);
+  for (std::size_t e = 0; e < 50; ++e) {
+    const Pose x = random_true_pose(scene(), def, Rng(9).split(e));
+    const Pose y = random_true_pose(scene(), paper, Rng(9).split(e));
+    CHECK(x.pos == y.pos);
+    CHECK(x.quat == y.quat);
+  }
+  // The default modes follow the scene's nominal box, not fixed coordinates.
+  EpisodeConfig wide;
+  wide.prior.offset = {0.02, 0.15};
+  const PriorConfig w = scenario_prior(scene(), wide.scenario, wide.prior, 0.05, 0.4);
+  const Pose nominal = nominal_box_pose(scene());
+  CHECK(w.modes[0].pos[0] == doctest::Approx(nominal.pos[0] - 0.02));
+  CHECK(w.modes[1].pos[1] == doctest::Approx(nominal.pos[1] + 0.15));
+  // A prior placed around the truth has no fixed prior to give.
+  EpisodeConfig easy = shipped("truth_at_mode_centre");
+  CHECK_THROWS_AS(scenario_prior(scene(), easy.scenario, easy.prior, 0.05, 0.4), InputError);
 }
 
 TEST_CASE("mode_centre puts the truth on a mode's centre, nominal_uniform near the nominal box") {

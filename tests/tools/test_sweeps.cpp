@@ -217,7 +217,7 @@ TEST_CASE("experiment grasp records its provenance, and summary.json names its r
   CHECK(p["scene"]["fingerprint"].get<std::string>().size() == 16);
   CHECK(p["config"]["sha256"] == sha256_of(dir / "c.yaml"));
   CHECK(p["config"]["content"] == "sigma_yaw: 0.3\n");
-  CHECK(p["scenario"] == "truth_at_mode_centre");
+  CHECK(p["scenario"] == "paper");
   CHECK(j["files"]["grasp.csv"] == sha256_of(dir / "out" / "grasp.csv"));
   CHECK(j["files"]["table.md"] == sha256_of(dir / "out" / "table.md"));
   CHECK(j["run_id"].get<std::string>().size() > 10);
@@ -226,7 +226,8 @@ TEST_CASE("experiment grasp records its provenance, and summary.json names its r
 TEST_CASE(
     "experiment grasp: an episode that throws is a row naming it, the sweep goes on, exit 4") {
   // The default scene with room for 4 contacts only: the truth world's contact buffer fills
-  // during the episode and the simulated robot throws.
+  // during the episode and the simulated robot throws (in the easy scenario, whose short
+  // episodes touch the box at once).
   const fs::path dir = fs::temp_directory_path() / "tbe_test_sweep_errored";
   fs::remove_all(dir);
   fs::create_directories(dir);
@@ -237,7 +238,10 @@ TEST_CASE(
   std::ofstream(dir / "small.xml") << xml;
   fs::copy_file(fs::path(TBE_SCENE_DIR) / "panda.xml", dir / "panda.xml");  // its include
   const auto r =
-      run_process(sweep(dir / "out", 2, {"--scene", (dir / "small.xml").string()}), "", 120);
+      run_process(sweep(dir / "out", 2,
+                        {"--scene", (dir / "small.xml").string(), "--config",
+                         std::string(TBE_SCENE_DIR) + "/../tools/scenarios/truth_at_mode_centre.yaml"}),
+                  "", 120);
   INFO(r.err);
   CHECK(r.status == 4);
   CHECK(count_lines(r.err) == 1);

@@ -135,6 +135,9 @@ void read_scenario(const YAML::Node& n, const Reader& r, EpisodeConfig& c) {
       s.truth = w == "mixture"       ? TruthDraw::mixture
                 : w == "mode_centre" ? TruthDraw::mode_centre
                                      : TruthDraw::nominal_uniform;
+    } else if (key == "scenario.prior") {
+      const auto w = r.word(v, key, {"fixed", "around_truth"});
+      s.prior = w == "around_truth" ? PriorPlacement::around_truth : PriorPlacement::fixed;
     } else if (key == "scenario.sigma_pos") {
       c.sigma_pos = r.non_negative(v, key);
     } else if (key == "scenario.sigma_yaw") {
@@ -145,7 +148,7 @@ void read_scenario(const YAML::Node& n, const Reader& r, EpisodeConfig& c) {
       c.grasp_threshold = r.number(v, key);
     } else {
       r.fail(key,
-             "is not a scenario key (name, modes, truth, sigma_pos, sigma_yaw, "
+             "is not a scenario key (name, modes, truth, prior, sigma_pos, sigma_yaw, "
              "max_iterations, grasp_threshold)");
     }
   }

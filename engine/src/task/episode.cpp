@@ -224,12 +224,12 @@ EpisodeResult run_episode(const PandaScene& scene, ControlLoop& robot, const Pos
       static_cast<std::size_t>(std::lround(cfg.measurement_period / cfg.planning_dt));
   ParticleFilter filter(model, pool, fc);
 
-  // The prior: the scenario's modes where it has them, else one mode at the truth and the other
-  // on a random side of it.
+  // The prior: fixed in the world (the scenario's modes, or the nominal box -+ the offset), or
+  // one mode at the truth and the other on a random side of it.
   Rng prior_rng = rng.split(RngPurpose::prior);
   PriorConfig prior;
-  if (!cfg.scenario.modes.empty()) {
-    prior = scenario_prior(scene, cfg.scenario, cfg.sigma_pos, cfg.sigma_yaw);
+  if (cfg.scenario.prior == PriorPlacement::fixed) {
+    prior = scenario_prior(scene, cfg.scenario, cfg.prior, cfg.sigma_pos, cfg.sigma_yaw);
   } else {
     const double side = prior_rng.uniform() < 0.5 ? 1.0 : -1.0;
     Pose centre = true_pose;

@@ -54,6 +54,10 @@ std::string_view to_string(TruthDraw t) {
   return "?";
 }
 
+std::string_view to_string(PriorPlacement p) {
+  return p == PriorPlacement::around_truth ? "around_truth" : "fixed";
+}
+
 void validate(const ScenarioConfig& s) {
   if (s.name.empty() || s.name.size() > 64)
     throw InputError("scenario name must be 1-64 characters");
@@ -73,18 +77,31 @@ void validate(const ScenarioConfig& s) {
     sum += m.weight;
   }
   if (!s.modes.empty() && !(sum > 0)) throw InputError("scenario mode weights must not all be 0");
-  if (s.modes.empty() && s.truth != TruthDraw::nominal_uniform) {
-    throw InputError("scenario truth '" + std::string(to_string(s.truth)) +
-                     "' needs the scenario's modes");
+  if (s.prior == PriorPlacement::around_truth) {
+    if (!s.modes.empty()) throw InputError("a scenario with its prior around the truth has no modes");
+    if (s.truth != TruthDraw::nominal_uniform) {
+      throw InputError("scenario truth '" + std::string(to_string(s.truth)) +
+                       "' is drawn from the prior, so the prior cannot be placed around it");
+    }
   }
 }
 
-PriorConfig scenario_prior(const PandaScene& scene, const ScenarioConfig& s, double sigma_pos,
-                           double sigma_yaw) {
-  if (s.modes.empty()) throw InputError("scenario_prior: the scenario has no modes");
+PriorConfig scenario_prior(const PandaScene& scene, const ScenarioConfig& s,
+                           const PriorModes& offset, double sigma_pos, double sigma_yaw) {
+  if (s.prior != PriorPlacement::fixed) {
+    throw InputError("scenario_prior: the scenario's prior is placed around the truth");
+  }
   const Pose nominal = nominal_box_pose(scene);
   PriorConfig cfg;
   cfg.modes.clear();
+  if (s.modes.empty()) {
+    for (const double side : {-1.0, 1.0}) {
+      Pose p = nominal;
+      for (int k = 0; k < 2; ++k) p.pos[k] += side * offset.offset[k];
+      cfg.modes.push_back(p);
+      cfg.weights.push_back(0.5);
+    }
+  }
   for (const ScenarioMode& m : s.modes) {
     Pose p = nominal;
     p.pos[0] = m.x;

@@ -260,6 +260,8 @@ TEST_CASE("a scenario section sets the prior's modes, the truth draw and the epi
   CHECK(tbe::load_episode_config(dir / "three_modes.yaml").scenario.modes.size() == 3);
   const tbe::EpisodeConfig paper = tbe::load_episode_config(dir / "paper.yaml");
   CHECK(paper.scenario.truth == tbe::TruthDraw::mixture);
+  CHECK(tbe::load_episode_config(dir / "truth_at_mode_centre.yaml").scenario.prior ==
+        tbe::PriorPlacement::around_truth);
   CHECK(paper.sigma_pos == 0.05);
   CHECK(paper.sigma_yaw == 0.4);
   CHECK(tbe::load_episode_config(fs::path(TBE_SCENE_DIR).parent_path() / "tools" / "configs" /
@@ -272,7 +274,10 @@ TEST_CASE("a bad scenario section is a one-line error naming the key") {
       {"scenario: 3\n", "'scenario' must be a mapping"},
       {"scenario: {name: a b}\n", "letters, digits"},
       {"scenario: {nam: x}\n", "'scenario.nam' is not a scenario key"},
-      {"scenario: {truth: mixture}\n", "needs the scenario's modes"},
+      {"scenario: {prior: around_truth, truth: mixture}\n", "cannot be placed around it"},
+      {"scenario: {prior: around_truth, truth: nominal_uniform, modes: [{centre: [0.5, 0, 0]}]}\n",
+       "around the truth has no modes"},
+      {"scenario: {prior: somewhere}\n", "'scenario.prior' must be one of"},
       {"scenario: {truth: somewhere}\n", "'scenario.truth' must be one of"},
       {"scenario: {modes: []}\n", "'scenario.modes' must be a list of 1 to 16 modes"},
       {"scenario: {modes: [{centre: [0.5, 0]}]}\n", "'scenario.modes.centre' must be a list of 3"},

@@ -44,7 +44,10 @@ void check_belief(const Belief& b, std::size_t n) {
 }  // namespace
 
 TEST_CASE("episode: valid beliefs, records and a withdrawal after each contact") {
-  const SimulatedEpisodeConfig c = small_episode();
+  // The easy scenario (prior around the truth), so that three motions of four candidates touch.
+  SimulatedEpisodeConfig c = small_episode();
+  c.episode.scenario.prior = PriorPlacement::around_truth;
+  c.episode.scenario.truth = TruthDraw::nominal_uniform;
   std::size_t seen = 0, contacts = 0;
   const EpisodeResult r =
       run_simulated_episode(panda_scene(), c, Rng(3), 2, [&](const IterationRecord& rec) {

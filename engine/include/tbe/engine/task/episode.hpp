@@ -27,7 +27,7 @@ namespace tbe {
 struct EpisodeConfig {
   std::size_t particles = 100;  // N_p
   ScenarioConfig scenario{};    // where the prior's modes are and how the truth is drawn
-  PriorModes prior{};           // without scenario modes: the two modes around the true pose
+  PriorModes prior{};           // without scenario modes: half the distance of the two modes
   double sigma_pos = 0.05;      // m
   double sigma_yaw = 0.4;       // rad
   double planning_dt = 0.004;   // s, the planner's and filter's physics step
@@ -109,9 +109,9 @@ GraspOutcome execute_grasp(const PandaScene& model, ControlLoop& robot, const Po
 // Runs one episode on `robot` (already reset with the box at `true_pose` and the arm at rest).
 // `scene` is the world as the planner knows it (names, box size); the planner and the filter
 // run on a copy stepping at cfg.planning_dt, in a rollout pool of `threads` threads (0: all
-// cores). The prior is cfg.scenario's (scenario_prior) where it has modes; otherwise it is
-// drawn around `true_pose` (one mode at it, the other 2 |offset| away, on a side drawn from
-// rng), and that is the only use of `true_pose`. Throws InputError for a bad config, MujocoError if
+// cores). The prior is cfg.scenario's (scenario_prior) where it is fixed in the world; placed
+// around the truth, it is drawn around `true_pose` (one mode at it, the other 2 |offset| away, on
+// a side drawn from rng), and that is the only use of `true_pose`. Throws InputError for a bad config, MujocoError if
 // MuJoCo fails.
 EpisodeResult run_episode(const PandaScene& scene, ControlLoop& robot, const Pose& true_pose,
                           const EpisodeConfig& cfg, const Rng& rng, int threads,

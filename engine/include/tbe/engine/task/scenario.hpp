@@ -43,23 +43,34 @@ enum class TruthDraw {
 };
 std::string_view to_string(TruthDraw t);
 
+// Where a scenario's prior is.
+enum class PriorPlacement {
+  fixed,         // in the world: the scenario's modes, or without modes the scene's nominal box
+                 // pose -+ EpisodeConfig::prior offset, equal weights (the paper's protocol)
+  around_truth,  // one mode on the true box, the other 2 |prior offset| away on a random side
+};
+std::string_view to_string(PriorPlacement p);
+
 // An experiment's scenario: where the prior's modes are and how the truth is drawn (the YAML
 // config's `scenario:` section; its sigma_pos, sigma_yaw, max_iterations and grasp_threshold are
-// EpisodeConfig's own fields). Without modes the prior is placed around the true box: one mode on
-// it, the other 2 |prior_offset| away on a random side (truth_at_mode_centre, the default).
+// EpisodeConfig's own fields). The default is the paper's Table I protocol (Appendix E): two equal
+// modes fixed 2 |prior offset| apart about the scene's nominal box, the truth drawn from that same
+// mixture; tools/scenarios/paper.yaml spells it out for the default scene.
 struct ScenarioConfig {
-  std::string name = "truth_at_mode_centre";  // letters, digits, '_' and '-'
-  std::vector<ScenarioMode> modes;            // empty: around the true box
-  TruthDraw truth = TruthDraw::nominal_uniform;
+  std::string name = "paper";          // letters, digits, '_' and '-'
+  std::vector<ScenarioMode> modes;     // empty: the nominal box -+ the prior offset
+  TruthDraw truth = TruthDraw::mixture;
+  PriorPlacement prior = PriorPlacement::fixed;
 };
 
 // Throws InputError naming the field: a bad name, non-finite or negative numbers, weights all
-// zero, or a truth drawn from modes the scenario does not have.
+// zero, or a prior around the truth with modes or with a truth drawn from the prior.
 void validate(const ScenarioConfig& s);
 
-// The prior of `s` in `scene`: its modes at their centres, z and roll/pitch from the scene's
-// nominal box pose, with the given standard deviations. Requires modes (InputError otherwise).
-PriorConfig scenario_prior(const PandaScene& scene, const ScenarioConfig& s, double sigma_pos,
-                           double sigma_yaw);
+// The fixed prior of `s` in `scene` with the given standard deviations: its modes at their
+// centres (z and roll/pitch from the scene's nominal box pose), or without modes the nominal pose
+// -offset and +offset, weights 0.5 each. InputError for a prior placed around the truth.
+PriorConfig scenario_prior(const PandaScene& scene, const ScenarioConfig& s,
+                           const PriorModes& offset, double sigma_pos, double sigma_yaw);
 
 }  // namespace tbe
