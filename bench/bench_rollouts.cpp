@@ -7,7 +7,9 @@
 
 #include <chrono>
 #include <ctime>
+#include <cstdint>
 #include <string>
+#include <thread>
 
 #include "tbe/engine/mujoco/scene.hpp"
 #include "tbe/engine/rollouts/panda_rollouts.hpp"
@@ -50,15 +52,44 @@ void BM_RolloutThroughput(benchmark::State& state) {
 BENCHMARK(BM_RolloutThroughput)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // The 2-thread speed-up, timed alternately in one run so that machine drift cancels.
-// ratio_2_over_1 is the wall-clock ratio. On a machine shared with other work (Linux autogroup
-// scheduling gives each session a fair share of the cores whatever its thread count) it cannot
-// show the speed-up, so cpu_ratio_2_over_1 also reports 1-thread CPU time / the calling thread's
-// CPU time with 2 threads: the speed-up on two dedicated cores if the two threads share the work
-// evenly (work stealing over chunks of one rollout), including the pool's overhead.
+// ratio_2_over_1 is the wall-clock ratio of the rollout pool. On a machine shared with other work
+// it cannot show the speed-up (Linux autogroup scheduling gives each session a fair share of the
+// cores whatever its thread count), so each repetition also times a reference with no shared
+// state at all: the same fixed arithmetic, split over two plain threads or run on one.
+// machine_ratio_2_over_1 is that reference's ratio, the parallelism the machine gave this process
+// during the run; efficiency = ratio_2_over_1 / machine_ratio_2_over_1 is the share of it the pool
+// turned into speed-up. cpu_ratio_2_over_1 is 1-thread CPU time / the calling thread's CPU time
+// with 2 threads: the speed-up on two dedicated cores if the threads share the work evenly.
 double thread_cpu_seconds() {
   timespec t{};
   clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
   return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
+// A fixed amount of arithmetic on registers (a linear congruential walk): no memory traffic, no
+// shared state, so two copies on two cores take exactly as long as one.
+std::uint64_t reference_work(std::uint64_t rounds, std::uint64_t seed) {
+  std::uint64_t x = seed;
+  for (std::uint64_t i = 0; i < rounds; ++i) x = x * 6364136223846793005ULL + 1442695040888963407ULL;
+  return x;
+}
+
+// Wall seconds of 2 x `rounds` of reference work on one thread, or split over two.
+double reference_seconds(std::uint64_t rounds, bool two_threads) {
+  using clock = std::chrono::steady_clock;
+  std::uint64_t r0 = 0, r1 = 0;
+  const auto a = clock::now();
+  if (two_threads) {
+    std::thread other([&] { r1 = reference_work(rounds, 2); });
+    r0 = reference_work(rounds, 1);
+    other.join();
+  } else {
+    r0 = reference_work(rounds, 1);
+    r1 = reference_work(rounds, 2);
+  }
+  const auto b = clock::now();
+  benchmark::DoNotOptimize(r0 + r1);
+  return std::chrono::duration<double>(b - a).count();
 }
 
 void BM_ThreadRatio(benchmark::State& state) {
@@ -68,8 +99,15 @@ void BM_ThreadRatio(benchmark::State& state) {
   const auto specs = particle_specs(mo, paper_prior(32));
   PandaRolloutBuffers out;
   PandaRolloutOptions opt;
-  double t1 = 0, t2 = 0, c1 = 0, c2 = 0;
   using clock = std::chrono::steady_clock;
+  // The reference's size: about as long as the 1-thread rollouts, so that both see the same load.
+  const auto w = clock::now();
+  ro1.run(specs, opt, out);
+  const double one = std::chrono::duration<double>(clock::now() - w).count();
+  constexpr std::uint64_t kProbe = 1 << 22;
+  const double probe = reference_seconds(kProbe, false);
+  const auto rounds = static_cast<std::uint64_t>(static_cast<double>(kProbe) * one / probe) + 1;
+  double t1 = 0, t2 = 0, c1 = 0, c2 = 0, m1 = 0, m2 = 0;
   for (auto _ : state) {
     const double ca = thread_cpu_seconds();
     const auto a = clock::now();
@@ -79,6 +117,8 @@ void BM_ThreadRatio(benchmark::State& state) {
     ro2.run(specs, opt, out);
     const auto c = clock::now();
     const double cc = thread_cpu_seconds();
+    m1 += reference_seconds(rounds, false);
+    m2 += reference_seconds(rounds, true);
     t1 += std::chrono::duration<double>(b - a).count();
     t2 += std::chrono::duration<double>(c - b).count();
     c1 += cb - ca;
@@ -90,6 +130,8 @@ void BM_ThreadRatio(benchmark::State& state) {
   state.counters["ratio_2_over_1"] = t1 / t2;
   state.counters["cpu_steps_per_s_1"] = steps / c1;
   state.counters["cpu_ratio_2_over_1"] = c1 / c2;
+  state.counters["machine_ratio_2_over_1"] = m1 / m2;
+  state.counters["efficiency"] = (t1 / t2) / (m1 / m2);
 }
 BENCHMARK(BM_ThreadRatio)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(5);
 

@@ -10,13 +10,13 @@ Usage:
 Figures (bench/floors.json holds the floors):
   - ratios measured in one run of the Google Benchmark suites (JSON output): SIMD / scalar of
     the pairwise expected weight entropy and of the distance kernel, grouped / pairwise (both
-    SIMD), lazy / naive planning at 25 particles x 5 candidates, and the rollout throughput of 2
-    threads / 1 (BM_ThreadRatio, wall clock; measured again, up to 3 tries, when below its floor,
-    since other work on the machine lowers it), and lazy / naive planning in episodes
+    SIMD), lazy / naive planning at 25 particles x 5 candidates, and lazy / naive planning in episodes
     (BM_CorpusRatio over bench/corpus/in_episode.txt, its beliefs resampled to 25 particles, 5
     candidates, 1 thread: naive and lazy alternately on every entry, 25-35 s). The corpus's
     full-size rows (BM_Corpus, BM_CorpusBreakdown, BM_CorpusRatio at 100 x 20, the growth
     curves in N_p and N_cand) take minutes and are not run here;
+  - the 2-thread speed-up of the rollout pool (BM_ThreadRatio), judged against the parallelism
+    the machine gave the benchmark while it ran (see thread_check);
   - instruction counts of the small kernels (tbe_bench_icount, scalar and SSE2 paths) under
     valgrind's callgrind, against bench/baseline/callgrind.json: a count more than `tolerance`
     above its baseline fails. Skipped with a note when valgrind is not installed.
@@ -76,7 +76,6 @@ def ratios(bench_dir):
         "distance_simd_over_scalar": times["distance scalar"] / times["distance simd"],
         "lazy_over_naive": times["plan naive"] / times["plan lazy"],
         "in_episode_lazy_over_naive": in_episode_ratio(bench_dir),
-        "threads_2_over_1": thread_ratio(bench_dir),
     }
 
 
@@ -99,17 +98,52 @@ def in_episode_ratio(bench_dir):
 
 
 def thread_ratio(bench_dir):
-    """The rollout throughput of 2 threads over 1 (BM_ThreadRatio, wall clock)."""
+    """BM_ThreadRatio's counters: the pool's 2-thread / 1-thread wall-clock ratio, the reference's
+    (machine_ratio_2_over_1), their quotient (efficiency) and the CPU-time work split."""
     t = run_bench(os.path.join(bench_dir, "tbe_bench_rollouts"), "^BM_ThreadRatio")
-    return find(t, "BM_ThreadRatio")["ratio_2_over_1"]
+    return find(t, "BM_ThreadRatio")
 
 
-# Wall-clock ratios of different thread counts drop when other work shares the cores (the other
-# ratios compare two single-threaded timings and are not affected). Such a ratio below its floor
-# is measured again, up to this many tries in all, each try printed; it passes if one try reaches
-# the floor: a real loss of parallelism fails every try.
-LOAD_SENSITIVE = {"threads_2_over_1": thread_ratio}
+# The thread check. Other work on the machine lowers a wall-clock speed-up (Linux autogroup
+# scheduling gives every session a fair share of the cores, whatever its thread count), so
+# BM_ThreadRatio also times a reference that scales perfectly (plain threads, no shared state),
+# interleaved with the pool's runs. A try is conclusive when the reference shows that the machine
+# gave at least `threads_machine_min` of a second core; it passes when the pool turned at least
+# `threads_efficiency` of that parallelism into speed-up (on an idle machine the reference is
+# 2.0, so this is a speed-up of 2 x threads_efficiency) and the calling thread did at most
+# 1 / threads_cpu_split of the work. The check passes on the first conclusive try that passes
+# and fails on a conclusive try that does not: a pool that lost its parallelism fails whatever
+# the load. When no try of TRIES is conclusive, a fully loaded machine cannot show a speed-up at
+# all; the check then says so and judges the work split and the efficiency of the last try only.
 TRIES = 3
+
+
+def thread_check(bench_dir, floors):
+    """Returns (ok, lines to print)."""
+    machine_min = floors["threads_machine_min"]
+    eff_floor = floors["threads_efficiency"]
+    split_floor = floors["threads_cpu_split"]
+    lines = []
+    for attempt in range(1, TRIES + 1):
+        b = thread_ratio(bench_dir)
+        ratio, machine = b["ratio_2_over_1"], b["machine_ratio_2_over_1"]
+        eff, split = b["efficiency"], b["cpu_ratio_2_over_1"]
+        ok = eff >= eff_floor and split >= split_floor
+        conclusive = machine >= machine_min
+        lines.append(f"  try   threads_2_over_1 {ratio:8.2f}  reference {machine:.2f}, efficiency "
+                     f"{eff:.2f} (>= {eff_floor}), work split {split:.2f} (>= {split_floor})"
+                     f"{'' if conclusive else f', machine gave < {machine_min} cores: inconclusive'}"
+                     f"  (try {attempt} of {TRIES})")
+        if conclusive:
+            verdict = "ok  " if ok else "FAIL"
+            lines.append(f"  {verdict}  {'threads_2_over_1':<28} {ratio:8.2f}  efficiency {eff:.2f} "
+                         f">= {eff_floor} of the machine's {machine:.2f}")
+            return ok, lines
+    verdict = "ok  " if ok else "FAIL"
+    lines.append(f"  {verdict}  {'threads_2_over_1':<28} {ratio:8.2f}  not measurable: the machine "
+                 f"gave no second core in {TRIES} tries; work split {split:.2f} >= {split_floor} "
+                 f"and efficiency {eff:.2f} >= {eff_floor} checked only")
+    return ok, lines
 
 
 def icounts(bench_dir):
@@ -159,16 +193,13 @@ def main():
     for name, value in ratios(bench_dir).items():
         floor = floors["ratios"][name]
         ok = value >= floor
-        tries = 1
-        while not ok and name in LOAD_SENSITIVE and tries < TRIES:
-            print(f"  try   {name:<28} {value:8.2f}  <  {floor} (try {tries} of {TRIES}: again)")
-            value = LOAD_SENSITIVE[name](bench_dir)
-            tries += 1
-            ok = value >= floor
-        note = f"  (try {tries} of {TRIES})" if tries > 1 else ""
-        print(f"  {'ok  ' if ok else 'FAIL'}  {name:<28} {value:8.2f}  >= {floor}{note}")
+        print(f"  {'ok  ' if ok else 'FAIL'}  {name:<28} {value:8.2f}  >= {floor}")
         if not ok:
             failed.append(name)
+    ok, lines = thread_check(bench_dir, floors["threads"])
+    print("\n".join(lines))
+    if not ok:
+        failed.append("threads_2_over_1")
     if have_valgrind:
         with open(baseline_path) as f:
             baseline = json.load(f)
