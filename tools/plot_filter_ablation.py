@@ -6,8 +6,9 @@ Usage: plot_filter_ablation.py DIR
 Reads DIR/summary.json, DIR/filter_ablation.csv and DIR/example_runs.json, writes
 DIR/filter_ablation.png. Top row: one run with contact, the final particles of each filter
 (box outlines, opacity by weight) beside the true box (dashed: start, solid: end) and the probe's
-path (dots: measurement times, filled where z = 1). Bottom row: the share of active particles per
-run (histogram), and the means with standard deviations next to the paper's Table II.
+path (dots: measurement times, filled where z = 1). Bottom row: the share of active particles
+(ap_floor, weight >= 0.1 / N) per run (histogram), its means with standard deviations next to the
+paper's Table II, and the mean MSE (cm^2; summary.json gives m^2) with the prior's MSE marked.
 """
 import csv
 import json
@@ -80,7 +81,7 @@ def main():
     n = summary["particles"]
     bins = [(k - 0.5) / n for k in range(n + 2)]  # one bin per possible share k / N
     for v in VARIANTS:
-        ap = [float(r["active_share"]) for r in rows if r["variant"] == v]
+        ap = [float(r["ap_floor"]) for r in rows if r["variant"] == v]
         ax.hist(ap, bins=bins, histtype="step", color=COLOURS[v], label=TITLES[v], lw=1.4)
     ax.set_xlabel("share of active particles per run", fontsize=8)
     ax.set_ylabel("runs", fontsize=8)
@@ -90,11 +91,11 @@ def main():
     paper = summary["paper"]
     ax = fig.add_subplot(grid[1, 1])
     xs = range(len(VARIANTS))
-    ax.bar([x - 0.2 for x in xs], [summary[v]["ap_mean"] for v in VARIANTS], 0.4,
-           yerr=[summary[v]["ap_std"] for v in VARIANTS], color=[COLOURS[v] for v in VARIANTS],
-           capsize=3, label="ours")
-    ax.bar([x + 0.2 for x in xs], [paper[v]["ap_mean"] for v in VARIANTS], 0.4,
-           yerr=[paper[v]["ap_std"] for v in VARIANTS], color="lightgrey", capsize=3,
+    ax.bar([x - 0.2 for x in xs], [summary[v]["ap_floor"]["mean"] for v in VARIANTS], 0.4,
+           yerr=[summary[v]["ap_floor"]["std"] for v in VARIANTS],
+           color=[COLOURS[v] for v in VARIANTS], capsize=3, label="ours")
+    ax.bar([x + 0.2 for x in xs], [paper[v]["ap"]["mean"] for v in VARIANTS], 0.4,
+           yerr=[paper[v]["ap"]["std"] for v in VARIANTS], color="lightgrey", capsize=3,
            label="paper")
     ax.set_xticks(list(xs))
     ax.set_xticklabels([TITLES[v] for v in VARIANTS], fontsize=7)
@@ -103,14 +104,18 @@ def main():
     ax.tick_params(labelsize=7)
 
     ax = fig.add_subplot(grid[1, 2])
-    ax.bar(list(xs), [summary[v]["mse_mean"] for v in VARIANTS],
-           yerr=[summary[v]["mse_std"] for v in VARIANTS], color=[COLOURS[v] for v in VARIANTS],
-           capsize=3)
+    cm2 = 1e4  # per m^2
+    ax.bar(list(xs), [summary[v]["mse_m2"]["mean"] * cm2 for v in VARIANTS],
+           yerr=[summary[v]["mse_m2"]["std"] * cm2 for v in VARIANTS],
+           color=[COLOURS[v] for v in VARIANTS], capsize=3)
+    ax.axhline(summary["binary"]["mse_prior_m2"] * cm2, color="k", ls="--", lw=1.0,
+               label="prior")
+    ax.legend(fontsize=7)
     ax.set_xticks(list(xs))
     ax.set_xticklabels([TITLES[v] for v in VARIANTS], fontsize=7)
     ax.set_ylabel("weighted MSE (cm$^2$)", fontsize=8)
     ax.set_title("paper (unit not stated): " + ", ".join(
-        f"{paper[v]['mse_mean']:.2f}" for v in VARIANTS), fontsize=8)
+        f"{paper[v]['mse']['mean']:.2f}" for v in VARIANTS), fontsize=8)
     ax.tick_params(labelsize=7)
 
     fig.suptitle(f"Particle-filter ablation: {summary['valid_runs']} runs, "

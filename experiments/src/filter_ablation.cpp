@@ -142,22 +142,53 @@ struct ProbeState {
   std::array<double, 2> v{};
 };
 
-// Weighted MSE, active share and ESS of `b` against the true pose (x, y, yaw).
+// Weighted MSE, active shares and ESS / N of `b` against the true pose (x, y, yaw).
 AblationOutcome final_outcome(const Belief& b, const std::array<double, 3>& truth, double yaw_scale,
                               double active_threshold) {
   AblationOutcome o;
   const std::vector<double> w = b.weights();
-  std::size_t active = 0;
+  const auto n = static_cast<double>(b.size());
+  // Equal weights normalise to 1 / N only up to rounding; they must all count as uniform.
+  const double uniform = (1.0 - 1e-9) / n;
+  std::size_t floor_count = 0, uniform_count = 0;
   for (std::size_t i = 0; i < b.size(); ++i) {
     const double ex = b.x[i] - truth[0];
     const double ey = b.y[i] - truth[1];
     const double eyaw = yaw_scale * wrap_angle(b.yaw(i) - truth[2]);
     o.mse += w[i] * (ex * ex + ey * ey + eyaw * eyaw);
-    if (w[i] >= active_threshold) ++active;
+    if (w[i] >= active_threshold) ++floor_count;  // exactly the resampling trigger's floor
+    if (w[i] >= uniform) ++uniform_count;
   }
-  o.active_share = static_cast<double>(active) / static_cast<double>(b.size());
-  o.ess = b.effective_sample_size();
+  o.ap_floor = static_cast<double>(floor_count) / n;
+  o.ap_uniform = static_cast<double>(uniform_count) / n;
+  o.ess_over_n = b.effective_sample_size() / n;
   return o;
+}
+
+// Sum of the normal forces of the probe-box contacts of the step just taken, N (MuJoCo's
+// contact frame puts the normal first).
+double probe_box_force(const mjModel& m, const mjData& d, int probe_geom, int box_geom) {
+  double f = 0.0;
+  for (int i = 0; i < d.ncon; ++i) {
+    const mjContact& c = d.contact[i];
+    const bool pair = (c.geom1 == probe_geom && c.geom2 == box_geom) ||
+                      (c.geom1 == box_geom && c.geom2 == probe_geom);
+    if (!pair || c.efc_address < 0) continue;  // not a constraint: it carries no force
+    mjtNum r[6];
+    mj_contactForce(&m, &d, i, r);
+    f += r[0];
+  }
+  return f;
+}
+
+// Linear interpolation between the order statistics of `v` (sorted in place); 0 if empty.
+double quantile(std::vector<double>& v, double q) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const double h = q * static_cast<double>(v.size() - 1);
+  const auto lo = static_cast<std::size_t>(std::floor(h));
+  const std::size_t hi = std::min(lo + 1, v.size() - 1);
+  return v[lo] + (h - static_cast<double>(lo)) * (v[hi] - v[lo]);
 }
 
 void write_particles(const Belief& b, std::vector<double>& out) {
@@ -189,6 +220,11 @@ struct Workspace {
   std::vector<std::array<double, 3>> truth_pose;  // (K + 1) true box pose at t_0 .. t_K
   std::vector<std::uint8_t> contact;              // (K) c_k
   std::vector<std::uint8_t> z;                    // (K) z_k
+  std::size_t stop_step = 0;                      // the guarded stop's k; 0 = none (yet)
+  std::array<double, 2> stop_target{};            // the servo target held from stop_step on
+  std::vector<double> force;                      // (K S_t) probe-box normal force per truth step
+  std::vector<double> applied;                    // (K S_t x 2) servo target per truth step
+  std::vector<double> sensed;                     // (K) low-passed force at t_k
   std::vector<double> probe_only;                 // (S + 1 x 2) probe-only centre in one period
   std::vector<double> near_dist;                  // (S + 1 x N) probe-only distances in one period
   std::vector<double> probe_sweep;                // (S) probe displacement between its samples
@@ -228,13 +264,20 @@ class Experiment {
   void run(std::size_t r, mjData& d, Workspace& ws, AblationRun& out, AblationTrace* trace) const;
 
  private:
-  // Servo target (world x, y) of the run's sweep at time t.
-  [[nodiscard]] std::array<double, 2> target(const Workspace& ws, double t) const {
+  // Planned servo target (world x, y) of the run's sweep at time t.
+  [[nodiscard]] std::array<double, 2> planned(const Workspace& ws, double t) const {
     const double s = std::clamp(t / cfg_.duration, 0.0, 1.0);
     const double h = s * s * (3.0 - 2.0 * s);
     const auto& a = ws.sweep[0];
     const auto& b = ws.sweep[1];
     return {a[0] + h * (b[0] - a[0]), a[1] + h * (b[1] - a[1])};
+  }
+  // Executed servo target at time t within period k (t in [t_(k-1), t_k)): the plan, or the
+  // target held by the guarded stop. Decided by the period index, not by comparing times, so that
+  // the truth and the filters (different timesteps) hold from exactly the same step on.
+  [[nodiscard]] std::array<double, 2> target(const Workspace& ws, std::size_t k, double t) const {
+    if (ws.stop_step != 0 && k > ws.stop_step) return ws.stop_target;
+    return planned(ws, t);
   }
   void set_ctrl(mjData& d, const std::array<double, 2>& world) const {
     for (std::size_t k = 0; k < 2; ++k) {
@@ -291,8 +334,11 @@ class Experiment {
     return out;
   }
 
-  // The ground truth; false if it failed.
-  bool simulate_truth(Workspace& ws, AblationRun& out, const std::array<double, 3>& start) const;
+  // The ground truth and its sensor's readings z_k; false if it failed.
+  bool simulate_truth(Workspace& ws, AblationRun& out, const std::array<double, 3>& start,
+                      const Rng& noise) const;
+  // z_k from the sensed force at t_k; starts the guarded stop at the first positive reading.
+  void read_sensor(Workspace& ws, std::size_t k, double sensed, const Rng& noise) const;
   // Probe-only rollout of period k into ws.probe_only; false if it failed.
   bool probe_only(mjData& d, Workspace& ws, std::size_t k, AblationRun& out) const;
   // Predicts `b` over period k; writes ws.dist (N) at t_k (NaN for diverged rollouts).
@@ -316,8 +362,8 @@ class Experiment {
   std::size_t samples_ = 0;  // M
 };
 
-bool Experiment::simulate_truth(Workspace& ws, AblationRun& out,
-                                const std::array<double, 3>& start) const {
+bool Experiment::simulate_truth(Workspace& ws, AblationRun& out, const std::array<double, 3>& start,
+                                const Rng& noise) const {
   mjData& td = *ws.truth;
   reset_rollout_data(tm_, td);
   ProbeState p0;
@@ -327,18 +373,40 @@ bool Experiment::simulate_truth(Workspace& ws, AblationRun& out,
   set_box(td, start);
   ws.measured[0] = p0;
   ws.truth_pose[0] = start;
+  ws.stop_step = 0;
   const double dt = tm_.opt.timestep;
+  // The low-pass's exact discretisation for a force held over one step; no lag: the force itself.
+  const double gain = cfg_.force_lag > 0 ? -std::expm1(-dt / cfg_.force_lag) : 1.0;
+  double sensed = 0.0;
   for (std::size_t k = 1; k <= steps_; ++k) {
     for (std::size_t j = 0; j < st_; ++j) {
-      set_ctrl(td, target(ws, static_cast<double>((k - 1) * st_ + j) * dt));
+      const std::size_t step = (k - 1) * st_ + j;
+      const std::array<double, 2> u = target(ws, k, static_cast<double>(step) * dt);
+      set_ctrl(td, u);
       if (step_checked(tm_, td) != RolloutFailure::none) return false;
       ++out.physics_steps;
+      const double f = probe_box_force(tm_, td, g_.ix.probe_geom, g_.ix.box_geom);
+      sensed += gain * (f - sensed);
+      ws.force[step] = f;
+      ws.applied[2 * step] = u[0];
+      ws.applied[2 * step + 1] = u[1];
     }
     ws.measured[k] = probe_state(td);
     ws.truth_pose[k] = box_pose(td);
     ws.contact[k - 1] = distance(ws, probe_world(ws.measured[k]), ws.truth_pose[k]) <= 0.0;
+    read_sensor(ws, k, sensed, noise);
   }
   return true;
+}
+
+void Experiment::read_sensor(Workspace& ws, std::size_t k, double sensed, const Rng& noise) const {
+  Rng e = noise.split(k);
+  ws.sensed[k - 1] = sensed;
+  ws.z[k - 1] = sensed + cfg_.force_noise * e.normal() > cfg_.force_threshold ? 1 : 0;
+  if (cfg_.guarded_stop && ws.z[k - 1] != 0 && ws.stop_step == 0) {
+    ws.stop_step = k;
+    ws.stop_target = planned(ws, static_cast<double>(k) * cfg_.period);
+  }
 }
 
 bool Experiment::probe_only(mjData& d, Workspace& ws, std::size_t k, AblationRun& out) const {
@@ -353,7 +421,7 @@ bool Experiment::probe_only(mjData& d, Workspace& ws, std::size_t k, AblationRun
   };
   record(0);
   for (std::size_t j = 0; j < sf_; ++j) {
-    set_ctrl(d, target(ws, static_cast<double>((k - 1) * sf_ + j) * dt));
+    set_ctrl(d, target(ws, k, static_cast<double>((k - 1) * sf_ + j) * dt));
     if (step_checked(fm_, d) != RolloutFailure::none) return false;
     ++out.physics_steps;
     record(j + 1);
@@ -395,7 +463,7 @@ void Experiment::predict(Belief& b, std::vector<double>& vel, mjData& d, Workspa
     for (std::size_t c = 0; c < 3; ++c) d.qvel[g_.ix.box_dof[c]] = v[c];
     bool ok = true;
     for (std::size_t j = 0; j < sf_ && ok; ++j) {
-      set_ctrl(d, target(ws, static_cast<double>((k - 1) * sf_ + j) * dt));
+      set_ctrl(d, target(ws, k, static_cast<double>((k - 1) * sf_ + j) * dt));
       ok = step_checked(fm_, d) == RolloutFailure::none;
       ++out.physics_steps;
     }
@@ -507,16 +575,12 @@ void Experiment::run(std::size_t r, mjData& d, Workspace& ws, AblationRun& out,
   }
   out.initial_mse = final_outcome(shared, truth, cfg_.yaw_scale, threshold_).mse;
 
-  if (!simulate_truth(ws, out, truth)) return;  // invalid run
-  const Rng noise = run_rng.split(RngPurpose::sensor_noise);
+  if (!simulate_truth(ws, out, truth, run_rng.split(RngPurpose::sensor_noise))) return;
   for (std::size_t k = 1; k <= steps_; ++k) {
-    const bool c = ws.contact[k - 1] != 0;
-    Rng zr = noise.split(k);
-    const double u = zr.uniform();
-    ws.z[k - 1] = cfg_.sensor_noise ? (u < (c ? cfg_.contact.alpha_tp : cfg_.contact.alpha_fp)) : c;
-    out.contact_steps += c ? 1 : 0;
+    out.contact_steps += ws.contact[k - 1];
     out.positives += ws.z[k - 1];
   }
+  out.stop_step = static_cast<std::uint32_t>(ws.stop_step);
 
   // The three filters. binary and smooth share their particles (no resampling).
   ws.vel_shared.assign(3 * n_, 0.0);
@@ -539,6 +603,8 @@ void Experiment::run(std::size_t r, mjData& d, Workspace& ws, AblationRun& out,
   }
 
   const std::array<double, 3> truth_end = ws.truth_pose[steps_];
+  out.truth_shift_xy = std::hypot(truth_end[0] - truth[0], truth_end[1] - truth[1]);
+  out.truth_shift_yaw = std::abs(wrap_angle(truth_end[2] - truth[2]));
   const double s = cfg_.yaw_scale;
   const AblationOutcome fb = final_outcome(shared, truth_end, s, threshold_);
   const AblationOutcome fs = final_outcome(smooth, truth_end, s, threshold_);
@@ -547,8 +613,9 @@ void Experiment::run(std::size_t r, mjData& d, Workspace& ws, AblationRun& out,
   os = fs;
   ob.dropped = os.dropped = shared_dropped;
   orr.mse = fr.mse;
-  orr.active_share = fr.active_share;
-  orr.ess = fr.ess;
+  orr.ap_floor = fr.ap_floor;
+  orr.ap_uniform = fr.ap_uniform;
+  orr.ess_over_n = fr.ess_over_n;
   out.valid = true;
 
   if (trace) {
@@ -561,6 +628,9 @@ void Experiment::run(std::size_t r, mjData& d, Workspace& ws, AblationRun& out,
     }
     trace->contact = ws.contact;
     trace->z = ws.z;
+    trace->force = ws.force;
+    trace->target = ws.applied;
+    trace->sensed = ws.sensed;
     write_particles(shared, trace->final[0]);
     write_particles(smooth, trace->final[1]);
     write_particles(resampled, trace->final[2]);
@@ -590,6 +660,11 @@ void validate(const FilterAblationConfig& c) {
   require(c.sweep_before + c.sweep_after > 0, "the sweep must have a length");
   require(std::isfinite(c.near_contact_margin) && c.near_contact_margin > 0,
           "near_contact_margin must be finite and > 0");
+  require(std::isfinite(c.force_threshold) && c.force_threshold > 0,
+          "force_threshold must be finite and > 0 N");
+  require(std::isfinite(c.force_noise) && c.force_noise >= 0,
+          "force_noise must be finite and >= 0 N");
+  require(std::isfinite(c.force_lag) && c.force_lag >= 0, "force_lag must be finite and >= 0 s");
   require(std::isfinite(c.resample.weight_floor_factor) && c.resample.weight_floor_factor >= 0 &&
               c.resample.weight_floor_factor <= 1,
           "weight_floor_factor must be in [0, 1]");
@@ -624,26 +699,56 @@ AblationStats summarise(const std::vector<AblationRun>& runs, AblationVariant v,
   for (const AblationRun& r : runs) {
     if (!counted(r)) continue;
     ++s.count;
-    s.mse_mean += r.outcome[vi].mse;
-    s.ap_mean += r.outcome[vi].active_share;
-    s.ess_mean += r.outcome[vi].ess;
+    const AblationOutcome& o = r.outcome[vi];
+    s.mse_mean += o.mse;
+    s.prior_mse_mean += r.initial_mse;
+    s.ap_floor_mean += o.ap_floor;
+    s.ap_uniform_mean += o.ap_uniform;
+    s.ess_over_n_mean += o.ess_over_n;
   }
   if (s.count == 0) return s;
   const auto n = static_cast<double>(s.count);
   s.mse_mean /= n;
-  s.ap_mean /= n;
-  s.ess_mean /= n;
+  s.prior_mse_mean /= n;
+  s.ap_floor_mean /= n;
+  s.ap_uniform_mean /= n;
+  s.ess_over_n_mean /= n;
+  s.mse_over_prior = s.prior_mse_mean > 0 ? s.mse_mean / s.prior_mse_mean : kNaN;
   if (s.count < 2) return s;
+  auto sq = [](double d) { return d * d; };
   for (const AblationRun& r : runs) {
     if (!counted(r)) continue;
-    const double dm = r.outcome[vi].mse - s.mse_mean;
-    const double da = r.outcome[vi].active_share - s.ap_mean;
-    s.mse_std += dm * dm;
-    s.ap_std += da * da;
+    const AblationOutcome& o = r.outcome[vi];
+    s.mse_std += sq(o.mse - s.mse_mean);
+    s.ap_floor_std += sq(o.ap_floor - s.ap_floor_mean);
+    s.ap_uniform_std += sq(o.ap_uniform - s.ap_uniform_mean);
+    s.ess_over_n_std += sq(o.ess_over_n - s.ess_over_n_mean);
   }
-  s.mse_std = std::sqrt(s.mse_std / (n - 1));
-  s.ap_std = std::sqrt(s.ap_std / (n - 1));
+  for (double* x : {&s.mse_std, &s.ap_floor_std, &s.ap_uniform_std, &s.ess_over_n_std}) {
+    *x = std::sqrt(*x / (n - 1));
+  }
   return s;
+}
+
+AblationDisplacement summarise_displacement(const std::vector<AblationRun>& runs) {
+  std::vector<double> xy, yaw;
+  for (const AblationRun& r : runs) {
+    if (!r.valid) continue;
+    xy.push_back(r.truth_shift_xy);
+    yaw.push_back(r.truth_shift_yaw);
+  }
+  AblationDisplacement d;
+  if (xy.empty()) return d;
+  const auto n = static_cast<double>(xy.size());
+  for (std::size_t i = 0; i < xy.size(); ++i) {
+    d.xy_mean += xy[i] / n;
+    d.yaw_mean += yaw[i] / n;
+  }
+  d.xy_median = quantile(xy, 0.5);
+  d.xy_p95 = quantile(xy, 0.95);
+  d.yaw_median = quantile(yaw, 0.5);
+  d.yaw_p95 = quantile(yaw, 0.95);
+  return d;
 }
 
 FilterAblationResult run_filter_ablation(const PlanarScene& scene, const FilterAblationConfig& cfg,
@@ -669,6 +774,7 @@ FilterAblationResult run_filter_ablation(const PlanarScene& scene, const FilterA
   res.threads = pool.slots();
   const std::size_t k = exp.steps();
   const std::size_t s_count = whole_steps(c.period, c.filter_timestep, "the period") + 1;
+  const std::size_t truth_steps = k * whole_steps(c.period, c.truth_timestep, "the period");
   std::vector<Workspace> ws(pool.slots());
   for (Workspace& w : ws) {
     w.truth = make_data(*truth_model, "filter ablation");
@@ -676,6 +782,9 @@ FilterAblationResult run_filter_ablation(const PlanarScene& scene, const FilterA
     w.truth_pose.resize(k + 1);
     w.contact.resize(k);
     w.z.resize(k);
+    w.force.resize(truth_steps);
+    w.applied.resize(2 * truth_steps);
+    w.sensed.resize(k);
     w.probe_only.resize(2 * s_count);
     w.near_dist.resize(s_count * c.particles);
     w.probe_sweep.resize(s_count - 1);
@@ -703,9 +812,11 @@ FilterAblationResult run_filter_ablation(const PlanarScene& scene, const FilterA
     if (!r.valid) continue;
     ++res.valid_runs;
     if (r.contact_steps > 0) ++res.contact_runs;
+    if (r.stop_step > 0) ++res.stopped_runs;
     res.initial_mse_mean += r.initial_mse;
   }
   if (res.valid_runs > 0) res.initial_mse_mean /= static_cast<double>(res.valid_runs);
+  res.displacement = summarise_displacement(res.runs);
   return res;
 }
 

@@ -1,6 +1,8 @@
 // `tbe_sim experiment filter-ablation` as a user meets it: a tiny run writes the CSV, the summary
-// with the keys of issue 4, the markdown table and the example runs; the same seed gives the same
-// files at another thread count; bad input exits 2 with one line on stderr.
+// with the keys of issue 4 and of the physics sensor (mse_m2, mse_prior_m2, mse_over_prior,
+// ap_floor, ap_uniform, ess_over_n, truth_displacement), consistent with one another, the
+// markdown table and the example runs; the same seed gives the same files at another thread
+// count; the sensor flags reach the experiment; bad input exits 2 with one line on stderr.
 #include <doctest/doctest.h>
 
 #include <unistd.h>
@@ -67,28 +69,61 @@ TEST_CASE("filter-ablation: a tiny run writes every output" * doctest::test_suit
   }
   const std::string csv = read(dir.path / "filter_ablation.csv");
   CHECK(count_lines(csv) == 1 + 12 * 3);
-  CHECK(csv.rfind("run,variant,valid,mse_cm2,active_share", 0) == 0);
+  CHECK(csv.rfind("run,variant,valid,mse_m2,mse_prior_m2,ap_floor,ap_uniform,ess_over_n", 0) == 0);
 
   const json s = json::parse(read(dir.path / "summary.json"));
   for (const char* v : {"binary", "smooth", "smooth_resampled"}) {
     CAPTURE(v);
     REQUIRE(s.contains(v));
-    CHECK(s[v].size() == 4);
-    for (const char* k : {"mse_mean", "mse_std", "ap_mean", "ap_std"}) {
+    const json& x = s[v];
+    CHECK(x.size() == 7);
+    CHECK(x["runs"] == s["valid_runs"]);
+    for (const char* k : {"mse_m2", "ap_floor", "ap_uniform", "ess_over_n"}) {
       CAPTURE(k);
-      REQUIRE(s[v].contains(k));
-      CHECK(s[v][k].is_number());
+      REQUIRE(x.contains(k));
+      REQUIRE(x[k]["mean"].is_number());
+      REQUIRE(x[k]["std"].is_number());
+      CHECK(x[k]["std"].get<double>() >= 0.0);
     }
-    CHECK(s[v]["ap_mean"].get<double>() >= 0.0);
-    CHECK(s[v]["ap_mean"].get<double>() <= 1.0);
+    REQUIRE(x["mse_prior_m2"].is_number());
+    REQUIRE(x["mse_over_prior"].is_number());
+    const double mse = x["mse_m2"]["mean"].get<double>();
+    const double prior = x["mse_prior_m2"].get<double>();
+    CHECK(mse > 0.0);
+    CHECK(prior > 0.0);
+    CHECK(x["mse_over_prior"].get<double>() == doctest::Approx(mse / prior));
+    CHECK(prior == doctest::Approx(s["binary"]["mse_prior_m2"].get<double>()));  // same runs
+    const double floor = x["ap_floor"]["mean"].get<double>();
+    const double uniform = x["ap_uniform"]["mean"].get<double>();
+    const double ess = x["ess_over_n"]["mean"].get<double>();
+    CHECK(floor <= 1.0);
+    CHECK(uniform > 0.0);
+    CHECK(uniform <= floor);
+    CHECK(ess > 0.0);
+    CHECK(ess <= 1.0);
+    CHECK(s["contact_runs_only"][v]["runs"] == s["contact_runs"]);
   }
+  for (const char* k : {"xy_m", "yaw_rad"}) {
+    CAPTURE(k);
+    const json& d = s["truth_displacement"][k];
+    for (const char* q : {"mean", "median", "p95"}) REQUIRE(d[q].is_number());
+    CHECK(d["median"].get<double>() >= 0.0);
+    CHECK(d["median"].get<double>() <= d["p95"].get<double>());
+  }
+  CHECK(s["truth_displacement"]["xy_m"]["p95"].get<double>() < 0.05);  // the sweep is 0.2 m
+  CHECK(s["stopped_runs"].get<int>() >= 1);
+  CHECK(s["config"]["force_threshold_n"] == 0.5);
+  CHECK(s["config"]["force_noise_n"] == 0.15);
+  CHECK(s["config"]["force_lag_s"] == 0.02);
+  CHECK(s["config"]["guarded_stop"] == true);
   CHECK(s["runs"] == 12);
   CHECK(s["particles"] == 15);
   CHECK(s["seed"] == 3);
   CHECK(s["definitions"].contains("active"));
   CHECK(s["definitions"].contains("mse"));
   CHECK(s["definitions"]["active_threshold"].get<double>() == doctest::Approx(0.1 / 15));
-  CHECK(s["paper"]["binary"]["ap_mean"] == 0.19);
+  CHECK(s["paper"]["binary"]["ap"]["mean"] == 0.19);
+  CHECK(s["paper"]["smooth_resampled"]["mse"]["std"] == 0.61);
 
   const std::string table = read(dir.path / "table.md");
   CHECK(table.find("| Share of AP, paper | 0.19 ± 0.20 | 0.36 ± 0.28 | 1.00 ± 0.00 |") !=
@@ -103,6 +138,21 @@ TEST_CASE("filter-ablation: a tiny run writes every output" * doctest::test_suit
   CHECK(read(again.path / "filter_ablation.csv") == csv);
   CHECK(read(again.path / "summary.json") == read(dir.path / "summary.json"));
   CHECK(read(again.path / "table.md") == table);
+}
+
+TEST_CASE("filter-ablation: the sensor flags reach the experiment" * doctest::test_suite("slow")) {
+  TempDir dir("tbe_filter_ablation_flags");
+  const auto r = ablation({"--runs", "4", "--out", dir.path.string(), "--quiet", "--no-plot",
+                           "--force-threshold", "0.8", "--force-noise", "0", "--force-lag", "0",
+                           "--no-guarded-stop"});
+  INFO("stderr: ", r.err);
+  REQUIRE(r.status == 0);
+  const json s = json::parse(read(dir.path / "summary.json"));
+  CHECK(s["config"]["force_threshold_n"] == 0.8);
+  CHECK(s["config"]["force_noise_n"] == 0.0);
+  CHECK(s["config"]["force_lag_s"] == 0.0);
+  CHECK(s["config"]["guarded_stop"] == false);
+  CHECK(s["stopped_runs"] == 0);
 }
 
 TEST_CASE("filter-ablation: bad input exits 2 with one line on stderr") {
@@ -121,6 +171,12 @@ TEST_CASE("filter-ablation: bad input exits 2 with one line on stderr") {
       {{"--particles", "0", "--out", out}, "--particles"},
       {{"--threads", "-2", "--out", out}, "--threads"},
       {{"--rollout", "fast", "--out", out}, "--rollout"},
+      {{"--force-threshold", "0", "--out", out}, "force_threshold"},
+      {{"--force-threshold", "nan", "--out", out}, "force_threshold"},
+      {{"--force-noise", "-0.1", "--out", out}, "force_noise"},
+      {{"--force-noise", "abc", "--out", out}, "--force-noise"},
+      {{"--force-lag", "-1", "--out", out}, "force_lag"},
+      {{"--force-lag", "inf", "--out", out}, "force_lag"},
       {{"--runs", "2"}, "--out"},
       {{"--runs", "2", "--out", file + "/sub"}, file},
       {{"--runs", "2", "--out", out, "--scene", "/nonexistent/planar.xml"},

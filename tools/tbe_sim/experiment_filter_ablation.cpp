@@ -9,6 +9,7 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <string>
 
@@ -37,6 +38,10 @@ struct FilterAblationOptions {
   unsigned long long seed = 1;
   int threads = 0;
   std::string rollout = "lazy";
+  double force_threshold = FilterAblationConfig{}.force_threshold;
+  double force_noise = FilterAblationConfig{}.force_noise;
+  double force_lag = FilterAblationConfig{}.force_lag;
+  bool no_guarded_stop = false;
   bool quiet = false;
   bool no_plot = false;
 };
@@ -51,13 +56,26 @@ constexpr std::array<const char*, kAblationVariants> kTitle = {"Binary", "Smooth
                                                                "Smooth & Resampled"};
 
 constexpr const char* kMseDefinition =
-    "weighted mean squared error of the final particles against the true final box pose: "
-    "sum_i w_i ((x_i - x)^2 + (y_i - y)^2 + (s wrap(yaw_i - yaw))^2), normalised weights w_i, "
-    "yaw difference wrapped to (-pi, pi], s = yaw_scale_m_per_rad (half the box's longest side); "
-    "reported in cm^2";
+    "weighted mean squared error of the final particles against the true final box pose, in the "
+    "state coordinates x, y (m, world frame) and yaw (rad): sum_i w_i ((x_i - x)^2 + (y_i - y)^2 "
+    "+ (s wrap(yaw_i - yaw))^2), normalised weights w_i, yaw difference wrapped to (-pi, pi], "
+    "s = yaw_scale_m_per_rad (half the box's longest side); in m^2";
+constexpr const char* kPriorDefinition =
+    "mse_prior_m2: the same MSE of the initial belief (uniform weights) against the true initial "
+    "pose, mean over the same runs; mse_over_prior = mse_m2.mean / mse_prior_m2, the ratio of the "
+    "means (below 1: the filter ends nearer the final truth than it started from the initial one)";
 constexpr const char* kActiveDefinition =
-    "share of particles whose normalised weight after the last step is >= active_threshold = "
-    "weight_floor_factor / N, the low-weight floor that also triggers resampling";
+    "ap_floor: share of particles whose normalised weight after the last step is >= "
+    "active_threshold = weight_floor_factor / N, the low-weight floor that also triggers "
+    "resampling (the paper's share of active particles); ap_uniform: share with weight >= 1 / N "
+    "(to within 1e-9 relative, so equal weights count); ess_over_n: (1 / sum_i w_i^2) / N";
+constexpr const char* kSensorDefinition =
+    "z_k at t_k = k * period from the truth's physics: F = sum of the normal forces of the "
+    "probe-box contacts (mj_contactForce) in each truth physics step, low-passed with time "
+    "constant force_lag_s, plus N(0, force_noise_n^2) noise at t_k, thresholded: z_k = [sensed + "
+    "noise > force_threshold_n]. Never sampled from a filter's model. The filters' models: binary "
+    "P(z=1|d) = alpha_tp if d <= 0 else alpha_fp; smooth (Eq. 21) alpha_fp + (alpha_tp - "
+    "alpha_fp) exp(-gamma max(d, 0)), d the signed probe-box distance";
 
 std::string duration_text(double seconds) {
   const auto s = static_cast<long>(seconds + 0.5);
@@ -66,30 +84,46 @@ std::string duration_text(double seconds) {
 }
 
 bool ap_ordering(const FilterAblationResult& r) {
-  return r.stats[0].ap_mean < r.stats[1].ap_mean && r.stats[1].ap_mean < r.stats[2].ap_mean;
+  return r.stats[0].ap_floor_mean < r.stats[1].ap_floor_mean &&
+         r.stats[1].ap_floor_mean < r.stats[2].ap_floor_mean;
 }
 bool mse_criterion(const FilterAblationResult& r) {
   return r.stats[2].mse_mean <= r.stats[0].mse_mean + r.stats[0].mse_std;
 }
 
+json mean_std(double mean, double std) {
+  return {{"mean", mean}, {"std", std}};
+}
+
 json stats_json(const AblationStats& s) {
-  return {{"mse_mean", s.mse_mean * kCm2PerM2},
-          {"mse_std", s.mse_std * kCm2PerM2},
-          {"ap_mean", s.ap_mean},
-          {"ap_std", s.ap_std}};
+  return {{"runs", s.count},
+          {"mse_m2", mean_std(s.mse_mean, s.mse_std)},
+          {"mse_prior_m2", s.prior_mse_mean},
+          {"mse_over_prior", s.mse_over_prior},
+          {"ap_floor", mean_std(s.ap_floor_mean, s.ap_floor_std)},
+          {"ap_uniform", mean_std(s.ap_uniform_mean, s.ap_uniform_std)},
+          {"ess_over_n", mean_std(s.ess_over_n_mean, s.ess_over_n_std)}};
+}
+
+json displacement_json(const AblationDisplacement& d) {
+  return {{"xy_m", {{"mean", d.xy_mean}, {"median", d.xy_median}, {"p95", d.xy_p95}}},
+          {"yaw_rad", {{"mean", d.yaw_mean}, {"median", d.yaw_median}, {"p95", d.yaw_p95}}}};
 }
 
 std::string rows_csv(const FilterAblationResult& r) {
   std::string s =
-      "run,variant,valid,mse_cm2,active_share,ess,contact_steps,positives,resample_systematic,"
+      "run,variant,valid,mse_m2,mse_prior_m2,ap_floor,ap_uniform,ess_over_n,contact_steps,"
+      "positives,stop_step,truth_shift_xy_m,truth_shift_yaw_rad,resample_systematic,"
       "resample_contact,dropped\n";
   for (std::size_t i = 0; i < r.runs.size(); ++i) {
     const AblationRun& run = r.runs[i];
     for (AblationVariant v : kAllAblationVariants) {
       const AblationOutcome& o = run.outcome[static_cast<std::size_t>(v)];
-      s += fmt::format("{},{},{},{},{},{},{},{},{},{},{}\n", i, to_string(v), run.valid ? 1 : 0,
-                       o.mse * kCm2PerM2, o.active_share, o.ess, run.contact_steps, run.positives,
-                       o.resample_systematic, o.resample_contact, o.dropped);
+      s += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", i, to_string(v),
+                       run.valid ? 1 : 0, o.mse, run.initial_mse, o.ap_floor, o.ap_uniform,
+                       o.ess_over_n, run.contact_steps, run.positives, run.stop_step,
+                       run.truth_shift_xy, run.truth_shift_yaw, o.resample_systematic,
+                       o.resample_contact, o.dropped);
     }
   }
   return s;
@@ -111,25 +145,26 @@ json summary_json(const FilterAblationResult& r, const std::string& scene) {
     contact_only[std::string(to_string(v))] = stats_json(summarise(r.runs, v, true));
   }
   out["contact_runs_only"] = contact_only;
-  json ess;
-  for (AblationVariant v : kAllAblationVariants) {
-    ess[std::string(to_string(v))] = r.stats[static_cast<std::size_t>(v)].ess_mean;
-  }
-  out["ess_mean"] = ess;
-  out["initial_mse_mean"] = r.initial_mse_mean * kCm2PerM2;  // the prior, same formula, cm^2
+  out["stopped_runs"] = r.stopped_runs;
+  out["truth_displacement"] = displacement_json(r.displacement);
   out["definitions"] = {
+      {"state", "box pose (x, y, yaw): x, y in m in the world frame, yaw in rad"},
       {"mse", kMseDefinition},
-      {"mse_unit", "cm^2"},
+      {"mse_unit", "m^2"},
       {"yaw_scale_m_per_rad", c.yaw_scale},
+      {"mse_prior", kPriorDefinition},
       {"active", kActiveDefinition},
       {"active_threshold", r.active_threshold},
       {"weight_floor_factor", c.resample.weight_floor_factor},
       {"mean_std", "mean and sample standard deviation (n - 1) over the valid runs"},
-      {"measurement",
-       "z_k at t_k = k * period: the true contact c_k = [signed probe-box distance <= 0] seen "
-       "through the binary sensor (P(z=1) = alpha_tp if c_k else alpha_fp); binary model: "
-       "P(z=1|d) = alpha_tp if d <= 0 else alpha_fp; smooth model (Eq. 21): "
-       "alpha_fp + (alpha_tp - alpha_fp) exp(-gamma max(d, 0))"},
+      {"measurement", kSensorDefinition},
+      {"guarded_stop",
+       "from the first z_k = 1 on, the servo target holds its value at t_k for the rest of the "
+       "sweep; the filters predict over the same executed targets; stopped_runs counts the runs "
+       "where it fired"},
+      {"truth_displacement",
+       "the true box between t_0 and t_K: xy distance (m) and |wrap(yaw change)| (rad); mean, "
+       "median and 95th percentile (linear interpolation) over the valid runs"},
       {"resampling",
        "smooth_resampled only, after each update when any normalised weight < "
        "weight_floor_factor / N: contact-aware after z_k = 1 (M candidates by importance sampling "
@@ -158,7 +193,10 @@ json summary_json(const FilterAblationResult& r, const std::string& scene) {
       {"sweep_before_m", c.sweep_before},
       {"sweep_after_m", c.sweep_after},
       {"sweep_offset_m", c.sweep_offset},
-      {"sensor_noise", c.sensor_noise},
+      {"force_threshold_n", c.force_threshold},
+      {"force_noise_n", c.force_noise},
+      {"force_lag_s", c.force_lag},
+      {"guarded_stop", c.guarded_stop},
       {"alpha_tp", c.contact.alpha_tp},
       {"alpha_fp", c.contact.alpha_fp},
       {"gamma_per_m", c.contact.gamma},
@@ -174,12 +212,12 @@ json summary_json(const FilterAblationResult& r, const std::string& scene) {
   json paper;
   for (AblationVariant v : kAllAblationVariants) {
     const PaperRow& p = kPaper[static_cast<std::size_t>(v)];
-    paper[std::string(to_string(v))] = {{"mse_mean", p.mse_mean},
-                                        {"mse_std", p.mse_std},
-                                        {"ap_mean", p.ap_mean},
-                                        {"ap_std", p.ap_std}};
+    paper[std::string(to_string(v))] = {{"mse", mean_std(p.mse_mean, p.mse_std)},
+                                        {"ap", mean_std(p.ap_mean, p.ap_std)}};
   }
-  paper["note"] = "Table II of the paper; its MSE unit is not stated";
+  paper["note"] =
+      "Table II of the paper; its MSE unit is not stated; its share of active particles (weights "
+      "not close to zero) is what ap_floor measures";
   out["paper"] = paper;
   out["acceptance"] = {{"ap_binary_lt_smooth_lt_resampled", ap_ordering(r)},
                        {"mse_resampled_le_binary_plus_one_std", mse_criterion(r)}};
@@ -188,55 +226,76 @@ json summary_json(const FilterAblationResult& r, const std::string& scene) {
 
 std::string table_md(const FilterAblationResult& r) {
   const FilterAblationConfig& c = r.config;
-  auto cells = [&](auto&& f) {
-    std::string s;
-    for (std::size_t v = 0; v < kAblationVariants; ++v) s += " " + f(v) + " |";
-    return s;
-  };
+  using Cell = std::function<std::string(const AblationStats&, std::size_t)>;
   const auto contact = std::array<AblationStats, kAblationVariants>{
       summarise(r.runs, AblationVariant::binary, true),
       summarise(r.runs, AblationVariant::smooth, true),
       summarise(r.runs, AblationVariant::smooth_resampled, true)};
+  auto row = [](const std::string& name, const std::array<AblationStats, kAblationVariants>& st,
+                const Cell& f) {
+    std::string s = "| " + name + " |";
+    for (std::size_t v = 0; v < kAblationVariants; ++v) s += " " + f(st[v], v) + " |";
+    return s + "\n";
+  };
+  auto pm = [](double m, double sd) { return fmt::format("{:.2f} ± {:.2f}", m, sd); };
+  const Cell mse = [&](const AblationStats& a, std::size_t) {
+    return pm(a.mse_mean * kCm2PerM2, a.mse_std * kCm2PerM2);
+  };
+  const Cell prior = [](const AblationStats& a, std::size_t) {
+    return fmt::format("{:.2f}", a.prior_mse_mean * kCm2PerM2);
+  };
+  const Cell ratio = [](const AblationStats& a, std::size_t) {
+    return fmt::format("{:.2f}", a.mse_over_prior);
+  };
+  const Cell floor = [&](const AblationStats& a, std::size_t) {
+    return pm(a.ap_floor_mean, a.ap_floor_std);
+  };
+  const Cell uniform = [&](const AblationStats& a, std::size_t) {
+    return pm(a.ap_uniform_mean, a.ap_uniform_std);
+  };
+  const Cell ess = [&](const AblationStats& a, std::size_t) {
+    return pm(a.ess_over_n_mean, a.ess_over_n_std);
+  };
+  const Cell paper_mse = [&](const AblationStats&, std::size_t v) {
+    return pm(kPaper[v].mse_mean, kPaper[v].mse_std);
+  };
+  const Cell paper_ap = [&](const AblationStats&, std::size_t v) {
+    return pm(kPaper[v].ap_mean, kPaper[v].ap_std);
+  };
+
   std::string s = "# Particle-filter ablation (the paper's Table II)\n\n";
   s += fmt::format(
-      "{} runs ({} valid, {} with a true contact), {} particles, seed {}, planar world, {} "
-      "measurements every {} s.\n\n",
-      c.runs, r.valid_runs, r.contact_runs, c.particles, c.seed, r.steps, c.period);
-  s += "| |" + cells([&](std::size_t v) { return std::string(kTitle[v]); }) + "\n";
-  s += "| --- | --- | --- | --- |\n";
-  s += "| MSE, ours (cm²) |" + cells([&](std::size_t v) {
-         return fmt::format("{:.2f} ± {:.2f}", r.stats[v].mse_mean * kCm2PerM2,
-                            r.stats[v].mse_std * kCm2PerM2);
-       }) +
-       "\n";
-  s += "| MSE, paper (unit not stated) |" + cells([&](std::size_t v) {
-         return fmt::format("{:.2f} ± {:.2f}", kPaper[v].mse_mean, kPaper[v].mse_std);
-       }) +
-       "\n";
-  s += "| Share of AP, ours |" + cells([&](std::size_t v) {
-         return fmt::format("{:.2f} ± {:.2f}", r.stats[v].ap_mean, r.stats[v].ap_std);
-       }) +
-       "\n";
-  s += "| Share of AP, paper |" + cells([&](std::size_t v) {
-         return fmt::format("{:.2f} ± {:.2f}", kPaper[v].ap_mean, kPaper[v].ap_std);
-       }) +
-       "\n";
-  s += "| MSE, ours, contact runs only (cm²) |" + cells([&](std::size_t v) {
-         return fmt::format("{:.2f} ± {:.2f}", contact[v].mse_mean * kCm2PerM2,
-                            contact[v].mse_std * kCm2PerM2);
-       }) +
-       "\n";
-  s += "| Share of AP, ours, contact runs only |" + cells([&](std::size_t v) {
-         return fmt::format("{:.2f} ± {:.2f}", contact[v].ap_mean, contact[v].ap_std);
-       }) +
-       "\n\n";
+      "{} runs ({} valid, {} with a true contact, {} stopped by the guarded motion), {} "
+      "particles, seed {}, planar world, {} measurements every {} s. Sensor: the truth's "
+      "probe-box normal contact force, low-passed (time constant {} s), plus Gaussian noise "
+      "(standard deviation {} N), thresholded at {} N.\n\n",
+      c.runs, r.valid_runs, r.contact_runs, r.stopped_runs, c.particles, c.seed, r.steps, c.period,
+      c.force_lag, c.force_noise, c.force_threshold);
+  s += "| | Binary | Smooth | Smooth & Resampled |\n| --- | --- | --- | --- |\n";
+  s += row("MSE, ours (cm²)", r.stats, mse);
+  s += row("MSE, paper (unit not stated)", r.stats, paper_mse);
+  s += row("MSE of the prior, ours (cm²)", r.stats, prior);
+  s += row("MSE / prior MSE, ours", r.stats, ratio);
+  s += row("AP (w ≥ 0.1/N), ours", r.stats, floor);
+  s += row("Share of AP, paper", r.stats, paper_ap);
+  s += row("AP (w ≥ 1/N), ours", r.stats, uniform);
+  s += row("ESS / N, ours", r.stats, ess);
+  s += row("MSE / prior MSE, ours, contact runs only", contact, ratio);
+  s += row("AP (w ≥ 0.1/N), ours, contact runs only", contact, floor);
+  s += "\n";
+  const AblationDisplacement& d = r.displacement;
   s += fmt::format(
-      "Mean ± sample standard deviation over the valid runs. For scale: the initial belief's MSE "
-      "against the initial truth is {:.2f} cm² on average.\n\n",
-      r.initial_mse_mean * kCm2PerM2);
+      "Mean ± sample standard deviation over the valid runs. State (x, y, yaw): x, y in m, yaw "
+      "in rad; the MSE in cm² (summary.json gives m²: 1 cm² = 1e-4 m²). The true box moved "
+      "between t_0 and t_K by {:.2f} mm mean, {:.2f} mm median, {:.2f} mm p95 in xy and "
+      "{:.4f} / {:.4f} / {:.4f} rad in yaw (sweep length {:.0f} mm).\n\n",
+      d.xy_mean * 1e3, d.xy_median * 1e3, d.xy_p95 * 1e3, d.yaw_mean, d.yaw_median, d.yaw_p95,
+      (c.sweep_before + c.sweep_after) * 1e3);
   s += fmt::format("- MSE: {}.\n", kMseDefinition);
-  s += fmt::format("- Active particle: {} (= {:.4g} for N = {}).\n", kActiveDefinition,
-                   r.active_threshold, c.particles);
+  s += fmt::format("- Prior: {}.\n", kPriorDefinition);
+  s += fmt::format("- Active particles: {} (active_threshold = {:.4g} for N = {}).\n",
+                   kActiveDefinition, r.active_threshold, c.particles);
+  s += fmt::format("- Measurement: {}.\n", kSensorDefinition);
   s += fmt::format(
       "- Acceptance (issue 4): AP ordering binary < smooth < smooth & resampled: "
       "**{}**; resampled mean MSE <= binary mean MSE + one binary std: **{}**.\n",
@@ -275,6 +334,8 @@ json examples_json(const FilterAblationResult& r) {
               {"probe", probe},
               {"contact", t.contact},
               {"z", t.z},
+              {"sensed", t.sensed},
+              {"stop_step", r.runs[i].stop_step},
               {"initial", particles_json(t.initial)}};
     for (AblationVariant v : kAllAblationVariants) {
       e[std::string(to_string(v))] = particles_json(t.final[static_cast<std::size_t>(v)]);
@@ -298,6 +359,10 @@ void run_filter_ablation_command(const FilterAblationOptions& o) {
   cfg.particles = static_cast<std::size_t>(o.particles);
   cfg.seed = o.seed;
   cfg.mode = o.rollout == "naive" ? PredictMode::naive : PredictMode::lazy;
+  cfg.force_threshold = o.force_threshold;
+  cfg.force_noise = o.force_noise;
+  cfg.force_lag = o.force_lag;
+  cfg.guarded_stop = !o.no_guarded_stop;
   cfg.record_runs = 30;
 
   const bool show = !o.quiet && ::isatty(STDOUT_FILENO) != 0;
@@ -344,12 +409,17 @@ void run_filter_ablation_command(const FilterAblationOptions& o) {
       "{} threads ({:.1f} s)\n",
       r.runs.size(), r.valid_runs, r.contact_runs, r.config.particles, r.config.seed, r.threads,
       seconds);
-  fmt::print("{:<18} {:>22} {:>14}\n", "variant", "MSE (cm^2)", "active share");
+  fmt::print("{:<18} {:>22} {:>9} {:>14} {:>10} {:>7}\n", "variant", "MSE (cm^2)", "/prior",
+             "AP floor", "AP 1/N", "ESS/N");
   for (AblationVariant v : kAllAblationVariants) {
     const AblationStats& s = r.stats[static_cast<std::size_t>(v)];
-    fmt::print("{:<18} {:>10.3f} +- {:<8.3f} {:>5.2f} +- {:.2f}\n", to_string(v),
-               s.mse_mean * kCm2PerM2, s.mse_std * kCm2PerM2, s.ap_mean, s.ap_std);
+    fmt::print("{:<18} {:>10.3f} +- {:<8.3f} {:>9.3f} {:>5.2f} +- {:.2f} {:>10.2f} {:>7.2f}\n",
+               to_string(v), s.mse_mean * kCm2PerM2, s.mse_std * kCm2PerM2, s.mse_over_prior,
+               s.ap_floor_mean, s.ap_floor_std, s.ap_uniform_mean, s.ess_over_n_mean);
   }
+  fmt::print("truth moved {:.2f} mm mean, {:.2f} mm median, {:.2f} mm p95; {} runs stopped\n",
+             r.displacement.xy_mean * 1e3, r.displacement.xy_median * 1e3,
+             r.displacement.xy_p95 * 1e3, r.stopped_runs);
   fmt::print("AP ordering binary < smooth < resampled: {}; resampled MSE <= binary + 1 std: {}\n",
              ap_ordering(r) ? "yes" : "no", mse_criterion(r) ? "yes" : "no");
   fmt::print("wrote {}\nwrote {}\nwrote {}\n", csv_path.string(), json_path.string(),
@@ -387,6 +457,19 @@ void add_filter_ablation_command(CLI::App& experiment) {
   cmd->add_option("--rollout", o->rollout, "lazy or naive prediction")
       ->check(CLI::IsMember({"lazy", "naive"}))
       ->capture_default_str();
+  cmd->add_option("--force-threshold", o->force_threshold,
+                  "contact sensor: z = 1 when the lagged, noisy probe-box contact force of the "
+                  "true simulation exceeds this, N (> 0)")
+      ->capture_default_str();
+  cmd->add_option("--force-noise", o->force_noise,
+                  "contact sensor: standard deviation of the additive Gaussian noise, N (>= 0)")
+      ->capture_default_str();
+  cmd->add_option("--force-lag", o->force_lag,
+                  "contact sensor: time constant of the first-order low-pass, s (>= 0; 0: no lag)")
+      ->capture_default_str();
+  cmd->add_flag("--no-guarded-stop", o->no_guarded_stop,
+                "keep sweeping after the first positive reading (default: the servo target holds "
+                "from then on)");
   cmd->add_flag("--quiet", o->quiet, "no progress line and no summary on stdout");
   cmd->add_flag("--no-plot", o->no_plot, "skip the PNG");
   cmd->callback([o] { run_filter_ablation_command(*o); });

@@ -15,16 +15,35 @@
 //     phi ~ U[0, 2 pi), u = (cos phi, sin phi), v = u rotated by +90 degrees, lateral offset
 //     o ~ U(-sweep_offset, sweep_offset); the servo target moves from mu - sweep_before u + o v to
 //     mu + sweep_after u + o v with the smoothstep profile 3 s^2 - 2 s^3, s = t / duration; the
-//     probe starts at rest at the first point.
+//     probe starts at rest at the first point. Guarded motion (guarded_stop, default on): from
+//     the first reading z_k = 1 on, the servo target holds its value at t_k for the rest of the
+//     sweep, so the probe pushes the box no further than the sensor needs to notice it. The
+//     executed targets are a function of (t, stop step) that the truth and the filters share.
 //  3. Initial belief (RngPurpose::prior): N particles ~ N(mu, belief_sigma_pos^2 I,
 //     belief_sigma_yaw^2), uniform weights (tbe::sample_prior with both modes at mu). The truth is
 //     then a draw from the same Gaussian as the particles (mu - truth has the belief's spread).
 //  4. Ground truth simulated in the scene at truth_timestep (default the scene's 1 ms): the probe
-//     pushes the box quasi-statically (support friction by frictionloss, no gravity).
-//     Measurements at t_k = k * period, k = 1..K, K = duration / period: the true contact
-//     c_k = [signed probe-box distance <= 0] (tbe::kernels::box_distance), and the signal
-//     z_k ~ Bernoulli(alpha_tp if c_k else alpha_fp) (RngPurpose::sensor_noise, split by k): the
-//     sensor the binary model describes. With sensor_noise = false, z_k = c_k.
+//     pushes the box quasi-statically (support friction by frictionloss, no gravity). The contact
+//     signal comes from this simulation's physics, never from either filter's measurement model:
+//     after each truth physics step the contact force F is the sum of the normal forces of the
+//     probe-box contacts (mj_contactForce, the forces of the step just taken), and a first-order
+//     low-pass with time constant force_lag (the sensor's lag; 0 = none) gives the sensed force
+//     f_j = f_(j-1) + (1 - exp(-dt / force_lag)) (F_j - f_(j-1)), f_0 = 0. Measurements at
+//     t_k = k * period, k = 1..K, K = duration / period: z_k = [f(t_k) + e_k > force_threshold],
+//     e_k ~ N(0, force_noise^2) (RngPurpose::sensor_noise, split by k). The true contact
+//     c_k = [signed probe-box distance <= 0] (tbe::kernels::box_distance) is recorded beside it
+//     but not used by the sensor; lag and threshold make z_k differ from c_k when a touch begins
+//     late in a period, presses lightly, or (after a guarded stop) relaxes as the box creeps under
+//     MuJoCo's soft friction, and the noise makes rare false positives. So neither
+//     filter's model is the sensor: the binary model claims P(z = 1 | contact) = alpha_tp and
+//     P(z = 1 | no contact) = alpha_fp, the sensor is a thresholded, lagged force.
+//     Defaults, for this scene (box frictionloss 1 N per axis, servo kp 500 N/m, force limit
+//     10 N): force_threshold 0.5 N, half the force that starts the box sliding, so a push is
+//     reported before the box has gone far, and a servo error of 1 mm; force_noise 0.15 N, so a
+//     reading in free space crosses the threshold (3.3 standard deviations) with probability
+//     4e-4; force_lag 20 ms, the order of a force or torque observer's time constant and shorter
+//     than the 50 ms period, so a touch that begins early in a period is seen at its end and one
+//     that begins late may be seen one reading later.
 //  5. Filters, one step per measurement period, all three on the same truth, trajectory and
 //     initial belief. Predict: every particle rolled through the executed servo targets of the
 //     period in the filter's model (the scene at filter_timestep, pooled mjData, tbe::step_checked)
@@ -47,15 +66,25 @@
 //     to the contact manifold than one as far outside; Eq. 21 alone would rank every penetrating
 //     pose first). The binary and smooth filters do not resample, so their particles follow the
 //     same rollouts (made once) and differ only in their weights.
-//  6. After step K, per filter (normalised weights w):
+//  6. After step K, per filter (normalised weights w; state coordinates x, y in m, yaw in rad):
 //     MSE = sum_i w_i ||(x_i - x, y_i - y, s wrap(yaw_i - yaw))||^2, m^2, against the true final
 //       pose (x, y, yaw), s = yaw_scale m/rad (default half the box's longest side,
-//       docs/design.md's entropy coordinates), wrap to (-pi, pi];
-//     active share = #{i : w_i >= weight_floor_factor / N} / N: a particle is active if it is not
-//       a low-weight particle in the sense of the resampling trigger, so after a resampling step
+//       docs/design.md's entropy coordinates), wrap to (-pi, pi]; the prior's MSE is the same
+//       formula for the initial belief against the true initial pose;
+//     AP floor = #{i : w_i >= weight_floor_factor / N} / N: a particle is active if it is not a
+//       low-weight particle in the sense of the resampling trigger, so after a resampling step
 //       (or a step that did not trigger one) every particle of smooth_resampled is active, up to
 //       the renormalisation of the particles a contact-aware step kept;
-//     ESS = 1 / sum_i w_i^2.
+//     AP uniform = #{i : w_i >= 1 / N} / N (to within 1e-9 relative, so that equal weights all
+//       count): the share at least as heavy as a uniform weight, a stricter sign of diversity;
+//     ESS / N, ESS = 1 / sum_i w_i^2, in [1 / N, 1].
+//     The truth's displacement: the xy distance (m) and |wrap(yaw change)| (rad) of the true box
+//     between t_0 and t_K.
+//  Over the valid runs (summarise): mean and sample standard deviation of each; the ratio
+//  mse_over_prior = mean MSE / mean prior MSE over the same runs (below 1: the filter ends
+//  nearer the final truth than the initial belief was to the initial truth); the truth's
+//  displacement as mean, median and 95th percentile (linear interpolation between order
+//  statistics).
 //
 // Lazy prediction (PredictMode::lazy, default). Each period the probe is first rolled out alone
 // (the box parked 50 m away) from the measured state; a particle whose box moves gets full
@@ -115,8 +144,14 @@ struct FilterAblationConfig {
   double sweep_after = 0.05;
   double sweep_offset = 0.03;
 
-  bool sensor_noise = true;               // z_k drawn at the model's rates; false: z_k = c_k
-  kernels::ContactModelParams contact{};  // alpha_tp 0.5, alpha_fp 0.1, gamma 1000 /m
+  // The truth's contact sensor (header comment, step 4), N and s.
+  double force_threshold = 0.5;  // z_k = [sensed force + noise > force_threshold], > 0
+  double force_noise = 0.15;     // standard deviation of the additive noise, >= 0
+  double force_lag = 0.02;       // time constant of the low-pass, >= 0 (0 = no lag)
+  bool guarded_stop = true;      // hold the servo target from the first z_k = 1 on
+
+  kernels::ContactModelParams contact{};  // the filters' models: alpha_tp 0.5, alpha_fp 0.1,
+                                          // gamma 1000 /m
 
   // Resampling of smooth_resampled; weight_floor_factor also defines "active".
   // contact_samples 0 = N.
@@ -135,8 +170,9 @@ struct FilterAblationConfig {
 // One filter's state after the last step of one run.
 struct AblationOutcome {
   double mse = 0.0;                       // m^2, weighted MSE (header comment)
-  double active_share = 0.0;              // in [0, 1]
-  double ess = 0.0;                       // in [1, N]
+  double ap_floor = 0.0;                  // in [0, 1], share with w_i >= weight_floor_factor / N
+  double ap_uniform = 0.0;                // in [0, 1], share with w_i >= 1 / N
+  double ess_over_n = 0.0;                // in [1 / N, 1]
   std::uint32_t resample_systematic = 0;  // smooth_resampled: systematic resampling steps
   std::uint32_t resample_contact = 0;     // smooth_resampled: contact-aware resampling steps
   std::uint32_t dropped = 0;              // particle rollouts that diverged (weight set to 0)
@@ -146,6 +182,9 @@ struct AblationRun {
   bool valid = false;               // the ground truth rolled out without a MuJoCo warning
   std::uint32_t contact_steps = 0;  // measurement times with a true contact (c_k = 1)
   std::uint32_t positives = 0;      // measurements z_k = 1
+  std::uint32_t stop_step = 0;      // k of the guarded stop (the first z_k = 1); 0 = none
+  double truth_shift_xy = 0.0;      // m, xy distance of the true box between t_0 and t_K
+  double truth_shift_yaw = 0.0;     // rad, |wrap(yaw(t_K) - yaw(t_0))| of the true box
   std::uint64_t physics_steps = 0;  // physics steps simulated in this run (truth included)
   double initial_mse = 0.0;  // m^2, the initial belief against the initial truth (same formula)
   std::array<AblationOutcome, kAblationVariants> outcome{};  // by AblationVariant
@@ -161,7 +200,13 @@ struct AblationTrace {
   std::vector<double> probe;            // (K + 1 x 2) measured probe centre at t_0 .. t_K
   std::vector<std::uint8_t> contact;    // (K) c_k
   std::vector<std::uint8_t> z;          // (K) z_k
-  std::vector<double> initial;          // (N x 4) x, y, yaw, weight of the initial belief
+  // The truth's sensor, by truth physics step j = 0 .. K S - 1 (S truth steps per period; step j
+  // runs from j dt to (j + 1) dt): the probe-box normal force F of that step, N, and the servo
+  // target applied in it (x, y), m. sensed is the low-passed force at t_k, before the noise, N.
+  std::vector<double> force;    // (K S)
+  std::vector<double> target;   // (K S x 2)
+  std::vector<double> sensed;   // (K)
+  std::vector<double> initial;  // (N x 4) x, y, yaw, weight of the initial belief
   std::array<std::vector<double>, kAblationVariants> final;  // (N x 4) each, after step K
 };
 
@@ -170,9 +215,24 @@ struct AblationStats {
   std::size_t count = 0;
   double mse_mean = 0.0;  // m^2
   double mse_std = 0.0;
-  double ap_mean = 0.0;
-  double ap_std = 0.0;
-  double ess_mean = 0.0;
+  double prior_mse_mean = 0.0;  // m^2, AblationRun::initial_mse over the same runs
+  double mse_over_prior = 0.0;  // mse_mean / prior_mse_mean (NaN when that is 0)
+  double ap_floor_mean = 0.0;
+  double ap_floor_std = 0.0;
+  double ap_uniform_mean = 0.0;
+  double ap_uniform_std = 0.0;
+  double ess_over_n_mean = 0.0;
+  double ess_over_n_std = 0.0;
+};
+
+// How far the true box moved between t_0 and t_K over the valid runs.
+struct AblationDisplacement {
+  double xy_mean = 0.0;  // m
+  double xy_median = 0.0;
+  double xy_p95 = 0.0;
+  double yaw_mean = 0.0;  // rad
+  double yaw_median = 0.0;
+  double yaw_p95 = 0.0;
 };
 
 struct FilterAblationResult {
@@ -185,7 +245,9 @@ struct FilterAblationResult {
   std::array<AblationStats, kAblationVariants> stats{};
   std::size_t valid_runs = 0;
   std::size_t contact_runs = 0;   // valid runs with at least one true contact
+  std::size_t stopped_runs = 0;   // valid runs in which the guarded stop held the target
   double initial_mse_mean = 0.0;  // m^2, mean of AblationRun::initial_mse over the valid runs
+  AblationDisplacement displacement;
   std::uint64_t physics_steps = 0;
 };
 
@@ -200,5 +262,8 @@ FilterAblationResult run_filter_ablation(const PlanarScene& scene, const FilterA
 // Statistics of one variant over the valid runs (only those with a true contact if contact_only).
 AblationStats summarise(const std::vector<AblationRun>& runs, AblationVariant v,
                         bool contact_only = false);
+
+// The truth's displacement over the valid runs.
+AblationDisplacement summarise_displacement(const std::vector<AblationRun>& runs);
 
 }  // namespace tbe
