@@ -595,14 +595,14 @@ void BM_CorpusBreakdown(benchmark::State& state) {
 // against the default on every entry alternately (drift cancels) and judged by the default's
 // gains: 1: rollouts' early stop at 5 N instead of 10 N (robot and planner would change
 // together); 2: pyramidal friction cones in the planning model; 3: the planning model at 8 ms
-// (candidates sampled at 8 ms, evaluation every 5 steps). Measurements of what a change could
-// give, not configurations the engine uses.
+// (candidates sampled at 8 ms, evaluation every 5 steps); 4, 5: PlannerConfig::hold_after_touch
+// 0.1 s and 0.2 s. Measurements of what a change could give, not the engine's defaults.
 void BM_CorpusVariant(benchmark::State& state) {
   const int variant = static_cast<int>(state.range(0));
   const auto& corpus = tbe::bench::in_episode_corpus();
   const auto& ref_scene = planning_scene();
   // A fresh copy that no pool holds yet, so its options may still change.
-  static tbe::PandaScene scenes[4];
+  static tbe::PandaScene scenes[6];
   tbe::PandaScene& scene = scenes[variant];
   if (!scene.model) {
     scene = tbe::with_timestep(world_scene(), variant == 3 ? 0.008 : 0.004);
@@ -610,6 +610,8 @@ void BM_CorpusVariant(benchmark::State& state) {
   }
   tbe::PlannerConfig cfg = corpus_config(tbe::RolloutMode::lazy, 20);
   if (variant == 1) cfg.stop_force = 5.0;
+  if (variant == 4) cfg.hold_after_touch = 0.1;
+  if (variant == 5) cfg.hold_after_touch = 0.2;
   tbe::RolloutPool ref_pool(ref_scene.model, 2), pool(scene.model, 2);
   tbe::Planner ref(ref_scene, ref_pool, corpus_config(tbe::RolloutMode::lazy, 20));
   tbe::Planner var(scene, pool, cfg);
@@ -649,7 +651,8 @@ void BM_CorpusVariant(benchmark::State& state) {
   state.counters["same_choice_share"] = same / n;  // as the default's
   state.counters["agree_share"] = agree / n;       // within 2 % of the default's best gain
   state.counters["max_regret"] = max_regret;       // nats, by the default's gains
-  const char* names[] = {"default", "stop at 5 N", "pyramidal cones", "planning dt 8 ms"};
+  const char* names[] = {"default",          "stop at 5 N",         "pyramidal cones",
+                         "planning dt 8 ms", "hold 0.1 s after touch", "hold 0.2 s after touch"};
   state.SetLabel(names[variant]);
 }
 
@@ -689,7 +692,7 @@ BENCHMARK(BM_Corpus)
 // The leads' variants (lazy, 100 x 20, 2 threads, each with the default alongside).
 BENCHMARK(BM_CorpusVariant)
     ->ArgName("variant")
-    ->DenseRange(1, 3)
+    ->DenseRange(1, 5)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->Iterations(1);

@@ -99,6 +99,9 @@ void validate(const PlannerConfig& c) {
   if (!std::isfinite(c.touch_step_margin) || c.touch_step_margin < 0) {
     throw InputError("planner: touch_step_margin must be finite and >= 0");
   }
+  if (!std::isfinite(c.hold_after_touch) || c.hold_after_touch < 0) {
+    throw InputError("planner: hold_after_touch must be finite and >= 0");
+  }
   if (c.gain.rho < 2) throw InputError("planner: rho must be at least 2");
   if (!std::isfinite(c.gain.lambda_w) || !std::isfinite(c.gain.lambda_omega)) {
     throw InputError("planner: lambda_w and lambda_omega must be finite");
@@ -123,6 +126,10 @@ Planner::Planner(const PandaScene& scene, RolloutPool& pool, PlannerConfig cfg)
   cfg_.candidates.timing.dt = scene.model->opt.timestep;
   eval_every_ = std::max<std::size_t>(
       1, static_cast<std::size_t>(std::lround(cfg_.eval_period / scene.model->opt.timestep)));
+  if (cfg_.hold_after_touch > 0) {
+    hold_after_touch_steps_ = std::max<std::size_t>(
+        1, static_cast<std::size_t>(std::lround(cfg_.hold_after_touch / scene.model->opt.timestep)));
+  }
   scratch_ = make_data(*scene.model, "planner");
 }
 
@@ -161,6 +168,7 @@ void Planner::predict_naive(const Belief& b, const JointState& robot, const Cand
   opt.sample_every = eval_every_;
   opt.steps = max_steps(set);
   opt.stop_force = cfg_.stop_force;
+  opt.hold_after_touch_steps = hold_after_touch_steps_;
   rollouts_.run(specs_, opt, full_);
   stats.full_rollouts += C * n;
   for (const auto& st : full_.status) stats.full_physics_steps += st.end_step;
@@ -189,6 +197,7 @@ void Planner::predict_lazy(const Belief& b, const JointState& robot, const Candi
   opt.sample_every = eval_every_;
   opt.steps = max_steps(set);
   opt.stop_force = cfg_.stop_force;
+  opt.hold_after_touch_steps = hold_after_touch_steps_;
 
   // 1. The arm alone along every candidate, each to its own last evaluation step, its state
   //    recorded at every physics step.

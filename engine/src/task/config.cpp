@@ -243,6 +243,8 @@ void read_into(const YAML::Node& root, const std::string& file, EpisodeConfig& c
        [&](auto& n, auto& k) {
          c.planner.near_contact_margin = c.filter.near_contact_margin = r.non_negative(n, k);
        }},
+      {"hold_after_touch",
+       [&](auto& n, auto& k) { c.planner.hold_after_touch = r.non_negative(n, k); }},
       {"touch_step_margin",
        [&](auto& n, auto& k) { c.planner.touch_step_margin = r.non_negative(n, k); }},
       {"planning_dt", [&](auto& n, auto& k) { c.planning_dt = r.positive(n, k); }},

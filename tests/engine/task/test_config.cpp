@@ -94,6 +94,8 @@ TEST_CASE("tools/example_config.yaml holds exactly the defaults") {
   CHECK(c.planner.near_contact_margin == d.planner.near_contact_margin);
   CHECK(c.filter.near_contact_margin == d.filter.near_contact_margin);
   CHECK(c.planner.touch_step_margin == d.planner.touch_step_margin);
+  CHECK(c.planner.hold_after_touch == d.planner.hold_after_touch);
+  CHECK(c.scenario.prior == d.scenario.prior);
   CHECK(c.planning_dt == d.planning_dt);
   CHECK(c.measurement_period == d.measurement_period);
   CHECK(c.contact_threshold == d.contact_threshold);
@@ -156,6 +158,8 @@ TEST_CASE("values from the file override the base, and bad files are one-line er
       {"move_history: 0\n", "'move_history'"},
       {"weight_floor_factor: 2\n", "'weight_floor_factor'"},
       {"prior_offset: 3\n", "'prior_offset'"},
+      {"hold_after_touch: -0.1\n", "'hold_after_touch' must not be negative"},
+      {"hold_after_touch: .nan\n", "'hold_after_touch' must be finite"},
       {"unknown_thing: 1\n", "unknown key 'unknown_thing'"},
       {"\n[]: \n", "every key must be a plain name"},
       {"{a: b}: 1\n", "every key must be a plain name"},

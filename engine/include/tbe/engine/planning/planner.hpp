@@ -71,6 +71,11 @@ struct PlannerConfig {
   // N: rollouts model the robot's early stop (ControlLoopConfig::early_stop_force): above this
   // robot-box normal force the robot holds where it is. 0 = never stop.
   double stop_force = 10.0;
+  // s, an approximation (0 = off, the default): a full-physics rollout holds this long after
+  // its first touch of the box, as if the robot stopped there, instead of running to the early
+  // stop or the candidate's end. Cuts the pushes of a sliding box short; measured against the
+  // exact planner on the in-episode corpus in docs/results.md ("Holding after the first touch").
+  double hold_after_touch = 0.0;
 };
 
 // Throws InputError naming the first invalid field.
@@ -139,6 +144,7 @@ class Planner {
   const PandaScene* scene_;
   PlannerConfig cfg_;
   std::size_t eval_every_ = 1;
+  std::size_t hold_after_touch_steps_ = kNoStop;  // PlannerConfig::hold_after_touch in steps
   PandaRollouts rollouts_;
   DataPtr scratch_;  // kinematics for the candidates' IK
   // Buffers reused across iterations.
