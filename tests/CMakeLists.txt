@@ -57,4 +57,10 @@ add_test(NAME layout/layers COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/
 add_test(NAME layout/layers-self-test
          COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tools/check_layers.py --self-test)
 set_tests_properties(layout/layers layout/layers-self-test PROPERTIES LABELS quick)
+# tools/candidate_gains.py on a made-up log with hand-computed figures and on a real --log.
+add_test(NAME tools/candidate_gains
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_candidate_gains.sh ${Python3_EXECUTABLE}
+                 ${PROJECT_SOURCE_DIR}/tools/candidate_gains.py $<TARGET_FILE:tbe_sim>
+                 ${PROJECT_BINARY_DIR}/candidate-gains-test)
+set_tests_properties(tools/candidate_gains PROPERTIES LABELS quick)
 add_subdirectory(slurm)
