@@ -136,13 +136,15 @@ def thread_check(bench_dir, floors):
                      f"  (try {attempt} of {TRIES})")
         if conclusive:
             verdict = "ok  " if ok else "FAIL"
+            sign = ">=" if eff >= eff_floor else "<"
             lines.append(f"  {verdict}  {'threads_2_over_1':<28} {ratio:8.2f}  efficiency {eff:.2f} "
-                         f">= {eff_floor} of the machine's {machine:.2f}")
+                         f"{sign} {eff_floor} of the machine's {machine:.2f}"
+                         f"{'' if split >= split_floor else f', work split {split:.2f} < {split_floor}'}")
             return ok, lines
     verdict = "ok  " if ok else "FAIL"
     lines.append(f"  {verdict}  {'threads_2_over_1':<28} {ratio:8.2f}  not measurable: the machine "
-                 f"gave no second core in {TRIES} tries; work split {split:.2f} >= {split_floor} "
-                 f"and efficiency {eff:.2f} >= {eff_floor} checked only")
+                 f"gave no second core in {TRIES} tries; checked only the work split {split:.2f} "
+                 f"(>= {split_floor}) and the efficiency {eff:.2f} (>= {eff_floor})")
     return ok, lines
 
 
