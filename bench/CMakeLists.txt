@@ -4,7 +4,7 @@ add_library(tbe_bench_support STATIC support/panda_motions.cpp support/corpus.cp
                                      ${PROJECT_SOURCE_DIR}/tests/support/panda_paths.cpp)
 target_include_directories(tbe_bench_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
                                                     ${PROJECT_SOURCE_DIR}/tests)
-target_link_libraries(tbe_bench_support PUBLIC tbe::engine)
+target_link_libraries(tbe_bench_support PUBLIC tbe::engine tbe::experiments)
 target_compile_definitions(tbe_bench_support PRIVATE TBE_SCENE_DIR="${PROJECT_SOURCE_DIR}/scenes"
                            TBE_CORPUS_FILE="${CMAKE_CURRENT_SOURCE_DIR}/corpus/in_episode.txt")
 tbe_set_warnings(tbe_bench_support)

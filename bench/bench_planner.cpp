@@ -68,6 +68,7 @@ void operator delete(void* p, std::size_t) noexcept {
 #include "tbe/engine/planning/planner.hpp"
 #include "tbe/engine/rollouts/lazy_prediction.hpp"
 #include "tbe/engine/task/scenario.hpp"
+#include "tbe/experiments/paired_statistics.hpp"
 
 namespace {
 
@@ -238,8 +239,8 @@ double mean_of(const std::vector<double>& v) {
 void latency_counters(benchmark::State& state, const std::string& prefix,
                       const std::vector<double>& t) {
   state.counters[prefix + "mean_s"] = mean_of(t);
-  state.counters[prefix + "median_s"] = tbe::bench::quantile(t, 0.5);
-  state.counters[prefix + "p95_s"] = tbe::bench::quantile(t, 0.95);
+  state.counters[prefix + "median_s"] = tbe::sample_quantile(t, 0.5);
+  state.counters[prefix + "p95_s"] = tbe::sample_quantile(t, 0.95);
   state.counters[prefix + "worst_s"] = t.empty() ? 0.0 : *std::max_element(t.begin(), t.end());
 }
 
@@ -516,7 +517,7 @@ void BM_CorpusBreakdown(benchmark::State& state) {
   // Sums over all entries and over the slowest tenth (by plan time: the tail).
   std::vector<double> plan_t;
   for (const Row& r : rows) plan_t.push_back(r.plan);
-  const double p90 = tbe::bench::quantile(plan_t, 0.9);
+  const double p90 = tbe::sample_quantile(plan_t, 0.9);
   const auto report = [&](const std::string& pre, bool tail_only) {
     Row s;
     double count = 0, matches = 0;
@@ -645,14 +646,18 @@ void BM_CorpusVariant(benchmark::State& state) {
   latency_counters(state, "default_", tr);
   state.counters["default_over_variant"] = mean_of(tr) / mean_of(tv);
   state.counters["default_over_variant_p95"] =
-      tbe::bench::quantile(tr, 0.95) / tbe::bench::quantile(tv, 0.95);
+      tbe::sample_quantile(tr, 0.95) / tbe::sample_quantile(tv, 0.95);
   state.counters["full_steps_per_plan"] = full / n;
   state.counters["arm_steps_per_plan"] = arm / n;
   state.counters["same_choice_share"] = same / n;  // as the default's
   state.counters["agree_share"] = agree / n;       // within 2 % of the default's best gain
   state.counters["max_regret"] = max_regret;       // nats, by the default's gains
-  const char* names[] = {"default",          "stop at 5 N",         "pyramidal cones",
-                         "planning dt 8 ms", "hold 0.1 s after touch", "hold 0.2 s after touch"};
+  const char* names[] = {"default",
+                         "stop at 5 N",
+                         "pyramidal cones",
+                         "planning dt 8 ms",
+                         "hold 0.1 s after touch",
+                         "hold 0.2 s after touch"};
   state.SetLabel(names[variant]);
 }
 

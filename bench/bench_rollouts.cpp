@@ -6,8 +6,8 @@
 #include <benchmark/benchmark.h>
 
 #include <chrono>
-#include <ctime>
 #include <cstdint>
+#include <ctime>
 #include <string>
 #include <thread>
 
@@ -70,7 +70,8 @@ double thread_cpu_seconds() {
 // shared state, so two copies on two cores take exactly as long as one.
 std::uint64_t reference_work(std::uint64_t rounds, std::uint64_t seed) {
   std::uint64_t x = seed;
-  for (std::uint64_t i = 0; i < rounds; ++i) x = x * 6364136223846793005ULL + 1442695040888963407ULL;
+  for (std::uint64_t i = 0; i < rounds; ++i)
+    x = x * 6364136223846793005ULL + 1442695040888963407ULL;
   return x;
 }
 

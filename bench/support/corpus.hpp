@@ -61,7 +61,4 @@ Rng plan_rng(const CorpusEntry& e);
 Belief resample_to(const Belief& b, std::size_t n, const Rng& rng,
                    const PoseNoise& jitter = ResampleConfig{}.systematic_jitter);
 
-// Quantile q in [0, 1] of v, linear between order statistics (numpy's default); 0 if v is empty.
-double quantile(std::vector<double> v, double q);
-
 }  // namespace tbe::bench

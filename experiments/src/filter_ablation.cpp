@@ -18,6 +18,7 @@
 #include "tbe/engine/mujoco/guard.hpp"
 #include "tbe/engine/rollouts/lazy_prediction.hpp"
 #include "tbe/engine/rollouts/rollout_pool.hpp"
+#include "tbe/experiments/paired_statistics.hpp"
 #include "tbe/kernels/box_distance.hpp"
 
 namespace tbe {
@@ -179,16 +180,6 @@ double probe_box_force(const mjModel& m, const mjData& d, int probe_geom, int bo
     f += r[0];
   }
   return f;
-}
-
-// Linear interpolation between the order statistics of `v` (sorted in place); 0 if empty.
-double quantile(std::vector<double>& v, double q) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const double h = q * static_cast<double>(v.size() - 1);
-  const auto lo = static_cast<std::size_t>(std::floor(h));
-  const std::size_t hi = std::min(lo + 1, v.size() - 1);
-  return v[lo] + (h - static_cast<double>(lo)) * (v[hi] - v[lo]);
 }
 
 void write_particles(const Belief& b, std::vector<double>& out) {
@@ -744,10 +735,10 @@ AblationDisplacement summarise_displacement(const std::vector<AblationRun>& runs
     d.xy_mean += xy[i] / n;
     d.yaw_mean += yaw[i] / n;
   }
-  d.xy_median = quantile(xy, 0.5);
-  d.xy_p95 = quantile(xy, 0.95);
-  d.yaw_median = quantile(yaw, 0.5);
-  d.yaw_p95 = quantile(yaw, 0.95);
+  d.xy_median = sample_quantile(xy, 0.5);
+  d.xy_p95 = sample_quantile(xy, 0.95);
+  d.yaw_median = sample_quantile(yaw, 0.5);
+  d.yaw_p95 = sample_quantile(yaw, 0.95);
   return d;
 }
 

@@ -119,6 +119,15 @@ double mcnemar_exact_p(std::size_t b, std::size_t c) {
   return std::min(1.0, 2 * std::exp(log_term_m + std::log(sum)));
 }
 
+double sample_quantile(std::vector<double> v, double q) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const double pos = std::clamp(q, 0.0, 1.0) * static_cast<double>(v.size() - 1);
+  const auto lo = static_cast<std::size_t>(std::floor(pos));
+  const std::size_t hi = std::min(lo + 1, v.size() - 1);
+  return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
+}
+
 MeanCi95 mean_ci95(const std::vector<double>& x) {
   MeanCi95 r;
   r.n = x.size();

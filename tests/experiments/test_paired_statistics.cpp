@@ -230,3 +230,14 @@ TEST_CASE("grasp_tables of a single-method sweep has no paired block") {
   CHECK(t.table_md.find("Paired") == std::string::npos);
   CHECK(t.table_md.find("| 3.7 +- 0.6 | - |\n") != std::string::npos);
 }
+
+TEST_CASE("sample_quantile interpolates between order statistics as numpy's default does") {
+  const std::vector<double> v = {4.0, 1.0, 3.0, 2.0};  // unsorted on purpose
+  CHECK(tbe::sample_quantile(v, 0.5) == doctest::Approx(2.5));
+  CHECK(tbe::sample_quantile(v, 0.95) == doctest::Approx(3.85));  // numpy.quantile(v, 0.95)
+  CHECK(tbe::sample_quantile(v, 0.0) == 1.0);
+  CHECK(tbe::sample_quantile(v, 1.0) == 4.0);
+  CHECK(tbe::sample_quantile(v, 2.0) == 4.0);  // q clamped to [0, 1]
+  CHECK(tbe::sample_quantile({7.0}, 0.3) == 7.0);
+  CHECK(tbe::sample_quantile({}, 0.5) == 0.0);
+}

@@ -49,12 +49,14 @@ TEST_CASE("the paper scenario draws the true box from its own two-mode mixture")
   CHECK(a.quat == b.quat);
 }
 
-TEST_CASE("the default scenario is paper.yaml on the default scene: the same prior, the same truth") {
+TEST_CASE(
+    "the default scenario is paper.yaml on the default scene: the same prior, the same truth") {
   const EpisodeConfig def;
   const EpisodeConfig paper = shipped("paper");
   CHECK(def.scenario.name == paper.scenario.name);
   CHECK(def.scenario.prior == PriorPlacement::fixed);
-  const PriorConfig a = scenario_prior(scene(), def.scenario, def.prior, def.sigma_pos, def.sigma_yaw);
+  const PriorConfig a =
+      scenario_prior(scene(), def.scenario, def.prior, def.sigma_pos, def.sigma_yaw);
   const PriorConfig b =
       scenario_prior(scene(), paper.scenario, paper.prior, paper.sigma_pos, paper.sigma_yaw);
   REQUIRE(a.modes.size() == 2);

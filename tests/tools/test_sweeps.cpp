@@ -237,11 +237,11 @@ TEST_CASE(
   xml.replace(size, 12, "nconmax=\"4\"");
   std::ofstream(dir / "small.xml") << xml;
   fs::copy_file(fs::path(TBE_SCENE_DIR) / "panda.xml", dir / "panda.xml");  // its include
-  const auto r =
-      run_process(sweep(dir / "out", 2,
-                        {"--scene", (dir / "small.xml").string(), "--config",
-                         std::string(TBE_SCENE_DIR) + "/../tools/scenarios/truth_at_mode_centre.yaml"}),
-                  "", 120);
+  const auto r = run_process(
+      sweep(dir / "out", 2,
+            {"--scene", (dir / "small.xml").string(), "--config",
+             std::string(TBE_SCENE_DIR) + "/../tools/scenarios/truth_at_mode_centre.yaml"}),
+      "", 120);
   INFO(r.err);
   CHECK(r.status == 4);
   CHECK(count_lines(r.err) == 1);

@@ -128,7 +128,8 @@ Planner::Planner(const PandaScene& scene, RolloutPool& pool, PlannerConfig cfg)
       1, static_cast<std::size_t>(std::lround(cfg_.eval_period / scene.model->opt.timestep)));
   if (cfg_.hold_after_touch > 0) {
     hold_after_touch_steps_ = std::max<std::size_t>(
-        1, static_cast<std::size_t>(std::lround(cfg_.hold_after_touch / scene.model->opt.timestep)));
+        1,
+        static_cast<std::size_t>(std::lround(cfg_.hold_after_touch / scene.model->opt.timestep)));
   }
   scratch_ = make_data(*scene.model, "planner");
 }

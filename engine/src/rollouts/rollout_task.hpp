@@ -332,7 +332,7 @@ class RolloutTask {
   std::size_t end_;          // the step at which the rollout ended
   RolloutStatus status_;
   bool stopped_early_ = false;
-  bool force_stop_ = false;  // the robot's early stop was triggered by the last step
+  bool force_stop_ = false;     // the robot's early stop was triggered by the last step
   std::size_t touch_step_ = 0;  // the first step at which the robot touched the box
 };
 

@@ -78,7 +78,8 @@ void validate(const ScenarioConfig& s) {
   }
   if (!s.modes.empty() && !(sum > 0)) throw InputError("scenario mode weights must not all be 0");
   if (s.prior == PriorPlacement::around_truth) {
-    if (!s.modes.empty()) throw InputError("a scenario with its prior around the truth has no modes");
+    if (!s.modes.empty())
+      throw InputError("a scenario with its prior around the truth has no modes");
     if (s.truth != TruthDraw::nominal_uniform) {
       throw InputError("scenario truth '" + std::string(to_string(s.truth)) +
                        "' is drawn from the prior, so the prior cannot be placed around it");

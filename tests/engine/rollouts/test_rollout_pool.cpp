@@ -302,7 +302,8 @@ TEST_CASE("panda rollouts: bit-identical with 1, 2 and 4 threads and across repe
   CHECK(same_outputs(a, d));
 }
 
-TEST_CASE("panda rollouts: hold_after_touch_steps holds a rollout that many steps after its touch") {
+TEST_CASE(
+    "panda rollouts: hold_after_touch_steps holds a rollout that many steps after its touch") {
   const auto specs = push_specs(12);
   RolloutPool p(panda_scene().model, 2);
   PandaRollouts ro(panda_scene(), p);
@@ -324,7 +325,8 @@ TEST_CASE("panda rollouts: hold_after_touch_steps holds a rollout that many step
     if (!exact.status[i].touched) {  // never touched: exactly the exact rollout
       CHECK(end == exact.status[i].end_step);
       for (std::size_t s = 0; s < exact.samples; ++s) {
-        CHECK(std::memcmp(held.box_pose_at(i, s), exact.box_pose_at(i, s), 7 * sizeof(double)) == 0);
+        CHECK(std::memcmp(held.box_pose_at(i, s), exact.box_pose_at(i, s), 7 * sizeof(double)) ==
+              0);
       }
       continue;
     }

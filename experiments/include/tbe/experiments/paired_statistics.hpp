@@ -1,6 +1,7 @@
 // Paired statistics of two methods run on the same trials (episode e of a grasp sweep gives both
 // methods the same true box): the exact McNemar test on the success outcomes, and a Student-t
-// confidence interval of the mean per-trial difference. Pure math, no I/O.
+// confidence interval of the mean per-trial difference; and the sample quantile the experiments'
+// and benchmarks' summaries share. Pure math, no I/O.
 #pragma once
 
 #include <array>
@@ -41,6 +42,10 @@ struct MeanCi95 {
   std::array<double, 2> ci95{0.0, 0.0};
 };
 MeanCi95 mean_ci95(const std::vector<double>& x);
+
+// The q-quantile (q clamped to [0, 1]) of the sample `v`, linear between its order statistics
+// (numpy's default); 0 for an empty sample.
+double sample_quantile(std::vector<double> v, double q);
 
 // One trial of one method.
 struct PairedTrial {

@@ -111,8 +111,8 @@ GraspOutcome execute_grasp(const PandaScene& model, ControlLoop& robot, const Po
 // run on a copy stepping at cfg.planning_dt, in a rollout pool of `threads` threads (0: all
 // cores). The prior is cfg.scenario's (scenario_prior) where it is fixed in the world; placed
 // around the truth, it is drawn around `true_pose` (one mode at it, the other 2 |offset| away, on
-// a side drawn from rng), and that is the only use of `true_pose`. Throws InputError for a bad config, MujocoError if
-// MuJoCo fails.
+// a side drawn from rng), and that is the only use of `true_pose`. Throws InputError for a bad
+// config, MujocoError if MuJoCo fails.
 EpisodeResult run_episode(const PandaScene& scene, ControlLoop& robot, const Pose& true_pose,
                           const EpisodeConfig& cfg, const Rng& rng, int threads,
                           const SuccessJudge& judge, const IterationCallback& on_iteration = {});

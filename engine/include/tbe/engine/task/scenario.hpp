@@ -57,8 +57,8 @@ std::string_view to_string(PriorPlacement p);
 // modes fixed 2 |prior offset| apart about the scene's nominal box, the truth drawn from that same
 // mixture; tools/scenarios/paper.yaml spells it out for the default scene.
 struct ScenarioConfig {
-  std::string name = "paper";          // letters, digits, '_' and '-'
-  std::vector<ScenarioMode> modes;     // empty: the nominal box -+ the prior offset
+  std::string name = "paper";       // letters, digits, '_' and '-'
+  std::vector<ScenarioMode> modes;  // empty: the nominal box -+ the prior offset
   TruthDraw truth = TruthDraw::mixture;
   PriorPlacement prior = PriorPlacement::fixed;
 };
