@@ -26,8 +26,10 @@
 //       and force-stopped, touched and run to the candidate's end), each kind timed alone, and
 //       what capping full physics 0.1 / 0.2 / 0.4 s after the first touch would leave.
 //   BM_CorpusVariant/<variant>                               a changed planner (early stop at
-//       5 N, pyramidal cones, 8 ms planning model) against the default, alternately, with the
-//       default's gains judging its choices: what each lead could give.
+//       5 N, pyramidal cones, 8 ms planning model, holding after the touch, the solver's
+//       tolerance, iterations and kind, every particle moved 1 nm) against the default,
+//       alternately, with the default's gains judging its choices: what each lead could give,
+//       and how far a change of the last bits moves the choice.
 //
 // Counter allocations_per_plan: heap allocations (global operator new, all threads) during a
 // steady planning iteration into a reused PlanResult, i.e. after three warm-up plan() calls that
@@ -597,17 +599,24 @@ void BM_CorpusBreakdown(benchmark::State& state) {
 // gains: 1: rollouts' early stop at 5 N instead of 10 N (robot and planner would change
 // together); 2: pyramidal friction cones in the planning model; 3: the planning model at 8 ms
 // (candidates sampled at 8 ms, evaluation every 5 steps); 4, 5: PlannerConfig::hold_after_touch
-// 0.1 s and 0.2 s. Measurements of what a change could give, not the engine's defaults.
+// 0.1 s and 0.2 s; 6, 7: the Newton solver's tolerance 1e-6 (MuJoCo's default 1e-8) and at most
+// 10 iterations (100); 8: the planner unchanged, every particle 1 nm further in x; 9, 10: the CG
+// and PGS solvers. Measurements of what a change could give, not the engine's defaults.
 void BM_CorpusVariant(benchmark::State& state) {
   const int variant = static_cast<int>(state.range(0));
   const auto& corpus = tbe::bench::in_episode_corpus();
   const auto& ref_scene = planning_scene();
   // A fresh copy that no pool holds yet, so its options may still change.
-  static tbe::PandaScene scenes[6];
+  static tbe::PandaScene scenes[11];
   tbe::PandaScene& scene = scenes[variant];
   if (!scene.model) {
     scene = tbe::with_timestep(world_scene(), variant == 3 ? 0.008 : 0.004);
-    if (variant == 2) const_cast<mjModel*>(scene.model.get())->opt.cone = mjCONE_PYRAMIDAL;
+    auto* m = const_cast<mjModel*>(scene.model.get());
+    if (variant == 2) m->opt.cone = mjCONE_PYRAMIDAL;
+    if (variant == 6) m->opt.tolerance = 1e-6;
+    if (variant == 7) m->opt.iterations = 10;
+    if (variant == 9) m->opt.solver = mjSOL_CG;
+    if (variant == 10) m->opt.solver = mjSOL_PGS;
   }
   tbe::PlannerConfig cfg = corpus_config(tbe::RolloutMode::lazy, 20);
   if (variant == 1) cfg.stop_force = 5.0;
@@ -627,8 +636,14 @@ void BM_CorpusVariant(benchmark::State& state) {
     for (const auto& e : corpus) {
       const auto t0 = clock_type::now();
       ref.plan(e.belief, e.start, tbe::bench::plan_rng(e), rr);
+      // Variant 8: every particle 1 nm further in x, the planner unchanged.
+      tbe::Belief moved;
+      if (variant == 8) {
+        moved = e.belief;
+        for (double& x : moved.x) x += 1e-9;
+      }
       const auto t1 = clock_type::now();
-      var.plan(e.belief, e.start, tbe::bench::plan_rng(e), rv);
+      var.plan(variant == 8 ? moved : e.belief, e.start, tbe::bench::plan_rng(e), rv);
       tv.push_back(seconds_since(t1));
       tr.push_back(std::chrono::duration<double>(t1 - t0).count());
       full += static_cast<double>(rv.stats.full_physics_steps);
@@ -657,7 +672,12 @@ void BM_CorpusVariant(benchmark::State& state) {
                          "pyramidal cones",
                          "planning dt 8 ms",
                          "hold 0.1 s after touch",
-                         "hold 0.2 s after touch"};
+                         "hold 0.2 s after touch",
+                         "solver tolerance 1e-6",
+                         "solver iterations 10",
+                         "particles moved 1 nm",
+                         "CG solver",
+                         "PGS solver"};
   state.SetLabel(names[variant]);
 }
 
@@ -697,7 +717,7 @@ BENCHMARK(BM_Corpus)
 // The leads' variants (lazy, 100 x 20, 2 threads, each with the default alongside).
 BENCHMARK(BM_CorpusVariant)
     ->ArgName("variant")
-    ->DenseRange(1, 5)
+    ->DenseRange(1, 10)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->Iterations(1);

@@ -35,7 +35,7 @@ contact_threshold: 2.0    # Nm on the norm of tau_ext over joints 1-5
 approach_height: 0.12     # m, candidate approach via-point above the target
 velocity_scale: 0.5       # share of the Panda's velocity limits candidates use
 acceleration_scale: 0.5
-settle_time: 0.3          # s held after each motion before the filter runs
+settle_time: 0.3          # s held after each motion; the filter lets pushed boxes settle as long
 retreat_height: 0.08      # m the hand is lifted after a motion that measured a contact (0: off)
 weight_floor_factor: 0.1  # resample when any weight < factor / N
 contact_samples: 2000     # M, candidates of the contact-aware resampling

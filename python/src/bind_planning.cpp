@@ -82,6 +82,9 @@ struct PyFilter {
           "ParticleFilter: measurement_period must be a whole number of the scene's "
           "timesteps");
     }
+    // As the episode: pushed boxes settle for settle_time after each motion.
+    fc.settle_steps =
+        static_cast<std::size_t>(std::lround(c.episode.settle_time / scene.model->opt.timestep));
     pool = std::make_unique<RolloutPool>(scene.model, threads);
     filter = std::make_unique<ParticleFilter>(scene, *pool, fc);
   }

@@ -77,6 +77,7 @@ PredictReport ParticleFilter::predict(Belief& b, const ExecutedMotion& motion,
   opt.steps = steps;
   opt.gains = cfg_.gains;
   opt.stop_force = cfg_.stop_force;
+  opt.settle_steps = cfg_.settle_steps;
   stopped_early_.assign(n, 0);
   shift_.assign(n, 0.0);
   particles_ = n;
@@ -184,7 +185,7 @@ void ParticleFilter::take_full_physics(Belief& b, bool lazy, std::size_t steps,
     const std::size_t i = spec_particle_[q];
     const RolloutStatus& st = full_.status[q];
     status_[i] = st;
-    report.physics_steps += st.end_step - specs_[q].start_step;
+    report.physics_steps += st.end_step - specs_[q].start_step + st.settled_steps;
     if (!st.valid()) {
       ++report.invalid;
       continue;

@@ -108,6 +108,9 @@ class RolloutTask {
     }
     if (status_.valid() && !stopped_early_) finish();
     status_.end_step = static_cast<std::uint32_t>(status_.valid() ? end_ : status_.failed_step);
+    if constexpr (!kArmOnly) {
+      if (status_.valid() && status_.touched && c_.opt.settle_steps > 0) settle();
+    }
     if (!status_.valid()) mark_failed();
     write_final();
     out_.status[b_] = status_;
@@ -271,7 +274,13 @@ class RolloutTask {
   // horizon falls on one.
   void finish() {
     if constexpr (kArmOnly) set_box(c_.ix, d_, kParkedBox);
-    guarded([&] { mj_fwdPosition(&c_.m, &d_); });
+    // A settle may follow (full physics): then the first half of its first step, whose
+    // positions stage is this one.
+    if (!kArmOnly && c_.opt.settle_steps > 0) {
+      guarded([&] { mj_step1(&c_.m, &d_); });
+    } else {
+      guarded([&] { mj_fwdPosition(&c_.m, &d_); });
+    }
     if (RolloutFailure f = check_step(c_.m, d_); f != RolloutFailure::none) fail(f, horizon_);
     if (status_.valid()) write_step(horizon_);
     if constexpr (!kArmOnly) {
@@ -280,6 +289,45 @@ class RolloutTask {
     const std::size_t every = c_.shape.every;
     if (status_.valid() && horizon_ % every == 0 && next_sample_ * every == horizon_) {
       if (write_sample_checked(horizon_ / every, horizon_)) next_sample_ = horizon_ / every + 1;
+    }
+  }
+
+  // PandaRolloutOptions::settle_steps after the end: the robot holds its last set-point, or
+  // where it stood at the early stop, with zero velocity set-point; kinematics are current after
+  // the last settle step.
+  void settle() {
+    std::array<double, kArmDof> q_hold;
+    const std::size_t traj_steps = tr_.steps();
+    const double* last = tr_.q_at(std::max<std::size_t>(std::min(end_, traj_steps), 1) - 1);
+    for (int j = 0; j < kArmDof; ++j) {
+      q_hold[static_cast<std::size_t>(j)] =
+          force_stop_ ? d_.qpos[c_.ix.arm_qpos[j]] : last[j];
+    }
+    const double finger_target = 0.5 * tr_.finger_width;
+    for (std::size_t j = 0; j < c_.opt.settle_steps; ++j) {
+      // At j = 0 the end's mj_step1 (the early stop's step, or finish()) is current: MuJoCo's
+      // first half of a step is not bit-for-bit idempotent, so it is not repeated.
+      if (j > 0) {
+        guarded([&] { mj_step1(&c_.m, &d_); });
+        if (RolloutFailure f = check_step(c_.m, d_); f != RolloutFailure::none) {
+          fail(f, end_ + j);
+          return;
+        }
+      }
+      guarded([&] {
+        apply_joint_impedance(c_.m, d_, c_.ix, c_.opt.gains, q_hold.data(), kZeroVelocity.data());
+        for (int a : c_.ix.finger_actuator) d_.ctrl[a] = finger_target;
+        mj_step2(&c_.m, &d_);
+      });
+      status_.settled_steps = static_cast<std::uint32_t>(j + 1);
+      if (RolloutFailure f = check_step(c_.m, d_); f != RolloutFailure::none) {
+        fail(f, end_ + j);
+        return;
+      }
+    }
+    guarded([&] { mj_fwdPosition(&c_.m, &d_); });
+    if (RolloutFailure f = check_step(c_.m, d_); f != RolloutFailure::none) {
+      fail(f, end_ + c_.opt.settle_steps);
     }
   }
 

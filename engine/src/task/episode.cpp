@@ -222,6 +222,8 @@ EpisodeResult run_episode(const PandaScene& scene, ControlLoop& robot, const Pos
   ParticleFilterConfig fc = cfg.filter;
   fc.measurement.period_steps =
       static_cast<std::size_t>(std::lround(cfg.measurement_period / cfg.planning_dt));
+  // The robot holds settle_time after each motion: the filter lets pushed boxes settle as long.
+  fc.settle_steps = static_cast<std::size_t>(std::lround(cfg.settle_time / cfg.planning_dt));
   ParticleFilter filter(model, pool, fc);
 
   // The prior: fixed in the world (the scenario's modes, or the nominal box -+ the offset), or

@@ -433,6 +433,69 @@ TEST_CASE("particle filter: lazy and naive prediction agree") {
   CHECK(max_d < 5e-3);
 }
 
+TEST_CASE("particle filter: settle_steps lets the boxes the motion touched come to rest") {
+  RolloutPool pool(panda_scene().model, 2);
+  JointState start;
+  const JointTrajectory& tr = push_trajectory(start);
+  const Belief prior =
+      sample_prior({{Pose{{0.5, 0.0, 0.03}, {1, 0, 0, 0}}, Pose{{0.5, 0.12, 0.03}, {1, 0, 0, 0}}},
+                    0.03,
+                    0.3,
+                    {}},
+                   24, Rng(5));
+  ExecutedMotion mo;
+  mo.start = start;
+  mo.commands = tr;
+  mo.z.assign(tr.steps() / 10, 0);
+  constexpr std::size_t kSettle = 75;
+  for (const PredictMode mode : {PredictMode::naive, PredictMode::lazy}) {
+    CAPTURE(static_cast<int>(mode));
+    ParticleFilterConfig cfg;
+    cfg.mode = mode;
+    ParticleFilter plain(panda_scene(), pool, cfg);
+    cfg.settle_steps = kSettle;
+    ParticleFilter settling(panda_scene(), pool, cfg);
+    Belief bp = prior, bs = prior;
+    const PredictReport rp = plain.predict(bp, mo);
+    const PredictReport rs = settling.predict(bs, mo);
+    // The measurements' samples are the motion's: the likelihood does not change.
+    const auto dp = plain.predicted_distances(), ds = settling.predicted_distances();
+    CHECK(std::equal(dp.begin(), dp.end(), ds.begin(), ds.end()));
+    CHECK(rs.touched == rp.touched);
+    CHECK(rp.touched >= 4);
+    CHECK(rs.physics_steps == rp.physics_steps + rs.touched * kSettle);
+    // Each pose: the rollout of that particle through the motion with the settle after it
+    // (naive: from the start; the untouched ones rest where they were).
+    PandaRollouts ro(panda_scene(), pool);
+    std::vector<PandaRolloutSpec> specs;
+    for (std::size_t i = 0; i < prior.size(); ++i) specs.push_back({&tr, 0, start, prior.pose(i)});
+    PandaRolloutOptions opt;
+    opt.stop_force = cfg.stop_force;
+    opt.settle_steps = kSettle;
+    PandaRolloutBuffers ref;
+    ro.run(specs, opt, ref);
+    std::size_t changed = 0;
+    for (std::size_t i = 0; i < prior.size(); ++i) {
+      CAPTURE(i);
+      const double* f = ref.final_box_pose.data() + i * 7;
+      if (mode == PredictMode::naive) {
+        CHECK(bs.x[i] == f[0]);
+        CHECK(bs.y[i] == f[1]);
+        CHECK(bs.qz[i] == f[6]);
+      } else {
+        CHECK(std::abs(bs.x[i] - f[0]) < 5e-3);
+        CHECK(std::abs(bs.y[i] - f[1]) < 5e-3);
+      }
+      if (!ref.status[i].touched && mode == PredictMode::lazy) {
+        CHECK(bs.x[i] == prior.x[i]);
+        CHECK(bs.y[i] == prior.y[i]);
+      }
+      changed += bs.x[i] != bp.x[i] || bs.y[i] != bp.y[i] || bs.qz[i] != bp.qz[i];
+    }
+    CHECK(changed >= 1);  // some box was still moving when the motion ended
+  }
+}
+
 TEST_CASE("particle filter: a planner's arm-only rollout as a hint gives the same prediction") {
   RolloutPool pool(panda_scene().model, 2);
   JointState start;

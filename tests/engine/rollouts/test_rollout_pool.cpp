@@ -351,6 +351,83 @@ TEST_CASE(
   CHECK(cut >= 4);  // most pushes run well past 50 steps after their touch
 }
 
+TEST_CASE("panda rollouts: settle_steps goes on with a touched rollout as the robot holds") {
+  const auto specs = push_specs(12);
+  const JointTrajectory& tr = *specs[0].trajectory;
+  RolloutPool p(panda_scene().model, 2);
+  PandaRollouts ro(panda_scene(), p);
+  constexpr std::size_t kSettle = 60;
+  const auto same_final = [](const PandaRolloutBuffers& a, std::size_t i,
+                             const PandaRolloutBuffers& b, std::size_t j) {
+    return std::memcmp(a.final_box_pose.data() + i * 7, b.final_box_pose.data() + j * 7,
+                       7 * sizeof(double)) == 0 &&
+           std::memcmp(a.final_robot.data() + i * kRobotStateSize,
+                       b.final_robot.data() + j * kRobotStateSize,
+                       kRobotStateSize * sizeof(double)) == 0;
+  };
+  SUBCASE("after the motion's end: as the batch run that much longer, holding the last set-point") {
+    PandaRolloutOptions opt;  // no force stop
+    PandaRolloutBuffers plain, settled, longer;
+    ro.run(specs, opt, plain);
+    opt.settle_steps = kSettle;
+    ro.run(specs, opt, settled);
+    opt.settle_steps = 0;
+    opt.steps = tr.steps() + kSettle;  // beyond its end a rollout holds the last set-point
+    ro.run(specs, opt, longer);
+    std::size_t touched = 0;
+    for (std::size_t i = 0; i < specs.size(); ++i) {
+      CAPTURE(i);
+      REQUIRE(settled.status[i].valid());
+      CHECK(settled.status[i].end_step == plain.status[i].end_step);  // the motion's end
+      // The samples are the motion's: the settle writes none.
+      CHECK(std::memcmp(settled.box_pose.data() + i * plain.samples * 7,
+                        plain.box_pose.data() + i * plain.samples * 7,
+                        plain.samples * 7 * sizeof(double)) == 0);
+      if (!plain.status[i].touched) {  // a resting box needs no settling
+        CHECK(settled.status[i].settled_steps == 0);
+        CHECK(same_final(settled, i, plain, i));
+        continue;
+      }
+      ++touched;
+      CHECK(settled.status[i].settled_steps == kSettle);
+      CHECK(same_final(settled, i, longer, i));
+      CHECK_FALSE(same_final(settled, i, plain, i));
+    }
+    CHECK(touched >= 6);
+  }
+  SUBCASE("after an early stop: as a motion that holds the stop position from there") {
+    PandaRolloutOptions opt;
+    opt.stop_force = 5.0;
+    PandaRolloutBuffers plain, settled, ref;
+    ro.run(specs, opt, plain);
+    opt.settle_steps = kSettle;
+    ro.run(specs, opt, settled);
+    std::size_t stopped = 0;
+    for (std::size_t i = 0; i < specs.size(); ++i) {
+      CAPTURE(i);
+      const RolloutStatus& st = plain.status[i];
+      REQUIRE(st.valid());
+      if (!st.touched || st.end_step >= tr.steps()) continue;
+      ++stopped;
+      // The set-points up to the stop, then the robot's position at the stop, held.
+      JointTrajectory held = tr.prefix(st.end_step);
+      const double* q_stop = plain.final_robot.data() + i * kRobotStateSize;
+      for (std::size_t k = 0; k < kSettle; ++k) {
+        held.q.insert(held.q.end(), q_stop, q_stop + kArmDof);
+        held.dq.insert(held.dq.end(), kArmDof, 0.0);
+      }
+      PandaRolloutSpec one = specs[i];
+      one.trajectory = &held;
+      PandaRolloutOptions free_opt;  // no force stop: the held motion runs to its end
+      ro.run({&one, 1}, free_opt, ref);
+      REQUIRE(ref.status[0].valid());
+      CHECK(settled.status[i].settled_steps == kSettle);
+      CHECK(same_final(settled, i, ref, 0));
+    }
+    CHECK(stopped >= 2);
+  }
+}
+
 TEST_CASE("panda rollouts: a slot's previous rollout does not change the next one") {
   auto specs = push_specs(3);
   PandaRolloutOptions opt;

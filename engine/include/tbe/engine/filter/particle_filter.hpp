@@ -73,6 +73,12 @@ struct ParticleFilterConfig {
   // `early_stop_penalty`. 0 = not modelled.
   double stop_force = 10.0;
   double early_stop_penalty = 1e-3;
+  // Physics steps the robot holds after each motion before the belief is used (the episode's
+  // settle_time): a particle whose box the motion touched is simulated on through them
+  // (PandaRolloutOptions::settle_steps), so that a box left tipping or sliding comes to rest as
+  // the real one does, and the next plan starts from boxes at rest. 0 = the pose at the motion's
+  // end.
+  std::size_t settle_steps = 0;
 };
 
 // What the robot did in one iteration.

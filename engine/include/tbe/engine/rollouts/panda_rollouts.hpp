@@ -42,6 +42,7 @@ struct RolloutStatus {
                                   // the batch's steps, a force stop, or the early stop of an
                                   // untouched rollout)
   bool touched = false;           // full physics: a robot-box contact (dist <= 0) occurred
+  std::uint32_t settled_steps = 0;  // physics steps of the settle after the end (settle_steps)
   [[nodiscard]] bool valid() const { return failure == RolloutFailure::none; }
 };
 
@@ -98,6 +99,13 @@ struct PandaRolloutOptions {
   // at which the robot touches the box, the rollout holds as at the early stop (its remaining
   // samples repeat the state then), whether or not the force reached stop_force. kNoStop = never.
   std::size_t hold_after_touch_steps = kNoStop;
+  // Full physics: after a rollout that touched the box ends (at its end_at or the batch's
+  // steps, or at the early stop), this many more physics steps with the robot holding where the
+  // real one does (the last set-point, or its position at the early stop) and zero velocity
+  // set-point; no samples are written, final_* hold the state after them. A box left tipping or
+  // sliding at the end of a motion comes to rest as the real one does while the robot holds
+  // before the next plan. An untouched box rests already: its rollout ends as before.
+  std::size_t settle_steps = 0;
 };
 
 // Samples per rollout for `steps` trajectory steps sampled every `sample_every`: steps / every + 1.

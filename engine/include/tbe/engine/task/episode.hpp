@@ -35,7 +35,7 @@ struct EpisodeConfig {
   ParticleFilterConfig filter{};
   double measurement_period = 0.02;                     // s; a whole number of planning steps
   double contact_threshold = kDefaultContactThreshold;  // Nm on ||tau_ext[1..5]||
-  double settle_time = 0.3;  // s held after each motion before the filter runs
+  double settle_time = 0.3;  // s held after each motion (the filter settles pushed boxes as long)
   // m: after a motion that measured a contact, the tcp is lifted straight up this far (and the
   // filter steps through that withdrawal) before the next plan; 0 = stay where the motion ended.
   double retreat_height = 0.08;
