@@ -418,12 +418,12 @@ void BM_CorpusBreakdown(benchmark::State& state) {
     double plan = 0, arm = 0, find = 0, full = 0, kind_t[3] = {0, 0, 0};
     double arm_steps = 0, full_steps = 0, pairs = 0, all_pairs = 0;
     double kind_pairs[3] = {0, 0, 0}, kind_steps[3] = {0, 0, 0}, after_contact[3] = {0, 0, 0};
-    double capped[3] = {0, 0, 0};  // full steps left if capped kCaps[j] steps after the touch
+    double capped[4] = {0, 0, 0, 0};  // full steps left if capped kCaps[j] after the touch
     bool matches = true;
   };
   std::vector<Row> rows;
-  // 0.1, 0.2 and 0.4 s of planning-model steps (dt 4 ms).
-  const double kCaps[3] = {0.1 / scene.model->opt.timestep, 0.2 / scene.model->opt.timestep,
+  // 0 (at the first touched sample), 0.1, 0.2 and 0.4 s of planning-model steps (dt 4 ms).
+  const double kCaps[4] = {0.0, 0.1 / scene.model->opt.timestep, 0.2 / scene.model->opt.timestep,
                            0.4 / scene.model->opt.timestep};
   for (auto _ : state) {
     rows.clear();
@@ -500,7 +500,7 @@ void BM_CorpusBreakdown(benchmark::State& state) {
           row.kind_pairs[kind] += 1;
           row.kind_steps[kind] += steps;
           row.after_contact[kind] += std::max(after, 0.0);
-          for (int j = 0; j < 3; ++j) row.capped[j] += steps - after + std::min(after, kCaps[j]);
+          for (int j = 0; j < 4; ++j) row.capped[j] += steps - after + std::min(after, kCaps[j]);
           kind_specs[kind].push_back(specs[r]);
         }
         // Each kind alone, for its share of the full-physics time.
@@ -535,12 +535,12 @@ void BM_CorpusBreakdown(benchmark::State& state) {
       s.full_steps += r.full_steps;
       s.pairs += r.pairs;
       s.all_pairs += r.all_pairs;
+      for (int j = 0; j < 4; ++j) s.capped[j] += r.capped[j];
       for (int kd = 0; kd < 3; ++kd) {
         s.kind_t[kd] += r.kind_t[kd];
         s.kind_pairs[kd] += r.kind_pairs[kd];
         s.kind_steps[kd] += r.kind_steps[kd];
         s.after_contact[kd] += r.after_contact[kd];
-        s.capped[kd] += r.capped[kd];
       }
     }
     auto& c = state.counters;
@@ -567,9 +567,13 @@ void BM_CorpusBreakdown(benchmark::State& state) {
     }
     // What capping each touched pair's full physics some time after its first touched sample
     // would leave of the full-physics steps (a lead, not what the planner does).
-    const char* caps[] = {"_100ms", "_200ms", "_400ms"};
-    for (int j = 0; j < 3; ++j)
+    const char* caps[] = {"_0ms", "_100ms", "_200ms", "_400ms"};
+    for (int j = 0; j < 4; ++j)
       c[pre + "full_steps_left_if_capped" + caps[j]] = s.capped[j] / s.full_steps;
+    // The plan time if full physics after the first touched sample cost nothing (its time taken
+    // as proportional to its steps): a floor for any planner that simulates the touches.
+    c[pre + "plan_mean_s_if_free_after_touch"] =
+        s.plan / count * (1 - s.full / s.plan * (1 - s.capped[0] / s.full_steps));
     if (!tail_only) c["replay_matches_planner"] = matches / count;
   };
   report("", false);
@@ -601,13 +605,14 @@ void BM_CorpusBreakdown(benchmark::State& state) {
 // (candidates sampled at 8 ms, evaluation every 5 steps); 4, 5: PlannerConfig::hold_after_touch
 // 0.1 s and 0.2 s; 6, 7: the Newton solver's tolerance 1e-6 (MuJoCo's default 1e-8) and at most
 // 10 iterations (100); 8: the planner unchanged, every particle 1 nm further in x; 9, 10: the CG
-// and PGS solvers. Measurements of what a change could give, not the engine's defaults.
+// and PGS solvers; 11, 12: touch_step_margin 0.5 and 0.25 mm (1 mm). Measurements of what a
+// change could give, not the engine's defaults.
 void BM_CorpusVariant(benchmark::State& state) {
   const int variant = static_cast<int>(state.range(0));
   const auto& corpus = tbe::bench::in_episode_corpus();
   const auto& ref_scene = planning_scene();
   // A fresh copy that no pool holds yet, so its options may still change.
-  static tbe::PandaScene scenes[11];
+  static tbe::PandaScene scenes[13];
   tbe::PandaScene& scene = scenes[variant];
   if (!scene.model) {
     scene = tbe::with_timestep(world_scene(), variant == 3 ? 0.008 : 0.004);
@@ -622,6 +627,8 @@ void BM_CorpusVariant(benchmark::State& state) {
   if (variant == 1) cfg.stop_force = 5.0;
   if (variant == 4) cfg.hold_after_touch = 0.1;
   if (variant == 5) cfg.hold_after_touch = 0.2;
+  if (variant == 11) cfg.touch_step_margin = 0.0005;
+  if (variant == 12) cfg.touch_step_margin = 0.00025;
   tbe::RolloutPool ref_pool(ref_scene.model, 2), pool(scene.model, 2);
   tbe::Planner ref(ref_scene, ref_pool, corpus_config(tbe::RolloutMode::lazy, 20));
   tbe::Planner var(scene, pool, cfg);
@@ -677,7 +684,9 @@ void BM_CorpusVariant(benchmark::State& state) {
                          "solver iterations 10",
                          "particles moved 1 nm",
                          "CG solver",
-                         "PGS solver"};
+                         "PGS solver",
+                         "touch_step_margin 0.5 mm",
+                         "touch_step_margin 0.25 mm"};
   state.SetLabel(names[variant]);
 }
 
@@ -717,7 +726,7 @@ BENCHMARK(BM_Corpus)
 // The leads' variants (lazy, 100 x 20, 2 threads, each with the default alongside).
 BENCHMARK(BM_CorpusVariant)
     ->ArgName("variant")
-    ->DenseRange(1, 10)
+    ->DenseRange(1, 12)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->Iterations(1);
