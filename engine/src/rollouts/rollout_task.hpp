@@ -300,8 +300,7 @@ class RolloutTask {
     const std::size_t traj_steps = tr_.steps();
     const double* last = tr_.q_at(std::max<std::size_t>(std::min(end_, traj_steps), 1) - 1);
     for (int j = 0; j < kArmDof; ++j) {
-      q_hold[static_cast<std::size_t>(j)] =
-          force_stop_ ? d_.qpos[c_.ix.arm_qpos[j]] : last[j];
+      q_hold[static_cast<std::size_t>(j)] = force_stop_ ? d_.qpos[c_.ix.arm_qpos[j]] : last[j];
     }
     const double finger_target = 0.5 * tr_.finger_width;
     for (std::size_t j = 0; j < c_.opt.settle_steps; ++j) {

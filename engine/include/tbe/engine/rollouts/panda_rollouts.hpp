@@ -37,11 +37,11 @@ inline constexpr std::size_t kPoseSize = 7;
 // Status of one rollout.
 struct RolloutStatus {
   RolloutFailure failure = RolloutFailure::none;
-  std::uint32_t failed_step = 0;  // trajectory step whose physics step failed (if any)
-  std::uint32_t end_step = 0;     // trajectory step at which the rollout ended (its end_at or
-                                  // the batch's steps, a force stop, or the early stop of an
-                                  // untouched rollout)
-  bool touched = false;           // full physics: a robot-box contact (dist <= 0) occurred
+  std::uint32_t failed_step = 0;    // trajectory step whose physics step failed (if any)
+  std::uint32_t end_step = 0;       // trajectory step at which the rollout ended (its end_at or
+                                    // the batch's steps, a force stop, or the early stop of an
+                                    // untouched rollout)
+  bool touched = false;             // full physics: a robot-box contact (dist <= 0) occurred
   std::uint32_t settled_steps = 0;  // physics steps of the settle after the end (settle_steps)
   [[nodiscard]] bool valid() const { return failure == RolloutFailure::none; }
 };
