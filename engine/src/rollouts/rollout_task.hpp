@@ -247,16 +247,7 @@ class RolloutTask {
     const bool inside = k < traj_steps;
     const double* q_d = tr_.q_at(inside ? k : traj_steps - 1);
     const double* dq_d = inside ? tr_.dq_at(k) : kZeroVelocity.data();
-    const double finger_target = 0.5 * tr_.finger_width;
-    guarded([&] {
-      apply_joint_impedance(c_.m, d_, c_.ix, c_.opt.gains, q_d, dq_d);
-      for (int a : c_.ix.finger_actuator) d_.ctrl[a] = finger_target;
-      mj_step2(model, &d_);
-    });
-    if (RolloutFailure f = check_step(c_.m, d_); f != RolloutFailure::none) {
-      fail(f, k);
-      return false;
-    }
+    if (!step2(model, q_d, dq_d, k)) return false;
     if constexpr (!kArmOnly) {
       if (c_.opt.stop_force > 0 &&
           robot_contact_force(c_.m, d_, c_.is_robot, c_.ix.box_geom) > c_.opt.stop_force) {
@@ -266,6 +257,22 @@ class RolloutTask {
           k - touch_step_ + 1 >= c_.opt.hold_after_touch_steps) {
         force_stop_ = true;
       }
+    }
+    return true;
+  }
+
+  // The second half of step k on `model`: the controller towards (q_d, dq_d), the fingers'
+  // servos, mj_step2. False, the rollout marked failed at k, if the state went bad.
+  bool step2(const mjModel* model, const double* q_d, const double* dq_d, std::size_t k) {
+    const double finger_target = 0.5 * tr_.finger_width;
+    guarded([&] {
+      apply_joint_impedance(c_.m, d_, c_.ix, c_.opt.gains, q_d, dq_d);
+      for (int a : c_.ix.finger_actuator) d_.ctrl[a] = finger_target;
+      mj_step2(model, &d_);
+    });
+    if (RolloutFailure f = check_step(c_.m, d_); f != RolloutFailure::none) {
+      fail(f, k);
+      return false;
     }
     return true;
   }
@@ -302,7 +309,6 @@ class RolloutTask {
     for (int j = 0; j < kArmDof; ++j) {
       q_hold[static_cast<std::size_t>(j)] = force_stop_ ? d_.qpos[c_.ix.arm_qpos[j]] : last[j];
     }
-    const double finger_target = 0.5 * tr_.finger_width;
     for (std::size_t j = 0; j < c_.opt.settle_steps; ++j) {
       // At j = 0 the end's mj_step1 (the early stop's step, or finish()) is current: MuJoCo's
       // first half of a step is not bit-for-bit idempotent, so it is not repeated.
@@ -313,16 +319,8 @@ class RolloutTask {
           return;
         }
       }
-      guarded([&] {
-        apply_joint_impedance(c_.m, d_, c_.ix, c_.opt.gains, q_hold.data(), kZeroVelocity.data());
-        for (int a : c_.ix.finger_actuator) d_.ctrl[a] = finger_target;
-        mj_step2(&c_.m, &d_);
-      });
       status_.settled_steps = static_cast<std::uint32_t>(j + 1);
-      if (RolloutFailure f = check_step(c_.m, d_); f != RolloutFailure::none) {
-        fail(f, end_ + j);
-        return;
-      }
+      if (!step2(&c_.m, q_hold.data(), kZeroVelocity.data(), end_ + j)) return;
     }
     guarded([&] { mj_fwdPosition(&c_.m, &d_); });
     if (RolloutFailure f = check_step(c_.m, d_); f != RolloutFailure::none) {

@@ -61,6 +61,25 @@ Belief line_belief(std::size_t n) {
   return b;
 }
 
+// Two boxes 12 cm apart in y, 3 cm / 0.3 rad spread: n particles from seed.
+Belief two_box_prior(std::size_t n, std::uint64_t seed) {
+  return sample_prior(
+      {{Pose{{0.5, 0.0, 0.03}, {1, 0, 0, 0}}, Pose{{0.5, 0.12, 0.03}, {1, 0, 0, 0}}},
+       0.03,
+       0.3,
+       {}},
+      n, Rng(seed));
+}
+
+// The whole of `tr` from `start` with every reading z = 0 (10 planning steps per reading).
+ExecutedMotion unmeasured_motion(const JointTrajectory& tr, const JointState& start) {
+  ExecutedMotion mo;
+  mo.start = start;
+  mo.commands = tr;
+  mo.z.assign(tr.steps() / 10, 0);
+  return mo;
+}
+
 // The measurements a robot pushing the true box would see: z_j = true contact at t_j.
 ExecutedMotion measured_motion(PandaRollouts& ro, const JointTrajectory& tr,
                                const JointState& start, const Pose& truth) {
@@ -385,10 +404,7 @@ TEST_CASE("particle filter: predict moves a pushed box and leaves an untouched o
   Belief b(2);
   b.set_pose(0, {{0.5, 0.0, 0.03}, {1, 0, 0, 0}});
   b.set_pose(1, {{0.5, 0.25, 0.03}, {1, 0, 0, 0}});
-  ExecutedMotion mo;
-  mo.start = start;
-  mo.commands = tr;
-  mo.z.assign(tr.steps() / 10, 0);
+  const ExecutedMotion mo = unmeasured_motion(tr, start);
   const PredictReport r = pf.predict(b, mo);
   CHECK(r.invalid == 0);
   CHECK(r.full_physics == 1);  // lazy: only the particle in the way
@@ -402,16 +418,8 @@ TEST_CASE("particle filter: lazy and naive prediction agree") {
   RolloutPool pool(panda_scene().model, 2);
   JointState start;
   const JointTrajectory& tr = push_trajectory(start);
-  Belief prior =
-      sample_prior({{Pose{{0.5, 0.0, 0.03}, {1, 0, 0, 0}}, Pose{{0.5, 0.12, 0.03}, {1, 0, 0, 0}}},
-                    0.03,
-                    0.3,
-                    {}},
-                   24, Rng(5));
-  ExecutedMotion mo;
-  mo.start = start;
-  mo.commands = tr;
-  mo.z.assign(tr.steps() / 10, 0);
+  Belief prior = two_box_prior(24, 5);
+  const ExecutedMotion mo = unmeasured_motion(tr, start);
   ParticleFilterConfig lazy_cfg, naive_cfg;
   naive_cfg.mode = PredictMode::naive;
   ParticleFilter lazy(panda_scene(), pool, lazy_cfg), naive(panda_scene(), pool, naive_cfg);
@@ -437,16 +445,8 @@ TEST_CASE("particle filter: settle_steps lets the boxes the motion touched come 
   RolloutPool pool(panda_scene().model, 2);
   JointState start;
   const JointTrajectory& tr = push_trajectory(start);
-  const Belief prior =
-      sample_prior({{Pose{{0.5, 0.0, 0.03}, {1, 0, 0, 0}}, Pose{{0.5, 0.12, 0.03}, {1, 0, 0, 0}}},
-                    0.03,
-                    0.3,
-                    {}},
-                   24, Rng(5));
-  ExecutedMotion mo;
-  mo.start = start;
-  mo.commands = tr;
-  mo.z.assign(tr.steps() / 10, 0);
+  const Belief prior = two_box_prior(24, 5);
+  const ExecutedMotion mo = unmeasured_motion(tr, start);
   constexpr std::size_t kSettle = 75;
   for (const PredictMode mode : {PredictMode::naive, PredictMode::lazy}) {
     CAPTURE(static_cast<int>(mode));
@@ -509,12 +509,7 @@ TEST_CASE("particle filter: a planner's arm-only rollout as a hint gives the sam
   ArmOnlyBuffers planned;
   const ArmOnlySpec spec{&tr, 0, start};
   planner_rollouts.run_arm_only({&spec, 1}, {}, planned);
-  const Belief prior =
-      sample_prior({{Pose{{0.5, 0.0, 0.03}, {1, 0, 0, 0}}, Pose{{0.5, 0.12, 0.03}, {1, 0, 0, 0}}},
-                    0.03,
-                    0.3,
-                    {}},
-                   16, Rng(8));
+  const Belief prior = two_box_prior(16, 8);
   ParticleFilter pf(panda_scene(), pool);
   Belief own = prior, hinted = prior;
   const PredictReport a = pf.predict(own, mo);
@@ -822,10 +817,7 @@ TEST_CASE("particle filter: a diverged particle rollout is dropped, the filter s
     b.set_pose(i, {{0.5 + 0.01 * static_cast<double>(i), 0.3, 0.03}, {1, 0, 0, 0}});
   }
   b.x[3] = kNaN;  // a corrupted particle: its rollout is invalid
-  ExecutedMotion mo;
-  mo.start = start;
-  mo.commands = tr;
-  mo.z.assign(tr.steps() / 10, 0);
+  const ExecutedMotion mo = unmeasured_motion(tr, start);
   const FilterReport r = pf.step(b, mo, Rng(1).split(0));
   CHECK(r.predict.invalid == 1);
   CHECK(r.update.dropped == 1);
@@ -843,12 +835,7 @@ TEST_CASE("particle filter: the same belief for 1 and 2 threads, bit for bit") {
   RolloutPool p1(panda_scene().model, 1), p2(panda_scene().model, 2);
   PandaRollouts truth_ro(panda_scene(), p1);
   const ExecutedMotion mo = measured_motion(truth_ro, tr, start, {{0.5, 0.0, 0.03}, {1, 0, 0, 0}});
-  const Belief prior =
-      sample_prior({{Pose{{0.5, 0.0, 0.03}, {1, 0, 0, 0}}, Pose{{0.5, 0.12, 0.03}, {1, 0, 0, 0}}},
-                    0.03,
-                    0.3,
-                    {}},
-                   20, Rng(21));
+  const Belief prior = two_box_prior(20, 21);
   ParticleFilter f1(panda_scene(), p1), f2(panda_scene(), p2);
   Belief a = prior, b = prior;
   const FilterReport ra = f1.step(a, mo, Rng(4).split(0));
