@@ -605,14 +605,16 @@ void BM_CorpusBreakdown(benchmark::State& state) {
 // (candidates sampled at 8 ms, evaluation every 5 steps); 4, 5: PlannerConfig::hold_after_touch
 // 0.1 s and 0.2 s; 6, 7: the Newton solver's tolerance 1e-6 (MuJoCo's default 1e-8) and at most
 // 10 iterations (100); 8: the planner unchanged, every particle 1 nm further in x; 9, 10: the CG
-// and PGS solvers; 11, 12: touch_step_margin 0.5 and 0.25 mm (1 mm). Measurements of what a
-// change could give, not the engine's defaults.
+// and PGS solvers; 11, 12: touch_step_margin 0.5 and 0.25 mm (1 mm); 13: MuJoCo's broadphase
+// instead of the scene's predefined contact pairs (mjCOL_DYNAMIC: the same contacts, found the
+// way panda_box.xml did before it listed them); 14: the sparse constraint Jacobian. Measurements
+// of what a change could give, not the engine's defaults.
 void BM_CorpusVariant(benchmark::State& state) {
   const int variant = static_cast<int>(state.range(0));
   const auto& corpus = tbe::bench::in_episode_corpus();
   const auto& ref_scene = planning_scene();
   // A fresh copy that no pool holds yet, so its options may still change.
-  static tbe::PandaScene scenes[13];
+  static tbe::PandaScene scenes[15];
   tbe::PandaScene& scene = scenes[variant];
   if (!scene.model) {
     scene = tbe::with_timestep(world_scene(), variant == 3 ? 0.008 : 0.004);
@@ -622,6 +624,8 @@ void BM_CorpusVariant(benchmark::State& state) {
     if (variant == 7) m->opt.iterations = 10;
     if (variant == 9) m->opt.solver = mjSOL_CG;
     if (variant == 10) m->opt.solver = mjSOL_PGS;
+    if (variant == 13) m->opt.collision = mjCOL_DYNAMIC;
+    if (variant == 14) m->opt.jacobian = mjJAC_SPARSE;
   }
   tbe::PlannerConfig cfg = corpus_config(tbe::RolloutMode::lazy, 20);
   if (variant == 1) cfg.stop_force = 5.0;
@@ -686,7 +690,9 @@ void BM_CorpusVariant(benchmark::State& state) {
                          "CG solver",
                          "PGS solver",
                          "touch_step_margin 0.5 mm",
-                         "touch_step_margin 0.25 mm"};
+                         "touch_step_margin 0.25 mm",
+                         "broadphase (mjCOL_DYNAMIC)",
+                         "sparse Jacobian"};
   state.SetLabel(names[variant]);
 }
 
@@ -726,7 +732,7 @@ BENCHMARK(BM_Corpus)
 // The leads' variants (lazy, 100 x 20, 2 threads, each with the default alongside).
 BENCHMARK(BM_CorpusVariant)
     ->ArgName("variant")
-    ->DenseRange(1, 12)
+    ->DenseRange(1, 14)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->Iterations(1);

@@ -32,6 +32,15 @@
   contact defaults (condim 3, solref 0.02 1, solimp 0.9 0.95 0.001): the resting box sinks
   0.108 mm into the table, so the keyframe puts its centre at z = 0.029892.
 
+  CONTACT PAIRS: collision="predefined" with every pair listed in <contact> below: the table
+  with each robot geom but link0's (welded to the world) and with the box, and the box with each
+  robot geom, with the parameters MuJoCo would mix from the two geoms (the finger pairs' solref
+  0.015 is the mean of the fingers' 0.01 and the others' 0.02). These are exactly the pairs
+  MuJoCo's broadphase would hand on, so the contacts and every step are bit-identical to the
+  default collision="all"; only the broadphase (an eigen-decomposition and two sorts every step,
+  the larger part of collision detection here) is skipped. A geom added to this scene needs its pairs here too
+  (tests/engine/mujoco/test_scenes.cpp checks the list against the broadphase's rule).
+
   SIZES: at most 50 contacts and 200 scalar constraints (MuJoCo's defaults are 100 and 500). A
   rollout's mjData is cleared at its start, and mj_resetData clears the njmax x njmax efc_AR block
   with it: 2 MB (36 us, three physics steps) at the defaults, 0.3 MB (7 us) here. The most seen in
@@ -50,7 +59,7 @@
   <include file="panda.xml"/>
 
   <option timestep="0.001" integrator="Euler" gravity="0 0 -9.81" cone="elliptic"
-          impratio="10"/>
+          impratio="10" collision="predefined"/>
   <size nconmax="50" njmax="200"/>
 
   <worldbody>
@@ -65,6 +74,34 @@
             conaffinity="1" friction="1 0.005 0.0001" rgba="0.2 0.5 0.9 1"/>
     </body>
   </worldbody>
+
+  <!-- The broadphase's pairs, listed (CONTACT PAIRS above); MuJoCo orders them by body pair. -->
+  <contact>
+    <pair geom1="table" geom2="link1_c0"/>
+    <pair geom1="table" geom2="link2_c0"/>
+    <pair geom1="table" geom2="link3_c0"/>
+    <pair geom1="table" geom2="link4_c0"/>
+    <pair geom1="table" geom2="link5_c0"/>
+    <pair geom1="table" geom2="link5_c1"/>
+    <pair geom1="table" geom2="link6_c0"/>
+    <pair geom1="table" geom2="link7_c0"/>
+    <pair geom1="table" geom2="hand_c0"/>
+    <pair geom1="table" geom2="left_finger_c0" solref="0.015 1"/>
+    <pair geom1="table" geom2="right_finger_c0" solref="0.015 1"/>
+    <pair geom1="table" geom2="box_geom"/>
+    <pair geom1="link0_c0" geom2="box_geom"/>
+    <pair geom1="link1_c0" geom2="box_geom"/>
+    <pair geom1="link2_c0" geom2="box_geom"/>
+    <pair geom1="link3_c0" geom2="box_geom"/>
+    <pair geom1="link4_c0" geom2="box_geom"/>
+    <pair geom1="link5_c0" geom2="box_geom"/>
+    <pair geom1="link5_c1" geom2="box_geom"/>
+    <pair geom1="link6_c0" geom2="box_geom"/>
+    <pair geom1="link7_c0" geom2="box_geom"/>
+    <pair geom1="hand_c0" geom2="box_geom"/>
+    <pair geom1="left_finger_c0" geom2="box_geom" solref="0.015 1"/>
+    <pair geom1="right_finger_c0" geom2="box_geom" solref="0.015 1"/>
+  </contact>
 
   <keyframe>
     <key name="home"

@@ -199,8 +199,13 @@ void SimulatedPanda::apply_truth_config(const std::string& name) {
     m.body_subtreemass[id] += delta;
     if (id == 0) break;
   }
-  // Friction of every geom.
+  // Friction of every geom, and of every predefined pair (which carries its own: the larger
+  // sliding friction of its geoms, scaled alike).
   for (int k = 0; k < m.ngeom; ++k) m.geom_friction[3 * k] *= t.friction_scale;
+  for (int p = 0; p < m.npair; ++p) {
+    m.pair_friction[5 * p] *= t.friction_scale;
+    m.pair_friction[5 * p + 1] *= t.friction_scale;
+  }
 }
 
 void SimulatedPanda::reset(const Pose& box_pose, const JointVector& q, double finger_width) {

@@ -87,22 +87,38 @@ PandaRollouts::PandaRollouts(const PandaScene& scene, RolloutPool& pool)
 
   // Arm-only steps skip MuJoCo's collision detection while the robot is clear of the table
   // (detail::table_clearance): with the box parked, the table is the only thing the robot could
-  // touch, if the scene has no explicit contact pairs, no other colliding geom, no robot geoms
-  // that may collide with each other, and geom margins well inside the bound.
-  bool only_table = ix_.table_geom >= 0 && m.npair == 0;
-  auto collides = [&m](int g) { return m.geom_contype[g] != 0 || m.geom_conaffinity[g] != 0; };
-  for (int g = 0; g < m.ngeom && only_table; ++g) {
-    if (!collides(g)) continue;
-    if (m.geom_margin[g] > 0.5 * detail::kTableNear) only_table = false;
-    if (!is_robot_geom_[static_cast<std::size_t>(g)] && g != ix_.box_geom && g != ix_.table_geom)
-      only_table = false;
-  }
-  for (int a : ix_.robot_geoms) {
-    for (int b : ix_.robot_geoms) {
-      if (m.geom_bodyid[a] == m.geom_bodyid[b]) continue;
-      if ((m.geom_contype[a] & m.geom_conaffinity[b]) ||
-          (m.geom_contype[b] & m.geom_conaffinity[a])) {
+  // touch, if every geom pair MuJoCo may test is the table with a robot geom or involves the box,
+  // with margins well inside the bound. The pairs it may test: the scene's predefined pairs
+  // (unless collision = dynamic) and, unless collision = predefined, those its broadphase admits:
+  // then no other geom may collide at all, nor two robot geoms with each other.
+  bool only_table = ix_.table_geom >= 0;
+  const auto is_robot = [this](int g) { return is_robot_geom_[static_cast<std::size_t>(g)] != 0; };
+  const auto table_or_box_pair = [&](int a, int b) {
+    return a == ix_.box_geom || b == ix_.box_geom || (a == ix_.table_geom && is_robot(b)) ||
+           (b == ix_.table_geom && is_robot(a));
+  };
+  if (m.opt.collision != mjCOL_DYNAMIC) {
+    for (int p = 0; p < m.npair && only_table; ++p) {
+      if (!table_or_box_pair(m.pair_geom1[p], m.pair_geom2[p]) ||
+          m.pair_margin[p] > 0.5 * detail::kTableNear) {
         only_table = false;
+      }
+    }
+  }
+  if (m.opt.collision != mjCOL_PAIR) {
+    auto collides = [&m](int g) { return m.geom_contype[g] != 0 || m.geom_conaffinity[g] != 0; };
+    for (int g = 0; g < m.ngeom && only_table; ++g) {
+      if (!collides(g)) continue;
+      if (m.geom_margin[g] > 0.5 * detail::kTableNear) only_table = false;
+      if (!is_robot(g) && g != ix_.box_geom && g != ix_.table_geom) only_table = false;
+    }
+    for (int a : ix_.robot_geoms) {
+      for (int b : ix_.robot_geoms) {
+        if (m.geom_bodyid[a] == m.geom_bodyid[b]) continue;
+        if ((m.geom_contype[a] & m.geom_conaffinity[b]) ||
+            (m.geom_contype[b] & m.geom_conaffinity[a])) {
+          only_table = false;
+        }
       }
     }
   }

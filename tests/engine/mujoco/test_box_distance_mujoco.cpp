@@ -346,11 +346,14 @@ PoseSet poses_near(const mjModel& m, const mjData& d, const std::vector<int>& ha
   return p;
 }
 
-// Copies the model, gives the box and the hand-side geoms the margin, and returns the copy.
+// Copies the model, gives the box and the hand-side geoms the margin, and returns the copy. The
+// copy collides by MuJoCo's broadphase, whose pairs take the geoms' margins (a scene's predefined
+// pairs, panda_box.xml's, carry their own).
 std::unique_ptr<mjModel, ModelDeleter> with_margin(const mjModel& m0, int box_geom,
                                                    const std::vector<int>& hand) {
   std::unique_ptr<mjModel, ModelDeleter> m(mj_copyModel(nullptr, &m0));
   REQUIRE(m != nullptr);
+  m->opt.collision = mjCOL_DYNAMIC;
   m->geom_margin[box_geom] = kMargin;
   m->geom_gap[box_geom] = 0.0;
   for (int g : hand) {

@@ -385,3 +385,144 @@ TEST_CASE("scenes: gravity compensation holds the Panda at home and the box rest
   CHECK(arm_drift < 1e-6);
   CHECK(box_shift < 1e-5);
 }
+
+// panda_box.xml lists its contact pairs (<contact><pair>, option collision="predefined") so that
+// MuJoCo skips its broadphase; the list must be exactly the geom pairs the broadphase would hand
+// on, in its order (body pairs by ascending ids, then the geoms of each body in id order), with
+// the parameters MuJoCo mixes from two geoms. A geom added to the scene without its pairs, a pair
+// out of order or a pair parameter that the geoms would not give fails here.
+TEST_CASE("scenes: panda_box.xml's predefined contact pairs are the broadphase's, in its order") {
+  UniqueModel m = require_scene("panda_box.xml");
+  CHECK(m->opt.collision == mjCOL_PAIR);
+  CHECK(m->nexclude == 0);
+  const bool filter_parent = (m->opt.disableflags & mjDSBL_FILTERPARENT) == 0;
+  std::vector<std::pair<int, int>> expected;
+  for (int b1 = 0; b1 < m->nbody; ++b1) {
+    for (int b2 = b1 + 1; b2 < m->nbody; ++b2) {
+      const int w1 = m->body_weldid[b1];
+      const int w2 = m->body_weldid[b2];
+      if (w1 == w2) continue;  // one rigid body
+      // A parent and its child never collide (the world excepted).
+      if (filter_parent && w1 != 0 && w2 != 0 &&
+          (w1 == m->body_weldid[m->body_parentid[w2]] ||
+           w2 == m->body_weldid[m->body_parentid[w1]])) {
+        continue;
+      }
+      for (int g1 = m->body_geomadr[b1]; g1 < m->body_geomadr[b1] + m->body_geomnum[b1]; ++g1) {
+        for (int g2 = m->body_geomadr[b2]; g2 < m->body_geomadr[b2] + m->body_geomnum[b2]; ++g2) {
+          if ((m->geom_contype[g1] & m->geom_conaffinity[g2]) ||
+              (m->geom_contype[g2] & m->geom_conaffinity[g1])) {
+            expected.emplace_back(g1, g2);
+          }
+        }
+      }
+    }
+  }
+  REQUIRE(m->npair == static_cast<int>(expected.size()));
+  for (int p = 0; p < m->npair; ++p) {
+    const auto [g1, g2] = expected[static_cast<std::size_t>(p)];
+    CAPTURE(p);
+    INFO("expected ", std::string(mj_id2name(m.get(), mjOBJ_GEOM, g1)), " x ",
+         std::string(mj_id2name(m.get(), mjOBJ_GEOM, g2)));
+    REQUIRE(m->pair_geom1[p] == g1);
+    REQUIRE(m->pair_geom2[p] == g2);
+    CHECK(m->pair_dim[p] == std::max(m->geom_condim[g1], m->geom_condim[g2]));
+    const double slide = std::max(m->geom_friction[3 * g1], m->geom_friction[3 * g2]);
+    const double spin = std::max(m->geom_friction[3 * g1 + 1], m->geom_friction[3 * g2 + 1]);
+    const double roll = std::max(m->geom_friction[3 * g1 + 2], m->geom_friction[3 * g2 + 2]);
+    const std::array<double, 5> friction = {slide, slide, spin, roll, roll};
+    for (int k = 0; k < 5; ++k) CHECK(m->pair_friction[5 * p + k] == friction[k]);
+    const double mix = m->geom_solmix[g1] / (m->geom_solmix[g1] + m->geom_solmix[g2]);
+    for (int k = 0; k < mjNREF; ++k) {
+      CHECK(m->pair_solref[mjNREF * p + k] ==
+            mix * m->geom_solref[mjNREF * g1 + k] + (1 - mix) * m->geom_solref[mjNREF * g2 + k]);
+    }
+    for (int k = 0; k < mjNIMP; ++k) {
+      CHECK(m->pair_solimp[mjNIMP * p + k] ==
+            mix * m->geom_solimp[mjNIMP * g1 + k] + (1 - mix) * m->geom_solimp[mjNIMP * g2 + k]);
+    }
+    CHECK(m->pair_margin[p] == std::max(m->geom_margin[g1], m->geom_margin[g2]));
+    CHECK(m->pair_gap[p] == std::max(m->geom_gap[g1], m->geom_gap[g2]));
+  }
+}
+
+// The same world stepped with the predefined pairs and with MuJoCo's broadphase (the same model,
+// collision = dynamic) stays bit-identical through contacts of every kind: the hand driven
+// straight down from home (gravity compensation and a Cartesian spring towards a point below the
+// table) onto a box on the table, a finger first, then the arm let go.
+TEST_CASE("scenes: panda_box.xml steps bit-identically with its pairs and with the broadphase") {
+  UniqueModel pairs = require_scene("panda_box.xml");
+  UniqueModel dynamic(mj_copyModel(nullptr, pairs.get()));
+  REQUIRE(dynamic != nullptr);
+  dynamic->opt.collision = mjCOL_DYNAMIC;
+  const mjModel& m = *pairs;
+  const tbe::DataPtr a = tbe::make_data(m);
+  const tbe::DataPtr b = tbe::make_data(*dynamic);
+  const int box = id_of(m, mjOBJ_BODY, "box");
+  const int table = id_of(m, mjOBJ_GEOM, "table");
+  const int left_finger = id_of(m, mjOBJ_BODY, "left_finger");
+  const int right_finger = id_of(m, mjOBJ_BODY, "right_finger");
+  const int tcp = id_of(m, mjOBJ_SITE, "tcp");
+  const int box_qpos = m.jnt_qposadr[m.body_jntadr[box]];
+  std::array<double, 3> target{};
+  for (mjData* d : {a.get(), b.get()}) {
+    mj_resetDataKeyframe(&m, d, id_of(m, mjOBJ_KEY, "home"));
+    mj_forward(&m, d);
+    target = {d->site_xpos[3 * tcp], 0.0, -0.05};
+    d->qpos[box_qpos] = target[0];  // beneath the hand, under one finger
+    d->qpos[box_qpos + 1] = 0.03;
+    mj_forward(&m, d);
+  }
+  std::vector<double> jac(static_cast<std::size_t>(3 * m.nv));  // (3 x nv)
+  int robot_box = 0, finger_box = 0, robot_table = 0, box_table = 0;
+  int first_difference = -1;
+  for (int step = 0; step < 3000 && first_difference < 0; ++step) {
+    for (mjData* d : {a.get(), b.get()}) {
+      mj_jacSite(&m, d, jac.data(), nullptr, tcp);
+      std::array<double, 3> force{};  // N at the tcp
+      for (int k = 0; k < 3; ++k) {
+        double v = 0;
+        for (int j = 0; j < m.nv; ++j)
+          v += jac[static_cast<std::size_t>(k * m.nv + j)] * d->qvel[j];
+        force[k] = 200 * (target[k] - d->site_xpos[3 * tcp + k]) - 40 * v;
+      }
+      for (int i = 0; i < 7; ++i) {
+        const int dof = m.jnt_dofadr[joint_id(m, i + 1)];
+        double tau = d->qfrc_bias[dof] - 0.5 * d->qvel[dof];
+        for (int k = 0; k < 3; ++k) tau += jac[static_cast<std::size_t>(k * m.nv + dof)] * force[k];
+        d->ctrl[id_of(m, mjOBJ_ACTUATOR, "actuator" + std::to_string(i + 1))] =
+            step < 1500 ? tau : 0.0;  // 1.5 s pressed down, then let go
+      }
+    }
+    mj_step(&m, a.get());
+    mj_step(dynamic.get(), b.get());
+    if (!std::equal(a->qpos, a->qpos + m.nq, b->qpos) ||
+        !std::equal(a->qvel, a->qvel + m.nv, b->qvel) || a->ncon != b->ncon) {
+      first_difference = step;
+    }
+    for (int c = 0; c < a->ncon; ++c) {
+      const mjContact& con = a->contact[c];
+      const int body1 = m.geom_bodyid[con.geom1];
+      const int body2 = m.geom_bodyid[con.geom2];
+      const bool has_box = body1 == box || body2 == box;
+      const bool has_table = con.geom1 == table || con.geom2 == table;
+      if (has_box && has_table) {
+        ++box_table;
+      } else if (has_box) {
+        ++robot_box;
+        const int other = body1 == box ? body2 : body1;
+        if (other == left_finger || other == right_finger) ++finger_box;
+      } else if (has_table) {
+        ++robot_table;
+      }
+    }
+  }
+  MESSAGE("contacts: robot-box ", robot_box, " (fingers ", finger_box, "), robot-table ",
+          robot_table, ", box-table ", box_table);
+  CHECK(first_difference == -1);
+  CHECK(finger_box > 0);
+  CHECK(robot_box > finger_box);
+  CHECK(robot_table > 0);
+  CHECK(box_table > 0);
+  CHECK(total_warnings(*a) == 0);
+}

@@ -476,9 +476,29 @@ TEST_CASE("SimulatedPanda: the truth world's physics can differ from the scene")
   CHECK(ix.box_half_size[0] == doctest::Approx(0.06));
   CHECK(m.geom_friction[3 * ix.box_geom] == doctest::Approx(0.5));
   CHECK(m.geom_friction[3 * ix.table_geom] == doctest::Approx(0.5));
+  // The scene's predefined contact pairs carry their own friction, scaled alike.
+  REQUIRE(m.npair > 0);
+  for (int p = 0; p < m.npair; ++p) {
+    CAPTURE(p);
+    CHECK(m.pair_friction[5 * p] == doctest::Approx(0.5));
+    CHECK(m.pair_friction[5 * p + 1] == doctest::Approx(0.5));
+    CHECK(m.pair_friction[5 * p + 2] == doctest::Approx(0.005));  // torsional: unchanged
+  }
   sim.reset(box_at(0.5, 0.1), kHome);
   tbe::ControlLoop loop(sim);
   loop.hold(300);
+  // The contacts in use (the box on the table) slide with the scaled friction.
+  const mjData& d = sim.truth_data();
+  int box_table = 0;
+  for (int c = 0; c < d.ncon; ++c) {
+    const mjContact& con = d.contact[c];
+    if ((con.geom1 == ix.table_geom && con.geom2 == ix.box_geom) ||
+        (con.geom2 == ix.table_geom && con.geom1 == ix.box_geom)) {
+      ++box_table;
+      CHECK(con.friction[0] == doctest::Approx(0.5));
+    }
+  }
+  CHECK(box_table > 0);
   const tbe::Pose p = sim.true_box_pose();
   MESSAGE("bigger box after 0.3 s: z = " << p.pos[2] << " m (nominal 0.03 + 0.005)");
   CHECK(std::abs(p.pos[2] - 0.035) < 1e-3);

@@ -635,6 +635,7 @@ TEST_CASE(
     "bit-identical, and every step's state is recorded") {
   RolloutPool pool(panda_scene().model, 2);
   PandaRollouts ro(panda_scene(), pool);
+  REQUIRE(ro.skips_clear_collisions());  // panda_box.xml allows it (its predefined pairs too)
   // Down from 25 cm above the table to the push height and along it: clear of the table first,
   // the fingers within 1 cm of it later (MuJoCo's collision test runs there again).
   JointState start;

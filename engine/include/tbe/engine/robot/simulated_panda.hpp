@@ -62,9 +62,10 @@ namespace tbe {
 // its mjData is made.
 struct TruthWorldConfig {
   double box_mass_scale = 1.0;  // > 0; multiplies the box body's mass and inertia
-  double friction_scale = 1.0;  // > 0; multiplies the sliding friction of EVERY geom (MuJoCo
-                                // takes the larger of two geoms' coefficients, so scaling only
-                                // the box would often change nothing)
+  double friction_scale = 1.0;  // > 0; multiplies the sliding friction of EVERY geom and
+                                // predefined contact pair (MuJoCo takes the larger of two geoms'
+                                // coefficients, so scaling only the box would often change
+                                // nothing)
   std::array<double, 3> box_size_error{0, 0, 0};  // m, added to the box geom's half sizes (the
                                                   // result must stay > 1 mm); the inertia follows
                                                   // the new size; reset() raises the box by

@@ -192,6 +192,9 @@ class PandaRollouts {
   PandaRollouts(const PandaScene& scene, RolloutPool& pool);
 
   [[nodiscard]] const PandaIndex& index() const { return ix_; }
+  // Whether run_arm_only skips collision detection at steps clear of the table (the scene
+  // allows it: see run_arm_only) when PandaRolloutOptions::skip_clear_collisions is set.
+  [[nodiscard]] bool skips_clear_collisions() const { return no_contact_model_ != nullptr; }
   [[nodiscard]] RolloutPool& pool() const { return *pool_; }
   // P, the number of hand-side collision primitives.
   [[nodiscard]] std::size_t primitive_count() const { return prim_type_.size(); }
@@ -207,10 +210,10 @@ class PandaRollouts {
 
   // The arm alone: the box is parked 50 m above the table and held there, so only the robot
   // (and its contacts with the table) is simulated. Where the table is the only thing left to
-  // touch (no other colliding geom, no explicit pairs, no robot self-collision), a step whose
-  // robot geoms are all 1 cm or more above the table's top skips MuJoCo's collision detection,
-  // which would find nothing there (a quarter of an arm-only step's instructions). Same errors as
-  // run().
+  // touch (every geom pair MuJoCo may test is the table with a robot geom or involves the box:
+  // skips_clear_collisions()), a step whose robot geoms are all 1 cm or more above the table's
+  // top skips MuJoCo's collision detection, which would find nothing there (a quarter of an
+  // arm-only step's instructions). Same errors as run().
   void run_arm_only(std::span<const ArmOnlySpec> specs, const PandaRolloutOptions& opt,
                     ArmOnlyBuffers& out);
 
