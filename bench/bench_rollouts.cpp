@@ -10,6 +10,7 @@
 #include <ctime>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "tbe/engine/mujoco/scene.hpp"
 #include "tbe/engine/rollouts/panda_rollouts.hpp"
@@ -52,14 +53,18 @@ void BM_RolloutThroughput(benchmark::State& state) {
 BENCHMARK(BM_RolloutThroughput)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // The 2-thread speed-up, timed alternately in one run so that machine drift cancels.
-// ratio_2_over_1 is the wall-clock ratio of the rollout pool. On a machine shared with other work
-// it cannot show the speed-up (Linux autogroup scheduling gives each session a fair share of the
-// cores whatever its thread count), so each repetition also times a reference with no shared
-// state at all: the same fixed arithmetic, split over two plain threads or run on one.
-// machine_ratio_2_over_1 is that reference's ratio, the parallelism the machine gave this process
+// ratio_2_over_1 is the wall-clock ratio of the rollout pool. What two threads can give depends on
+// the machine: on a machine shared with other work Linux autogroup scheduling gives each session a
+// fair share of the cores whatever its thread count, and two virtual CPUs that share a physical
+// core (or its memory bandwidth) run MuJoCo well below twice as fast. So each repetition also
+// times a reference of the same work without the pool's scheduling: the same rollouts, even ones
+// and odd ones on two single-thread pools, on two plain threads at once or one after the other.
+// machine_ratio_2_over_1 is that reference's ratio, the parallelism the machine gave this work
 // during the run; efficiency = ratio_2_over_1 / machine_ratio_2_over_1 is the share of it the pool
-// turned into speed-up. cpu_ratio_2_over_1 is 1-thread CPU time / the calling thread's CPU time
-// with 2 threads: the speed-up on two dedicated cores if the threads share the work evenly.
+// turned into speed-up. work_split = the process's CPU time / the calling thread's during the
+// pool's 2-thread runs: 2 when the two threads share the work evenly, 1 when one does it all.
+// register_ratio_2_over_1 is an arithmetic-only reference (no memory traffic) for comparison: it
+// shows two cores where the rollouts' reference shows fewer when the CPUs share a core.
 double thread_cpu_seconds() {
   timespec t{};
   clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
@@ -93,37 +98,64 @@ double reference_seconds(std::uint64_t rounds, bool two_threads) {
   return std::chrono::duration<double>(b - a).count();
 }
 
+double process_cpu_seconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
 void BM_ThreadRatio(benchmark::State& state) {
   RolloutPool pool1(scene().model, 1), pool2(scene().model, 2);
+  RolloutPool pool_a(scene().model, 1), pool_b(scene().model, 1);
   PandaRollouts ro1(scene(), pool1), ro2(scene(), pool2);
+  PandaRollouts ro_a(scene(), pool_a), ro_b(scene(), pool_b);
   const Motion& mo = motion(0);
   const auto specs = particle_specs(mo, paper_prior(32));
-  PandaRolloutBuffers out;
+  std::vector<PandaRolloutSpec> even, odd;  // the reference's halves
+  for (std::size_t i = 0; i < specs.size(); ++i) (i % 2 == 0 ? even : odd).push_back(specs[i]);
+  PandaRolloutBuffers out, out_a, out_b;
   PandaRolloutOptions opt;
   using clock = std::chrono::steady_clock;
-  // The reference's size: about as long as the 1-thread rollouts, so that both see the same load.
+  const auto reference = [&](bool two_threads) {
+    const auto a = clock::now();
+    if (two_threads) {
+      std::thread other([&] { ro_b.run(odd, opt, out_b); });
+      ro_a.run(even, opt, out_a);
+      other.join();
+    } else {
+      ro_a.run(even, opt, out_a);
+      ro_b.run(odd, opt, out_b);
+    }
+    return std::chrono::duration<double>(clock::now() - a).count();
+  };
+  // The register reference's size: about as long as the 1-thread rollouts.
   const auto w = clock::now();
   ro1.run(specs, opt, out);
   const double one = std::chrono::duration<double>(clock::now() - w).count();
   constexpr std::uint64_t kProbe = 1 << 22;
   const double probe = reference_seconds(kProbe, false);
   const auto rounds = static_cast<std::uint64_t>(static_cast<double>(kProbe) * one / probe) + 1;
-  double t1 = 0, t2 = 0, c1 = 0, c2 = 0, m1 = 0, m2 = 0;
+  double t1 = 0, t2 = 0, c1 = 0, c2 = 0, p2 = 0, m1 = 0, m2 = 0, r1 = 0, r2 = 0;
   for (auto _ : state) {
     const double ca = thread_cpu_seconds();
     const auto a = clock::now();
     ro1.run(specs, opt, out);
     const auto b = clock::now();
     const double cb = thread_cpu_seconds();
+    const double pb = process_cpu_seconds();
     ro2.run(specs, opt, out);
     const auto c = clock::now();
     const double cc = thread_cpu_seconds();
-    m1 += reference_seconds(rounds, false);
-    m2 += reference_seconds(rounds, true);
+    const double pc = process_cpu_seconds();
+    m1 += reference(false);
+    m2 += reference(true);
+    r1 += reference_seconds(rounds, false);
+    r2 += reference_seconds(rounds, true);
     t1 += std::chrono::duration<double>(b - a).count();
     t2 += std::chrono::duration<double>(c - b).count();
     c1 += cb - ca;
     c2 += cc - cb;
+    p2 += pc - pb;
   }
   const double steps = static_cast<double>(specs.size() * mo.tr.steps() * state.iterations());
   state.counters["steps_per_s_1"] = steps / t1;
@@ -131,7 +163,9 @@ void BM_ThreadRatio(benchmark::State& state) {
   state.counters["ratio_2_over_1"] = t1 / t2;
   state.counters["cpu_steps_per_s_1"] = steps / c1;
   state.counters["cpu_ratio_2_over_1"] = c1 / c2;
+  state.counters["work_split"] = p2 / c2;
   state.counters["machine_ratio_2_over_1"] = m1 / m2;
+  state.counters["register_ratio_2_over_1"] = r1 / r2;
   state.counters["efficiency"] = (t1 / t2) / (m1 / m2);
 }
 BENCHMARK(BM_ThreadRatio)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(5);

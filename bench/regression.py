@@ -99,22 +99,26 @@ def in_episode_ratio(bench_dir):
 
 def thread_ratio(bench_dir):
     """BM_ThreadRatio's counters: the pool's 2-thread / 1-thread wall-clock ratio, the reference's
-    (machine_ratio_2_over_1), their quotient (efficiency) and the CPU-time work split."""
+    (machine_ratio_2_over_1: the same rollouts on two plain threads), their quotient (efficiency),
+    the work split and the arithmetic-only reference."""
     t = run_bench(os.path.join(bench_dir, "tbe_bench_rollouts"), "^BM_ThreadRatio")
     return find(t, "BM_ThreadRatio")
 
 
-# The thread check. Other work on the machine lowers a wall-clock speed-up (Linux autogroup
-# scheduling gives every session a fair share of the cores, whatever its thread count), so
-# BM_ThreadRatio also times a reference that scales perfectly (plain threads, no shared state),
-# interleaved with the pool's runs. A try is conclusive when the reference shows that the machine
-# gave at least `threads_machine_min` of a second core; it passes when the pool turned at least
-# `threads_efficiency` of that parallelism into speed-up (on an idle machine the reference is
-# 2.0, so this is a speed-up of 2 x threads_efficiency) and the calling thread did at most
-# 1 / threads_cpu_split of the work. The check passes on the first conclusive try that passes
-# and fails on a conclusive try that does not: a pool that lost its parallelism fails whatever
-# the load. When no try of TRIES is conclusive, a fully loaded machine cannot show a speed-up at
-# all; the check then says so and judges the work split and the efficiency of the last try only.
+# The thread check. What two threads can give depends on the machine: other work lowers a
+# wall-clock speed-up (Linux autogroup scheduling gives every session a fair share of the cores,
+# whatever its thread count), and two virtual CPUs that share a physical core or its memory
+# bandwidth run MuJoCo well below twice as fast.
+# So BM_ThreadRatio also times a reference of the same work without the pool's scheduling (the
+# same rollouts, halved between two single-thread pools on two plain threads), interleaved with
+# the pool's runs. A try is conclusive when the reference shows that the machine gave at least
+# `threads_machine_min` of a second core; it passes when the pool turned at least
+# `threads_efficiency` of that parallelism into speed-up and the calling thread did at most
+# 1 / threads_work_split of the work (the process's CPU time over the calling thread's). The check
+# passes on the first conclusive try that passes and fails on a conclusive try that does not: a
+# pool that lost its parallelism fails whatever the load. When no try of TRIES is conclusive, the
+# machine cannot show a speed-up at all; the check then says so and judges the work split and the
+# efficiency of the last try only.
 TRIES = 3
 
 
@@ -122,15 +126,16 @@ def thread_check(bench_dir, floors):
     """Returns (ok, lines to print)."""
     machine_min = floors["threads_machine_min"]
     eff_floor = floors["threads_efficiency"]
-    split_floor = floors["threads_cpu_split"]
+    split_floor = floors["threads_work_split"]
     lines = []
     for attempt in range(1, TRIES + 1):
         b = thread_ratio(bench_dir)
         ratio, machine = b["ratio_2_over_1"], b["machine_ratio_2_over_1"]
-        eff, split = b["efficiency"], b["cpu_ratio_2_over_1"]
+        eff, split = b["efficiency"], b["work_split"]
         ok = eff >= eff_floor and split >= split_floor
         conclusive = machine >= machine_min
-        lines.append(f"  try   threads_2_over_1 {ratio:8.2f}  reference {machine:.2f}, efficiency "
+        lines.append(f"  try   threads_2_over_1 {ratio:8.2f}  reference {machine:.2f} "
+                     f"(arithmetic only {b['register_ratio_2_over_1']:.2f}), efficiency "
                      f"{eff:.2f} (>= {eff_floor}), work split {split:.2f} (>= {split_floor})"
                      f"{'' if conclusive else f', machine gave < {machine_min} cores: inconclusive'}"
                      f"  (try {attempt} of {TRIES})")
