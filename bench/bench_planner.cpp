@@ -607,14 +607,16 @@ void BM_CorpusBreakdown(benchmark::State& state) {
 // 10 iterations (100); 8: the planner unchanged, every particle 1 nm further in x; 9, 10: the CG
 // and PGS solvers; 11, 12: touch_step_margin 0.5 and 0.25 mm (1 mm); 13: MuJoCo's broadphase
 // instead of the scene's predefined contact pairs (mjCOL_DYNAMIC: the same contacts, found the
-// way panda_box.xml did before it listed them); 14: the sparse constraint Jacobian. Measurements
+// way panda_box.xml did before it listed them); 14: the sparse constraint Jacobian; 15, 16: the
+// early stop at 3 N and 2 N (as 1; the YAML key early_stop_force moves robot, planner and filter
+// together, which a corpus of the 10 N robot's beliefs cannot show). Measurements
 // of what a change could give, not the engine's defaults.
 void BM_CorpusVariant(benchmark::State& state) {
   const int variant = static_cast<int>(state.range(0));
   const auto& corpus = tbe::bench::in_episode_corpus();
   const auto& ref_scene = planning_scene();
   // A fresh copy that no pool holds yet, so its options may still change.
-  static tbe::PandaScene scenes[15];
+  static tbe::PandaScene scenes[17];
   tbe::PandaScene& scene = scenes[variant];
   if (!scene.model) {
     scene = tbe::with_timestep(world_scene(), variant == 3 ? 0.008 : 0.004);
@@ -629,6 +631,8 @@ void BM_CorpusVariant(benchmark::State& state) {
   }
   tbe::PlannerConfig cfg = corpus_config(tbe::RolloutMode::lazy, 20);
   if (variant == 1) cfg.stop_force = 5.0;
+  if (variant == 15) cfg.stop_force = 3.0;
+  if (variant == 16) cfg.stop_force = 2.0;
   if (variant == 4) cfg.hold_after_touch = 0.1;
   if (variant == 5) cfg.hold_after_touch = 0.2;
   if (variant == 11) cfg.touch_step_margin = 0.0005;
@@ -692,7 +696,9 @@ void BM_CorpusVariant(benchmark::State& state) {
                          "touch_step_margin 0.5 mm",
                          "touch_step_margin 0.25 mm",
                          "broadphase (mjCOL_DYNAMIC)",
-                         "sparse Jacobian"};
+                         "sparse Jacobian",
+                         "stop at 3 N",
+                         "stop at 2 N"};
   state.SetLabel(names[variant]);
 }
 
@@ -732,7 +738,7 @@ BENCHMARK(BM_Corpus)
 // The leads' variants (lazy, 100 x 20, 2 threads, each with the default alongside).
 BENCHMARK(BM_CorpusVariant)
     ->ArgName("variant")
-    ->DenseRange(1, 14)
+    ->DenseRange(1, 16)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->Iterations(1);

@@ -252,6 +252,14 @@ void read_into(const YAML::Node& root, const std::string& file, EpisodeConfig& c
       {"contact_threshold", [&](auto& n, auto& k) { c.contact_threshold = r.positive(n, k); }},
       {"retreat_height", [&](auto& n, auto& k) { c.retreat_height = r.non_negative(n, k); }},
       {"settle_time", [&](auto& n, auto& k) { c.settle_time = r.non_negative(n, k); }},
+      {"early_stop_force",
+       [&](auto& n, auto& k) {
+         // The robot's early stop and its model in the planner's and the filter's rollouts: one
+         // key, as the three must agree.
+         const double f = r.positive(n, k);
+         if (!(f < c.loop.reflex_force)) r.fail(k, "must be below the reflex force (30 N)");
+         c.loop.early_stop_force = c.planner.stop_force = c.filter.stop_force = f;
+       }},
       {"weight_floor_factor",
        [&](auto& n, auto& k) {
          c.filter.resample.weight_floor_factor = r.non_negative(n, k);
