@@ -240,6 +240,10 @@ TEST_CASE("the shipped experiment configs in tools/configs load") {
   const auto faults = tbe::load_simulated_config(dir / "sensor_faults.yaml");
   CHECK(faults.robot.faults.sensor_dropout_rate == 0.01);
   CHECK(faults.robot.faults.torque_bias_drift[4] == 0.01);
+  const auto stop = tbe::load_simulated_config(dir / "early_stop_3n.yaml");
+  CHECK(stop.episode.loop.early_stop_force == 3.0);
+  CHECK(stop.episode.planner.stop_force == 3.0);
+  CHECK(stop.episode.filter.stop_force == 3.0);
 }
 
 TEST_CASE("a scenario section sets the prior's modes, the truth draw and the episode's budget") {
