@@ -37,6 +37,7 @@ velocity_scale: 0.5       # share of the Panda's velocity limits candidates use
 acceleration_scale: 0.5
 settle_time: 0.3          # s held after each motion; the filter lets pushed boxes settle as long
 early_stop_force: 10      # N: the robot ends a motion above this ||F_ext||; planner and filter model it
+grasp_early_stop_force: 10  # N: the same during the grasp's motions (the lift carries the box)
 retreat_height: 0.08      # m the hand is lifted after a motion that measured a contact (0: off)
 weight_floor_factor: 0.1  # resample when any weight < factor / N
 contact_samples: 2000     # M, candidates of the contact-aware resampling

@@ -71,9 +71,7 @@ ControlLoop::ControlLoop(RobotBackend& backend, const ControlLoopConfig& config)
   if (std::isnan(cfg_.reflex_force) || !(cfg_.reflex_force > 0)) {
     throw InputError("control loop: reflex_force must be positive");
   }
-  if (std::isnan(cfg_.early_stop_force) || !(cfg_.early_stop_force > 0)) {
-    throw InputError("control loop: early_stop_force must be positive (+inf disables it)");
-  }
+  set_early_stop_force(cfg_.early_stop_force);
   if (cfg_.max_missed_cycles < 1) throw InputError("control loop: max_missed_cycles must be >= 1");
   if (cfg_.max_sensor_dropouts < 1) {
     throw InputError("control loop: max_sensor_dropouts must be >= 1");
@@ -191,6 +189,13 @@ bool ControlLoop::count_cycle(const CycleReport& report, MotionOutcome& out) {
     return false;
   }
   return true;
+}
+
+void ControlLoop::set_early_stop_force(double force) {
+  if (std::isnan(force) || !(force > 0)) {
+    throw InputError("control loop: early_stop_force must be positive (+inf disables it)");
+  }
+  cfg_.early_stop_force = force;
 }
 
 MotionOutcome ControlLoop::run(const Callback& callback, std::uint64_t max_cycles) {

@@ -260,6 +260,12 @@ void read_into(const YAML::Node& root, const std::string& file, EpisodeConfig& c
          if (!(f < c.loop.reflex_force)) r.fail(k, "must be below the reflex force (30 N)");
          c.loop.early_stop_force = c.planner.stop_force = c.filter.stop_force = f;
        }},
+      {"grasp_early_stop_force",
+       [&](auto& n, auto& k) {
+         const double f = r.positive(n, k);
+         if (!(f < c.loop.reflex_force)) r.fail(k, "must be below the reflex force (30 N)");
+         c.grasp.early_stop_force = f;
+       }},
       {"weight_floor_factor",
        [&](auto& n, auto& k) {
          c.filter.resample.weight_floor_factor = r.non_negative(n, k);

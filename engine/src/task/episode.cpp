@@ -162,6 +162,9 @@ void validate(const EpisodeConfig& c) {
   if (!(c.contact_threshold > 0) || !std::isfinite(c.contact_threshold)) {
     throw InputError("contact_threshold must be positive");
   }
+  if (std::isnan(c.grasp.early_stop_force) || !(c.grasp.early_stop_force > 0)) {
+    throw InputError("grasp.early_stop_force must be positive");
+  }
   validate(c.planner);
 }
 
@@ -184,6 +187,13 @@ GraspOutcome execute_grasp(const PandaScene& model, ControlLoop& robot, const Po
   target.position = {grasp_point[0], grasp_point[1], grasp_point[2] + cfg.grasp.lift_height};
   const IkResult up = solve_ik(*model.model, d, model.index, target, at.q, ik, ik_rng.split(2));
   if (!pre.success || !at.success || !up.success) return {true, {}};
+  // The grasp's own early-stop threshold, the loop's restored on every way out.
+  struct RestoreStop {
+    ControlLoop& loop;
+    double force;
+    ~RestoreStop() { loop.set_early_stop_force(force); }
+  } restore{robot, robot.config().early_stop_force};
+  robot.set_early_stop_force(cfg.grasp.early_stop_force);
   ExecutionConfig gc;
   gc.gains = JointGains{grasp_gains().stiffness, grasp_gains().damping};
   gc.contact_threshold = cfg.contact_threshold;

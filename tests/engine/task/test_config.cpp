@@ -105,6 +105,7 @@ TEST_CASE("tools/example_config.yaml holds exactly the defaults") {
   CHECK(c.loop.early_stop_force == d.loop.early_stop_force);
   CHECK(c.planner.stop_force == d.planner.stop_force);
   CHECK(c.filter.stop_force == d.filter.stop_force);
+  CHECK(c.grasp.early_stop_force == d.grasp.early_stop_force);
   CHECK(c.retreat_height == d.retreat_height);
   const auto& r = c.filter.resample;
   const auto& rd = d.filter.resample;
@@ -125,11 +126,13 @@ TEST_CASE("values from the file override the base, and bad files are one-line er
   const auto ok = write("ok.yaml",
                         "particles: 40\nweight_term: history\nprior_offset: [0.01, 0.2]\n"
                         "near_contact_margin: 0.005\ntouch_step_margin: 0.002\n"
-                        "reading_grouping: each\nearly_stop_force: 4\n");
+                        "reading_grouping: each\nearly_stop_force: 4\n"
+                        "grasp_early_stop_force: 12\n");
   const auto c = tbe::load_episode_config(ok);
   CHECK(c.loop.early_stop_force == 4.0);  // the robot's stop and its model in the rollouts
   CHECK(c.planner.stop_force == 4.0);
   CHECK(c.filter.stop_force == 4.0);
+  CHECK(c.grasp.early_stop_force == 12.0);  // the grasp's own
   CHECK(c.particles == 40);
   CHECK(c.planner.gain.weight_term == tbe::WeightTerm::history);
   CHECK(c.prior.offset[1] == 0.2);
@@ -169,6 +172,7 @@ TEST_CASE("values from the file override the base, and bad files are one-line er
       {"early_stop_force: 0\n", "'early_stop_force'"},
       {"early_stop_force: .nan\n", "'early_stop_force' must be finite"},
       {"early_stop_force: 30\n", "'early_stop_force' must be below the reflex force"},
+      {"grasp_early_stop_force: -2\n", "'grasp_early_stop_force'"},
       {"unknown_thing: 1\n", "unknown key 'unknown_thing'"},
       {"\n[]: \n", "every key must be a plain name"},
       {"{a: b}: 1\n", "every key must be a plain name"},

@@ -5,6 +5,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <string>
+#include <utility>
 
 #include "support/panda_paths.hpp"
 #include "tbe/engine/core/errors.hpp"
@@ -126,6 +129,37 @@ TEST_CASE("episode: the grasp on the true pose lifts the box from a hand far to 
   MESSAGE("grasp: ", end, ", box z ", sim.true_box_pose().pos[2], " m");
   CHECK(end == "finished,finished,finished,finished,finished");
   CHECK(sim.box_lifted(cfg.grasp.min_rise));
+}
+
+TEST_CASE("episode: the grasp runs at its own early-stop force and restores the loop's") {
+  const PandaScene& scene = panda_scene();
+  EpisodeConfig cfg;
+  const PandaScene model = with_timestep(scene, cfg.planning_dt);
+  const Pose truth = nominal_box_pose(scene);
+  const DataPtr data = make_data(*model.model);
+  const auto grasp = [&](double grasp_force, double loop_force) {
+    SimulatedPanda sim(scene.model, {}, Rng(21));
+    sim.reset(truth, home_state(scene).q);
+    ControlLoopConfig lc;
+    lc.early_stop_force = loop_force;
+    ControlLoop loop(sim, lc);
+    cfg.grasp.early_stop_force = grasp_force;
+    const std::string end = to_string(execute_grasp(model, loop, truth, cfg, Rng(1), *data));
+    CHECK(loop.config().early_stop_force == loop_force);  // restored
+    return std::make_pair(end, sim.box_lifted(cfg.grasp.min_rise));
+  };
+  // A localising threshold the grasp would trip (the squeeze, the box's 2 N on the lift) does
+  // not reach the grasp at its default 10 N; a grasp threshold of 1 N ends a grasp motion early.
+  const auto [end_10, lifted_10] = grasp(10.0, 1.0);
+  MESSAGE("grasp at 10 N (loop at 1 N): ", end_10);
+  CHECK(end_10 == "finished,finished,finished,finished,finished");
+  CHECK(lifted_10);
+  const auto [end_1, lifted_1] = grasp(1.0, 10.0);
+  MESSAGE("grasp at 1 N (loop at 10 N): ", end_1);
+  CHECK(end_1.find("early_stop_contact_force") != std::string::npos);
+  MESSAGE("lifted at 1 N: ", lifted_1);
+  cfg.grasp.early_stop_force = std::numeric_limits<double>::quiet_NaN();
+  CHECK_THROWS_AS(validate(cfg), InputError);
 }
 
 TEST_CASE("grasp_succeeds_on: the fingers' clearance and the box's ends, exactly") {

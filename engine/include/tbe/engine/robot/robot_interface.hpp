@@ -290,6 +290,10 @@ class ControlLoop {
   [[nodiscard]] const std::string& mode_message() const { return mode_message_; }
   [[nodiscard]] RobotBackend& backend() { return backend_; }
   [[nodiscard]] const ControlLoopConfig& config() const { return cfg_; }
+  // Sets the early stop's threshold for the motions that follow (a real Panda's contact
+  // thresholds are set per phase: the grasp's lift carries the object's weight). Throws
+  // InputError unless positive (+inf disables the early stop).
+  void set_early_stop_force(double force);
 
  private:
   // Takes a raw state: counts dropouts, checks the reported torque and the reflex threshold, and

@@ -21,6 +21,9 @@ struct GraspConfig {
   double close_time = 0.8;        // s spent closing before the lift
   double hold_time = 0.5;         // s held at the top before success is judged
   double min_rise = 0.05;         // m, the box must rise at least this much to count as lifted
+  // N: the early stop during the grasp's motions (execute_grasp sets it on the loop and restores
+  // the loop's own, EpisodeConfig::loop, the localising motions' threshold, afterwards).
+  double early_stop_force = 10.0;
   // Predicted success on a particle (grasp_succeeds_on), a check in the table plane, in the
   // frame of the particle's box:
   // - both fingers pass beside the box as they descend: each finger is a vertical capsule of
