@@ -5,9 +5,11 @@
 //   tbe_bench_rollouts --benchmark_filter=ThreadRatio  # t(1 thread) / t(2 threads), same run
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdint>
 #include <ctime>
+#include <numeric>
 #include <string>
 #include <thread>
 #include <vector>
@@ -61,8 +63,10 @@ BENCHMARK(BM_RolloutThroughput)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->
 // and odd ones on two single-thread pools, on two plain threads at once or one after the other.
 // machine_ratio_2_over_1 is that reference's ratio, the parallelism the machine gave this work
 // during the run; efficiency = ratio_2_over_1 / machine_ratio_2_over_1 is the share of it the pool
-// turned into speed-up. work_split = the process's CPU time / the calling thread's during the
-// pool's 2-thread runs: 2 when the two threads share the work evenly, 1 when one does it all.
+// turned into speed-up. work_split = the rollouts of the pool's 2-thread runs / those its busiest
+// slot ran (RolloutPool::tasks_per_slot): 2 when the threads share them evenly, 1 when one runs
+// them all, however busy the other (a spinning worker counts nothing). cpu_split = the process's
+// CPU time / the calling thread's during those runs, for comparison.
 // register_ratio_2_over_1 is an arithmetic-only reference (no memory traffic) for comparison: it
 // shows two cores where the rollouts' reference shows fewer when the CPUs share a core.
 double thread_cpu_seconds() {
@@ -136,6 +140,7 @@ void BM_ThreadRatio(benchmark::State& state) {
   const double probe = reference_seconds(kProbe, false);
   const auto rounds = static_cast<std::uint64_t>(static_cast<double>(kProbe) * one / probe) + 1;
   double t1 = 0, t2 = 0, c1 = 0, c2 = 0, p2 = 0, m1 = 0, m2 = 0, r1 = 0, r2 = 0;
+  double tasks = 0, busiest = 0;
   for (auto _ : state) {
     const double ca = thread_cpu_seconds();
     const auto a = clock::now();
@@ -147,6 +152,9 @@ void BM_ThreadRatio(benchmark::State& state) {
     const auto c = clock::now();
     const double cc = thread_cpu_seconds();
     const double pc = process_cpu_seconds();
+    const auto per_slot = pool2.tasks_per_slot();
+    tasks += static_cast<double>(std::accumulate(per_slot.begin(), per_slot.end(), 0.0));
+    busiest += static_cast<double>(*std::max_element(per_slot.begin(), per_slot.end()));
     m1 += reference(false);
     m2 += reference(true);
     r1 += reference_seconds(rounds, false);
@@ -163,7 +171,8 @@ void BM_ThreadRatio(benchmark::State& state) {
   state.counters["ratio_2_over_1"] = t1 / t2;
   state.counters["cpu_steps_per_s_1"] = steps / c1;
   state.counters["cpu_ratio_2_over_1"] = c1 / c2;
-  state.counters["work_split"] = p2 / c2;
+  state.counters["work_split"] = tasks / busiest;
+  state.counters["cpu_split"] = p2 / c2;
   state.counters["machine_ratio_2_over_1"] = m1 / m2;
   state.counters["register_ratio_2_over_1"] = r1 / r2;
   state.counters["efficiency"] = (t1 / t2) / (m1 / m2);

@@ -113,8 +113,11 @@ def thread_ratio(bench_dir):
 # same rollouts, halved between two single-thread pools on two plain threads), interleaved with
 # the pool's runs. A try is conclusive when the reference shows that the machine gave at least
 # `threads_machine_min` of a second core; it passes when the pool turned at least
-# `threads_efficiency` of that parallelism into speed-up and the calling thread did at most
-# 1 / threads_work_split of the work (the process's CPU time over the calling thread's). The check
+# `threads_efficiency` of that parallelism into speed-up and no thread ran more than
+# 1 / threads_work_split of the rollouts (RolloutPool::tasks_per_slot). Because the reference runs
+# the same rollout code, something every rollout shares (a lock, say) would slow it as much as
+# the pool; so where plain arithmetic shows two cores (`threads_arithmetic_two`) the rollouts'
+# reference must show at least `threads_reference_min` of them. The check
 # passes on the first conclusive try that passes and fails on a conclusive try that does not: a
 # pool that lost its parallelism fails whatever the load. When no try of TRIES is conclusive, the
 # machine cannot show a speed-up at all; the check then says so and judges the work split and the
@@ -127,15 +130,19 @@ def thread_check(bench_dir, floors):
     machine_min = floors["threads_machine_min"]
     eff_floor = floors["threads_efficiency"]
     split_floor = floors["threads_work_split"]
+    arithmetic_two = floors["threads_arithmetic_two"]
+    reference_min = floors["threads_reference_min"]
     lines = []
     for attempt in range(1, TRIES + 1):
         b = thread_ratio(bench_dir)
         ratio, machine = b["ratio_2_over_1"], b["machine_ratio_2_over_1"]
         eff, split = b["efficiency"], b["work_split"]
-        ok = eff >= eff_floor and split >= split_floor
+        arithmetic = b["register_ratio_2_over_1"]
+        shared = arithmetic >= arithmetic_two and machine < reference_min
+        ok = eff >= eff_floor and split >= split_floor and not shared
         conclusive = machine >= machine_min
         lines.append(f"  try   threads_2_over_1 {ratio:8.2f}  reference {machine:.2f} "
-                     f"(arithmetic only {b['register_ratio_2_over_1']:.2f}), efficiency "
+                     f"(arithmetic only {arithmetic:.2f}), efficiency "
                      f"{eff:.2f} (>= {eff_floor}), work split {split:.2f} (>= {split_floor})"
                      f"{'' if conclusive else f', machine gave < {machine_min} cores: inconclusive'}"
                      f"  (try {attempt} of {TRIES})")
@@ -144,12 +151,14 @@ def thread_check(bench_dir, floors):
             sign = ">=" if eff >= eff_floor else "<"
             lines.append(f"  {verdict}  {'threads_2_over_1':<28} {ratio:8.2f}  efficiency {eff:.2f} "
                          f"{sign} {eff_floor} of the machine's {machine:.2f}"
-                         f"{'' if split >= split_floor else f', work split {split:.2f} < {split_floor}'}")
+                         f"{'' if split >= split_floor else f', work split {split:.2f} < {split_floor}'}"
+                         f"{'' if not shared else f', the rollouts on plain threads scale {machine:.2f} < {reference_min} where arithmetic scales {arithmetic:.2f}: something the rollouts share'}")
             return ok, lines
     verdict = "ok  " if ok else "FAIL"
     lines.append(f"  {verdict}  {'threads_2_over_1':<28} {ratio:8.2f}  not measurable: the machine "
                  f"gave no second core in {TRIES} tries; checked only the work split {split:.2f} "
-                 f"(>= {split_floor}) and the efficiency {eff:.2f} (>= {eff_floor})")
+                 f"(>= {split_floor}) and the efficiency {eff:.2f} (>= {eff_floor})"
+                 f"{'' if not shared else f'; the rollouts on plain threads scale {machine:.2f} < {reference_min} where arithmetic scales {arithmetic:.2f}: something the rollouts share'}")
     return ok, lines
 
 

@@ -93,9 +93,14 @@ PandaRollouts::PandaRollouts(const PandaScene& scene, RolloutPool& pool)
   // then no other geom may collide at all, nor two robot geoms with each other.
   bool only_table = ix_.table_geom >= 0;
   const auto is_robot = [this](int g) { return is_robot_geom_[static_cast<std::size_t>(g)] != 0; };
+  // The table's clearance test leaves out robot geoms welded to the world (link0): a predefined
+  // pair of one with the table (which MuJoCo would test, unlike the broadphase) rules the skip out.
+  const auto moving_robot = [&](int g) {
+    return is_robot(g) && m.body_weldid[m.geom_bodyid[g]] != 0;
+  };
   const auto table_or_box_pair = [&](int a, int b) {
-    return a == ix_.box_geom || b == ix_.box_geom || (a == ix_.table_geom && is_robot(b)) ||
-           (b == ix_.table_geom && is_robot(a));
+    return a == ix_.box_geom || b == ix_.box_geom || (a == ix_.table_geom && moving_robot(b)) ||
+           (b == ix_.table_geom && moving_robot(a));
   };
   if (m.opt.collision != mjCOL_DYNAMIC) {
     for (int p = 0; p < m.npair && only_table; ++p) {

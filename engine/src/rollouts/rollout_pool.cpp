@@ -117,6 +117,7 @@ void RolloutPool::make_data() {
   if (n < 1) throw InputError("RolloutPool: the arena has no concurrency");
   data_.reserve(static_cast<std::size_t>(n));
   for (int i = 0; i < n; ++i) data_.push_back(tbe::make_data(*model_, "RolloutPool"));
+  slot_tasks_.assign(data_.size(), 0);
 }
 
 void RolloutPool::run_erased(std::size_t count, ErasedBody fn, void* ctx) {
@@ -130,6 +131,7 @@ void RolloutPool::run_erased(std::size_t count, ErasedBody fn, void* ctx) {
   } release{busy_};
 
   detail::assign_with_headroom(errors_, count, std::exception_ptr{});
+  std::fill(slot_tasks_.begin(), slot_tasks_.end(), std::size_t{0});
   if (count == 0) return;
   const std::size_t grain = 1;  // rollouts differ in length by 100x: balance them one by one
   const mjModel& m = *model_;
@@ -141,6 +143,7 @@ void RolloutPool::run_erased(std::size_t count, ErasedBody fn, void* ctx) {
           const std::size_t slot = static_cast<std::size_t>(t);
           mjData& d = *data_[slot];
           for (std::size_t i = r.begin(); i != r.end(); ++i) {
+            ++slot_tasks_[slot];  // only this thread holds the slot
             try {
               reset_rollout_data(m, d);
               fn(ctx, i, slot, d);

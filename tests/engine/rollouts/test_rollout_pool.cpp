@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <numeric>
 #include <string>
 #include <vector>
 
@@ -125,6 +126,26 @@ TEST_CASE("rollout pool: slots follow the thread count, a host arena is used as 
   CHECK(same_bits(tiny_batch(one, 9, 100), tiny_batch(hosted, 9, 100)));
   CHECK_THROWS_AS(RolloutPool(tiny_model(), -1), InputError);
   CHECK_THROWS_AS(RolloutPool(nullptr, 1), InputError);
+}
+
+TEST_CASE("rollout pool: tasks_per_slot counts the last batch's bodies by slot") {
+  RolloutPool pool(tiny_model(), 4);
+  const auto total = [&] {
+    const auto t = pool.tasks_per_slot();
+    return std::accumulate(t.begin(), t.end(), std::size_t{0});
+  };
+  CHECK(pool.tasks_per_slot().size() == 4);
+  CHECK(total() == 0);
+  tiny_batch(pool, 37, 50);
+  CHECK(total() == 37);
+  std::vector<std::size_t> seen(pool.slots(), 0);
+  pool.for_each(23, [&](std::size_t, std::size_t slot, mjData&) { ++seen[slot]; });
+  CHECK(total() == 23);  // the last batch only
+  CHECK(std::equal(seen.begin(), seen.end(), pool.tasks_per_slot().begin()));
+  RolloutPool one(tiny_model(), 1);
+  tiny_batch(one, 9, 50);
+  REQUIRE(one.tasks_per_slot().size() == 1);
+  CHECK(one.tasks_per_slot()[0] == 9);
 }
 
 TEST_CASE("rollout pool: results by index are identical for 1, 2 and 4 threads") {

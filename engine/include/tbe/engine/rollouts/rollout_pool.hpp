@@ -23,6 +23,7 @@
 #include <cstdint>
 #include <exception>
 #include <memory>
+#include <span>
 #include <string_view>
 #include <type_traits>
 #include <vector>
@@ -107,6 +108,9 @@ class RolloutPool {
   [[nodiscard]] const ModelPtr& model_ptr() const { return model_; }
   // Number of worker slots (one mjData each) = the arena's maximum concurrency.
   [[nodiscard]] std::size_t slots() const { return data_.size(); }
+  // (slots) How many bodies each slot ran in the last batch: how the work was shared between
+  // the threads (the thread-scaling benchmark gates it). Not to be read while a batch runs.
+  [[nodiscard]] std::span<const std::size_t> tasks_per_slot() const { return slot_tasks_; }
 
   // Runs body(index, slot, d) for every index in [0, count) as oneTBB tasks (parallel_for over a
   // blocked_range with grain 1: one task per index). Before each call d (the slot's mjData)
@@ -136,6 +140,7 @@ class RolloutPool {
   std::unique_ptr<tbb::task_arena> own_arena_;
   tbb::task_arena* arena_ = nullptr;
   std::vector<DataPtr> data_;               // (slots) one mjData per worker slot
+  std::vector<std::size_t> slot_tasks_;     // (slots) bodies run in the last batch
   std::vector<std::exception_ptr> errors_;  // (count of the last batch) by rollout index
   std::atomic<bool> busy_{false};
 };
