@@ -74,17 +74,14 @@ struct PyFilter {
   std::unique_ptr<ParticleFilter> filter;
 
   PyFilter(PandaScene s, const SimulatedEpisodeConfig& c, int threads) : scene(std::move(s)) {
-    ParticleFilterConfig fc = c.episode.filter;
-    const double steps = c.episode.measurement_period / scene.model->opt.timestep;
-    fc.measurement.period_steps = static_cast<std::size_t>(std::lround(steps));
+    const double dt = scene.model->opt.timestep;
+    const ParticleFilterConfig fc = episode_filter_config(c.episode, dt);
+    const double steps = c.episode.measurement_period / dt;
     if (fc.measurement.period_steps == 0 || std::abs(steps - std::round(steps)) > 1e-6) {
       throw InputError(
           "ParticleFilter: measurement_period must be a whole number of the scene's "
           "timesteps");
     }
-    // As the episode: pushed boxes settle for settle_time after each motion.
-    fc.settle_steps =
-        static_cast<std::size_t>(std::lround(c.episode.settle_time / scene.model->opt.timestep));
     pool = std::make_unique<RolloutPool>(scene.model, threads);
     filter = std::make_unique<ParticleFilter>(scene, *pool, fc);
   }

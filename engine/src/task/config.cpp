@@ -167,6 +167,12 @@ void read_into(const YAML::Node& root, const std::string& file, EpisodeConfig& c
   if (root.IsNull()) return;
   if (!root.IsMap()) throw InputError(file + ": must be a mapping of key: value");
   const Reader r{file};
+  // A stop force: positive and below the reflex that latches the robot.
+  const auto stop_force = [&](const YAML::Node& n, const std::string& k) {
+    const double f = r.positive(n, k);
+    if (!(f < c.loop.reflex_force)) r.fail(k, "must be below the reflex force (30 N)");
+    return f;
+  };
   using Setter = std::function<void(const YAML::Node&, const std::string&)>;
   const std::map<std::string, Setter> keys = {
       {"particles", [&](auto& n, auto& k) { c.particles = r.count(n, k, 100000); }},
@@ -256,16 +262,10 @@ void read_into(const YAML::Node& root, const std::string& file, EpisodeConfig& c
        [&](auto& n, auto& k) {
          // The robot's early stop and its model in the planner's and the filter's rollouts: one
          // key, as the three must agree.
-         const double f = r.positive(n, k);
-         if (!(f < c.loop.reflex_force)) r.fail(k, "must be below the reflex force (30 N)");
-         c.loop.early_stop_force = c.planner.stop_force = c.filter.stop_force = f;
+         c.loop.early_stop_force = c.planner.stop_force = c.filter.stop_force = stop_force(n, k);
        }},
       {"grasp_early_stop_force",
-       [&](auto& n, auto& k) {
-         const double f = r.positive(n, k);
-         if (!(f < c.loop.reflex_force)) r.fail(k, "must be below the reflex force (30 N)");
-         c.grasp.early_stop_force = f;
-       }},
+       [&](auto& n, auto& k) { c.grasp.early_stop_force = stop_force(n, k); }},
       {"weight_floor_factor",
        [&](auto& n, auto& k) {
          c.filter.resample.weight_floor_factor = r.non_negative(n, k);

@@ -168,6 +168,14 @@ void validate(const EpisodeConfig& c) {
   validate(c.planner);
 }
 
+ParticleFilterConfig episode_filter_config(const EpisodeConfig& cfg, double dt) {
+  ParticleFilterConfig fc = cfg.filter;
+  fc.measurement.period_steps = static_cast<std::size_t>(std::lround(cfg.measurement_period / dt));
+  // The robot holds settle_time after each motion: the filter lets pushed boxes settle as long.
+  fc.settle_steps = static_cast<std::size_t>(std::lround(cfg.settle_time / dt));
+  return fc;
+}
+
 GraspOutcome execute_grasp(const PandaScene& model, ControlLoop& robot, const Pose& est,
                            const EpisodeConfig& cfg, const Rng& rng, mjData& d) {
   const double dt = cfg.planning_dt;
@@ -229,11 +237,7 @@ EpisodeResult run_episode(const PandaScene& scene, ControlLoop& robot, const Pos
   PlannerConfig pc = cfg.planner;
   if (!(pc.gain.yaw_scale > 0)) pc.gain.yaw_scale = std::max({half[0], half[1], half[2]});
   Planner planner(model, pool, pc);
-  ParticleFilterConfig fc = cfg.filter;
-  fc.measurement.period_steps =
-      static_cast<std::size_t>(std::lround(cfg.measurement_period / cfg.planning_dt));
-  // The robot holds settle_time after each motion: the filter lets pushed boxes settle as long.
-  fc.settle_steps = static_cast<std::size_t>(std::lround(cfg.settle_time / cfg.planning_dt));
+  const ParticleFilterConfig fc = episode_filter_config(cfg, cfg.planning_dt);
   ParticleFilter filter(model, pool, fc);
 
   // The prior: fixed in the world (the scenario's modes, or the nominal box -+ the offset), or

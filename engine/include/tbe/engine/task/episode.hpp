@@ -48,6 +48,10 @@ struct EpisodeConfig {
 // Throws InputError naming the first invalid field.
 void validate(const EpisodeConfig& cfg);
 
+// The episode's filter configuration for a filter stepping at dt seconds: cfg.filter with the
+// measurement period and the robot's settle hold after each motion (settle_time) in steps.
+ParticleFilterConfig episode_filter_config(const EpisodeConfig& cfg, double dt);
+
 struct IterationRecord {
   std::size_t iteration = 0;  // 1-based
   double planning_latency_s = 0;
