@@ -616,7 +616,7 @@ void BM_CorpusVariant(benchmark::State& state) {
   const auto& corpus = tbe::bench::in_episode_corpus();
   const auto& ref_scene = planning_scene();
   // A fresh copy that no pool holds yet, so its options may still change.
-  static tbe::PandaScene scenes[17];
+  static tbe::PandaScene scenes[24];
   tbe::PandaScene& scene = scenes[variant];
   if (!scene.model) {
     scene = tbe::with_timestep(world_scene(), variant == 3 ? 0.008 : 0.004);
@@ -637,28 +637,39 @@ void BM_CorpusVariant(benchmark::State& state) {
   if (variant == 5) cfg.hold_after_touch = 0.2;
   if (variant == 11) cfg.touch_step_margin = 0.0005;
   if (variant == 12) cfg.touch_step_margin = 0.00025;
+  // 17-20: the candidates screened on 25 particles passing on 4 or 2, on 34 passing on 3, on 50
+  // passing on 4; 21-23: the corpus resampled to 1,000 particles (both planners), screened on
+  // 100 passing on 4, 200 passing on 4, 100 passing on 8.
+  const std::size_t screen[24][2] = {{},      {},       {},       {},       {},      {},
+                                     {},      {},       {},       {},       {},      {},
+                                     {},      {},       {},       {},       {},      {25, 4},
+                                     {25, 2}, {34, 3},  {50, 4},  {100, 4}, {200, 4}, {100, 8}};
+  cfg.screen_particles = screen[variant][0];
+  if (cfg.screen_particles > 0) cfg.screen_keep = screen[variant][1];
+  const std::vector<tbe::Belief> beliefs = corpus_beliefs(variant >= 21 ? 1000 : 100);
   tbe::RolloutPool ref_pool(ref_scene.model, 2), pool(scene.model, 2);
   tbe::Planner ref(ref_scene, ref_pool, corpus_config(tbe::RolloutMode::lazy, 20));
   tbe::Planner var(scene, pool, cfg);
   tbe::PlanResult rr, rv;
-  var.plan(corpus[0].belief, corpus[0].start, tbe::bench::plan_rng(corpus[0]), rv);  // warm-up
+  var.plan(beliefs[0], corpus[0].start, tbe::bench::plan_rng(corpus[0]), rv);  // warm-up
   std::vector<double> tr, tv;
   double full = 0, arm = 0, same = 0, agree = 0, max_regret = 0;
   for (auto _ : state) {
     tr.clear();
     tv.clear();
     full = arm = same = agree = max_regret = 0;
-    for (const auto& e : corpus) {
+    for (std::size_t k = 0; k < corpus.size(); ++k) {
+      const auto& e = corpus[k];
       const auto t0 = clock_type::now();
-      ref.plan(e.belief, e.start, tbe::bench::plan_rng(e), rr);
+      ref.plan(beliefs[k], e.start, tbe::bench::plan_rng(e), rr);
       // Variant 8: every particle 1 nm further in x, the planner unchanged.
       tbe::Belief moved;
       if (variant == 8) {
-        moved = e.belief;
+        moved = beliefs[k];
         for (double& x : moved.x) x += 1e-9;
       }
       const auto t1 = clock_type::now();
-      var.plan(variant == 8 ? moved : e.belief, e.start, tbe::bench::plan_rng(e), rv);
+      var.plan(variant == 8 ? moved : beliefs[k], e.start, tbe::bench::plan_rng(e), rv);
       tv.push_back(seconds_since(t1));
       tr.push_back(std::chrono::duration<double>(t1 - t0).count());
       full += static_cast<double>(rv.stats.full_physics_steps);
@@ -698,7 +709,14 @@ void BM_CorpusVariant(benchmark::State& state) {
                          "broadphase (mjCOL_DYNAMIC)",
                          "sparse Jacobian",
                          "stop at 3 N",
-                         "stop at 2 N"};
+                         "stop at 2 N",
+                         "screen 25 particles, keep 4",
+                         "screen 25 particles, keep 2",
+                         "screen 34 particles, keep 3",
+                         "screen 50 particles, keep 4",
+                         "1000 particles, screen 100, keep 4",
+                         "1000 particles, screen 200, keep 4",
+                         "1000 particles, screen 100, keep 8"};
   state.SetLabel(names[variant]);
 }
 
@@ -738,7 +756,7 @@ BENCHMARK(BM_Corpus)
 // The leads' variants (lazy, 100 x 20, 2 threads, each with the default alongside).
 BENCHMARK(BM_CorpusVariant)
     ->ArgName("variant")
-    ->DenseRange(1, 16)
+    ->DenseRange(1, 23)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->Iterations(1);

@@ -204,6 +204,17 @@ tbe.InputError naming it. Config.from_yaml(path) reads a file.)")
             }
             return out;
           })
+      .def_property_readonly(
+          "screened_out",
+          [](const PlanResult& r) {
+            // With the screen_particles key: True where the screen dropped the candidate (its
+            // gain curve is the screen's); empty when no screen ran.
+            py::array_t<bool> out(static_cast<py::ssize_t>(r.screened_out.size()));
+            for (std::size_t i = 0; i < r.screened_out.size(); ++i) {
+              out.mutable_at(static_cast<py::ssize_t>(i)) = r.screened_out[i] != 0;
+            }
+            return out;
+          })
       .def_property_readonly("candidate_particles",
                              [](const PlanResult& r) {
                                return index_array(r.candidates.candidates, &Candidate::particle);

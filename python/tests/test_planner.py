@@ -52,6 +52,18 @@ def test_plan_result_arrays(scene):
     assert res.trajectory_dt == pytest.approx(scene.timestep)
 
 
+def test_screened_plan_keeps_the_exact_gains_of_the_kept_candidates(scene):
+    _, belief, exact = plan_as_tbe_sim(scene)
+    assert exact.screened_out.shape == (0,)
+    planner = tbe.Planner(scene, candidates=C, yaw_scale=max(scene.box_half_size), threads=2,
+                          screen_particles=8, screen_keep=2)
+    res = planner.plan(belief, scene.home_state(), tbe.Rng(SEED).split(0))
+    kept = np.flatnonzero(~res.screened_out)
+    assert res.screened_out.shape == (C,) and len(kept) == 2
+    assert sorted(res.ranking[:2].tolist()) == kept.tolist()
+    assert res.best_gains[kept].tolist() == exact.best_gains[kept].tolist()
+
+
 def test_plan_releases_the_gil(scene):
     planner, belief, _ = plan_as_tbe_sim(scene, rollout="naive", threads=1)
     ticks = []

@@ -73,9 +73,47 @@ void set_from_full(const PandaRolloutBuffers& full, std::size_t row, std::size_t
   p.contact[o] = full.contact_at(row, s);
 }
 
-std::size_t max_steps(const CandidateSet& set) {
+// The particles `idx` of `b` as a belief of their own (weights as they are).
+void copy_particles(const Belief& b, const std::vector<std::size_t>& idx, Belief& out) {
+  const std::size_t m = idx.size();
+  AlignedVector* dst[8] = {&out.x, &out.y, &out.z, &out.qw, &out.qx, &out.qy, &out.qz, &out.log_w};
+  const AlignedVector* src[8] = {&b.x, &b.y, &b.z, &b.qw, &b.qx, &b.qy, &b.qz, &b.log_w};
+  for (std::size_t f = 0; f < 8; ++f) {
+    dst[f]->resize(m);
+    for (std::size_t j = 0; j < m; ++j) (*dst[f])[j] = (*src[f])[idx[j]];
+  }
+}
+
+// Scatters the prediction `part` of the particles `idx` into `whole`'s columns.
+void scatter_prediction(const PredictedBelief& part, const std::vector<std::size_t>& idx,
+                        PredictedBelief& whole) {
+  const std::size_t m = idx.size(), n = whole.n_particles;
+  for (std::size_t j = 0; j < m; ++j) whole.valid[idx[j]] = part.valid[j];
+  for (std::size_t k = 0; k < part.n_steps; ++k) {
+    for (std::size_t j = 0; j < m; ++j) {
+      const std::size_t from = k * m + j, to = k * n + idx[j];
+      whole.x[to] = part.x[from];
+      whole.y[to] = part.y[from];
+      whole.yaw[to] = part.yaw[from];
+      whole.distance[to] = part.distance[from];
+      whole.contact[to] = part.contact[from];
+    }
+  }
+}
+
+// Best gain first; ties keep the candidates' order (a stable order without std::stable_sort's
+// temporary buffer).
+void rank_by_gain(const std::vector<GainCurve>& gains, std::vector<std::size_t>::iterator first,
+                  std::vector<std::size_t>::iterator last) {
+  std::sort(first, last, [&](std::size_t a, std::size_t c) {
+    const double ga = gains[a].best_gain, gc = gains[c].best_gain;
+    return ga > gc || (!(gc > ga) && a < c);
+  });
+}
+
+std::size_t max_steps(const std::vector<const JointTrajectory*>& traj) {
   std::size_t m = 0;
-  for (const auto& c : set.candidates) m = std::max(m, c.trajectory.steps());
+  for (const JointTrajectory* t : traj) m = std::max(m, t->steps());
   return m;
 }
 
@@ -101,6 +139,9 @@ void validate(const PlannerConfig& c) {
   }
   if (!std::isfinite(c.hold_after_touch) || c.hold_after_touch < 0) {
     throw InputError("planner: hold_after_touch must be finite and >= 0");
+  }
+  if (c.screen_particles > 0 && c.screen_keep == 0) {
+    throw InputError("planner: screen_keep must be at least 1 when screen_particles is set");
   }
   if (c.gain.rho < 2) throw InputError("planner: rho must be at least 2");
   if (!std::isfinite(c.gain.lambda_w) || !std::isfinite(c.gain.lambda_omega)) {
@@ -136,38 +177,45 @@ Planner::Planner(const PandaScene& scene, RolloutPool& pool, PlannerConfig cfg)
 
 void Planner::predict(const Belief& b, const JointState& robot, const CandidateSet& set,
                       std::vector<PredictedBelief>& pred, PlanStats& stats) {
-  pred.resize(set.candidates.size());
+  traj_.clear();
+  for (const auto& c : set.candidates) traj_.push_back(&c.trajectory);
+  predict_along(b, robot, pred, stats);
+}
+
+void Planner::predict_along(const Belief& b, const JointState& robot,
+                            std::vector<PredictedBelief>& pred, PlanStats& stats) {
+  pred.resize(traj_.size());
   // Every candidate's buffers get room for the longest candidate seen (plus headroom), so a
   // host's steady iterations stop allocating although each candidate's length varies.
-  for (const auto& c : set.candidates) {
-    const std::size_t steps = samples_of(c.trajectory, eval_every_);
+  for (const JointTrajectory* t : traj_) {
+    const std::size_t steps = samples_of(*t, eval_every_);
     if (steps > longest_steps_) longest_steps_ = steps * 3 / 2;
   }
-  for (std::size_t c = 0; c < set.candidates.size(); ++c) {
+  for (std::size_t c = 0; c < traj_.size(); ++c) {
     pred[c].reserve(b.size(), longest_steps_);
-    pred[c].resize(b.size(), samples_of(set.candidates[c].trajectory, eval_every_));
+    pred[c].resize(b.size(), samples_of(*traj_[c], eval_every_));
   }
   if (cfg_.rollout == RolloutMode::naive) {
-    predict_naive(b, robot, set, pred, stats);
+    predict_naive(b, robot, pred, stats);
   } else {
-    predict_lazy(b, robot, set, pred, stats);
+    predict_lazy(b, robot, pred, stats);
   }
   for (auto& p : pred) mark_moved(b, p, ref_x_, ref_y_, ref_yaw_);
 }
 
-void Planner::predict_naive(const Belief& b, const JointState& robot, const CandidateSet& set,
+void Planner::predict_naive(const Belief& b, const JointState& robot,
                             std::vector<PredictedBelief>& pred, PlanStats& stats) {
-  const std::size_t n = b.size(), C = set.candidates.size();
+  const std::size_t n = b.size(), C = traj_.size();
   specs_.resize(C * n);
   for (std::size_t c = 0; c < C; ++c) {
     for (std::size_t i = 0; i < n; ++i) {
-      specs_[c * n + i] = {&set.candidates[c].trajectory, 0, robot, b.pose(i)};
+      specs_[c * n + i] = {traj_[c], 0, robot, b.pose(i)};
       specs_[c * n + i].end_at = pred[c].n_steps * eval_every_;
     }
   }
   PandaRolloutOptions opt;
   opt.sample_every = eval_every_;
-  opt.steps = max_steps(set);
+  opt.steps = max_steps(traj_);
   opt.stop_force = cfg_.stop_force;
   opt.hold_after_touch_steps = hold_after_touch_steps_;
   rollouts_.run(specs_, opt, full_);
@@ -191,12 +239,12 @@ void Planner::predict_naive(const Belief& b, const JointState& robot, const Cand
   }
 }
 
-void Planner::predict_lazy(const Belief& b, const JointState& robot, const CandidateSet& set,
+void Planner::predict_lazy(const Belief& b, const JointState& robot,
                            std::vector<PredictedBelief>& pred, PlanStats& stats) {
-  const std::size_t C = set.candidates.size();
+  const std::size_t C = traj_.size();
   PandaRolloutOptions opt;
   opt.sample_every = eval_every_;
-  opt.steps = max_steps(set);
+  opt.steps = max_steps(traj_);
   opt.stop_force = cfg_.stop_force;
   opt.hold_after_touch_steps = hold_after_touch_steps_;
 
@@ -204,7 +252,7 @@ void Planner::predict_lazy(const Belief& b, const JointState& robot, const Candi
   //    recorded at every physics step.
   arm_specs_.resize(C);
   for (std::size_t c = 0; c < C; ++c) {
-    arm_specs_[c] = {&set.candidates[c].trajectory, 0, robot, pred[c].n_steps * eval_every_};
+    arm_specs_[c] = {traj_[c], 0, robot, pred[c].n_steps * eval_every_};
     stats.arm_only_steps += arm_specs_[c].end_at;
   }
   PandaRolloutOptions arm_opt = opt;
@@ -214,8 +262,8 @@ void Planner::predict_lazy(const Belief& b, const JointState& robot, const Candi
 
   // 2. Every particle's distance at every sample along it and the pairs that need full
   //    physics, gathered into one batch in candidate order.
-  find_lazy_pairs(b, set, pred);
-  gather_lazy_specs(b, set, pred, stats);
+  find_lazy_pairs(b, pred);
+  gather_lazy_specs(b, pred, stats);
   if (specs_.empty()) return;
 
   // 3. Full physics for the pairs that may touch, over their window.
@@ -224,12 +272,11 @@ void Planner::predict_lazy(const Belief& b, const JointState& robot, const Candi
   take_lazy_rollouts(b, pred, stats);
 }
 
-void Planner::find_lazy_pairs(const Belief& b, const CandidateSet& set,
-                              std::vector<PredictedBelief>& pred) {
+void Planner::find_lazy_pairs(const Belief& b, std::vector<PredictedBelief>& pred) {
   // The lazy predictor: from the first physics step at which the hand comes within
   // touch_step_margin of the resting box. In parallel over the candidates, each writing only
   // its own prediction and pair list.
-  const std::size_t n = b.size(), C = set.candidates.size();
+  const std::size_t n = b.size(), C = traj_.size();
   const kernels::BoxPoses boxes{b.x, b.y, b.z, b.qw, b.qx, b.qy, b.qz};
   const std::size_t slots = rollouts_.pool().slots();
   slot_dist_.resize(slots);
@@ -240,7 +287,9 @@ void Planner::find_lazy_pairs(const Belief& b, const CandidateSet& set,
     slot_dist_[t].reserve((longest_steps_ + 1) * n);
     slot_lazy_[t].reserve(n, rollouts_.primitive_count(), longest_steps_);
   }
-  lazy_pairs_.resize(C);
+  // Never shrunk: a screened plan predicts fewer candidates in its second stage, and each
+  // candidate's list keeps its capacity.
+  if (lazy_pairs_.size() < C) lazy_pairs_.resize(C);
   rollouts_.pool().for_each(C, [&](std::size_t c, std::size_t slot, mjData& d) {
     PredictedBelief& p = pred[c];
     std::vector<LazyRollout>& pairs = lazy_pairs_[c];
@@ -265,9 +314,9 @@ void Planner::find_lazy_pairs(const Belief& b, const CandidateSet& set,
   });
 }
 
-void Planner::gather_lazy_specs(const Belief& b, const CandidateSet& set,
-                                const std::vector<PredictedBelief>& pred, PlanStats& stats) {
-  const std::size_t n = b.size(), C = set.candidates.size();
+void Planner::gather_lazy_specs(const Belief& b, const std::vector<PredictedBelief>& pred,
+                                PlanStats& stats) {
+  const std::size_t n = b.size(), C = traj_.size();
   specs_.clear();
   spec_row_.clear();
   spec_first_.clear();
@@ -278,7 +327,7 @@ void Planner::gather_lazy_specs(const Belief& b, const CandidateSet& set,
       // From the start step (the arm-only state is exact there) to the candidate's end, or
       // untouched to the sample after the window. Its first sample is the first at or after
       // the start step; evaluation step k holds sample k + 1.
-      PandaRolloutSpec spec{&set.candidates[c].trajectory, r.start_step, r.start,
+      PandaRolloutSpec spec{traj_[c], r.start_step, r.start,
                             b.pose(r.particle)};
       spec.stop_if_untouched_at = r.stop_if_untouched_at;
       spec.end_at = S * eval_every_;
@@ -314,6 +363,78 @@ void Planner::take_lazy_rollouts(const Belief& b, std::vector<PredictedBelief>& 
   }
 }
 
+void Planner::gains_of(const Belief& b, const std::vector<PredictedBelief>& pred,
+                       const std::vector<std::size_t>& which, PlanResult& res) {
+  // In parallel, one workspace per pool slot; pred[q] is candidate which[q]'s prediction.
+  for (const std::size_t c : which) {
+    GainCurve& g = res.gains[c];
+    for (auto* v : {&g.expected_hw, &g.h_omega, &g.gain}) v->reserve(longest_steps_);
+  }
+  gain_ws_.resize(rollouts_.pool().slots());
+  for (GainWorkspace& ws : gain_ws_) ws.reserve(b.size(), cfg_.gain.weight_term);
+  rollouts_.pool().for_each(which.size(), [&](std::size_t q, std::size_t slot, mjData&) {
+    GainCurve& gc = res.gains[which[q]];
+    if (pred[q].n_steps == 0) {  // shorter than one evaluation period: never chosen
+      gc.expected_hw.clear();
+      gc.h_omega.clear();
+      gc.gain.clear();
+      gc.h_w0 = gc.h_omega0 = 0.0;
+      gc.best_step = 0;
+      gc.best_gain = -std::numeric_limits<double>::infinity();
+      return;
+    }
+    information_gain(b, pred[q], cfg_.gain, gain_ws_[slot], gc);
+  });
+}
+
+void Planner::screen_and_predict(const Belief& b, const JointState& robot, PlanResult& res) {
+  const std::size_t n = b.size(), m = cfg_.screen_particles, C = res.candidates.candidates.size();
+  const std::size_t K = cfg_.screen_keep;
+  // 1. The screen: every candidate over m particles evenly spaced by index (strictly
+  //    increasing, as n > m), their weights renormalised.
+  screen_idx_.resize(m);
+  rest_idx_.clear();
+  for (std::size_t j = 0; j < m; ++j) screen_idx_[j] = (2 * j + 1) * n / (2 * m);
+  for (std::size_t i = 0, j = 0; i < n; ++i) {
+    if (j < m && screen_idx_[j] == i) {
+      ++j;
+    } else {
+      rest_idx_.push_back(i);
+    }
+  }
+  copy_particles(b, screen_idx_, screen_belief_);
+  screen_belief_.normalise();
+  copy_particles(b, rest_idx_, rest_belief_);
+  predict(screen_belief_, robot, res.candidates, pred_, res.stats);
+  all_.resize(C);
+  std::iota(all_.begin(), all_.end(), 0);
+  gains_of(screen_belief_, pred_, all_, res);
+  rank_by_gain(res.gains, res.ranking.begin(), res.ranking.end());
+
+  // 2. The kept candidates with the other particles; each pair's prediction does not depend on
+  //    the rest of the belief, so the screen's are taken as they are.
+  kept_.assign(res.ranking.begin(), res.ranking.begin() + static_cast<long>(K));
+  traj_.clear();
+  for (const std::size_t c : kept_) traj_.push_back(&res.candidates.candidates[c].trajectory);
+  predict_along(rest_belief_, robot, rest_pred_, res.stats);
+  kept_pred_.resize(K);
+  for (std::size_t q = 0; q < K; ++q) {
+    PredictedBelief& whole = kept_pred_[q];
+    whole.reserve(n, longest_steps_);
+    whole.resize(n, pred_[kept_[q]].n_steps);
+    scatter_prediction(pred_[kept_[q]], screen_idx_, whole);
+    scatter_prediction(rest_pred_[q], rest_idx_, whole);
+    mark_moved(b, whole, ref_x_, ref_y_, ref_yaw_);
+  }
+
+  // 3. The kept candidates' gains over the whole belief rank them; the dropped follow in the
+  //    screen's order.
+  gains_of(b, kept_pred_, kept_, res);
+  rank_by_gain(res.gains, res.ranking.begin(), res.ranking.begin() + static_cast<long>(K));
+  res.screened_out.assign(C, 1);
+  for (const std::size_t c : kept_) res.screened_out[c] = 0;
+}
+
 PlanResult Planner::plan(const Belief& b, const JointState& robot, const Rng& rng) {
   PlanResult res;
   plan(b, robot, rng, res);
@@ -340,33 +461,18 @@ void Planner::plan(const Belief& b, const JointState& robot, const Rng& rng, Pla
     return;
   }
 
-  predict(b, robot, res.candidates, pred_, res.stats);
   res.gains.resize(C);
-  for (GainCurve& g : res.gains) {
-    for (auto* v : {&g.expected_hw, &g.h_omega, &g.gain}) v->reserve(longest_steps_);
+  const std::size_t m = cfg_.screen_particles;
+  if (m > 0 && m < b.size() && cfg_.screen_keep < C) {
+    screen_and_predict(b, robot, res);
+  } else {
+    res.screened_out.clear();
+    predict(b, robot, res.candidates, pred_, res.stats);
+    all_.resize(C);
+    std::iota(all_.begin(), all_.end(), 0);
+    gains_of(b, pred_, all_, res);
+    rank_by_gain(res.gains, res.ranking.begin(), res.ranking.end());
   }
-  // The candidates' gains in parallel, one workspace per pool slot.
-  gain_ws_.resize(rollouts_.pool().slots());
-  for (GainWorkspace& ws : gain_ws_) ws.reserve(b.size(), cfg_.gain.weight_term);
-  rollouts_.pool().for_each(C, [&](std::size_t c, std::size_t slot, mjData&) {
-    if (pred_[c].n_steps == 0) {  // shorter than one evaluation period: never chosen
-      GainCurve& gc = res.gains[c];
-      gc.expected_hw.clear();
-      gc.h_omega.clear();
-      gc.gain.clear();
-      gc.h_w0 = gc.h_omega0 = 0.0;
-      gc.best_step = 0;
-      gc.best_gain = -std::numeric_limits<double>::infinity();
-      return;
-    }
-    information_gain(b, pred_[c], cfg_.gain, gain_ws_[slot], res.gains[c]);
-  });
-  // Best expected gain first; ties keep the candidates' order (a stable order without
-  // std::stable_sort's temporary buffer).
-  std::sort(res.ranking.begin(), res.ranking.end(), [&](std::size_t a, std::size_t c) {
-    const double ga = res.gains[a].best_gain, gc = res.gains[c].best_gain;
-    return ga > gc || (!(gc > ga) && a < c);
-  });
   res.chosen = res.ranking.front();
   const auto& traj = res.candidates.candidates[res.chosen].trajectory;
   const GainCurve& g = res.gains[res.chosen];

@@ -5,7 +5,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <utility>
 
+#include "tbe/engine/core/errors.hpp"
 #include "tbe/engine/planning/planner.hpp"
 #include "tbe/engine/rollouts/lazy_prediction.hpp"
 #include "tbe/engine/task/scenario.hpp"
@@ -194,4 +196,65 @@ TEST_CASE(
     ++picked[r.chosen];
   }
   for (int p : picked) CHECK(p > 0);
+}
+
+TEST_CASE("screening the candidates: the kept ones' gains are the unscreened planner's, bit for bit") {
+  const auto& scene = setup().scene;
+  tbe::RolloutPool pool(scene.model, 2);
+  const tbe::JointState robot = tbe::home_state(scene);
+  auto cfg = small_config(tbe::RolloutMode::lazy);
+  cfg.candidates.count = 6;
+  tbe::Planner exact(scene, pool, cfg);
+  cfg.screen_particles = 9;
+  cfg.screen_keep = 3;
+  tbe::Planner screened(scene, pool, cfg);
+  std::size_t touched_pairs = 0;
+  for (std::uint64_t seed : {21, 22, 23}) {
+    CAPTURE(seed);
+    const tbe::Belief b = random_belief(scene, 30, seed);
+    const auto e = exact.plan(b, robot, tbe::Rng(seed));
+    const auto s = screened.plan(b, robot, tbe::Rng(seed));
+    REQUIRE(s.candidates.candidates.size() == e.candidates.candidates.size());
+    const std::size_t C = e.candidates.candidates.size();
+    REQUIRE(s.screened_out.size() == C);
+    CHECK(std::count(s.screened_out.begin(), s.screened_out.end(), 0) == 3);
+    CHECK(s.stats.full_rollouts < e.stats.full_rollouts);
+    touched_pairs += e.stats.full_rollouts;
+    // The kept candidates rank first, by their exact gains; the chosen is the best of them.
+    double best_kept = -1e300;
+    for (std::size_t q = 0; q < C; ++q) {
+      const std::size_t c = s.ranking[q];
+      CHECK((s.screened_out[c] == 0) == (q < 3));
+      if (s.screened_out[c] != 0) continue;
+      CHECK(s.gains[c].gain == e.gains[c].gain);  // bit for bit
+      CHECK(s.gains[c].best_step == e.gains[c].best_step);
+      best_kept = std::max(best_kept, e.gains[c].best_gain);
+    }
+    CHECK(s.expected_gain() == best_kept);
+    if (s.screened_out[e.chosen] == 0) {
+      CHECK(s.chosen == e.chosen);
+      CHECK(s.trajectory.q == e.trajectory.q);
+    }
+  }
+  CHECK(touched_pairs > 0);  // the beliefs exercise full physics
+
+  SUBCASE("off when it would keep every candidate or screen every particle") {
+    const tbe::Belief b = random_belief(scene, 30, 21);
+    const auto e = exact.plan(b, robot, tbe::Rng(21));
+    for (auto [m, keep] : {std::pair<std::size_t, std::size_t>{9, 6}, {30, 3}, {0, 3}}) {
+      auto off = cfg;
+      off.screen_particles = m;
+      off.screen_keep = keep;
+      tbe::Planner p(scene, pool, off);
+      const auto r = p.plan(b, robot, tbe::Rng(21));
+      CHECK(r.screened_out.empty());
+      CHECK(r.chosen == e.chosen);
+      for (std::size_t c = 0; c < r.gains.size(); ++c) CHECK(r.gains[c].gain == e.gains[c].gain);
+    }
+  }
+  SUBCASE("it must keep at least one") {
+    auto bad = cfg;
+    bad.screen_keep = 0;
+    CHECK_THROWS_AS(tbe::Planner(scene, pool, bad), tbe::InputError);
+  }
 }

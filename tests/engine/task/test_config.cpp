@@ -95,6 +95,8 @@ TEST_CASE("tools/example_config.yaml holds exactly the defaults") {
   CHECK(c.filter.near_contact_margin == d.filter.near_contact_margin);
   CHECK(c.planner.touch_step_margin == d.planner.touch_step_margin);
   CHECK(c.planner.hold_after_touch == d.planner.hold_after_touch);
+  CHECK(c.planner.screen_particles == d.planner.screen_particles);
+  CHECK(c.planner.screen_keep == d.planner.screen_keep);
   CHECK(c.scenario.prior == d.scenario.prior);
   CHECK(c.planning_dt == d.planning_dt);
   CHECK(c.measurement_period == d.measurement_period);
@@ -127,12 +129,14 @@ TEST_CASE("values from the file override the base, and bad files are one-line er
                         "particles: 40\nweight_term: history\nprior_offset: [0.01, 0.2]\n"
                         "near_contact_margin: 0.005\ntouch_step_margin: 0.002\n"
                         "reading_grouping: each\nearly_stop_force: 4\n"
-                        "grasp_early_stop_force: 12\n");
+                        "grasp_early_stop_force: 12\nscreen_particles: 30\nscreen_keep: 3\n");
   const auto c = tbe::load_episode_config(ok);
   CHECK(c.loop.early_stop_force == 4.0);  // the robot's stop and its model in the rollouts
   CHECK(c.planner.stop_force == 4.0);
   CHECK(c.filter.stop_force == 4.0);
   CHECK(c.grasp.early_stop_force == 12.0);  // the grasp's own
+  CHECK(c.planner.screen_particles == 30);
+  CHECK(c.planner.screen_keep == 3);
   CHECK(c.particles == 40);
   CHECK(c.planner.gain.weight_term == tbe::WeightTerm::history);
   CHECK(c.prior.offset[1] == 0.2);
@@ -168,6 +172,8 @@ TEST_CASE("values from the file override the base, and bad files are one-line er
       {"weight_floor_factor: 2\n", "'weight_floor_factor'"},
       {"prior_offset: 3\n", "'prior_offset'"},
       {"hold_after_touch: -0.1\n", "'hold_after_touch' must not be negative"},
+      {"screen_particles: 2.5\n", "'screen_particles' must be a whole number"},
+      {"screen_keep: 0\n", "'screen_keep' must be a whole number in [1, 10000]"},
       {"hold_after_touch: .nan\n", "'hold_after_touch' must be finite"},
       {"early_stop_force: 0\n", "'early_stop_force'"},
       {"early_stop_force: .nan\n", "'early_stop_force' must be finite"},

@@ -26,6 +26,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <string_view>
 #include <vector>
 
@@ -76,6 +77,17 @@ struct PlannerConfig {
   // stop or the candidate's end. Cuts the pushes of a sliding box short; measured against the
   // exact planner on the in-episode corpus in docs/results.md ("Holding after the first touch").
   double hold_after_touch = 0.0;
+  // An approximation (0 = off, the default): screen the candidates on this many of the belief's
+  // particles (evenly spaced by index, weights renormalised), then predict the `screen_keep`
+  // candidates of best screened gain with every particle and choose among those by their gains
+  // over the whole belief. Each pair's prediction does not depend on the other particles, so the
+  // screened particles' rollouts are reused and the kept candidates' gains are the unscreened
+  // planner's bit for bit: the choice differs only where the screen drops the best candidate.
+  // Off too when it is at least the belief's size or screen_keep at least the candidates'
+  // count. Measured against the exact planner on the in-episode corpus in docs/results.md
+  // ("Screening the candidates").
+  std::size_t screen_particles = 0;
+  std::size_t screen_keep = 4;  // candidates the screen passes on (>= 1)
 };
 
 // Throws InputError naming the first invalid field.
@@ -93,6 +105,10 @@ struct PlanResult {
   CandidateSet candidates;           // the sampled candidates and their rejection counts
   std::vector<GainCurve> gains;      // (candidates) gain curve per candidate; empty: uninformed
   std::vector<std::size_t> ranking;  // candidate indices, best expected gain first
+  // (candidates) with PlannerConfig::screen_particles: 1 where the screen dropped the candidate,
+  // whose gain curve is then the screen's (over the screened particles) and which ranks after
+  // every kept one; empty when no screen ran.
+  std::vector<std::uint8_t> screened_out;
   std::size_t chosen = 0;            // index into candidates.candidates
   std::size_t prune_step = 0;        // evaluation step (1-based sample) the choice is pruned at
   JointTrajectory trajectory;        // the chosen candidate's trajectory, pruned
@@ -128,18 +144,25 @@ class Planner {
   [[nodiscard]] PandaRollouts& rollouts() { return rollouts_; }
 
  private:
-  void predict_naive(const Belief& b, const JointState& robot, const CandidateSet& set,
-                     std::vector<PredictedBelief>& pred, PlanStats& stats);
-  void predict_lazy(const Belief& b, const JointState& robot, const CandidateSet& set,
-                    std::vector<PredictedBelief>& pred, PlanStats& stats);
+  // predict() along the trajectories traj_ (pred[c] follows traj_[c]).
+  void predict_along(const Belief& b, const JointState& robot, std::vector<PredictedBelief>& pred,
+                     PlanStats& stats);
+  void predict_naive(const Belief& b, const JointState& robot, std::vector<PredictedBelief>& pred,
+                     PlanStats& stats);
+  void predict_lazy(const Belief& b, const JointState& robot, std::vector<PredictedBelief>& pred,
+                    PlanStats& stats);
   // predict_lazy's stages after the arm-only rollouts: every particle's distances and the pairs
   // that need full physics (per candidate, on the pool), their specs in candidate order, and
   // the full rollouts' samples taken into the predictions.
-  void find_lazy_pairs(const Belief& b, const CandidateSet& set,
-                       std::vector<PredictedBelief>& pred);
-  void gather_lazy_specs(const Belief& b, const CandidateSet& set,
-                         const std::vector<PredictedBelief>& pred, PlanStats& stats);
+  void find_lazy_pairs(const Belief& b, std::vector<PredictedBelief>& pred);
+  void gather_lazy_specs(const Belief& b, const std::vector<PredictedBelief>& pred,
+                         PlanStats& stats);
   void take_lazy_rollouts(const Belief& b, std::vector<PredictedBelief>& pred, PlanStats& stats);
+  // The candidates' gains from pred_ over `b`, in parallel, into res.gains[c] for c in `which`.
+  void gains_of(const Belief& b, const std::vector<PredictedBelief>& pred,
+                const std::vector<std::size_t>& which, PlanResult& res);
+  // plan()'s prediction and gains with PlannerConfig::screen_particles (res.ranking is set).
+  void screen_and_predict(const Belief& b, const JointState& robot, PlanResult& res);
 
   const PandaScene* scene_;
   PlannerConfig cfg_;
@@ -148,6 +171,7 @@ class Planner {
   PandaRollouts rollouts_;
   DataPtr scratch_;  // kinematics for the candidates' IK
   // Buffers reused across iterations.
+  std::vector<const JointTrajectory*> traj_;  // (candidates) the trajectories predicted along
   PandaRolloutBuffers full_;
   ArmOnlyBuffers arm_;
   std::vector<PandaRolloutSpec> specs_;
@@ -163,6 +187,11 @@ class Planner {
   std::vector<PredictedBelief> pred_;            // (candidates) the last predictions
   std::vector<double> ref_x_, ref_y_, ref_yaw_;  // (particles) mark_moved's reference poses
   std::size_t longest_steps_ = 0;  // evaluation steps every candidate's buffers reserve
+  // The screen's buffers: the screened particles and the rest (indices into the belief, and as
+  // beliefs), the kept candidates, the rest's predictions along them and the whole belief's.
+  std::vector<std::size_t> screen_idx_, rest_idx_, kept_, all_;
+  Belief screen_belief_, rest_belief_;
+  std::vector<PredictedBelief> rest_pred_, kept_pred_;
 };
 
 }  // namespace tbe
