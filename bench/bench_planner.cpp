@@ -27,7 +27,8 @@
 //       what capping full physics 0.1 / 0.2 / 0.4 s after the first touch would leave.
 //   BM_CorpusVariant/<variant>                               a changed planner (early stop at
 //       5 N, pyramidal cones, 8 ms planning model, holding after the touch, the solver's
-//       tolerance, iterations and kind, every particle moved 1 nm) against the default,
+//       tolerance, iterations and kind, every particle moved 1 nm, the candidates screened on
+//       a share of the particles, also at 1,000 particles) against the default,
 //       alternately, with the default's gains judging its choices: what each lead could give,
 //       and how far a change of the last bits moves the choice.
 //
@@ -69,6 +70,7 @@ void operator delete(void* p, std::size_t) noexcept {
 #include "support/corpus.hpp"
 #include "tbe/engine/planning/planner.hpp"
 #include "tbe/engine/rollouts/lazy_prediction.hpp"
+#include "tbe/engine/task/config.hpp"
 #include "tbe/engine/task/scenario.hpp"
 #include "tbe/experiments/paired_statistics.hpp"
 
@@ -247,7 +249,13 @@ void latency_counters(benchmark::State& state, const std::string& prefix,
 }
 
 tbe::PlannerConfig corpus_config(tbe::RolloutMode mode, std::size_t candidates) {
-  tbe::PlannerConfig cfg;  // the episode's: EpisodeConfig::planner's defaults
+  // The episodes' planner: EpisodeConfig::planner's defaults, or their config's keys.
+  static const tbe::PlannerConfig base = [] {
+    const std::string& yaml = tbe::bench::in_episode_corpus_config();
+    return yaml.empty() ? tbe::PlannerConfig{}
+                        : tbe::parse_simulated_config(yaml, "the corpus's config").episode.planner;
+  }();
+  tbe::PlannerConfig cfg = base;
   cfg.rollout = mode;
   cfg.candidates.count = candidates;
   return cfg;

@@ -1,10 +1,12 @@
 // tbe_bench_corpus: writes the in-episode planning corpus (bench/support/corpus.hpp).
 //
 //   tbe_bench_corpus --out bench/corpus/in_episode.txt [--seeds 1 6] [--per-episode 8]
-//                    [--threads 2]
+//                    [--threads 2] [--config FILE.yaml]
 //
 // Runs the main job's episode (tbe_sim --seed S: run_simulated_episode on scenes/panda_box.xml,
-// the default SimulatedEpisodeConfig, 100 particles, 20 candidates, Rng(S)) for every seed and
+// the default SimulatedEpisodeConfig, 100 particles, 20 candidates, Rng(S); or tbe_sim --seed S
+// --config FILE, whose lines the corpus then carries as its config records, so that the
+// benchmarks plan with that robot's planner keys) for every seed and
 // keeps, of an episode of n localising motions, min(per-episode, n) iterations evenly spaced
 // from the first to the last (round(j (n - 1) / (k - 1))): the belief each planned on, the robot
 // state it planned from, and the episode's choice. Episodes do not depend on the thread count,
@@ -13,6 +15,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <sstream>
@@ -21,20 +24,21 @@
 
 #include "support/corpus.hpp"
 #include "tbe/engine/mujoco/scene.hpp"
+#include "tbe/engine/task/config.hpp"
 #include "tbe/experiments/simulated_episode.hpp"
 
 namespace {
 
 int usage() {
   std::cerr << "usage: tbe_bench_corpus --out FILE [--seeds FIRST LAST] [--per-episode K] "
-               "[--threads T]\n";
+               "[--threads T] [--config FILE.yaml]\n";
   return 2;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string out_path;
+  std::string out_path, config_path;
   std::uint64_t first = 1, last = 6;
   std::size_t per_episode = 8;
   int threads = 2;
@@ -53,6 +57,8 @@ int main(int argc, char** argv) {
       per_episode = std::stoul(value());
     } else if (arg == "--threads") {
       threads = std::stoi(value());
+    } else if (arg == "--config") {
+      config_path = value();
     } else {
       return usage();
     }
@@ -62,6 +68,27 @@ int main(int argc, char** argv) {
   const tbe::PandaScene scene =
       tbe::PandaScene::load(std::string(TBE_SCENE_DIR) + "/panda_box.xml");
   tbe::SimulatedEpisodeConfig cfg;  // tbe_sim's defaults: 100 particles, 20 candidates
+  std::string config_text;
+  if (!config_path.empty()) {
+    std::ifstream in(config_path, std::ios::binary);
+    std::ostringstream text;
+    text << in.rdbuf();
+    if (!in) {
+      std::cerr << "tbe_bench_corpus: cannot read " << config_path << "\n";
+      return 1;
+    }
+    config_text = text.str();
+    try {
+      cfg = tbe::parse_simulated_config(config_text, config_path);
+    } catch (const std::exception& e) {
+      std::cerr << "tbe_bench_corpus: " << e.what() << "\n";
+      return 1;
+    }
+    if (cfg.episode.particles != 100 || cfg.episode.planner.candidates.count != 20) {
+      std::cerr << "tbe_bench_corpus: the config must keep 100 particles and 20 candidates\n";
+      return 1;
+    }
+  }
   std::ostringstream body;
   std::size_t entries = 0;
   double max_tilt = 0;
@@ -103,9 +130,13 @@ int main(int argc, char** argv) {
   std::ofstream out(out_path, std::ios::binary);
   out << "# tbe in-episode planning corpus (format: bench/support/corpus.hpp).\n"
       << "# Made by: tbe_bench_corpus --out FILE --seeds " << first << ' ' << last
-      << " --per-episode " << per_episode << "\n"
+      << " --per-episode " << per_episode
+      << (config_path.empty() ? "" : " --config " + std::filesystem::path(config_path).filename().string())
+      << "\n"
       << "# " << entries << " entries: the beliefs and robot states of tbe_sim --seed S "
       << "(100 particles, 20 candidates), iterations evenly spaced over each episode.\n";
+  std::istringstream config_lines(config_text);
+  for (std::string l; std::getline(config_lines, l);) out << "config " << l << '\n';
   out << body.str();
   if (!out.flush()) {
     std::cerr << "tbe_bench_corpus: cannot write " << out_path << "\n";

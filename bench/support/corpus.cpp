@@ -60,10 +60,11 @@ void write_entry(std::ostream& out, const CorpusEntry& e) {
   }
 }
 
-std::vector<CorpusEntry> read_corpus(const std::string& path) {
+std::vector<CorpusEntry> read_corpus(const std::string& path, std::string* config_yaml) {
   std::ifstream in(path);
   if (!in) throw std::runtime_error("cannot open the corpus " + path);
   std::vector<CorpusEntry> out;
+  if (config_yaml != nullptr) config_yaml->clear();
   std::string text;
   std::size_t line = 0;
   const auto next = [&](std::istringstream& ls) {
@@ -79,6 +80,11 @@ std::vector<CorpusEntry> read_corpus(const std::string& path) {
     do {
       if (!std::getline(in, text)) return out;
       ++line;
+      if (text.rfind("config", 0) == 0 && (text.size() == 6 || text[6] == ' ')) {
+        if (!out.empty()) bad(path, line, "a 'config' line after the first entry");
+        if (config_yaml != nullptr) *config_yaml += text.substr(std::min<std::size_t>(7, text.size())) + "\n";
+        text.clear();
+      }
     } while (text.empty() || text[0] == '#');
     ls.clear();
     ls.str(text);
@@ -128,14 +134,30 @@ std::vector<CorpusEntry> read_corpus(const std::string& path) {
   }
 }
 
-const std::vector<CorpusEntry>& in_episode_corpus() {
-  static const std::vector<CorpusEntry> corpus = [] {
+namespace {
+
+struct LoadedCorpus {
+  std::vector<CorpusEntry> entries;
+  std::string config_yaml;
+};
+
+const LoadedCorpus& loaded_corpus() {
+  static const LoadedCorpus corpus = [] {
     const char* env = std::getenv("TBE_BENCH_CORPUS");
-    return read_corpus(env != nullptr && *env != '\0' ? std::string(env)
-                                                      : std::string(TBE_CORPUS_FILE));
+    LoadedCorpus c;
+    c.entries = read_corpus(
+        env != nullptr && *env != '\0' ? std::string(env) : std::string(TBE_CORPUS_FILE),
+        &c.config_yaml);
+    return c;
   }();
   return corpus;
 }
+
+}  // namespace
+
+const std::vector<CorpusEntry>& in_episode_corpus() { return loaded_corpus().entries; }
+
+const std::string& in_episode_corpus_config() { return loaded_corpus().config_yaml; }
 
 Rng plan_rng(const CorpusEntry& e) {
   return Rng(e.seed).split(RngPurpose::experiment).split(e.iteration).split(1);

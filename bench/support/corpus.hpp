@@ -3,6 +3,8 @@
 // slow (a concentrated belief, most candidate x particle pairs touching) rather than on the prior.
 //
 // File format (text, one record per line, '#' lines are comments):
+//   config YAML-LINE                             (optional, before the first entry: the lines of
+//                                                 the episodes' --config file, if they had one)
 //   entry SEED ITERATION ITERATIONS PHASE N CHOSEN GAIN
 //   start Q1..Q7 DQ1..DQ7 F1 F2 DF1 DF2          (tbe::flatten order: rad, rad/s, m, m/s)
 //   X Y Z YAW LOG_W  or  X Y Z QW QX QY QZ LOG_W (N lines: m, rad, normalised log-weight)
@@ -43,11 +45,14 @@ std::string phase_of(std::size_t iteration, std::size_t iterations);
 
 // Writes one entry in the format above (deterministic: the same entry gives the same bytes).
 void write_entry(std::ostream& out, const CorpusEntry& e);
-// Reads every entry of a corpus file. Throws std::runtime_error naming the file and line.
-std::vector<CorpusEntry> read_corpus(const std::string& path);
+// Reads every entry of a corpus file, and its config lines' YAML text into *config_yaml (empty
+// without any). Throws std::runtime_error naming the file and line.
+std::vector<CorpusEntry> read_corpus(const std::string& path, std::string* config_yaml = nullptr);
 
 // The committed corpus: $TBE_BENCH_CORPUS if set, else bench/corpus/in_episode.txt (read once).
 const std::vector<CorpusEntry>& in_episode_corpus();
+// Its episodes' config (YAML text; empty: the defaults), for planning with their planner keys.
+const std::string& in_episode_corpus_config();
 
 // The Rng the episode's planner used at that iteration (tbe_sim --seed S: run_simulated_episode
 // with Rng(S), whose episode plans iteration k with rng.split(experiment).split(k).split(1)).

@@ -254,6 +254,9 @@ TEST_CASE("the shipped experiment configs in tools/configs load") {
   CHECK(stop.episode.loop.early_stop_force == 3.0);
   CHECK(stop.episode.planner.stop_force == 3.0);
   CHECK(stop.episode.filter.stop_force == 3.0);
+  const auto screen = tbe::load_simulated_config(dir / "screen_25.yaml");
+  CHECK(screen.episode.planner.screen_particles == 25);
+  CHECK(screen.episode.planner.screen_keep == 4);
 }
 
 TEST_CASE("a scenario section sets the prior's modes, the truth draw and the episode's budget") {
