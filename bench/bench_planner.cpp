@@ -41,6 +41,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <ctime>
 #include <fstream>
@@ -252,8 +253,13 @@ tbe::PlannerConfig corpus_config(tbe::RolloutMode mode, std::size_t candidates) 
   // The episodes' planner: EpisodeConfig::planner's defaults, or their config's keys.
   static const tbe::PlannerConfig base = [] {
     const std::string& yaml = tbe::bench::in_episode_corpus_config();
-    return yaml.empty() ? tbe::PlannerConfig{}
-                        : tbe::parse_simulated_config(yaml, "the corpus's config").episode.planner;
+    if (yaml.empty()) return tbe::PlannerConfig{};
+    try {
+      return tbe::parse_simulated_config(yaml, "the corpus's config lines").episode.planner;
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "tbe_bench_planner: %s\n", e.what());
+      std::exit(1);
+    }
   }();
   tbe::PlannerConfig cfg = base;
   cfg.rollout = mode;
@@ -617,8 +623,10 @@ void BM_CorpusBreakdown(benchmark::State& state) {
 // instead of the scene's predefined contact pairs (mjCOL_DYNAMIC: the same contacts, found the
 // way panda_box.xml did before it listed them); 14: the sparse constraint Jacobian; 15, 16: the
 // early stop at 3 N and 2 N (as 1; the YAML key early_stop_force moves robot, planner and filter
-// together, which a corpus of the 10 N robot's beliefs cannot show). Measurements
-// of what a change could give, not the engine's defaults.
+// together, which a corpus of the 10 N robot's beliefs cannot show); 17-23: the candidates
+// screened (PlannerConfig::screen_particles, screen_keep; below). Measurements of what a change
+// could give, not the engine's defaults. Both planners take the corpus's planner keys, but the
+// reference and variants 1-16 are never screened.
 void BM_CorpusVariant(benchmark::State& state) {
   const int variant = static_cast<int>(state.range(0));
   const auto& corpus = tbe::bench::in_episode_corpus();
@@ -652,11 +660,14 @@ void BM_CorpusVariant(benchmark::State& state) {
                                      {},      {},       {},       {},       {},      {},
                                      {},      {},       {},       {},       {},      {25, 4},
                                      {25, 2}, {34, 3},  {50, 4},  {100, 4}, {200, 4}, {100, 8}};
-  cfg.screen_particles = screen[variant][0];
+  cfg.screen_particles = screen[variant][0];  // every other variant unscreened, as the reference
   if (cfg.screen_particles > 0) cfg.screen_keep = screen[variant][1];
   const std::vector<tbe::Belief> beliefs = corpus_beliefs(variant >= 21 ? 1000 : 100);
   tbe::RolloutPool ref_pool(ref_scene.model, 2), pool(scene.model, 2);
-  tbe::Planner ref(ref_scene, ref_pool, corpus_config(tbe::RolloutMode::lazy, 20));
+  // The reference is the exact planner, even for a corpus whose config screens.
+  tbe::PlannerConfig ref_cfg = corpus_config(tbe::RolloutMode::lazy, 20);
+  ref_cfg.screen_particles = 0;
+  tbe::Planner ref(ref_scene, ref_pool, ref_cfg);
   tbe::Planner var(scene, pool, cfg);
   tbe::PlanResult rr, rv;
   var.plan(beliefs[0], corpus[0].start, tbe::bench::plan_rng(corpus[0]), rv);  // warm-up

@@ -33,7 +33,10 @@ def iterations(path):
                 rec = json.loads(line)
                 if "iteration" not in rec:
                     continue  # the grasp's line
-                gains = [float(c["expected_gain"]) for c in rec["candidates"]]
+                # A candidate the planner's screen dropped carries the screen's gain, over
+                # fewer particles: not comparable, so left out.
+                gains = [float(c["expected_gain"]) for c in rec["candidates"]
+                         if not c.get("screened_out", False)]
                 out.append((gains, bool(rec["contact"])))
     except OSError as e:
         fail(f"{path}: {e.strerror}")

@@ -15,7 +15,6 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <sstream>
@@ -70,22 +69,21 @@ int main(int argc, char** argv) {
   tbe::SimulatedEpisodeConfig cfg;  // tbe_sim's defaults: 100 particles, 20 candidates
   std::string config_text;
   if (!config_path.empty()) {
-    std::ifstream in(config_path, std::ios::binary);
-    std::ostringstream text;
-    text << in.rdbuf();
-    if (!in) {
-      std::cerr << "tbe_bench_corpus: cannot read " << config_path << "\n";
-      return 1;
-    }
-    config_text = text.str();
     try {
-      cfg = tbe::parse_simulated_config(config_text, config_path);
+      cfg = tbe::load_simulated_config(config_path);
     } catch (const std::exception& e) {
       std::cerr << "tbe_bench_corpus: " << e.what() << "\n";
       return 1;
     }
-    if (cfg.episode.particles != 100 || cfg.episode.planner.candidates.count != 20) {
-      std::cerr << "tbe_bench_corpus: the config must keep 100 particles and 20 candidates\n";
+    std::ifstream in(config_path, std::ios::binary);
+    std::ostringstream text;
+    text << in.rdbuf();
+    config_text = text.str();
+    // The benchmarks plan at 100 x 20 on the 4 ms planning model.
+    if (cfg.episode.particles != 100 || cfg.episode.planner.candidates.count != 20 ||
+        cfg.episode.planning_dt != 0.004) {
+      std::cerr << "tbe_bench_corpus: the config must keep 100 particles, 20 candidates and "
+                   "planning_dt 0.004\n";
       return 1;
     }
   }
@@ -131,9 +129,9 @@ int main(int argc, char** argv) {
   out << "# tbe in-episode planning corpus (format: bench/support/corpus.hpp).\n"
       << "# Made by: tbe_bench_corpus --out FILE --seeds " << first << ' ' << last
       << " --per-episode " << per_episode
-      << (config_path.empty() ? "" : " --config " + std::filesystem::path(config_path).filename().string())
-      << "\n"
+      << (config_path.empty() ? std::string() : " --config " + config_path) << "\n"
       << "# " << entries << " entries: the beliefs and robot states of tbe_sim --seed S "
+      << (config_path.empty() ? std::string() : "--config FILE (its lines below) ")
       << "(100 particles, 20 candidates), iterations evenly spaced over each episode.\n";
   std::istringstream config_lines(config_text);
   for (std::string l; std::getline(config_lines, l);) out << "config " << l << '\n';

@@ -82,7 +82,9 @@ std::vector<CorpusEntry> read_corpus(const std::string& path, std::string* confi
       ++line;
       if (text.rfind("config", 0) == 0 && (text.size() == 6 || text[6] == ' ')) {
         if (!out.empty()) bad(path, line, "a 'config' line after the first entry");
-        if (config_yaml != nullptr) *config_yaml += text.substr(std::min<std::size_t>(7, text.size())) + "\n";
+        if (config_yaml != nullptr) {
+          *config_yaml += text.substr(std::min<std::size_t>(7, text.size())) + "\n";
+        }
         text.clear();
       }
     } while (text.empty() || text[0] == '#');

@@ -387,7 +387,7 @@ void Planner::gains_of(const Belief& b, const std::vector<PredictedBelief>& pred
   });
 }
 
-void Planner::screen_and_predict(const Belief& b, const JointState& robot, PlanResult& res) {
+bool Planner::screen_and_predict(const Belief& b, const JointState& robot, PlanResult& res) {
   const std::size_t n = b.size(), m = cfg_.screen_particles, C = res.candidates.candidates.size();
   const std::size_t K = cfg_.screen_keep;
   // 1. The screen: every candidate over m particles evenly spaced by index (strictly
@@ -403,7 +403,9 @@ void Planner::screen_and_predict(const Belief& b, const JointState& robot, PlanR
     }
   }
   copy_particles(b, screen_idx_, screen_belief_);
-  screen_belief_.normalise();
+  // Every screened particle at zero weight: nothing to screen on (normalise would make them
+  // uniform), so the plan goes unscreened.
+  if (screen_belief_.normalise()) return false;
   copy_particles(b, rest_idx_, rest_belief_);
   predict(screen_belief_, robot, res.candidates, pred_, res.stats);
   all_.resize(C);
@@ -433,6 +435,7 @@ void Planner::screen_and_predict(const Belief& b, const JointState& robot, PlanR
   rank_by_gain(res.gains, res.ranking.begin(), res.ranking.begin() + static_cast<long>(K));
   res.screened_out.assign(C, 1);
   for (const std::size_t c : kept_) res.screened_out[c] = 0;
+  return true;
 }
 
 PlanResult Planner::plan(const Belief& b, const JointState& robot, const Rng& rng) {
@@ -451,6 +454,7 @@ void Planner::plan(const Belief& b, const JointState& robot, const Rng& rng, Pla
   res.ranking.resize(C);
   std::iota(res.ranking.begin(), res.ranking.end(), 0);
 
+  res.screened_out.clear();
   if (cfg_.method == SelectionMethod::uninformed) {
     Rng pick = rng.split(RngPurpose::uninformed_choice);
     res.chosen = static_cast<std::size_t>(pick.below(C));
@@ -463,10 +467,7 @@ void Planner::plan(const Belief& b, const JointState& robot, const Rng& rng, Pla
 
   res.gains.resize(C);
   const std::size_t m = cfg_.screen_particles;
-  if (m > 0 && m < b.size() && cfg_.screen_keep < C) {
-    screen_and_predict(b, robot, res);
-  } else {
-    res.screened_out.clear();
+  if (!(m > 0 && m < b.size() && cfg_.screen_keep < C && screen_and_predict(b, robot, res))) {
     predict(b, robot, res.candidates, pred_, res.stats);
     all_.resize(C);
     std::iota(all_.begin(), all_.end(), 0);

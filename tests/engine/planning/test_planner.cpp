@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <utility>
 
 #include "tbe/engine/core/errors.hpp"
@@ -151,23 +152,32 @@ TEST_CASE("lazy predictions: every pair naive touches, lazy touches at the same 
   CHECK(worst_pose < 0.01);
 }
 
-TEST_CASE("planning is identical at 1, 2 and 4 threads") {
+TEST_CASE("planning is identical at 1, 2 and 4 threads, screened or not") {
   const auto& scene = setup().scene;
   const tbe::Belief b = random_belief(scene, 24, 5);
   const tbe::JointState robot = tbe::home_state(scene);
-  std::vector<tbe::PlanResult> results;
-  for (int threads : {1, 2, 4}) {
-    tbe::RolloutPool pool(scene.model, threads);
-    tbe::Planner planner(scene, pool, small_config(tbe::RolloutMode::lazy));
-    results.push_back(planner.plan(b, robot, tbe::Rng(3)));
-  }
-  for (const auto& r : results) {
-    CHECK(r.chosen == results[0].chosen);
-    CHECK(r.prune_step == results[0].prune_step);
-    for (std::size_t c = 0; c < r.gains.size(); ++c) {
-      CHECK(r.gains[c].gain == results[0].gains[c].gain);  // bit for bit
+  for (const std::size_t screen : {0, 8}) {
+    CAPTURE(screen);
+    auto cfg = small_config(tbe::RolloutMode::lazy);
+    cfg.screen_particles = screen;
+    cfg.screen_keep = 2;
+    std::vector<tbe::PlanResult> results;
+    for (int threads : {1, 2, 4}) {
+      tbe::RolloutPool pool(scene.model, threads);
+      tbe::Planner planner(scene, pool, cfg);
+      results.push_back(planner.plan(b, robot, tbe::Rng(3)));
     }
-    CHECK(r.trajectory.q == results[0].trajectory.q);
+    CHECK(results[0].screened_out.size() == (screen > 0 ? 4 : 0));
+    for (const auto& r : results) {
+      CHECK(r.chosen == results[0].chosen);
+      CHECK(r.prune_step == results[0].prune_step);
+      CHECK(r.ranking == results[0].ranking);
+      CHECK(r.screened_out == results[0].screened_out);
+      for (std::size_t c = 0; c < r.gains.size(); ++c) {
+        CHECK(r.gains[c].gain == results[0].gains[c].gain);  // bit for bit
+      }
+      CHECK(r.trajectory.q == results[0].trajectory.q);
+    }
   }
 }
 
@@ -251,6 +261,27 @@ TEST_CASE("screening the candidates: the kept ones' gains are the unscreened pla
       CHECK(r.chosen == e.chosen);
       for (std::size_t c = 0; c < r.gains.size(); ++c) CHECK(r.gains[c].gain == e.gains[c].gain);
     }
+  }
+  SUBCASE("off for a plan whose screened particles all have zero weight") {
+    tbe::Belief b = random_belief(scene, 30, 22);
+    for (std::size_t j = 0; j < 9; ++j) {
+      b.log_w[(2 * j + 1) * 30 / 18] = -std::numeric_limits<double>::infinity();
+    }
+    b.normalise();
+    const auto e = exact.plan(b, robot, tbe::Rng(22));
+    tbe::PlanResult r;
+    screened.plan(b, robot, tbe::Rng(22), r);
+    CHECK(r.screened_out.empty());
+    CHECK(r.chosen == e.chosen);
+    for (std::size_t c = 0; c < r.gains.size(); ++c) CHECK(r.gains[c].gain == e.gains[c].gain);
+    // A screened plan's flags do not outlive it in a reused result.
+    screened.plan(random_belief(scene, 30, 21), robot, tbe::Rng(21), r);
+    CHECK(r.screened_out.size() == r.candidates.candidates.size());
+    auto uninformed_cfg = cfg;
+    uninformed_cfg.method = tbe::SelectionMethod::uninformed;
+    tbe::Planner uninformed(scene, pool, uninformed_cfg);
+    uninformed.plan(b, robot, tbe::Rng(22), r);
+    CHECK(r.screened_out.empty());
   }
   SUBCASE("it must keep at least one") {
     auto bad = cfg;

@@ -83,8 +83,8 @@ struct PlannerConfig {
   // over the whole belief. Each pair's prediction does not depend on the other particles, so the
   // screened particles' rollouts are reused and the kept candidates' gains are the unscreened
   // planner's bit for bit: the choice differs only where the screen drops the best candidate.
-  // Off too when it is at least the belief's size or screen_keep at least the candidates'
-  // count. Measured against the exact planner on the in-episode corpus in docs/results.md
+  // Off too when it is at least the belief's size, when screen_keep is at least the candidates'
+  // count, or for a plan whose screened particles all have zero weight. Measured against the exact planner on the in-episode corpus in docs/results.md
   // ("Screening the candidates").
   std::size_t screen_particles = 0;
   std::size_t screen_keep = 4;  // candidates the screen passes on (>= 1)
@@ -104,7 +104,9 @@ struct PlanStats {
 struct PlanResult {
   CandidateSet candidates;           // the sampled candidates and their rejection counts
   std::vector<GainCurve> gains;      // (candidates) gain curve per candidate; empty: uninformed
-  std::vector<std::size_t> ranking;  // candidate indices, best expected gain first
+  // Candidate indices, best expected gain first (with a screen: the kept candidates by their
+  // gains, then the dropped ones by the screen's).
+  std::vector<std::size_t> ranking;
   // (candidates) with PlannerConfig::screen_particles: 1 where the screen dropped the candidate,
   // whose gain curve is then the screen's (over the screened particles) and which ranks after
   // every kept one; empty when no screen ran.
@@ -161,8 +163,9 @@ class Planner {
   // The candidates' gains from pred_ over `b`, in parallel, into res.gains[c] for c in `which`.
   void gains_of(const Belief& b, const std::vector<PredictedBelief>& pred,
                 const std::vector<std::size_t>& which, PlanResult& res);
-  // plan()'s prediction and gains with PlannerConfig::screen_particles (res.ranking is set).
-  void screen_and_predict(const Belief& b, const JointState& robot, PlanResult& res);
+  // plan()'s prediction and gains with PlannerConfig::screen_particles (res.ranking is set);
+  // false, having done nothing, when every screened particle has zero weight.
+  bool screen_and_predict(const Belief& b, const JointState& robot, PlanResult& res);
 
   const PandaScene* scene_;
   PlannerConfig cfg_;
