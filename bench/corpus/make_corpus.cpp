@@ -79,11 +79,10 @@ int main(int argc, char** argv) {
     std::ostringstream text;
     text << in.rdbuf();
     config_text = text.str();
-    // The benchmarks plan at 100 x 20 on the 4 ms planning model.
-    if (cfg.episode.particles != 100 || cfg.episode.planner.candidates.count != 20 ||
-        cfg.episode.planning_dt != 0.004) {
-      std::cerr << "tbe_bench_corpus: the config must keep 100 particles, 20 candidates and "
-                   "planning_dt 0.004\n";
+    // The benchmarks plan with 20 candidates on the 4 ms planning model (and take a corpus's
+    // beliefs as they are where they plan with its number of particles).
+    if (cfg.episode.planner.candidates.count != 20 || cfg.episode.planning_dt != 0.004) {
+      std::cerr << "tbe_bench_corpus: the config must keep 20 candidates and planning_dt 0.004\n";
       return 1;
     }
   }
@@ -131,8 +130,9 @@ int main(int argc, char** argv) {
       << " --per-episode " << per_episode
       << (config_path.empty() ? std::string() : " --config " + config_path) << "\n"
       << "# " << entries << " entries: the beliefs and robot states of tbe_sim --seed S "
-      << (config_path.empty() ? std::string() : "--config FILE (its lines below) ")
-      << "(100 particles, 20 candidates), iterations evenly spaced over each episode.\n";
+      << (config_path.empty() ? std::string() : "--config FILE (its lines below) ") << "("
+      << cfg.episode.particles << " particles, 20 candidates), iterations evenly spaced over "
+      << "each episode.\n";
   std::istringstream config_lines(config_text);
   for (std::string l; std::getline(config_lines, l);) out << "config " << l << '\n';
   out << body.str();
