@@ -103,6 +103,13 @@ TEST_CASE("bad input: exit 2, one stderr line naming it, no crash, hang, log fil
       {"missing scene", {"--scene", (dir / "missing.xml").string()}, "", "missing.xml", ""},
       {"scene is a directory", {"--scene", dir.string()}, "", "directory", ""},
       {"plan on a bad scene", {"plan", "--scene", nan_geom.string()}, "", "nan.xml", ""},
+      {"plan with a bad config",
+       {"plan", "--config", cfg("keep0.yaml", "screen_keep: 0\n")},
+       "",
+       "screen_keep",
+       ""},
+      {"plan with a missing config", {"plan", "--config", (dir / "none.yaml").string()}, "",
+       "none.yaml", ""},
       // config files
       {"config NaN", {"--config", cfg("nan.yaml", "sigma_pos: .nan\n")}, "", "sigma_pos", ""},
       {"config inf", {"--config", cfg("inf.yaml", "gamma: .inf\n")}, "", "gamma", ""},
