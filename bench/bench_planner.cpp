@@ -672,11 +672,11 @@ void BM_CorpusVariant(benchmark::State& state) {
   tbe::PlanResult rr, rv;
   var.plan(beliefs[0], corpus[0].start, tbe::bench::plan_rng(corpus[0]), rv);  // warm-up
   std::vector<double> tr, tv;
-  double full = 0, arm = 0, same = 0, agree = 0, max_regret = 0;
+  double full = 0, arm = 0, same = 0, agree = 0, max_regret = 0, kept_differ = 0;
   for (auto _ : state) {
     tr.clear();
     tv.clear();
-    full = arm = same = agree = max_regret = 0;
+    full = arm = same = agree = max_regret = kept_differ = 0;
     for (std::size_t k = 0; k < corpus.size(); ++k) {
       const auto& e = corpus[k];
       const auto t0 = clock_type::now();
@@ -699,6 +699,10 @@ void BM_CorpusVariant(benchmark::State& state) {
       same += rv.chosen == rr.chosen ? 1 : 0;
       agree += rv.chosen == rr.chosen || of_var >= best - 0.02 * std::abs(best) ? 1 : 0;
       max_regret = std::max(max_regret, best - of_var);
+      // A screened plan's kept candidates must carry the reference's gains, bit for bit.
+      for (std::size_t c = 0; c < rv.screened_out.size(); ++c) {
+        if (rv.screened_out[c] == 0 && !(rv.gains[c].gain == rr.gains[c].gain)) ++kept_differ;
+      }
     }
   }
   const double n = static_cast<double>(corpus.size());
@@ -712,6 +716,8 @@ void BM_CorpusVariant(benchmark::State& state) {
   state.counters["same_choice_share"] = same / n;  // as the default's
   state.counters["agree_share"] = agree / n;       // within 2 % of the default's best gain
   state.counters["max_regret"] = max_regret;       // nats, by the default's gains
+  // Screened variants: kept candidates whose gain curve is not the default's bit for bit (0).
+  state.counters["kept_gain_differs"] = kept_differ;
   const char* names[] = {"default",
                          "stop at 5 N",
                          "pyramidal cones",
