@@ -37,7 +37,10 @@ ICOUNT_ISAS = ["scalar", "sse2"]
 
 def run_bench(exe, pattern, extra=()):
     cmd = [exe, "--benchmark_filter=" + pattern, "--benchmark_format=json"] + list(extra)
-    out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
+    # The floors are the committed corpus's: a corpus named in the caller's environment
+    # (TBE_BENCH_CORPUS, for measuring another robot) is not gated.
+    env = {k: v for k, v in os.environ.items() if k != "TBE_BENCH_CORPUS"}
+    out = subprocess.run(cmd, check=True, capture_output=True, text=True, env=env).stdout
     return {b["name"]: b for b in json.loads(out)["benchmarks"]}
 
 
