@@ -632,7 +632,7 @@ void BM_CorpusVariant(benchmark::State& state) {
   const auto& corpus = tbe::bench::in_episode_corpus();
   const auto& ref_scene = planning_scene();
   // A fresh copy that no pool holds yet, so its options may still change.
-  static tbe::PandaScene scenes[24];
+  static tbe::PandaScene scenes[28];
   tbe::PandaScene& scene = scenes[variant];
   if (!scene.model) {
     scene = tbe::with_timestep(world_scene(), variant == 3 ? 0.008 : 0.004);
@@ -656,13 +656,20 @@ void BM_CorpusVariant(benchmark::State& state) {
   // 17-20: the candidates screened on 25 particles passing on 4 or 2, on 34 passing on 3, on 50
   // passing on 4; 21-23: the corpus resampled to 1,000 particles (both planners), screened on
   // 100 passing on 4, 200 passing on 4, 100 passing on 8.
-  const std::size_t screen[24][2] = {{},      {},       {},       {},       {},      {},
-                                     {},      {},       {},       {},       {},      {},
-                                     {},      {},       {},       {},       {},      {25, 4},
-                                     {25, 2}, {34, 3},  {50, 4},  {100, 4}, {200, 4}, {100, 8}};
+  const std::size_t screen[28][2] = {{},      {},      {},      {},       {},       {},      {},
+                                     {},      {},      {},      {},       {},       {},      {},
+                                     {},      {},      {},      {25, 4},  {25, 2},  {34, 3}, {50, 4},
+                                     {100, 4}, {200, 4}, {100, 8}, {},     {},       {},      {}};
   cfg.screen_particles = screen[variant][0];  // every other variant unscreened, as the reference
   if (cfg.screen_particles > 0) cfg.screen_keep = screen[variant][1];
-  const std::vector<tbe::Belief> beliefs = corpus_beliefs(variant >= 21 ? 1000 : 100);
+  // 24-27: the candidates screened over every particle with each pair held 4 ms after its
+  // first touch, passing on 4, 6 or 8; the same held 40 ms passing on 4.
+  if (variant >= 24) {
+    cfg.screen_hold = variant == 27 ? 0.04 : 0.004;
+    cfg.screen_keep = variant == 24 || variant == 27 ? 4 : variant == 25 ? 6 : 8;
+  }
+  const std::vector<tbe::Belief> beliefs =
+      corpus_beliefs(variant >= 21 && variant <= 23 ? 1000 : 100);
   tbe::RolloutPool ref_pool(ref_scene.model, 2), pool(scene.model, 2);
   // The reference is the exact planner, even for a corpus whose config screens.
   tbe::PlannerConfig ref_cfg = corpus_config(tbe::RolloutMode::lazy, 20);
@@ -741,7 +748,11 @@ void BM_CorpusVariant(benchmark::State& state) {
                          "screen 50 particles, keep 4",
                          "1000 particles, screen 100, keep 4",
                          "1000 particles, screen 200, keep 4",
-                         "1000 particles, screen 100, keep 8"};
+                         "1000 particles, screen 100, keep 8",
+                         "screen held 4 ms after the touch, keep 4",
+                         "screen held 4 ms after the touch, keep 6",
+                         "screen held 4 ms after the touch, keep 8",
+                         "screen held 40 ms after the touch, keep 4"};
   state.SetLabel(names[variant]);
 }
 
@@ -781,7 +792,7 @@ BENCHMARK(BM_Corpus)
 // The leads' variants (lazy, 100 x 20, 2 threads, each with the default alongside).
 BENCHMARK(BM_CorpusVariant)
     ->ArgName("variant")
-    ->DenseRange(1, 23)
+    ->DenseRange(1, 27)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->Iterations(1);

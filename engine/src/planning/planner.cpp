@@ -140,8 +140,11 @@ void validate(const PlannerConfig& c) {
   if (!std::isfinite(c.hold_after_touch) || c.hold_after_touch < 0) {
     throw InputError("planner: hold_after_touch must be finite and >= 0");
   }
-  if (c.screen_particles > 0 && c.screen_keep == 0) {
-    throw InputError("planner: screen_keep must be at least 1 when screen_particles is set");
+  if (!std::isfinite(c.screen_hold) || c.screen_hold < 0) {
+    throw InputError("planner: screen_hold must be finite and >= 0");
+  }
+  if ((c.screen_particles > 0 || c.screen_hold > 0) && c.screen_keep == 0) {
+    throw InputError("planner: screen_keep must be at least 1 when the candidates are screened");
   }
   if (c.gain.rho < 2) throw InputError("planner: rho must be at least 2");
   if (!std::isfinite(c.gain.lambda_w) || !std::isfinite(c.gain.lambda_omega)) {
@@ -388,8 +391,7 @@ void Planner::gains_of(const Belief& b, const std::vector<PredictedBelief>& pred
 }
 
 bool Planner::screen_and_predict(const Belief& b, const JointState& robot, PlanResult& res) {
-  const std::size_t n = b.size(), m = cfg_.screen_particles, C = res.candidates.candidates.size();
-  const std::size_t K = cfg_.screen_keep;
+  const std::size_t n = b.size(), m = cfg_.screen_particles, K = cfg_.screen_keep;
   // 1. The screen: every candidate over m particles evenly spaced by index (strictly
   //    increasing, as n > m), their weights renormalised.
   screen_idx_.resize(m);
@@ -408,16 +410,10 @@ bool Planner::screen_and_predict(const Belief& b, const JointState& robot, PlanR
   if (screen_belief_.normalise()) return false;
   copy_particles(b, rest_idx_, rest_belief_);
   predict(screen_belief_, robot, res.candidates, pred_, res.stats);
-  all_.resize(C);
-  std::iota(all_.begin(), all_.end(), 0);
-  gains_of(screen_belief_, pred_, all_, res);
-  rank_by_gain(res.gains, res.ranking.begin(), res.ranking.end());
+  rank_screen(screen_belief_, res);
 
   // 2. The kept candidates with the other particles; each pair's prediction does not depend on
   //    the rest of the belief, so the screen's are taken as they are.
-  kept_.assign(res.ranking.begin(), res.ranking.begin() + static_cast<long>(K));
-  traj_.clear();
-  for (const std::size_t c : kept_) traj_.push_back(&res.candidates.candidates[c].trajectory);
   predict_along(rest_belief_, robot, rest_pred_, res.stats);
   kept_pred_.resize(K);
   for (std::size_t q = 0; q < K; ++q) {
@@ -429,13 +425,47 @@ bool Planner::screen_and_predict(const Belief& b, const JointState& robot, PlanR
     mark_moved(b, whole, ref_x_, ref_y_, ref_yaw_);
   }
 
-  // 3. The kept candidates' gains over the whole belief rank them; the dropped follow in the
-  //    screen's order.
-  gains_of(b, kept_pred_, kept_, res);
-  rank_by_gain(res.gains, res.ranking.begin(), res.ranking.begin() + static_cast<long>(K));
-  res.screened_out.assign(C, 1);
-  for (const std::size_t c : kept_) res.screened_out[c] = 0;
+  rank_kept(b, res);
   return true;
+}
+
+void Planner::hold_screen_and_predict(const Belief& b, const JointState& robot,
+                                      PlanResult& res) {
+  // 1. The screen: every particle, each touched pair held screen_hold after its first touch.
+  struct Restore {
+    std::size_t& steps;
+    std::size_t exact;
+    ~Restore() { steps = exact; }
+  } restore{hold_after_touch_steps_, hold_after_touch_steps_};
+  hold_after_touch_steps_ = std::max<std::size_t>(
+      1, static_cast<std::size_t>(std::lround(cfg_.screen_hold / scene_->model->opt.timestep)));
+  predict(b, robot, res.candidates, pred_, res.stats);
+  hold_after_touch_steps_ = restore.exact;
+  rank_screen(b, res);
+  // 2. The kept candidates predicted exactly, from scratch.
+  predict_along(b, robot, kept_pred_, res.stats);
+  rank_kept(b, res);
+}
+
+void Planner::rank_screen(const Belief& screened, PlanResult& res) {
+  const std::size_t C = res.candidates.candidates.size();
+  all_.resize(C);
+  std::iota(all_.begin(), all_.end(), 0);
+  gains_of(screened, pred_, all_, res);
+  rank_by_gain(res.gains, res.ranking.begin(), res.ranking.end());
+  kept_.assign(res.ranking.begin(), res.ranking.begin() + static_cast<long>(cfg_.screen_keep));
+  traj_.clear();
+  for (const std::size_t c : kept_) traj_.push_back(&res.candidates.candidates[c].trajectory);
+}
+
+void Planner::rank_kept(const Belief& b, PlanResult& res) {
+  // The kept candidates' gains over the whole belief rank them; the dropped follow in the
+  // screen's order.
+  gains_of(b, kept_pred_, kept_, res);
+  rank_by_gain(res.gains, res.ranking.begin(),
+               res.ranking.begin() + static_cast<long>(kept_.size()));
+  res.screened_out.assign(res.candidates.candidates.size(), 1);
+  for (const std::size_t c : kept_) res.screened_out[c] = 0;
 }
 
 PlanResult Planner::plan(const Belief& b, const JointState& robot, const Rng& rng) {
@@ -467,7 +497,10 @@ void Planner::plan(const Belief& b, const JointState& robot, const Rng& rng, Pla
 
   res.gains.resize(C);
   const std::size_t m = cfg_.screen_particles;
-  if (!(m > 0 && m < b.size() && cfg_.screen_keep < C && screen_and_predict(b, robot, res))) {
+  if (cfg_.screen_hold > 0 && cfg_.screen_keep < C) {
+    hold_screen_and_predict(b, robot, res);
+  } else if (!(m > 0 && m < b.size() && cfg_.screen_keep < C &&
+               screen_and_predict(b, robot, res))) {
     predict(b, robot, res.candidates, pred_, res.stats);
     all_.resize(C);
     std::iota(all_.begin(), all_.end(), 0);

@@ -88,6 +88,13 @@ struct PlannerConfig {
   // ("Screening the candidates").
   std::size_t screen_particles = 0;
   std::size_t screen_keep = 4;  // candidates the screen passes on (>= 1)
+  // s, an approximation (0 = off, the default; it takes precedence over screen_particles):
+  // screen the candidates over every particle with each touched pair's full physics held this
+  // long after its first touch (as hold_after_touch, so a pair costs little more than its
+  // approach), then predict the screen_keep candidates of best screened gain exactly, from
+  // scratch, and choose among those: their gains are the unscreened planner's bit for bit.
+  // Measured in docs/results.md ("Screening the candidates").
+  double screen_hold = 0.0;
 };
 
 // Throws InputError naming the first invalid field.
@@ -107,9 +114,9 @@ struct PlanResult {
   // Candidate indices, best expected gain first (with a screen: the kept candidates by their
   // gains, then the dropped ones by the screen's).
   std::vector<std::size_t> ranking;
-  // (candidates) with PlannerConfig::screen_particles: 1 where the screen dropped the candidate,
-  // whose gain curve is then the screen's (over the screened particles) and which ranks after
-  // every kept one; empty when no screen ran.
+  // (candidates) with PlannerConfig::screen_particles or screen_hold: 1 where the screen dropped
+  // the candidate, whose gain curve is then the screen's (over the screened particles, or with
+  // held pairs) and which ranks after every kept one; empty when no screen ran.
   std::vector<std::uint8_t> screened_out;
   std::size_t chosen = 0;            // index into candidates.candidates
   std::size_t prune_step = 0;        // evaluation step (1-based sample) the choice is pruned at
@@ -166,6 +173,13 @@ class Planner {
   // plan()'s prediction and gains with PlannerConfig::screen_particles (res.ranking is set);
   // false, having done nothing, when every screened particle has zero weight.
   bool screen_and_predict(const Belief& b, const JointState& robot, PlanResult& res);
+  // The same with PlannerConfig::screen_hold.
+  void hold_screen_and_predict(const Belief& b, const JointState& robot, PlanResult& res);
+  // A screen's stages: rank every candidate by its gain over `screened` from pred_ and take the
+  // best screen_keep (kept_, traj_); then rank those by their gains over `b` from kept_pred_ and
+  // mark the others (res.screened_out).
+  void rank_screen(const Belief& screened, PlanResult& res);
+  void rank_kept(const Belief& b, PlanResult& res);
 
   const PandaScene* scene_;
   PlannerConfig cfg_;
