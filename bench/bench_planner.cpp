@@ -656,10 +656,9 @@ void BM_CorpusVariant(benchmark::State& state) {
   // 17-20: the candidates screened on 25 particles passing on 4 or 2, on 34 passing on 3, on 50
   // passing on 4; 21-23: the corpus resampled to 1,000 particles (both planners), screened on
   // 100 passing on 4, 200 passing on 4, 100 passing on 8.
-  const std::size_t screen[28][2] = {{},      {},      {},      {},       {},       {},      {},
-                                     {},      {},      {},      {},       {},       {},      {},
-                                     {},      {},      {},      {25, 4},  {25, 2},  {34, 3}, {50, 4},
-                                     {100, 4}, {200, 4}, {100, 8}, {},     {},       {},      {}};
+  const std::size_t screen[28][2] = {
+      {}, {}, {}, {},      {},      {},      {},      {},       {},       {},       {}, {}, {}, {},
+      {}, {}, {}, {25, 4}, {25, 2}, {34, 3}, {50, 4}, {100, 4}, {200, 4}, {100, 8}, {}, {}, {}, {}};
   cfg.screen_particles = screen[variant][0];  // every other variant unscreened, as the reference
   if (cfg.screen_particles > 0) cfg.screen_keep = screen[variant][1];
   // 24-27: the candidates screened over every particle with each pair held 4 ms after its

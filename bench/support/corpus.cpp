@@ -157,9 +157,13 @@ const LoadedCorpus& loaded_corpus() {
 
 }  // namespace
 
-const std::vector<CorpusEntry>& in_episode_corpus() { return loaded_corpus().entries; }
+const std::vector<CorpusEntry>& in_episode_corpus() {
+  return loaded_corpus().entries;
+}
 
-const std::string& in_episode_corpus_config() { return loaded_corpus().config_yaml; }
+const std::string& in_episode_corpus_config() {
+  return loaded_corpus().config_yaml;
+}
 
 Rng plan_rng(const CorpusEntry& e) {
   return Rng(e.seed).split(RngPurpose::experiment).split(e.iteration).split(1);

@@ -108,8 +108,11 @@ TEST_CASE("bad input: exit 2, one stderr line naming it, no crash, hang, log fil
        "",
        "screen_keep",
        ""},
-      {"plan with a missing config", {"plan", "--config", (dir / "none.yaml").string()}, "",
-       "none.yaml", ""},
+      {"plan with a missing config",
+       {"plan", "--config", (dir / "none.yaml").string()},
+       "",
+       "none.yaml",
+       ""},
       // config files
       {"config NaN", {"--config", cfg("nan.yaml", "sigma_pos: .nan\n")}, "", "sigma_pos", ""},
       {"config inf", {"--config", cfg("inf.yaml", "gamma: .inf\n")}, "", "gamma", ""},

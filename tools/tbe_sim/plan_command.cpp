@@ -39,12 +39,10 @@ void run_plan(const PlanOptions& o) {
   const bool from_file = !o.config.empty();
   const EpisodeConfig ec = from_file ? load_simulated_config(o.config).episode : EpisodeConfig{};
   const PandaScene world = PandaScene::load(path);
-  const PandaScene scene =
-      with_timestep(world, from_file && !o.dt_given ? ec.planning_dt : o.dt);
+  const PandaScene scene = with_timestep(world, from_file && !o.dt_given ? ec.planning_dt : o.dt);
   PlannerConfig cfg = from_file ? ec.planner : PlannerConfig{};
-  const std::size_t particles = from_file && !o.particles_given
-                                    ? ec.particles
-                                    : static_cast<std::size_t>(o.particles);
+  const std::size_t particles =
+      from_file && !o.particles_given ? ec.particles : static_cast<std::size_t>(o.particles);
   if (!from_file || o.candidates_given) {
     cfg.candidates.count = static_cast<std::size_t>(o.candidates);
   }

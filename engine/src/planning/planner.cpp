@@ -330,8 +330,7 @@ void Planner::gather_lazy_specs(const Belief& b, const std::vector<PredictedBeli
       // From the start step (the arm-only state is exact there) to the candidate's end, or
       // untouched to the sample after the window. Its first sample is the first at or after
       // the start step; evaluation step k holds sample k + 1.
-      PandaRolloutSpec spec{traj_[c], r.start_step, r.start,
-                            b.pose(r.particle)};
+      PandaRolloutSpec spec{traj_[c], r.start_step, r.start, b.pose(r.particle)};
       spec.stop_if_untouched_at = r.stop_if_untouched_at;
       spec.end_at = S * eval_every_;
       specs_.push_back(spec);
@@ -429,8 +428,7 @@ bool Planner::screen_and_predict(const Belief& b, const JointState& robot, PlanR
   return true;
 }
 
-void Planner::hold_screen_and_predict(const Belief& b, const JointState& robot,
-                                      PlanResult& res) {
+void Planner::hold_screen_and_predict(const Belief& b, const JointState& robot, PlanResult& res) {
   // 1. The screen: every particle, each touched pair held screen_hold after its first touch.
   struct Restore {
     std::size_t& steps;

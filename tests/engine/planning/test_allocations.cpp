@@ -81,8 +81,8 @@ TEST_CASE("a steady planning iteration allocates nothing (reused PlanResult, new
   // proposed, uninformed, proposed with the candidates screened on 20 particles and with held
   // pairs (2).
   for (const std::size_t screen : {0, 1, 20, 2}) {
-    const auto method = screen == 1 ? tbe::SelectionMethod::uninformed
-                                    : tbe::SelectionMethod::proposed;
+    const auto method =
+        screen == 1 ? tbe::SelectionMethod::uninformed : tbe::SelectionMethod::proposed;
     tbe::RolloutPool pool(scene.model, 2);
     tbe::PlannerConfig cfg;
     cfg.candidates.count = 8;
@@ -104,9 +104,12 @@ TEST_CASE("a steady planning iteration allocates nothing (reused PlanResult, new
     const std::size_t steady = allocations_during([&] {
       for (std::uint64_t s = 100; s < 104; ++s) planner.plan(belief, robot, rng.split(s), res);
     });
-    MESSAGE(std::string(tbe::to_string(method)), std::string(screen == 20 ? " screened" : screen == 2 ? " held screen" : ""),
-            ": first iteration ", first,
-            " allocations, next four after ", "two more warm-ups ", steady);
+    MESSAGE(std::string(tbe::to_string(method)),
+            std::string(screen == 20  ? " screened"
+                        : screen == 2 ? " held screen"
+                                      : ""),
+            ": first iteration ", first, " allocations, next four after ", "two more warm-ups ",
+            steady);
     CHECK(first > 0);  // the counter sees allocations at all
     CHECK(steady == 0);
     CHECK(res.candidates.candidates.size() == 8);

@@ -208,7 +208,7 @@ TEST_CASE(
   for (int p : picked) CHECK(p > 0);
 }
 
-TEST_CASE("screening the candidates: the kept ones' gains are the unscreened planner's, bit for bit") {
+TEST_CASE("screening the candidates: the kept ones' gains are the exact planner's, bit for bit") {
   const auto& scene = setup().scene;
   tbe::RolloutPool pool(scene.model, 2);
   const tbe::JointState robot = tbe::home_state(scene);

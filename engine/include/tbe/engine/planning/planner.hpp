@@ -84,8 +84,8 @@ struct PlannerConfig {
   // screened particles' rollouts are reused and the kept candidates' gains are the unscreened
   // planner's bit for bit: the choice differs only where the screen drops the best candidate.
   // Off too when it is at least the belief's size, when screen_keep is at least the candidates'
-  // count, or for a plan whose screened particles all have zero weight. Measured against the exact planner on the in-episode corpus in docs/results.md
-  // ("Screening the candidates").
+  // count, or for a plan whose screened particles all have zero weight. Measured against the
+  // exact planner on the in-episode corpus in docs/results.md ("Screening the candidates").
   std::size_t screen_particles = 0;
   std::size_t screen_keep = 4;  // candidates the screen passes on (>= 1)
   // s, an approximation (0 = off, the default; it takes precedence over screen_particles):
