@@ -75,7 +75,8 @@ nlohmann::json EpisodeLog::iteration(const IterationRecord& r) {
       j["expected_hw"] = r.plan.gains[c].expected_hw;
       j["h_omega"] = r.plan.gains[c].h_omega;
     }
-    // With PlannerConfig::screen_particles: a dropped candidate's gains are the screen's.
+    // With a screen (PlannerConfig::screen_particles, screen_hold): a dropped candidate's gains
+    // are the screen's.
     if (c < r.plan.screened_out.size()) j["screened_out"] = r.plan.screened_out[c] != 0;
     cands.push_back(j);
   }

@@ -111,6 +111,11 @@ void rank_by_gain(const std::vector<GainCurve>& gains, std::vector<std::size_t>:
   });
 }
 
+// A duration of the planning model in whole steps, at least one.
+std::size_t whole_steps(double seconds, double dt) {
+  return std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(seconds / dt)));
+}
+
 std::size_t max_steps(const std::vector<const JointTrajectory*>& traj) {
   std::size_t m = 0;
   for (const JointTrajectory* t : traj) m = std::max(m, t->steps());
@@ -168,13 +173,10 @@ Planner::Planner(const PandaScene& scene, RolloutPool& pool, PlannerConfig cfg)
   validate(cfg_);
   // Candidates are sampled at the planning model's own step, one set-point per physics step.
   cfg_.candidates.timing.dt = scene.model->opt.timestep;
-  eval_every_ = std::max<std::size_t>(
-      1, static_cast<std::size_t>(std::lround(cfg_.eval_period / scene.model->opt.timestep)));
-  if (cfg_.hold_after_touch > 0) {
-    hold_after_touch_steps_ = std::max<std::size_t>(
-        1,
-        static_cast<std::size_t>(std::lround(cfg_.hold_after_touch / scene.model->opt.timestep)));
-  }
+  const double dt = scene.model->opt.timestep;
+  eval_every_ = whole_steps(cfg_.eval_period, dt);
+  if (cfg_.hold_after_touch > 0) hold_after_touch_steps_ = whole_steps(cfg_.hold_after_touch, dt);
+  if (cfg_.screen_hold > 0) screen_hold_steps_ = whole_steps(cfg_.screen_hold, dt);
   scratch_ = make_data(*scene.model, "planner");
 }
 
@@ -182,10 +184,10 @@ void Planner::predict(const Belief& b, const JointState& robot, const CandidateS
                       std::vector<PredictedBelief>& pred, PlanStats& stats) {
   traj_.clear();
   for (const auto& c : set.candidates) traj_.push_back(&c.trajectory);
-  predict_along(b, robot, pred, stats);
+  predict_along(b, robot, hold_after_touch_steps_, pred, stats);
 }
 
-void Planner::predict_along(const Belief& b, const JointState& robot,
+void Planner::predict_along(const Belief& b, const JointState& robot, std::size_t hold_steps,
                             std::vector<PredictedBelief>& pred, PlanStats& stats) {
   pred.resize(traj_.size());
   // Every candidate's buffers get room for the longest candidate seen (plus headroom), so a
@@ -199,14 +201,14 @@ void Planner::predict_along(const Belief& b, const JointState& robot,
     pred[c].resize(b.size(), samples_of(*traj_[c], eval_every_));
   }
   if (cfg_.rollout == RolloutMode::naive) {
-    predict_naive(b, robot, pred, stats);
+    predict_naive(b, robot, hold_steps, pred, stats);
   } else {
-    predict_lazy(b, robot, pred, stats);
+    predict_lazy(b, robot, hold_steps, pred, stats);
   }
   for (auto& p : pred) mark_moved(b, p, ref_x_, ref_y_, ref_yaw_);
 }
 
-void Planner::predict_naive(const Belief& b, const JointState& robot,
+void Planner::predict_naive(const Belief& b, const JointState& robot, std::size_t hold_steps,
                             std::vector<PredictedBelief>& pred, PlanStats& stats) {
   const std::size_t n = b.size(), C = traj_.size();
   specs_.resize(C * n);
@@ -220,7 +222,7 @@ void Planner::predict_naive(const Belief& b, const JointState& robot,
   opt.sample_every = eval_every_;
   opt.steps = max_steps(traj_);
   opt.stop_force = cfg_.stop_force;
-  opt.hold_after_touch_steps = hold_after_touch_steps_;
+  opt.hold_after_touch_steps = hold_steps;
   rollouts_.run(specs_, opt, full_);
   stats.full_rollouts += C * n;
   for (const auto& st : full_.status) stats.full_physics_steps += st.end_step;
@@ -242,14 +244,14 @@ void Planner::predict_naive(const Belief& b, const JointState& robot,
   }
 }
 
-void Planner::predict_lazy(const Belief& b, const JointState& robot,
+void Planner::predict_lazy(const Belief& b, const JointState& robot, std::size_t hold_steps,
                            std::vector<PredictedBelief>& pred, PlanStats& stats) {
   const std::size_t C = traj_.size();
   PandaRolloutOptions opt;
   opt.sample_every = eval_every_;
   opt.steps = max_steps(traj_);
   opt.stop_force = cfg_.stop_force;
-  opt.hold_after_touch_steps = hold_after_touch_steps_;
+  opt.hold_after_touch_steps = hold_steps;
 
   // 1. The arm alone along every candidate, each to its own last evaluation step, its state
   //    recorded at every physics step.
@@ -413,7 +415,7 @@ bool Planner::screen_and_predict(const Belief& b, const JointState& robot, PlanR
 
   // 2. The kept candidates with the other particles; each pair's prediction does not depend on
   //    the rest of the belief, so the screen's are taken as they are.
-  predict_along(rest_belief_, robot, rest_pred_, res.stats);
+  predict_along(rest_belief_, robot, hold_after_touch_steps_, rest_pred_, res.stats);
   kept_pred_.resize(K);
   for (std::size_t q = 0; q < K; ++q) {
     PredictedBelief& whole = kept_pred_[q];
@@ -430,27 +432,24 @@ bool Planner::screen_and_predict(const Belief& b, const JointState& robot, PlanR
 
 void Planner::hold_screen_and_predict(const Belief& b, const JointState& robot, PlanResult& res) {
   // 1. The screen: every particle, each touched pair held screen_hold after its first touch.
-  struct Restore {
-    std::size_t& steps;
-    std::size_t exact;
-    ~Restore() { steps = exact; }
-  } restore{hold_after_touch_steps_, hold_after_touch_steps_};
-  hold_after_touch_steps_ = std::max<std::size_t>(
-      1, static_cast<std::size_t>(std::lround(cfg_.screen_hold / scene_->model->opt.timestep)));
-  predict(b, robot, res.candidates, pred_, res.stats);
-  hold_after_touch_steps_ = restore.exact;
+  traj_.clear();
+  for (const auto& c : res.candidates.candidates) traj_.push_back(&c.trajectory);
+  predict_along(b, robot, screen_hold_steps_, pred_, res.stats);
   rank_screen(b, res);
   // 2. The kept candidates predicted exactly, from scratch.
-  predict_along(b, robot, kept_pred_, res.stats);
+  predict_along(b, robot, hold_after_touch_steps_, kept_pred_, res.stats);
   rank_kept(b, res);
 }
 
-void Planner::rank_screen(const Belief& screened, PlanResult& res) {
-  const std::size_t C = res.candidates.candidates.size();
-  all_.resize(C);
+void Planner::rank_all(const Belief& b, PlanResult& res) {
+  all_.resize(res.candidates.candidates.size());
   std::iota(all_.begin(), all_.end(), 0);
-  gains_of(screened, pred_, all_, res);
+  gains_of(b, pred_, all_, res);
   rank_by_gain(res.gains, res.ranking.begin(), res.ranking.end());
+}
+
+void Planner::rank_screen(const Belief& screened, PlanResult& res) {
+  rank_all(screened, res);
   kept_.assign(res.ranking.begin(), res.ranking.begin() + static_cast<long>(cfg_.screen_keep));
   traj_.clear();
   for (const std::size_t c : kept_) traj_.push_back(&res.candidates.candidates[c].trajectory);
@@ -494,16 +493,18 @@ void Planner::plan(const Belief& b, const JointState& robot, const Rng& rng, Pla
   }
 
   res.gains.resize(C);
-  const std::size_t m = cfg_.screen_particles;
-  if (cfg_.screen_hold > 0 && cfg_.screen_keep < C) {
-    hold_screen_and_predict(b, robot, res);
-  } else if (!(m > 0 && m < b.size() && cfg_.screen_keep < C &&
-               screen_and_predict(b, robot, res))) {
+  bool screened = false;
+  if (cfg_.screen_keep < C) {
+    if (cfg_.screen_hold > 0) {
+      hold_screen_and_predict(b, robot, res);
+      screened = true;
+    } else if (cfg_.screen_particles > 0 && cfg_.screen_particles < b.size()) {
+      screened = screen_and_predict(b, robot, res);
+    }
+  }
+  if (!screened) {
     predict(b, robot, res.candidates, pred_, res.stats);
-    all_.resize(C);
-    std::iota(all_.begin(), all_.end(), 0);
-    gains_of(b, pred_, all_, res);
-    rank_by_gain(res.gains, res.ranking.begin(), res.ranking.end());
+    rank_all(b, res);
   }
   res.chosen = res.ranking.front();
   const auto& traj = res.candidates.candidates[res.chosen].trajectory;

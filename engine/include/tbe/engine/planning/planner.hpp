@@ -109,8 +109,8 @@ struct PlanStats {
 };
 
 struct PlanResult {
-  CandidateSet candidates;           // the sampled candidates and their rejection counts
-  std::vector<GainCurve> gains;      // (candidates) gain curve per candidate; empty: uninformed
+  CandidateSet candidates;       // the sampled candidates and their rejection counts
+  std::vector<GainCurve> gains;  // (candidates) gain curve per candidate; empty: uninformed
   // Candidate indices, best expected gain first (with a screen: the kept candidates by their
   // gains, then the dropped ones by the screen's).
   std::vector<std::size_t> ranking;
@@ -118,9 +118,9 @@ struct PlanResult {
   // the candidate, whose gain curve is then the screen's (over the screened particles, or with
   // held pairs) and which ranks after every kept one; empty when no screen ran.
   std::vector<std::uint8_t> screened_out;
-  std::size_t chosen = 0;            // index into candidates.candidates
-  std::size_t prune_step = 0;        // evaluation step (1-based sample) the choice is pruned at
-  JointTrajectory trajectory;        // the chosen candidate's trajectory, pruned
+  std::size_t chosen = 0;      // index into candidates.candidates
+  std::size_t prune_step = 0;  // evaluation step (1-based sample) the choice is pruned at
+  JointTrajectory trajectory;  // the chosen candidate's trajectory, pruned
   PlanStats stats;
   [[nodiscard]] double expected_gain() const {
     return gains.empty() ? 0.0 : gains[chosen].best_gain;
@@ -153,13 +153,14 @@ class Planner {
   [[nodiscard]] PandaRollouts& rollouts() { return rollouts_; }
 
  private:
-  // predict() along the trajectories traj_ (pred[c] follows traj_[c]).
-  void predict_along(const Belief& b, const JointState& robot, std::vector<PredictedBelief>& pred,
-                     PlanStats& stats);
-  void predict_naive(const Belief& b, const JointState& robot, std::vector<PredictedBelief>& pred,
-                     PlanStats& stats);
-  void predict_lazy(const Belief& b, const JointState& robot, std::vector<PredictedBelief>& pred,
-                    PlanStats& stats);
+  // predict() along the trajectories traj_ (pred[c] follows traj_[c]), touched pairs held
+  // hold_steps after their first touch (kNoStop: never).
+  void predict_along(const Belief& b, const JointState& robot, std::size_t hold_steps,
+                     std::vector<PredictedBelief>& pred, PlanStats& stats);
+  void predict_naive(const Belief& b, const JointState& robot, std::size_t hold_steps,
+                     std::vector<PredictedBelief>& pred, PlanStats& stats);
+  void predict_lazy(const Belief& b, const JointState& robot, std::size_t hold_steps,
+                    std::vector<PredictedBelief>& pred, PlanStats& stats);
   // predict_lazy's stages after the arm-only rollouts: every particle's distances and the pairs
   // that need full physics (per candidate, on the pool), their specs in candidate order, and
   // the full rollouts' samples taken into the predictions.
@@ -175,6 +176,8 @@ class Planner {
   bool screen_and_predict(const Belief& b, const JointState& robot, PlanResult& res);
   // The same with PlannerConfig::screen_hold.
   void hold_screen_and_predict(const Belief& b, const JointState& robot, PlanResult& res);
+  // Every candidate's gain over `b` from pred_, into res.gains, and res.ranking by them.
+  void rank_all(const Belief& b, PlanResult& res);
   // A screen's stages: rank every candidate by its gain over `screened` from pred_ and take the
   // best screen_keep (kept_, traj_); then rank those by their gains over `b` from kept_pred_ and
   // mark the others (res.screened_out).
@@ -185,6 +188,7 @@ class Planner {
   PlannerConfig cfg_;
   std::size_t eval_every_ = 1;
   std::size_t hold_after_touch_steps_ = kNoStop;  // PlannerConfig::hold_after_touch in steps
+  std::size_t screen_hold_steps_ = kNoStop;       // PlannerConfig::screen_hold in steps
   PandaRollouts rollouts_;
   DataPtr scratch_;  // kinematics for the candidates' IK
   // Buffers reused across iterations.
