@@ -24,7 +24,10 @@
 //       replayed with the public pieces (arm-only rollouts, LazyPredictor::find, full physics)
 //       and the full-physics pairs split by how they end (untouched at the window's end, touched
 //       and force-stopped, touched and run to the candidate's end), each kind timed alone, and
-//       what capping full physics 0.1 / 0.2 / 0.4 s after the first touch would leave.
+//       what capping full physics 0.1 / 0.2 / 0.4 s after the first touch would leave; per plan,
+//       the time of the full physics after the first touch (after_touch_mean_s .. worst_s: what
+//       an exact prediction of the pushes cannot skip at this step cost) beside the plans' own
+//       (plan_mean_s .. plan_worst_s).
 //   BM_CorpusVariant/<variant>                               a changed planner (early stop at
 //       5 N, pyramidal cones, 8 ms planning model, holding after the touch, the solver's
 //       tolerance, iterations and kind, every particle moved 1 nm, the candidates screened on
@@ -588,6 +591,17 @@ void BM_CorpusBreakdown(benchmark::State& state) {
     // as proportional to its steps): a floor for any planner that simulates the touches.
     c[pre + "plan_mean_s_if_free_after_touch"] =
         s.plan / count * (1 - s.full / s.plan * (1 - s.capped[0] / s.full_steps));
+    // Per plan, the time of that full physics after the first touched sample (the plan's
+    // full-physics time shared out by steps): what a planner that predicts the robot's pushes
+    // exactly, at this physics step's cost, cannot skip. Beside it the plans' own times.
+    std::vector<double> floor_t, own_t;
+    for (const Row& r : rows) {
+      if (tail_only && r.plan < p90) continue;
+      own_t.push_back(r.plan);
+      floor_t.push_back(r.full_steps > 0 ? r.full * (1 - r.capped[0] / r.full_steps) : 0.0);
+    }
+    latency_counters(state, pre + "after_touch_", floor_t);
+    latency_counters(state, pre + "plan_", own_t);
     if (!tail_only) c["replay_matches_planner"] = matches / count;
   };
   report("", false);
