@@ -26,8 +26,8 @@
 //       and force-stopped, touched and run to the candidate's end), each kind timed alone, and
 //       what capping full physics 0.1 / 0.2 / 0.4 s after the first touch would leave; per plan,
 //       the time of the full physics after the first touch (after_touch_mean_s .. worst_s: what
-//       an exact prediction of the pushes cannot skip at this step cost) beside the plans' own
-//       (plan_mean_s .. plan_worst_s).
+//       an exact prediction of the pushes cannot skip at this step cost; full_cpu_over_wall, how
+//       busy the threads were) beside the plans' own (plan_mean_s .. plan_worst_s).
 //   BM_CorpusVariant/<variant>                               a changed planner (early stop at
 //       5 N, pyramidal cones, 8 ms planning model, holding after the touch, the solver's
 //       tolerance, iterations and kind, every particle moved 1 nm, the candidates screened on
@@ -432,7 +432,7 @@ void BM_CorpusBreakdown(benchmark::State& state) {
   // Per entry: plan, arm, find, full (s); steps by kind; the kinds' times.
   enum Kind { untouched = 0, stopped = 1, pushed = 2 };
   struct Row {
-    double plan = 0, arm = 0, find = 0, full = 0, kind_t[3] = {0, 0, 0};
+    double plan = 0, arm = 0, find = 0, full = 0, full_cpu = 0, kind_t[3] = {0, 0, 0};
     double arm_steps = 0, full_steps = 0, pairs = 0, all_pairs = 0;
     double kind_pairs[3] = {0, 0, 0}, kind_steps[3] = {0, 0, 0}, after_contact[3] = {0, 0, 0};
     double capped[4] = {0, 0, 0, 0};  // full steps left if capped kCaps[j] after the touch
@@ -494,8 +494,10 @@ void BM_CorpusBreakdown(benchmark::State& state) {
       for (auto& v : kind_specs) v.clear();
       if (!specs.empty()) {
         t0 = clock_type::now();
+        const double cpu0 = process_cpu_s();
         ro.run(specs, opt, full);
         row.full = seconds_since(t0);
+        row.full_cpu = process_cpu_s() - cpu0;
         for (std::size_t r = 0; r < specs.size(); ++r) {
           const tbe::RolloutStatus& st = full.status[r];
           const double steps = static_cast<double>(st.end_step - specs[r].start_step);
@@ -548,6 +550,7 @@ void BM_CorpusBreakdown(benchmark::State& state) {
       s.arm += r.arm;
       s.find += r.find;
       s.full += r.full;
+      s.full_cpu += r.full_cpu;
       s.arm_steps += r.arm_steps;
       s.full_steps += r.full_steps;
       s.pairs += r.pairs;
@@ -601,6 +604,9 @@ void BM_CorpusBreakdown(benchmark::State& state) {
       floor_t.push_back(r.full_steps > 0 ? r.full * (1 - r.capped[0] / r.full_steps) : 0.0);
     }
     latency_counters(state, pre + "after_touch_", floor_t);
+    // CPU over wall time of the full physics, all threads: how far from the threads' count the
+    // after_touch_ times are (after_touch_ x full_cpu_over_wall / threads: with perfect scaling).
+    c[pre + "full_cpu_over_wall"] = s.full_cpu / s.full;
     latency_counters(state, pre + "plan_", own_t);
     if (!tail_only) c["replay_matches_planner"] = matches / count;
   };
