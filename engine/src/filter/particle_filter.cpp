@@ -29,7 +29,10 @@ std::string_view to_string(ResampleKind k) noexcept {
 ParticleFilter::ParticleFilter(const PandaScene& scene, RolloutPool& pool, ParticleFilterConfig cfg)
     : cfg_(std::move(cfg)),
       rollouts_(scene, pool),
-      lazy_(rollouts_, {cfg_.near_contact_margin, LazyStart::window_sample, 0.0}) {
+      lazy_(rollouts_,
+            {cfg_.near_contact_margin,
+             cfg_.touch_step_margin > 0 ? LazyStart::near_step : LazyStart::window_sample,
+             cfg_.touch_step_margin}) {
   if (cfg_.measurement.period_steps == 0) {
     throw InputError("ParticleFilter: the measurement period must be >= 1 step");
   }
@@ -41,6 +44,10 @@ ParticleFilter::ParticleFilter(const PandaScene& scene, RolloutPool& pool, Parti
   if (!(cfg_.near_contact_margin > 0) || !std::isfinite(cfg_.near_contact_margin)) {
     throw InputError("ParticleFilter: near_contact_margin must be finite and > 0");
   }
+  if (!(cfg_.touch_step_margin >= 0) || !std::isfinite(cfg_.touch_step_margin)) {
+    throw InputError("ParticleFilter: touch_step_margin must be finite and >= 0");
+  }
+  if (cfg_.touch_step_margin > 0) near_data_ = make_data(*scene.model, "ParticleFilter");
   if (!(cfg_.resample.weight_floor_factor >= 0) ||
       !std::isfinite(cfg_.resample.weight_floor_factor)) {
     throw InputError("ParticleFilter: weight_floor_factor must be finite and >= 0");
@@ -78,6 +85,8 @@ PredictReport ParticleFilter::predict(Belief& b, const ExecutedMotion& motion,
   opt.gains = cfg_.gains;
   opt.stop_force = cfg_.stop_force;
   opt.settle_steps = cfg_.settle_steps;
+  // The step-exact start searches the arm-only motion step by step.
+  opt.record_steps = near_data_ != nullptr;
   stopped_early_.assign(n, 0);
   shift_.assign(n, 0.0);
   particles_ = n;
@@ -134,7 +143,8 @@ std::pair<const ArmOnlyBuffers*, std::size_t> ParticleFilter::arm_only_rollout(
         h.primitives != rollouts_.primitive_count()) {
       throw InputError("ParticleFilter::predict: the arm-only hint does not fit the motion");
     }
-    if (h.status[hint.index].valid()) {
+    // A hint without recorded steps cannot serve the step-exact start: the filter rolls its own.
+    if (h.status[hint.index].valid() && (!opt.record_steps || h.steps > opt.steps)) {
       arm = &h;
       ai = hint.index;
     }
@@ -165,14 +175,17 @@ void ParticleFilter::lazy_specs(const Belief& b, const ExecutedMotion& motion,
   eligible_.resize(n);
   for (std::size_t i = 0; i < n; ++i) eligible_[i] = status_[i].valid() ? 1 : 0;
   lazy_.find(arm, ai, n_samples, cfg_.measurement.period_steps, motion.commands.steps(),
-             box_poses(b), dist_, eligible_, nullptr, lazy_ws_, lazy_pairs_);
+             box_poses(b), dist_, eligible_, near_data_.get(), lazy_ws_, lazy_pairs_);
   for (const LazyRollout& r : lazy_pairs_) {
     PandaRolloutSpec spec{&motion.commands, r.start_step, r.start, b.pose(r.particle)};
     // Past the last interval that may hold a touch, an untouched box stays at rest.
     spec.stop_if_untouched_at = r.stop_if_untouched_at;
     specs_.push_back(spec);
     spec_particle_.push_back(r.particle);
-    spec_sample_.push_back(r.window.first);
+    // The first sample the rollout writes (the window's first at the window-sample start);
+    // earlier ones keep the resting box's distances.
+    const std::size_t period = cfg_.measurement.period_steps;
+    spec_sample_.push_back((r.start_step + period - 1) / period);
   }
 }
 

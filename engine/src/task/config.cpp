@@ -253,6 +253,8 @@ void read_into(const YAML::Node& root, const std::string& file, EpisodeConfig& c
        [&](auto& n, auto& k) { c.planner.hold_after_touch = r.non_negative(n, k); }},
       {"touch_step_margin",
        [&](auto& n, auto& k) { c.planner.touch_step_margin = r.non_negative(n, k); }},
+      {"filter_touch_step_margin",
+       [&](auto& n, auto& k) { c.filter.touch_step_margin = r.non_negative(n, k); }},
       {"screen_particles",
        [&](auto& n, auto& k) { c.planner.screen_particles = r.count(n, k, 100000, 0); }},
       {"screen_keep", [&](auto& n, auto& k) { c.planner.screen_keep = r.count(n, k, 10000); }},

@@ -441,6 +441,62 @@ TEST_CASE("particle filter: lazy and naive prediction agree") {
   CHECK(max_d < 5e-3);
 }
 
+TEST_CASE("particle filter: the step-exact start agrees with naive on fewer physics steps") {
+  RolloutPool pool(panda_scene().model, 2);
+  JointState start;
+  const JointTrajectory& tr = push_trajectory(start);
+  Belief prior = two_box_prior(24, 5);
+  const ExecutedMotion mo = unmeasured_motion(tr, start);
+  ParticleFilterConfig window_cfg, exact_cfg, naive_cfg;
+  exact_cfg.touch_step_margin = 0.001;
+  naive_cfg.mode = PredictMode::naive;
+  ParticleFilter window(panda_scene(), pool, window_cfg), exact(panda_scene(), pool, exact_cfg),
+      naive(panda_scene(), pool, naive_cfg);
+  Belief bw = prior, be = prior, bn = prior;
+  const PredictReport rw = window.predict(bw, mo);
+  const PredictReport re = exact.predict(be, mo);
+  naive.predict(bn, mo);
+  CHECK(re.invalid == 0);
+  CHECK(re.touched == rw.touched);
+  CHECK(re.full_physics <= rw.full_physics);
+  CHECK(re.full_physics > 0);
+  // Both count the one arm-only rollout; the step-exact start saves full-physics steps.
+  CHECK(re.physics_steps < rw.physics_steps);
+  double max_pos = 0, max_d = 0;
+  for (std::size_t i = 0; i < prior.size(); ++i) {
+    max_pos = std::max({max_pos, std::abs(be.x[i] - bn.x[i]), std::abs(be.y[i] - bn.y[i])});
+  }
+  const auto de = exact.predicted_distances(), dn = naive.predicted_distances();
+  REQUIRE(de.size() == dn.size());
+  std::size_t nan_differs = 0;
+  for (std::size_t k = 0; k < de.size(); ++k) {
+    nan_differs += std::isnan(de[k]) != std::isnan(dn[k]) ? 1 : 0;
+    if (!std::isnan(de[k]) && !std::isnan(dn[k])) max_d = std::max(max_d, std::abs(de[k] - dn[k]));
+  }
+  CHECK(nan_differs == 0);
+  MESSAGE("step-exact vs naive: max |pose| diff ", max_pos, " m, max |distance| diff ", max_d,
+          " m; physics steps ", re.physics_steps, " against ", rw.physics_steps,
+          " from the window's first reading");
+  CHECK(max_pos < 5e-3);
+  CHECK(max_d < 5e-3);
+  // A hint without recorded steps cannot serve the step-exact start: the filter rolls its own
+  // arm-only motion and predicts the same.
+  PandaRollouts planner_rollouts(panda_scene(), pool);
+  ArmOnlyBuffers planned;
+  const ArmOnlySpec spec{&tr, 0, start};
+  planner_rollouts.run_arm_only({&spec, 1}, {}, planned);
+  Belief hinted = prior;
+  const PredictReport rh = exact.predict(hinted, mo, {&planned, 0});
+  CHECK(rh.physics_steps == re.physics_steps);
+  CHECK(std::equal(be.x.begin(), be.x.end(), hinted.x.begin()));
+  // A negative or non-finite margin is refused.
+  for (const double bad : {-0.001, kNaN}) {
+    ParticleFilterConfig c;
+    c.touch_step_margin = bad;
+    CHECK_THROWS_AS(ParticleFilter(panda_scene(), pool, c), InputError);
+  }
+}
+
 TEST_CASE("particle filter: settle_steps lets the boxes the motion touched come to rest") {
   RolloutPool pool(panda_scene().model, 2);
   JointState start;

@@ -94,6 +94,7 @@ TEST_CASE("tools/example_config.yaml holds exactly the defaults") {
   CHECK(c.planner.near_contact_margin == d.planner.near_contact_margin);
   CHECK(c.filter.near_contact_margin == d.filter.near_contact_margin);
   CHECK(c.planner.touch_step_margin == d.planner.touch_step_margin);
+  CHECK(c.filter.touch_step_margin == d.filter.touch_step_margin);
   CHECK(c.planner.hold_after_touch == d.planner.hold_after_touch);
   CHECK(c.planner.screen_particles == d.planner.screen_particles);
   CHECK(c.planner.screen_keep == d.planner.screen_keep);
@@ -129,6 +130,7 @@ TEST_CASE("values from the file override the base, and bad files are one-line er
   const auto ok = write("ok.yaml",
                         "particles: 40\nweight_term: history\nprior_offset: [0.01, 0.2]\n"
                         "near_contact_margin: 0.005\ntouch_step_margin: 0.002\n"
+                        "filter_touch_step_margin: 0.0015\n"
                         "reading_grouping: each\nearly_stop_force: 4\n"
                         "grasp_early_stop_force: 12\nscreen_particles: 30\nscreen_keep: 3\n");
   const auto c = tbe::load_episode_config(ok);
@@ -144,6 +146,7 @@ TEST_CASE("values from the file override the base, and bad files are one-line er
   CHECK(c.planner.near_contact_margin == 0.005);  // the planner's and the filter's
   CHECK(c.filter.near_contact_margin == 0.005);
   CHECK(c.planner.touch_step_margin == 0.002);
+  CHECK(c.filter.touch_step_margin == 0.0015);  // the filter's own
   CHECK(c.filter.measurement.grouping == tbe::ReadingGrouping::each);
   const BadFile cases[] = {
       {"particles: .nan\n", "'particles' must be finite"},
@@ -177,6 +180,8 @@ TEST_CASE("values from the file override the base, and bad files are one-line er
       {"screen_keep: 0\n", "'screen_keep' must be a whole number in [1, 10000]"},
       {"screen_hold: -1\n", "'screen_hold' must not be negative"},
       {"hold_after_touch: .nan\n", "'hold_after_touch' must be finite"},
+      {"filter_touch_step_margin: -0.001\n", "'filter_touch_step_margin' must not be negative"},
+      {"filter_touch_step_margin: .inf\n", "'filter_touch_step_margin' must be finite"},
       {"early_stop_force: 0\n", "'early_stop_force'"},
       {"early_stop_force: .nan\n", "'early_stop_force' must be finite"},
       {"early_stop_force: 30\n", "'early_stop_force' must be below the reflex force"},

@@ -31,6 +31,7 @@
 #include "tbe/engine/core/rng.hpp"
 #include "tbe/engine/filter/measurement.hpp"
 #include "tbe/engine/filter/resampling.hpp"
+#include "tbe/engine/mujoco/data.hpp"
 #include "tbe/engine/mujoco/impedance.hpp"
 #include "tbe/engine/mujoco/scene.hpp"
 #include "tbe/engine/rollouts/lazy_prediction.hpp"
@@ -66,6 +67,12 @@ struct ParticleFilterConfig {
   // Lazy mode, m: clearance added to the sweep between samples (tbe::touch_window; the reasoning
   // of PlannerConfig::near_contact_margin).
   double near_contact_margin = 0.003;
+  // Lazy mode, m: 0 starts a windowed particle's full physics at its touch window's first
+  // measurement (LazyStart::window_sample); > 0 at the first physics step at which the recorded
+  // arm-only motion comes within this margin of the resting box, as the planner does
+  // (LazyStart::near_step; a particle never that near gets none). Off by default: it changes the
+  // episodes' predictions (design.md, "Lazy rollouts").
+  double touch_step_margin = 0.0;
   ImpedanceGains gains = localisation_gains();
   // N: the robot's early stop, modelled in the prediction (PandaRolloutOptions::stop_force). A
   // particle on which the robot would have stopped more than one measurement period before the
@@ -202,7 +209,8 @@ class ParticleFilter {
   std::vector<double> dist_;                 // (S x N)
   std::vector<std::uint8_t> stopped_early_;  // (N) the prediction hit the early stop before
                                              //     the executed motion ended
-  LazyPredictor lazy_;                       // LazyStart::window_sample
+  LazyPredictor lazy_;                       // as touch_step_margin says
+  DataPtr near_data_;                        // touch_step_margin > 0: first_near_steps' scratch
   LazyWorkspace lazy_ws_;
   std::vector<LazyRollout> lazy_pairs_;         // the particles that need full physics
   std::vector<std::uint8_t> eligible_;          // (N) finite poses
