@@ -414,71 +414,68 @@ TEST_CASE("particle filter: predict moves a pushed box and leaves an untouched o
   CHECK(pf.predicted_samples() == tr.steps() / 10 + 1);
 }
 
-TEST_CASE("particle filter: lazy and naive prediction agree") {
+// How far two filters' predictions of the same belief lie apart: the largest difference of the
+// predicted box positions (x, y), of the predicted distances where both have one, and how many
+// distances only one of them has.
+struct PredictionGap {
+  double pos = 0, dist = 0;
+  std::size_t nan_differs = 0;
+};
+
+PredictionGap prediction_gap(const Belief& a, const ParticleFilter& fa, const Belief& b,
+                             const ParticleFilter& fb) {
+  PredictionGap g;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    g.pos = std::max({g.pos, std::abs(a.x[i] - b.x[i]), std::abs(a.y[i] - b.y[i])});
+  }
+  const auto da = fa.predicted_distances(), db = fb.predicted_distances();
+  REQUIRE(da.size() == db.size());
+  for (std::size_t k = 0; k < da.size(); ++k) {
+    g.nan_differs += std::isnan(da[k]) != std::isnan(db[k]) ? 1 : 0;
+    if (!std::isnan(da[k]) && !std::isnan(db[k]))
+      g.dist = std::max(g.dist, std::abs(da[k] - db[k]));
+  }
+  return g;
+}
+
+TEST_CASE("particle filter: lazy prediction, from the window or step-exact, agrees with naive") {
   RolloutPool pool(panda_scene().model, 2);
   JointState start;
   const JointTrajectory& tr = push_trajectory(start);
-  Belief prior = two_box_prior(24, 5);
+  const Belief prior = two_box_prior(24, 5);
   const ExecutedMotion mo = unmeasured_motion(tr, start);
-  ParticleFilterConfig lazy_cfg, naive_cfg;
+  ParticleFilterConfig lazy_cfg, exact_cfg, naive_cfg;
+  exact_cfg.touch_step_margin = 0.001;
   naive_cfg.mode = PredictMode::naive;
-  ParticleFilter lazy(panda_scene(), pool, lazy_cfg), naive(panda_scene(), pool, naive_cfg);
-  Belief bl = prior, bn = prior;
+  ParticleFilter lazy(panda_scene(), pool, lazy_cfg), exact(panda_scene(), pool, exact_cfg);
+  ParticleFilter naive(panda_scene(), pool, naive_cfg);
+  Belief bl = prior, be = prior, bn = prior;
   const PredictReport rl = lazy.predict(bl, mo);
+  const PredictReport re = exact.predict(be, mo);
   const PredictReport rn = naive.predict(bn, mo);
   CHECK(rn.full_physics == 24);
   CHECK(rl.full_physics < 24);
   CHECK(rl.invalid == 0);
-  double max_pos = 0, max_d = 0;
-  for (std::size_t i = 0; i < prior.size(); ++i) {
-    max_pos = std::max({max_pos, std::abs(bl.x[i] - bn.x[i]), std::abs(bl.y[i] - bn.y[i])});
-  }
-  const auto dl = lazy.predicted_distances(), dn = naive.predicted_distances();
-  for (std::size_t k = 0; k < dl.size(); ++k) max_d = std::max(max_d, std::abs(dl[k] - dn[k]));
-  MESSAGE("lazy vs naive: max |pose| diff ", max_pos, " m, max |distance| diff ", max_d, " m, ",
-          rl.full_physics, " of 24 particles with full physics");
-  CHECK(max_pos < 5e-3);
-  CHECK(max_d < 5e-3);
-}
-
-TEST_CASE("particle filter: the step-exact start agrees with naive on fewer physics steps") {
-  RolloutPool pool(panda_scene().model, 2);
-  JointState start;
-  const JointTrajectory& tr = push_trajectory(start);
-  Belief prior = two_box_prior(24, 5);
-  const ExecutedMotion mo = unmeasured_motion(tr, start);
-  ParticleFilterConfig window_cfg, exact_cfg, naive_cfg;
-  exact_cfg.touch_step_margin = 0.001;
-  naive_cfg.mode = PredictMode::naive;
-  ParticleFilter window(panda_scene(), pool, window_cfg), exact(panda_scene(), pool, exact_cfg),
-      naive(panda_scene(), pool, naive_cfg);
-  Belief bw = prior, be = prior, bn = prior;
-  const PredictReport rw = window.predict(bw, mo);
-  const PredictReport re = exact.predict(be, mo);
-  naive.predict(bn, mo);
+  // The step-exact start (the planner's) rolls no more particles and fewer steps; both count the
+  // one arm-only rollout.
   CHECK(re.invalid == 0);
-  CHECK(re.touched == rw.touched);
-  CHECK(re.full_physics <= rw.full_physics);
+  CHECK(re.touched == rl.touched);
+  CHECK(re.full_physics <= rl.full_physics);
   CHECK(re.full_physics > 0);
-  // Both count the one arm-only rollout; the step-exact start saves full-physics steps.
-  CHECK(re.physics_steps < rw.physics_steps);
-  double max_pos = 0, max_d = 0;
-  for (std::size_t i = 0; i < prior.size(); ++i) {
-    max_pos = std::max({max_pos, std::abs(be.x[i] - bn.x[i]), std::abs(be.y[i] - bn.y[i])});
-  }
-  const auto de = exact.predicted_distances(), dn = naive.predicted_distances();
-  REQUIRE(de.size() == dn.size());
-  std::size_t nan_differs = 0;
-  for (std::size_t k = 0; k < de.size(); ++k) {
-    nan_differs += std::isnan(de[k]) != std::isnan(dn[k]) ? 1 : 0;
-    if (!std::isnan(de[k]) && !std::isnan(dn[k])) max_d = std::max(max_d, std::abs(de[k] - dn[k]));
-  }
-  CHECK(nan_differs == 0);
-  MESSAGE("step-exact vs naive: max |pose| diff ", max_pos, " m, max |distance| diff ", max_d,
-          " m; physics steps ", re.physics_steps, " against ", rw.physics_steps,
-          " from the window's first reading");
-  CHECK(max_pos < 5e-3);
-  CHECK(max_d < 5e-3);
+  CHECK(re.physics_steps < rl.physics_steps);
+  const auto check_against_naive = [&](const Belief& b, const ParticleFilter& f, const char* name) {
+    const std::string label = name;
+    CAPTURE(label);
+    const PredictionGap g = prediction_gap(b, f, bn, naive);
+    MESSAGE(label, " vs naive: max |pose| diff ", g.pos, " m, max |distance| diff ", g.dist, " m");
+    CHECK(g.nan_differs == 0);
+    CHECK(g.pos < 5e-3);
+    CHECK(g.dist < 5e-3);
+  };
+  check_against_naive(bl, lazy, "from the window");
+  check_against_naive(be, exact, "step-exact");
+  MESSAGE(rl.full_physics, " and ", re.full_physics, " of 24 particles with full physics; ",
+          rl.physics_steps, " and ", re.physics_steps, " physics steps");
   // A hint without recorded steps cannot serve the step-exact start: the filter rolls its own
   // arm-only motion and predicts the same.
   PandaRollouts planner_rollouts(panda_scene(), pool);
