@@ -1,6 +1,7 @@
 // One particle-filter update (predict + update + resample) for N_p = 100 of the paper's prior
 // after 2 s of executed motion, lazy and naive prediction, with and without the planner's
-// arm-only rollout as a hint.
+// arm-only rollout as a hint, and lazy with the step-exact start (step_exact: 1, the planner's
+// touch_step_margin of 1 mm as ParticleFilterConfig::touch_step_margin).
 //
 //   tbe_bench_filter --benchmark_filter=FilterStep   # ms per filter update
 #include <benchmark/benchmark.h>
@@ -33,9 +34,11 @@ void BM_FilterStep(benchmark::State& state) {
   const bool naive = state.range(1) != 0;
   const Motion& mo = motion(static_cast<int>(state.range(2)));
   const bool hinted = state.range(3) != 0;
+  const bool step_exact = state.range(4) != 0;
   RolloutPool pool(scene().model, threads);
   ParticleFilterConfig cfg;
   cfg.mode = naive ? PredictMode::naive : PredictMode::lazy;
+  if (step_exact) cfg.touch_step_margin = 0.001;
   ParticleFilter pf(scene(), pool, cfg);
   ExecutedMotion em;
   em.start = mo.start;
@@ -67,17 +70,19 @@ void BM_FilterStep(benchmark::State& state) {
   state.counters["motion_s"] = mo.tr.duration();
 }
 // Args: threads, naive (0 lazy, 1 naive), motion (0 push, 1 touch), hint (1: reuse the
-// planner's arm-only rollout).
+// planner's arm-only rollout), step_exact (1: lazy from the first near step).
 BENCHMARK(BM_FilterStep)
-    ->ArgNames({"threads", "naive", "motion", "hint"})
-    ->Args({1, 0, 1, 0})
-    ->Args({2, 0, 1, 0})
-    ->Args({2, 0, 1, 1})
-    ->Args({2, 1, 1, 0})
-    ->Args({1, 0, 0, 0})
-    ->Args({2, 0, 0, 0})
-    ->Args({2, 0, 0, 1})
-    ->Args({2, 1, 0, 0})
+    ->ArgNames({"threads", "naive", "motion", "hint", "step_exact"})
+    ->Args({1, 0, 1, 0, 0})
+    ->Args({2, 0, 1, 0, 0})
+    ->Args({2, 0, 1, 1, 0})
+    ->Args({2, 0, 1, 0, 1})
+    ->Args({2, 1, 1, 0, 0})
+    ->Args({1, 0, 0, 0, 0})
+    ->Args({2, 0, 0, 0, 0})
+    ->Args({2, 0, 0, 1, 0})
+    ->Args({2, 0, 0, 0, 1})
+    ->Args({2, 1, 0, 0, 0})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->MinTime(1.0);
