@@ -71,20 +71,19 @@ void BM_FilterStep(benchmark::State& state) {
 }
 // Args: threads, naive (0 lazy, 1 naive), motion (0 push, 1 touch), hint (1: reuse the
 // planner's arm-only rollout), step_exact (1: lazy from the first near step).
+void filter_step_args(benchmark::internal::Benchmark* b) {
+  for (const int motion : {1, 0}) {
+    b->Args({1, 0, motion, 0, 0});
+    b->Args({1, 0, motion, 0, 1});
+    b->Args({2, 0, motion, 0, 0});
+    b->Args({2, 0, motion, 1, 0});
+    b->Args({2, 0, motion, 0, 1});
+    b->Args({2, 1, motion, 0, 0});
+  }
+}
 BENCHMARK(BM_FilterStep)
     ->ArgNames({"threads", "naive", "motion", "hint", "step_exact"})
-    ->Args({1, 0, 1, 0, 0})
-    ->Args({1, 0, 1, 0, 1})
-    ->Args({2, 0, 1, 0, 0})
-    ->Args({2, 0, 1, 1, 0})
-    ->Args({2, 0, 1, 0, 1})
-    ->Args({2, 1, 1, 0, 0})
-    ->Args({1, 0, 0, 0, 0})
-    ->Args({1, 0, 0, 0, 1})
-    ->Args({2, 0, 0, 0, 0})
-    ->Args({2, 0, 0, 1, 0})
-    ->Args({2, 0, 0, 0, 1})
-    ->Args({2, 1, 0, 0, 0})
+    ->Apply(filter_step_args)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->MinTime(1.0);
