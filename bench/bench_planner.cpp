@@ -542,10 +542,16 @@ void BM_CorpusBreakdown(benchmark::State& state) {
   const auto report = [&](const std::string& pre, bool tail_only) {
     Row s;
     double count = 0, matches = 0;
+    // Per plan: its time, and the time of its full physics after the first touched sample (its
+    // full-physics time shared out by steps): what a planner that predicts the robot's pushes
+    // exactly, at this physics step's cost, cannot skip.
+    std::vector<double> own_t, floor_t;
     for (const Row& r : rows) {
       if (tail_only && r.plan < p90) continue;
       count += 1;
       matches += r.matches ? 1 : 0;
+      own_t.push_back(r.plan);
+      floor_t.push_back(r.full_steps > 0 ? r.full * (1 - r.capped[0] / r.full_steps) : 0.0);
       s.plan += r.plan;
       s.arm += r.arm;
       s.find += r.find;
@@ -565,7 +571,7 @@ void BM_CorpusBreakdown(benchmark::State& state) {
     }
     auto& c = state.counters;
     c[pre + "plans"] = count;
-    c[pre + "plan_mean_s"] = s.plan / count;
+    latency_counters(state, pre + "plan_", own_t);  // plan_mean_s .. plan_worst_s
     c[pre + "share_arm_only"] = s.arm / s.plan;  // of the plan's time
     c[pre + "share_find"] = s.find / s.plan;     // distances, touch windows, near steps
     c[pre + "share_full"] = s.full / s.plan;     // full physics
@@ -594,20 +600,10 @@ void BM_CorpusBreakdown(benchmark::State& state) {
     // as proportional to its steps): a floor for any planner that simulates the touches.
     c[pre + "plan_mean_s_if_free_after_touch"] =
         s.plan / count * (1 - s.full / s.plan * (1 - s.capped[0] / s.full_steps));
-    // Per plan, the time of that full physics after the first touched sample (the plan's
-    // full-physics time shared out by steps): what a planner that predicts the robot's pushes
-    // exactly, at this physics step's cost, cannot skip. Beside it the plans' own times.
-    std::vector<double> floor_t, own_t;
-    for (const Row& r : rows) {
-      if (tail_only && r.plan < p90) continue;
-      own_t.push_back(r.plan);
-      floor_t.push_back(r.full_steps > 0 ? r.full * (1 - r.capped[0] / r.full_steps) : 0.0);
-    }
     latency_counters(state, pre + "after_touch_", floor_t);
     // CPU over wall time of the full physics, all threads: how far from the threads' count the
     // after_touch_ times are (after_touch_ x full_cpu_over_wall / threads: with perfect scaling).
     c[pre + "full_cpu_over_wall"] = s.full_cpu / s.full;
-    latency_counters(state, pre + "plan_", own_t);
     if (!tail_only) c["replay_matches_planner"] = matches / count;
   };
   report("", false);

@@ -174,8 +174,9 @@ void ParticleFilter::lazy_specs(const Belief& b, const ExecutedMotion& motion,
   const std::size_t n = b.size();
   eligible_.resize(n);
   for (std::size_t i = 0; i < n; ++i) eligible_[i] = status_[i].valid() ? 1 : 0;
-  lazy_.find(arm, ai, n_samples, cfg_.measurement.period_steps, motion.commands.steps(),
-             box_poses(b), dist_, eligible_, near_data_.get(), lazy_ws_, lazy_pairs_);
+  const std::size_t period = cfg_.measurement.period_steps;
+  lazy_.find(arm, ai, n_samples, period, motion.commands.steps(), box_poses(b), dist_, eligible_,
+             near_data_.get(), lazy_ws_, lazy_pairs_);
   for (const LazyRollout& r : lazy_pairs_) {
     PandaRolloutSpec spec{&motion.commands, r.start_step, r.start, b.pose(r.particle)};
     // Past the last interval that may hold a touch, an untouched box stays at rest.
@@ -184,7 +185,6 @@ void ParticleFilter::lazy_specs(const Belief& b, const ExecutedMotion& motion,
     spec_particle_.push_back(r.particle);
     // The first sample the rollout writes (the window's first at the window-sample start);
     // earlier ones keep the resting box's distances.
-    const std::size_t period = cfg_.measurement.period_steps;
     spec_sample_.push_back((r.start_step + period - 1) / period);
   }
 }
