@@ -1,5 +1,5 @@
 // Primitive-to-box signed distances: argument checks, the scalar reference and the run-time
-// dispatch of the SIMD kernel (whose body is arch/box_distance_simd_body.hpp).
+// dispatch of the SIMD kernel (simd::BoxDistanceKernel, whose body is in arch/kernel_bodies.hpp).
 //
 // Why these formulas are exact.
 //  * Everything is done in the frame of one box (centred, axis-aligned, half-sizes h), where the
@@ -40,23 +40,12 @@
 #include <stdexcept>
 #include <string>
 
-#include <xsimd/xsimd.hpp>
-
-#include "arch/box_distance_simd.hpp"
-
-extern template void tbe::kernels::detail::BoxDistanceSimd::operator()<xsimd::avx512f>(
-    xsimd::avx512f, const tbe::kernels::detail::BoxDistanceArgs&) const noexcept;
-extern template void tbe::kernels::detail::BoxDistanceSimd::operator()<xsimd::fma3<xsimd::avx2>>(
-    xsimd::fma3<xsimd::avx2>, const tbe::kernels::detail::BoxDistanceArgs&) const noexcept;
-extern template void tbe::kernels::detail::BoxDistanceSimd::operator()<xsimd::avx2>(
-    xsimd::avx2, const tbe::kernels::detail::BoxDistanceArgs&) const noexcept;
-extern template void tbe::kernels::detail::BoxDistanceSimd::operator()<xsimd::sse2>(
-    xsimd::sse2, const tbe::kernels::detail::BoxDistanceArgs&) const noexcept;
+#include "simd/dispatch.hpp"
 
 namespace tbe::kernels {
 namespace {
 
-using detail::BoxDistanceArgs;
+using simd::BoxDistanceArgs;
 
 // ---------------------------------------------------------------------------------------------
 // Argument checks
@@ -404,49 +393,16 @@ void run_scalar(const BoxDistanceArgs& args) {
   }
 }
 
-// ---------------------------------------------------------------------------------------------
-// SIMD dispatch
-
-// Widest first, the same list as the other kernels (isa.hpp's dispatched_isa()).
-using Archs = xsimd::arch_list<xsimd::avx512f, xsimd::fma3<xsimd::avx2>, xsimd::avx2, xsimd::sse2>;
-
-void run_simd(const BoxDistanceArgs& args, Isa isa) {
-  const detail::BoxDistanceSimd kernel;
-  switch (isa) {
-    case Isa::best: {
-      // The dispatcher reads the CPU once; calling it only reads its members (thread-safe).
-      static auto dispatched = xsimd::dispatch<Archs>(kernel);
-      dispatched(args);
-      return;
-    }
-    case Isa::scalar:
-      run_scalar(args);
-      return;
-    case Isa::sse2:
-      kernel(xsimd::sse2{}, args);
-      return;
-    case Isa::avx2:
-      kernel(xsimd::avx2{}, args);
-      return;
-    case Isa::fma3_avx2:
-      kernel(xsimd::fma3<xsimd::avx2>{}, args);
-      return;
-    case Isa::avx512f:
-      kernel(xsimd::avx512f{}, args);
-      return;
-  }
-  fail("unknown isa " + std::to_string(static_cast<int>(isa)));
-}
-
 }  // namespace
 
 void box_distance(std::span<const Primitive> primitives, const std::array<double, 3>& half_size,
                   const BoxPoses& boxes, std::span<double> distance, Isa isa) {
   const BoxDistanceArgs args = make_args(primitives, half_size, boxes, distance);
-  if (!isa_available(isa)) {
-    fail(std::string("instruction set ") + isa_name(isa) + " is not available on this CPU");
+  if (isa == Isa::scalar) {
+    run_scalar(args);
+    return;
   }
-  run_simd(args, isa);
+  simd::call<simd::BoxDistanceKernel>(isa, "box_distance", args);
 }
 
 void box_distance_scalar(std::span<const Primitive> primitives,

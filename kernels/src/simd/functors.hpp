@@ -4,7 +4,8 @@
 //
 // Rules that keep the per-ISA object files apart (an inline function compiled with -mavx512f that
 // the linker merged into a baseline caller would fault on an older CPU):
-//   * every operator() takes raw pointers and sizes only, is noexcept, and is complete in itself;
+//   * every operator() takes raw pointers and sizes only (alone or in plain structs), is noexcept,
+//     and is complete in itself;
 //   * the bodies call only xsimd (templated on the arch, so each ISA gets its own symbols), other
 //     templates on the arch, <cmath> library functions, and the baseline helpers declared below;
 //   * nothing from <algorithm> or other std inline code is instantiated inside a body.
@@ -15,6 +16,7 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "tbe/kernels/box_distance.hpp"
 #include "tbe/kernels/likelihood.hpp"
 
 namespace tbe::kernels::simd {
@@ -45,6 +47,23 @@ struct ProbabilityCoefficients {
   double alpha_tp = 0.0;
   double alpha_fp = 0.0;
   double delta = 0.0;
+};
+
+/// Validated arguments of one box_distance call, as plain pointers (see Primitive on why no std
+/// types here).
+struct BoxDistanceArgs {
+  const Primitive* primitives = nullptr;  // (n_primitives)
+  std::size_t n_primitives = 0;
+  double half[3] = {0.0, 0.0, 0.0};  // (3) box half-sizes, m
+  const double* x = nullptr;         // (n) box centres, m
+  const double* y = nullptr;         // (n)
+  const double* z = nullptr;         // (n)
+  const double* qw = nullptr;        // (n) box quaternions, local -> world
+  const double* qx = nullptr;        // (n)
+  const double* qy = nullptr;        // (n)
+  const double* qz = nullptr;        // (n)
+  double* distance = nullptr;        // (n) output, m
+  std::size_t n = 0;
 };
 
 /// Largest rho the uniform kernel selects with an insertion buffer; above it, kth_smallest.
@@ -117,6 +136,12 @@ struct UniformKernelSidesKernel {
                   std::size_t rho, double* side_sum, double* scratch) const noexcept;
 };
 
+// distance[i] = min over primitives of the signed primitive-to-box distance of box i.
+struct BoxDistanceKernel {
+  template <class Arch>
+  void operator()(Arch, const BoxDistanceArgs& args) const noexcept;
+};
+
 }  // namespace tbe::kernels::simd
 
 // Explicit instantiations of every functor for ARCH; PREFIX is `extern` (declaration) or empty
@@ -143,7 +168,9 @@ struct UniformKernelSidesKernel {
       ARCH, const double*, const double*, std::size_t) const noexcept;                           \
   PREFIX template void tbe::kernels::simd::UniformKernelSidesKernel::operator()<ARCH>(           \
       ARCH, const double* const*, std::size_t, std::size_t, std::size_t, double*, double*)       \
-      const noexcept
+      const noexcept;                                                                            \
+  PREFIX template void tbe::kernels::simd::BoxDistanceKernel::operator()<ARCH>(                  \
+      ARCH, const BoxDistanceArgs&) const noexcept
 
 namespace tbe::kernels::simd {
 TBE_KERNELS_SIMD_INSTANTIATIONS(extern, xsimd::sse2);
