@@ -5,7 +5,7 @@
 #   _sse2.cpp       (none: SSE2 is the x86-64 baseline)
 #   _avx2.cpp       -mavx2
 #   _fma3_avx2.cpp  -mavx2 -mfma
-#   _avx512f.cpp    -mavx512f -mavx2 -mfma   (also _avx512.cpp)
+#   _avx512f.cpp    -mavx512f -mavx2 -mfma
 # Nothing is built with -march=native; xsimd::dispatch picks the set at run time.
 file(GLOB TBE_KERNEL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 file(GLOB TBE_KERNEL_ARCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/arch/*.cpp)
@@ -16,7 +16,7 @@ foreach(src ${TBE_KERNEL_ARCH_SOURCES})
     set(flags -mavx2 -mfma)
   elseif(stem MATCHES "_avx2$")
     set(flags -mavx2)
-  elseif(stem MATCHES "_avx512f?$")
+  elseif(stem MATCHES "_avx512f$")
     # GCC 12's avx512fintrin.h initialises its undefined vectors from themselves, which
     # -Wuninitialized reports once xsimd's exp inlines them.
     set(flags -mavx512f -mavx2 -mfma -Wno-uninitialized)
@@ -24,7 +24,7 @@ foreach(src ${TBE_KERNEL_ARCH_SOURCES})
     set(flags "")
   else()
     message(FATAL_ERROR "kernels/src/arch/${stem}.cpp: name must end in _sse2, _avx2, "
-                        "_fma3_avx2, _avx512f or _avx512")
+                        "_fma3_avx2 or _avx512f")
   endif()
   # Unoptimised builds emit xsimd's small helpers (constants, bit casts, register wrappers) out
   # of line as weak symbols in every ISA object; the linker then keeps one copy for all, possibly
