@@ -40,6 +40,7 @@ endif()
 
 add_subdirectory(kernels)
 add_subdirectory(engine)
+add_subdirectory(sim)
 add_subdirectory(experiments)
 add_subdirectory(render)  # sets TBE_HAVE_RENDER
 add_subdirectory(tools)

@@ -75,6 +75,7 @@ void operator delete(void* p, std::size_t) noexcept {
 #include "tbe/engine/planning/planner.hpp"
 #include "tbe/engine/rollouts/lazy_prediction.hpp"
 #include "tbe/engine/task/config.hpp"
+#include "tbe/sim/simulated_config.hpp"
 #include "tbe/engine/task/scenario.hpp"
 #include "tbe/experiments/paired_statistics.hpp"
 

@@ -9,6 +9,7 @@ set(TBE_ENGINE_MUJOCO_FREE_SOURCES
     src/core/belief.cpp
     src/core/joint_state.cpp
     src/core/joint_trajectory.cpp
+    src/core/world_model.cpp
     src/filter/measurement.cpp
     src/filter/resampling.cpp
     src/planning/information_gain.cpp)
@@ -29,8 +30,8 @@ set(TBE_ENGINE_SOURCES
     src/planning/planner.cpp
     src/robot/control_loop.cpp
     src/robot/robot_interface.cpp
-    src/robot/simulated_panda.cpp
     src/task/config.cpp
+    src/task/knobs.cpp
     src/task/episode.cpp
     src/task/grasp.cpp
     src/task/scenario.cpp)

@@ -8,7 +8,7 @@ target_link_libraries(tbe_doctest_main PUBLIC doctest::doctest tbe::engine)
 target_compile_definitions(tbe_doctest_main PRIVATE TBE_SCENE_DIR="${PROJECT_SOURCE_DIR}/scenes")
 tbe_set_warnings(tbe_doctest_main)
 
-set(areas kernels engine experiments tools)
+set(areas kernels engine sim experiments tools)
 if(TBE_HAVE_RENDER)
   list(APPEND areas render)  # tests/render needs the GL part (render/CMakeLists.txt)
 endif()

@@ -2,7 +2,7 @@
 file(GLOB TBE_SIM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tbe_sim/*.cpp)
 add_executable(tbe_sim ${TBE_SIM_SOURCES})
 find_package(OpenSSL REQUIRED COMPONENTS Crypto)  # SHA-256 of a sweep's scene and config
-target_link_libraries(tbe_sim PRIVATE tbe::engine tbe::experiments tbe::replay CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt OpenSSL::Crypto)
+target_link_libraries(tbe_sim PRIVATE tbe::engine tbe::simulation tbe::experiments tbe::replay CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt OpenSSL::Crypto)
 if(TBE_HAVE_RENDER)
   target_link_libraries(tbe_sim PRIVATE tbe::render)
   target_compile_definitions(tbe_sim PRIVATE TBE_HAVE_RENDER=1)

@@ -24,7 +24,8 @@
 #include "support/corpus.hpp"
 #include "tbe/engine/mujoco/scene.hpp"
 #include "tbe/engine/task/config.hpp"
-#include "tbe/experiments/simulated_episode.hpp"
+#include "tbe/sim/simulated_config.hpp"
+#include "tbe/sim/simulated_episode.hpp"
 
 namespace {
 
@@ -81,7 +82,7 @@ int main(int argc, char** argv) {
     config_text = text.str();
     // The benchmarks plan with 20 candidates on the 4 ms planning model (and take a corpus's
     // beliefs as they are where they plan with its number of particles).
-    if (cfg.episode.planner.candidates.count != 20 || cfg.episode.planning_dt != 0.004) {
+    if (cfg.episode.planner.candidates.count != 20 || cfg.episode.world.time.planning_dt != 0.004) {
       std::cerr << "tbe_bench_corpus: the config must keep 20 candidates and planning_dt 0.004\n";
       return 1;
     }
@@ -93,7 +94,8 @@ int main(int argc, char** argv) {
   std::size_t particles = 0, tilted = 0, toppled = 0;
   for (std::uint64_t seed = first; seed <= last; ++seed) {
     std::vector<tbe::bench::CorpusEntry> its;
-    tbe::run_simulated_episode(scene, cfg, tbe::Rng(seed), threads,
+    tbe::run_simulated_episode(scene, cfg, tbe::random_true_pose(scene, cfg.episode, tbe::Rng(seed)),
+                               tbe::Rng(seed), threads,
                                [&](const tbe::IterationRecord& r) {
                                  tbe::bench::CorpusEntry e;
                                  e.seed = seed;

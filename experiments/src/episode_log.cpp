@@ -23,7 +23,7 @@ EpisodeLog::EpisodeLog(const PandaScene& scene, const Pose& truth, const Episode
     : scene_(scene),
       truth_(truth),
       grasp_threshold_(cfg.grasp_threshold),
-      measurement_period_(cfg.measurement_period),
+      measurement_period_(cfg.world.time.measurement_period),
       scene_id_(
           {{"file",
             std::filesystem::weakly_canonical(std::filesystem::absolute(scene.path)).string()},

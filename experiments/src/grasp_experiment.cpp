@@ -18,7 +18,7 @@
 
 #include "tbe/engine/core/errors.hpp"
 #include "tbe/experiments/paired_statistics.hpp"
-#include "tbe/experiments/simulated_episode.hpp"
+#include "tbe/sim/simulated_episode.hpp"
 
 namespace tbe {
 namespace {
@@ -142,7 +142,7 @@ GraspEpisodeRow run_grasp_episode(const PandaScene& scene, const SimulatedEpisod
   row.episode = episode;
   EpisodeResult r;
   try {
-    r = run_simulated_episode(scene, cfg, rng, 1);
+    r = run_simulated_episode(scene, cfg, random_true_pose(scene, cfg.episode, rng), rng, 1);
   } catch (const std::exception& e) {
     row.grasp_end = "none";
     row.error = csv_safe(fmt::format("episode {} of {}: {}", episode, method, e.what()));

@@ -8,7 +8,7 @@
 #include "tbe/engine/task/config.hpp"
 #include "tbe/experiments/entropy_validation.hpp"
 #include "tbe/experiments/episode_log.hpp"
-#include "tbe/experiments/simulated_episode.hpp"
+#include "tbe/sim/simulated_episode.hpp"
 
 namespace tbe::python {
 
@@ -128,7 +128,7 @@ void bind_episode(py::module_& m) {
           if (PyErr_CheckSignals() != 0) throw py::error_already_set();
         };
         py::gil_scoped_release release;
-        return run_simulated_episode(scene, cfg, rng, threads, on_iteration,
+        return run_simulated_episode(scene, cfg, truth, rng, threads, on_iteration,
                                      log ? &log->trace() : nullptr);
       },
       py::arg("scene"), py::arg("config"), py::arg("seed"), py::arg("episode"), py::arg("threads"),

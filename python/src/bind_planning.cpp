@@ -8,6 +8,7 @@
 #include "tbe/engine/filter/particle_filter.hpp"
 #include "tbe/engine/planning/planner.hpp"
 #include "tbe/engine/task/config.hpp"
+#include "tbe/sim/simulated_config.hpp"
 #include "tbe/engine/task/grasp.hpp"
 #include "tbe/engine/task/scenario.hpp"
 
@@ -76,7 +77,7 @@ struct PyFilter {
   PyFilter(PandaScene s, const SimulatedEpisodeConfig& c, int threads) : scene(std::move(s)) {
     const double dt = scene.model->opt.timestep;
     const ParticleFilterConfig fc = episode_filter_config(c.episode, dt);
-    const double steps = c.episode.measurement_period / dt;
+    const double steps = c.episode.world.time.measurement_period / dt;
     if (fc.measurement.period_steps == 0 || std::abs(steps - std::round(steps)) > 1e-6) {
       throw InputError(
           "ParticleFilter: measurement_period must be a whole number of the scene's "
@@ -180,7 +181,7 @@ tbe.InputError naming it. Config.from_yaml(path) reads a file.)")
           "max_iterations",
           [](const SimulatedEpisodeConfig& c) { return c.episode.max_iterations; })
       .def_property_readonly("planning_dt",
-                             [](const SimulatedEpisodeConfig& c) { return c.episode.planning_dt; })
+                             [](const SimulatedEpisodeConfig& c) { return c.episode.world.time.planning_dt; })
       .def_property_readonly(
           "grasp_threshold",
           [](const SimulatedEpisodeConfig& c) { return c.episode.grasp_threshold; })

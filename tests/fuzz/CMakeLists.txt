@@ -13,7 +13,7 @@ set(kernel_sources ${PROJECT_SOURCE_DIR}/tools/tbe_sim/kernel_commands.cpp)
 function(tbe_fuzz_link target name)
   target_include_directories(${target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
                                                ${PROJECT_SOURCE_DIR}/tools/tbe_sim)
-  target_link_libraries(${target} PRIVATE tbe::engine CLI11::CLI11 nlohmann_json::nlohmann_json
+  target_link_libraries(${target} PRIVATE tbe::engine tbe::simulation CLI11::CLI11 nlohmann_json::nlohmann_json
                                           fmt::fmt)
   target_compile_definitions(${target} PRIVATE TBE_SCENE_DIR="${PROJECT_SOURCE_DIR}/scenes")
   tbe_set_warnings(${target})

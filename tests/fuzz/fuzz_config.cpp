@@ -7,7 +7,7 @@
 
 #include "fuzz_support.hpp"
 #include "tbe/engine/core/errors.hpp"
-#include "tbe/engine/task/config.hpp"
+#include "tbe/sim/simulated_config.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const auto path = tbe::fuzz::write_input("config.yaml", data, size);

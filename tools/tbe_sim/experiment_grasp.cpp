@@ -21,6 +21,7 @@
 #include <set>
 #include <sstream>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -33,6 +34,7 @@
 #include "experiment_commands.hpp"
 #include "flags.hpp"
 #include "interrupt.hpp"
+#include "knob_flags.hpp"
 #include "output_files.hpp"
 #include "parallel_jobs.hpp"
 #include "provenance.hpp"
@@ -47,13 +49,8 @@ struct GraspOptions {
   std::string scene;
   std::string method = "both";
   std::string shard = "1/1";
-  std::string config;
   int episodes = 100;
-  int particles = 100;
-  int candidates = 20;
-  int max_iterations = 15;
-  // Given on the command line (else a --config file's value, or the default, holds).
-  bool particles_given = false, candidates_given = false, max_iterations_given = false;
+  std::unique_ptr<KnobFlags> knobs;  // --particles, --candidates, --max-iterations, --set, --config
   int threads = 0;
   unsigned long long seed = 1;
   bool quiet = false;
@@ -217,11 +214,11 @@ void run_grasp(const GraspOptions& o) {
   if (o.resume && o.force) throw UsageError("--resume and --force exclude each other");
   const auto path = o.scene.empty() ? default_scene_dir() / "panda_box.xml" : fs::path(o.scene);
   note_input(path);
-  if (!o.config.empty()) note_input(o.config);
+  const std::string& config = o.knobs->config_file();
+  if (!config.empty()) note_input(config);
   const PandaScene scene = PandaScene::load(path);
-  const SimulatedEpisodeConfig base =
-      o.config.empty() ? SimulatedEpisodeConfig{} : load_simulated_config(o.config);
-  check_box_size_error(base.robot.truth, scene.index.box_half_size, o.config);
+  const SimulatedEpisodeConfig base = o.knobs->config();
+  check_box_size_error(base.robot.truth, scene.index.box_half_size, config);
   std::vector<std::string> methods;
   if (o.method == "both" || o.method == "proposed") methods.push_back("proposed");
   if (o.method == "both" || o.method == "uninformed") methods.push_back("uninformed");
@@ -229,14 +226,17 @@ void run_grasp(const GraspOptions& o) {
   sweep.seed = o.seed;
   sweep.episodes = o.episodes;
   const EpisodeConfig& ec = base.episode;
-  sweep.particles = o.particles_given ? o.particles : static_cast<int>(ec.particles);
-  sweep.candidates =
-      o.candidates_given ? o.candidates : static_cast<int>(ec.planner.candidates.count);
-  sweep.max_iterations =
-      o.max_iterations_given ? o.max_iterations : static_cast<int>(ec.max_iterations);
-  sweep.config = o.config.empty() ? "" : fs::path(o.config).filename().string();
+  sweep.particles = static_cast<int>(ec.particles);
+  sweep.candidates = static_cast<int>(ec.planner.candidates.count);
+  sweep.max_iterations = static_cast<int>(ec.max_iterations);
+  sweep.config = config.empty() ? "" : fs::path(config).filename().string();
   sweep.methods = methods;
-  sweep.provenance = sweep_provenance(scene, path, o.config, ec.scenario.name);
+  sweep.provenance = sweep_provenance(scene, path, config, ec.scenario.name);
+  // --set settings are part of what the rows depend on: recorded after the file's content.
+  if (const std::string sets = o.knobs->settings_yaml(); !sets.empty()) {
+    sweep.provenance.config_content += "\n# --set\n" + sets;
+    sweep.provenance.config_sha256 = sha256_hex(sweep.provenance.config_content);
+  }
   const fs::path out(o.out);
   // After the inputs are checked: a bad one leaves no directory.
   const auto lock = own_output_dir(out, sweep_identity_json(sweep, o.shard), {o.resume, o.force});
@@ -368,21 +368,13 @@ void add_grasp_experiment_command(CLI::App& experiment) {
       ->check(CLI::IsMember({"proposed", "uninformed", "both"}));
   cmd->add_option("--shard", o->shard,
                   "K/N: run the K-th of N disjoint slices of the episodes (N <= 100000)");
-  CLI::Option* particles =
-      cmd->add_option("--particles", o->particles, "N_p (100)")->check(CLI::Range(1, 100000));
-  CLI::Option* candidates =
-      cmd->add_option("--candidates", o->candidates, "N_cand (20)")->check(CLI::Range(1, 10000));
-  CLI::Option* max_iterations =
-      cmd->add_option("--max-iterations", o->max_iterations, "localising motions per episode (15)")
-          ->check(CLI::Range(0, 1000));
+  o->knobs = std::make_unique<KnobFlags>(
+      *cmd, std::vector<std::pair<std::string_view, std::string>>{
+                {"particles", ""}, {"candidates", ""}, {"max_iterations", ""}});
   cmd->add_option("--threads", o->threads,
                   "episodes run side by side, one thread each (0: all cores)")
       ->check(CLI::Range(0, 1024));
   cmd->add_option("--scene", o->scene, "MJCF scene (default: scenes/panda_box.xml)");
-  cmd->add_option("--config", o->config,
-                  "YAML episode and simulated-robot parameters and the scenario (as for the main "
-                  "job, e.g. tools/scenarios/paper.yaml); --particles, --candidates, "
-                  "--max-iterations and --method given here override it");
   cmd->add_option("--seed", o->seed, "random seed")->check(seed_check());
   cmd->add_flag("--resume", o->resume,
                 "continue the interrupted sweep in --out: run only its missing episodes");
@@ -390,12 +382,7 @@ void add_grasp_experiment_command(CLI::App& experiment) {
                 "replace the sweep in a non-empty --out (its earlier files are removed)");
   cmd->add_flag("--quiet", o->quiet, "no progress line");
   cmd->add_flag("--no-plot", o->no_plot, "skip the PNG");
-  cmd->callback([o, particles, candidates, max_iterations] {
-    o->particles_given = particles->count() > 0;
-    o->candidates_given = candidates->count() > 0;
-    o->max_iterations_given = max_iterations->count() > 0;
-    run_grasp(*o);
-  });
+  cmd->callback([o] { run_grasp(*o); });
 
   struct MergeOptions {
     std::vector<std::string> dirs;

@@ -24,7 +24,7 @@
 #include "parallel_jobs.hpp"
 #include "tbe/engine/mujoco/scene.hpp"
 #include "tbe/engine/task/config.hpp"
-#include "tbe/experiments/simulated_episode.hpp"
+#include "tbe/sim/simulated_episode.hpp"
 
 namespace tbe::cli {
 namespace {

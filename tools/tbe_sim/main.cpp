@@ -7,11 +7,16 @@
 #include <cstdio>
 #include <exception>
 #include <filesystem>
+#include <memory>
 #include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
 
 #include <fmt/core.h>
 #include <CLI/CLI.hpp>
 
+#include "config_command.hpp"
 #include "errors.hpp"
 #include "experiment_commands.hpp"
 #include "flags.hpp"
@@ -46,52 +51,39 @@ int main(int argc, char** argv) {
       "Without a subcommand, runs the main job on the default scene."};
   app.set_version_flag("--version", std::string("tbe_sim ") + TBE_VERSION);
   tbe::cli::MainOptions o;
+  // Every flag's default in --help (units in the descriptions).
+  app.option_defaults()->always_capture_default();
   app.add_option("--scene", o.scene, "MJCF scene (default: scenes/panda_box.xml)");
-  CLI::Option* particles = app.add_option("--particles", o.particles, "number of particles N_p")
-                               ->check(CLI::Range(1, 100000));
-  CLI::Option* candidates =
-      app.add_option("--candidates", o.candidates, "number of candidate motions N_cand")
-          ->check(CLI::Range(1, 10000));
+  o.knobs = std::make_unique<tbe::cli::KnobFlags>(
+      app, std::vector<std::pair<std::string_view, std::string>>{{"particles", ""},
+                                                                 {"candidates", ""},
+                                                                 {"method", ""},
+                                                                 {"rollout", ""},
+                                                                 {"max_iterations", ""}});
   app.add_option("--seed", o.seed, "random seed")->check(tbe::cli::seed_check());
   app.add_option("--episode", o.episode,
                  "replay episode E of `experiment grasp --seed S` (its true pose and randomness), "
-                 "e.g. with --log")
-      ->check(CLI::Range(0, 99999));
+                 "e.g. with --log; -1: none")
+      ->check(CLI::Range(-1, 99999));
   app.add_option("--threads", o.threads, "worker threads (0: all cores)")
       ->check(CLI::Range(0, 1024));
-  CLI::Option* method =
-      app.add_option("--method", o.method, "proposed (information gain) or uninformed (baseline)")
-          ->check(CLI::IsMember({"proposed", "uninformed"}));
-  CLI::Option* rollout =
-      app.add_option("--rollout", o.rollout, "lazy or naive rollouts in the planner")
-          ->check(CLI::IsMember({"lazy", "naive"}));
-  CLI::Option* max_iterations =
-      app.add_option("--max-iterations", o.max_iterations, "localising motions before grasping")
-          ->check(CLI::Range(0, 1000));
   app.add_option(
       "--log", o.log,
       "write a JSONL log, one line per iteration (what plot_episode.py and `render` read)");
   app.add_flag("--json", o.json, "print the final summary as one JSON object");
-  app.add_option("--config", o.config,
-                 "YAML file of episode and simulated-robot parameters (tools/example_config.yaml "
-                 "lists every key); "
-                 "flags given here override it");
 
   const CLI::App* kernel = tbe::cli::add_kernel_commands(app);
   const CLI::App* plan = tbe::cli::add_plan_command(app);
   const CLI::App* experiment = tbe::cli::add_experiment_commands(app);
   const CLI::App* render = tbe::cli::add_render_command(app);
+  const CLI::App* config = tbe::cli::add_config_command(app);
 
   try {
     app.parse(argc, argv);  // subcommands run as callbacks in here
-    if (kernel->parsed() || plan->parsed() || experiment->parsed() || render->parsed()) {
+    if (kernel->parsed() || plan->parsed() || experiment->parsed() || render->parsed() ||
+        config->parsed()) {
       return flushed(0);
     }
-    o.particles_given = particles->count() > 0;
-    o.candidates_given = candidates->count() > 0;
-    o.method_given = method->count() > 0;
-    o.rollout_given = rollout->count() > 0;
-    o.max_iterations_given = max_iterations->count() > 0;
     return flushed(tbe::cli::run_main_job(o));
   } catch (const tbe::cli::CommandExit& e) {
     if (!e.message.empty()) std::fprintf(stderr, "tbe_sim: %s\n", e.message.c_str());

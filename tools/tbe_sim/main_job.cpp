@@ -10,10 +10,9 @@
 
 #include "output_files.hpp"
 #include "tbe/engine/core/errors.hpp"
-#include "tbe/engine/task/config.hpp"
 #include "tbe/engine/task/episode.hpp"
 #include "tbe/experiments/episode_log.hpp"
-#include "tbe/experiments/simulated_episode.hpp"
+#include "tbe/sim/simulated_episode.hpp"
 
 namespace tbe::cli {
 
@@ -21,30 +20,13 @@ int run_main_job(const MainOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
   const auto path =
       o.scene.empty() ? default_scene_dir() / "panda_box.xml" : std::filesystem::path(o.scene);
-  const bool from_file = !o.config.empty();
   note_input(path);
-  if (from_file) note_input(o.config);
+  if (!o.knobs->config_file().empty()) note_input(o.knobs->config_file());
   if (!o.log.empty()) check_output_file(o.log);
   const PandaScene scene = PandaScene::load(path);
-  SimulatedEpisodeConfig sim;
-  if (from_file) sim = load_simulated_config(o.config);
-  check_box_size_error(sim.robot.truth, scene.index.box_half_size, o.config);
-  EpisodeConfig& cfg = sim.episode;
-  if (!from_file || o.particles_given) cfg.particles = static_cast<std::size_t>(o.particles);
-  if (!from_file || o.candidates_given) {
-    cfg.planner.candidates.count = static_cast<std::size_t>(o.candidates);
-  }
-  if (!from_file || o.method_given) {
-    cfg.planner.method =
-        o.method == "uninformed" ? SelectionMethod::uninformed : SelectionMethod::proposed;
-  }
-  if (!from_file || o.rollout_given) {
-    cfg.planner.rollout = o.rollout == "naive" ? RolloutMode::naive : RolloutMode::lazy;
-  }
-  if (!from_file || o.max_iterations_given) {
-    cfg.max_iterations = static_cast<std::size_t>(o.max_iterations);
-  }
-  validate(cfg);
+  SimulatedEpisodeConfig sim = o.knobs->config();
+  check_box_size_error(sim.robot.truth, scene.index.box_half_size, o.knobs->config_file());
+  const EpisodeConfig& cfg = sim.episode;
   const std::string method(to_string(cfg.planner.method));
   const std::string rollout(to_string(cfg.planner.rollout));
 
@@ -78,7 +60,7 @@ int run_main_job(const MainOptions& o) {
     }
     if (log) log->write_line(log_lines->iteration(r).dump());
   };
-  const EpisodeResult res = run_simulated_episode(scene, sim, rng, o.threads, on_iteration,
+  const EpisodeResult res = run_simulated_episode(scene, sim, true_pose, rng, o.threads, on_iteration,
                                                   log_lines ? &log_lines->trace() : nullptr);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (log) {

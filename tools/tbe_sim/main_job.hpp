@@ -1,25 +1,21 @@
 // The main job: one blind-grasp episode on a scene, printed a line per iteration.
 #pragma once
 
+#include <memory>
 #include <string>
+
+#include "knob_flags.hpp"
 
 namespace tbe::cli {
 
 struct MainOptions {
   std::string scene;
-  int particles = 100;
-  int candidates = 20;
+  std::unique_ptr<KnobFlags> knobs;  // --particles, --candidates, ..., --set, --config
   unsigned long long seed = 1;
   int episode = -1;  // >= 0: the randomness of that episode of `experiment grasp --seed seed`
   int threads = 0;
-  std::string method = "proposed";
-  std::string rollout = "lazy";
-  int max_iterations = 15;
   std::string log;
   bool json = false;
-  std::string config;  // YAML file; the flags below that were given on the command line win
-  bool particles_given = false, candidates_given = false, method_given = false,
-       rollout_given = false, max_iterations_given = false;
 };
 
 // Returns the process exit status: 0 when the box was grasped and lifted, 1 when the episode ran

@@ -5,12 +5,16 @@
 #include <cstdio>
 #include <memory>
 #include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
 
 #include <fmt/core.h>
 #include <nlohmann/json.hpp>
 
 #include "errors.hpp"
 #include "flags.hpp"
+#include "knob_flags.hpp"
 #include "tbe/engine/planning/planner.hpp"
 #include "tbe/engine/task/config.hpp"
 #include "tbe/engine/task/scenario.hpp"
@@ -20,35 +24,22 @@ namespace {
 
 struct PlanOptions {
   std::string scene;
-  int particles = 100;
-  int candidates = 20;
-  std::string rollout = "lazy";
+  std::unique_ptr<KnobFlags> knobs;  // --particles, --candidates, --rollout, --dt, --config
   int threads = 0;
   unsigned long long seed = 1;
   int repeat = 1;
   bool json = false;
-  double dt = 0.004;
-  std::string config;
-  bool particles_given = false, candidates_given = false, rollout_given = false, dt_given = false;
 };
 
 void run_plan(const PlanOptions& o) {
   const auto path =
       o.scene.empty() ? default_scene_dir() / "panda_box.xml" : std::filesystem::path(o.scene);
   // The planner's keys from --config (an early-stop force, a screen, ...); the flags given win.
-  const bool from_file = !o.config.empty();
-  const EpisodeConfig ec = from_file ? load_simulated_config(o.config).episode : EpisodeConfig{};
+  const EpisodeConfig ec = o.knobs->config().episode;
   const PandaScene world = PandaScene::load(path);
-  const PandaScene scene = with_timestep(world, from_file && !o.dt_given ? ec.planning_dt : o.dt);
-  PlannerConfig cfg = from_file ? ec.planner : PlannerConfig{};
-  const std::size_t particles =
-      from_file && !o.particles_given ? ec.particles : static_cast<std::size_t>(o.particles);
-  if (!from_file || o.candidates_given) {
-    cfg.candidates.count = static_cast<std::size_t>(o.candidates);
-  }
-  if (!from_file || o.rollout_given) {
-    cfg.rollout = o.rollout == "naive" ? RolloutMode::naive : RolloutMode::lazy;
-  }
+  const PandaScene scene = with_timestep(world, ec.world.time.planning_dt);
+  PlannerConfig cfg = episode_planner_config(ec);
+  const std::size_t particles = ec.particles;
   const auto& half = scene.index.box_half_size;
   cfg.gain.yaw_scale = std::max({half[0], half[1], half[2]});
   RolloutPool pool(scene.model, o.threads);
@@ -104,30 +95,15 @@ CLI::App* add_plan_command(CLI::App& app) {
   auto o = std::make_shared<PlanOptions>();
   CLI::App* cmd = app.add_subcommand("plan", "one planning iteration from the prior (for timing)");
   cmd->add_option("--scene", o->scene, "MJCF scene (default: scenes/panda_box.xml)");
-  auto* particles =
-      cmd->add_option("--particles", o->particles, "N_p (100)")->check(CLI::Range(1, 100000));
-  auto* candidates =
-      cmd->add_option("--candidates", o->candidates, "N_cand (20)")->check(CLI::Range(1, 10000));
-  auto* rollout = cmd->add_option("--rollout", o->rollout, "lazy or naive")
-                      ->check(CLI::IsMember({"lazy", "naive"}));
+  o->knobs = std::make_unique<KnobFlags>(
+      *cmd, std::vector<std::pair<std::string_view, std::string>>{
+                {"particles", ""}, {"candidates", ""}, {"rollout", ""}, {"planning_dt", "--dt"}});
   cmd->add_option("--threads", o->threads, "worker threads (0: all cores)")
       ->check(CLI::Range(0, 1024));
   cmd->add_option("--seed", o->seed, "random seed")->check(seed_check());
   cmd->add_option("--repeat", o->repeat, "planning iterations to time")->check(CLI::Range(1, 1000));
-  auto* dt = cmd->add_option("--dt", o->dt, "planning model's physics step, s (0.004)")
-                 ->check(CLI::Range(1e-4, 0.02));
-  cmd->add_option("--config", o->config,
-                  "YAML episode parameters (tools/example_config.yaml): the planner's keys, "
-                  "particles and planning_dt; --particles, --candidates, --rollout and --dt given "
-                  "here override it");
   cmd->add_flag("--json", o->json, "print one JSON object");
-  cmd->callback([o, particles, candidates, rollout, dt] {
-    o->particles_given = particles->count() > 0;
-    o->candidates_given = candidates->count() > 0;
-    o->rollout_given = rollout->count() > 0;
-    o->dt_given = dt->count() > 0;
-    run_plan(*o);
-  });
+  cmd->callback([o] { run_plan(*o); });
   return cmd;
 }
 

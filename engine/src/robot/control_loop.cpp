@@ -62,7 +62,8 @@ std::string format_force(double f) {
 // ---------------------------------------------------------------------------------------------
 // ControlLoop
 
-ControlLoop::ControlLoop(RobotBackend& backend, const ControlLoopConfig& config)
+ControlLoop::ControlLoop(RobotBackend& backend, const ControlLoopConfig& config,
+                         const WorldModel& world)
     : backend_(backend),
       cfg_(config),
       lim_(backend.limits()),
@@ -71,7 +72,10 @@ ControlLoop::ControlLoop(RobotBackend& backend, const ControlLoopConfig& config)
   if (std::isnan(cfg_.reflex_force) || !(cfg_.reflex_force > 0)) {
     throw InputError("control loop: reflex_force must be positive");
   }
-  set_early_stop_force(cfg_.early_stop_force);
+  set_early_stop_force(world.stop_force);
+  if (!(std::abs(dt_ - world.time.control_period) <= 1e-12)) {
+    throw InputError("control loop: the robot's cycle is not the world's control_period");
+  }
   if (cfg_.max_missed_cycles < 1) throw InputError("control loop: max_missed_cycles must be >= 1");
   if (cfg_.max_sensor_dropouts < 1) {
     throw InputError("control loop: max_sensor_dropouts must be >= 1");
@@ -195,7 +199,7 @@ void ControlLoop::set_early_stop_force(double force) {
   if (std::isnan(force) || !(force > 0)) {
     throw InputError("control loop: early_stop_force must be positive (+inf disables it)");
   }
-  cfg_.early_stop_force = force;
+  early_stop_force_ = force;
 }
 
 MotionOutcome ControlLoop::run(const Callback& callback, std::uint64_t max_cycles) {
@@ -240,13 +244,13 @@ MotionOutcome ControlLoop::run(const Callback& callback, std::uint64_t max_cycle
     }
     if (s.fresh) {
       const double force = external_force_norm(s);
-      if (force <= cfg_.early_stop_force) {
+      if (force <= early_stop_force_) {
         early_stop_armed = true;
       } else if (early_stop_armed) {
         hold_at(s.q, last_sent);
         out.reason = MotionEnd::early_stop_contact_force;
         out.message = "early stop: ||F_ext|| = " + format_force(force) + " N > " +
-                      format_force(cfg_.early_stop_force) + " N at cycle " +
+                      format_force(early_stop_force_) + " N at cycle " +
                       std::to_string(s.cycle);
         return out;
       }

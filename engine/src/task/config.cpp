@@ -3,366 +3,383 @@
 #include <array>
 #include <cmath>
 #include <fstream>
-#include <functional>
-#include <map>
+#include <iterator>
+#include <set>
 #include <sstream>
 #include <string>
 
 #include <yaml-cpp/yaml.h>
 
-#include "tbe/engine/core/errors.hpp"
-
 namespace tbe {
 namespace {
 
-struct Reader {
-  std::string file;
+[[noreturn]] void fail(const std::string& file, const std::string& key, const std::string& what) {
+  throw InputError(file + ": key '" + key + "' " + what);
+}
 
-  [[noreturn]] void fail(const std::string& key, const std::string& what) const {
-    throw InputError(file + ": key '" + key + "' " + what);
-  }
-  double number(const YAML::Node& n, const std::string& key) const {
-    if (!n.IsScalar()) fail(key, "must be a number");
-    double v = 0;
-    try {
-      v = n.as<double>();
-    } catch (const YAML::Exception&) {
-      fail(key, "must be a number");
+// A YAML scalar as a knob value of `spec`'s kind: quoted scalars are words, never numbers or
+// booleans.
+KnobValue scalar_value(const KnobSpec& spec, const YAML::Node& n, const std::string& file,
+                       const std::string& key) {
+  const bool quoted = n.Tag() == "!";
+  switch (spec.kind) {
+    case KnobKind::real:
+    case KnobKind::count: {
+      if (!n.IsScalar() || quoted) fail(file, key, "must be a number");
+      double v = 0;
+      try {
+        v = n.as<double>();
+      } catch (const YAML::Exception&) {
+        fail(file, key, "must be a number");
+      }
+      return v;
     }
-    if (!std::isfinite(v)) fail(key, "must be finite");
-    return v;
-  }
-  double positive(const YAML::Node& n, const std::string& key) const {
-    const double v = number(n, key);
-    if (!(v > 0)) fail(key, "must be positive");
-    return v;
-  }
-  double non_negative(const YAML::Node& n, const std::string& key) const {
-    const double v = number(n, key);
-    if (v < 0) fail(key, "must not be negative");
-    return v;
-  }
-  std::size_t count(const YAML::Node& n, const std::string& key, double max, double min = 1) const {
-    const double v = number(n, key);
-    if (v != std::floor(v) || v < min || v > max) {
-      fail(key, "must be a whole number in [" + std::to_string(static_cast<long>(min)) + ", " +
-                    std::to_string(static_cast<long>(max)) + "]");
+    case KnobKind::flag: {
+      if (!n.IsScalar() || quoted) fail(file, key, "must be true or false");
+      try {
+        return n.as<bool>();
+      } catch (const YAML::Exception&) {
+        fail(file, key, "must be true or false");
+      }
     }
-    return static_cast<std::size_t>(v);
-  }
-  std::string word(const YAML::Node& n, const std::string& key,
-                   std::initializer_list<const char*> allowed) const {
-    if (!n.IsScalar()) fail(key, "must be a word");
-    const std::string s = n.as<std::string>();
-    for (const char* a : allowed) {
-      if (s == a) return s;
+    case KnobKind::choice:
+      if (!n.IsScalar()) fail(file, key, "must be one of " + describe_knob_domain(spec));
+      return n.Scalar();
+    case KnobKind::list: {
+      if (!n.IsSequence()) fail(file, key, "must be a list of " + describe_knob_domain(spec));
+      std::vector<double> xs;
+      for (const auto& e : n) {
+        if (!e.IsScalar() || e.Tag() == "!") {
+          fail(file, key, "must be a list of " + describe_knob_domain(spec));
+        }
+        try {
+          xs.push_back(e.as<double>());
+        } catch (const YAML::Exception&) {
+          fail(file, key, "must be a list of " + describe_knob_domain(spec));
+        }
+      }
+      return xs;
     }
-    std::string list;
-    for (const char* a : allowed) list += (list.empty() ? "" : ", ") + std::string(a);
-    fail(key, "must be one of " + list);
-  }
-  // [x, y, yaw] standard deviations: m, m, rad, each >= 0.
-  std::array<double, 3> triple(const YAML::Node& n, const std::string& key) const {
-    if (!n.IsSequence() || n.size() != 3) fail(key, "must be a list of three numbers [x, y, yaw]");
-    std::array<double, 3> v{};
-    for (std::size_t i = 0; i < 3; ++i) v[i] = non_negative(n[i], key);
-    return v;
-  }
-  // A list of N finite numbers.
-  template <std::size_t N>
-  std::array<double, N> list(const YAML::Node& n, const std::string& key) const {
-    if (!n.IsSequence() || n.size() != N) {
-      fail(key, "must be a list of " + std::to_string(N) + " numbers");
-    }
-    std::array<double, N> v{};
-    for (std::size_t i = 0; i < N; ++i) v[i] = number(n[i], key);
-    return v;
-  }
-  bool boolean(const YAML::Node& n, const std::string& key) const {
-    try {
-      return n.as<bool>();
-    } catch (const YAML::Exception&) {
-      fail(key, "must be true or false");
+    case KnobKind::section: {
+      if (!n.IsMap()) fail(file, key, "must be a mapping");
+      YAML::Emitter out;
+      out << YAML::Flow << n;
+      return std::string(out.c_str());
     }
   }
-};
+  fail(file, key, "has an unknown kind");
+}
 
-// Parses YAML text from `in` (named `file` in messages).
-YAML::Node parse(std::istream& in, const std::string& file) {
+// Every document of `yaml`; InputError unless there is at most one.
+YAML::Node single_document(const std::string& yaml, const std::string& file) {
+  std::vector<YAML::Node> docs;
   try {
-    return YAML::Load(in);
+    docs = YAML::LoadAll(yaml);
   } catch (const YAML::Exception& e) {
     throw InputError(file + ": not valid YAML (line " + std::to_string(e.mark.line + 1) + ")");
   }
+  if (docs.size() > 1) throw InputError(file + ": holds more than one YAML document");
+  return docs.empty() ? YAML::Node() : docs.front();
 }
 
-// The `scenario:` section into c (c.scenario, and the episode fields it may set).
-void read_scenario(const YAML::Node& n, const Reader& r, EpisodeConfig& c) {
-  if (!n.IsMap()) r.fail("scenario", "must be a mapping (name, modes, truth, ...)");
+// ---- The scenario section --------------------------------------------------------------------
+
+void read_scenario(const std::string& text, EpisodeConfig& c) {
+  const YAML::Node n = YAML::Load(text);  // emitted by scalar_value: valid YAML
+  const auto bad = [](const std::string& key, const std::string& what) -> void {
+    throw InputError("key '" + key + "' " + what);
+  };
+  const auto number = [&](const YAML::Node& v, const std::string& key) {
+    if (!v.IsScalar() || v.Tag() == "!") bad(key, "must be a number");
+    double d = 0;
+    try {
+      d = v.as<double>();
+    } catch (const YAML::Exception&) {
+      bad(key, "must be a number");
+    }
+    if (!std::isfinite(d)) bad(key, "must be finite");
+    return d;
+  };
+  const auto word = [&](const YAML::Node& v, const std::string& key,
+                        std::initializer_list<const char*> allowed) {
+    if (!v.IsScalar()) bad(key, "must be a word");
+    for (const char* a : allowed) {
+      if (v.Scalar() == a) return v.Scalar();
+    }
+    std::string list;
+    for (const char* a : allowed) list += (list.empty() ? "" : ", ") + std::string(a);
+    bad(key, "must be one of " + list);
+    return std::string();
+  };
+  // A key of the episode's own table, set from inside the section.
+  const auto episode_key = [&](const YAML::Node& v, const std::string& key, const char* row) {
+    const Knob<EpisodeConfig>* k = find_knob(episode_knobs(), row);
+    const KnobValue value = number(v, key);
+    if (const auto why = knob_problem(k->spec, value)) bad(key, *why);
+    k->set(c, value);
+  };
   ScenarioConfig s;
+  std::set<std::string> seen;
   for (const auto& kv : n) {
-    if (!kv.first.IsScalar()) r.fail("scenario", "must have plain names as keys");
+    if (!kv.first.IsScalar()) bad("scenario", "must have plain names as keys");
     const std::string key = "scenario." + kv.first.Scalar();
+    if (!seen.insert(key).second) bad(key, "is given twice");
     const YAML::Node& v = kv.second;
     if (key == "scenario.name") {
-      if (!v.IsScalar()) r.fail(key, "must be a name");
+      if (!v.IsScalar()) bad(key, "must be a name");
       s.name = v.Scalar();
     } else if (key == "scenario.modes") {
       if (!v.IsSequence() || v.size() == 0 || v.size() > 16) {
-        r.fail(key, "must be a list of 1 to 16 modes, each {centre: [x, y, yaw], weight: w}");
+        bad(key, "must be a list of 1 to 16 modes, each {centre: [x, y, yaw], weight: w}");
       }
       for (const auto& m : v) {
-        if (!m.IsMap()) r.fail(key, "must be a list of {centre: [x, y, yaw], weight: w}");
+        if (!m.IsMap()) bad(key, "must be a list of {centre: [x, y, yaw], weight: w}");
         ScenarioMode mode;
         bool centred = false;
         for (const auto& f : m) {
           const std::string fk = f.first.IsScalar() ? f.first.Scalar() : "";
           if (fk == "centre") {
-            const auto xyz = r.list<3>(f.second, key + ".centre");
-            mode = {xyz[0], xyz[1], xyz[2], mode.weight};
+            if (!f.second.IsSequence() || f.second.size() != 3) {
+              bad(key + ".centre", "must be a list of 3 numbers");
+            }
+            mode.x = number(f.second[0], key + ".centre");
+            mode.y = number(f.second[1], key + ".centre");
+            mode.yaw = number(f.second[2], key + ".centre");
             centred = true;
           } else if (fk == "weight") {
-            mode.weight = r.non_negative(f.second, key + ".weight");
+            mode.weight = number(f.second, key + ".weight");
+            if (mode.weight < 0) bad(key + ".weight", "must not be negative");
           } else {
-            r.fail(key, "has an unknown field '" + fk + "' (centre, weight)");
+            bad(key, "has an unknown field '" + fk + "' (centre, weight)");
           }
         }
-        if (!centred) r.fail(key, "needs a centre [x, y, yaw] for every mode");
+        if (!centred) bad(key, "needs a centre [x, y, yaw] for every mode");
         s.modes.push_back(mode);
       }
     } else if (key == "scenario.truth") {
-      const auto w = r.word(v, key, {"nominal_uniform", "mixture", "mode_centre"});
+      const auto w = word(v, key, {"nominal_uniform", "mixture", "mode_centre"});
       s.truth = w == "mixture"       ? TruthDraw::mixture
                 : w == "mode_centre" ? TruthDraw::mode_centre
                                      : TruthDraw::nominal_uniform;
     } else if (key == "scenario.prior") {
-      const auto w = r.word(v, key, {"fixed", "around_truth"});
+      const auto w = word(v, key, {"fixed", "around_truth"});
       s.prior = w == "around_truth" ? PriorPlacement::around_truth : PriorPlacement::fixed;
-    } else if (key == "scenario.sigma_pos") {
-      c.sigma_pos = r.non_negative(v, key);
-    } else if (key == "scenario.sigma_yaw") {
-      c.sigma_yaw = r.non_negative(v, key);
-    } else if (key == "scenario.max_iterations") {
-      c.max_iterations = r.count(v, key, 1000, 0);
-    } else if (key == "scenario.grasp_threshold") {
-      c.grasp_threshold = r.number(v, key);
+    } else if (key == "scenario.sigma_pos" || key == "scenario.sigma_yaw" ||
+               key == "scenario.max_iterations" || key == "scenario.grasp_threshold") {
+      episode_key(v, key, key.c_str() + 9);
     } else {
-      r.fail(key,
-             "is not a scenario key (name, modes, truth, prior, sigma_pos, sigma_yaw, "
-             "max_iterations, grasp_threshold)");
+      bad(key,
+          "is not a scenario key (name, modes, truth, prior, sigma_pos, sigma_yaw, "
+          "max_iterations, grasp_threshold)");
     }
   }
   try {
     validate(s);
   } catch (const InputError& e) {
-    r.fail("scenario", std::string("is invalid: ") + e.what());
+    bad("scenario", std::string("is invalid: ") + e.what());
   }
   c.scenario = s;
 }
 
-// Reads the parsed document `root` (named `file` in messages) into c and, if robot is given, the
-// simulated robot's keys into *robot.
-void read_into(const YAML::Node& root, const std::string& file, EpisodeConfig& c,
-               SimulatedPandaConfig* robot) {
-  if (root.IsNull()) return;
-  if (!root.IsMap()) throw InputError(file + ": must be a mapping of key: value");
-  const Reader r{file};
-  // A stop force: positive and below the reflex that latches the robot.
-  const auto stop_force = [&](const YAML::Node& n, const std::string& k) {
-    const double f = r.positive(n, k);
-    if (!(f < c.loop.reflex_force)) r.fail(k, "must be below the reflex force (30 N)");
-    return f;
-  };
-  using Setter = std::function<void(const YAML::Node&, const std::string&)>;
-  const std::map<std::string, Setter> keys = {
-      {"particles", [&](auto& n, auto& k) { c.particles = r.count(n, k, 100000); }},
-      {"scenario", [&](auto& n, auto&) { read_scenario(n, r, c); }},
-      {"candidates", [&](auto& n, auto& k) { c.planner.candidates.count = r.count(n, k, 10000); }},
-      {"rho",
-       [&](auto& n, auto& k) {
-         c.planner.gain.rho = r.count(n, k, 100000);
-         if (c.planner.gain.rho < 2) r.fail(k, "must be at least 2");
-       }},
-      {"alpha_tp",
-       [&](auto& n, auto& k) {
-         c.planner.gain.params.alpha_tp = c.filter.measurement.params.alpha_tp = r.number(n, k);
-       }},
-      {"alpha_fp",
-       [&](auto& n, auto& k) {
-         c.planner.gain.params.alpha_fp = c.filter.measurement.params.alpha_fp = r.number(n, k);
-       }},
-      {"gamma",
-       [&](auto& n, auto& k) {
-         c.planner.gain.params.gamma = c.filter.measurement.params.gamma = r.non_negative(n, k);
-       }},
-      {"grasp_threshold", [&](auto& n, auto& k) { c.grasp_threshold = r.number(n, k); }},
-      {"max_iterations",
-       [&](auto& n, auto& k) {
-         const double v = r.number(n, k);
-         if (v != std::floor(v) || v < 0 || v > 1000)
-           r.fail(k, "must be a whole number in [0, 1000]");
-         c.max_iterations = static_cast<std::size_t>(v);
-       }},
-      {"sigma_pos", [&](auto& n, auto& k) { c.sigma_pos = r.non_negative(n, k); }},
-      {"sigma_yaw", [&](auto& n, auto& k) { c.sigma_yaw = r.non_negative(n, k); }},
-      {"prior_offset",
-       [&](auto& n, auto& k) {
-         if (!n.IsSequence() || n.size() != 2) r.fail(k, "must be a list of two numbers [dx, dy]");
-         c.prior.offset = {r.number(n[0], k), r.number(n[1], k)};
-       }},
-      {"lambda_w", [&](auto& n, auto& k) { c.planner.gain.lambda_w = r.number(n, k); }},
-      {"lambda_omega", [&](auto& n, auto& k) { c.planner.gain.lambda_omega = r.number(n, k); }},
-      {"yaw_scale", [&](auto& n, auto& k) { c.planner.gain.yaw_scale = r.positive(n, k); }},
-      {"weight_term",
-       [&](auto& n, auto& k) {
-         const auto w = r.word(n, k, {"grouped", "pairwise", "history"});
-         c.planner.gain.weight_term = w == "grouped"    ? WeightTerm::grouped
-                                      : w == "pairwise" ? WeightTerm::pairwise
-                                                        : WeightTerm::history;
-       }},
-      {"measurement_model",
-       [&](auto& n, auto& k) {
-         const auto w = r.word(n, k, {"smooth", "binary"});
-         c.filter.measurement.model =
-             w == "smooth" ? kernels::ContactModel::smooth : kernels::ContactModel::binary;
-       }},
-      {"reading_grouping",
-       [&](auto& n, auto& k) {
-         c.filter.measurement.grouping = r.word(n, k, {"each", "runs"}) == "each"
-                                             ? ReadingGrouping::each
-                                             : ReadingGrouping::runs;
-       }},
-      {"method",
-       [&](auto& n, auto& k) {
-         c.planner.method = r.word(n, k, {"proposed", "uninformed"}) == "proposed"
-                                ? SelectionMethod::proposed
-                                : SelectionMethod::uninformed;
-       }},
-      {"rollout",
-       [&](auto& n, auto& k) {
-         c.planner.rollout =
-             r.word(n, k, {"lazy", "naive"}) == "lazy" ? RolloutMode::lazy : RolloutMode::naive;
-       }},
-      {"resample", [&](auto& n, auto& k) { c.filter.resample_enabled = r.boolean(n, k); }},
-      {"eval_period", [&](auto& n, auto& k) { c.planner.eval_period = r.positive(n, k); }},
-      {"near_contact_margin",
-       [&](auto& n, auto& k) {
-         c.planner.near_contact_margin = c.filter.near_contact_margin = r.non_negative(n, k);
-       }},
-      {"hold_after_touch",
-       [&](auto& n, auto& k) { c.planner.hold_after_touch = r.non_negative(n, k); }},
-      {"touch_step_margin",
-       [&](auto& n, auto& k) { c.planner.touch_step_margin = r.non_negative(n, k); }},
-      {"filter_touch_step_margin",
-       [&](auto& n, auto& k) { c.filter.touch_step_margin = r.non_negative(n, k); }},
-      {"screen_particles",
-       [&](auto& n, auto& k) { c.planner.screen_particles = r.count(n, k, 100000, 0); }},
-      {"screen_keep", [&](auto& n, auto& k) { c.planner.screen_keep = r.count(n, k, 10000); }},
-      {"screen_hold", [&](auto& n, auto& k) { c.planner.screen_hold = r.non_negative(n, k); }},
-      {"planning_dt", [&](auto& n, auto& k) { c.planning_dt = r.positive(n, k); }},
-      {"measurement_period", [&](auto& n, auto& k) { c.measurement_period = r.positive(n, k); }},
-      {"contact_threshold", [&](auto& n, auto& k) { c.contact_threshold = r.positive(n, k); }},
-      {"retreat_height", [&](auto& n, auto& k) { c.retreat_height = r.non_negative(n, k); }},
-      {"settle_time", [&](auto& n, auto& k) { c.settle_time = r.non_negative(n, k); }},
-      {"early_stop_force",
-       [&](auto& n, auto& k) {
-         // The robot's early stop and its model in the planner's and the filter's rollouts: one
-         // key, as the three must agree.
-         c.loop.early_stop_force = c.planner.stop_force = c.filter.stop_force = stop_force(n, k);
-       }},
-      {"grasp_early_stop_force",
-       [&](auto& n, auto& k) { c.grasp.early_stop_force = stop_force(n, k); }},
-      {"weight_floor_factor",
-       [&](auto& n, auto& k) {
-         c.filter.resample.weight_floor_factor = r.non_negative(n, k);
-         if (c.filter.resample.weight_floor_factor > 1) r.fail(k, "must be in [0, 1]");
-       }},
-      {"contact_samples",
-       [&](auto& n, auto& k) { c.filter.resample.contact_samples = r.count(n, k, 1e6); }},
-      {"contact_noise",
-       [&](auto& n, auto& k) {
-         const auto v = r.triple(n, k);
-         c.filter.resample.contact_noise = {v[0], v[1], v[2]};
-       }},
-      {"contact_replace_share",
-       [&](auto& n, auto& k) {
-         c.filter.resample.contact_replace_share = r.non_negative(n, k);
-         if (c.filter.resample.contact_replace_share > 1) r.fail(k, "must be in [0, 1]");
-       }},
-      {"score_sequence",
-       [&](auto& n, auto& k) { c.filter.resample.score_sequence = r.boolean(n, k); }},
-      {"score_history",
-       [&](auto& n, auto& k) { c.filter.resample.score_history = r.count(n, k, 100, 0); }},
-      {"move_steps",
-       [&](auto& n, auto& k) { c.filter.resample.move_steps = r.count(n, k, 100, 0); }},
-      {"move_scale",
-       [&](auto& n, auto& k) { c.filter.resample.move_scale = r.non_negative(n, k); }},
-      {"move_history",
-       [&](auto& n, auto& k) { c.filter.resample.move_history = r.count(n, k, 1000); }},
-      {"systematic_jitter",
-       [&](auto& n, auto& k) {
-         const auto v = r.triple(n, k);
-         c.filter.resample.systematic_jitter = {v[0], v[1], v[2]};
-       }},
-      {"approach_height",
-       [&](auto& n, auto& k) { c.planner.candidates.approach_height = r.positive(n, k); }},
-      {"velocity_scale",
-       [&](auto& n, auto& k) { c.planner.candidates.timing.velocity_scale = r.positive(n, k); }},
-      {"acceleration_scale",
-       [&](auto& n, auto& k) {
-         c.planner.candidates.timing.acceleration_scale = r.positive(n, k);
-       }},
-  };
-  // The simulated robot's keys: parsed only for load_simulated_config, named in the error of
-  // load_episode_config.
-  SimulatedPandaConfig unused;
-  SimulatedPandaConfig& p = robot ? *robot : unused;
-  const std::map<std::string, Setter> robot_keys = {
-      {"truth_box_mass_scale",
-       [&](auto& n, auto& k) { p.truth.box_mass_scale = r.positive(n, k); }},
-      {"truth_friction_scale",
-       [&](auto& n, auto& k) { p.truth.friction_scale = r.positive(n, k); }},
-      {"truth_box_size_error", [&](auto& n, auto& k) { p.truth.box_size_error = r.list<3>(n, k); }},
-      {"torque_noise_std",
-       [&](auto& n, auto& k) { p.sensor.torque_noise_std = r.non_negative(n, k); }},
-      {"torque_bias_max",
-       [&](auto& n, auto& k) { p.sensor.torque_bias_max = r.non_negative(n, k); }},
-      {"observer_gain", [&](auto& n, auto& k) { p.sensor.observer_gain = r.positive(n, k); }},
-      {"sensor_dropout_rate",
-       [&](auto& n, auto& k) { p.faults.sensor_dropout_rate = r.non_negative(n, k); }},
-      {"torque_bias_drift",
-       [&](auto& n, auto& k) { p.faults.torque_bias_drift = r.list<7>(n, k); }},
-  };
-  for (const auto& kv : root) {
-    // A key that is not a scalar (`[]: 1`, `{a: b}: 1`) has no string value.
-    if (!kv.first.IsScalar()) throw InputError(file + ": every key must be a plain name");
-    const std::string key = kv.first.Scalar();
-    auto it = keys.find(key);
-    if (it == keys.end()) {
-      it = robot_keys.find(key);
-      if (it == robot_keys.end()) throw InputError(file + ": unknown key '" + key + "'");
-      if (!robot) {
-        throw InputError(file + ": key '" + key +
-                         "' configures the simulated robot (tbe::load_simulated_config)");
-      }
+std::string scenario_text(const ScenarioConfig& s) {
+  YAML::Emitter out;
+  out << YAML::Flow << YAML::BeginMap << YAML::Key << "name" << YAML::Value << s.name;
+  out << YAML::Key << "truth" << YAML::Value << std::string(to_string(s.truth));
+  out << YAML::Key << "prior" << YAML::Value << std::string(to_string(s.prior));
+  if (!s.modes.empty()) {
+    out << YAML::Key << "modes" << YAML::Value << YAML::BeginSeq;
+    for (const auto& m : s.modes) {
+      out << YAML::BeginMap << YAML::Key << "centre" << YAML::Value << YAML::BeginSeq << m.x
+          << m.y << m.yaw << YAML::EndSeq << YAML::Key << "weight" << YAML::Value << m.weight
+          << YAML::EndMap;
     }
-    it->second(kv.second, key);
+    out << YAML::EndSeq;
   }
-  const double vs = c.planner.candidates.timing.velocity_scale;
-  const double as = c.planner.candidates.timing.acceleration_scale;
-  if (vs > 1) r.fail("velocity_scale", "must be in (0, 1]");
-  if (as > 1) r.fail("acceleration_scale", "must be in (0, 1]");
-  try {
-    validate(c);
-    if (robot) validate(*robot);
-  } catch (const InputError& e) {
-    throw InputError(file + ": " + e.what());
-  }
+  out << YAML::EndMap;
+  return out.c_str();
 }
 
-// Reads `path` into c and, if robot is given, the simulated robot's keys into *robot.
-void load_into(const std::filesystem::path& path, EpisodeConfig& c, SimulatedPandaConfig* robot) {
+// ---- The episode's rows ----------------------------------------------------------------------
+
+using E = EpisodeConfig;
+
+constexpr auto closed = closed_range;
+constexpr auto open_low = open_low_range;
+constexpr auto open_both = open_range;
+
+std::vector<double> pose_noise_list(const PoseNoise& n) { return {n.x, n.y, n.yaw}; }
+PoseNoise pose_noise_of(const std::vector<double>& v) { return {v[0], v[1], v[2]}; }
+
+KnobTable<E> make_episode_knobs() {
+  KnobTable<E> t;
+  // The belief and the task.
+  t.push_back(count_knob<E>("particles", "", closed(1, 100000), "N_p, particles of the belief",
+                            [](auto& c) -> auto& { return c.particles; }));
+  t.push_back(count_knob<E>("candidates", "", closed(1, 10000), "N_cand, candidate motions a plan",
+                            [](auto& c) -> auto& { return c.planner.candidates.count; }));
+  t.push_back(count_knob<E>("max_iterations", "", closed(0, 1000),
+                            "localising motions before the grasp regardless",
+                            [](auto& c) -> auto& { return c.max_iterations; }));
+  t.push_back(real_knob<E>("grasp_threshold", "", closed(0, 1),
+                           "P(grasp success) that ends localisation",
+                           [](auto& c) -> auto& { return c.grasp_threshold; }));
+  t.push_back(real_knob<E>("sigma_pos", "m", closed(0, 1), "prior: position std of each mode",
+                           [](auto& c) -> auto& { return c.sigma_pos; }));
+  t.push_back(real_knob<E>("sigma_yaw", "rad", closed(0, 10), "prior: yaw std of each mode",
+                           [](auto& c) -> auto& { return c.sigma_yaw; }));
+  t.push_back(list_knob<E>(
+      "prior_offset", "m", 2, closed(-1, 1),
+      "without scenario modes the two prior modes sit at the nominal box -+ [dx, dy]",
+      [](const E& c) { return std::vector<double>{c.prior.offset[0], c.prior.offset[1]}; },
+      [](E& c, const std::vector<double>& v) { c.prior.offset = {v[0], v[1]}; }));
+  t.push_back({{"scenario", KnobKind::section, "",
+                "{name, truth: nominal_uniform|mixture|mode_centre, prior: fixed|around_truth, "
+                "modes: [{centre: [x, y, yaw], weight}]} (tools/scenarios/)"},
+               [](const E& c) { return KnobValue(scenario_text(c.scenario)); },
+               [](E& c, const KnobValue& v) { read_scenario(std::get<std::string>(v), c); }});
+  // The planner.
+  t.push_back(choice_knob<E, SelectionMethod>(
+      "method", "proposed: information gain; uninformed: a uniform pick of the candidates",
+      {{"proposed", SelectionMethod::proposed}, {"uninformed", SelectionMethod::uninformed}},
+      [](auto& c) -> auto& { return c.planner.method; }));
+  t.push_back(choice_knob<E, RolloutMode>(
+      "rollout", "lazy: full physics only near a touch; naive: for every pair (the reference)",
+      {{"lazy", RolloutMode::lazy}, {"naive", RolloutMode::naive}},
+      [](auto& c) -> auto& { return c.planner.rollout; }));
+  t.push_back(count_knob<E>("rho", "", closed(2, 1000), "nearest neighbours of the kernel Omega",
+                            [](auto& c) -> auto& { return c.planner.gain.rho; }));
+  t.push_back(real_knob<E>("lambda_w", "", closed(0, 1000), "weight of the weight-entropy term",
+                           [](auto& c) -> auto& { return c.planner.gain.lambda_w; }));
+  t.push_back(real_knob<E>("lambda_omega", "", closed(0, 1000), "weight of the density term",
+                           [](auto& c) -> auto& { return c.planner.gain.lambda_omega; }));
+  t.push_back(real_knob<E>("yaw_scale", "m/rad", open_low(0, 10),
+                           "metres per radian in the entropy coordinates",
+                           [](auto& c) -> auto& { return c.planner.gain.yaw_scale; }));
+  t.push_back(choice_knob<E, WeightTerm>(
+      "weight_term", "expected weight entropy: grouped O(N), pairwise O(N^2) reference, history",
+      {{"grouped", WeightTerm::grouped},
+       {"pairwise", WeightTerm::pairwise},
+       {"history", WeightTerm::history}},
+      [](auto& c) -> auto& { return c.planner.gain.weight_term; }));
+  t.push_back(real_knob<E>("eval_period", "s", open_low(0, 1),
+                           "between evaluation steps of Alg. 1 (and the prune granularity)",
+                           [](auto& c) -> auto& { return c.world.time.eval_period; }));
+  t.push_back(real_knob<E>("touch_step_margin", "m", closed(0, 0.1),
+                           "lazy planning: full physics from the first step this near",
+                           [](auto& c) -> auto& { return c.planner.touch_step_margin; }));
+  t.push_back(count_knob<E>("screen_particles", "", closed(0, 100000),
+                            "approximation: screen the candidates on this many particles (0 off)",
+                            [](auto& c) -> auto& { return c.planner.screen_particles; }));
+  t.push_back(count_knob<E>("screen_keep", "", closed(1, 10000),
+                            "candidates a screen passes on to be predicted exactly",
+                            [](auto& c) -> auto& { return c.planner.screen_keep; }));
+  t.push_back(real_knob<E>("approach_height", "m", open_low(0, 1),
+                           "candidates: approach via-point above the target",
+                           [](auto& c) -> auto& { return c.planner.candidates.approach_height; }));
+  t.push_back(real_knob<E>(
+      "velocity_scale", "", open_low(0, 1), "candidates: share of the velocity limits they use",
+      [](auto& c) -> auto& { return c.planner.candidates.timing.velocity_scale; }));
+  t.push_back(real_knob<E>(
+      "acceleration_scale", "", open_low(0, 1),
+      "candidates: share of the acceleration limits they use",
+      [](auto& c) -> auto& { return c.planner.candidates.timing.acceleration_scale; }));
+  // The contact model, planner and filter alike.
+  t.push_back(choice_knob<E, kernels::ContactModel>(
+      "measurement_model", "contact model of the filter and the planner's gain",
+      {{"smooth", kernels::ContactModel::smooth}, {"binary", kernels::ContactModel::binary}},
+      [](auto& c) -> auto& { return c.world.contact.model; }));
+  t.push_back(real_knob<E>("alpha_tp", "", open_both(0, 1), "P(z = 1) in contact (Eq. 21)",
+                           [](auto& c) -> auto& { return c.world.contact.params.alpha_tp; }));
+  t.push_back(real_knob<E>("alpha_fp", "", open_both(0, 1), "P(z = 1) far from contact (Eq. 21)",
+                           [](auto& c) -> auto& { return c.world.contact.params.alpha_fp; }));
+  t.push_back(real_knob<E>("gamma", "1/m", closed(0, 1e6), "decay of the smooth model (Eq. 21)",
+                           [](auto& c) -> auto& { return c.world.contact.params.gamma; }));
+  t.push_back(real_knob<E>("near_contact_margin", "m", closed(0, 0.1),
+                           "lazy rollouts: clearance on top of the hand's sweep",
+                           [](auto& c) -> auto& { return c.world.near_contact_margin; }));
+  t.push_back(real_knob<E>("early_stop_force", "N", open_both(0, 30),
+                           "the robot ends a motion above this force; planner and filter model it",
+                           [](auto& c) -> auto& { return c.world.stop_force; }));
+  // Time grids.
+  t.push_back(real_knob<E>("planning_dt", "s", closed(1e-4, 0.01),
+                           "physics step of the planner's and the filter's model",
+                           [](auto& c) -> auto& { return c.world.time.planning_dt; }));
+  t.push_back(real_knob<E>("measurement_period", "s", open_low(0, 1),
+                           "between contact readings; a whole number of planning_dt",
+                           [](auto& c) -> auto& { return c.world.time.measurement_period; }));
+  t.push_back(real_knob<E>("settle_time", "s", closed(0, 10),
+                           "held after each motion; the filter lets pushed boxes settle as long",
+                           [](auto& c) -> auto& { return c.world.time.settle_time; }));
+  // The robot.
+  t.push_back(real_knob<E>("contact_threshold", "Nm", open_low(0, 100),
+                           "contact when the norm of tau_ext over joints 1-5 exceeds this",
+                           [](auto& c) -> auto& { return c.contact_threshold; }));
+  t.push_back(real_knob<E>("retreat_height", "m", closed(0, 0.3),
+                           "the hand is lifted this far after a contact (0: off)",
+                           [](auto& c) -> auto& { return c.retreat_height; }));
+  t.push_back(real_knob<E>("grasp_early_stop_force", "N", open_both(0, 30),
+                           "the early stop during the grasp's motions (the lift carries the box)",
+                           [](auto& c) -> auto& { return c.grasp.early_stop_force; }));
+  // The filter.
+  t.push_back(choice_knob<E, ReadingGrouping>(
+      "reading_grouping", "runs: a run of equal readings scores once; each: every reading (paper)",
+      {{"runs", ReadingGrouping::runs}, {"each", ReadingGrouping::each}},
+      [](auto& c) -> auto& { return c.filter.measurement.grouping; }));
+  t.push_back(flag_knob<E>("resample", "resample the belief after each motion",
+                           [](auto& c) -> auto& { return c.filter.resample_enabled; }));
+  t.push_back(real_knob<E>("filter_touch_step_margin", "m", closed(0, 0.1),
+                           "filter: full physics from the first step this near (0: from the "
+                           "window's first reading)",
+                           [](auto& c) -> auto& { return c.filter.touch_step_margin; }));
+  t.push_back(real_knob<E>("weight_floor_factor", "", closed(0, 1),
+                           "resample when any weight is below factor / N",
+                           [](auto& c) -> auto& { return c.filter.resample.weight_floor_factor; }));
+  t.push_back(count_knob<E>("contact_samples", "", closed(1, 1000000),
+                            "M, candidates of the contact-aware resampling",
+                            [](auto& c) -> auto& { return c.filter.resample.contact_samples; }));
+  t.push_back(list_knob<E>(
+      "contact_noise", "m, m, rad", 3, closed(0, 1), "their noise [x, y, yaw]",
+      [](const E& c) { return pose_noise_list(c.filter.resample.contact_noise); },
+      [](E& c, const std::vector<double>& v) {
+        c.filter.resample.contact_noise = pose_noise_of(v);
+      }));
+  t.push_back(real_knob<E>(
+      "contact_replace_share", "", closed(0, 1), "share of the particles a contact replaces",
+      [](auto& c) -> auto& { return c.filter.resample.contact_replace_share; }));
+  t.push_back(flag_knob<E>("score_sequence",
+                           "score them against the whole motion's readings (else the last)",
+                           [](auto& c) -> auto& { return c.filter.resample.score_sequence; }));
+  t.push_back(count_knob<E>("move_steps", "", closed(0, 100),
+                            "Metropolis-Hastings moves after resampling (0: off, the paper)",
+                            [](auto& c) -> auto& { return c.filter.resample.move_steps; }));
+  t.push_back(real_knob<E>("move_scale", "", closed(0, 10),
+                           "their step: this share of the belief's spread per coordinate",
+                           [](auto& c) -> auto& { return c.filter.resample.move_scale; }));
+  t.push_back(count_knob<E>("move_history", "", closed(1, 1000),
+                            "earlier motions their target's likelihood covers",
+                            [](auto& c) -> auto& { return c.filter.resample.move_history; }));
+  t.push_back(list_knob<E>(
+      "systematic_jitter", "m, m, rad", 3, closed(0, 1),
+      "jitter of duplicates after systematic resampling [x, y, yaw]",
+      [](const E& c) { return pose_noise_list(c.filter.resample.systematic_jitter); },
+      [](E& c, const std::vector<double>& v) {
+        c.filter.resample.systematic_jitter = pose_noise_of(v);
+      }));
+  return t;
+}
+
+}  // namespace
+
+const KnobTable<EpisodeConfig>& episode_knobs() {
+  static const KnobTable<EpisodeConfig> table = make_episode_knobs();
+  return table;
+}
+
+std::string read_config_file(const std::filesystem::path& path) {
   const std::string file = path.string();
+  if (file.find('\0') != std::string::npos) {
+    throw InputError("a config path must not hold a NUL byte");
+  }
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) throw InputError(file + ": no such file");
   if (std::filesystem::is_directory(path, ec)) throw InputError(file + ": is a directory");
@@ -372,30 +389,56 @@ void load_into(const std::filesystem::path& path, EpisodeConfig& c, SimulatedPan
   }
   std::ifstream in(path);
   if (!in) throw InputError(file + ": cannot be read");
-  read_into(parse(in, file), file, c, robot);
+  return std::string(std::istreambuf_iterator<char>(in), {});
 }
 
-}  // namespace
+std::vector<std::pair<std::size_t, KnobValue>> read_knob_yaml(const std::string& yaml,
+                                                              const std::string& file,
+                                                              const std::vector<KnobSpec>& specs) {
+  const YAML::Node root = single_document(yaml, file);
+  std::vector<std::pair<std::size_t, KnobValue>> out;
+  if (root.IsNull()) return out;
+  if (!root.IsMap()) throw InputError(file + ": must be a mapping of key: value");
+  std::set<std::string> seen;
+  for (const auto& kv : root) {
+    // A key that is not a scalar (`[]: 1`, `{a: b}: 1`) has no string value.
+    if (!kv.first.IsScalar()) throw InputError(file + ": every key must be a plain name");
+    const std::string key = kv.first.Scalar();
+    std::size_t row = 0;
+    while (row < specs.size() && specs[row].key != key) ++row;
+    if (row == specs.size()) throw InputError(file + ": unknown key '" + key + "'");
+    if (!seen.insert(key).second) fail(file, key, "is given twice");
+    KnobValue v = scalar_value(specs[row], kv.second, file, key);
+    if (const auto why = knob_problem(specs[row], v)) fail(file, key, *why);
+    out.emplace_back(row, std::move(v));
+  }
+  return out;
+}
+
+std::string knob_yaml_line(const KnobSpec& spec, const KnobValue& value) {
+  std::string line = std::string(spec.key) + ": " + format_knob_value(spec, value);
+  if (line.size() < 34) line.resize(34, ' ');
+  line += "  # " + std::string(spec.doc);
+  if (spec.kind != KnobKind::section && spec.kind != KnobKind::flag) {
+    line += "; " + describe_knob_domain(spec);
+  }
+  return line + "\n";
+}
+
+EpisodeConfig parse_episode_config(const std::string& yaml, const std::string& name,
+                                   const EpisodeConfig& base) {
+  EpisodeConfig c = base;
+  apply_knob_yaml(yaml, name, episode_knobs(), c);
+  try {
+    validate(c);
+  } catch (const InputError& e) {
+    throw InputError(name + ": " + e.what());
+  }
+  return c;
+}
 
 EpisodeConfig load_episode_config(const std::filesystem::path& path, const EpisodeConfig& base) {
-  EpisodeConfig c = base;
-  load_into(path, c, nullptr);
-  return c;
-}
-
-SimulatedEpisodeConfig load_simulated_config(const std::filesystem::path& path,
-                                             const SimulatedEpisodeConfig& base) {
-  SimulatedEpisodeConfig c = base;
-  load_into(path, c.episode, &c.robot);
-  return c;
-}
-
-SimulatedEpisodeConfig parse_simulated_config(const std::string& yaml, const std::string& name,
-                                              const SimulatedEpisodeConfig& base) {
-  SimulatedEpisodeConfig c = base;
-  std::istringstream in(yaml);
-  read_into(parse(in, name), name, c.episode, &c.robot);
-  return c;
+  return parse_episode_config(read_config_file(path), path.string(), base);
 }
 
 }  // namespace tbe

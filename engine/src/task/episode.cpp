@@ -9,6 +9,7 @@
 #include <Eigen/Core>
 
 #include "tbe/engine/core/errors.hpp"
+#include "tbe/engine/task/config.hpp"
 #include "tbe/engine/kinematics/inverse_kinematics.hpp"
 #include "tbe/engine/kinematics/spline.hpp"
 #include "tbe/engine/mujoco/data.hpp"
@@ -134,6 +135,7 @@ std::optional<JointTrajectory> retreat_motion(const PandaScene& model, mjData& d
 }  // namespace
 
 void validate(const EpisodeConfig& c) {
+  check_knobs(episode_knobs(), c);
   if (c.particles == 0) throw InputError("particles must be at least 1");
   if (!(c.sigma_pos >= 0) || !std::isfinite(c.sigma_pos))
     throw InputError("sigma_pos must be >= 0");
@@ -143,20 +145,14 @@ void validate(const EpisodeConfig& c) {
     throw InputError("prior mode offset must be finite");
   }
   validate(c.scenario);
-  if (!(c.planning_dt > 0 && c.planning_dt <= 0.01))
-    throw InputError("planning_dt must be in (0, 0.01] s");
-  if (!(c.measurement_period > 0) || !std::isfinite(c.measurement_period)) {
-    throw InputError("measurement_period must be positive");
-  }
-  const double ratio = c.measurement_period / c.planning_dt;
-  if (std::abs(ratio - std::round(ratio)) > 1e-6 || std::round(ratio) < 1) {
-    throw InputError("measurement_period must be a whole number of planning_dt steps");
+  validate(c.world);
+  if (!(c.world.time.planning_dt <= 0.01)) throw InputError("planning_dt must be in (0, 0.01] s");
+  if (!(c.world.stop_force < c.loop.reflex_force)) {
+    throw InputError("early_stop_force must be below the reflex force");
   }
   if (!(c.grasp_threshold >= 0 && c.grasp_threshold <= 1)) {
     throw InputError("grasp_threshold must be in [0, 1]");
   }
-  if (!(c.settle_time >= 0) || !std::isfinite(c.settle_time))
-    throw InputError("settle_time must be >= 0");
   if (!(c.retreat_height >= 0 && c.retreat_height <= 0.3))
     throw InputError("retreat_height must be in [0, 0.3] m");
   if (!(c.contact_threshold > 0) || !std::isfinite(c.contact_threshold)) {
@@ -165,20 +161,34 @@ void validate(const EpisodeConfig& c) {
   if (std::isnan(c.grasp.early_stop_force) || !(c.grasp.early_stop_force > 0)) {
     throw InputError("grasp.early_stop_force must be positive");
   }
-  validate(c.planner);
+  validate(episode_planner_config(c));
+}
+
+PlannerConfig episode_planner_config(const EpisodeConfig& cfg) {
+  PlannerConfig pc = cfg.planner;
+  pc.gain.model = cfg.world.contact.model;
+  pc.gain.params = cfg.world.contact.params;
+  pc.stop_force = cfg.world.stop_force;
+  pc.near_contact_margin = cfg.world.near_contact_margin;
+  pc.eval_period = cfg.world.time.eval_period;
+  return pc;
 }
 
 ParticleFilterConfig episode_filter_config(const EpisodeConfig& cfg, double dt) {
   ParticleFilterConfig fc = cfg.filter;
-  fc.measurement.period_steps = static_cast<std::size_t>(std::lround(cfg.measurement_period / dt));
+  fc.measurement.model = cfg.world.contact.model;
+  fc.measurement.params = cfg.world.contact.params;
+  fc.stop_force = cfg.world.stop_force;
+  fc.near_contact_margin = cfg.world.near_contact_margin;
+  fc.measurement.period_steps = TimeGrid::steps(cfg.world.time.measurement_period, dt);
   // The robot holds settle_time after each motion: the filter lets pushed boxes settle as long.
-  fc.settle_steps = static_cast<std::size_t>(std::lround(cfg.settle_time / dt));
+  fc.settle_steps = cfg.world.time.settle_steps(dt);
   return fc;
 }
 
 GraspOutcome execute_grasp(const PandaScene& model, ControlLoop& robot, const Pose& est,
                            const EpisodeConfig& cfg, const Rng& rng, mjData& d) {
-  const double dt = cfg.planning_dt;
+  const double dt = cfg.world.time.planning_dt;
   const ArmConfig q_now = robot.read_state().q;
   IkTarget target;
   target.orientation = TcpOrientation::down_fixed_yaw;
@@ -200,7 +210,7 @@ GraspOutcome execute_grasp(const PandaScene& model, ControlLoop& robot, const Po
     ControlLoop& loop;
     double force;
     ~RestoreStop() { loop.set_early_stop_force(force); }
-  } restore{robot, robot.config().early_stop_force};
+  } restore{robot, robot.early_stop_force()};
   robot.set_early_stop_force(cfg.grasp.early_stop_force);
   ExecutionConfig gc;
   gc.gains = JointGains{grasp_gains().stiffness, grasp_gains().damping};
@@ -231,13 +241,14 @@ EpisodeResult run_episode(const PandaScene& scene, ControlLoop& robot, const Pos
                           const EpisodeConfig& cfg, const Rng& rng, int threads,
                           const SuccessJudge& judge, const IterationCallback& on_iteration) {
   validate(cfg);
-  const PandaScene model = with_timestep(scene, cfg.planning_dt);
+  robot.set_early_stop_force(cfg.world.stop_force);  // the world model is the robot's too
+  const PandaScene model = with_timestep(scene, cfg.world.time.planning_dt);
   const auto& half = scene.index.box_half_size;
   RolloutPool pool(model.model, threads);
-  PlannerConfig pc = cfg.planner;
+  PlannerConfig pc = episode_planner_config(cfg);
   if (!(pc.gain.yaw_scale > 0)) pc.gain.yaw_scale = std::max({half[0], half[1], half[2]});
   Planner planner(model, pool, pc);
-  const ParticleFilterConfig fc = episode_filter_config(cfg, cfg.planning_dt);
+  const ParticleFilterConfig fc = episode_filter_config(cfg, cfg.world.time.planning_dt);
   ParticleFilter filter(model, pool, fc);
 
   // The prior: fixed in the world (the scenario's modes, or the nominal box -+ the offset), or
@@ -261,11 +272,11 @@ EpisodeResult run_episode(const PandaScene& scene, ControlLoop& robot, const Pos
   res.true_pose = true_pose;
   res.initial_belief = b;
   ExecutionConfig ec;
-  ec.measurement_period = cfg.measurement_period;
+  ec.measurement_period = cfg.world.time.measurement_period;
   ec.contact_threshold = cfg.contact_threshold;
   ec.aggregation = ContactAggregation::any;
   const auto settle_cycles =
-      static_cast<std::uint64_t>(std::lround(cfg.settle_time / robot.backend().cycle_period()));
+      static_cast<std::uint64_t>(TimeGrid::steps(cfg.world.time.settle_time, robot.backend().cycle_period()));
   const std::size_t P = fc.measurement.period_steps;
   // Scratch for the inverse kinematics of the withdrawals and the grasp.
   const DataPtr d = make_data(*model.model);
@@ -311,7 +322,7 @@ EpisodeResult run_episode(const PandaScene& scene, ControlLoop& robot, const Pos
     if (rec.contact && cfg.retreat_height > 0) {
       const JointState from = joint_state_of(robot.read_state());
       const std::optional<JointTrajectory> up = retreat_motion(
-          model, *d, from.q, cfg.retreat_height, cfg.planning_dt, rec.plan.trajectory.finger_width,
+          model, *d, from.q, cfg.retreat_height, cfg.world.time.planning_dt, rec.plan.trajectory.finger_width,
           rng.split(RngPurpose::ik_restart).split(2000 + it));
       if (up) {
         const ExecutionResult rx = execute_trajectory(robot, *up, ec);

@@ -306,8 +306,8 @@ TEST_CASE("ControlLoop: a throwing callback leaves the robot holding and rethrow
 TEST_CASE("ControlLoop: the reflex holds the robot until recover()") {
   FakeRobot robot;
   tbe::ControlLoopConfig cfg;
-  cfg.early_stop_force = std::numeric_limits<double>::infinity();
   tbe::ControlLoop loop(robot, cfg);
+  loop.set_early_stop_force(std::numeric_limits<double>::infinity());
   robot.force = [](std::uint64_t c) { return c >= 30 && c < 60 ? 45.0 : 0.0; };
   auto moving = [](const RobotState&, std::uint64_t c) {
     JointImpedanceCommand cmd;

@@ -10,6 +10,7 @@
 
 #include "tbe/engine/core/errors.hpp"
 #include "tbe/engine/task/config.hpp"
+#include "tbe/sim/simulated_config.hpp"
 
 namespace fs = std::filesystem;
 
@@ -100,13 +101,13 @@ TEST_CASE("tools/example_config.yaml holds exactly the defaults") {
   CHECK(c.planner.screen_keep == d.planner.screen_keep);
   CHECK(c.planner.screen_hold == d.planner.screen_hold);
   CHECK(c.scenario.prior == d.scenario.prior);
-  CHECK(c.planning_dt == d.planning_dt);
-  CHECK(c.measurement_period == d.measurement_period);
+  CHECK(c.world.time.planning_dt == d.world.time.planning_dt);
+  CHECK(c.world.time.measurement_period == d.world.time.measurement_period);
   CHECK(c.contact_threshold == d.contact_threshold);
   CHECK(c.planner.candidates.approach_height == d.planner.candidates.approach_height);
   CHECK(c.planner.candidates.timing.velocity_scale == d.planner.candidates.timing.velocity_scale);
-  CHECK(c.settle_time == d.settle_time);
-  CHECK(c.loop.early_stop_force == d.loop.early_stop_force);
+  CHECK(c.world.time.settle_time == d.world.time.settle_time);
+  CHECK(c.world.stop_force == d.world.stop_force);
   CHECK(c.planner.stop_force == d.planner.stop_force);
   CHECK(c.filter.stop_force == d.filter.stop_force);
   CHECK(c.grasp.early_stop_force == d.grasp.early_stop_force);
@@ -134,7 +135,7 @@ TEST_CASE("values from the file override the base, and bad files are one-line er
                         "reading_grouping: each\nearly_stop_force: 4\n"
                         "grasp_early_stop_force: 12\nscreen_particles: 30\nscreen_keep: 3\n");
   const auto c = tbe::load_episode_config(ok);
-  CHECK(c.loop.early_stop_force == 4.0);  // the robot's stop and its model in the rollouts
+  CHECK(c.world.stop_force == 4.0);  // the robot's stop and its model in the rollouts
   CHECK(c.planner.stop_force == 4.0);
   CHECK(c.filter.stop_force == 4.0);
   CHECK(c.grasp.early_stop_force == 12.0);  // the grasp's own
@@ -258,7 +259,7 @@ TEST_CASE("the shipped experiment configs in tools/configs load") {
   CHECK(faults.robot.faults.sensor_dropout_rate == 0.01);
   CHECK(faults.robot.faults.torque_bias_drift[4] == 0.01);
   const auto stop = tbe::load_simulated_config(dir / "early_stop_3n.yaml");
-  CHECK(stop.episode.loop.early_stop_force == 3.0);
+  CHECK(stop.episode.world.stop_force == 3.0);
   CHECK(stop.episode.planner.stop_force == 3.0);
   CHECK(stop.episode.filter.stop_force == 3.0);
   const auto screen = tbe::load_simulated_config(dir / "screen_25.yaml");

@@ -14,7 +14,7 @@
 #include "tbe/engine/kinematics/inverse_kinematics.hpp"
 #include "tbe/engine/mujoco/data.hpp"
 #include "tbe/engine/task/scenario.hpp"
-#include "tbe/experiments/simulated_episode.hpp"
+#include "tbe/sim/simulated_episode.hpp"
 
 using namespace tbe;
 using tbe::test::panda_scene;
@@ -53,7 +53,7 @@ TEST_CASE("episode: valid beliefs, records and a withdrawal after each contact")
   c.episode.scenario.truth = TruthDraw::nominal_uniform;
   std::size_t seen = 0, contacts = 0;
   const EpisodeResult r =
-      run_simulated_episode(panda_scene(), c, Rng(3), 2, [&](const IterationRecord& rec) {
+      run_simulated_episode(panda_scene(), c, random_true_pose(panda_scene(), c.episode, Rng(3)), Rng(3), 2, [&](const IterationRecord& rec) {
         ++seen;
         CHECK(rec.iteration == seen);
         check_belief(rec.belief, 20);
@@ -84,7 +84,7 @@ TEST_CASE("episode: sensor dropouts and bias drift leave a valid belief") {
   c.robot.faults.torque_bias_drift = {0.02, 0.02, 0.02, 0.02, 0.02, 0.0, 0.0};
   std::size_t seen = 0;
   const EpisodeResult r =
-      run_simulated_episode(panda_scene(), c, Rng(4), 2, [&](const IterationRecord& rec) {
+      run_simulated_episode(panda_scene(), c, random_true_pose(panda_scene(), c.episode, Rng(4)), Rng(4), 2, [&](const IterationRecord& rec) {
         ++seen;
         check_belief(rec.belief, 20);
       });
@@ -95,7 +95,7 @@ TEST_CASE("episode: sensor dropouts and bias drift leave a valid belief") {
 TEST_CASE("episode: a robot that stops (missed cycles) ends it with a typed error") {
   SimulatedEpisodeConfig c = small_episode();
   c.robot.faults.missed_cycles = {{200, 50}};  // 50 lost commands in a row, early in motion 1
-  CHECK_THROWS_AS(run_simulated_episode(panda_scene(), c, Rng(4), 2), InputError);
+  CHECK_THROWS_AS(run_simulated_episode(panda_scene(), c, random_true_pose(panda_scene(), c.episode, Rng(4)), Rng(4), 2), InputError);
 }
 
 TEST_CASE("episode: the grasp on the true pose lifts the box from a hand far to the side") {
@@ -105,7 +105,7 @@ TEST_CASE("episode: the grasp on the true pose lifts the box from a hand far to 
   // the fingers pass either side.
   const PandaScene& scene = panda_scene();
   const EpisodeConfig cfg;
-  const PandaScene model = with_timestep(scene, cfg.planning_dt);
+  const PandaScene model = with_timestep(scene, cfg.world.time.planning_dt);
   Pose truth = nominal_box_pose(scene);
   truth.pos[0] = 0.507;
   truth.pos[1] = -0.071;
@@ -134,18 +134,18 @@ TEST_CASE("episode: the grasp on the true pose lifts the box from a hand far to 
 TEST_CASE("episode: the grasp runs at its own early-stop force and restores the loop's") {
   const PandaScene& scene = panda_scene();
   EpisodeConfig cfg;
-  const PandaScene model = with_timestep(scene, cfg.planning_dt);
+  const PandaScene model = with_timestep(scene, cfg.world.time.planning_dt);
   const Pose truth = nominal_box_pose(scene);
   const DataPtr data = make_data(*model.model);
   const auto grasp = [&](double grasp_force, double loop_force) {
     SimulatedPanda sim(scene.model, {}, Rng(21));
     sim.reset(truth, home_state(scene).q);
-    ControlLoopConfig lc;
-    lc.early_stop_force = loop_force;
-    ControlLoop loop(sim, lc);
+    WorldModel world;
+    world.stop_force = loop_force;
+    ControlLoop loop(sim, {}, world);
     cfg.grasp.early_stop_force = grasp_force;
     const std::string end = to_string(execute_grasp(model, loop, truth, cfg, Rng(1), *data));
-    CHECK(loop.config().early_stop_force == loop_force);  // restored
+    CHECK(loop.early_stop_force() == loop_force);  // restored
     return std::make_pair(end, sim.box_lifted(cfg.grasp.min_rise));
   };
   // A localising threshold the grasp would trip (the squeeze, the box's 2 N on the lift) does

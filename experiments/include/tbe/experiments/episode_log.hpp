@@ -18,7 +18,7 @@
 #include "tbe/engine/mujoco/data.hpp"
 #include "tbe/engine/mujoco/scene.hpp"
 #include "tbe/engine/task/episode.hpp"
-#include "tbe/experiments/simulated_episode.hpp"
+#include "tbe/sim/simulated_episode.hpp"
 
 namespace tbe {
 

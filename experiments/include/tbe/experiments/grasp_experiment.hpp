@@ -15,6 +15,7 @@
 #include "tbe/engine/mujoco/scene.hpp"
 #include "tbe/engine/planning/planner.hpp"
 #include "tbe/engine/task/config.hpp"
+#include "tbe/sim/simulated_config.hpp"
 
 namespace tbe {
 

@@ -47,6 +47,7 @@
 #include <vector>
 
 #include "tbe/engine/core/joint_trajectory.hpp"
+#include "tbe/engine/core/world_model.hpp"
 
 namespace tbe {
 
@@ -238,8 +239,7 @@ struct MotionOutcome {
 };
 
 struct ControlLoopConfig {
-  double reflex_force = 30.0;      // N; > early_stop_force
-  double early_stop_force = 10.0;  // N; +inf disables the early stop
+  double reflex_force = 30.0;    // N; > the early stop (WorldModel::stop_force)
   int max_missed_cycles = 20;      // consecutive missed cycles that stop the loop (>= 1)
   int max_sensor_dropouts = 20;    // consecutive stale/non-finite states that stop the loop (>= 1)
 };
@@ -258,8 +258,10 @@ class ControlLoop {
   // the loop then leaves the robot holding its last set-point and rethrows.
   using Callback = std::function<JointImpedanceCommand(const RobotState&, std::uint64_t)>;
 
+  // The early stop is world.stop_force; the backend's cycle must be world.time.control_period.
   // Throws tbe::InputError for a bad config or bad backend limits.
-  explicit ControlLoop(RobotBackend& backend, const ControlLoopConfig& config = {});
+  explicit ControlLoop(RobotBackend& backend, const ControlLoopConfig& config = {},
+                       const WorldModel& world = {});
 
   // Runs one motion: cycles until a command with motion_finished has run, a stop, or max_cycles
   // cycles. The set-point stream starts at the measured position with zero velocity. In reflex
@@ -294,6 +296,7 @@ class ControlLoop {
   // thresholds are set per phase: the grasp's lift carries the object's weight). Throws
   // InputError unless positive (+inf disables the early stop).
   void set_early_stop_force(double force);
+  [[nodiscard]] double early_stop_force() const { return early_stop_force_; }
 
  private:
   // Takes a raw state: counts dropouts, checks the reported torque and the reflex threshold, and
@@ -310,6 +313,7 @@ class ControlLoop {
 
   RobotBackend& backend_;
   ControlLoopConfig cfg_;
+  double early_stop_force_ = 0;  // N
   PandaLimits lim_;
   double dt_;
   SetpointLimiter limiter_;

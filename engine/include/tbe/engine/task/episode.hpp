@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "tbe/engine/core/belief.hpp"
+#include "tbe/engine/core/world_model.hpp"
 #include "tbe/engine/filter/particle_filter.hpp"
 #include "tbe/engine/mujoco/scene.hpp"
 #include "tbe/engine/planning/planner.hpp"
@@ -30,26 +31,28 @@ struct EpisodeConfig {
   PriorModes prior{};           // without scenario modes: half the distance of the two modes
   double sigma_pos = 0.05;      // m
   double sigma_yaw = 0.4;       // rad
-  double planning_dt = 0.004;   // s, the planner's and filter's physics step
+  // What the planner, the filter and the robot's loop share: the contact model, the early stop,
+  // the near-contact margin, the time grids (planning step, measurement period, settle hold).
+  WorldModel world{};
   PlannerConfig planner{};
   ParticleFilterConfig filter{};
-  double measurement_period = 0.02;                     // s; a whole number of planning steps
   double contact_threshold = kDefaultContactThreshold;  // Nm on ||tau_ext[1..5]||
-  double settle_time = 0.3;  // s held after each motion (the filter settles pushed boxes as long)
   // m: after a motion that measured a contact, the tcp is lifted straight up this far (and the
   // filter steps through that withdrawal) before the next plan; 0 = stay where the motion ended.
   double retreat_height = 0.08;
   double grasp_threshold = 0.75;
   std::size_t max_iterations = 15;
   GraspConfig grasp{};
-  ControlLoopConfig loop{};
+  ControlLoopConfig loop{};  // its early stop is world.stop_force
 };
 
 // Throws InputError naming the first invalid field.
 void validate(const EpisodeConfig& cfg);
 
-// The episode's filter configuration for a filter stepping at dt seconds: cfg.filter with the
-// measurement period and the robot's settle hold after each motion (settle_time) in steps.
+// The planner's configuration with the world's facts (cfg.planner and cfg.world).
+PlannerConfig episode_planner_config(const EpisodeConfig& cfg);
+// The filter's configuration for a filter stepping at dt seconds: cfg.filter with the world's
+// contact model, early stop, margin, measurement period and settle hold (in steps of dt).
 ParticleFilterConfig episode_filter_config(const EpisodeConfig& cfg, double dt);
 
 struct IterationRecord {

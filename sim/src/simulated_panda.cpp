@@ -1,4 +1,4 @@
-#include "tbe/engine/robot/simulated_panda.hpp"
+#include "tbe/sim/simulated_panda.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "tbe/experiments/simulated_episode.hpp"
+#include "tbe/sim/simulated_episode.hpp"
 
 #include <cmath>
 #include <cstdint>
@@ -63,15 +63,15 @@ Pose random_true_pose(const PandaScene& scene, const EpisodeConfig& cfg, const R
 }
 
 EpisodeResult run_simulated_episode(const PandaScene& scene, const SimulatedEpisodeConfig& cfg,
-                                    const Rng& rng, int threads,
+                                    const Pose& true_pose, const Rng& rng, int threads,
                                     const IterationCallback& on_iteration, TruthTrace* trace) {
-  const Pose true_pose = random_true_pose(scene, cfg.episode, rng);
   SimulatedPanda panda(scene.model, cfg.robot, rng.split(RngPurpose::sensor_noise),
                        scene.path.string());
   panda.reset(true_pose, home_state(scene).q);
   std::optional<TracingBackend> tracing;
   if (trace != nullptr) tracing.emplace(panda, *trace);
-  ControlLoop loop(tracing ? static_cast<RobotBackend&>(*tracing) : panda, cfg.episode.loop);
+  ControlLoop loop(tracing ? static_cast<RobotBackend&>(*tracing) : panda, cfg.episode.loop,
+                   cfg.episode.world);
   Pose before_grasp = true_pose;  // where the box is when the grasp starts
   EpisodeResult res = run_episode(
       scene, loop, true_pose, cfg.episode, rng.split(RngPurpose::experiment), threads,
@@ -107,8 +107,8 @@ GraspTrial simulate_grasp_trial(const PandaScene& scene, const SimulatedEpisodeC
   SimulatedPanda panda(scene.model, cfg.robot, rng.split(RngPurpose::sensor_noise),
                        scene.path.string());
   panda.reset(box, home_state(scene).q);
-  ControlLoop loop(panda, cfg.episode.loop);
-  const PandaScene model = with_timestep(scene, cfg.episode.planning_dt);
+  ControlLoop loop(panda, cfg.episode.loop, cfg.episode.world);
+  const PandaScene model = with_timestep(scene, cfg.episode.world.time.planning_dt);
   const DataPtr d = make_data(*model.model, "simulate_grasp_trial");
   t.grasp_end = execute_grasp(model, loop, target, cfg.episode, rng, *d);
   t.lifted = panda.box_lifted(cfg.episode.grasp.min_rise);

@@ -15,7 +15,7 @@
 #include "tbe/engine/core/errors.hpp"
 #include "tbe/engine/mujoco/impedance.hpp"
 #include "tbe/engine/robot/robot_interface.hpp"
-#include "tbe/engine/robot/simulated_panda.hpp"
+#include "tbe/sim/simulated_panda.hpp"
 
 #include "support/panda_paths.hpp"
 #include "tbe/engine/mujoco/data.hpp"
@@ -335,8 +335,8 @@ TEST_CASE("SimulatedPanda: a large external force triggers the reflex, held unti
   tbe::SimulatedPanda sim(kScene, {}, tbe::Rng(12));
   sim.reset(box_at(0.3, -0.45), kHome);
   tbe::ControlLoopConfig lc;
-  lc.early_stop_force = std::numeric_limits<double>::infinity();  // only the reflex
   tbe::ControlLoop loop(sim, lc);
+  loop.set_early_stop_force(std::numeric_limits<double>::infinity());  // only the reflex
   JointVector target = kHome;
   target[0] += 0.5;
   const tbe::JointTrajectory t = quintic(kHome, target, 1.0);

@@ -1,13 +1,15 @@
 // One blind-grasp episode against the simulated Panda: the driver of `tbe_sim` and of the
-// Table I experiment. The true box pose is drawn from the seed around the scene's nominal pose.
+// Table I experiment, on the true box pose its caller gives (random_true_pose draws one from a
+// seed as the experiments do).
 #pragma once
 
 #include <cstddef>
 #include <string>
 #include <vector>
 
-#include "tbe/engine/robot/simulated_panda.hpp"
 #include "tbe/engine/task/config.hpp"
+#include "tbe/sim/simulated_config.hpp"
+#include "tbe/sim/simulated_panda.hpp"
 #include "tbe/engine/task/episode.hpp"
 
 namespace tbe {
@@ -28,14 +30,14 @@ struct TruthTrace {
   std::vector<double> rows;       // (samples x kTraceWidth), appended to; the caller may clear it
 };
 
-// Places the box at random_true_pose(scene, rng), the arm at home, and runs the episode; success
+// Places the box at `true_pose`, the arm at home, and runs the episode; success
 // is judged on the ground truth (the box lifted by grasp.min_rise and held). With a `trace`, every
 // trace->every_cycles-th cycle of the truth world is appended to trace->rows (recording changes
 // nothing in the episode); on_iteration runs after its iteration's last cycle, so a callback that
 // takes and clears the rows gets each iteration's motion, and the rows left at the end are the
 // final grasp and lift.
 EpisodeResult run_simulated_episode(const PandaScene& scene, const SimulatedEpisodeConfig& cfg,
-                                    const Rng& rng, int threads,
+                                    const Pose& true_pose, const Rng& rng, int threads,
                                     const IterationCallback& on_iteration = {},
                                     TruthTrace* trace = nullptr);
 
