@@ -26,6 +26,7 @@ foreach(area ${areas})
     target_link_libraries(${exe} PRIVATE tbe::render)
   endif()
   target_compile_definitions(${exe} PRIVATE TBE_SCENE_DIR="${PROJECT_SOURCE_DIR}/scenes"
+                                            TBE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                             TBE_SIM_EXE="$<TARGET_FILE:tbe_sim>")
   tbe_set_warnings(${exe})
   add_dependencies(${exe} tbe_sim)

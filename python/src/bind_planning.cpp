@@ -160,11 +160,12 @@ GraspConfig grasp_config(const py::object& config) {
 }  // namespace
 
 void bind_planning(py::module_& m) {
-  py::class_<SimulatedEpisodeConfig>(m, "Config", R"(Every episode and simulated-robot parameter.
+  py::class_<SimulatedEpisodeConfig> config_class(m, "Config", R"(Every episode and simulated-robot parameter.
 
 Config(mapping=None, **keys): the keys of tools/example_config.yaml (a dict, keyword arguments or
 both; keywords win), read by the engine's own YAML loader, so an unknown key or a bad value is a
-tbe.InputError naming it. Config.from_yaml(path) reads a file.)")
+tbe.InputError naming it. Config.from_yaml(path) reads a file. Every key is a property.)");
+  config_class
       .def(py::init([](const py::object& mapping, const py::kwargs& kw) {
              return config_of(mapping, kw);
            }),
@@ -172,25 +173,34 @@ tbe.InputError naming it. Config.from_yaml(path) reads a file.)")
       .def_static(
           "from_yaml", [](const std::string& path) { return load_simulated_config(path); },
           py::arg("path"))
-      .def_property_readonly("particles",
-                             [](const SimulatedEpisodeConfig& c) { return c.episode.particles; })
-      .def_property_readonly(
-          "candidates",
-          [](const SimulatedEpisodeConfig& c) { return c.episode.planner.candidates.count; })
-      .def_property_readonly(
-          "max_iterations",
-          [](const SimulatedEpisodeConfig& c) { return c.episode.max_iterations; })
-      .def_property_readonly("planning_dt",
-                             [](const SimulatedEpisodeConfig& c) { return c.episode.world.time.planning_dt; })
-      .def_property_readonly(
-          "grasp_threshold",
-          [](const SimulatedEpisodeConfig& c) { return c.episode.grasp_threshold; })
-      .def_property_readonly(
-          "yaw_scale",
-          [](const SimulatedEpisodeConfig& c) { return c.episode.planner.gain.yaw_scale; })
-      .def_property_readonly("rollout", [](const SimulatedEpisodeConfig& c) {
-        return std::string(to_string(c.episode.planner.rollout));
-      });
+      .def("to_yaml", [](const SimulatedEpisodeConfig& c) {
+        return knob_yaml(simulated_knobs(), c, "tbe.Config");
+      }, "every key at its value, as YAML (what tbe_sim --config reads)");
+  // One property per key of the table of knobs (tools/example_config.yaml): read as a number,
+  // bool, word or list; set through the engine's own checks, so a bad value is a tbe.InputError
+  // naming the key.
+  for (const auto& k : simulated_knobs()) {
+    const std::string key(k.spec.key);
+    config_class.def_property(
+        key.c_str(),
+        [key](const SimulatedEpisodeConfig& c) -> py::object {
+          const auto& row = *find_knob(simulated_knobs(), key);
+          const KnobValue v = row.get(c);
+          if (const double* d = std::get_if<double>(&v)) {
+            if (row.spec.kind == KnobKind::count) return py::int_(static_cast<long long>(*d));
+            return py::float_(*d);
+          }
+          if (const bool* b = std::get_if<bool>(&v)) return py::bool_(*b);
+          if (const std::string* w = std::get_if<std::string>(&v)) return py::str(*w);
+          return py::cast(std::get<std::vector<double>>(v));
+        },
+        [key](SimulatedEpisodeConfig& c, const py::object& value) {
+          py::dict one;
+          one[py::str(key)] = value;
+          c = parse_simulated_config(yaml_of(one), "<config>", c);
+        },
+        k.spec.doc.data());  // a literal of the table: it outlives the module
+  }
 
   py::class_<PlanResult>(m, "PlanResult", "One planning iteration's answer (copies, numpy).")
       .def_readonly("chosen", &PlanResult::chosen)

@@ -50,9 +50,9 @@ def test_config_keys_go_through_the_yaml_loader():
     assert tbe.Config(particles=np.int64(12)).particles == 12
     with pytest.raises(tbe.InputError, match="unknown key 'particle'"):
         tbe.Config(particle=3)
-    with pytest.raises(tbe.InputError, match="'gamma' must not be negative"):
+    with pytest.raises(tbe.InputError, match=r"'gamma' must be in \[0, 1000000\]"):
         tbe.Config(gamma=-1.0)
-    with pytest.raises(tbe.InputError, match="'rollout' must be one of lazy, naive"):
+    with pytest.raises(tbe.InputError, match="'rollout' must be one of lazy | naive"):
         tbe.Config(rollout="fast")
     with pytest.raises(tbe.InputError, match="'particles'"):
         tbe.Config(particles=float("nan"))
@@ -80,3 +80,20 @@ def test_installed_package_imports(tmp_path):
                          env=env, check=True, capture_output=True, text=True)
     path, version = out.stdout.split()
     assert path.startswith(str(site)) and version == tbe.__version__
+
+
+def test_config_has_a_property_per_key_of_the_table():
+    # The keys of tools/example_config.yaml, every one a property read and set through the
+    # engine's checks.
+    c = tbe.Config()
+    keys = [line.split(":")[0] for line in c.to_yaml().splitlines() if not line.startswith("#")]
+    assert len(keys) > 50 and "gamma" in keys and "torque_noise_std" in keys
+    for key in keys:
+        getattr(c, key)
+    c.gamma = 300.0
+    c.measurement_model = "binary"
+    assert (c.gamma, c.measurement_model) == (300.0, "binary")
+    with pytest.raises(tbe.InputError, match="'gamma'"):
+        c.gamma = float("nan")
+    assert c.gamma == 300.0
+    assert tbe.Config.from_yaml  # reads the same keys from a file

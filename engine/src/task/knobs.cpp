@@ -80,7 +80,8 @@ std::optional<std::string> knob_problem(const KnobSpec& s, const KnobValue& v) {
     }
     case KnobKind::count: {
       const double* d = std::get_if<double>(&v);
-      if (!d || !std::isfinite(*d) || *d != std::floor(*d) || !in_range(s.range, *d)) {
+      if (d && !std::isfinite(*d)) return "must be finite";
+      if (!d || *d != std::floor(*d) || !in_range(s.range, *d)) {
         return "must be a whole number in " + describe_knob_domain(s);
       }
       return {};

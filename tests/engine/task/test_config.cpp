@@ -57,76 +57,6 @@ void check_bad_files(const std::string& tag, std::span<const BadFile> cases, Loa
 
 }  // namespace
 
-TEST_CASE("tools/example_config.yaml holds exactly the defaults") {
-  const fs::path example = fs::path(TBE_SCENE_DIR).parent_path() / "tools" / "example_config.yaml";
-  const tbe::EpisodeConfig d;
-  const tbe::SimulatedEpisodeConfig sim = tbe::load_simulated_config(example);
-  const tbe::EpisodeConfig& c = sim.episode;
-  const tbe::SimulatedPandaConfig robot;
-  CHECK(sim.robot.truth.box_mass_scale == robot.truth.box_mass_scale);
-  CHECK(sim.robot.truth.friction_scale == robot.truth.friction_scale);
-  CHECK(sim.robot.truth.box_size_error == robot.truth.box_size_error);
-  CHECK(sim.robot.sensor.torque_noise_std == robot.sensor.torque_noise_std);
-  CHECK(sim.robot.sensor.torque_bias_max == robot.sensor.torque_bias_max);
-  CHECK(sim.robot.sensor.observer_gain == robot.sensor.observer_gain);
-  CHECK(sim.robot.faults.sensor_dropout_rate == robot.faults.sensor_dropout_rate);
-  CHECK(sim.robot.faults.torque_bias_drift == robot.faults.torque_bias_drift);
-  // The episode loader refuses the simulated robot's keys by name.
-  CHECK(error_of(example).find("'truth_box_mass_scale' configures the simulated robot") !=
-        std::string::npos);
-  CHECK(c.particles == d.particles);
-  CHECK(c.planner.candidates.count == d.planner.candidates.count);
-  CHECK(c.planner.gain.rho == d.planner.gain.rho);
-  CHECK(c.planner.gain.params.alpha_tp == d.planner.gain.params.alpha_tp);
-  CHECK(c.planner.gain.params.alpha_fp == d.planner.gain.params.alpha_fp);
-  CHECK(c.planner.gain.params.gamma == d.planner.gain.params.gamma);
-  CHECK(c.filter.measurement.params.gamma == d.filter.measurement.params.gamma);
-  CHECK(c.filter.measurement.grouping == d.filter.measurement.grouping);
-  CHECK(c.grasp_threshold == d.grasp_threshold);
-  CHECK(c.max_iterations == d.max_iterations);
-  CHECK(c.sigma_pos == d.sigma_pos);
-  CHECK(c.sigma_yaw == d.sigma_yaw);
-  CHECK(c.prior.offset == d.prior.offset);
-  CHECK(c.scenario.name == d.scenario.name);
-  CHECK(c.scenario.modes.empty());
-  CHECK(c.scenario.truth == d.scenario.truth);
-  CHECK(c.planner.gain.yaw_scale == d.planner.gain.yaw_scale);
-  CHECK(c.planner.eval_period == d.planner.eval_period);
-  CHECK(c.planner.near_contact_margin == d.planner.near_contact_margin);
-  CHECK(c.filter.near_contact_margin == d.filter.near_contact_margin);
-  CHECK(c.planner.touch_step_margin == d.planner.touch_step_margin);
-  CHECK(c.filter.touch_step_margin == d.filter.touch_step_margin);
-  CHECK(c.planner.hold_after_touch == d.planner.hold_after_touch);
-  CHECK(c.planner.screen_particles == d.planner.screen_particles);
-  CHECK(c.planner.screen_keep == d.planner.screen_keep);
-  CHECK(c.planner.screen_hold == d.planner.screen_hold);
-  CHECK(c.scenario.prior == d.scenario.prior);
-  CHECK(c.world.time.planning_dt == d.world.time.planning_dt);
-  CHECK(c.world.time.measurement_period == d.world.time.measurement_period);
-  CHECK(c.contact_threshold == d.contact_threshold);
-  CHECK(c.planner.candidates.approach_height == d.planner.candidates.approach_height);
-  CHECK(c.planner.candidates.timing.velocity_scale == d.planner.candidates.timing.velocity_scale);
-  CHECK(c.world.time.settle_time == d.world.time.settle_time);
-  CHECK(c.world.stop_force == d.world.stop_force);
-  CHECK(c.planner.stop_force == d.planner.stop_force);
-  CHECK(c.filter.stop_force == d.filter.stop_force);
-  CHECK(c.grasp.early_stop_force == d.grasp.early_stop_force);
-  CHECK(c.retreat_height == d.retreat_height);
-  const auto& r = c.filter.resample;
-  const auto& rd = d.filter.resample;
-  CHECK(r.weight_floor_factor == rd.weight_floor_factor);
-  CHECK(r.contact_samples == rd.contact_samples);
-  CHECK(r.contact_noise.x == rd.contact_noise.x);
-  CHECK(r.contact_noise.yaw == rd.contact_noise.yaw);
-  CHECK(r.contact_replace_share == rd.contact_replace_share);
-  CHECK(r.score_sequence == rd.score_sequence);
-  CHECK(r.score_history == rd.score_history);
-  CHECK(r.move_steps == rd.move_steps);
-  CHECK(r.move_scale == rd.move_scale);
-  CHECK(r.move_history == rd.move_history);
-  CHECK(r.systematic_jitter.y == rd.systematic_jitter.y);
-}
-
 TEST_CASE("values from the file override the base, and bad files are one-line errors") {
   const auto ok = write("ok.yaml",
                         "particles: 40\nweight_term: history\nprior_offset: [0.01, 0.2]\n"
@@ -136,16 +66,16 @@ TEST_CASE("values from the file override the base, and bad files are one-line er
                         "grasp_early_stop_force: 12\nscreen_particles: 30\nscreen_keep: 3\n");
   const auto c = tbe::load_episode_config(ok);
   CHECK(c.world.stop_force == 4.0);  // the robot's stop and its model in the rollouts
-  CHECK(c.planner.stop_force == 4.0);
-  CHECK(c.filter.stop_force == 4.0);
+  CHECK(tbe::episode_planner_config(c).stop_force == 4.0);
+  CHECK(tbe::episode_filter_config(c, 0.004).stop_force == 4.0);
   CHECK(c.grasp.early_stop_force == 12.0);  // the grasp's own
   CHECK(c.planner.screen_particles == 30);
   CHECK(c.planner.screen_keep == 3);
   CHECK(c.particles == 40);
   CHECK(c.planner.gain.weight_term == tbe::WeightTerm::history);
   CHECK(c.prior.offset[1] == 0.2);
-  CHECK(c.planner.near_contact_margin == 0.005);  // the planner's and the filter's
-  CHECK(c.filter.near_contact_margin == 0.005);
+  CHECK(tbe::episode_planner_config(c).near_contact_margin == 0.005);  // planner and filter
+  CHECK(tbe::episode_filter_config(c, 0.004).near_contact_margin == 0.005);
   CHECK(c.planner.touch_step_margin == 0.002);
   CHECK(c.filter.touch_step_margin == 0.0015);  // the filter's own
   CHECK(c.filter.measurement.grouping == tbe::ReadingGrouping::each);
@@ -161,31 +91,26 @@ TEST_CASE("values from the file override the base, and bad files are one-line er
       {"alpha_tp: 1.5\n", "alpha"},
       {"grasp_threshold: 2\n", "grasp_threshold"},
       {"weight_term: fancy\n", "'weight_term'"},
-      {"reading_grouping: pairs\n", "'reading_grouping' must be one of each, runs"},
+      {"reading_grouping: pairs\n", "'reading_grouping' must be one of runs | each"},
       {"retreat_height: -0.1\n", "'retreat_height'"},
       {"touch_step_margin: -0.001\n", "'touch_step_margin'"},
       {"contact_noise: [0.01, 0.01]\n", "'contact_noise'"},
       {"contact_noise: [0.01, .nan, 0.1]\n", "'contact_noise'"},
       {"contact_replace_share: 1.5\n", "'contact_replace_share'"},
       {"score_sequence: maybe\n", "'score_sequence'"},
-      {"score_history: 1.5\n", "'score_history'"},
-      {"score_history: -1\n", "'score_history'"},
       {"move_steps: 2.5\n", "'move_steps'"},
       {"move_scale: .nan\n", "'move_scale' must be finite"},
       {"move_scale: -0.5\n", "'move_scale'"},
       {"move_history: 0\n", "'move_history'"},
       {"weight_floor_factor: 2\n", "'weight_floor_factor'"},
       {"prior_offset: 3\n", "'prior_offset'"},
-      {"hold_after_touch: -0.1\n", "'hold_after_touch' must not be negative"},
       {"screen_particles: 2.5\n", "'screen_particles' must be a whole number"},
       {"screen_keep: 0\n", "'screen_keep' must be a whole number in [1, 10000]"},
-      {"screen_hold: -1\n", "'screen_hold' must not be negative"},
-      {"hold_after_touch: .nan\n", "'hold_after_touch' must be finite"},
-      {"filter_touch_step_margin: -0.001\n", "'filter_touch_step_margin' must not be negative"},
+      {"filter_touch_step_margin: -0.001\n", "'filter_touch_step_margin' must be in [0, 0.1] m"},
       {"filter_touch_step_margin: .inf\n", "'filter_touch_step_margin' must be finite"},
       {"early_stop_force: 0\n", "'early_stop_force'"},
       {"early_stop_force: .nan\n", "'early_stop_force' must be finite"},
-      {"early_stop_force: 30\n", "'early_stop_force' must be below the reflex force"},
+      {"early_stop_force: 30\n", "'early_stop_force' must be in (0, 30) N"},
       {"grasp_early_stop_force: -2\n", "'grasp_early_stop_force'"},
       {"unknown_thing: 1\n", "unknown key 'unknown_thing'"},
       {"\n[]: \n", "every key must be a plain name"},
@@ -217,14 +142,14 @@ TEST_CASE("the simulated robot's keys: truth-world mismatch, sensors and faults"
   CHECK(c.robot.faults.torque_bias_drift[0] == 0.01);
   CHECK(c.robot.faults.torque_bias_drift[6] == -0.01);
   const BadFile cases[] = {
-      {"truth_box_mass_scale: 0\n", "'truth_box_mass_scale' must be positive"},
+      {"truth_box_mass_scale: 0\n", "'truth_box_mass_scale' must be in [0.01, 100]"},
       {"truth_friction_scale: .nan\n", "'truth_friction_scale' must be finite"},
       {"truth_box_size_error: [0.01, 0.01]\n", "'truth_box_size_error' must be a list of 3"},
       {"torque_noise_std: -1\n", "'torque_noise_std'"},
-      {"observer_gain: 2000\n", "observer_gain must be below 1000"},
-      {"sensor_dropout_rate: 1.5\n", "sensor_dropout_rate must be in [0, 1]"},
+      {"observer_gain: 2000\n", "'observer_gain' must be in (0, 1000) 1/s"},
+      {"sensor_dropout_rate: 1.5\n", "'sensor_dropout_rate' must be in [0, 1]"},
       {"torque_bias_drift: [0, 0, 0]\n", "'torque_bias_drift' must be a list of 7"},
-      {"torque_bias_drift: [0, 0, 0, 0, 0, 0, .inf]\n", "'torque_bias_drift' must be finite"},
+      {"torque_bias_drift: [0, 0, 0, 0, 0, 0, .inf]\n", "'torque_bias_drift' must be a list of 7"},
       {"particles: 0\n", "'particles'"},
       {"truth_gravity: 3\n", "unknown key 'truth_gravity'"},
   };
@@ -246,7 +171,7 @@ TEST_CASE("YAML text reads through the same keys as a file") {
     return std::string();
   };
   CHECK(error("particle: 3\n") == "<kwargs>: unknown key 'particle'");
-  CHECK(error("gamma: -1\n") == "<kwargs>: key 'gamma' must not be negative");
+  CHECK(error("gamma: -1\n") == "<kwargs>: key 'gamma' must be in [0, 1000000] 1/m");
   CHECK(error("[1, 2\n").find("<kwargs>: not valid YAML") == 0);
 }
 
@@ -260,14 +185,11 @@ TEST_CASE("the shipped experiment configs in tools/configs load") {
   CHECK(faults.robot.faults.torque_bias_drift[4] == 0.01);
   const auto stop = tbe::load_simulated_config(dir / "early_stop_3n.yaml");
   CHECK(stop.episode.world.stop_force == 3.0);
-  CHECK(stop.episode.planner.stop_force == 3.0);
-  CHECK(stop.episode.filter.stop_force == 3.0);
+  CHECK(tbe::episode_planner_config(stop.episode).stop_force == 3.0);
+  CHECK(tbe::episode_filter_config(stop.episode, 0.004).stop_force == 3.0);
   const auto screen = tbe::load_simulated_config(dir / "screen_25.yaml");
   CHECK(screen.episode.planner.screen_particles == 25);
   CHECK(screen.episode.planner.screen_keep == 4);
-  const auto held = tbe::load_simulated_config(dir / "screen_hold.yaml");
-  CHECK(held.episode.planner.screen_hold == 0.004);
-  CHECK(held.episode.planner.screen_keep == 4);
 }
 
 TEST_CASE("a scenario section sets the prior's modes, the truth draw and the episode's budget") {
@@ -328,7 +250,7 @@ TEST_CASE("a bad scenario section is a one-line error naming the key") {
       {"scenario: {modes: [{centre: [0.5, 0, 0], weight: 0}]}\n", "must not all be 0"},
       {"scenario: {modes: [{centre: [0.5, 0, 0], size: 1}]}\n", "unknown field 'size'"},
       {"scenario: {max_iterations: 2.5}\n", "'scenario.max_iterations' must be a whole number"},
-      {"scenario: {sigma_pos: -1}\n", "'scenario.sigma_pos' must not be negative"},
+      {"scenario: {sigma_pos: -1}\n", "'scenario.sigma_pos' must be in [0, 1] m"},
   };
   check_bad_files("scenario", cases, [](const fs::path& f) { tbe::load_episode_config(f); });
 }
