@@ -17,6 +17,8 @@ done
 nm -C "$work/prefix/lib/libtbe_engine.a" >"$work/engine.symbols"
 pattern='run_filter_ablation|run_entropy_validation|run_simulated_episode|run_grasp_episode'
 pattern+='|grasp_tables|simulate_grasp_trial|random_true_pose'
+# The simulated robot (its truth model, sensors and fault injection) is tbe::simulation's.
+pattern+='|SimulatedPanda|simulated_knobs|load_simulated_config|FaultConfig|SensorConfig'
 experiments=$(grep -E " [TW] .*tbe::($pattern)\b" "$work/engine.symbols" || true)
 [ -z "$experiments" ] || { echo "libtbe_engine.a holds experiment code:"; echo "$experiments"; exit 1; }
 grep -q ' T tbe::Planner::plan' "$work/engine.symbols" ||

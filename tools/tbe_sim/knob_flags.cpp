@@ -57,11 +57,13 @@ KnobFlags::KnobFlags(CLI::App& cmd,
                          }
                          return {};
                        },
-                       k.spec.kind == KnobKind::count  ? "INT"
+                       ""));
+    std::string type = k.spec.kind == KnobKind::count  ? "INT"
                        : k.spec.kind == KnobKind::real ? "FLOAT"
-                                                       : "VALUE"));
-    if (!k.spec.unit.empty()) f.option->type_name(f.option->get_type_name() + " [" +
-                                                 std::string(k.spec.unit) + "]");
+                       : k.spec.kind == KnobKind::list ? "LIST"
+                                                       : "WORD";
+    if (!k.spec.unit.empty()) type += " [" + std::string(k.spec.unit) + "]";
+    f.option->type_name(type);
   }
   cmd.add_option("--set", sets_,
                  "KEY=VALUE: any key of the --config file (tools/example_config.yaml), after the "
@@ -76,7 +78,8 @@ KnobFlags::KnobFlags(CLI::App& cmd,
             }
             return {};
           },
-          "KEY=VALUE"));
+          ""))
+      ->type_name("KEY=VALUE");
   cmd.add_option("--config", config_file_,
                  "YAML file of episode and simulated-robot parameters (tools/example_config.yaml "
                  "lists every key); the flags given here override it");
