@@ -48,6 +48,7 @@
 #include <cstdlib>
 #include <ctime>
 #include <fstream>
+#include <functional>
 #include <memory>
 #include <new>
 #include <string>
@@ -630,69 +631,123 @@ void BM_CorpusBreakdown(benchmark::State& state) {
 
 // Variants of the planner for the leads of docs/results.md ("In-episode planning"), each timed
 // against the default on every entry alternately (drift cancels) and judged by the default's
-// gains: 1: rollouts' early stop at 5 N instead of 10 N (robot and planner would change
-// together); 2: pyramidal friction cones in the planning model; 3: the planning model at 8 ms
-// (candidates sampled at 8 ms, evaluation every 5 steps); 4, 5: PlannerConfig::hold_after_touch
-// 0.1 s and 0.2 s; 6, 7: the Newton solver's tolerance 1e-6 (MuJoCo's default 1e-8) and at most
-// 10 iterations (100); 8: the planner unchanged, every particle 1 nm further in x; 9, 10: the CG
-// and PGS solvers; 11, 12: touch_step_margin 0.5 and 0.25 mm (1 mm); 13: MuJoCo's broadphase
-// instead of the scene's predefined contact pairs (mjCOL_DYNAMIC: the same contacts, found the
-// way panda_box.xml did before it listed them); 14: the sparse constraint Jacobian; 15, 16: the
-// early stop at 3 N and 2 N (as 1; the YAML key early_stop_force moves robot, planner and filter
-// together, which a corpus of the 10 N robot's beliefs cannot show); 17-23: the candidates
-// screened (PlannerConfig::screen_particles, screen_keep; below). Measurements of what a change
-// could give, not the engine's defaults. Both planners take the corpus's planner keys, but the
-// reference and variants 1-16 are never screened.
+// gains. A variant is one row of corpus_variants(): what it changes from the default (the
+// planner's config, the planning model, the beliefs), registered by its index in the table.
+// Measurements of what a change could give, not the engine's defaults. Both planners take the
+// corpus's planner keys, but the reference and the rows without a screen are never screened.
+struct CorpusVariant {
+  const char* name;
+  // Edits the variant's planner config (the corpus's, unscreened).
+  std::function<void(tbe::PlannerConfig&)> planner = {};
+  // Edits the variant's own copy of the planning model (before any pool holds it).
+  std::function<void(mjModel&)> model = {};
+  // Edits every belief the variant plans on (not the reference's).
+  std::function<void(tbe::Belief&)> belief = {};
+  double timestep = 0.004;      // s, the variant's planning model
+  std::size_t particles = 100;  // the corpus resampled to this many (both planners)
+};
+
+// A row that screens the candidates on `particles` particles passing on `keep`
+// (PlannerConfig::screen_particles, screen_keep).
+std::function<void(tbe::PlannerConfig&)> screen(std::size_t particles, std::size_t keep) {
+  return [=](tbe::PlannerConfig& c) {
+    c.screen_particles = particles;
+    c.screen_keep = keep;
+  };
+}
+// A row that screens the candidates over every particle with each pair held `hold` s after its
+// first touch, passing on `keep` (PlannerConfig::screen_hold).
+std::function<void(tbe::PlannerConfig&)> screen_held(double hold, std::size_t keep) {
+  return [=](tbe::PlannerConfig& c) {
+    c.screen_hold = hold;
+    c.screen_keep = keep;
+  };
+}
+std::function<void(tbe::PlannerConfig&)> stop_at(double newtons) {
+  return [=](tbe::PlannerConfig& c) { c.stop_force = newtons; };
+}
+std::function<void(tbe::PlannerConfig&)> step_margin(double m) {
+  return [=](tbe::PlannerConfig& c) { c.touch_step_margin = m; };
+}
+void add_to_x(tbe::Belief& b, double dx) {
+  for (double& x : b.x) x += dx;
+}
+
+// Row 0 is the default itself (not registered). The early stop's rows change the planner alone
+// (the YAML key early_stop_force moves robot, planner and filter together, which a corpus of the
+// 10 N robot's beliefs cannot show).
+const std::vector<CorpusVariant>& corpus_variants() {
+  static const std::vector<CorpusVariant> rows = {
+      {.name = "default"},
+      {.name = "stop at 5 N", .planner = stop_at(5.0)},
+      {.name = "pyramidal cones", .model = [](mjModel& m) { m.opt.cone = mjCONE_PYRAMIDAL; }},
+      // Candidates sampled at 8 ms, evaluation every 5 steps.
+      {.name = "planning dt 8 ms", .timestep = 0.008},
+      {.name = "hold 0.1 s after touch",
+       .planner = [](tbe::PlannerConfig& c) { c.hold_after_touch = 0.1; }},
+      {.name = "hold 0.2 s after touch",
+       .planner = [](tbe::PlannerConfig& c) { c.hold_after_touch = 0.2; }},
+      // The Newton solver's tolerance (MuJoCo's default 1e-8) and iterations (100).
+      {.name = "solver tolerance 1e-6", .model = [](mjModel& m) { m.opt.tolerance = 1e-6; }},
+      {.name = "solver iterations 10", .model = [](mjModel& m) { m.opt.iterations = 10; }},
+      // The planner unchanged: how far a change of the last bits moves the choice.
+      {.name = "particles moved 1 nm", .belief = [](tbe::Belief& b) { add_to_x(b, 1e-9); }},
+      {.name = "CG solver", .model = [](mjModel& m) { m.opt.solver = mjSOL_CG; }},
+      {.name = "PGS solver", .model = [](mjModel& m) { m.opt.solver = mjSOL_PGS; }},
+      // touch_step_margin (1 mm).
+      {.name = "touch_step_margin 0.5 mm", .planner = step_margin(0.0005)},
+      {.name = "touch_step_margin 0.25 mm", .planner = step_margin(0.00025)},
+      // MuJoCo's broadphase instead of the scene's predefined contact pairs: the same contacts,
+      // found the way panda_box.xml did before it listed them.
+      {.name = "broadphase (mjCOL_DYNAMIC)",
+       .model = [](mjModel& m) { m.opt.collision = mjCOL_DYNAMIC; }},
+      {.name = "sparse Jacobian", .model = [](mjModel& m) { m.opt.jacobian = mjJAC_SPARSE; }},
+      {.name = "stop at 3 N", .planner = stop_at(3.0)},
+      {.name = "stop at 2 N", .planner = stop_at(2.0)},
+      {.name = "screen 25 particles, keep 4", .planner = screen(25, 4)},
+      {.name = "screen 25 particles, keep 2", .planner = screen(25, 2)},
+      {.name = "screen 34 particles, keep 3", .planner = screen(34, 3)},
+      {.name = "screen 50 particles, keep 4", .planner = screen(50, 4)},
+      {.name = "1000 particles, screen 100, keep 4", .planner = screen(100, 4), .particles = 1000},
+      {.name = "1000 particles, screen 200, keep 4", .planner = screen(200, 4), .particles = 1000},
+      {.name = "1000 particles, screen 100, keep 8", .planner = screen(100, 8), .particles = 1000},
+      {.name = "screen held 4 ms after the touch, keep 4", .planner = screen_held(0.004, 4)},
+      {.name = "screen held 4 ms after the touch, keep 6", .planner = screen_held(0.004, 6)},
+      {.name = "screen held 4 ms after the touch, keep 8", .planner = screen_held(0.004, 8)},
+      {.name = "screen held 40 ms after the touch, keep 4", .planner = screen_held(0.04, 4)},
+  };
+  return rows;
+}
+
 void BM_CorpusVariant(benchmark::State& state) {
-  const int variant = static_cast<int>(state.range(0));
+  const auto index = static_cast<std::size_t>(state.range(0));
+  const CorpusVariant& row = corpus_variants().at(index);
   const auto& corpus = tbe::bench::in_episode_corpus();
   const auto& ref_scene = planning_scene();
   // A fresh copy that no pool holds yet, so its options may still change.
-  static tbe::PandaScene scenes[28];
-  tbe::PandaScene& scene = scenes[variant];
+  static std::vector<tbe::PandaScene> scenes(corpus_variants().size());
+  tbe::PandaScene& scene = scenes[index];
   if (!scene.model) {
-    scene = tbe::with_timestep(world_scene(), variant == 3 ? 0.008 : 0.004);
-    auto* m = const_cast<mjModel*>(scene.model.get());
-    if (variant == 2) m->opt.cone = mjCONE_PYRAMIDAL;
-    if (variant == 6) m->opt.tolerance = 1e-6;
-    if (variant == 7) m->opt.iterations = 10;
-    if (variant == 9) m->opt.solver = mjSOL_CG;
-    if (variant == 10) m->opt.solver = mjSOL_PGS;
-    if (variant == 13) m->opt.collision = mjCOL_DYNAMIC;
-    if (variant == 14) m->opt.jacobian = mjJAC_SPARSE;
+    scene = tbe::with_timestep(world_scene(), row.timestep);
+    if (row.model) row.model(*const_cast<mjModel*>(scene.model.get()));
   }
-  tbe::PlannerConfig cfg = corpus_config(tbe::RolloutMode::lazy, 20);
-  if (variant == 1) cfg.stop_force = 5.0;
-  if (variant == 15) cfg.stop_force = 3.0;
-  if (variant == 16) cfg.stop_force = 2.0;
-  if (variant == 4) cfg.hold_after_touch = 0.1;
-  if (variant == 5) cfg.hold_after_touch = 0.2;
-  if (variant == 11) cfg.touch_step_margin = 0.0005;
-  if (variant == 12) cfg.touch_step_margin = 0.00025;
-  // 17-20: the candidates screened on 25 particles passing on 4 or 2, on 34 passing on 3, on 50
-  // passing on 4; 21-23: the corpus resampled to 1,000 particles (both planners), screened on
-  // 100 passing on 4, 200 passing on 4, 100 passing on 8.
-  const std::size_t screen[28][2] = {
-      {}, {}, {}, {},      {},      {},      {},      {},       {},       {},       {}, {}, {}, {},
-      {}, {}, {}, {25, 4}, {25, 2}, {34, 3}, {50, 4}, {100, 4}, {200, 4}, {100, 8}, {}, {}, {}, {}};
-  cfg.screen_particles = screen[variant][0];  // every other variant unscreened, as the reference
-  if (cfg.screen_particles > 0) cfg.screen_keep = screen[variant][1];
-  // 24-27: the candidates screened over every particle with each pair held 4 ms after its
-  // first touch, passing on 4, 6 or 8; the same held 40 ms passing on 4.
-  if (variant >= 24) {
-    cfg.screen_hold = variant == 27 ? 0.04 : 0.004;
-    cfg.screen_keep = variant == 24 || variant == 27 ? 4 : variant == 25 ? 6 : 8;
-  }
-  const std::vector<tbe::Belief> beliefs =
-      corpus_beliefs(variant >= 21 && variant <= 23 ? 1000 : 100);
-  tbe::RolloutPool ref_pool(ref_scene.model, 2), pool(scene.model, 2);
   // The reference is the exact planner, even for a corpus whose config screens.
   tbe::PlannerConfig ref_cfg = corpus_config(tbe::RolloutMode::lazy, 20);
   ref_cfg.screen_particles = 0;
+  tbe::PlannerConfig cfg = ref_cfg;
+  if (row.planner) row.planner(cfg);
+  const std::vector<tbe::Belief> beliefs = corpus_beliefs(row.particles);
+  std::vector<tbe::Belief> edited;
+  if (row.belief) {
+    edited = beliefs;
+    for (tbe::Belief& b : edited) row.belief(b);
+  }
+  const std::vector<tbe::Belief>& var_beliefs = row.belief ? edited : beliefs;
+  tbe::RolloutPool ref_pool(ref_scene.model, 2), pool(scene.model, 2);
   tbe::Planner ref(ref_scene, ref_pool, ref_cfg);
   tbe::Planner var(scene, pool, cfg);
   tbe::PlanResult rr, rv;
-  var.plan(beliefs[0], corpus[0].start, tbe::bench::plan_rng(corpus[0]), rv);  // warm-up
+  var.plan(var_beliefs[0], corpus[0].start, tbe::bench::plan_rng(corpus[0]), rv);  // warm-up
   std::vector<double> tr, tv;
   double full = 0, arm = 0, same = 0, agree = 0, max_regret = 0, kept_differ = 0;
   for (auto _ : state) {
@@ -703,14 +758,8 @@ void BM_CorpusVariant(benchmark::State& state) {
       const auto& e = corpus[k];
       const auto t0 = clock_type::now();
       ref.plan(beliefs[k], e.start, tbe::bench::plan_rng(e), rr);
-      // Variant 8: every particle 1 nm further in x, the planner unchanged.
-      tbe::Belief moved;
-      if (variant == 8) {
-        moved = beliefs[k];
-        for (double& x : moved.x) x += 1e-9;
-      }
       const auto t1 = clock_type::now();
-      var.plan(variant == 8 ? moved : beliefs[k], e.start, tbe::bench::plan_rng(e), rv);
+      var.plan(var_beliefs[k], e.start, tbe::bench::plan_rng(e), rv);
       tv.push_back(seconds_since(t1));
       tr.push_back(std::chrono::duration<double>(t1 - t0).count());
       full += static_cast<double>(rv.stats.full_physics_steps);
@@ -740,35 +789,7 @@ void BM_CorpusVariant(benchmark::State& state) {
   state.counters["max_regret"] = max_regret;       // nats, by the default's gains
   // Screened variants: kept candidates whose gain curve is not the default's bit for bit (0).
   state.counters["kept_gain_differs"] = kept_differ;
-  const char* names[] = {"default",
-                         "stop at 5 N",
-                         "pyramidal cones",
-                         "planning dt 8 ms",
-                         "hold 0.1 s after touch",
-                         "hold 0.2 s after touch",
-                         "solver tolerance 1e-6",
-                         "solver iterations 10",
-                         "particles moved 1 nm",
-                         "CG solver",
-                         "PGS solver",
-                         "touch_step_margin 0.5 mm",
-                         "touch_step_margin 0.25 mm",
-                         "broadphase (mjCOL_DYNAMIC)",
-                         "sparse Jacobian",
-                         "stop at 3 N",
-                         "stop at 2 N",
-                         "screen 25 particles, keep 4",
-                         "screen 25 particles, keep 2",
-                         "screen 34 particles, keep 3",
-                         "screen 50 particles, keep 4",
-                         "1000 particles, screen 100, keep 4",
-                         "1000 particles, screen 200, keep 4",
-                         "1000 particles, screen 100, keep 8",
-                         "screen held 4 ms after the touch, keep 4",
-                         "screen held 4 ms after the touch, keep 6",
-                         "screen held 4 ms after the touch, keep 8",
-                         "screen held 40 ms after the touch, keep 4"};
-  state.SetLabel(names[variant]);
+  state.SetLabel(row.name);
 }
 
 // The in-episode latency at the paper's size (lazy, 2 threads).
@@ -807,7 +828,7 @@ BENCHMARK(BM_Corpus)
 // The leads' variants (lazy, 100 x 20, 2 threads, each with the default alongside).
 BENCHMARK(BM_CorpusVariant)
     ->ArgName("variant")
-    ->DenseRange(1, 27)
+    ->DenseRange(1, static_cast<int>(corpus_variants().size()) - 1)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->Iterations(1);
