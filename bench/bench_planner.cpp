@@ -29,9 +29,9 @@
 //       an exact prediction of the pushes cannot skip at this step cost; full_cpu_over_wall, how
 //       busy the threads were) beside the plans' own (plan_mean_s .. plan_worst_s).
 //   BM_CorpusVariant/<variant>                               a changed planner (early stop at
-//       5 N, pyramidal cones, 8 ms planning model, holding after the touch, the solver's
-//       tolerance, iterations and kind, every particle moved 1 nm, the candidates screened on
-//       a share of the particles, also at 1,000 particles) against the default,
+//       5 N, pyramidal cones, 8 ms planning model, the solver's tolerance, iterations and kind,
+//       every particle moved 1 nm, the candidates screened on a share of the particles, also at
+//       1,000 particles) against the default,
 //       alternately, with the default's gains judging its choices: what each lead could give,
 //       and how far a change of the last bits moves the choice.
 //
@@ -683,10 +683,6 @@ const std::vector<CorpusVariant>& corpus_variants() {
       {.name = "pyramidal cones", .model = [](mjModel& m) { m.opt.cone = mjCONE_PYRAMIDAL; }},
       // Candidates sampled at 8 ms, evaluation every 5 steps.
       {.name = "planning dt 8 ms", .timestep = 0.008},
-      {.name = "hold 0.1 s after touch",
-       .planner = [](tbe::PlannerConfig& c) { c.hold_after_touch = 0.1; }},
-      {.name = "hold 0.2 s after touch",
-       .planner = [](tbe::PlannerConfig& c) { c.hold_after_touch = 0.2; }},
       // The Newton solver's tolerance (MuJoCo's default 1e-8) and iterations (100).
       {.name = "solver tolerance 1e-6", .model = [](mjModel& m) { m.opt.tolerance = 1e-6; }},
       {.name = "solver iterations 10", .model = [](mjModel& m) { m.opt.iterations = 10; }},

@@ -29,7 +29,6 @@ eval_period: 0.04         # s between evaluation steps of Alg. 1
 near_contact_margin: 0.003  # m, lazy rollouts: clearance on top of the hand's sweep
 touch_step_margin: 0.001  # m, lazy planning: full physics from the first step this near
 filter_touch_step_margin: 0  # m, filter: full physics from the first step this near (0: from the window's first reading)
-hold_after_touch: 0       # s, planning approximation: rollouts hold this long after a touch (0 off)
 screen_particles: 0       # planning approximation: screen candidates on this many particles (0 off)
 screen_keep: 4            # candidates a screen passes on to be predicted exactly
 screen_hold: 0            # s, planning approximation: screen candidates with pairs held this long after a touch (0 off)

@@ -142,9 +142,6 @@ void validate(const PlannerConfig& c) {
   if (!std::isfinite(c.touch_step_margin) || c.touch_step_margin < 0) {
     throw InputError("planner: touch_step_margin must be finite and >= 0");
   }
-  if (!std::isfinite(c.hold_after_touch) || c.hold_after_touch < 0) {
-    throw InputError("planner: hold_after_touch must be finite and >= 0");
-  }
   if (!std::isfinite(c.screen_hold) || c.screen_hold < 0) {
     throw InputError("planner: screen_hold must be finite and >= 0");
   }
@@ -175,7 +172,6 @@ Planner::Planner(const PandaScene& scene, RolloutPool& pool, PlannerConfig cfg)
   cfg_.candidates.timing.dt = scene.model->opt.timestep;
   const double dt = scene.model->opt.timestep;
   eval_every_ = whole_steps(cfg_.eval_period, dt);
-  if (cfg_.hold_after_touch > 0) hold_after_touch_steps_ = whole_steps(cfg_.hold_after_touch, dt);
   if (cfg_.screen_hold > 0) screen_hold_steps_ = whole_steps(cfg_.screen_hold, dt);
   scratch_ = make_data(*scene.model, "planner");
 }
@@ -184,7 +180,7 @@ void Planner::predict(const Belief& b, const JointState& robot, const CandidateS
                       std::vector<PredictedBelief>& pred, PlanStats& stats) {
   traj_.clear();
   for (const auto& c : set.candidates) traj_.push_back(&c.trajectory);
-  predict_along(b, robot, hold_after_touch_steps_, pred, stats);
+  predict_along(b, robot, kNoStop, pred, stats);
 }
 
 void Planner::predict_along(const Belief& b, const JointState& robot, std::size_t hold_steps,
@@ -415,7 +411,7 @@ bool Planner::screen_and_predict(const Belief& b, const JointState& robot, PlanR
 
   // 2. The kept candidates with the other particles; each pair's prediction does not depend on
   //    the rest of the belief, so the screen's are taken as they are.
-  predict_along(rest_belief_, robot, hold_after_touch_steps_, rest_pred_, res.stats);
+  predict_along(rest_belief_, robot, kNoStop, rest_pred_, res.stats);
   kept_pred_.resize(K);
   for (std::size_t q = 0; q < K; ++q) {
     PredictedBelief& whole = kept_pred_[q];
@@ -437,7 +433,7 @@ void Planner::hold_screen_and_predict(const Belief& b, const JointState& robot, 
   predict_along(b, robot, screen_hold_steps_, pred_, res.stats);
   rank_screen(b, res);
   // 2. The kept candidates predicted exactly, from scratch.
-  predict_along(b, robot, hold_after_touch_steps_, kept_pred_, res.stats);
+  predict_along(b, robot, kNoStop, kept_pred_, res.stats);
   rank_kept(b, res);
 }
 

@@ -249,8 +249,6 @@ void read_into(const YAML::Node& root, const std::string& file, EpisodeConfig& c
        [&](auto& n, auto& k) {
          c.planner.near_contact_margin = c.filter.near_contact_margin = r.non_negative(n, k);
        }},
-      {"hold_after_touch",
-       [&](auto& n, auto& k) { c.planner.hold_after_touch = r.non_negative(n, k); }},
       {"touch_step_margin",
        [&](auto& n, auto& k) { c.planner.touch_step_margin = r.non_negative(n, k); }},
       {"filter_touch_step_margin",

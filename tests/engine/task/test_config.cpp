@@ -95,7 +95,6 @@ TEST_CASE("tools/example_config.yaml holds exactly the defaults") {
   CHECK(c.filter.near_contact_margin == d.filter.near_contact_margin);
   CHECK(c.planner.touch_step_margin == d.planner.touch_step_margin);
   CHECK(c.filter.touch_step_margin == d.filter.touch_step_margin);
-  CHECK(c.planner.hold_after_touch == d.planner.hold_after_touch);
   CHECK(c.planner.screen_particles == d.planner.screen_particles);
   CHECK(c.planner.screen_keep == d.planner.screen_keep);
   CHECK(c.planner.screen_hold == d.planner.screen_hold);
@@ -175,11 +174,9 @@ TEST_CASE("values from the file override the base, and bad files are one-line er
       {"move_history: 0\n", "'move_history'"},
       {"weight_floor_factor: 2\n", "'weight_floor_factor'"},
       {"prior_offset: 3\n", "'prior_offset'"},
-      {"hold_after_touch: -0.1\n", "'hold_after_touch' must not be negative"},
       {"screen_particles: 2.5\n", "'screen_particles' must be a whole number"},
       {"screen_keep: 0\n", "'screen_keep' must be a whole number in [1, 10000]"},
       {"screen_hold: -1\n", "'screen_hold' must not be negative"},
-      {"hold_after_touch: .nan\n", "'hold_after_touch' must be finite"},
       {"filter_touch_step_margin: -0.001\n", "'filter_touch_step_margin' must not be negative"},
       {"filter_touch_step_margin: .inf\n", "'filter_touch_step_margin' must be finite"},
       {"early_stop_force: 0\n", "'early_stop_force'"},

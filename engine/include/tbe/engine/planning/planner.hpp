@@ -72,11 +72,6 @@ struct PlannerConfig {
   // N: rollouts model the robot's early stop (ControlLoopConfig::early_stop_force): above this
   // robot-box normal force the robot holds where it is. 0 = never stop.
   double stop_force = 10.0;
-  // s, an approximation (0 = off, the default): a full-physics rollout holds this long after
-  // its first touch of the box, as if the robot stopped there, instead of running to the early
-  // stop or the candidate's end. Cuts the pushes of a sliding box short; measured against the
-  // exact planner on the in-episode corpus in docs/results.md ("Holding after the first touch").
-  double hold_after_touch = 0.0;
   // An approximation (0 = off, the default): screen the candidates on this many of the belief's
   // particles (evenly spaced by index, weights renormalised), then predict the `screen_keep`
   // candidates of best screened gain with every particle and choose among those by their gains
@@ -90,8 +85,8 @@ struct PlannerConfig {
   std::size_t screen_keep = 4;  // candidates the screen passes on (>= 1)
   // s, an approximation (0 = off, the default; it takes precedence over screen_particles):
   // screen the candidates over every particle with each touched pair's full physics held this
-  // long after its first touch (as hold_after_touch, so a pair costs little more than its
-  // approach), then predict the screen_keep candidates of best screened gain exactly, from
+  // long after its first touch (as if the robot stopped there, so a pair costs little more than
+  // its approach), then predict the screen_keep candidates of best screened gain exactly, from
   // scratch, and choose among those: their gains are the unscreened planner's bit for bit.
   // Measured in docs/results.md ("Screening the candidates").
   double screen_hold = 0.0;
@@ -187,8 +182,7 @@ class Planner {
   const PandaScene* scene_;
   PlannerConfig cfg_;
   std::size_t eval_every_ = 1;
-  std::size_t hold_after_touch_steps_ = kNoStop;  // PlannerConfig::hold_after_touch in steps
-  std::size_t screen_hold_steps_ = kNoStop;       // PlannerConfig::screen_hold in steps
+  std::size_t screen_hold_steps_ = kNoStop;  // PlannerConfig::screen_hold in steps
   PandaRollouts rollouts_;
   DataPtr scratch_;  // kinematics for the candidates' IK
   // Buffers reused across iterations.
