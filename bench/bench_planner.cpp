@@ -655,14 +655,6 @@ std::function<void(tbe::PlannerConfig&)> screen(std::size_t particles, std::size
     c.screen_keep = keep;
   };
 }
-// A row that screens the candidates over every particle with each pair held `hold` s after its
-// first touch, passing on `keep` (PlannerConfig::screen_hold).
-std::function<void(tbe::PlannerConfig&)> screen_held(double hold, std::size_t keep) {
-  return [=](tbe::PlannerConfig& c) {
-    c.screen_hold = hold;
-    c.screen_keep = keep;
-  };
-}
 std::function<void(tbe::PlannerConfig&)> stop_at(double newtons) {
   return [=](tbe::PlannerConfig& c) { c.stop_force = newtons; };
 }
@@ -707,10 +699,6 @@ const std::vector<CorpusVariant>& corpus_variants() {
       {.name = "1000 particles, screen 100, keep 4", .planner = screen(100, 4), .particles = 1000},
       {.name = "1000 particles, screen 200, keep 4", .planner = screen(200, 4), .particles = 1000},
       {.name = "1000 particles, screen 100, keep 8", .planner = screen(100, 8), .particles = 1000},
-      {.name = "screen held 4 ms after the touch, keep 4", .planner = screen_held(0.004, 4)},
-      {.name = "screen held 4 ms after the touch, keep 6", .planner = screen_held(0.004, 6)},
-      {.name = "screen held 4 ms after the touch, keep 8", .planner = screen_held(0.004, 8)},
-      {.name = "screen held 40 ms after the touch, keep 4", .planner = screen_held(0.04, 4)},
   };
   return rows;
 }

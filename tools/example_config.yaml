@@ -31,7 +31,6 @@ touch_step_margin: 0.001  # m, lazy planning: full physics from the first step t
 filter_touch_step_margin: 0  # m, filter: full physics from the first step this near (0: from the window's first reading)
 screen_particles: 0       # planning approximation: screen candidates on this many particles (0 off)
 screen_keep: 4            # candidates a screen passes on to be predicted exactly
-screen_hold: 0            # s, planning approximation: screen candidates with pairs held this long after a touch (0 off)
 planning_dt: 0.004        # s, the planner's and filter's physics step
 measurement_period: 0.02  # s
 contact_threshold: 2.0    # Nm on the norm of tau_ext over joints 1-5

@@ -207,7 +207,7 @@ tbe.InputError naming it. Config.from_yaml(path) reads a file.)")
       .def_property_readonly(
           "screened_out",
           [](const PlanResult& r) {
-            // With screen_particles or screen_hold: True where the screen dropped the candidate
+            // With screen_particles: True where the screen dropped the candidate
             // (its gain curve is the screen's); empty when no screen ran.
             py::array_t<bool> out(static_cast<py::ssize_t>(r.screened_out.size()));
             for (std::size_t i = 0; i < r.screened_out.size(); ++i) {

@@ -142,10 +142,7 @@ void validate(const PlannerConfig& c) {
   if (!std::isfinite(c.touch_step_margin) || c.touch_step_margin < 0) {
     throw InputError("planner: touch_step_margin must be finite and >= 0");
   }
-  if (!std::isfinite(c.screen_hold) || c.screen_hold < 0) {
-    throw InputError("planner: screen_hold must be finite and >= 0");
-  }
-  if ((c.screen_particles > 0 || c.screen_hold > 0) && c.screen_keep == 0) {
+  if (c.screen_particles > 0 && c.screen_keep == 0) {
     throw InputError("planner: screen_keep must be at least 1 when the candidates are screened");
   }
   if (c.gain.rho < 2) throw InputError("planner: rho must be at least 2");
@@ -172,7 +169,6 @@ Planner::Planner(const PandaScene& scene, RolloutPool& pool, PlannerConfig cfg)
   cfg_.candidates.timing.dt = scene.model->opt.timestep;
   const double dt = scene.model->opt.timestep;
   eval_every_ = whole_steps(cfg_.eval_period, dt);
-  if (cfg_.screen_hold > 0) screen_hold_steps_ = whole_steps(cfg_.screen_hold, dt);
   scratch_ = make_data(*scene.model, "planner");
 }
 
@@ -180,10 +176,10 @@ void Planner::predict(const Belief& b, const JointState& robot, const CandidateS
                       std::vector<PredictedBelief>& pred, PlanStats& stats) {
   traj_.clear();
   for (const auto& c : set.candidates) traj_.push_back(&c.trajectory);
-  predict_along(b, robot, kNoStop, pred, stats);
+  predict_along(b, robot, pred, stats);
 }
 
-void Planner::predict_along(const Belief& b, const JointState& robot, std::size_t hold_steps,
+void Planner::predict_along(const Belief& b, const JointState& robot,
                             std::vector<PredictedBelief>& pred, PlanStats& stats) {
   pred.resize(traj_.size());
   // Every candidate's buffers get room for the longest candidate seen (plus headroom), so a
@@ -197,14 +193,14 @@ void Planner::predict_along(const Belief& b, const JointState& robot, std::size_
     pred[c].resize(b.size(), samples_of(*traj_[c], eval_every_));
   }
   if (cfg_.rollout == RolloutMode::naive) {
-    predict_naive(b, robot, hold_steps, pred, stats);
+    predict_naive(b, robot, pred, stats);
   } else {
-    predict_lazy(b, robot, hold_steps, pred, stats);
+    predict_lazy(b, robot, pred, stats);
   }
   for (auto& p : pred) mark_moved(b, p, ref_x_, ref_y_, ref_yaw_);
 }
 
-void Planner::predict_naive(const Belief& b, const JointState& robot, std::size_t hold_steps,
+void Planner::predict_naive(const Belief& b, const JointState& robot,
                             std::vector<PredictedBelief>& pred, PlanStats& stats) {
   const std::size_t n = b.size(), C = traj_.size();
   specs_.resize(C * n);
@@ -218,7 +214,6 @@ void Planner::predict_naive(const Belief& b, const JointState& robot, std::size_
   opt.sample_every = eval_every_;
   opt.steps = max_steps(traj_);
   opt.stop_force = cfg_.stop_force;
-  opt.hold_after_touch_steps = hold_steps;
   rollouts_.run(specs_, opt, full_);
   stats.full_rollouts += C * n;
   for (const auto& st : full_.status) stats.full_physics_steps += st.end_step;
@@ -240,14 +235,13 @@ void Planner::predict_naive(const Belief& b, const JointState& robot, std::size_
   }
 }
 
-void Planner::predict_lazy(const Belief& b, const JointState& robot, std::size_t hold_steps,
+void Planner::predict_lazy(const Belief& b, const JointState& robot,
                            std::vector<PredictedBelief>& pred, PlanStats& stats) {
   const std::size_t C = traj_.size();
   PandaRolloutOptions opt;
   opt.sample_every = eval_every_;
   opt.steps = max_steps(traj_);
   opt.stop_force = cfg_.stop_force;
-  opt.hold_after_touch_steps = hold_steps;
 
   // 1. The arm alone along every candidate, each to its own last evaluation step, its state
   //    recorded at every physics step.
@@ -411,7 +405,7 @@ bool Planner::screen_and_predict(const Belief& b, const JointState& robot, PlanR
 
   // 2. The kept candidates with the other particles; each pair's prediction does not depend on
   //    the rest of the belief, so the screen's are taken as they are.
-  predict_along(rest_belief_, robot, kNoStop, rest_pred_, res.stats);
+  predict_along(rest_belief_, robot, rest_pred_, res.stats);
   kept_pred_.resize(K);
   for (std::size_t q = 0; q < K; ++q) {
     PredictedBelief& whole = kept_pred_[q];
@@ -424,17 +418,6 @@ bool Planner::screen_and_predict(const Belief& b, const JointState& robot, PlanR
 
   rank_kept(b, res);
   return true;
-}
-
-void Planner::hold_screen_and_predict(const Belief& b, const JointState& robot, PlanResult& res) {
-  // 1. The screen: every particle, each touched pair held screen_hold after its first touch.
-  traj_.clear();
-  for (const auto& c : res.candidates.candidates) traj_.push_back(&c.trajectory);
-  predict_along(b, robot, screen_hold_steps_, pred_, res.stats);
-  rank_screen(b, res);
-  // 2. The kept candidates predicted exactly, from scratch.
-  predict_along(b, robot, kNoStop, kept_pred_, res.stats);
-  rank_kept(b, res);
 }
 
 void Planner::rank_all(const Belief& b, PlanResult& res) {
@@ -490,13 +473,8 @@ void Planner::plan(const Belief& b, const JointState& robot, const Rng& rng, Pla
 
   res.gains.resize(C);
   bool screened = false;
-  if (cfg_.screen_keep < C) {
-    if (cfg_.screen_hold > 0) {
-      hold_screen_and_predict(b, robot, res);
-      screened = true;
-    } else if (cfg_.screen_particles > 0 && cfg_.screen_particles < b.size()) {
-      screened = screen_and_predict(b, robot, res);
-    }
+  if (cfg_.screen_keep < C && cfg_.screen_particles > 0 && cfg_.screen_particles < b.size()) {
+    screened = screen_and_predict(b, robot, res);
   }
   if (!screened) {
     predict(b, robot, res.candidates, pred_, res.stats);

@@ -235,7 +235,6 @@ class RolloutTask {
     if constexpr (!kArmOnly) {
       if (!status_.touched && touches_robot(d_, c_.is_robot, c_.ix.box_geom)) {
         status_.touched = true;
-        touch_step_ = k;
       }
       if (!status_.touched && k >= sp_.stop_if_untouched_at) {
         end_ = k;
@@ -251,10 +250,6 @@ class RolloutTask {
     if constexpr (!kArmOnly) {
       if (c_.opt.stop_force > 0 &&
           robot_contact_force(c_.m, d_, c_.is_robot, c_.ix.box_geom) > c_.opt.stop_force) {
-        force_stop_ = true;
-      }
-      if (status_.touched && c_.opt.hold_after_touch_steps != kNoStop &&
-          k - touch_step_ + 1 >= c_.opt.hold_after_touch_steps) {
         force_stop_ = true;
       }
     }
@@ -377,8 +372,7 @@ class RolloutTask {
   std::size_t end_;          // the step at which the rollout ended
   RolloutStatus status_;
   bool stopped_early_ = false;
-  bool force_stop_ = false;     // the robot's early stop was triggered by the last step
-  std::size_t touch_step_ = 0;  // the first step at which the robot touched the box
+  bool force_stop_ = false;  // the robot's early stop was triggered by the last step
 };
 
 }  // namespace tbe::detail

@@ -78,9 +78,8 @@ TEST_CASE("a steady planning iteration allocates nothing (reused PlanResult, new
   const tbe::PandaScene world =
       tbe::PandaScene::load(std::string(TBE_SCENE_DIR) + "/panda_box.xml");
   const tbe::PandaScene scene = tbe::with_timestep(world, 0.004);
-  // proposed, uninformed, proposed with the candidates screened on 20 particles and with held
-  // pairs (2).
-  for (const std::size_t screen : {0, 1, 20, 2}) {
+  // proposed, uninformed, proposed with the candidates screened on 20 particles.
+  for (const std::size_t screen : {0, 1, 20}) {
     const auto method =
         screen == 1 ? tbe::SelectionMethod::uninformed : tbe::SelectionMethod::proposed;
     tbe::RolloutPool pool(scene.model, 2);
@@ -88,7 +87,6 @@ TEST_CASE("a steady planning iteration allocates nothing (reused PlanResult, new
     cfg.candidates.count = 8;
     cfg.method = method;
     cfg.screen_particles = screen == 20 ? 20 : 0;
-    cfg.screen_hold = screen == 2 ? 0.004 : 0.0;
     cfg.screen_keep = 3;
     tbe::Planner planner(scene, pool, cfg);
     const tbe::Rng rng(3);
@@ -104,16 +102,13 @@ TEST_CASE("a steady planning iteration allocates nothing (reused PlanResult, new
     const std::size_t steady = allocations_during([&] {
       for (std::uint64_t s = 100; s < 104; ++s) planner.plan(belief, robot, rng.split(s), res);
     });
-    MESSAGE(std::string(tbe::to_string(method)),
-            std::string(screen == 20  ? " screened"
-                        : screen == 2 ? " held screen"
-                                      : ""),
+    MESSAGE(std::string(tbe::to_string(method)), std::string(screen == 20 ? " screened" : ""),
             ": first iteration ", first, " allocations, next four after ", "two more warm-ups ",
             steady);
     CHECK(first > 0);  // the counter sees allocations at all
     CHECK(steady == 0);
     CHECK(res.candidates.candidates.size() == 8);
-    CHECK(res.screened_out.size() == (screen == 20 || screen == 2 ? 8 : 0));
+    CHECK(res.screened_out.size() == (screen == 20 ? 8 : 0));
   }
 #endif
 }

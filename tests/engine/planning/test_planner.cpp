@@ -262,29 +262,6 @@ TEST_CASE("screening the candidates: the kept ones' gains are the exact planner'
       for (std::size_t c = 0; c < r.gains.size(); ++c) CHECK(r.gains[c].gain == e.gains[c].gain);
     }
   }
-  SUBCASE("screened with held pairs: the kept candidates are predicted exactly") {
-    auto held = cfg;
-    held.screen_particles = 0;
-    held.screen_hold = 0.004;
-    tbe::Planner p(scene, pool, held);
-    const tbe::Belief b = random_belief(scene, 30, 23);
-    const auto e = exact.plan(b, robot, tbe::Rng(23));
-    const auto s = p.plan(b, robot, tbe::Rng(23));
-    REQUIRE(s.screened_out.size() == e.candidates.candidates.size());
-    CHECK(std::count(s.screened_out.begin(), s.screened_out.end(), 0) == 3);
-    std::size_t differs = 0;
-    for (std::size_t q = 0; q < s.ranking.size(); ++q) {
-      const std::size_t c = s.ranking[q];
-      CHECK((s.screened_out[c] == 0) == (q < 3));
-      if (s.screened_out[c] == 0) {
-        CHECK(s.gains[c].gain == e.gains[c].gain);  // bit for bit
-      } else {
-        differs += s.gains[c].gain != e.gains[c].gain ? 1 : 0;
-      }
-    }
-    CHECK(differs > 0);  // the screen's held pairs do predict something else
-    CHECK(s.stats.full_physics_steps < 2 * e.stats.full_physics_steps);
-  }
   SUBCASE("off for a plan whose screened particles all have zero weight") {
     tbe::Belief b = random_belief(scene, 30, 22);
     for (std::size_t j = 0; j < 9; ++j) {
@@ -306,15 +283,9 @@ TEST_CASE("screening the candidates: the kept ones' gains are the exact planner'
     uninformed.plan(b, robot, tbe::Rng(22), r);
     CHECK(r.screened_out.empty());
   }
-  SUBCASE("it must keep at least one, and hold a finite time") {
+  SUBCASE("it must keep at least one") {
     auto bad = cfg;
     bad.screen_keep = 0;
-    CHECK_THROWS_AS(tbe::Planner(scene, pool, bad), tbe::InputError);
-    bad.screen_particles = 0;
-    bad.screen_hold = 0.004;
-    CHECK_THROWS_AS(tbe::Planner(scene, pool, bad), tbe::InputError);
-    bad.screen_keep = 2;
-    bad.screen_hold = std::numeric_limits<double>::quiet_NaN();
     CHECK_THROWS_AS(tbe::Planner(scene, pool, bad), tbe::InputError);
   }
 }

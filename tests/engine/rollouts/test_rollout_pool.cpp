@@ -323,55 +323,6 @@ TEST_CASE("panda rollouts: bit-identical with 1, 2 and 4 threads and across repe
   CHECK(same_outputs(a, d));
 }
 
-TEST_CASE(
-    "panda rollouts: hold_after_touch_steps holds a rollout that many steps after its touch") {
-  const auto specs = push_specs(12);
-  RolloutPool p(panda_scene().model, 2);
-  PandaRollouts ro(panda_scene(), p);
-  PandaRolloutOptions opt;  // no force stop: every push runs to the end unless held
-  opt.sample_every = 1;     // a sample per step: the first touch is the first contact sample
-  PandaRolloutBuffers exact, at_touch, held;
-  ro.run(specs, opt, exact);
-  opt.hold_after_touch_steps = 1;  // holds right after the touching step
-  ro.run(specs, opt, at_touch);
-  opt.hold_after_touch_steps = 50;
-  ro.run(specs, opt, held);
-  std::size_t cut = 0;
-  for (std::size_t i = 0; i < specs.size(); ++i) {
-    CAPTURE(i);
-    REQUIRE(exact.status[i].valid());
-    REQUIRE(held.status[i].valid());
-    CHECK(held.status[i].touched == exact.status[i].touched);
-    const std::size_t end = held.status[i].end_step;
-    if (!exact.status[i].touched) {  // never touched: exactly the exact rollout
-      CHECK(end == exact.status[i].end_step);
-      for (std::size_t s = 0; s < exact.samples; ++s) {
-        CHECK(std::memcmp(held.box_pose_at(i, s), exact.box_pose_at(i, s), 7 * sizeof(double)) ==
-              0);
-      }
-      continue;
-    }
-    // The first touch, then the hold 1 and 50 steps later (or at the rollout's end).
-    std::size_t touch = 0;
-    while (touch < exact.samples && !exact.contact_at(i, touch)) ++touch;
-    REQUIRE(touch < exact.samples);
-    CHECK(at_touch.status[i].end_step == touch + 1);
-    CHECK(end == std::min<std::size_t>(touch + 50, exact.status[i].end_step));
-    cut += end < exact.status[i].end_step;
-    // The same physics up to the hold, then the state at the hold repeated.
-    const std::size_t every = opt.sample_every;
-    for (std::size_t s = 0; s < held.samples; ++s) {
-      const double* a = held.box_pose_at(i, s);
-      if (s * every <= end) {
-        CHECK(std::memcmp(a, exact.box_pose_at(i, s), 7 * sizeof(double)) == 0);
-      } else {
-        CHECK(std::memcmp(a, held.final_box_pose.data() + i * 7, 7 * sizeof(double)) == 0);
-      }
-    }
-  }
-  CHECK(cut >= 4);  // most pushes run well past 50 steps after their touch
-}
-
 TEST_CASE("panda rollouts: settle_steps goes on with a touched rollout as the robot holds") {
   const auto specs = push_specs(12);
   const JointTrajectory& tr = *specs[0].trajectory;

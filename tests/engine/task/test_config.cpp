@@ -97,7 +97,6 @@ TEST_CASE("tools/example_config.yaml holds exactly the defaults") {
   CHECK(c.filter.touch_step_margin == d.filter.touch_step_margin);
   CHECK(c.planner.screen_particles == d.planner.screen_particles);
   CHECK(c.planner.screen_keep == d.planner.screen_keep);
-  CHECK(c.planner.screen_hold == d.planner.screen_hold);
   CHECK(c.scenario.prior == d.scenario.prior);
   CHECK(c.planning_dt == d.planning_dt);
   CHECK(c.measurement_period == d.measurement_period);
@@ -176,7 +175,6 @@ TEST_CASE("values from the file override the base, and bad files are one-line er
       {"prior_offset: 3\n", "'prior_offset'"},
       {"screen_particles: 2.5\n", "'screen_particles' must be a whole number"},
       {"screen_keep: 0\n", "'screen_keep' must be a whole number in [1, 10000]"},
-      {"screen_hold: -1\n", "'screen_hold' must not be negative"},
       {"filter_touch_step_margin: -0.001\n", "'filter_touch_step_margin' must not be negative"},
       {"filter_touch_step_margin: .inf\n", "'filter_touch_step_margin' must be finite"},
       {"early_stop_force: 0\n", "'early_stop_force'"},
@@ -261,9 +259,6 @@ TEST_CASE("the shipped experiment configs in tools/configs load") {
   const auto screen = tbe::load_simulated_config(dir / "screen_25.yaml");
   CHECK(screen.episode.planner.screen_particles == 25);
   CHECK(screen.episode.planner.screen_keep == 4);
-  const auto held = tbe::load_simulated_config(dir / "screen_hold.yaml");
-  CHECK(held.episode.planner.screen_hold == 0.004);
-  CHECK(held.episode.planner.screen_keep == 4);
 }
 
 TEST_CASE("a scenario section sets the prior's modes, the truth draw and the episode's budget") {

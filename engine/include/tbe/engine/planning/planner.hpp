@@ -83,13 +83,6 @@ struct PlannerConfig {
   // exact planner on the in-episode corpus in docs/results.md ("Screening the candidates").
   std::size_t screen_particles = 0;
   std::size_t screen_keep = 4;  // candidates the screen passes on (>= 1)
-  // s, an approximation (0 = off, the default; it takes precedence over screen_particles):
-  // screen the candidates over every particle with each touched pair's full physics held this
-  // long after its first touch (as if the robot stopped there, so a pair costs little more than
-  // its approach), then predict the screen_keep candidates of best screened gain exactly, from
-  // scratch, and choose among those: their gains are the unscreened planner's bit for bit.
-  // Measured in docs/results.md ("Screening the candidates").
-  double screen_hold = 0.0;
 };
 
 // Throws InputError naming the first invalid field.
@@ -109,9 +102,9 @@ struct PlanResult {
   // Candidate indices, best expected gain first (with a screen: the kept candidates by their
   // gains, then the dropped ones by the screen's).
   std::vector<std::size_t> ranking;
-  // (candidates) with PlannerConfig::screen_particles or screen_hold: 1 where the screen dropped
-  // the candidate, whose gain curve is then the screen's (over the screened particles, or with
-  // held pairs) and which ranks after every kept one; empty when no screen ran.
+  // (candidates) with PlannerConfig::screen_particles: 1 where the screen dropped the
+  // candidate, whose gain curve is then the screen's (over the screened particles) and which
+  // ranks after every kept one; empty when no screen ran.
   std::vector<std::uint8_t> screened_out;
   std::size_t chosen = 0;      // index into candidates.candidates
   std::size_t prune_step = 0;  // evaluation step (1-based sample) the choice is pruned at
@@ -148,14 +141,13 @@ class Planner {
   [[nodiscard]] PandaRollouts& rollouts() { return rollouts_; }
 
  private:
-  // predict() along the trajectories traj_ (pred[c] follows traj_[c]), touched pairs held
-  // hold_steps after their first touch (kNoStop: never).
-  void predict_along(const Belief& b, const JointState& robot, std::size_t hold_steps,
-                     std::vector<PredictedBelief>& pred, PlanStats& stats);
-  void predict_naive(const Belief& b, const JointState& robot, std::size_t hold_steps,
-                     std::vector<PredictedBelief>& pred, PlanStats& stats);
-  void predict_lazy(const Belief& b, const JointState& robot, std::size_t hold_steps,
-                    std::vector<PredictedBelief>& pred, PlanStats& stats);
+  // predict() along the trajectories traj_ (pred[c] follows traj_[c]).
+  void predict_along(const Belief& b, const JointState& robot, std::vector<PredictedBelief>& pred,
+                     PlanStats& stats);
+  void predict_naive(const Belief& b, const JointState& robot, std::vector<PredictedBelief>& pred,
+                     PlanStats& stats);
+  void predict_lazy(const Belief& b, const JointState& robot, std::vector<PredictedBelief>& pred,
+                    PlanStats& stats);
   // predict_lazy's stages after the arm-only rollouts: every particle's distances and the pairs
   // that need full physics (per candidate, on the pool), their specs in candidate order, and
   // the full rollouts' samples taken into the predictions.
@@ -169,8 +161,6 @@ class Planner {
   // plan()'s prediction and gains with PlannerConfig::screen_particles (res.ranking is set);
   // false, having done nothing, when every screened particle has zero weight.
   bool screen_and_predict(const Belief& b, const JointState& robot, PlanResult& res);
-  // The same with PlannerConfig::screen_hold.
-  void hold_screen_and_predict(const Belief& b, const JointState& robot, PlanResult& res);
   // Every candidate's gain over `b` from pred_, into res.gains, and res.ranking by them.
   void rank_all(const Belief& b, PlanResult& res);
   // A screen's stages: rank every candidate by its gain over `screened` from pred_ and take the
@@ -182,7 +172,6 @@ class Planner {
   const PandaScene* scene_;
   PlannerConfig cfg_;
   std::size_t eval_every_ = 1;
-  std::size_t screen_hold_steps_ = kNoStop;  // PlannerConfig::screen_hold in steps
   PandaRollouts rollouts_;
   DataPtr scratch_;  // kinematics for the candidates' IK
   // Buffers reused across iterations.

@@ -95,10 +95,6 @@ struct PandaRolloutOptions {
   // above its contact-force threshold: the rollout ends and its remaining samples (up to its
   // end_at) repeat the state at the stop. 0 = never stop.
   double stop_force = 0.0;
-  // Full physics, an approximation for planning: this many physics steps after the first step
-  // at which the robot touches the box, the rollout holds as at the early stop (its remaining
-  // samples repeat the state then), whether or not the force reached stop_force. kNoStop = never.
-  std::size_t hold_after_touch_steps = kNoStop;
   // Full physics: after a rollout that touched the box ends (at its end_at or the batch's
   // steps, or at the early stop), this many more physics steps with the robot holding where the
   // real one does (the last set-point, or its position at the early stop) and zero velocity
