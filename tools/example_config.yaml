@@ -46,7 +46,6 @@ contact_samples: 2000     # M, candidates of the contact-aware resampling
 contact_noise: [0.03, 0.03, 0.3]        # m, m, rad: their noise
 contact_replace_share: 0.5              # share of particles a contact replaces at least
 score_sequence: true      # score them against the whole motion's measurements
-score_history: 0          # and against this many earlier motions' (0: off)
 move_steps: 2             # Metropolis-Hastings moves after resampling (0: off)
 move_scale: 0.5           # their step: this share of the belief's spread per coordinate
 move_history: 32          # earlier motions their target's likelihood covers

@@ -125,7 +125,7 @@ std::pair<std::size_t, std::size_t> ParticleFilter::move(Belief& b, const Rng& r
 
 void ParticleFilter::record_motion(const ExecutedMotion& motion) {
   const ResampleConfig& rc = cfg_.resample;
-  const std::size_t limit = std::max(rc.score_history, rc.move_steps > 0 ? rc.move_history : 0);
+  const std::size_t limit = rc.move_steps > 0 ? rc.move_history : 0;
   const std::size_t P = rollouts_.primitive_count();
   const std::size_t K = motion.z.size();
   if (limit == 0 || K == 0 || !have_arm_end_ || arm_path_.size() != (K + 1) * P) return;

@@ -291,7 +291,6 @@ ResampleReport ParticleFilter::resample(Belief& b, const ExecutedMotion& motion,
 
 void ParticleFilter::contact_score(const Belief& c, const ExecutedMotion& motion, bool sequence,
                                    std::span<double> out) {
-  const ResampleConfig& rc = cfg_.resample;
   const std::array<double, 3> half = rollouts_.index().box_half_size;
   const kernels::ContactModelParams params = cfg_.measurement.params;
   MeasurementConfig smooth = cfg_.measurement;  // the score's model, whatever the update's
@@ -317,27 +316,19 @@ void ParticleFilter::contact_score(const Belief& c, const ExecutedMotion& motion
   for (std::size_t k = 0; k < near_.size(); ++k) near_belief_.set_pose(k, c.pose(near_[k]));
   near_score_.assign(near_.size(), 0.0);
   score_dist_.resize(near_.size());
+  // This motion's readings 1..K-1; reading K, a contact, is the score above.
+  const kernels::Primitive* path = arm_path_.data() + P;
+  const auto row = [&](std::size_t j) {
+    kernels::box_distance({path + j * P, P}, half, box_poses(near_belief_), score_dist_);
+    return std::span<const double>(score_dist_);
+  };
+  detail::accumulate_readings(smooth,
+                              std::span<const std::uint8_t>(motion.z).first(motion.z.size() - 1),
+                              true, row, factors_, run_min_, near_score_);
   // Minus the same readings' log-likelihood with the box far from the hand.
   double far_log_lik = 0;
-  const auto add = [&](std::span<const std::uint8_t> z, const kernels::Primitive* path,
-                       bool contact_follows) {
-    const auto row = [&](std::size_t j) {
-      kernels::box_distance({path + j * P, P}, half, box_poses(near_belief_), score_dist_);
-      return std::span<const double>(score_dist_);
-    };
-    detail::accumulate_readings(smooth, z, contact_follows, row, factors_, run_min_, near_score_);
-    for (const ReadingFactor& f : factors_) {
-      far_log_lik += f.contact ? std::log(params.alpha_fp) : std::log1p(-params.alpha_fp);
-    }
-  };
-  // This motion's readings 1..K-1; reading K, a contact, is the score above.
-  add(std::span<const std::uint8_t>(motion.z).first(motion.z.size() - 1), arm_path_.data() + P,
-      true);
-  // Earlier motions (the last score_history of them), the same way, with each candidate's
-  // box where it is now.
-  const std::size_t first = history_.size() - std::min(history_.size(), rc.score_history);
-  for (std::size_t h = first; h < history_.size(); ++h) {
-    add(history_[h].z, history_[h].path.data(), false);
+  for (const ReadingFactor& f : factors_) {
+    far_log_lik += f.contact ? std::log(params.alpha_fp) : std::log1p(-params.alpha_fp);
   }
   for (std::size_t k = 0; k < near_.size(); ++k) out[near_[k]] += near_score_[k] - far_log_lik;
 }

@@ -288,8 +288,6 @@ void read_into(const YAML::Node& root, const std::string& file, EpisodeConfig& c
        }},
       {"score_sequence",
        [&](auto& n, auto& k) { c.filter.resample.score_sequence = r.boolean(n, k); }},
-      {"score_history",
-       [&](auto& n, auto& k) { c.filter.resample.score_history = r.count(n, k, 100, 0); }},
       {"move_steps",
        [&](auto& n, auto& k) { c.filter.resample.move_steps = r.count(n, k, 100, 0); }},
       {"move_scale",

@@ -653,48 +653,6 @@ TEST_CASE("particle filter: a contact no particle explains moves particles onto 
   CHECK(pf.step(b, mo, Rng(5).split(0)).resample.kind == ResampleKind::none);
 }
 
-TEST_CASE("particle filter: contact-aware candidates scored against earlier motions too") {
-  RolloutPool pool(panda_scene().model, 2);
-  PandaRollouts truth_ro(panda_scene(), pool);
-  const Pose truth{{0.5, 0.0, 0.03}, {1, 0, 0, 0}};
-  // Earlier: a poke 2 cm beside the true box, no contact.
-  const ExecutedMotion earlier = poke_beside(truth_ro, truth);
-  // Then: the push, stopped at its first contact with the true box's -x face.
-  const ExecutedMotion mo = push_to_first_contact(truth_ro, truth);
-  // Every particle 6 to 8 cm behind the truth, clear of both motions: none explains the contact.
-  const std::size_t n = 40;
-  Belief far(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    const double c = static_cast<double>(i % 10);
-    far.set_pose(i, {{0.56 + 0.002 * c, 0.002 * c, 0.03}, with_yaw(0.03 * (c - 4.5))});
-  }
-  double without = 0, with = 0;
-  for (const std::size_t history : {std::size_t{0}, std::size_t{4}}) {
-    ParticleFilterConfig cfg;
-    cfg.resample.score_history = history;
-    cfg.resample.move_steps = 0;  // the history here is the score's alone
-    ParticleFilter pf(panda_scene(), pool, cfg);
-    Belief b = far;
-    pf.step(b, earlier, Rng(5).split(0));
-    CHECK(pf.history_size() == std::min<std::size_t>(history, 1));
-    const FilterReport r = pf.step(b, mo, Rng(5).split(1));
-    CHECK(r.resample.kind == ResampleKind::contact_aware);
-    check_invariants(b);
-    (history ? with : without) = mean_log_likelihood(pool, b, earlier);
-    if (history) {
-      CHECK(pf.history_size() == 2);
-      pf.clear_history();
-      CHECK(pf.history_size() == 0);
-    }
-  }
-  MESSAGE(
-      "mean log-likelihood of the earlier poke after the contact: scored on the contact's "
-      "motion alone ",
-      without, ", with the earlier motion too ", with);
-  // Replacements that would have been poked while no contact was measured score low.
-  CHECK(with > without);
-}
-
 TEST_CASE("particle filter: the moves' target is the recorded motions' likelihood plus the prior") {
   RolloutPool pool(panda_scene().model, 2);
   PandaRollouts truth_ro(panda_scene(), pool);
@@ -754,6 +712,13 @@ TEST_CASE("particle filter: the moves' target is the recorded motions' likelihoo
     // The poke tells them apart (runs: its no-contact readings are one factor, at each probe's
     // closest approach to the hand, 0.05 nats apart here; each: more than 1).
     CHECK(hi - lo > (grouping == ReadingGrouping::each ? 1.0 : 0.02));
+    // Without the recorded motion the target is the prior again.
+    pf.clear_history();
+    CHECK(pf.history_size() == 0);
+    pf.move_target(probe, target);
+    for (std::size_t i = 0; i < n; ++i) {
+      CHECK(target[i] == doctest::Approx(prior_log_density(prior, probe.pose(i))).epsilon(1e-12));
+    }
     CHECK_THROWS_AS(pf.set_prior(PriorConfig{{}, 0.0, 0.4, {}}), InputError);
     CHECK_THROWS_AS(pf.move_target(probe, std::span<double>(target).first(3)), InputError);
   }

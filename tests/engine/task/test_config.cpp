@@ -117,7 +117,6 @@ TEST_CASE("tools/example_config.yaml holds exactly the defaults") {
   CHECK(r.contact_noise.yaw == rd.contact_noise.yaw);
   CHECK(r.contact_replace_share == rd.contact_replace_share);
   CHECK(r.score_sequence == rd.score_sequence);
-  CHECK(r.score_history == rd.score_history);
   CHECK(r.move_steps == rd.move_steps);
   CHECK(r.move_scale == rd.move_scale);
   CHECK(r.move_history == rd.move_history);
@@ -165,8 +164,6 @@ TEST_CASE("values from the file override the base, and bad files are one-line er
       {"contact_noise: [0.01, .nan, 0.1]\n", "'contact_noise'"},
       {"contact_replace_share: 1.5\n", "'contact_replace_share'"},
       {"score_sequence: maybe\n", "'score_sequence'"},
-      {"score_history: 1.5\n", "'score_history'"},
-      {"score_history: -1\n", "'score_history'"},
       {"move_steps: 2.5\n", "'move_steps'"},
       {"move_scale: .nan\n", "'move_scale' must be finite"},
       {"move_scale: -0.5\n", "'move_scale'"},

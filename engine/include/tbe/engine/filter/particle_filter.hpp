@@ -166,8 +166,8 @@ class ParticleFilter {
   // arm-only rollout). With contact_replace_share > 0 a motion ending in a contact resamples
   // whatever the weights.
   ResampleReport resample(Belief& b, const ExecutedMotion& motion, const Rng& iteration_rng);
-  // Forgets the earlier motions step() recorded for the contact-aware score and the moves (e.g.
-  // when the belief is replaced). step() records each motion after resampling.
+  // Forgets the earlier motions step() recorded for the moves (e.g. when the belief is
+  // replaced). step() records each motion after resampling.
   void clear_history() { history_.clear(); }
   [[nodiscard]] std::size_t history_size() const { return history_.size(); }
   // The prior the belief was drawn from: the moves' target includes it until a push clears the
@@ -227,7 +227,7 @@ class ParticleFilter {
   std::vector<detail::ReadingFactor> factors_;  // scratch: a motion's likelihood factors
   std::vector<double> shift_;                   // (N) planar box displacement of the last
                                                 //     predict, m
-  // Earlier motions for the contact-aware score (ResampleConfig::score_history), oldest first.
+  // Earlier motions for the moves' target (ResampleConfig::move_history), oldest first.
   struct PastMotion {
     std::vector<kernels::Primitive> path;  // (K x P) at measurements 1..K; the last at the end
     std::vector<std::uint8_t> z;           // (K)
@@ -259,7 +259,7 @@ class ParticleFilter {
   void take_full_physics(Belief& b, bool lazy, std::size_t steps, PredictReport& report);
   // The contact-aware candidates' score (resample()): log P(z_K = 1) at the last robot
   // configuration, and with `sequence` the log-likelihood ratios of the motion's earlier
-  // readings (and score_history earlier motions) against a box far from the hand. out: (c).
+  // readings against a box far from the hand. out: (c).
   void contact_score(const Belief& c, const ExecutedMotion& motion, bool sequence,
                      std::span<double> out);
   bool have_arm_end_ = false;

@@ -97,17 +97,6 @@ struct ResampleConfig {
   // touched earlier, while the robot measured no contact, scores low. false: the paper's score,
   // the last measurement alone.
   bool score_sequence = true;
-  // ParticleFilter::step only: also score them against the measurements of up to this many
-  // earlier motions (each along its own arm-only path, its last measurement at its measured end
-  // configuration), as log-likelihood ratios against a box far from the robot, with the
-  // candidate's box where it is now. Without it every contact replaces at least
-  // contact_replace_share of the particles by candidates that fit this motion alone, and what
-  // earlier contacts established is lost with the particles they replace. The history is
-  // cleared after a motion that moved the boxes of more than half the weight by over 5 mm (a
-  // push: earlier measurements then describe boxes that are no longer where they were).
-  // 0 (the default): this motion alone. What longer histories did to simulated episodes is in
-  // docs/results.md: the belief concentrates sooner, more often on a wrong hypothesis.
-  std::size_t score_history = 0;
   // ParticleFilter::step only: Metropolis-Hastings moves after resampling (resample-move, Gilks
   // and Berzuini 2001), against particle depletion. Systematic resampling leaves copies 2 mm
   // apart, and a run of no-contact motions then removes every particle near the box while
