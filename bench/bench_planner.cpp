@@ -76,9 +76,9 @@ void operator delete(void* p, std::size_t) noexcept {
 #include "tbe/engine/planning/planner.hpp"
 #include "tbe/engine/rollouts/lazy_prediction.hpp"
 #include "tbe/engine/task/config.hpp"
-#include "tbe/sim/simulated_config.hpp"
 #include "tbe/engine/task/scenario.hpp"
 #include "tbe/experiments/paired_statistics.hpp"
+#include "tbe/sim/simulated_config.hpp"
 
 namespace {
 
@@ -574,9 +574,9 @@ void BM_CorpusBreakdown(benchmark::State& state) {
     auto& c = state.counters;
     c[pre + "plans"] = count;
     latency_counters(state, pre + "plan_", own_t);  // plan_mean_s .. plan_worst_s
-    c[pre + "share_arm_only"] = s.arm / s.plan;  // of the plan's time
-    c[pre + "share_find"] = s.find / s.plan;     // distances, touch windows, near steps
-    c[pre + "share_full"] = s.full / s.plan;     // full physics
+    c[pre + "share_arm_only"] = s.arm / s.plan;     // of the plan's time
+    c[pre + "share_find"] = s.find / s.plan;        // distances, touch windows, near steps
+    c[pre + "share_full"] = s.full / s.plan;        // full physics
     c[pre + "share_rest"] = 1 - (s.arm + s.find + s.full) / s.plan;  // candidates, gains
     c[pre + "arm_steps_per_plan"] = s.arm_steps / count;
     c[pre + "full_steps_per_plan"] = s.full_steps / count;

@@ -94,9 +94,9 @@ int main(int argc, char** argv) {
   std::size_t particles = 0, tilted = 0, toppled = 0;
   for (std::uint64_t seed = first; seed <= last; ++seed) {
     std::vector<tbe::bench::CorpusEntry> its;
-    tbe::run_simulated_episode(scene, cfg, tbe::random_true_pose(scene, cfg.episode, tbe::Rng(seed)),
-                               tbe::Rng(seed), threads,
-                               [&](const tbe::IterationRecord& r) {
+    tbe::run_simulated_episode(scene, cfg,
+                               tbe::random_true_pose(scene, cfg.episode, tbe::Rng(seed)),
+                               tbe::Rng(seed), threads, [&](const tbe::IterationRecord& r) {
                                  tbe::bench::CorpusEntry e;
                                  e.seed = seed;
                                  e.iteration = r.iteration;

@@ -8,9 +8,9 @@
 #include "tbe/engine/filter/particle_filter.hpp"
 #include "tbe/engine/planning/planner.hpp"
 #include "tbe/engine/task/config.hpp"
-#include "tbe/sim/simulated_config.hpp"
 #include "tbe/engine/task/grasp.hpp"
 #include "tbe/engine/task/scenario.hpp"
+#include "tbe/sim/simulated_config.hpp"
 
 namespace tbe::python {
 
@@ -160,7 +160,8 @@ GraspConfig grasp_config(const py::object& config) {
 }  // namespace
 
 void bind_planning(py::module_& m) {
-  py::class_<SimulatedEpisodeConfig> config_class(m, "Config", R"(Every episode and simulated-robot parameter.
+  py::class_<SimulatedEpisodeConfig> config_class(m, "Config",
+                                                  R"(Every episode and simulated-robot parameter.
 
 Config(mapping=None, **keys): the keys of tools/example_config.yaml (a dict, keyword arguments or
 both; keywords win), read by the engine's own YAML loader, so an unknown key or a bad value is a
@@ -173,9 +174,12 @@ tbe.InputError naming it. Config.from_yaml(path) reads a file. Every key is a pr
       .def_static(
           "from_yaml", [](const std::string& path) { return load_simulated_config(path); },
           py::arg("path"))
-      .def("to_yaml", [](const SimulatedEpisodeConfig& c) {
-        return knob_yaml(simulated_knobs(), c, "tbe.Config");
-      }, "every key at its value, as YAML (what tbe_sim --config reads)");
+      .def(
+          "to_yaml",
+          [](const SimulatedEpisodeConfig& c) {
+            return knob_yaml(simulated_knobs(), c, "tbe.Config");
+          },
+          "every key at its value, as YAML (what tbe_sim --config reads)");
   // One property per key of the table of knobs (tools/example_config.yaml): read as a number,
   // bool, word or list; set through the engine's own checks, so a bad value is a tbe.InputError
   // naming the key.

@@ -120,7 +120,8 @@ TEST_CASE("an episode of a scenario with modes starts from those modes, wherever
   cfg.episode.particles = 400;
   cfg.episode.max_iterations = 0;  // the prior, then the grasp
   for (const std::uint64_t seed : {1, 2}) {
-    const EpisodeResult r = run_simulated_episode(scene(), cfg, random_true_pose(scene(), cfg.episode, Rng(seed)), Rng(seed), 1);
+    const EpisodeResult r = run_simulated_episode(
+        scene(), cfg, random_true_pose(scene(), cfg.episode, Rng(seed)), Rng(seed), 1);
     const Belief& b = r.initial_belief;
     double n[2] = {}, mx[2] = {}, my[2] = {};
     for (std::size_t i = 0; i < b.size(); ++i) {

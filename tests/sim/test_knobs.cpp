@@ -10,13 +10,13 @@
 #include <string>
 #include <vector>
 
+#include "support/panda_paths.hpp"
 #include "support/subprocess.hpp"
 #include "tbe/engine/core/errors.hpp"
 #include "tbe/engine/planning/planner.hpp"
 #include "tbe/engine/task/config.hpp"
 #include "tbe/engine/task/scenario.hpp"
 #include "tbe/sim/simulated_config.hpp"
-#include "support/panda_paths.hpp"
 
 namespace {
 
@@ -91,7 +91,8 @@ TEST_CASE("knobs: every row refuses bad values with one line naming its key") {
       }
     }
     // Given twice.
-    const std::string twice = tbe::knob_yaml_line(k.spec, k.get({})) + tbe::knob_yaml_line(k.spec, k.get({}));
+    const std::string twice =
+        tbe::knob_yaml_line(k.spec, k.get({})) + tbe::knob_yaml_line(k.spec, k.get({}));
     CHECK(error_of(twice).find("'" + key + "' is given twice") != std::string::npos);
   }
   MESSAGE(cases, " bad values over ", tbe::simulated_knobs().size(), " keys");

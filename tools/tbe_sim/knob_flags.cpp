@@ -89,7 +89,8 @@ std::string KnobFlags::settings_yaml() const {
   std::string out;
   for (const std::string& s : sets_) {
     const auto [k, text] = setting_of(s);
-    out += std::string(k->spec.key) + ": " + format_knob_value(k->spec, parse_knob_text(k->spec, text)) + "\n";
+    out += std::string(k->spec.key) + ": " +
+           format_knob_value(k->spec, parse_knob_text(k->spec, text)) + "\n";
   }
   return out;
 }

@@ -60,8 +60,9 @@ int run_main_job(const MainOptions& o) {
     }
     if (log) log->write_line(log_lines->iteration(r).dump());
   };
-  const EpisodeResult res = run_simulated_episode(scene, sim, true_pose, rng, o.threads, on_iteration,
-                                                  log_lines ? &log_lines->trace() : nullptr);
+  const EpisodeResult res =
+      run_simulated_episode(scene, sim, true_pose, rng, o.threads, on_iteration,
+                            log_lines ? &log_lines->trace() : nullptr);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (log) {
     log->write_line(log_lines->grasp(res).dump());

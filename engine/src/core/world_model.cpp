@@ -21,9 +21,13 @@ std::size_t TimeGrid::measurement_steps(double dt) const {
   return whole_steps(measurement_period, dt);
 }
 
-std::size_t TimeGrid::eval_steps(double dt) const { return whole_steps(eval_period, dt); }
+std::size_t TimeGrid::eval_steps(double dt) const {
+  return whole_steps(eval_period, dt);
+}
 
-std::size_t TimeGrid::settle_steps(double dt) const { return steps(settle_time, dt); }
+std::size_t TimeGrid::settle_steps(double dt) const {
+  return steps(settle_time, dt);
+}
 
 void validate(const WorldModel& w) {
   try {

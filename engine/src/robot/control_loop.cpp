@@ -250,8 +250,7 @@ MotionOutcome ControlLoop::run(const Callback& callback, std::uint64_t max_cycle
         hold_at(s.q, last_sent);
         out.reason = MotionEnd::early_stop_contact_force;
         out.message = "early stop: ||F_ext|| = " + format_force(force) + " N > " +
-                      format_force(early_stop_force_) + " N at cycle " +
-                      std::to_string(s.cycle);
+                      format_force(early_stop_force_) + " N at cycle " + std::to_string(s.cycle);
         return out;
       }
     }

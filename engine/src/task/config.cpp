@@ -189,8 +189,8 @@ std::string scenario_text(const ScenarioConfig& s) {
   if (!s.modes.empty()) {
     out << YAML::Key << "modes" << YAML::Value << YAML::BeginSeq;
     for (const auto& m : s.modes) {
-      out << YAML::BeginMap << YAML::Key << "centre" << YAML::Value << YAML::BeginSeq << m.x
-          << m.y << m.yaw << YAML::EndSeq << YAML::Key << "weight" << YAML::Value << m.weight
+      out << YAML::BeginMap << YAML::Key << "centre" << YAML::Value << YAML::BeginSeq << m.x << m.y
+          << m.yaw << YAML::EndSeq << YAML::Key << "weight" << YAML::Value << m.weight
           << YAML::EndMap;
     }
     out << YAML::EndSeq;
@@ -207,31 +207,43 @@ constexpr auto closed = closed_range;
 constexpr auto open_low = open_low_range;
 constexpr auto open_both = open_range;
 
-std::vector<double> pose_noise_list(const PoseNoise& n) { return {n.x, n.y, n.yaw}; }
-PoseNoise pose_noise_of(const std::vector<double>& v) { return {v[0], v[1], v[2]}; }
+std::vector<double> pose_noise_list(const PoseNoise& n) {
+  return {n.x, n.y, n.yaw};
+}
+PoseNoise pose_noise_of(const std::vector<double>& v) {
+  return {v[0], v[1], v[2]};
+}
 
 KnobTable<E> make_episode_knobs() {
   KnobTable<E> t;
   // The belief and the task.
-  t.push_back(count_knob<E>("particles", "", closed(1, 100000), "N_p, particles of the belief",
-                            [](auto& c) -> auto& { return c.particles; }));
-  t.push_back(count_knob<E>("candidates", "", closed(1, 10000), "N_cand, candidate motions a plan",
-                            [](auto& c) -> auto& { return c.planner.candidates.count; }));
-  t.push_back(count_knob<E>("max_iterations", "", closed(0, 1000),
-                            "localising motions before the grasp regardless",
-                            [](auto& c) -> auto& { return c.max_iterations; }));
-  t.push_back(real_knob<E>("grasp_threshold", "", closed(0, 1),
-                           "P(grasp success) that ends localisation",
-                           [](auto& c) -> auto& { return c.grasp_threshold; }));
-  t.push_back(real_knob<E>("sigma_pos", "m", closed(0, 1), "prior: position std of each mode",
-                           [](auto& c) -> auto& { return c.sigma_pos; }));
-  t.push_back(real_knob<E>("sigma_yaw", "rad", closed(0, 10), "prior: yaw std of each mode",
-                           [](auto& c) -> auto& { return c.sigma_yaw; }));
+  t.push_back(count_knob<E>(
+      "particles", "", closed(1, 100000), "N_p, particles of the belief",
+      [](auto& c) -> auto& { return c.particles; }));
+  t.push_back(count_knob<E>(
+      "candidates", "", closed(1, 10000), "N_cand, candidate motions a plan",
+      [](auto& c) -> auto& { return c.planner.candidates.count; }));
+  t.push_back(count_knob<E>(
+      "max_iterations", "", closed(0, 1000), "localising motions before the grasp regardless",
+      [](auto& c) -> auto& { return c.max_iterations; }));
+  t.push_back(real_knob<E>(
+      "grasp_threshold", "", closed(0, 1), "P(grasp success) that ends localisation",
+      [](auto& c) -> auto& { return c.grasp_threshold; }));
+  t.push_back(real_knob<E>(
+      "sigma_pos", "m", closed(0, 1), "prior: position std of each mode",
+      [](auto& c) -> auto& { return c.sigma_pos; }));
+  t.push_back(real_knob<E>(
+      "sigma_yaw", "rad", closed(0, 10), "prior: yaw std of each mode",
+      [](auto& c) -> auto& { return c.sigma_yaw; }));
   t.push_back(list_knob<E>(
       "prior_offset", "m", 2, closed(-1, 1),
       "without scenario modes the two prior modes sit at the nominal box -+ [dx, dy]",
-      [](const E& c) { return std::vector<double>{c.prior.offset[0], c.prior.offset[1]}; },
-      [](E& c, const std::vector<double>& v) { c.prior.offset = {v[0], v[1]}; }));
+      [](const E& c) {
+        return std::vector<double>{c.prior.offset[0], c.prior.offset[1]};
+      },
+      [](E& c, const std::vector<double>& v) {
+        c.prior.offset = {v[0], v[1]};
+      }));
   t.push_back({{"scenario", KnobKind::section, "",
                 "{name, truth: nominal_uniform|mixture|mode_centre, prior: fixed|around_truth, "
                 "modes: [{centre: [x, y, yaw], weight}]} (tools/scenarios/)"},
@@ -246,36 +258,42 @@ KnobTable<E> make_episode_knobs() {
       "rollout", "lazy: full physics only near a touch; naive: for every pair (the reference)",
       {{"lazy", RolloutMode::lazy}, {"naive", RolloutMode::naive}},
       [](auto& c) -> auto& { return c.planner.rollout; }));
-  t.push_back(count_knob<E>("rho", "", closed(2, 1000), "nearest neighbours of the kernel Omega",
-                            [](auto& c) -> auto& { return c.planner.gain.rho; }));
-  t.push_back(real_knob<E>("lambda_w", "", closed(0, 1000), "weight of the weight-entropy term",
-                           [](auto& c) -> auto& { return c.planner.gain.lambda_w; }));
-  t.push_back(real_knob<E>("lambda_omega", "", closed(0, 1000), "weight of the density term",
-                           [](auto& c) -> auto& { return c.planner.gain.lambda_omega; }));
-  t.push_back(real_knob<E>("yaw_scale", "m/rad", open_low(0, 10),
-                           "metres per radian in the entropy coordinates",
-                           [](auto& c) -> auto& { return c.planner.gain.yaw_scale; }));
+  t.push_back(count_knob<E>(
+      "rho", "", closed(2, 1000), "nearest neighbours of the kernel Omega",
+      [](auto& c) -> auto& { return c.planner.gain.rho; }));
+  t.push_back(real_knob<E>(
+      "lambda_w", "", closed(0, 1000), "weight of the weight-entropy term",
+      [](auto& c) -> auto& { return c.planner.gain.lambda_w; }));
+  t.push_back(real_knob<E>(
+      "lambda_omega", "", closed(0, 1000), "weight of the density term",
+      [](auto& c) -> auto& { return c.planner.gain.lambda_omega; }));
+  t.push_back(real_knob<E>(
+      "yaw_scale", "m/rad", open_low(0, 10), "metres per radian in the entropy coordinates",
+      [](auto& c) -> auto& { return c.planner.gain.yaw_scale; }));
   t.push_back(choice_knob<E, WeightTerm>(
       "weight_term", "expected weight entropy: grouped O(N), pairwise O(N^2) reference, history",
       {{"grouped", WeightTerm::grouped},
        {"pairwise", WeightTerm::pairwise},
        {"history", WeightTerm::history}},
       [](auto& c) -> auto& { return c.planner.gain.weight_term; }));
-  t.push_back(real_knob<E>("eval_period", "s", open_low(0, 1),
-                           "between evaluation steps of Alg. 1 (and the prune granularity)",
-                           [](auto& c) -> auto& { return c.world.time.eval_period; }));
-  t.push_back(real_knob<E>("touch_step_margin", "m", closed(0, 0.1),
-                           "lazy planning: full physics from the first step this near",
-                           [](auto& c) -> auto& { return c.planner.touch_step_margin; }));
-  t.push_back(count_knob<E>("screen_particles", "", closed(0, 100000),
-                            "approximation: screen the candidates on this many particles (0 off)",
-                            [](auto& c) -> auto& { return c.planner.screen_particles; }));
-  t.push_back(count_knob<E>("screen_keep", "", closed(1, 10000),
-                            "candidates a screen passes on to be predicted exactly",
-                            [](auto& c) -> auto& { return c.planner.screen_keep; }));
-  t.push_back(real_knob<E>("approach_height", "m", open_low(0, 1),
-                           "candidates: approach via-point above the target",
-                           [](auto& c) -> auto& { return c.planner.candidates.approach_height; }));
+  t.push_back(real_knob<E>(
+      "eval_period", "s", open_low(0, 1),
+      "between evaluation steps of Alg. 1 (and the prune granularity)",
+      [](auto& c) -> auto& { return c.world.time.eval_period; }));
+  t.push_back(real_knob<E>(
+      "touch_step_margin", "m", closed(0, 0.1),
+      "lazy planning: full physics from the first step this near",
+      [](auto& c) -> auto& { return c.planner.touch_step_margin; }));
+  t.push_back(count_knob<E>(
+      "screen_particles", "", closed(0, 100000),
+      "approximation: screen the candidates on this many particles (0 off)",
+      [](auto& c) -> auto& { return c.planner.screen_particles; }));
+  t.push_back(count_knob<E>(
+      "screen_keep", "", closed(1, 10000), "candidates a screen passes on to be predicted exactly",
+      [](auto& c) -> auto& { return c.planner.screen_keep; }));
+  t.push_back(real_knob<E>(
+      "approach_height", "m", open_low(0, 1), "candidates: approach via-point above the target",
+      [](auto& c) -> auto& { return c.planner.candidates.approach_height; }));
   t.push_back(real_knob<E>(
       "velocity_scale", "", open_low(0, 1), "candidates: share of the velocity limits they use",
       [](auto& c) -> auto& { return c.planner.candidates.timing.velocity_scale; }));
@@ -288,55 +306,67 @@ KnobTable<E> make_episode_knobs() {
       "measurement_model", "contact model of the filter and the planner's gain",
       {{"smooth", kernels::ContactModel::smooth}, {"binary", kernels::ContactModel::binary}},
       [](auto& c) -> auto& { return c.world.contact.model; }));
-  t.push_back(real_knob<E>("alpha_tp", "", open_both(0, 1), "P(z = 1) in contact (Eq. 21)",
-                           [](auto& c) -> auto& { return c.world.contact.params.alpha_tp; }));
-  t.push_back(real_knob<E>("alpha_fp", "", open_both(0, 1), "P(z = 1) far from contact (Eq. 21)",
-                           [](auto& c) -> auto& { return c.world.contact.params.alpha_fp; }));
-  t.push_back(real_knob<E>("gamma", "1/m", closed(0, 1e6), "decay of the smooth model (Eq. 21)",
-                           [](auto& c) -> auto& { return c.world.contact.params.gamma; }));
-  t.push_back(real_knob<E>("near_contact_margin", "m", closed(0, 0.1),
-                           "lazy rollouts: clearance on top of the hand's sweep",
-                           [](auto& c) -> auto& { return c.world.near_contact_margin; }));
-  t.push_back(real_knob<E>("early_stop_force", "N", open_both(0, 30),
-                           "the robot ends a motion above this force; planner and filter model it",
-                           [](auto& c) -> auto& { return c.world.stop_force; }));
+  t.push_back(real_knob<E>(
+      "alpha_tp", "", open_both(0, 1), "P(z = 1) in contact (Eq. 21)",
+      [](auto& c) -> auto& { return c.world.contact.params.alpha_tp; }));
+  t.push_back(real_knob<E>(
+      "alpha_fp", "", open_both(0, 1), "P(z = 1) far from contact (Eq. 21)",
+      [](auto& c) -> auto& { return c.world.contact.params.alpha_fp; }));
+  t.push_back(real_knob<E>(
+      "gamma", "1/m", closed(0, 1e6), "decay of the smooth model (Eq. 21)",
+      [](auto& c) -> auto& { return c.world.contact.params.gamma; }));
+  t.push_back(real_knob<E>(
+      "near_contact_margin", "m", closed(0, 0.1),
+      "lazy rollouts: clearance on top of the hand's sweep",
+      [](auto& c) -> auto& { return c.world.near_contact_margin; }));
+  t.push_back(real_knob<E>(
+      "early_stop_force", "N", open_both(0, 30),
+      "the robot ends a motion above this force; planner and filter model it",
+      [](auto& c) -> auto& { return c.world.stop_force; }));
   // Time grids.
-  t.push_back(real_knob<E>("planning_dt", "s", closed(1e-4, 0.01),
-                           "physics step of the planner's and the filter's model",
-                           [](auto& c) -> auto& { return c.world.time.planning_dt; }));
-  t.push_back(real_knob<E>("measurement_period", "s", open_low(0, 1),
-                           "between contact readings; a whole number of planning_dt",
-                           [](auto& c) -> auto& { return c.world.time.measurement_period; }));
-  t.push_back(real_knob<E>("settle_time", "s", closed(0, 10),
-                           "held after each motion; the filter lets pushed boxes settle as long",
-                           [](auto& c) -> auto& { return c.world.time.settle_time; }));
+  t.push_back(real_knob<E>(
+      "planning_dt", "s", closed(1e-4, 0.01),
+      "physics step of the planner's and the filter's model",
+      [](auto& c) -> auto& { return c.world.time.planning_dt; }));
+  t.push_back(real_knob<E>(
+      "measurement_period", "s", open_low(0, 1),
+      "between contact readings; a whole number of planning_dt",
+      [](auto& c) -> auto& { return c.world.time.measurement_period; }));
+  t.push_back(real_knob<E>(
+      "settle_time", "s", closed(0, 10),
+      "held after each motion; the filter lets pushed boxes settle as long",
+      [](auto& c) -> auto& { return c.world.time.settle_time; }));
   // The robot.
-  t.push_back(real_knob<E>("contact_threshold", "Nm", open_low(0, 100),
-                           "contact when the norm of tau_ext over joints 1-5 exceeds this",
-                           [](auto& c) -> auto& { return c.contact_threshold; }));
-  t.push_back(real_knob<E>("retreat_height", "m", closed(0, 0.3),
-                           "the hand is lifted this far after a contact (0: off)",
-                           [](auto& c) -> auto& { return c.retreat_height; }));
-  t.push_back(real_knob<E>("grasp_early_stop_force", "N", open_both(0, 30),
-                           "the early stop during the grasp's motions (the lift carries the box)",
-                           [](auto& c) -> auto& { return c.grasp.early_stop_force; }));
+  t.push_back(real_knob<E>(
+      "contact_threshold", "Nm", open_low(0, 100),
+      "contact when the norm of tau_ext over joints 1-5 exceeds this",
+      [](auto& c) -> auto& { return c.contact_threshold; }));
+  t.push_back(real_knob<E>(
+      "retreat_height", "m", closed(0, 0.3), "the hand is lifted this far after a contact (0: off)",
+      [](auto& c) -> auto& { return c.retreat_height; }));
+  t.push_back(real_knob<E>(
+      "grasp_early_stop_force", "N", open_both(0, 30),
+      "the early stop during the grasp's motions (the lift carries the box)",
+      [](auto& c) -> auto& { return c.grasp.early_stop_force; }));
   // The filter.
   t.push_back(choice_knob<E, ReadingGrouping>(
       "reading_grouping", "runs: a run of equal readings scores once; each: every reading (paper)",
       {{"runs", ReadingGrouping::runs}, {"each", ReadingGrouping::each}},
       [](auto& c) -> auto& { return c.filter.measurement.grouping; }));
-  t.push_back(flag_knob<E>("resample", "resample the belief after each motion",
-                           [](auto& c) -> auto& { return c.filter.resample_enabled; }));
-  t.push_back(real_knob<E>("filter_touch_step_margin", "m", closed(0, 0.1),
-                           "filter: full physics from the first step this near (0: from the "
-                           "window's first reading)",
-                           [](auto& c) -> auto& { return c.filter.touch_step_margin; }));
-  t.push_back(real_knob<E>("weight_floor_factor", "", closed(0, 1),
-                           "resample when any weight is below factor / N",
-                           [](auto& c) -> auto& { return c.filter.resample.weight_floor_factor; }));
-  t.push_back(count_knob<E>("contact_samples", "", closed(1, 1000000),
-                            "M, candidates of the contact-aware resampling",
-                            [](auto& c) -> auto& { return c.filter.resample.contact_samples; }));
+  t.push_back(flag_knob<E>(
+      "resample", "resample the belief after each motion",
+      [](auto& c) -> auto& { return c.filter.resample_enabled; }));
+  t.push_back(real_knob<E>(
+      "filter_touch_step_margin", "m", closed(0, 0.1),
+      "filter: full physics from the first step this near (0: from the "
+      "window's first reading)",
+      [](auto& c) -> auto& { return c.filter.touch_step_margin; }));
+  t.push_back(real_knob<E>(
+      "weight_floor_factor", "", closed(0, 1), "resample when any weight is below factor / N",
+      [](auto& c) -> auto& { return c.filter.resample.weight_floor_factor; }));
+  t.push_back(count_knob<E>(
+      "contact_samples", "", closed(1, 1000000), "M, candidates of the contact-aware resampling",
+      [](auto& c) -> auto& { return c.filter.resample.contact_samples; }));
   t.push_back(list_knob<E>(
       "contact_noise", "m, m, rad", 3, closed(0, 1), "their noise [x, y, yaw]",
       [](const E& c) { return pose_noise_list(c.filter.resample.contact_noise); },
@@ -346,18 +376,20 @@ KnobTable<E> make_episode_knobs() {
   t.push_back(real_knob<E>(
       "contact_replace_share", "", closed(0, 1), "share of the particles a contact replaces",
       [](auto& c) -> auto& { return c.filter.resample.contact_replace_share; }));
-  t.push_back(flag_knob<E>("score_sequence",
-                           "score them against the whole motion's readings (else the last)",
-                           [](auto& c) -> auto& { return c.filter.resample.score_sequence; }));
-  t.push_back(count_knob<E>("move_steps", "", closed(0, 100),
-                            "Metropolis-Hastings moves after resampling (0: off, the paper)",
-                            [](auto& c) -> auto& { return c.filter.resample.move_steps; }));
-  t.push_back(real_knob<E>("move_scale", "", closed(0, 10),
-                           "their step: this share of the belief's spread per coordinate",
-                           [](auto& c) -> auto& { return c.filter.resample.move_scale; }));
-  t.push_back(count_knob<E>("move_history", "", closed(1, 1000),
-                            "earlier motions their target's likelihood covers",
-                            [](auto& c) -> auto& { return c.filter.resample.move_history; }));
+  t.push_back(flag_knob<E>(
+      "score_sequence", "score them against the whole motion's readings (else the last)",
+      [](auto& c) -> auto& { return c.filter.resample.score_sequence; }));
+  t.push_back(count_knob<E>(
+      "move_steps", "", closed(0, 100),
+      "Metropolis-Hastings moves after resampling (0: off, the paper)",
+      [](auto& c) -> auto& { return c.filter.resample.move_steps; }));
+  t.push_back(real_knob<E>(
+      "move_scale", "", closed(0, 10),
+      "their step: this share of the belief's spread per coordinate",
+      [](auto& c) -> auto& { return c.filter.resample.move_scale; }));
+  t.push_back(count_knob<E>(
+      "move_history", "", closed(1, 1000), "earlier motions their target's likelihood covers",
+      [](auto& c) -> auto& { return c.filter.resample.move_history; }));
   t.push_back(list_knob<E>(
       "systematic_jitter", "m, m, rad", 3, closed(0, 1),
       "jitter of duplicates after systematic resampling [x, y, yaw]",
@@ -427,14 +459,7 @@ std::string knob_yaml_line(const KnobSpec& spec, const KnobValue& value) {
 
 EpisodeConfig parse_episode_config(const std::string& yaml, const std::string& name,
                                    const EpisodeConfig& base) {
-  EpisodeConfig c = base;
-  apply_knob_yaml(yaml, name, episode_knobs(), c);
-  try {
-    validate(c);
-  } catch (const InputError& e) {
-    throw InputError(name + ": " + e.what());
-  }
-  return c;
+  return parse_knob_config(yaml, name, episode_knobs(), base);
 }
 
 EpisodeConfig load_episode_config(const std::filesystem::path& path, const EpisodeConfig& base) {

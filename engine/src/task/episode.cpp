@@ -9,11 +9,11 @@
 #include <Eigen/Core>
 
 #include "tbe/engine/core/errors.hpp"
-#include "tbe/engine/task/config.hpp"
 #include "tbe/engine/kinematics/inverse_kinematics.hpp"
 #include "tbe/engine/kinematics/spline.hpp"
 #include "tbe/engine/mujoco/data.hpp"
 #include "tbe/engine/planning/information_gain.hpp"
+#include "tbe/engine/task/config.hpp"
 #include "tbe/kernels/weight_entropy.hpp"
 
 namespace tbe {
@@ -275,8 +275,8 @@ EpisodeResult run_episode(const PandaScene& scene, ControlLoop& robot, const Pos
   ec.measurement_period = cfg.world.time.measurement_period;
   ec.contact_threshold = cfg.contact_threshold;
   ec.aggregation = ContactAggregation::any;
-  const auto settle_cycles =
-      static_cast<std::uint64_t>(TimeGrid::steps(cfg.world.time.settle_time, robot.backend().cycle_period()));
+  const auto settle_cycles = static_cast<std::uint64_t>(
+      TimeGrid::steps(cfg.world.time.settle_time, robot.backend().cycle_period()));
   const std::size_t P = fc.measurement.period_steps;
   // Scratch for the inverse kinematics of the withdrawals and the grasp.
   const DataPtr d = make_data(*model.model);
@@ -322,8 +322,8 @@ EpisodeResult run_episode(const PandaScene& scene, ControlLoop& robot, const Pos
     if (rec.contact && cfg.retreat_height > 0) {
       const JointState from = joint_state_of(robot.read_state());
       const std::optional<JointTrajectory> up = retreat_motion(
-          model, *d, from.q, cfg.retreat_height, cfg.world.time.planning_dt, rec.plan.trajectory.finger_width,
-          rng.split(RngPurpose::ik_restart).split(2000 + it));
+          model, *d, from.q, cfg.retreat_height, cfg.world.time.planning_dt,
+          rec.plan.trajectory.finger_width, rng.split(RngPurpose::ik_restart).split(2000 + it));
       if (up) {
         const ExecutionResult rx = execute_trajectory(robot, *up, ec);
         settle(robot, settle_cycles);

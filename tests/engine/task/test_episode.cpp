@@ -53,22 +53,23 @@ TEST_CASE("episode: valid beliefs, records and a withdrawal after each contact")
   c.episode.scenario.truth = TruthDraw::nominal_uniform;
   std::size_t seen = 0, contacts = 0;
   const EpisodeResult r =
-      run_simulated_episode(panda_scene(), c, random_true_pose(panda_scene(), c.episode, Rng(3)), Rng(3), 2, [&](const IterationRecord& rec) {
-        ++seen;
-        CHECK(rec.iteration == seen);
-        check_belief(rec.belief, 20);
-        CHECK(rec.q_meas.size() == rec.z.size() * kArmDof);
-        CHECK(rec.ess >= 1.0);
-        CHECK(rec.ess <= 20.0 + 1e-9);
-        CHECK(std::isfinite(rec.h_w));
-        CHECK(std::isfinite(rec.h_omega));
-        CHECK(rec.grasp_probability >= 0);
-        CHECK(rec.grasp_probability <= 1);
-        // A motion that measured a contact is followed by the withdrawal (its IK cannot fail
-        // 8 cm above the table in front of the robot).
-        CHECK(rec.retreat == rec.contact);
-        contacts += rec.contact;
-      });
+      run_simulated_episode(panda_scene(), c, random_true_pose(panda_scene(), c.episode, Rng(3)),
+                            Rng(3), 2, [&](const IterationRecord& rec) {
+                              ++seen;
+                              CHECK(rec.iteration == seen);
+                              check_belief(rec.belief, 20);
+                              CHECK(rec.q_meas.size() == rec.z.size() * kArmDof);
+                              CHECK(rec.ess >= 1.0);
+                              CHECK(rec.ess <= 20.0 + 1e-9);
+                              CHECK(std::isfinite(rec.h_w));
+                              CHECK(std::isfinite(rec.h_omega));
+                              CHECK(rec.grasp_probability >= 0);
+                              CHECK(rec.grasp_probability <= 1);
+                              // A motion that measured a contact is followed by the withdrawal (its
+                              // IK cannot fail 8 cm above the table in front of the robot).
+                              CHECK(rec.retreat == rec.contact);
+                              contacts += rec.contact;
+                            });
   CHECK(seen == r.iterations);
   CHECK(r.iterations >= 1);
   CHECK(r.iterations <= 3);
@@ -84,10 +85,11 @@ TEST_CASE("episode: sensor dropouts and bias drift leave a valid belief") {
   c.robot.faults.torque_bias_drift = {0.02, 0.02, 0.02, 0.02, 0.02, 0.0, 0.0};
   std::size_t seen = 0;
   const EpisodeResult r =
-      run_simulated_episode(panda_scene(), c, random_true_pose(panda_scene(), c.episode, Rng(4)), Rng(4), 2, [&](const IterationRecord& rec) {
-        ++seen;
-        check_belief(rec.belief, 20);
-      });
+      run_simulated_episode(panda_scene(), c, random_true_pose(panda_scene(), c.episode, Rng(4)),
+                            Rng(4), 2, [&](const IterationRecord& rec) {
+                              ++seen;
+                              check_belief(rec.belief, 20);
+                            });
   CHECK(seen == r.iterations);
   CHECK(r.iterations >= 1);
 }
@@ -95,7 +97,10 @@ TEST_CASE("episode: sensor dropouts and bias drift leave a valid belief") {
 TEST_CASE("episode: a robot that stops (missed cycles) ends it with a typed error") {
   SimulatedEpisodeConfig c = small_episode();
   c.robot.faults.missed_cycles = {{200, 50}};  // 50 lost commands in a row, early in motion 1
-  CHECK_THROWS_AS(run_simulated_episode(panda_scene(), c, random_true_pose(panda_scene(), c.episode, Rng(4)), Rng(4), 2), InputError);
+  CHECK_THROWS_AS(
+      run_simulated_episode(panda_scene(), c, random_true_pose(panda_scene(), c.episode, Rng(4)),
+                            Rng(4), 2),
+      InputError);
 }
 
 TEST_CASE("episode: the grasp on the true pose lifts the box from a hand far to the side") {

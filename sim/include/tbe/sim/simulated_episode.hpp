@@ -8,9 +8,9 @@
 #include <vector>
 
 #include "tbe/engine/task/config.hpp"
+#include "tbe/engine/task/episode.hpp"
 #include "tbe/sim/simulated_config.hpp"
 #include "tbe/sim/simulated_panda.hpp"
-#include "tbe/engine/task/episode.hpp"
 
 namespace tbe {
 

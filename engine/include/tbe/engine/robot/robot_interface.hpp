@@ -240,8 +240,8 @@ struct MotionOutcome {
 
 struct ControlLoopConfig {
   double reflex_force = 30.0;    // N; > the early stop (WorldModel::stop_force)
-  int max_missed_cycles = 20;      // consecutive missed cycles that stop the loop (>= 1)
-  int max_sensor_dropouts = 20;    // consecutive stale/non-finite states that stop the loop (>= 1)
+  int max_missed_cycles = 20;    // consecutive missed cycles that stop the loop (>= 1)
+  int max_sensor_dropouts = 20;  // consecutive stale/non-finite states that stop the loop (>= 1)
 };
 
 enum class LoopMode : std::uint8_t {

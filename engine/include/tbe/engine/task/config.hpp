@@ -54,8 +54,8 @@ std::vector<KnobSpec> knob_specs(const KnobTable<Root>& table) {
 // Sets root's fields from YAML text through `table`; a section's own error is prefixed with
 // the name. Does not validate the whole.
 template <class Root>
-void apply_knob_yaml(const std::string& yaml, const std::string& name,
-                     const KnobTable<Root>& table, Root& root) {
+void apply_knob_yaml(const std::string& yaml, const std::string& name, const KnobTable<Root>& table,
+                     Root& root) {
   for (const auto& [row, value] : read_knob_yaml(yaml, name, knob_specs(table))) {
     try {
       table[row].set(root, value);
@@ -63,6 +63,21 @@ void apply_knob_yaml(const std::string& yaml, const std::string& name,
       throw InputError(name + ": " + e.what());
     }
   }
+}
+
+// `base` with the YAML text applied through `table`, then validate(Root) (found by argument-
+// dependent lookup); every error prefixed with the name.
+template <class Root>
+Root parse_knob_config(const std::string& yaml, const std::string& name,
+                       const KnobTable<Root>& table, const Root& base) {
+  Root c = base;
+  apply_knob_yaml(yaml, name, table, c);
+  try {
+    validate(c);
+  } catch (const InputError& e) {
+    throw InputError(name + ": " + e.what());
+  }
+  return c;
 }
 
 // Throws InputError "key 'K' must be ..." for the first row whose value is outside its spec.

@@ -38,9 +38,15 @@ struct KnobRange {
   bool hi_open = false;
 };
 
-inline KnobRange closed_range(double lo, double hi) { return {lo, hi, false, false}; }
-inline KnobRange open_low_range(double lo, double hi) { return {lo, hi, true, false}; }
-inline KnobRange open_range(double lo, double hi) { return {lo, hi, true, true}; }
+inline KnobRange closed_range(double lo, double hi) {
+  return {lo, hi, false, false};
+}
+inline KnobRange open_low_range(double lo, double hi) {
+  return {lo, hi, true, false};
+}
+inline KnobRange open_range(double lo, double hi) {
+  return {lo, hi, true, true};
+}
 
 using KnobValue = std::variant<double, bool, std::string, std::vector<double>>;
 
@@ -48,9 +54,9 @@ using KnobValue = std::variant<double, bool, std::string, std::vector<double>>;
 struct KnobSpec {
   std::string_view key;
   KnobKind kind = KnobKind::real;
-  std::string_view unit;  // "m", "s", "N", "1/m", ... ("" for none)
-  std::string_view doc;   // one line
-  KnobRange range{};      // real, count, and every element of a list
+  std::string_view unit;                    // "m", "s", "N", "1/m", ... ("" for none)
+  std::string_view doc;                     // one line
+  KnobRange range{};                        // real, count, and every element of a list
   std::vector<std::string_view> choices{};  // choice
   std::size_t length = 0;                   // list
 };
