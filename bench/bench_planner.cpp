@@ -648,12 +648,9 @@ struct CorpusVariant {
 };
 
 // A row that screens the candidates on `particles` particles passing on `keep`
-// (PlannerConfig::screen_particles, screen_keep).
+// (tbe::CandidateScreen).
 std::function<void(tbe::PlannerConfig&)> screen(std::size_t particles, std::size_t keep) {
-  return [=](tbe::PlannerConfig& c) {
-    c.screen_particles = particles;
-    c.screen_keep = keep;
-  };
+  return [=](tbe::PlannerConfig& c) { c.strategy = tbe::PlanStrategy::screened(particles, keep); };
 }
 std::function<void(tbe::PlannerConfig&)> stop_at(double newtons) {
   return [=](tbe::PlannerConfig& c) { c.stop_force = newtons; };
@@ -717,7 +714,7 @@ void BM_CorpusVariant(benchmark::State& state) {
   }
   // The reference is the exact planner, even for a corpus whose config screens.
   tbe::PlannerConfig ref_cfg = corpus_config(tbe::RolloutMode::lazy, 20);
-  ref_cfg.screen_particles = 0;
+  ref_cfg.strategy = tbe::PlanStrategy::exact();
   tbe::PlannerConfig cfg = ref_cfg;
   if (row.planner) row.planner(cfg);
   const std::vector<tbe::Belief> beliefs = corpus_beliefs(row.particles);

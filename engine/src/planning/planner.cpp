@@ -130,6 +130,9 @@ std::string_view to_string(RolloutMode m) noexcept {
 std::string_view to_string(SelectionMethod m) noexcept {
   return m == SelectionMethod::proposed ? "proposed" : "uninformed";
 }
+std::string_view to_string(PlanStrategy::Kind k) noexcept {
+  return k == PlanStrategy::Kind::exact ? "exact" : "screen";
+}
 
 void validate(const PlannerConfig& c) {
   if (c.candidates.count == 0) throw InputError("planner: candidates must be at least 1");
@@ -142,8 +145,9 @@ void validate(const PlannerConfig& c) {
   if (!std::isfinite(c.touch_step_margin) || c.touch_step_margin < 0) {
     throw InputError("planner: touch_step_margin must be finite and >= 0");
   }
-  if (c.screen_particles > 0 && c.screen_keep == 0) {
-    throw InputError("planner: screen_keep must be at least 1 when the candidates are screened");
+  if (c.strategy.kind == PlanStrategy::Kind::screen &&
+      (c.strategy.screen.particles == 0 || c.strategy.screen.keep == 0)) {
+    throw InputError("planner: a screen must screen on and keep at least 1");
   }
   if (c.gain.rho < 2) throw InputError("planner: rho must be at least 2");
   if (!std::isfinite(c.gain.lambda_w) || !std::isfinite(c.gain.lambda_omega)) {
@@ -381,8 +385,20 @@ void Planner::gains_of(const Belief& b, const std::vector<PredictedBelief>& pred
   });
 }
 
+void Planner::plan_exact(const Belief& b, const JointState& robot, PlanResult& res) {
+  predict(b, robot, res.candidates, pred_, res.stats);
+  rank_all(b, res);
+}
+
+void Planner::plan_screened(const Belief& b, const JointState& robot, PlanResult& res) {
+  if (!screen_and_predict(b, robot, res)) plan_exact(b, robot, res);
+}
+
 bool Planner::screen_and_predict(const Belief& b, const JointState& robot, PlanResult& res) {
-  const std::size_t n = b.size(), m = cfg_.screen_particles, K = cfg_.screen_keep;
+  const std::size_t n = b.size(), m = cfg_.strategy.screen.particles;
+  const std::size_t K = cfg_.strategy.screen.keep;
+  // Off where it would keep every candidate or screen every particle.
+  if (K >= res.candidates.candidates.size() || m >= n) return false;
   // 1. The screen: every candidate over m particles evenly spaced by index (strictly
   //    increasing, as n > m), their weights renormalised.
   screen_idx_.resize(m);
@@ -429,7 +445,8 @@ void Planner::rank_all(const Belief& b, PlanResult& res) {
 
 void Planner::rank_screen(const Belief& screened, PlanResult& res) {
   rank_all(screened, res);
-  kept_.assign(res.ranking.begin(), res.ranking.begin() + static_cast<long>(cfg_.screen_keep));
+  kept_.assign(res.ranking.begin(),
+               res.ranking.begin() + static_cast<long>(cfg_.strategy.screen.keep));
   traj_.clear();
   for (const std::size_t c : kept_) traj_.push_back(&res.candidates.candidates[c].trajectory);
 }
@@ -472,13 +489,13 @@ void Planner::plan(const Belief& b, const JointState& robot, const Rng& rng, Pla
   }
 
   res.gains.resize(C);
-  bool screened = false;
-  if (cfg_.screen_keep < C && cfg_.screen_particles > 0 && cfg_.screen_particles < b.size()) {
-    screened = screen_and_predict(b, robot, res);
-  }
-  if (!screened) {
-    predict(b, robot, res.candidates, pred_, res.stats);
-    rank_all(b, res);
+  switch (cfg_.strategy.kind) {
+    case PlanStrategy::Kind::exact:
+      plan_exact(b, robot, res);
+      break;
+    case PlanStrategy::Kind::screen:
+      plan_screened(b, robot, res);
+      break;
   }
   res.chosen = res.ranking.front();
   const auto& traj = res.candidates.candidates[res.chosen].trajectory;

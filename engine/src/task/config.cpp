@@ -254,8 +254,11 @@ void read_into(const YAML::Node& root, const std::string& file, EpisodeConfig& c
       {"filter_touch_step_margin",
        [&](auto& n, auto& k) { c.filter.touch_step_margin = r.non_negative(n, k); }},
       {"screen_particles",
-       [&](auto& n, auto& k) { c.planner.screen_particles = r.count(n, k, 100000, 0); }},
-      {"screen_keep", [&](auto& n, auto& k) { c.planner.screen_keep = r.count(n, k, 10000); }},
+       [&](auto& n, auto& k) {
+         c.planner.strategy.set_screen_particles(r.count(n, k, 100000, 0));
+       }},
+      {"screen_keep",
+       [&](auto& n, auto& k) { c.planner.strategy.screen.keep = r.count(n, k, 10000); }},
       {"planning_dt", [&](auto& n, auto& k) { c.planning_dt = r.positive(n, k); }},
       {"measurement_period", [&](auto& n, auto& k) { c.measurement_period = r.positive(n, k); }},
       {"contact_threshold", [&](auto& n, auto& k) { c.contact_threshold = r.positive(n, k); }},

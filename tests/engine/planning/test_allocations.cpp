@@ -86,8 +86,7 @@ TEST_CASE("a steady planning iteration allocates nothing (reused PlanResult, new
     tbe::PlannerConfig cfg;
     cfg.candidates.count = 8;
     cfg.method = method;
-    cfg.screen_particles = screen == 20 ? 20 : 0;
-    cfg.screen_keep = 3;
+    if (screen == 20) cfg.strategy = tbe::PlanStrategy::screened(20, 3);
     tbe::Planner planner(scene, pool, cfg);
     const tbe::Rng rng(3);
     const tbe::Belief belief = tbe::sample_prior(tbe::bimodal_prior(tbe::nominal_box_pose(scene)),

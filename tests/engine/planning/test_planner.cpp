@@ -159,8 +159,8 @@ TEST_CASE("planning is identical at 1, 2 and 4 threads, screened or not") {
   for (const std::size_t screen : {0, 8}) {
     CAPTURE(screen);
     auto cfg = small_config(tbe::RolloutMode::lazy);
-    cfg.screen_particles = screen;
-    cfg.screen_keep = 2;
+    cfg.strategy.set_screen_particles(screen);
+    cfg.strategy.screen.keep = 2;
     std::vector<tbe::PlanResult> results;
     for (int threads : {1, 2, 4}) {
       tbe::RolloutPool pool(scene.model, threads);
@@ -208,6 +208,20 @@ TEST_CASE(
   for (int p : picked) CHECK(p > 0);
 }
 
+TEST_CASE("the plan strategy: screen_particles sets the screen, 0 turns it off") {
+  tbe::PlanStrategy s;
+  CHECK(s == tbe::PlanStrategy::exact());
+  CHECK(s.kind == tbe::PlanStrategy::Kind::exact);
+  s.screen.keep = 2;  // a screen's parameter alone screens nothing
+  CHECK(s.kind == tbe::PlanStrategy::Kind::exact);
+  s.set_screen_particles(8);
+  CHECK(s == tbe::PlanStrategy::screened(8, 2));
+  s.set_screen_particles(0);
+  CHECK(s.kind == tbe::PlanStrategy::Kind::exact);
+  CHECK(tbe::to_string(s.kind) == "exact");
+  CHECK(tbe::to_string(tbe::PlanStrategy::screened(8, 2).kind) == "screen");
+}
+
 TEST_CASE("screening the candidates: the kept ones' gains are the exact planner's, bit for bit") {
   const auto& scene = setup().scene;
   tbe::RolloutPool pool(scene.model, 2);
@@ -215,8 +229,7 @@ TEST_CASE("screening the candidates: the kept ones' gains are the exact planner'
   auto cfg = small_config(tbe::RolloutMode::lazy);
   cfg.candidates.count = 6;
   tbe::Planner exact(scene, pool, cfg);
-  cfg.screen_particles = 9;
-  cfg.screen_keep = 3;
+  cfg.strategy = tbe::PlanStrategy::screened(9, 3);
   tbe::Planner screened(scene, pool, cfg);
   std::size_t touched_pairs = 0;
   for (std::uint64_t seed : {21, 22, 23}) {
@@ -253,8 +266,8 @@ TEST_CASE("screening the candidates: the kept ones' gains are the exact planner'
     const auto e = exact.plan(b, robot, tbe::Rng(21));
     for (auto [m, keep] : {std::pair<std::size_t, std::size_t>{9, 6}, {30, 3}, {0, 3}}) {
       auto off = cfg;
-      off.screen_particles = m;
-      off.screen_keep = keep;
+      off.strategy.set_screen_particles(m);  // 0: the exact strategy
+      off.strategy.screen.keep = keep;
       tbe::Planner p(scene, pool, off);
       const auto r = p.plan(b, robot, tbe::Rng(21));
       CHECK(r.screened_out.empty());
@@ -283,9 +296,24 @@ TEST_CASE("screening the candidates: the kept ones' gains are the exact planner'
     uninformed.plan(b, robot, tbe::Rng(22), r);
     CHECK(r.screened_out.empty());
   }
-  SUBCASE("it must keep at least one") {
+  SUBCASE("the exact strategy reads no screen parameter") {
+    auto unscreened = cfg;
+    unscreened.strategy.kind = tbe::PlanStrategy::Kind::exact;  // screen{9, 3} left as it was
+    tbe::Planner p(scene, pool, unscreened);
+    const tbe::Belief b = random_belief(scene, 30, 21);
+    const auto e = exact.plan(b, robot, tbe::Rng(21));
+    const auto r = p.plan(b, robot, tbe::Rng(21));
+    CHECK(r.screened_out.empty());
+    CHECK(r.ranking == e.ranking);
+    CHECK(r.stats.full_rollouts == e.stats.full_rollouts);
+  }
+  SUBCASE("it must screen on and keep at least one") {
     auto bad = cfg;
-    bad.screen_keep = 0;
+    bad.strategy.screen.keep = 0;
     CHECK_THROWS_AS(tbe::Planner(scene, pool, bad), tbe::InputError);
+    bad.strategy = tbe::PlanStrategy::screened(0, 2);
+    CHECK_THROWS_AS(tbe::Planner(scene, pool, bad), tbe::InputError);
+    bad.strategy.kind = tbe::PlanStrategy::Kind::exact;
+    CHECK_NOTHROW(tbe::Planner(scene, pool, bad));
   }
 }

@@ -95,8 +95,7 @@ TEST_CASE("tools/example_config.yaml holds exactly the defaults") {
   CHECK(c.filter.near_contact_margin == d.filter.near_contact_margin);
   CHECK(c.planner.touch_step_margin == d.planner.touch_step_margin);
   CHECK(c.filter.touch_step_margin == d.filter.touch_step_margin);
-  CHECK(c.planner.screen_particles == d.planner.screen_particles);
-  CHECK(c.planner.screen_keep == d.planner.screen_keep);
+  CHECK(c.planner.strategy == d.planner.strategy);
   CHECK(c.scenario.prior == d.scenario.prior);
   CHECK(c.planning_dt == d.planning_dt);
   CHECK(c.measurement_period == d.measurement_period);
@@ -135,8 +134,7 @@ TEST_CASE("values from the file override the base, and bad files are one-line er
   CHECK(c.planner.stop_force == 4.0);
   CHECK(c.filter.stop_force == 4.0);
   CHECK(c.grasp.early_stop_force == 12.0);  // the grasp's own
-  CHECK(c.planner.screen_particles == 30);
-  CHECK(c.planner.screen_keep == 3);
+  CHECK(c.planner.strategy == tbe::PlanStrategy::screened(30, 3));
   CHECK(c.particles == 40);
   CHECK(c.planner.gain.weight_term == tbe::WeightTerm::history);
   CHECK(c.prior.offset[1] == 0.2);
@@ -254,8 +252,7 @@ TEST_CASE("the shipped experiment configs in tools/configs load") {
   CHECK(stop.episode.planner.stop_force == 3.0);
   CHECK(stop.episode.filter.stop_force == 3.0);
   const auto screen = tbe::load_simulated_config(dir / "screen_25.yaml");
-  CHECK(screen.episode.planner.screen_particles == 25);
-  CHECK(screen.episode.planner.screen_keep == 4);
+  CHECK(screen.episode.planner.strategy == tbe::PlanStrategy::screened(25, 4));
 }
 
 TEST_CASE("a scenario section sets the prior's modes, the truth draw and the episode's budget") {

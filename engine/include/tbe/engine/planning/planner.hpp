@@ -48,6 +48,51 @@ enum class SelectionMethod { proposed, uninformed };
 std::string_view to_string(RolloutMode m) noexcept;
 std::string_view to_string(SelectionMethod m) noexcept;
 
+// The particle screen, an approximation: screen the candidates on `particles` of the belief's
+// particles (evenly spaced by index, weights renormalised), then predict the `keep` candidates
+// of best screened gain with every particle and choose among those by their gains over the whole
+// belief. Each pair's prediction does not depend on the other particles, so the screened
+// particles' rollouts are reused and the kept candidates' gains are the exact planner's bit for
+// bit: the choice differs only where the screen drops the best candidate. A plan goes unscreened
+// (exact) when `particles` is at least the belief's size, when `keep` is at least the
+// candidates' count, or when its screened particles all have zero weight. Measured against the
+// exact planner on the in-episode corpus in docs/results.md ("Screening the candidates").
+struct CandidateScreen {
+  std::size_t particles = 0;  // >= 1
+  std::size_t keep = 4;       // candidates the screen passes on (>= 1)
+  bool operator==(const CandidateScreen&) const = default;
+};
+
+// How plan() spends its predictions on the candidates: one strategy per planner, which plan()
+// dispatches on once. Each kind reads only its own parameters; another strategy (e.g. an anytime
+// planner within a time budget) is another kind with its parameters beside `screen`.
+struct PlanStrategy {
+  enum class Kind : std::uint8_t {
+    exact,   // every candidate over every particle (the paper's; the default)
+    screen,  // the particle screen (CandidateScreen)
+  };
+  Kind kind = Kind::exact;
+  CandidateScreen screen{};  // kind == screen
+
+  [[nodiscard]] static PlanStrategy exact() { return {}; }
+  [[nodiscard]] static PlanStrategy screened(std::size_t particles, std::size_t keep) {
+    return {Kind::screen, {particles, keep}};
+  }
+  // The screen on `particles` particles (its keep as it is); 0 turns a screen off (exact).
+  // The config key screen_particles.
+  void set_screen_particles(std::size_t particles) {
+    screen.particles = particles;
+    if (particles > 0) {
+      kind = Kind::screen;
+    } else if (kind == Kind::screen) {
+      kind = Kind::exact;
+    }
+  }
+  bool operator==(const PlanStrategy&) const = default;
+};
+// "exact", "screen".
+std::string_view to_string(PlanStrategy::Kind k) noexcept;
+
 struct PlannerConfig {
   CandidateConfig candidates{};
   GainConfig gain{};
@@ -72,17 +117,9 @@ struct PlannerConfig {
   // N: rollouts model the robot's early stop (ControlLoopConfig::early_stop_force): above this
   // robot-box normal force the robot holds where it is. 0 = never stop.
   double stop_force = 10.0;
-  // An approximation (0 = off, the default): screen the candidates on this many of the belief's
-  // particles (evenly spaced by index, weights renormalised), then predict the `screen_keep`
-  // candidates of best screened gain with every particle and choose among those by their gains
-  // over the whole belief. Each pair's prediction does not depend on the other particles, so the
-  // screened particles' rollouts are reused and the kept candidates' gains are the unscreened
-  // planner's bit for bit: the choice differs only where the screen drops the best candidate.
-  // Off too when it is at least the belief's size, when screen_keep is at least the candidates'
-  // count, or for a plan whose screened particles all have zero weight. Measured against the
-  // exact planner on the in-episode corpus in docs/results.md ("Screening the candidates").
-  std::size_t screen_particles = 0;
-  std::size_t screen_keep = 4;  // candidates the screen passes on (>= 1)
+  // Exact (the default) or an approximation that predicts less (config keys screen_particles,
+  // screen_keep).
+  PlanStrategy strategy{};
 };
 
 // Throws InputError naming the first invalid field.
@@ -102,7 +139,7 @@ struct PlanResult {
   // Candidate indices, best expected gain first (with a screen: the kept candidates by their
   // gains, then the dropped ones by the screen's).
   std::vector<std::size_t> ranking;
-  // (candidates) with PlannerConfig::screen_particles: 1 where the screen dropped the
+  // (candidates) where a screen ran (PlanStrategy::Kind::screen): 1 where it dropped the
   // candidate, whose gain curve is then the screen's (over the screened particles) and which
   // ranks after every kept one; empty when no screen ran.
   std::vector<std::uint8_t> screened_out;
@@ -158,13 +195,16 @@ class Planner {
   // The candidates' gains from pred_ over `b`, in parallel, into res.gains[c] for c in `which`.
   void gains_of(const Belief& b, const std::vector<PredictedBelief>& pred,
                 const std::vector<std::size_t>& which, PlanResult& res);
-  // plan()'s prediction and gains with PlannerConfig::screen_particles (res.ranking is set);
-  // false, having done nothing, when every screened particle has zero weight.
+  // plan()'s prediction, gains and res.ranking, one per strategy kind. The screen's falls back
+  // to the exact one where the screen is off (CandidateScreen).
+  void plan_exact(const Belief& b, const JointState& robot, PlanResult& res);
+  void plan_screened(const Belief& b, const JointState& robot, PlanResult& res);
+  // plan_screened's work; false, having done nothing, where the screen is off.
   bool screen_and_predict(const Belief& b, const JointState& robot, PlanResult& res);
   // Every candidate's gain over `b` from pred_, into res.gains, and res.ranking by them.
   void rank_all(const Belief& b, PlanResult& res);
   // A screen's stages: rank every candidate by its gain over `screened` from pred_ and take the
-  // best screen_keep (kept_, traj_); then rank those by their gains over `b` from kept_pred_ and
+  // best `keep` (kept_, traj_); then rank those by their gains over `b` from kept_pred_ and
   // mark the others (res.screened_out).
   void rank_screen(const Belief& screened, PlanResult& res);
   void rank_kept(const Belief& b, PlanResult& res);
