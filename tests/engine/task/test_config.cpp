@@ -69,8 +69,7 @@ TEST_CASE("values from the file override the base, and bad files are one-line er
   CHECK(tbe::episode_planner_config(c).stop_force == 4.0);
   CHECK(tbe::episode_filter_config(c, 0.004).stop_force == 4.0);
   CHECK(c.grasp.early_stop_force == 12.0);  // the grasp's own
-  CHECK(c.planner.screen_particles == 30);
-  CHECK(c.planner.screen_keep == 3);
+  CHECK(c.planner.strategy == tbe::PlanStrategy::screened(30, 3));
   CHECK(c.particles == 40);
   CHECK(c.planner.gain.weight_term == tbe::WeightTerm::history);
   CHECK(c.prior.offset[1] == 0.2);
@@ -188,8 +187,7 @@ TEST_CASE("the shipped experiment configs in tools/configs load") {
   CHECK(tbe::episode_planner_config(stop.episode).stop_force == 3.0);
   CHECK(tbe::episode_filter_config(stop.episode, 0.004).stop_force == 3.0);
   const auto screen = tbe::load_simulated_config(dir / "screen_25.yaml");
-  CHECK(screen.episode.planner.screen_particles == 25);
-  CHECK(screen.episode.planner.screen_keep == 4);
+  CHECK(screen.episode.planner.strategy == tbe::PlanStrategy::screened(25, 4));
 }
 
 TEST_CASE("a scenario section sets the prior's modes, the truth draw and the episode's budget") {
