@@ -37,7 +37,7 @@
 //
 // Counter allocations_per_plan: heap allocations (global operator new, all threads) during a
 // steady planning iteration into a reused PlanResult, i.e. after three warm-up plan() calls that
-// size the planner's buffers (tests/engine/test_allocations.cpp counts malloc too, on new seeds).
+// size the planner's buffers (tests/engine/planning/test_allocations.cpp counts malloc too, on new seeds).
 #include <benchmark/benchmark.h>
 
 #include <algorithm>

@@ -1,5 +1,5 @@
-# One doctest executable per source layer (tests/kernels, tests/engine, tests/tools); each test
-# case is one ctest entry, labelled `quick` or `slow` (cmake/TbeDoctest.cmake). Other labels:
+# One doctest executable per source area (tests/kernels, engine, sim, experiments, tools, render);
+# each test case is one ctest entry, labelled `quick` or `slow` (tests/cmake/TbeDoctest.cmake). Other labels:
 # `bench` (bench/regression). `ctest -L quick` is the developer's fast answer.
 include(cmake/TbeDoctest.cmake)
 add_library(tbe_doctest_main OBJECT doctest_main.cpp support/subprocess.cpp support/panda_paths.cpp)

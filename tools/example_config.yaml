@@ -18,7 +18,7 @@ yaw_scale: 0.05                     # metres per radian in the entropy coordinat
 weight_term: grouped                # expected weight entropy: grouped O(N), pairwise O(N^2) reference, history; grouped | pairwise | history
 eval_period: 0.04                   # between evaluation steps of Alg. 1 (and the prune granularity); (0, 1] s
 touch_step_margin: 0.001            # lazy planning: full physics from the first step this near; [0, 0.1] m
-screen_particles: 0                 # approximation: screen the candidates on this many particles (0 off); [0, 100000]
+screen_particles: 0                 # approximation: screen the candidates on this many particles (0: exact); [0, 100000]
 screen_keep: 4                      # candidates a screen passes on to be predicted exactly; [1, 10000]
 approach_height: 0.12               # candidates: approach via-point above the target; (0, 1] m
 velocity_scale: 0.5                 # candidates: share of the velocity limits they use; (0, 1]

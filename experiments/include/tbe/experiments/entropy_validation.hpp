@@ -122,7 +122,7 @@ void sample_family(EntropyFamily f, const EntropyFamilyParams& params, double be
 /// min_c sigma_c / cells_per_sigma on each axis, over the box that holds +-half_width_sigmas
 /// standard deviations of every component. The integrand is smooth and decays like a Gaussian, so
 /// the rule converges geometrically; at the defaults it agrees with twice the resolution and a
-/// wider box to better than 1e-9 nats (checked in tests/engine/test_entropy_validation.cpp).
+/// wider box to better than 1e-9 nats (checked in tests/experiments/test_entropy_validation.cpp).
 double mixture_entropy_by_quadrature(const EntropyFamilyParams& params, double beta,
                                      double cells_per_sigma = 8.0, double half_width_sigmas = 10.0);
 

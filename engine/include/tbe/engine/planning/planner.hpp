@@ -107,7 +107,7 @@ struct PlannerConfig {
   // the smaller of the two is at most half the path, so the sweep alone leaves a slack of half
   // a sweep. The margin covers what that slack may not: the resting box's settling (~0.1 mm in
   // panda_box.xml) and a path that bends within one period. Checked pair by pair against naive
-  // rollouts (tests/engine/test_planner.cpp). As ParticleFilterConfig's.
+  // rollouts (tests/engine/planning/test_planner.cpp). As ParticleFilterConfig's.
   double near_contact_margin = 0.003;
   // m, lazy mode: within such a window a particle's full physics starts at the first physics
   // step at which the arm-only hand comes within this of its resting box
