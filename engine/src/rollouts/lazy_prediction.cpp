@@ -194,4 +194,69 @@ void LazyPredictor::find(const ArmOnlyBuffers& arm, std::size_t b, std::size_t s
   out.resize(kept);
 }
 
+LazyPipeline::LazyPipeline(PandaRollouts& rollouts, LazyConfig cfg)
+    : rollouts_(&rollouts), predictor_(rollouts, cfg) {}
+
+void LazyPipeline::reserve(std::size_t motions, std::size_t slots, std::size_t n,
+                           std::size_t intervals) {
+  if (pairs_.size() < motions) pairs_.resize(motions);
+  if (ws_.size() < slots) ws_.resize(slots);
+  for (LazyWorkspace& ws : ws_) ws.reserve(n, rollouts_->primitive_count(), intervals);
+}
+
+void LazyPipeline::find(std::size_t m, std::size_t slot, const ArmOnlyBuffers& arm, std::size_t b,
+                        std::size_t samples, std::size_t period, std::size_t end_step,
+                        const kernels::BoxPoses& boxes, std::span<double> dist,
+                        std::span<const std::uint8_t> eligible, mjData* d) {
+  if (m >= pairs_.size() || slot >= ws_.size()) {
+    throw InputError("LazyPipeline::find: the motion or slot is beyond reserve()");
+  }
+  std::vector<LazyRollout>& pairs = pairs_[m];
+  pairs.reserve(boxes.x.size());  // at most one per particle: never grows again
+  predictor_.find(arm, b, samples, period, end_step, boxes, dist, eligible, d, ws_[slot], pairs);
+}
+
+void LazyPipeline::clear() {
+  specs_.clear();
+  motion_.clear();
+  particle_.clear();
+}
+
+void LazyPipeline::add_found(std::size_t m, const JointTrajectory& trajectory, std::size_t end_step,
+                             const Belief& b) {
+  if (m >= pairs_.size()) throw InputError("LazyPipeline::add_found: no such motion");
+  for (const LazyRollout& r : pairs_[m]) {
+    // From the start step (the arm-only state is exact there) to the motion's end, or untouched
+    // to the sample after the window.
+    PandaRolloutSpec spec{&trajectory, r.start_step, r.start, b.pose(r.particle)};
+    spec.stop_if_untouched_at = r.stop_if_untouched_at;
+    spec.end_at = end_step;
+    add(m, r.particle, spec);
+  }
+}
+
+void LazyPipeline::add(std::size_t m, std::size_t particle, const PandaRolloutSpec& spec) {
+  if (spec.end_at == kNoStop) throw InputError("LazyPipeline::add: the spec needs its end_at");
+  specs_.push_back(spec);
+  motion_.push_back(m);
+  particle_.push_back(particle);
+}
+
+void LazyPipeline::run(const PandaRolloutOptions& opt) {
+  period_ = opt.sample_every;
+  rollouts_->run(specs_, opt, full_);
+}
+
+LazyTake LazyPipeline::take(std::size_t q) const {
+  const PandaRolloutSpec& sp = specs_[q];
+  const RolloutStatus& st = full_.status[q];
+  LazyTake t{motion_[q], particle_[q], st, st.end_step - sp.start_step};
+  t.first_sample = (sp.start_step + period_ - 1) / period_;
+  // An untouched rollout that stopped early left its later samples unwritten; a touched one
+  // stopped by the early-stop force repeated its last state up to its end.
+  const bool untouched_stop = !st.touched && st.end_step < sp.end_at;
+  t.last_sample = (untouched_stop ? st.end_step : sp.end_at) / period_;
+  return t;
+}
+
 }  // namespace tbe

@@ -751,3 +751,130 @@ TEST_CASE(
                     InputError);
   });
 }
+
+TEST_CASE(
+    "lazy pipeline: one batch of the motions' found pairs in order, and the samples each "
+    "rollout wrote") {
+  RolloutPool pool(panda_scene().model, 2);
+  PandaRollouts ro(panda_scene(), pool);
+  JointState start;
+  const JointTrajectory& tr = push_trajectory(start);
+  const std::size_t every = 10;
+  // Two motions along the push: all of it and its first 60 %.
+  const std::size_t T = tr.steps() / every * every;
+  const std::array<std::size_t, 2> ends{T, T * 6 / 10 / every * every};
+  const std::vector<ArmOnlySpec> arm_specs{{&tr, 0, start, ends[0]}, {&tr, 0, start, ends[1]}};
+  PandaRolloutOptions opt;
+  opt.sample_every = every;
+  opt.steps = T;
+  PandaRolloutOptions arm_opt = opt;
+  arm_opt.record_steps = true;
+  ArmOnlyBuffers arm;
+  ro.run_arm_only(arm_specs, arm_opt, arm);
+  REQUIRE(arm.status[0].valid());
+  REQUIRE(arm.status[1].valid());
+  // Boxes across the push's path (at y = 0), pushed or far, and a row beside it, where the hand
+  // passes within the boxes' touch windows and touches some.
+  const std::size_t n = 36;
+  Belief b(n);
+  for (std::size_t i = 0; i < 16; ++i) {
+    const double c = static_cast<double>(i);
+    b.set_pose(i, box_at(0.47 + 0.008 * c, -0.09 + 0.012 * c, 0.3 * std::sin(c)));
+  }
+  for (std::size_t i = 16; i < n; ++i) {
+    b.set_pose(i, box_at(0.5, 0.03 + 0.002 * static_cast<double>(i - 16)));
+  }
+  const kernels::BoxPoses boxes{b.x, b.y, b.z, b.qw, b.qx, b.qy, b.qz};
+  // Step-exact starts (between samples) and window starts (some pairs pass untouched).
+  for (const LazyStart start_at : {LazyStart::near_step, LazyStart::window_sample}) {
+    CAPTURE(static_cast<int>(start_at));
+    const LazyConfig cfg{0.003, start_at, 0.001};
+    LazyPipeline lazy(ro, cfg);
+    lazy.reserve(2, pool.slots(), n);
+    std::array<std::vector<double>, 2> dist;
+    pool.for_each(2, [&](std::size_t m, std::size_t slot, mjData& d) {
+      dist[m].resize((ends[m] / every + 1) * n);
+      lazy.find(m, slot, arm, m, ends[m] / every + 1, every, ends[m], boxes, dist[m], {}, &d);
+    });
+    lazy.clear();
+    lazy.add_found(0, tr, ends[0], b);
+    lazy.add_found(1, tr, ends[1], b);
+    PandaRolloutSpec naive{&tr, 0, start, b.pose(3)};  // the caller's own: from the start
+    naive.end_at = ends[1];
+    lazy.add(1, 3, naive);
+    lazy.run(opt);
+
+    // The batch: motion 0's pairs, then motion 1's, as LazyPredictor finds them, then the naive
+    // one.
+    const LazyPredictor predictor(ro, cfg);
+    std::size_t q = 0;
+    for (std::size_t m = 0; m < 2; ++m) {
+      std::vector<LazyRollout> pairs;
+      LazyWorkspace ws;
+      std::vector<double> d2(dist[m].size());
+      pool.for_each(1, [&](std::size_t, std::size_t, mjData& d) {
+        predictor.find(arm, m, ends[m] / every + 1, every, ends[m], boxes, d2, {}, &d, ws, pairs);
+      });
+      CHECK(d2 == dist[m]);
+      for (const LazyRollout& r : pairs) {
+        REQUIRE(q < lazy.size());
+        const LazyTake t = lazy.take(q);
+        const PandaRolloutSpec& sp = lazy.specs()[q];
+        CHECK(t.motion == m);
+        CHECK(t.particle == r.particle);
+        CHECK(sp.start_step == r.start_step);
+        CHECK(sp.stop_if_untouched_at == r.stop_if_untouched_at);
+        CHECK(sp.end_at == ends[m]);
+        CHECK(sp.box.pos == b.pose(r.particle).pos);
+        ++q;
+      }
+    }
+    REQUIRE(q + 1 == lazy.size());
+    const LazyTake own = lazy.take(q);
+    CHECK(own.motion == 1);
+    CHECK(own.particle == 3);
+    CHECK(own.first_sample == 0);
+
+    // Each rollout run alone into samples marked beforehand: it writes first_sample..last_sample
+    // and nothing else, as in the batch.
+    std::size_t stopped = 0, touched = 0, off_sample = 0;
+    for (q = 0; q < lazy.size(); ++q) {
+      CAPTURE(q);
+      const LazyTake t = lazy.take(q);
+      const PandaRolloutSpec& sp = lazy.specs()[q];
+      REQUIRE(t.status.valid());
+      PandaRolloutBuffers alone;
+      alone.resize(1, sample_count(T, every), false);
+      std::fill(alone.distance.begin(), alone.distance.end(), -7.0);  // marks unwritten samples
+      ro.run({&sp, 1}, opt, alone);
+      CHECK(t.physics_steps == alone.status[0].end_step - sp.start_step);
+      for (std::size_t s = 0; s < alone.samples; ++s) {
+        const bool written = alone.distance_at(0, s) != -7.0;
+        CHECK(written == (s >= t.first_sample && s <= t.last_sample));
+        if (written) CHECK(lazy.full().distance_at(q, s) == alone.distance_at(0, s));
+      }
+      stopped += !t.status.touched && t.status.end_step < sp.end_at;
+      touched += t.status.touched;
+      off_sample += sp.start_step % every != 0;
+    }
+    MESSAGE(lazy.size(), " rollouts: ", touched, " touched, ", stopped, " stopped untouched, ",
+            off_sample, " started between samples");
+    CHECK(touched >= 2);
+    if (start_at == LazyStart::near_step) {
+      CHECK(off_sample >= 2);
+    } else {
+      CHECK(stopped >= 1);
+    }
+
+    // Errors: a motion or slot beyond reserve(), a spec without its end.
+    CHECK_THROWS_AS(lazy.add_found(2, tr, T, b), InputError);
+    CHECK_THROWS_AS(lazy.add(0, 0, PandaRolloutSpec{&tr, 0, start, b.pose(0)}), InputError);
+    pool.for_each(1, [&](std::size_t, std::size_t, mjData& d) {
+      CHECK_THROWS_AS(lazy.find(2, 0, arm, 0, T / every + 1, every, T, boxes, dist[0], {}, &d),
+                      InputError);
+      CHECK_THROWS_AS(
+          lazy.find(0, pool.slots(), arm, 0, T / every + 1, every, T, boxes, dist[0], {}, &d),
+          InputError);
+    });
+  }
+}

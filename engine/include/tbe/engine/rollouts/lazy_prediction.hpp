@@ -15,6 +15,10 @@
 //     touch_step_margin of the box (first_near_steps, the planner's: MuJoCo detects contacts at
 //     steps only, so before that step the full rollout's robot is exactly the arm-only one).
 //  3. Where an untouched rollout stops: after the window's last interval.
+//  4. The pipeline around them (LazyPipeline): each motion's pairs found, their full-physics
+//     specs gathered into one batch, the batch run, and each rollout's samples handed back to
+//     be taken into the caller's prediction; the planner (one motion per candidate) and the
+//     filter (the executed motion) both run it.
 //
 // Assumes links 1-4 never reach the box (they are not hand-side links; on a tabletop they stay
 // far above it).
@@ -27,7 +31,9 @@
 
 #include <mujoco/mujoco.h>
 
+#include "tbe/engine/core/belief.hpp"
 #include "tbe/engine/core/joint_state.hpp"
+#include "tbe/engine/core/joint_trajectory.hpp"
 #include "tbe/engine/rollouts/panda_rollouts.hpp"
 #include "tbe/kernels/box_distance.hpp"
 
@@ -148,6 +154,79 @@ class LazyPredictor {
  private:
   const PandaRollouts* rollouts_;
   LazyConfig cfg_;
+};
+
+// One full-physics rollout of a LazyPipeline batch, as LazyPipeline::take hands it back.
+struct LazyTake {
+  std::size_t motion = 0;         // the motion it belongs to (add_found's or add's m)
+  std::size_t particle = 0;       // the particle whose box it rolled
+  RolloutStatus status;           // its status (full().status)
+  std::size_t physics_steps = 0;  // end_step - start_step (without a settle)
+  // A valid rollout's samples, first_sample..last_sample: from the first at or after its start
+  // step to its motion's end, or to its stop if it stopped early untouched. The samples before
+  // and, after an untouched stop, after them are the arm-only motion's (the box at rest).
+  std::size_t first_sample = 0;
+  std::size_t last_sample = 0;
+};
+
+// The lazy prediction's full physics for a batch of motions, each along its own arm-only
+// rollout: the planner's (a motion per candidate) and the particle filter's (the executed
+// motion). Stages:
+//   1. reserve(), then find() per motion: the particles that need full physics
+//      (LazyPredictor::find), concurrently for different motions and workspaces (e.g. in a
+//      RolloutPool body, slot = the pool slot);
+//   2. clear(), then add_found() per motion: their specs in one batch, motion by motion in the
+//      order added, particles in order; add() puts in a rollout of the caller's own (a naive
+//      one, from the motion's start);
+//   3. run(): full physics for the batch;
+//   4. take(q), q < size(): where rollout q came from and which samples of full() it wrote.
+// Buffers are reused: a caller whose batches stop growing allocates nothing. One batch at a
+// time, on the PandaRollouts it was made with (which must outlive it).
+class LazyPipeline {
+ public:
+  // Throws InputError as LazyPredictor does.
+  LazyPipeline(PandaRollouts& rollouts, LazyConfig cfg);
+
+  [[nodiscard]] const LazyConfig& config() const { return predictor_.config(); }
+
+  // Room for `motions` motions and `slots` concurrent finds of `n` particles over `intervals`
+  // sample intervals (with headroom; never shrinks).
+  void reserve(std::size_t motions, std::size_t slots, std::size_t n, std::size_t intervals = 0);
+  // Stage 1 for motion m (< reserve's motions) with workspace `slot` (< its slots):
+  // LazyPredictor::find on arm-only rollout b of `arm`, the other arguments as there.
+  void find(std::size_t m, std::size_t slot, const ArmOnlyBuffers& arm, std::size_t b,
+            std::size_t samples, std::size_t period, std::size_t end_step,
+            const kernels::BoxPoses& boxes, std::span<double> dist,
+            std::span<const std::uint8_t> eligible, mjData* d);
+
+  // Stage 2: an empty batch; then motion m's pairs from its last find(), along `trajectory` to
+  // end_step (find's), each from its start step and arm-only state with its box resting at its
+  // particle's pose in `b`, stopped untouched after its touch window.
+  void clear();
+  void add_found(std::size_t m, const JointTrajectory& trajectory, std::size_t end_step,
+                 const Belief& b);
+  // A rollout of particle `particle` of motion m as the caller specifies it; spec.end_at must be
+  // its motion's end step (not kNoStop). Throws InputError.
+  void add(std::size_t m, std::size_t particle, const PandaRolloutSpec& spec);
+
+  // Stage 3: PandaRollouts::run over the batch. Throws as that does.
+  void run(const PandaRolloutOptions& opt);
+
+  // Stage 4 (after run()).
+  [[nodiscard]] std::size_t size() const { return specs_.size(); }
+  [[nodiscard]] std::span<const PandaRolloutSpec> specs() const { return specs_; }
+  [[nodiscard]] const PandaRolloutBuffers& full() const { return full_; }
+  [[nodiscard]] LazyTake take(std::size_t q) const;
+
+ private:
+  PandaRollouts* rollouts_;
+  LazyPredictor predictor_;
+  std::vector<LazyWorkspace> ws_;                // (slots)
+  std::vector<std::vector<LazyRollout>> pairs_;  // (motions) each motion's last find()
+  std::vector<PandaRolloutSpec> specs_;          // the batch
+  std::vector<std::size_t> motion_, particle_;   // (batch)
+  PandaRolloutBuffers full_;
+  std::size_t period_ = 1;  // the last run's sample_every
 };
 
 }  // namespace tbe
