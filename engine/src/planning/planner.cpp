@@ -204,48 +204,35 @@ void Planner::predict_along(const Belief& b, const JointState& robot,
   for (auto& p : pred) mark_moved(b, p, ref_x_, ref_y_, ref_yaw_);
 }
 
-void Planner::predict_naive(const Belief& b, const JointState& robot,
-                            std::vector<PredictedBelief>& pred, PlanStats& stats) {
-  const std::size_t n = b.size(), C = traj_.size();
-  specs_.resize(C * n);
-  for (std::size_t c = 0; c < C; ++c) {
-    for (std::size_t i = 0; i < n; ++i) {
-      specs_[c * n + i] = {traj_[c], 0, robot, b.pose(i)};
-      specs_[c * n + i].end_at = pred[c].n_steps * eval_every_;
-    }
-  }
+PandaRolloutOptions Planner::rollout_options() const {
   PandaRolloutOptions opt;
   opt.sample_every = eval_every_;
   opt.steps = max_steps(traj_);
   opt.stop_force = cfg_.stop_force;
-  rollouts_.run(specs_, opt, full_);
-  stats.full_rollouts += C * n;
-  for (const auto& st : full_.status) stats.full_physics_steps += st.end_step;
+  return opt;
+}
+
+void Planner::predict_naive(const Belief& b, const JointState& robot,
+                            std::vector<PredictedBelief>& pred, PlanStats& stats) {
+  const std::size_t n = b.size(), C = traj_.size();
+  lazy_.clear();
   for (std::size_t c = 0; c < C; ++c) {
-    PredictedBelief& p = pred[c];
     for (std::size_t i = 0; i < n; ++i) {
-      const std::size_t row = c * n + i;
-      const bool ok = full_.status[row].valid();
-      p.valid[i] = ok;
-      stats.invalid_rollouts += !ok;
-      for (std::size_t k = 0; k < p.n_steps; ++k) {
-        if (ok) {
-          set_from_full(full_, row, k + 1, p, k, i);
-        } else {
-          set_static(b, i, p, k, kFarDistance);
-        }
-      }
+      pred[c].valid[i] = 1;  // unless its rollout fails
+      PandaRolloutSpec spec{traj_[c], 0, robot, b.pose(i)};
+      spec.end_at = pred[c].n_steps * eval_every_;
+      lazy_.add(c, i, spec);
     }
   }
+  lazy_.run(rollout_options());
+  stats.full_rollouts += C * n;
+  take_rollouts(b, pred, stats);
 }
 
 void Planner::predict_lazy(const Belief& b, const JointState& robot,
                            std::vector<PredictedBelief>& pred, PlanStats& stats) {
-  const std::size_t C = traj_.size();
-  PandaRolloutOptions opt;
-  opt.sample_every = eval_every_;
-  opt.steps = max_steps(traj_);
-  opt.stop_force = cfg_.stop_force;
+  const std::size_t n = b.size(), C = traj_.size();
+  const PandaRolloutOptions opt = rollout_options();
 
   // 1. The arm alone along every candidate, each to its own last evaluation step, its state
   //    recorded at every physics step.
@@ -262,38 +249,37 @@ void Planner::predict_lazy(const Belief& b, const JointState& robot,
   // 2. Every particle's distance at every sample along it and the pairs that need full
   //    physics, gathered into one batch in candidate order.
   find_lazy_pairs(b, pred);
-  gather_lazy_specs(b, pred, stats);
-  if (specs_.empty()) return;
+  lazy_.clear();
+  for (std::size_t c = 0; c < C; ++c) {
+    if (!arm_.status[c].valid()) {
+      stats.invalid_rollouts += n;
+      continue;
+    }
+    lazy_.add_found(c, *traj_[c], arm_specs_[c].end_at, b);
+  }
+  if (lazy_.size() == 0) return;
 
   // 3. Full physics for the pairs that may touch, over their window.
-  rollouts_.run(specs_, opt, full_);
-  stats.full_rollouts += specs_.size();
-  take_lazy_rollouts(b, pred, stats);
+  lazy_.run(opt);
+  stats.full_rollouts += lazy_.size();
+  take_rollouts(b, pred, stats);
 }
 
 void Planner::find_lazy_pairs(const Belief& b, std::vector<PredictedBelief>& pred) {
-  // The lazy predictor: from the first physics step at which the hand comes within
+  // The lazy pipeline's search: from the first physics step at which the hand comes within
   // touch_step_margin of the resting box. In parallel over the candidates, each writing only
   // its own prediction and pair list.
   const std::size_t n = b.size(), C = traj_.size();
   const kernels::BoxPoses boxes{b.x, b.y, b.z, b.qw, b.qx, b.qy, b.qz};
   const std::size_t slots = rollouts_.pool().slots();
   slot_dist_.resize(slots);
-  slot_lazy_.resize(slots);
   // Any slot may take any candidate and a search of every particle: each gets room for the
-  // longest candidate seen and for all particles, so that none grows with the scheduling.
-  for (std::size_t t = 0; t < slots; ++t) {
-    slot_dist_[t].reserve((longest_steps_ + 1) * n);
-    slot_lazy_[t].reserve(n, rollouts_.primitive_count(), longest_steps_);
-  }
-  // Never shrunk: a screened plan predicts fewer candidates in its second stage, and each
-  // candidate's list keeps its capacity.
-  if (lazy_pairs_.size() < C) lazy_pairs_.resize(C);
+  // longest candidate seen and for all particles, so that none grows with the scheduling. The
+  // pair lists are never shrunk: a screened plan predicts fewer candidates in its second stage.
+  for (std::size_t t = 0; t < slots; ++t) slot_dist_[t].reserve((longest_steps_ + 1) * n);
+  lazy_.reserve(C, slots, n, longest_steps_);
   rollouts_.pool().for_each(C, [&](std::size_t c, std::size_t slot, mjData& d) {
     PredictedBelief& p = pred[c];
-    std::vector<LazyRollout>& pairs = lazy_pairs_[c];
-    pairs.clear();
-    pairs.reserve(n);  // at most one per particle: never grows again
     const bool arm_ok = arm_.status[c].valid();
     for (std::size_t i = 0; i < n; ++i) p.valid[i] = arm_ok;
     if (!arm_ok) {
@@ -305,58 +291,29 @@ void Planner::find_lazy_pairs(const Belief& b, std::vector<PredictedBelief>& pre
     const std::size_t S = p.n_steps;  // samples 0..S
     std::vector<double>& dist = slot_dist_[slot];
     detail::resize_with_headroom(dist, (S + 1) * n);
-    lazy_.find(arm_, c, S + 1, eval_every_, S * eval_every_, boxes, dist, {}, &d, slot_lazy_[slot],
-               pairs);
+    lazy_.find(c, slot, arm_, c, S + 1, eval_every_, S * eval_every_, boxes, dist, {}, &d);
     for (std::size_t k = 0; k < S; ++k) {
       for (std::size_t i = 0; i < n; ++i) set_static(b, i, p, k, dist[(k + 1) * n + i]);
     }
   });
 }
 
-void Planner::gather_lazy_specs(const Belief& b, const std::vector<PredictedBelief>& pred,
-                                PlanStats& stats) {
-  const std::size_t n = b.size(), C = traj_.size();
-  specs_.clear();
-  spec_row_.clear();
-  spec_first_.clear();
-  for (std::size_t c = 0; c < C; ++c) {
-    if (!arm_.status[c].valid()) stats.invalid_rollouts += n;
-    const std::size_t S = pred[c].n_steps;
-    for (const LazyRollout& r : lazy_pairs_[c]) {
-      // From the start step (the arm-only state is exact there) to the candidate's end, or
-      // untouched to the sample after the window. Its first sample is the first at or after
-      // the start step; evaluation step k holds sample k + 1.
-      PandaRolloutSpec spec{traj_[c], r.start_step, r.start, b.pose(r.particle)};
-      spec.stop_if_untouched_at = r.stop_if_untouched_at;
-      spec.end_at = S * eval_every_;
-      specs_.push_back(spec);
-      spec_row_.push_back(c * n + r.particle);
-      const std::size_t first_sample = (r.start_step + eval_every_ - 1) / eval_every_;
-      spec_first_.push_back(std::max<std::size_t>(first_sample, 1) - 1);
-    }
-  }
-}
-
-void Planner::take_lazy_rollouts(const Belief& b, std::vector<PredictedBelief>& pred,
-                                 PlanStats& stats) {
-  const std::size_t n = b.size();
-  for (std::size_t r = 0; r < specs_.size(); ++r) {
-    const std::size_t c = spec_row_[r] / n, i = spec_row_[r] % n;
-    PredictedBelief& p = pred[c];
-    const RolloutStatus& st = full_.status[r];
-    stats.full_physics_steps += st.end_step - specs_[r].start_step;
-    if (!st.valid()) {
+void Planner::take_rollouts(const Belief& b, std::vector<PredictedBelief>& pred, PlanStats& stats) {
+  for (std::size_t q = 0; q < lazy_.size(); ++q) {
+    const LazyTake t = lazy_.take(q);
+    PredictedBelief& p = pred[t.motion];
+    const std::size_t i = t.particle;
+    stats.full_physics_steps += t.physics_steps;
+    if (!t.status.valid()) {
       p.valid[i] = 0;
       ++stats.invalid_rollouts;
       for (std::size_t k = 0; k < p.n_steps; ++k) set_static(b, i, p, k, kFarDistance);
       continue;
     }
-    // An untouched rollout that stopped early left its later samples unwritten: there the box
-    // rests where it was and the arm-only distances stand.
-    const bool untouched_stop = !st.touched && st.end_step < specs_[r].end_at;
-    for (std::size_t k = spec_first_[r]; k < p.n_steps; ++k) {
-      if (untouched_stop && (k + 1) * eval_every_ > st.end_step) break;
-      set_from_full(full_, r, k + 1, p, k, i);
+    // Evaluation step k holds sample k + 1; the samples the rollout did not write keep the
+    // arm-only distances with the box at rest.
+    for (std::size_t s = std::max<std::size_t>(t.first_sample, 1); s <= t.last_sample; ++s) {
+      set_from_full(lazy_.full(), q, s, p, s - 1, i);
     }
   }
 }

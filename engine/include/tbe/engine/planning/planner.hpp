@@ -185,13 +185,13 @@ class Planner {
                      PlanStats& stats);
   void predict_lazy(const Belief& b, const JointState& robot, std::vector<PredictedBelief>& pred,
                     PlanStats& stats);
-  // predict_lazy's stages after the arm-only rollouts: every particle's distances and the pairs
-  // that need full physics (per candidate, on the pool), their specs in candidate order, and
-  // the full rollouts' samples taken into the predictions.
+  // The rollouts' options (sampled at the evaluation steps, to the longest of traj_).
+  [[nodiscard]] PandaRolloutOptions rollout_options() const;
+  // predict_lazy's search after the arm-only rollouts: every particle's distances and the pairs
+  // that need full physics, per candidate on the pool (LazyPipeline::find), into pred.
   void find_lazy_pairs(const Belief& b, std::vector<PredictedBelief>& pred);
-  void gather_lazy_specs(const Belief& b, const std::vector<PredictedBelief>& pred,
-                         PlanStats& stats);
-  void take_lazy_rollouts(const Belief& b, std::vector<PredictedBelief>& pred, PlanStats& stats);
+  // The full rollouts of the lazy_ batch (lazy or naive) taken into the predictions.
+  void take_rollouts(const Belief& b, std::vector<PredictedBelief>& pred, PlanStats& stats);
   // The candidates' gains from pred_ over `b`, in parallel, into res.gains[c] for c in `which`.
   void gains_of(const Belief& b, const std::vector<PredictedBelief>& pred,
                 const std::vector<std::size_t>& which, PlanResult& res);
@@ -216,16 +216,10 @@ class Planner {
   DataPtr scratch_;  // kinematics for the candidates' IK
   // Buffers reused across iterations.
   std::vector<const JointTrajectory*> traj_;  // (candidates) the trajectories predicted along
-  PandaRolloutBuffers full_;
   ArmOnlyBuffers arm_;
-  std::vector<PandaRolloutSpec> specs_;
   std::vector<ArmOnlySpec> arm_specs_;
-  std::vector<std::size_t> spec_row_;    // (full specs) c * n + i
-  std::vector<std::size_t> spec_first_;  // (full specs) first sample of the touch window
-  LazyPredictor lazy_;
-  std::vector<LazyWorkspace> slot_lazy_;              // (slots)
-  std::vector<std::vector<LazyRollout>> lazy_pairs_;  // (candidates) particles that may touch
-  std::vector<std::vector<double>> slot_dist_;        // (slots) (samples x particles) distances
+  LazyPipeline lazy_;                           // the full-physics batch, lazy or naive
+  std::vector<std::vector<double>> slot_dist_;  // (slots) (samples x particles) distances
   std::vector<GainWorkspace> gain_ws_;
   CandidateWorkspace cand_ws_;
   std::vector<PredictedBelief> pred_;            // (candidates) the last predictions
