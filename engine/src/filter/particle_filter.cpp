@@ -93,9 +93,7 @@ PredictReport ParticleFilter::predict(Belief& b, const ExecutedMotion& motion,
   samples_ = n_samples;
   dist_.assign(n_samples * n, kNaN);
   status_.assign(n, RolloutStatus{});
-  specs_.clear();
-  spec_particle_.clear();
-  spec_sample_.clear();
+  lazy_.clear();
 
   // The arm alone: needed by the lazy mode and for the last robot configuration.
   const auto [arm, ai] = arm_only_rollout(motion, arm_only, opt, n_samples, report);
@@ -116,13 +114,13 @@ PredictReport ParticleFilter::predict(Belief& b, const ExecutedMotion& motion,
   } else {
     for (std::size_t i = 0; i < n; ++i) {
       if (!status_[i].valid()) continue;
-      specs_.push_back({&motion.commands, 0, motion.start, b.pose(i)});
-      spec_particle_.push_back(i);
-      spec_sample_.push_back(0);
+      PandaRolloutSpec spec{&motion.commands, 0, motion.start, b.pose(i)};
+      spec.end_at = steps;
+      lazy_.add(0, i, spec);
     }
   }
-  rollouts_.run(specs_, opt, full_);
-  report.full_physics = specs_.size();
+  lazy_.run(opt);
+  report.full_physics = lazy_.size();
   take_full_physics(b, lazy, steps, report);
   // An invalid particle has no distances: its likelihood will be -inf (dropped).
   for (std::size_t i = 0; i < n; ++i) {
@@ -174,49 +172,42 @@ void ParticleFilter::lazy_specs(const Belief& b, const ExecutedMotion& motion,
   const std::size_t n = b.size();
   eligible_.resize(n);
   for (std::size_t i = 0; i < n; ++i) eligible_[i] = status_[i].valid() ? 1 : 0;
-  const std::size_t period = cfg_.measurement.period_steps;
-  lazy_.find(arm, ai, n_samples, period, motion.commands.steps(), box_poses(b), dist_, eligible_,
-             near_data_.get(), lazy_ws_, lazy_pairs_);
-  for (const LazyRollout& r : lazy_pairs_) {
-    PandaRolloutSpec spec{&motion.commands, r.start_step, r.start, b.pose(r.particle)};
-    // Past the last interval that may hold a touch, an untouched box stays at rest.
-    spec.stop_if_untouched_at = r.stop_if_untouched_at;
-    specs_.push_back(spec);
-    spec_particle_.push_back(r.particle);
-    // The first sample the rollout writes (the window's first at the window-sample start);
-    // earlier ones keep the resting box's distances.
-    spec_sample_.push_back((r.start_step + period - 1) / period);
-  }
+  const std::size_t steps = motion.commands.steps();
+  // One motion, searched on this thread (near_data_: the step-exact start's kinematics).
+  lazy_.reserve(1, 1, n);
+  lazy_.find(0, 0, arm, ai, n_samples, cfg_.measurement.period_steps, steps, box_poses(b), dist_,
+             eligible_, near_data_.get());
+  // Past the last interval that may hold a touch, an untouched box stays at rest.
+  lazy_.add_found(0, motion.commands, steps, b);
 }
 
 void ParticleFilter::take_full_physics(Belief& b, bool lazy, std::size_t steps,
                                        PredictReport& report) {
   const std::size_t n = b.size();
   const std::size_t period = cfg_.measurement.period_steps;
-  const std::size_t n_samples = samples_;
-  for (std::size_t q = 0; q < specs_.size(); ++q) {
-    const std::size_t i = spec_particle_[q];
-    const RolloutStatus& st = full_.status[q];
+  const PandaRolloutBuffers& full = lazy_.full();
+  for (std::size_t q = 0; q < lazy_.size(); ++q) {
+    const LazyTake t = lazy_.take(q);
+    const std::size_t i = t.particle;
+    const RolloutStatus& st = t.status;
     status_[i] = st;
-    report.physics_steps += st.end_step - specs_[q].start_step + st.settled_steps;
+    report.physics_steps += t.physics_steps + st.settled_steps;
     if (!st.valid()) {
       ++report.invalid;
       continue;
     }
-    // The samples this rollout wrote: from its start to its (possibly early) end.
-    // A touched rollout that stopped early hit the early-stop force: it filled every later
-    // sample with the state where the robot stopped.
+    // A touched rollout that stopped early hit the early-stop force: the executed motion went
+    // on, so the prediction contradicts it (early_stop_penalty).
     const bool force_stopped = st.touched && st.end_step < steps;
     if (force_stopped && st.end_step + period < steps) stopped_early_[i] = 1;
-    const std::size_t s_end =
-        force_stopped ? n_samples - 1
-                      : std::min(n_samples - 1, static_cast<std::size_t>(st.end_step) / period);
-    for (std::size_t s = spec_sample_[q]; s <= s_end; ++s)
-      dist_[s * n + i] = full_.distance_at(q, s);
+    // The samples this rollout wrote; the others keep the resting box's distances.
+    for (std::size_t s = t.first_sample; s <= t.last_sample; ++s) {
+      dist_[s * n + i] = full.distance_at(q, s);
+    }
     if (st.touched) ++report.touched;
     // Lazy mode: an untouched box is at rest at its pose (its ~0.2 mm settling is ignored).
     if (!st.touched && lazy) continue;
-    const double* f = full_.final_box_pose.data() + q * kPoseSize;
+    const double* f = full.final_box_pose.data() + q * kPoseSize;
     const Pose before = b.pose(i);
     const Pose after{{f[0], f[1], f[2]}, {f[3], f[4], f[5], f[6]}};
     if (after.pos != before.pos || after.quat != before.quat) ++report.moved;

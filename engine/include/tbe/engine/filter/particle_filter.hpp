@@ -202,17 +202,11 @@ class ParticleFilter {
   PandaRollouts rollouts_;
   // Reused buffers.
   ArmOnlyBuffers arm_;
-  PandaRolloutBuffers full_;
-  std::vector<PandaRolloutSpec> specs_;
-  std::vector<std::size_t> spec_particle_;   // (n_specs) particle of each full-physics spec
-  std::vector<std::size_t> spec_sample_;     // (n_specs) first sample it wrote
   std::vector<double> dist_;                 // (S x N)
   std::vector<std::uint8_t> stopped_early_;  // (N) the prediction hit the early stop before
                                              //     the executed motion ended
-  LazyPredictor lazy_;                       // as touch_step_margin says
-  DataPtr near_data_;                        // touch_step_margin > 0: first_near_steps' scratch
-  LazyWorkspace lazy_ws_;
-  std::vector<LazyRollout> lazy_pairs_;         // the particles that need full physics
+  LazyPipeline lazy_;  // the full-physics batch (lazy or naive), as touch_step_margin says
+  DataPtr near_data_;  // touch_step_margin > 0: first_near_steps' scratch
   std::vector<std::uint8_t> eligible_;          // (N) finite poses
   std::vector<double> log_lik_;                 // (N)
   std::vector<RolloutStatus> status_;           // (N)
@@ -247,8 +241,8 @@ class ParticleFilter {
   std::vector<double> target_new_;  // (N) and at the proposals
   void record_motion(const ExecutedMotion& motion);
   // predict()'s parts: the arm-only rollout (own or the hint's; sets the end configuration and
-  // path), the lazy mode's full-physics specs, and the full rollouts' results taken into the
-  // belief and the distances.
+  // path), the lazy mode's full-physics batch (LazyPipeline), and the full rollouts' results
+  // taken into the belief and the distances.
   std::pair<const ArmOnlyBuffers*, std::size_t> arm_only_rollout(const ExecutedMotion& motion,
                                                                  ArmOnlyHint hint,
                                                                  const PandaRolloutOptions& opt,
