@@ -21,13 +21,14 @@
 //       what naive chooses (the tolerance of tests/engine/planning/test_planner.cpp). At 100 x 20
 //       naive takes several minutes; 25 x 5 on 1 thread is bench/regression.py's gate.
 //   BM_CorpusBreakdown/<particles>/<candidates>/<threads>    where lazy's time goes: its stages
-//       replayed with the public pieces (arm-only rollouts, LazyPredictor::find, full physics)
-//       and the full-physics pairs split by how they end (untouched at the window's end, touched
-//       and force-stopped, touched and run to the candidate's end), each kind timed alone, and
-//       what capping full physics 0.1 / 0.2 / 0.4 s after the first touch would leave; per plan,
-//       the time of the full physics after the first touch (after_touch_mean_s .. worst_s: what
-//       an exact prediction of the pushes cannot skip at this step cost; full_cpu_over_wall, how
-//       busy the threads were) beside the plans' own (plan_mean_s .. plan_worst_s).
+//       replayed with the public pieces (arm-only rollouts, tbe::LazyPipeline's find and full
+//       physics) and the full-physics pairs split by how they end (untouched at the window's
+//       end, touched and force-stopped, touched and run to the candidate's end), each kind timed
+//       alone, and what capping full physics 0.1 / 0.2 / 0.4 s after the first touch would
+//       leave; per plan, the time of the full physics after the first touch (after_touch_mean_s
+//       .. worst_s: what an exact prediction of the pushes cannot skip at this step cost;
+//       full_cpu_over_wall, how busy the threads were) beside the plans' own (plan_mean_s ..
+//       plan_worst_s).
 //   BM_CorpusVariant/<variant>                               a changed planner (early stop at
 //       5 N, pyramidal cones, 8 ms planning model, the solver's tolerance, iterations and kind,
 //       every particle moved 1 nm, the candidates screened on a share of the particles, also at
@@ -419,17 +420,15 @@ void BM_CorpusBreakdown(benchmark::State& state) {
   const tbe::PlannerConfig cfg = corpus_config(tbe::RolloutMode::lazy, candidates);
   tbe::Planner planner(scene, pool, cfg);
   tbe::PandaRollouts ro(scene, pool);
-  const tbe::LazyPredictor predictor(
+  tbe::LazyPipeline lazy(
       ro, {cfg.near_contact_margin, tbe::LazyStart::near_step, cfg.touch_step_margin});
   const std::size_t every = planner.eval_every();
   tbe::PlanResult res;
   tbe::ArmOnlyBuffers arm;
-  tbe::PandaRolloutBuffers full, part;
+  tbe::PandaRolloutBuffers part;
   std::vector<tbe::ArmOnlySpec> arm_specs;
-  std::vector<tbe::PandaRolloutSpec> specs, kind_specs[3];
-  std::vector<std::vector<tbe::LazyRollout>> pairs;
+  std::vector<tbe::PandaRolloutSpec> kind_specs[3];
   std::vector<std::vector<double>> dist(pool.slots());
-  std::vector<tbe::LazyWorkspace> ws(pool.slots());
   // Per entry: plan, arm, find, full (s); steps by kind; the kinds' times.
   enum Kind { untouched = 0, stopped = 1, pushed = 2 };
   struct Row {
@@ -470,33 +469,28 @@ void BM_CorpusBreakdown(benchmark::State& state) {
       ro.run_arm_only(arm_specs, arm_opt, arm);
       row.arm = seconds_since(t0);
       const tbe::kernels::BoxPoses boxes{b.x, b.y, b.z, b.qw, b.qx, b.qy, b.qz};
-      pairs.resize(C);
+      lazy.reserve(C, pool.slots(), n);
       t0 = clock_type::now();
       pool.for_each(C, [&](std::size_t c, std::size_t slot, mjData& d) {
-        pairs[c].clear();
         if (!arm.status[c].valid()) return;
         const std::size_t S = set[c].trajectory.steps() / every;
         dist[slot].resize((S + 1) * n);
-        predictor.find(arm, c, S + 1, every, S * every, boxes, dist[slot], {}, &d, ws[slot],
-                       pairs[c]);
+        lazy.find(c, slot, arm, c, S + 1, every, S * every, boxes, dist[slot], {}, &d);
       });
       row.find = seconds_since(t0);
-      specs.clear();
+      lazy.clear();
       for (std::size_t c = 0; c < C; ++c) {
-        for (const tbe::LazyRollout& r : pairs[c]) {
-          tbe::PandaRolloutSpec spec{&set[c].trajectory, r.start_step, r.start, b.pose(r.particle)};
-          spec.stop_if_untouched_at = r.stop_if_untouched_at;
-          spec.end_at = arm_specs[c].end_at;
-          specs.push_back(spec);
-        }
+        if (arm.status[c].valid()) lazy.add_found(c, set[c].trajectory, arm_specs[c].end_at, b);
       }
+      const auto specs = lazy.specs();
+      const tbe::PandaRolloutBuffers& full = lazy.full();
       row.pairs = static_cast<double>(specs.size());
       row.all_pairs = static_cast<double>(C * n);
       for (auto& v : kind_specs) v.clear();
       if (!specs.empty()) {
         t0 = clock_type::now();
         const double cpu0 = process_cpu_s();
-        ro.run(specs, opt, full);
+        lazy.run(opt);
         row.full = seconds_since(t0);
         row.full_cpu = process_cpu_s() - cpu0;
         for (std::size_t r = 0; r < specs.size(); ++r) {
