@@ -98,6 +98,16 @@ bool same_outputs(const PandaRolloutBuffers& a, const PandaRolloutBuffers& b) {
          same_bits(a.final_box_pose, b.final_box_pose) && same_bits(a.final_robot, b.final_robot);
 }
 
+// The Panda scene's rollouts on a pool of `threads`, and the push trajectory from its start.
+struct PushWorld {
+  explicit PushWorld(int threads)
+      : pool(panda_scene().model, threads), ro(panda_scene(), pool), tr(push_trajectory(start)) {}
+  RolloutPool pool;
+  PandaRollouts ro;
+  JointState start;
+  const JointTrajectory& tr;
+};
+
 std::vector<PandaRolloutSpec> push_specs(std::size_t count) {
   JointState start;
   const JointTrajectory& tr = push_trajectory(start);
@@ -662,10 +672,8 @@ TEST_CASE(
 TEST_CASE(
     "first_near_steps: the first step within the margin, as posing the hand step by step "
     "finds it, and touches in full physics start there") {
-  RolloutPool pool(panda_scene().model, 1);
-  PandaRollouts ro(panda_scene(), pool);
-  JointState start;
-  const JointTrajectory& tr = push_trajectory(start);
+  PushWorld w(1);
+  auto& [pool, ro, start, tr] = w;
   const ArmOnlySpec spec{&tr, 0, start};
   PandaRolloutOptions opt;
   opt.record_steps = true;
@@ -755,10 +763,8 @@ TEST_CASE(
 TEST_CASE(
     "lazy pipeline: one batch of the motions' found pairs in order, and the samples each "
     "rollout wrote") {
-  RolloutPool pool(panda_scene().model, 2);
-  PandaRollouts ro(panda_scene(), pool);
-  JointState start;
-  const JointTrajectory& tr = push_trajectory(start);
+  PushWorld w(2);
+  auto& [pool, ro, start, tr] = w;
   const std::size_t every = 10;
   // Two motions along the push: all of it and its first 60 %.
   const std::size_t T = tr.steps() / every * every;
