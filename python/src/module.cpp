@@ -1,7 +1,12 @@
-// `import tbe`: the module, its exception types and the checks of numpy arguments.
+// `import tbe`: the module, its exception types, the checks of numpy arguments and the guard
+// on objects made without __init__.
+#include <array>
 #include <cmath>
+#include <cstddef>
 #include <stdexcept>
 #include <string>
+#include <unordered_set>
+#include <utility>
 
 #include "common.hpp"
 #include "tbe/engine/core/errors.hpp"
@@ -45,6 +50,51 @@ void check_contiguous(const py::array& a, const char* name) {
     throw InputError(std::string(name) +
                      " must be C-contiguous (a strided view would need a copy; use "
                      "numpy.ascontiguousarray)");
+  }
+}
+
+// The guard on uninitialised objects. cls.__new__(cls) makes an object whose __init__ never ran:
+// it holds no C++ value, and pybind11 2.10, the first time a method or an argument reads it,
+// allocates one with the type's operator_new and uses that memory as the value, never
+// constructed (type_caster_generic::load_value) -- a crash, or garbage. Every class the module
+// registers gets, as that operator_new, refuse_uninitialised<I>: it allocates nothing and throws
+// a TypeError naming the class (slot I of guarded_names), which pybind11's dispatcher raises. It
+// is the only use pybind11 makes of operator_new; __init__ (py::init) allocates with new.
+constexpr std::size_t kGuardSlots = 64;
+std::array<std::string, kGuardSlots> guarded_names;
+
+template <std::size_t I>
+void* refuse_uninitialised(std::size_t /*size*/) {
+  throw py::type_error(guarded_names[I] +
+                       ": uninitialised object (made by __new__ without __init__); it holds no "
+                       "value to read");
+}
+
+template <std::size_t... I>
+constexpr std::array<void* (*)(std::size_t), sizeof...(I)> refusers(std::index_sequence<I...>) {
+  return {&refuse_uninitialised<I>...};
+}
+
+std::unordered_set<py::detail::type_info*> registered_classes() {
+  std::unordered_set<py::detail::type_info*> out;
+  for (const auto& entry : py::detail::get_internals().registered_types_cpp) {
+    out.insert(entry.second);
+  }
+  return out;
+}
+
+// Guards every class registered since `before` (the module's, whatever bind_* added).
+void guard_uninitialised(const std::unordered_set<py::detail::type_info*>& before) {
+  static constexpr auto slots = refusers(std::make_index_sequence<kGuardSlots>());
+  std::size_t used = 0;
+  for (py::detail::type_info* info : registered_classes()) {
+    if (before.count(info) != 0) continue;
+    if (used == kGuardSlots) py::pybind11_fail("tbe: more bound classes than kGuardSlots");
+    const py::handle cls(reinterpret_cast<PyObject*>(info->type));
+    std::string module = py::str(cls.attr("__module__"));
+    if (module.rfind("tbe._tbe", 0) == 0) module = "tbe" + module.substr(8);
+    guarded_names[used] = module + "." + py::str(cls.attr("__qualname__")).cast<std::string>();
+    info->operator_new = slots[used++];
   }
 }
 
@@ -143,8 +193,10 @@ PYBIND11_MODULE(_tbe, m) {
     }
   });
 
+  const auto before = registered_classes();
   bind_belief(m);
   bind_planning(m);
   bind_kernels(m);
   bind_episode(m);
+  guard_uninitialised(before);  // every class just registered, whichever file bound it
 }
