@@ -112,7 +112,8 @@ void bind_episode(py::module_& m) {
   m.def(
       "_run_simulated_episode",
       [](const PandaScene& scene, const SimulatedEpisodeConfig& cfg, std::uint64_t seed,
-         int episode, int threads, const py::object& record) {
+         int episode, const py::object& threads, const py::object& record) {
+        const int n = threads_arg(threads);
         validate(cfg.episode);
         const Rng rng =
             episode >= 0 ? Rng(seed).split(static_cast<std::uint64_t>(episode)) : Rng(seed);
@@ -128,11 +129,16 @@ void bind_episode(py::module_& m) {
           if (PyErr_CheckSignals() != 0) throw py::error_already_set();
         };
         py::gil_scoped_release release;
-        return run_simulated_episode(scene, cfg, truth, rng, threads, on_iteration,
+        return run_simulated_episode(scene, cfg, truth, rng, n, on_iteration,
                                      log ? &log->trace() : nullptr);
       },
       py::arg("scene"), py::arg("config"), py::arg("seed"), py::arg("episode"), py::arg("threads"),
       py::arg("record"));
+  // run_simulated_episode checks threads with this before it reads the config keys, as Planner
+  // and ParticleFilter do.
+  m.def(
+      "_threads_arg", [](const py::object& threads) { return threads_arg(threads); },
+      py::arg("threads"));
   bind_experiments(m);
 }
 

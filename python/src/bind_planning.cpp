@@ -311,11 +311,13 @@ tbe.InputError naming it. Config.from_yaml(path) reads a file. Every key is a pr
 Planner(scene, config=None, *, threads=0, **keys): `scene` is the planning model (e.g.
 PandaScene.load().with_timestep(0.004), as the episode does); config a tbe.Config or a dict of
 YAML keys, keyword arguments on top. The planner owns a copy of the scene and its rollout pool
-(threads: 0 = all cores). plan() releases the GIL; one call at a time per Planner.)")
-      .def(py::init([](const PandaScene& scene, const py::object& config, int threads,
+(threads: 0 = all cores, at most 1024, checked first). plan() releases the GIL; one call at a
+time per Planner.)")
+      .def(py::init([](const PandaScene& scene, const py::object& config, const py::object& threads,
                        const py::kwargs& kw) {
+             const int n = threads_arg(threads);
              SimulatedEpisodeConfig c = config_of(config, kw);
-             return std::make_unique<PyPlanner>(scene, std::move(c), threads);
+             return std::make_unique<PyPlanner>(scene, std::move(c), n);
            }),
            py::arg("scene"), py::arg("config") = py::none(), py::kw_only(), py::arg("threads") = 0)
       .def(
@@ -363,10 +365,11 @@ uint8 contact readings, K = steps / period steps; end the measured final JointSt
 ParticleFilter(scene, config=None, *, threads=0, **keys): scene the filter's model (the
 planner's); the measurement period (config key measurement_period) must be a whole number of its
 timesteps. predict/update/step change the belief in place (its numpy views stay valid) with the
-GIL released.)")
-      .def(py::init([](const PandaScene& scene, const py::object& config, int threads,
+GIL released. threads: as Planner's.)")
+      .def(py::init([](const PandaScene& scene, const py::object& config, const py::object& threads,
                        const py::kwargs& kw) {
-             return std::make_unique<PyFilter>(scene, config_of(config, kw), threads);
+             const int n = threads_arg(threads);
+             return std::make_unique<PyFilter>(scene, config_of(config, kw), n);
            }),
            py::arg("scene"), py::arg("config") = py::none(), py::kw_only(), py::arg("threads") = 0)
       .def_property_readonly(

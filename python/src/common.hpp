@@ -40,6 +40,12 @@ py::array_t<double> copy_of(const double* src, std::initializer_list<py::ssize_t
 // A writable 1-D numpy view of `column`, keeping `owner` (the Python object holding it) alive.
 py::array column_view(AlignedVector& column, const py::handle& owner);
 
+// The most worker threads a `threads` argument may ask for: the CLI's --threads bound.
+inline constexpr int kMaxThreads = 1024;
+// A `threads` argument as an int in [0, kMaxThreads] (0: all cores). Anything else (not an
+// integer, negative, above the bound) is a one-line tbe::InputError naming threads and the bound.
+int threads_arg(const py::handle& threads);
+
 // Runs `f` with the GIL released.
 template <class F>
 decltype(auto) without_gil(F&& f) {

@@ -140,6 +140,23 @@ py::array bytes(const py::handle& obj, const char* name) {
   return a;
 }
 
+int threads_arg(const py::handle& threads) {
+  const std::string bound =
+      "threads must be an integer in [0, " + std::to_string(kMaxThreads) + "] (0: all cores), not ";
+  const py::object index = py::reinterpret_steal<py::object>(PyNumber_Index(threads.ptr()));
+  if (!index) {
+    PyErr_Clear();
+    std::string shown = py::repr(threads);
+    if (shown.size() > 40) shown = shown.substr(0, 37) + "...";
+    throw InputError(bound + shown);
+  }
+  int overflow = 0;
+  const long long n = PyLong_AsLongLongAndOverflow(index.ptr(), &overflow);
+  if (overflow != 0) throw InputError(bound + "an integer beyond 64 bits");
+  if (n < 0 || n > kMaxThreads) throw InputError(bound + std::to_string(n));
+  return static_cast<int>(n);
+}
+
 py::array_t<double> copy_of(const double* src, std::initializer_list<py::ssize_t> shape) {
   py::array_t<double> out{std::vector<py::ssize_t>(shape)};
   std::copy_n(src, out.size(), out.mutable_data());

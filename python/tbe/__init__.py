@@ -9,7 +9,7 @@ import numpy as _np
 
 from ._tbe import *  # noqa: F401,F403
 from ._tbe import __version__, kernels  # noqa: F401
-from ._tbe import _run_simulated_episode, Config, PandaScene
+from ._tbe import _run_simulated_episode, _threads_arg, Config, PandaScene
 
 # Fields of a record (a line of `tbe_sim --log`) given as numpy arrays, with their row width.
 _ARRAYS = {"z": None, "belief": 5, "initial_belief": 5, "executed_tcp_path": 3,
@@ -66,11 +66,12 @@ def run_simulated_episode(scene=None, config=None, seed=1, on_iteration=None, *,
     scene: a PandaScene (default: the shipped scene); config: a tbe.Config or a dict of YAML keys,
     keyword arguments on top; episode >= 0: episode E of `tbe_sim experiment grasp --seed seed`.
     on_iteration(record) is called after each iteration with an IterationRecord, holding the GIL
-    (the engine runs without it). Ctrl-C stops the episode at the next iteration. Returns an
-    EpisodeResult.
+    (the engine runs without it). Ctrl-C stops the episode at the next iteration. threads: 0 =
+    all cores, at most 1024. Returns an EpisodeResult.
     """
+    threads = _threads_arg(threads)  # first, as Planner and ParticleFilter check it
     if scene is None:
         scene = PandaScene.load()
     config = Config(config, **keys)
     record = None if on_iteration is None else (lambda line: on_iteration(IterationRecord(line)))
-    return _run_simulated_episode(scene, config, int(seed), int(episode), int(threads), record)
+    return _run_simulated_episode(scene, config, int(seed), int(episode), threads, record)

@@ -1,0 +1,40 @@
+"""Arguments every Python surface checks alike: `threads` (the CLI's [0, 1024]) and paths (whole,
+a NUL byte refused, never cut short)."""
+
+import os
+
+import numpy as np
+import pytest
+
+import tbe
+
+THREADS = r"^threads must be an integer in \[0, 1024\] \(0: all cores\), not "
+
+# Every surface that takes threads, as a call of one argument.
+SURFACES = {
+    "Planner": lambda scene, t, **k: tbe.Planner(scene, threads=t, **k),
+    "ParticleFilter": lambda scene, t, **k: tbe.ParticleFilter(scene, threads=t, **k),
+    "run_simulated_episode": lambda scene, t, **k: tbe.run_simulated_episode(scene, threads=t, **k),
+}
+
+
+@pytest.mark.parametrize("surface", SURFACES)
+@pytest.mark.parametrize("threads", [1025, 4096, 2**31, 2**80, -1, -2**80, 2.5, "4", None])
+def test_threads_outside_the_cli_range_is_an_input_error(scene, surface, threads):
+    with pytest.raises(tbe.InputError, match=THREADS) as e:
+        SURFACES[surface](scene, threads)
+    assert "\n" not in str(e.value)
+
+
+@pytest.mark.parametrize("surface", SURFACES)
+@pytest.mark.parametrize("threads", [0, 1024, np.int64(1024), True])
+def test_threads_inside_the_range_passes_the_check(scene, surface, threads):
+    # The check comes first: with a bad key too, the key's error is what is raised, so the
+    # bound itself is seen to pass without building 1,024 workers.
+    with pytest.raises(tbe.InputError, match="unknown key 'particle'"):
+        SURFACES[surface](scene, threads, particle=3)
+
+
+def test_threads_are_used(scene):
+    assert tbe.Planner(scene, threads=2).threads == 2
+    assert tbe.Planner(scene, threads=np.int32(1)).threads == 1
