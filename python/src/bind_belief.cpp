@@ -138,11 +138,11 @@ void bind_belief(py::module_& m) {
           "load",
           [](const py::object& path) {
             const std::filesystem::path p =
-                path.is_none() ? default_scene_dir() / "panda_box.xml"
-                               : std::filesystem::path(py::str(path).cast<std::string>());
+                path.is_none() ? default_scene_dir() / "panda_box.xml" : path_arg(path);
             return without_gil([&] { return PandaScene::load(p); });
           },
-          py::arg("path") = py::none(), "Loads `path` (default: the shipped scenes/panda_box.xml).")
+          py::arg("path") = py::none(),
+          "Loads `path` (str, bytes or os.PathLike; default: the shipped scenes/panda_box.xml).")
       .def(
           "with_timestep", [](const PandaScene& s, double dt) { return with_timestep(s, dt); },
           py::arg("dt"), "A copy whose model steps at dt seconds (0 < dt <= 0.02).")

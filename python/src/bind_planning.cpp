@@ -172,8 +172,8 @@ tbe.InputError naming it. Config.from_yaml(path) reads a file. Every key is a pr
            }),
            py::arg("mapping") = py::none())
       .def_static(
-          "from_yaml", [](const std::string& path) { return load_simulated_config(path); },
-          py::arg("path"))
+          "from_yaml", [](const py::object& path) { return load_simulated_config(path_arg(path)); },
+          py::arg("path"), "Reads a YAML file of config keys (path: str, bytes or os.PathLike).")
       .def(
           "to_yaml",
           [](const SimulatedEpisodeConfig& c) {

@@ -7,6 +7,7 @@
 #include <pybind11/stl.h>
 
 #include <cstddef>
+#include <filesystem>
 #include <initializer_list>
 #include <string>
 
@@ -45,6 +46,11 @@ inline constexpr int kMaxThreads = 1024;
 // A `threads` argument as an int in [0, kMaxThreads] (0: all cores). Anything else (not an
 // integer, negative, above the bound) is a one-line tbe::InputError naming threads and the bound.
 int threads_arg(const py::handle& threads);
+
+// A path argument (str, bytes or os.PathLike) as os.fsencode gives its bytes, whole: a NUL byte
+// stays in it, for the engine's loaders to refuse (a C path would end there: another file,
+// silently). Anything else is os.fsencode's TypeError.
+std::filesystem::path path_arg(const py::handle& path);
 
 // Runs `f` with the GIL released.
 template <class F>

@@ -157,6 +157,11 @@ int threads_arg(const py::handle& threads) {
   return static_cast<int>(n);
 }
 
+std::filesystem::path path_arg(const py::handle& path) {
+  const py::bytes encoded = py::module_::import("os").attr("fsencode")(path);
+  return std::filesystem::path(static_cast<std::string>(encoded));  // the size, not strlen
+}
+
 py::array_t<double> copy_of(const double* src, std::initializer_list<py::ssize_t> shape) {
   py::array_t<double> out{std::vector<py::ssize_t>(shape)};
   std::copy_n(src, out.size(), out.mutable_data());

@@ -142,6 +142,10 @@ void validate_finite(const mjModel& m, const std::string& name) {
 
 ModelPtr load_model(const std::filesystem::path& path) {
   const std::string name = path.string();
+  // The OS and MuJoCo read a path up to its first NUL: it would name another file, silently.
+  if (name.find('\0') != std::string::npos) {
+    throw SceneError("a scene path must not hold a NUL byte");
+  }
   std::error_code ec;
   const auto status = std::filesystem::status(path, ec);
   if (ec || !std::filesystem::exists(status)) throw SceneError(name + ": no such file");
