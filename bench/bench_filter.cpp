@@ -28,6 +28,15 @@ const PandaScene& scene() {
   return test::panda_scene();
 }
 
+// The motions' world: readings every 10 ms of the 1 ms scene, no settle hold after the motion.
+WorldModel bench_world() {
+  WorldModel w;
+  w.time.planning_dt = 0.001;
+  w.time.measurement_period = 0.010;
+  w.time.settle_time = 0.0;
+  return w;
+}
+
 // One filter update after one of the motions, with the measurements of the true box.
 void BM_FilterStep(benchmark::State& state) {
   const int threads = static_cast<int>(state.range(0));
@@ -39,7 +48,7 @@ void BM_FilterStep(benchmark::State& state) {
   ParticleFilterConfig cfg;
   cfg.mode = naive ? PredictMode::naive : PredictMode::lazy;
   if (step_exact) cfg.touch_step_margin = 0.001;
-  ParticleFilter pf(scene(), pool, cfg);
+  ParticleFilter pf(scene(), pool, cfg, bench_world());
   ExecutedMotion em;
   em.start = mo.start;
   em.commands = mo.tr;

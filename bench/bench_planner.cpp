@@ -255,19 +255,26 @@ void latency_counters(benchmark::State& state, const std::string& prefix,
   state.counters[prefix + "worst_s"] = t.empty() ? 0.0 : *std::max_element(t.begin(), t.end());
 }
 
-tbe::PlannerConfig corpus_config(tbe::RolloutMode mode, std::size_t candidates) {
-  // The episodes' planner: EpisodeConfig::planner's defaults, or their config's keys.
-  static const tbe::PlannerConfig base = [] {
+// The episodes' configuration: the defaults, or their config's keys.
+const tbe::EpisodeConfig& corpus_episode() {
+  static const tbe::EpisodeConfig episode = [] {
     const std::string& yaml = tbe::bench::in_episode_corpus_config();
-    if (yaml.empty()) return tbe::PlannerConfig{};
+    if (yaml.empty()) return tbe::EpisodeConfig{};
     try {
-      return tbe::parse_simulated_config(yaml, "the corpus's config lines").episode.planner;
+      return tbe::parse_simulated_config(yaml, "the corpus's config lines").episode;
     } catch (const std::exception& e) {
       std::fprintf(stderr, "tbe_bench_planner: %s\n", e.what());
       std::exit(1);
     }
   }();
-  tbe::PlannerConfig cfg = base;
+  return episode;
+}
+
+// The episodes' world model (their early stop, contact model, margins, evaluation period).
+const tbe::WorldModel& corpus_world() { return corpus_episode().world; }
+
+tbe::PlannerConfig corpus_config(tbe::RolloutMode mode, std::size_t candidates) {
+  tbe::PlannerConfig cfg = corpus_episode().planner;
   cfg.rollout = mode;
   cfg.candidates.count = candidates;
   return cfg;
@@ -282,7 +289,7 @@ void BM_Corpus(benchmark::State& state) {
   const std::vector<tbe::Belief> beliefs = corpus_beliefs(particles);
   const auto& scene = planning_scene();
   tbe::RolloutPool pool(scene.model, threads);
-  tbe::Planner planner(scene, pool, corpus_config(mode, candidates));
+  tbe::Planner planner(scene, pool, corpus_config(mode, candidates), corpus_world());
   tbe::PlanResult res;
   planner.plan(beliefs[0], corpus[0].start, tbe::bench::plan_rng(corpus[0]), res);  // warm-up
   std::vector<double> t;
@@ -336,8 +343,10 @@ void BM_CorpusRatio(benchmark::State& state) {
   const std::vector<tbe::Belief> beliefs = corpus_beliefs(particles);
   const auto& scene = planning_scene();
   tbe::RolloutPool pool(scene.model, threads);
-  tbe::Planner naive(scene, pool, corpus_config(tbe::RolloutMode::naive, candidates));
-  tbe::Planner lazy(scene, pool, corpus_config(tbe::RolloutMode::lazy, candidates));
+  tbe::Planner naive(scene, pool, corpus_config(tbe::RolloutMode::naive, candidates),
+                     corpus_world());
+  tbe::Planner lazy(scene, pool, corpus_config(tbe::RolloutMode::lazy, candidates),
+                    corpus_world());
   tbe::PlanResult rn, rl;
   lazy.plan(beliefs[0], corpus[0].start, tbe::bench::plan_rng(corpus[0]), rl);  // warm-up
   std::vector<double> tn, tl;
@@ -419,10 +428,10 @@ void BM_CorpusBreakdown(benchmark::State& state) {
   const auto& scene = planning_scene();
   tbe::RolloutPool pool(scene.model, threads);
   const tbe::PlannerConfig cfg = corpus_config(tbe::RolloutMode::lazy, candidates);
-  tbe::Planner planner(scene, pool, cfg);
+  tbe::Planner planner(scene, pool, cfg, corpus_world());
   tbe::PandaRollouts ro(scene, pool);
   tbe::LazyPipeline lazy(
-      ro, {cfg.near_contact_margin, tbe::LazyStart::near_step, cfg.touch_step_margin});
+      ro, {corpus_world().near_contact_margin, tbe::LazyStart::near_step, cfg.touch_step_margin});
   const std::size_t every = planner.eval_every();
   tbe::PlanResult res;
   tbe::ArmOnlyBuffers arm;
@@ -458,7 +467,7 @@ void BM_CorpusBreakdown(benchmark::State& state) {
       opt.sample_every = every;
       opt.steps = 0;
       for (const auto& c : set) opt.steps = std::max(opt.steps, c.trajectory.steps());
-      opt.stop_force = cfg.stop_force;
+      opt.stop_force = tbe::modelled_stop_force(corpus_world());
       arm_specs.resize(C);
       for (std::size_t c = 0; c < C; ++c) {
         arm_specs[c] = {&set[c].trajectory, 0, e.start, set[c].trajectory.steps() / every * every};
@@ -634,6 +643,8 @@ struct CorpusVariant {
   const char* name;
   // Edits the variant's planner config (the corpus's, unscreened).
   std::function<void(tbe::PlannerConfig&)> planner = {};
+  // Edits the variant's world model (the corpus's).
+  std::function<void(tbe::WorldModel&)> world = {};
   // Edits the variant's own copy of the planning model (before any pool holds it).
   std::function<void(mjModel&)> model = {};
   // Edits every belief the variant plans on (not the reference's).
@@ -647,8 +658,8 @@ struct CorpusVariant {
 std::function<void(tbe::PlannerConfig&)> screen(std::size_t particles, std::size_t keep) {
   return [=](tbe::PlannerConfig& c) { c.strategy = tbe::PlanStrategy::screened(particles, keep); };
 }
-std::function<void(tbe::PlannerConfig&)> stop_at(double newtons) {
-  return [=](tbe::PlannerConfig& c) { c.stop_force = newtons; };
+std::function<void(tbe::WorldModel&)> stop_at(double newtons) {
+  return [=](tbe::WorldModel& w) { w.stop_force = newtons; };
 }
 std::function<void(tbe::PlannerConfig&)> step_margin(double m) {
   return [=](tbe::PlannerConfig& c) { c.touch_step_margin = m; };
@@ -657,13 +668,13 @@ void add_to_x(tbe::Belief& b, double dx) {
   for (double& x : b.x) x += dx;
 }
 
-// Row 0 is the default itself (not registered). The early stop's rows change the planner alone
-// (the YAML key early_stop_force moves robot, planner and filter together, which a corpus of the
-// 10 N robot's beliefs cannot show).
+// Row 0 is the default itself (not registered). The early stop's rows change the planner's world
+// alone (the YAML key early_stop_force moves robot, planner and filter together, which a corpus
+// of the 10 N robot's beliefs cannot show).
 const std::vector<CorpusVariant>& corpus_variants() {
   static const std::vector<CorpusVariant> rows = {
       {.name = "default"},
-      {.name = "stop at 5 N", .planner = stop_at(5.0)},
+      {.name = "stop at 5 N", .world = stop_at(5.0)},
       {.name = "pyramidal cones", .model = [](mjModel& m) { m.opt.cone = mjCONE_PYRAMIDAL; }},
       // Candidates sampled at 8 ms, evaluation every 5 steps.
       {.name = "planning dt 8 ms", .timestep = 0.008},
@@ -682,8 +693,8 @@ const std::vector<CorpusVariant>& corpus_variants() {
       {.name = "broadphase (mjCOL_DYNAMIC)",
        .model = [](mjModel& m) { m.opt.collision = mjCOL_DYNAMIC; }},
       {.name = "sparse Jacobian", .model = [](mjModel& m) { m.opt.jacobian = mjJAC_SPARSE; }},
-      {.name = "stop at 3 N", .planner = stop_at(3.0)},
-      {.name = "stop at 2 N", .planner = stop_at(2.0)},
+      {.name = "stop at 3 N", .world = stop_at(3.0)},
+      {.name = "stop at 2 N", .world = stop_at(2.0)},
       {.name = "screen 25 particles, keep 4", .planner = screen(25, 4)},
       {.name = "screen 25 particles, keep 2", .planner = screen(25, 2)},
       {.name = "screen 34 particles, keep 3", .planner = screen(34, 3)},
@@ -720,8 +731,10 @@ void BM_CorpusVariant(benchmark::State& state) {
   }
   const std::vector<tbe::Belief>& var_beliefs = row.belief ? edited : beliefs;
   tbe::RolloutPool ref_pool(ref_scene.model, 2), pool(scene.model, 2);
-  tbe::Planner ref(ref_scene, ref_pool, ref_cfg);
-  tbe::Planner var(scene, pool, cfg);
+  tbe::WorldModel world = corpus_world();
+  if (row.world) row.world(world);
+  tbe::Planner ref(ref_scene, ref_pool, ref_cfg, corpus_world());
+  tbe::Planner var(scene, pool, cfg, world);
   tbe::PlanResult rr, rv;
   var.plan(var_beliefs[0], corpus[0].start, tbe::bench::plan_rng(corpus[0]), rv);  // warm-up
   std::vector<double> tr, tv;

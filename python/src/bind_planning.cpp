@@ -65,7 +65,7 @@ struct PyPlanner {
   PyPlanner(PandaScene s, SimulatedEpisodeConfig c, int threads)
       : scene(std::move(s)), config(std::move(c)) {
     pool = std::make_unique<RolloutPool>(scene.model, threads);
-    planner = std::make_unique<Planner>(scene, *pool, config.episode.planner);
+    planner = std::make_unique<Planner>(scene, *pool, config.episode.planner, config.episode.world);
   }
 };
 
@@ -75,16 +75,8 @@ struct PyFilter {
   std::unique_ptr<ParticleFilter> filter;
 
   PyFilter(PandaScene s, const SimulatedEpisodeConfig& c, int threads) : scene(std::move(s)) {
-    const double dt = scene.model->opt.timestep;
-    const ParticleFilterConfig fc = episode_filter_config(c.episode, dt);
-    const double steps = c.episode.world.time.measurement_period / dt;
-    if (fc.measurement.period_steps == 0 || std::abs(steps - std::round(steps)) > 1e-6) {
-      throw InputError(
-          "ParticleFilter: measurement_period must be a whole number of the scene's "
-          "timesteps");
-    }
     pool = std::make_unique<RolloutPool>(scene.model, threads);
-    filter = std::make_unique<ParticleFilter>(scene, *pool, fc);
+    filter = std::make_unique<ParticleFilter>(scene, *pool, c.episode.filter, c.episode.world);
   }
 };
 
@@ -374,7 +366,7 @@ GIL released. threads: as Planner's.)")
            py::arg("scene"), py::arg("config") = py::none(), py::kw_only(), py::arg("threads") = 0)
       .def_property_readonly(
           "period_steps",
-          [](const PyFilter& f) { return f.filter->config().measurement.period_steps; })
+          [](const PyFilter& f) { return f.filter->measurement().period_steps; })
       .def(
           "set_prior", [](PyFilter& f, const PriorConfig& p) { f.filter->set_prior(p); },
           py::arg("prior"))

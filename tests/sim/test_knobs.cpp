@@ -136,15 +136,16 @@ TEST_CASE("knobs: a second document, a NUL in a path and a FIFO are one-line err
 TEST_CASE("world model: measurement_model binary reaches the planner's gain, not only the filter") {
   const tbe::EpisodeConfig binary =
       tbe::parse_episode_config("measurement_model: binary\n", "cfg.yaml");
-  CHECK(tbe::episode_planner_config(binary).gain.model == tbe::kernels::ContactModel::binary);
-  CHECK(tbe::episode_filter_config(binary, 0.004).measurement.model ==
-        tbe::kernels::ContactModel::binary);
-  // And the plan's gains change with it.
   const tbe::PandaScene scene =
       tbe::with_timestep(tbe::test::panda_scene(), binary.world.time.planning_dt);
   tbe::RolloutPool pool(scene.model, 2);
+  // The filter and the planner read the one world model they are given.
+  const tbe::ParticleFilter filter(scene, pool, binary.filter, binary.world);
+  CHECK(filter.measurement().model == tbe::kernels::ContactModel::binary);
+  CHECK(filter.measurement().period_steps == 5);  // 20 ms at 4 ms
   const auto gains = [&](const tbe::EpisodeConfig& c) {
-    tbe::Planner planner(scene, pool, tbe::episode_planner_config(c));
+    tbe::Planner planner(scene, pool, c.planner, c.world);
+    CHECK(planner.world().contact.model == c.world.contact.model);
     const tbe::Rng rng(1);
     const tbe::Belief b = tbe::sample_prior(tbe::bimodal_prior(tbe::nominal_box_pose(scene)), 40,
                                             rng.split(tbe::RngPurpose::prior));
@@ -154,8 +155,4 @@ TEST_CASE("world model: measurement_model binary reaches the planner's gain, not
     return g;
   };
   CHECK(gains(binary) != gains(tbe::EpisodeConfig{}));
-  // One early stop for the robot, the planner and the filter.
-  const tbe::EpisodeConfig stop = tbe::parse_episode_config("early_stop_force: 4\n", "cfg.yaml");
-  CHECK(tbe::episode_planner_config(stop).stop_force == 4.0);
-  CHECK(tbe::episode_filter_config(stop, 0.004).stop_force == 4.0);
 }

@@ -38,12 +38,12 @@ void run_plan(const PlanOptions& o) {
   const EpisodeConfig ec = o.knobs->config().episode;
   const PandaScene world = PandaScene::load(path);
   const PandaScene scene = with_timestep(world, ec.world.time.planning_dt);
-  PlannerConfig cfg = episode_planner_config(ec);
+  PlannerConfig cfg = ec.planner;
   const std::size_t particles = ec.particles;
   const auto& half = scene.index.box_half_size;
   cfg.gain.yaw_scale = std::max({half[0], half[1], half[2]});
   RolloutPool pool(scene.model, o.threads);
-  Planner planner(scene, pool, cfg);
+  Planner planner(scene, pool, cfg, ec.world);
   const Rng rng(o.seed);
   const Belief belief =
       sample_prior(bimodal_prior(nominal_box_pose(scene)), particles, rng.split(RngPurpose::prior));

@@ -29,6 +29,10 @@ std::size_t TimeGrid::settle_steps(double dt) const {
   return steps(settle_time, dt);
 }
 
+double modelled_stop_force(const WorldModel& w) {
+  return std::isinf(w.stop_force) ? 0.0 : w.stop_force;
+}
+
 void validate(const WorldModel& w) {
   try {
     kernels::validate(w.contact.params);
@@ -38,7 +42,9 @@ void validate(const WorldModel& w) {
   const auto positive = [](double v, const char* name) {
     if (!std::isfinite(v) || !(v > 0)) throw InputError(std::string(name) + " must be positive");
   };
-  positive(w.stop_force, "early_stop_force");
+  if (std::isnan(w.stop_force) || !(w.stop_force > 0)) {
+    throw InputError("early_stop_force must be positive (+inf: none)");
+  }
   if (!std::isfinite(w.near_contact_margin) || w.near_contact_margin < 0) {
     throw InputError("near_contact_margin must be finite and >= 0");
   }

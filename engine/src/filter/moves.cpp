@@ -65,7 +65,7 @@ void ParticleFilter::move_target(const Belief& c, std::span<double> out) {
   const std::size_t P = rollouts_.primitive_count();
   const std::size_t first = history_.size() - std::min(history_.size(), cfg_.resample.move_history);
   score_dist_.resize(c.size());
-  MeasurementConfig smooth = cfg_.measurement;
+  MeasurementConfig smooth = measurement_;
   smooth.model = kernels::ContactModel::smooth;
   for (std::size_t h = first; h < history_.size(); ++h) {
     const PastMotion& past = history_[h];

@@ -26,23 +26,38 @@ std::string_view to_string(ResampleKind k) noexcept {
   return "none";
 }
 
-ParticleFilter::ParticleFilter(const PandaScene& scene, RolloutPool& pool, ParticleFilterConfig cfg)
-    : cfg_(std::move(cfg)),
-      rollouts_(scene, pool),
-      lazy_(rollouts_,
-            {cfg_.near_contact_margin,
-             cfg_.touch_step_margin > 0 ? LazyStart::near_step : LazyStart::window_sample,
-             cfg_.touch_step_margin}) {
-  if (cfg_.measurement.period_steps == 0) {
-    throw InputError("ParticleFilter: the measurement period must be >= 1 step");
-  }
+namespace {
+
+// The update's measurement configuration: the world's contact model and period, in steps of dt.
+MeasurementConfig measurement_of(const WorldModel& w, ReadingGrouping grouping, double dt) {
   try {
-    kernels::validate(cfg_.measurement.params);
-  } catch (const std::invalid_argument& e) {
+    validate(w);
+  } catch (const InputError& e) {
     throw InputError(std::string("ParticleFilter: ") + e.what());
   }
-  if (!(cfg_.near_contact_margin > 0) || !std::isfinite(cfg_.near_contact_margin)) {
-    throw InputError("ParticleFilter: near_contact_margin must be finite and > 0");
+  const double steps = w.time.measurement_period / dt;
+  if (!(std::abs(steps - std::round(steps)) <= 1e-6) || std::round(steps) < 1) {
+    throw InputError(
+        "ParticleFilter: measurement_period must be a whole number of the scene's timesteps");
+  }
+  return {w.contact.model, w.contact.params, w.time.measurement_steps(dt), grouping};
+}
+
+}  // namespace
+
+ParticleFilter::ParticleFilter(const PandaScene& scene, RolloutPool& pool, ParticleFilterConfig cfg,
+                               const WorldModel& world)
+    : cfg_(std::move(cfg)),
+      world_(world),
+      measurement_(measurement_of(world_, cfg_.grouping, scene.model->opt.timestep)),
+      settle_steps_(world_.time.settle_steps(scene.model->opt.timestep)),
+      rollouts_(scene, pool),
+      lazy_(rollouts_,
+            {world_.near_contact_margin,
+             cfg_.touch_step_margin > 0 ? LazyStart::near_step : LazyStart::window_sample,
+             cfg_.touch_step_margin}) {
+  if (!(world_.near_contact_margin > 0)) {
+    throw InputError("ParticleFilter: near_contact_margin must be > 0");
   }
   if (!(cfg_.touch_step_margin >= 0) || !std::isfinite(cfg_.touch_step_margin)) {
     throw InputError("ParticleFilter: touch_step_margin must be finite and >= 0");
@@ -69,7 +84,7 @@ ParticleFilter::ParticleFilter(const PandaScene& scene, RolloutPool& pool, Parti
 PredictReport ParticleFilter::predict(Belief& b, const ExecutedMotion& motion,
                                       ArmOnlyHint arm_only) {
   const std::size_t n = b.size();
-  const std::size_t period = cfg_.measurement.period_steps;
+  const std::size_t period = measurement_.period_steps;
   const std::size_t steps = motion.commands.steps();
   if (n == 0) throw InputError("ParticleFilter::predict: the belief is empty");
   if (steps == 0) throw InputError("ParticleFilter::predict: no executed commands");
@@ -83,8 +98,8 @@ PredictReport ParticleFilter::predict(Belief& b, const ExecutedMotion& motion,
   opt.sample_every = period;
   opt.steps = steps;
   opt.gains = cfg_.gains;
-  opt.stop_force = cfg_.stop_force;
-  opt.settle_steps = cfg_.settle_steps;
+  opt.stop_force = modelled_stop_force(world_);
+  opt.settle_steps = settle_steps_;
   // The step-exact start searches the arm-only motion step by step.
   opt.record_steps = near_data_ != nullptr;
   stopped_early_.assign(n, 0);
@@ -175,7 +190,7 @@ void ParticleFilter::lazy_specs(const Belief& b, const ExecutedMotion& motion,
   const std::size_t steps = motion.commands.steps();
   // One motion, searched on this thread (near_data_: the step-exact start's kinematics).
   lazy_.reserve(1, 1, n);
-  lazy_.find(0, 0, arm, ai, n_samples, cfg_.measurement.period_steps, steps, box_poses(b), dist_,
+  lazy_.find(0, 0, arm, ai, n_samples, measurement_.period_steps, steps, box_poses(b), dist_,
              eligible_, near_data_.get());
   // Past the last interval that may hold a touch, an untouched box stays at rest.
   lazy_.add_found(0, motion.commands, steps, b);
@@ -184,7 +199,7 @@ void ParticleFilter::lazy_specs(const Belief& b, const ExecutedMotion& motion,
 void ParticleFilter::take_full_physics(Belief& b, bool lazy, std::size_t steps,
                                        PredictReport& report) {
   const std::size_t n = b.size();
-  const std::size_t period = cfg_.measurement.period_steps;
+  const std::size_t period = measurement_.period_steps;
   const PandaRolloutBuffers& full = lazy_.full();
   for (std::size_t q = 0; q < lazy_.size(); ++q) {
     const LazyTake t = lazy_.take(q);
@@ -224,7 +239,7 @@ WeightUpdate ParticleFilter::update(Belief& b, const ExecutedMotion& motion) {
   const std::size_t k = samples_ - 1;
   if (motion.z.size() != k) throw InputError("ParticleFilter::update: z does not match predict()");
   log_lik_.resize(n);
-  sequence_log_likelihood(cfg_.measurement, motion.z,
+  sequence_log_likelihood(measurement_, motion.z,
                           std::span<const double>(dist_).subspan(n, k * n), log_lik_);
   if (cfg_.early_stop_penalty > 0 && stopped_early_.size() == n) {
     const double penalty = std::log(cfg_.early_stop_penalty);
@@ -283,8 +298,8 @@ ResampleReport ParticleFilter::resample(Belief& b, const ExecutedMotion& motion,
 void ParticleFilter::contact_score(const Belief& c, const ExecutedMotion& motion, bool sequence,
                                    std::span<double> out) {
   const std::array<double, 3> half = rollouts_.index().box_half_size;
-  const kernels::ContactModelParams params = cfg_.measurement.params;
-  MeasurementConfig smooth = cfg_.measurement;  // the score's model, whatever the update's
+  const kernels::ContactModelParams params = measurement_.params;
+  MeasurementConfig smooth = measurement_;  // the score's model, whatever the update's
   smooth.model = kernels::ContactModel::smooth;
   const std::size_t P = rollouts_.primitive_count();
   score_dist_.resize(c.size());

@@ -54,7 +54,7 @@ void GainWorkspace::reserve(std::size_t n, WeightTerm term) {
 }
 
 void information_gain(const Belief& b0, const PredictedBelief& pred, const GainConfig& cfg,
-                      GainWorkspace& ws, GainCurve& out) {
+                      const ContactModelConfig& contact, GainWorkspace& ws, GainCurve& out) {
   const std::size_t n = b0.size();
   const std::size_t K = pred.n_steps;
   if (pred.n_particles != n || pred.x.size() != n * K || pred.distance.size() != n * K ||
@@ -99,16 +99,16 @@ void information_gain(const Belief& b0, const PredictedBelief& pred, const GainC
     double ehw = 0.0;
     switch (cfg.weight_term) {
       case WeightTerm::grouped:
-        kernels::contact_probability(cfg.model, cfg.params, dist, ws.p);
+        kernels::contact_probability(contact.model, contact.params, dist, ws.p);
         ehw = kernels::expected_weight_entropy_grouped(ws.log_w0, ws.p, z);
         break;
       case WeightTerm::pairwise:
-        kernels::contact_probability(cfg.model, cfg.params, dist, ws.p);
+        kernels::contact_probability(contact.model, contact.params, dist, ws.p);
         ehw = kernels::expected_weight_entropy_pairwise(ws.log_w0, ws.p, z, ws.scratch);
         break;
       case WeightTerm::history:
-        kernels::contact_log_likelihood(cfg.model, cfg.params, true, dist, ws.ll1);
-        kernels::contact_log_likelihood(cfg.model, cfg.params, false, dist, ws.ll0);
+        kernels::contact_log_likelihood(contact.model, contact.params, true, dist, ws.ll1);
+        kernels::contact_log_likelihood(contact.model, contact.params, false, dist, ws.ll0);
         kernels::history_update(ws.history, ws.ll1, ws.ll0, z);
         ehw = kernels::expected_weight_entropy_history(ws.history, ws.log_w0);
         break;
@@ -137,9 +137,9 @@ void information_gain(const Belief& b0, const PredictedBelief& pred, const GainC
 }
 
 GainCurve information_gain(const Belief& b0, const PredictedBelief& pred, const GainConfig& cfg,
-                           GainWorkspace& ws) {
+                           const ContactModelConfig& contact, GainWorkspace& ws) {
   GainCurve c;
-  information_gain(b0, pred, cfg, ws, c);
+  information_gain(b0, pred, cfg, contact, ws, c);
   return c;
 }
 

@@ -111,11 +111,6 @@ void rank_by_gain(const std::vector<GainCurve>& gains, std::vector<std::size_t>:
   });
 }
 
-// A duration of the planning model in whole steps, at least one.
-std::size_t whole_steps(double seconds, double dt) {
-  return std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(seconds / dt)));
-}
-
 std::size_t max_steps(const std::vector<const JointTrajectory*>& traj) {
   std::size_t m = 0;
   for (const JointTrajectory* t : traj) m = std::max(m, t->steps());
@@ -136,12 +131,6 @@ std::string_view to_string(PlanStrategy::Kind k) noexcept {
 
 void validate(const PlannerConfig& c) {
   if (c.candidates.count == 0) throw InputError("planner: candidates must be at least 1");
-  if (!std::isfinite(c.eval_period) || !(c.eval_period > 0)) {
-    throw InputError("planner: eval_period must be positive");
-  }
-  if (!std::isfinite(c.near_contact_margin) || c.near_contact_margin < 0) {
-    throw InputError("planner: near_contact_margin must be finite and >= 0");
-  }
   if (!std::isfinite(c.touch_step_margin) || c.touch_step_margin < 0) {
     throw InputError("planner: touch_step_margin must be finite and >= 0");
   }
@@ -156,23 +145,25 @@ void validate(const PlannerConfig& c) {
   if (!std::isfinite(c.gain.yaw_scale) || !(c.gain.yaw_scale > 0)) {
     throw InputError("planner: yaw_scale must be positive");
   }
-  try {
-    kernels::validate(c.gain.params);
-  } catch (const std::invalid_argument& e) {
-    throw InputError(std::string("planner: ") + e.what());
-  }
 }
 
-Planner::Planner(const PandaScene& scene, RolloutPool& pool, PlannerConfig cfg)
+Planner::Planner(const PandaScene& scene, RolloutPool& pool, PlannerConfig cfg,
+                 const WorldModel& world)
     : scene_(&scene),
       cfg_(std::move(cfg)),
+      world_(world),
       rollouts_(scene, pool),
-      lazy_(rollouts_, {cfg_.near_contact_margin, LazyStart::near_step, cfg_.touch_step_margin}) {
+      lazy_(rollouts_, {world_.near_contact_margin, LazyStart::near_step, cfg_.touch_step_margin}) {
   validate(cfg_);
+  try {
+    validate(world_);
+  } catch (const InputError& e) {
+    throw InputError(std::string("planner: ") + e.what());
+  }
   // Candidates are sampled at the planning model's own step, one set-point per physics step.
   cfg_.candidates.timing.dt = scene.model->opt.timestep;
   const double dt = scene.model->opt.timestep;
-  eval_every_ = whole_steps(cfg_.eval_period, dt);
+  eval_every_ = world_.time.eval_steps(dt);
   scratch_ = make_data(*scene.model, "planner");
 }
 
@@ -208,7 +199,7 @@ PandaRolloutOptions Planner::rollout_options() const {
   PandaRolloutOptions opt;
   opt.sample_every = eval_every_;
   opt.steps = max_steps(traj_);
-  opt.stop_force = cfg_.stop_force;
+  opt.stop_force = modelled_stop_force(world_);
   return opt;
 }
 
@@ -338,7 +329,7 @@ void Planner::gains_of(const Belief& b, const std::vector<PredictedBelief>& pred
       gc.best_gain = -std::numeric_limits<double>::infinity();
       return;
     }
-    information_gain(b, pred[q], cfg_.gain, gain_ws_[slot], gc);
+    information_gain(b, pred[q], cfg_.gain, world_.contact, gain_ws_[slot], gc);
   });
 }
 

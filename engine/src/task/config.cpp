@@ -360,7 +360,7 @@ KnobTable<E> make_episode_knobs() {
   t.push_back(choice_knob<E, ReadingGrouping>(
       "reading_grouping", "runs: a run of equal readings scores once; each: every reading (paper)",
       {{"runs", ReadingGrouping::runs}, {"each", ReadingGrouping::each}},
-      [](auto& c) -> auto& { return c.filter.measurement.grouping; }));
+      [](auto& c) -> auto& { return c.filter.grouping; }));
   t.push_back(flag_knob<E>(
       "resample", "resample the belief after each motion",
       [](auto& c) -> auto& { return c.filter.resample_enabled; }));

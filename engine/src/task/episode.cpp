@@ -161,29 +161,7 @@ void validate(const EpisodeConfig& c) {
   if (std::isnan(c.grasp.early_stop_force) || !(c.grasp.early_stop_force > 0)) {
     throw InputError("grasp.early_stop_force must be positive");
   }
-  validate(episode_planner_config(c));
-}
-
-PlannerConfig episode_planner_config(const EpisodeConfig& cfg) {
-  PlannerConfig pc = cfg.planner;
-  pc.gain.model = cfg.world.contact.model;
-  pc.gain.params = cfg.world.contact.params;
-  pc.stop_force = cfg.world.stop_force;
-  pc.near_contact_margin = cfg.world.near_contact_margin;
-  pc.eval_period = cfg.world.time.eval_period;
-  return pc;
-}
-
-ParticleFilterConfig episode_filter_config(const EpisodeConfig& cfg, double dt) {
-  ParticleFilterConfig fc = cfg.filter;
-  fc.measurement.model = cfg.world.contact.model;
-  fc.measurement.params = cfg.world.contact.params;
-  fc.stop_force = cfg.world.stop_force;
-  fc.near_contact_margin = cfg.world.near_contact_margin;
-  fc.measurement.period_steps = TimeGrid::steps(cfg.world.time.measurement_period, dt);
-  // The robot holds settle_time after each motion: the filter lets pushed boxes settle as long.
-  fc.settle_steps = cfg.world.time.settle_steps(dt);
-  return fc;
+  validate(c.planner);
 }
 
 GraspOutcome execute_grasp(const PandaScene& model, ControlLoop& robot, const Pose& est,
@@ -245,11 +223,10 @@ EpisodeResult run_episode(const PandaScene& scene, ControlLoop& robot, const Pos
   const PandaScene model = with_timestep(scene, cfg.world.time.planning_dt);
   const auto& half = scene.index.box_half_size;
   RolloutPool pool(model.model, threads);
-  PlannerConfig pc = episode_planner_config(cfg);
+  PlannerConfig pc = cfg.planner;
   if (!(pc.gain.yaw_scale > 0)) pc.gain.yaw_scale = std::max({half[0], half[1], half[2]});
-  Planner planner(model, pool, pc);
-  const ParticleFilterConfig fc = episode_filter_config(cfg, cfg.world.time.planning_dt);
-  ParticleFilter filter(model, pool, fc);
+  Planner planner(model, pool, pc, cfg.world);
+  ParticleFilter filter(model, pool, cfg.filter, cfg.world);
 
   // The prior: fixed in the world (the scenario's modes, or the nominal box -+ the offset), or
   // one mode at the truth and the other on a random side of it.
@@ -277,7 +254,7 @@ EpisodeResult run_episode(const PandaScene& scene, ControlLoop& robot, const Pos
   ec.aggregation = ContactAggregation::any;
   const auto settle_cycles = static_cast<std::uint64_t>(
       TimeGrid::steps(cfg.world.time.settle_time, robot.backend().cycle_period()));
-  const std::size_t P = fc.measurement.period_steps;
+  const std::size_t P = filter.measurement().period_steps;
   // Scratch for the inverse kinematics of the withdrawals and the grasp.
   const DataPtr d = make_data(*model.model);
 

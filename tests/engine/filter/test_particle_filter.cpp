@@ -36,6 +36,18 @@ using namespace tbe;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
+// The filter tests' world: readings every 10 ms of the 1 ms scene, no settle hold after a motion.
+WorldModel test_world(double stop_force = WorldModel{}.stop_force, double settle_s = 0.0) {
+  WorldModel w;
+  w.time.measurement_period = 0.010;
+  w.time.planning_dt = 0.001;
+  w.time.settle_time = settle_s;
+  w.stop_force = stop_force;
+  return w;
+}
+const WorldModel kWorld = test_world();
+constexpr std::size_t kPeriod = 10;  // kWorld's measurement period in steps of the 1 ms scene
+
 void check_invariants(const Belief& b) {
   const auto w = b.weights();
   double sum = 0;
@@ -104,7 +116,7 @@ ExecutedMotion push_to_first_contact(PandaRollouts& ro, const Pose& truth) {
   const auto first =
       static_cast<std::size_t>(std::find(full.z.begin(), full.z.end(), 1) - full.z.begin());
   REQUIRE(first < full.z.size());
-  const std::size_t period = ParticleFilterConfig{}.measurement.period_steps;
+  const std::size_t period = kPeriod;
   ExecutedMotion mo;
   mo.start = start;
   mo.commands = push.prefix((first + 1) * period);
@@ -127,14 +139,14 @@ ExecutedMotion poke_beside(PandaRollouts& ro, const Pose& truth) {
 double mean_log_likelihood(RolloutPool& pool, const Belief& b, const ExecutedMotion& m) {
   ParticleFilterConfig ec;
   ec.resample_enabled = false;
-  ParticleFilter eval(panda_scene(), pool, ec);
+  ParticleFilter eval(panda_scene(), pool, ec, kWorld);
   Belief u = b;
   for (double& lw : u.log_w) lw = 0;
   eval.predict(u, m);
   const std::size_t n = b.size();
   std::vector<double> ll(n);
   const auto d = eval.predicted_distances();
-  sequence_log_likelihood(ec.measurement, m.z, d.subspan(n, m.z.size() * n), ll);
+  sequence_log_likelihood(eval.measurement(), m.z, d.subspan(n, m.z.size() * n), ll);
   double mean = 0;
   for (double v : ll) mean += v / static_cast<double>(n);
   return mean;
@@ -397,8 +409,8 @@ TEST_CASE("contact-aware resampling: low-weight particles replaced by the best-s
 TEST_CASE("particle filter: predict moves a pushed box and leaves an untouched one") {
   RolloutPool pool(panda_scene().model, 2);
   ParticleFilterConfig cfg;
-  cfg.stop_force = 0;  // this push is meant to go through: no modelled early stop
-  ParticleFilter pf(panda_scene(), pool, cfg);
+  // This push is meant to go through: no modelled early stop.
+  ParticleFilter pf(panda_scene(), pool, cfg, test_world(kInf));
   JointState start;
   const JointTrajectory& tr = push_trajectory(start);
   Belief b(2);
@@ -447,8 +459,9 @@ TEST_CASE("particle filter: lazy prediction, from the window or step-exact, agre
   ParticleFilterConfig lazy_cfg, exact_cfg, naive_cfg;
   exact_cfg.touch_step_margin = 0.001;
   naive_cfg.mode = PredictMode::naive;
-  ParticleFilter lazy(panda_scene(), pool, lazy_cfg), exact(panda_scene(), pool, exact_cfg);
-  ParticleFilter naive(panda_scene(), pool, naive_cfg);
+  ParticleFilter lazy(panda_scene(), pool, lazy_cfg, kWorld),
+      exact(panda_scene(), pool, exact_cfg, kWorld);
+  ParticleFilter naive(panda_scene(), pool, naive_cfg, kWorld);
   Belief bl = prior, be = prior, bn = prior;
   const PredictReport rl = lazy.predict(bl, mo);
   const PredictReport re = exact.predict(be, mo);
@@ -490,7 +503,7 @@ TEST_CASE("particle filter: lazy prediction, from the window or step-exact, agre
   for (const double bad : {-0.001, kNaN}) {
     ParticleFilterConfig c;
     c.touch_step_margin = bad;
-    CHECK_THROWS_AS(ParticleFilter(panda_scene(), pool, c), InputError);
+    CHECK_THROWS_AS(ParticleFilter(panda_scene(), pool, c, kWorld), InputError);
   }
 }
 
@@ -505,9 +518,9 @@ TEST_CASE("particle filter: settle_steps lets the boxes the motion touched come 
     CAPTURE(static_cast<int>(mode));
     ParticleFilterConfig cfg;
     cfg.mode = mode;
-    ParticleFilter plain(panda_scene(), pool, cfg);
-    cfg.settle_steps = kSettle;
-    ParticleFilter settling(panda_scene(), pool, cfg);
+    ParticleFilter plain(panda_scene(), pool, cfg, kWorld);
+    ParticleFilter settling(panda_scene(), pool, cfg,
+                            test_world(kWorld.stop_force, 0.001 * static_cast<double>(kSettle)));
     Belief bp = prior, bs = prior;
     const PredictReport rp = plain.predict(bp, mo);
     const PredictReport rs = settling.predict(bs, mo);
@@ -523,7 +536,7 @@ TEST_CASE("particle filter: settle_steps lets the boxes the motion touched come 
     std::vector<PandaRolloutSpec> specs;
     for (std::size_t i = 0; i < prior.size(); ++i) specs.push_back({&tr, 0, start, prior.pose(i)});
     PandaRolloutOptions opt;
-    opt.stop_force = cfg.stop_force;
+    opt.stop_force = kWorld.stop_force;
     opt.settle_steps = kSettle;
     PandaRolloutBuffers ref;
     ro.run(specs, opt, ref);
@@ -563,7 +576,7 @@ TEST_CASE("particle filter: a planner's arm-only rollout as a hint gives the sam
   const ArmOnlySpec spec{&tr, 0, start};
   planner_rollouts.run_arm_only({&spec, 1}, {}, planned);
   const Belief prior = two_box_prior(16, 8);
-  ParticleFilter pf(panda_scene(), pool);
+  ParticleFilter pf(panda_scene(), pool, {}, kWorld);
   Belief own = prior, hinted = prior;
   const PredictReport a = pf.predict(own, mo);
   const std::vector<double> own_d(pf.predicted_distances().begin(), pf.predicted_distances().end());
@@ -580,7 +593,7 @@ TEST_CASE("particle filter: a planner's arm-only rollout as a hint gives the sam
 TEST_CASE("particle filter: a contact at a known place concentrates the weight") {
   RolloutPool pool(panda_scene().model, 2);
   ParticleFilterConfig cfg;
-  ParticleFilter pf(panda_scene(), pool, cfg);
+  ParticleFilter pf(panda_scene(), pool, cfg, kWorld);
   PandaRollouts truth_ro(panda_scene(), pool);
   JointState start;
   const JointTrajectory& tr = push_trajectory(start);
@@ -628,7 +641,7 @@ TEST_CASE("particle filter: a contact no particle explains moves particles onto 
   for (const bool sequence : {false, true}) {
     ParticleFilterConfig cfg;
     cfg.resample.score_sequence = sequence;
-    ParticleFilter pf(panda_scene(), pool, cfg);
+    ParticleFilter pf(panda_scene(), pool, cfg, kWorld);
     Belief b = far;
     const FilterReport r = pf.step(b, mo, Rng(5).split(0));
     CHECK(r.resample.kind == ResampleKind::contact_aware);
@@ -648,7 +661,7 @@ TEST_CASE("particle filter: a contact no particle explains moves particles onto 
   ParticleFilterConfig paper;
   paper.resample.contact_replace_share = 0;
   paper.resample.weight_floor_factor = 1e-3;
-  ParticleFilter pf(panda_scene(), pool, paper);
+  ParticleFilter pf(panda_scene(), pool, paper, kWorld);
   Belief b = far;
   CHECK(pf.step(b, mo, Rng(5).split(0)).resample.kind == ResampleKind::none);
 }
@@ -664,8 +677,8 @@ TEST_CASE("particle filter: the moves' target is the recorded motions' likelihoo
   for (const ReadingGrouping grouping : {ReadingGrouping::each, ReadingGrouping::runs}) {
     ParticleFilterConfig cfg;
     cfg.resample.move_steps = 1;
-    cfg.measurement.grouping = grouping;
-    ParticleFilter pf(panda_scene(), pool, cfg);
+    cfg.grouping = grouping;
+    ParticleFilter pf(panda_scene(), pool, cfg, kWorld);
     pf.set_prior(prior);
     // Probes in front of the poke, their near ends 0 to 8.7 cm from it.
     const std::size_t n = 30;
@@ -686,13 +699,13 @@ TEST_CASE("particle filter: the moves' target is the recorded motions' likelihoo
     // The second way: the poke's sequence log-likelihood from a separate filter's prediction.
     ParticleFilterConfig ec;
     ec.resample_enabled = false;
-    ec.measurement.grouping = grouping;
-    ParticleFilter eval(panda_scene(), pool, ec);
+    ec.grouping = grouping;
+    ParticleFilter eval(panda_scene(), pool, ec, kWorld);
     Belief u = probe;
     const PredictReport pr = eval.predict(u, earlier);
     CHECK(pr.touched < n / 2);
     std::vector<double> ll(n);
-    sequence_log_likelihood(ec.measurement, earlier.z,
+    sequence_log_likelihood(eval.measurement(), earlier.z,
                             eval.predicted_distances().subspan(n, earlier.z.size() * n), ll);
     pf.move_target(probe, target);
     // On the probes the poke left where they were (the target assumes a resting box). The target
@@ -733,7 +746,7 @@ TEST_CASE("particle filter: after a push the moves' target is the pushed belief'
   ExecutedMotion mo;
   mo.start = start;
   mo.commands = push;
-  mo.z.assign(push.steps() / ParticleFilterConfig{}.measurement.period_steps, 1);
+  mo.z.assign(push.steps() / kPeriod, 1);
   // Every particle in the way of the push: all are pushed.
   const std::size_t n = 20;
   Belief b(n);
@@ -742,9 +755,8 @@ TEST_CASE("particle filter: after a push the moves' target is the pushed belief'
     b.set_pose(i, {{0.5 + 0.0005 * c, 0.001 * (c - 10), 0.03}, with_yaw(0.005 * (c - 10))});
   }
   ParticleFilterConfig cfg;
-  cfg.stop_force = 0;  // the push goes through
   cfg.resample.move_steps = 1;
-  ParticleFilter pf(panda_scene(), pool, cfg);
+  ParticleFilter pf(panda_scene(), pool, cfg, test_world(kInf));  // the push goes through
   const PriorConfig prior{{truth, truth}, 0.05, 0.4, {}};
   pf.set_prior(prior);
   pf.step(b, mo, Rng(4).split(0));
@@ -798,7 +810,7 @@ TEST_CASE("particle filter: the moves keep a sample of the prior a sample of the
   prior.modes[1] = {{0.5, 0.2, 0.03}, {1, 0, 0, 0}};
   ParticleFilterConfig cfg;
   cfg.resample.move_steps = 20;
-  ParticleFilter pf(panda_scene(), pool, cfg);
+  ParticleFilter pf(panda_scene(), pool, cfg, kWorld);
   const std::size_t n = 4000;
   Belief b = sample_prior(prior, n, Rng(11));
   const auto moments = [&](const AlignedVector& v) {
@@ -827,7 +839,7 @@ TEST_CASE("particle filter: a diverged particle rollout is dropped, the filter s
   RolloutPool pool(panda_scene().model, 2);
   ParticleFilterConfig cfg;
   cfg.mode = PredictMode::naive;
-  ParticleFilter pf(panda_scene(), pool, cfg);
+  ParticleFilter pf(panda_scene(), pool, cfg, kWorld);
   JointState start;
   const JointTrajectory& tr = push_trajectory(start);
   Belief b(6);
@@ -854,7 +866,7 @@ TEST_CASE("particle filter: the same belief for 1 and 2 threads, bit for bit") {
   PandaRollouts truth_ro(panda_scene(), p1);
   const ExecutedMotion mo = measured_motion(truth_ro, tr, start, {{0.5, 0.0, 0.03}, {1, 0, 0, 0}});
   const Belief prior = two_box_prior(20, 21);
-  ParticleFilter f1(panda_scene(), p1), f2(panda_scene(), p2);
+  ParticleFilter f1(panda_scene(), p1, {}, kWorld), f2(panda_scene(), p2, {}, kWorld);
   Belief a = prior, b = prior;
   const FilterReport ra = f1.step(a, mo, Rng(4).split(0));
   const FilterReport rb = f2.step(b, mo, Rng(4).split(0));

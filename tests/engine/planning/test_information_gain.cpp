@@ -46,7 +46,7 @@ World make_world(std::size_t n, std::size_t steps, std::size_t touched, std::siz
 
 // E[H_w] straight from Eq. 9-10 in the linear domain.
 double direct_expected_hw(const tbe::Belief& b, const tbe::PredictedBelief& p, std::size_t k,
-                          const tbe::GainConfig& cfg) {
+                          const tbe::ContactModelConfig& contact) {
   const std::size_t n = b.size();
   const auto w0 = b.weights();
   double e = 0;
@@ -56,8 +56,8 @@ double direct_expected_hw(const tbe::Belief& b, const tbe::PredictedBelief& p, s
     double s = 0;
     for (std::size_t i = 0; i < n; ++i) {
       const double d = std::max(p.distance[k * n + i], 0.0);
-      const double p1 = cfg.params.alpha_fp + (cfg.params.alpha_tp - cfg.params.alpha_fp) *
-                                                  std::exp(-cfg.params.gamma * d);
+      const tbe::kernels::ContactModelParams& pm = contact.params;  // Eq. 21
+      const double p1 = pm.alpha_fp + (pm.alpha_tp - pm.alpha_fp) * std::exp(-pm.gamma * d);
       wh[i] = w0[i] * (zj ? p1 : 1 - p1);
       s += wh[i];
     }
@@ -78,13 +78,13 @@ TEST_CASE(
   World w = make_world(40, 6, 15, 3, 5);
   tbe::GainConfig cfg;
   tbe::GainWorkspace ws;
-  const auto grouped = tbe::information_gain(w.b, w.pred, cfg, ws);
+  const auto grouped = tbe::information_gain(w.b, w.pred, cfg, tbe::ContactModelConfig{}, ws);
   cfg.weight_term = tbe::WeightTerm::pairwise;
-  const auto pairwise = tbe::information_gain(w.b, w.pred, cfg, ws);
+  const auto pairwise = tbe::information_gain(w.b, w.pred, cfg, tbe::ContactModelConfig{}, ws);
   for (std::size_t k = 0; k < 6; ++k) {
     CHECK(grouped.expected_hw[k] == doctest::Approx(pairwise.expected_hw[k]).epsilon(1e-12));
     CHECK(grouped.expected_hw[k] ==
-          doctest::Approx(direct_expected_hw(w.b, w.pred, k, cfg)).epsilon(1e-10));
+          doctest::Approx(direct_expected_hw(w.b, w.pred, k, tbe::ContactModelConfig{})).epsilon(1e-10));
     CHECK(grouped.h_omega[k] == grouped.h_omega0);
   }
   // Touching a third of the particles is informative; the best step is the first touch.
@@ -97,9 +97,9 @@ TEST_CASE("the history variant equals Eq. 10 at the first step and accumulates a
   World w = make_world(30, 4, 10, 0, 9);
   tbe::GainConfig cfg;
   tbe::GainWorkspace ws;
-  const auto single = tbe::information_gain(w.b, w.pred, cfg, ws);
+  const auto single = tbe::information_gain(w.b, w.pred, cfg, tbe::ContactModelConfig{}, ws);
   cfg.weight_term = tbe::WeightTerm::history;
-  const auto hist = tbe::information_gain(w.b, w.pred, cfg, ws);
+  const auto hist = tbe::information_gain(w.b, w.pred, cfg, tbe::ContactModelConfig{}, ws);
   CHECK(hist.expected_hw[0] == doctest::Approx(single.expected_hw[0]).epsilon(1e-12));
   // Repeating the same informative measurement lowers the expected entropy further.
   CHECK(hist.expected_hw[3] < hist.expected_hw[0] - 1e-6);
@@ -112,11 +112,11 @@ TEST_CASE(
   w.pred.moved[2] = 1;
   tbe::GainConfig cfg;
   tbe::GainWorkspace ws;
-  auto c = tbe::information_gain(w.b, w.pred, cfg, ws);
+  auto c = tbe::information_gain(w.b, w.pred, cfg, tbe::ContactModelConfig{}, ws);
   CHECK(c.h_omega[1] == c.h_omega0);
   CHECK(c.h_omega[2] > c.h_omega0 + 0.1);
   CHECK(c.gain[2] < c.gain[1]);
   for (std::size_t i = 0; i < 30; ++i) w.pred.valid[i] = 0;
-  c = tbe::information_gain(w.b, w.pred, cfg, ws);
+  c = tbe::information_gain(w.b, w.pred, cfg, tbe::ContactModelConfig{}, ws);
   CHECK(std::isinf(c.best_gain));
 }

@@ -66,18 +66,15 @@ TEST_CASE("values from the file override the base, and bad files are one-line er
                         "grasp_early_stop_force: 12\nscreen_particles: 30\nscreen_keep: 3\n");
   const auto c = tbe::load_episode_config(ok);
   CHECK(c.world.stop_force == 4.0);  // the robot's stop and its model in the rollouts
-  CHECK(tbe::episode_planner_config(c).stop_force == 4.0);
-  CHECK(tbe::episode_filter_config(c, 0.004).stop_force == 4.0);
   CHECK(c.grasp.early_stop_force == 12.0);  // the grasp's own
   CHECK(c.planner.strategy == tbe::PlanStrategy::screened(30, 3));
   CHECK(c.particles == 40);
   CHECK(c.planner.gain.weight_term == tbe::WeightTerm::history);
   CHECK(c.prior.offset[1] == 0.2);
-  CHECK(tbe::episode_planner_config(c).near_contact_margin == 0.005);  // planner and filter
-  CHECK(tbe::episode_filter_config(c, 0.004).near_contact_margin == 0.005);
+  CHECK(c.world.near_contact_margin == 0.005);  // the planner's and the filter's
   CHECK(c.planner.touch_step_margin == 0.002);
   CHECK(c.filter.touch_step_margin == 0.0015);  // the filter's own
-  CHECK(c.filter.measurement.grouping == tbe::ReadingGrouping::each);
+  CHECK(c.filter.grouping == tbe::ReadingGrouping::each);
   const BadFile cases[] = {
       {"particles: .nan\n", "'particles' must be finite"},
       {"sigma_pos: .inf\n", "'sigma_pos' must be finite"},
@@ -184,8 +181,6 @@ TEST_CASE("the shipped experiment configs in tools/configs load") {
   CHECK(faults.robot.faults.torque_bias_drift[4] == 0.01);
   const auto stop = tbe::load_simulated_config(dir / "early_stop_3n.yaml");
   CHECK(stop.episode.world.stop_force == 3.0);
-  CHECK(tbe::episode_planner_config(stop.episode).stop_force == 3.0);
-  CHECK(tbe::episode_filter_config(stop.episode, 0.004).stop_force == 3.0);
   const auto screen = tbe::load_simulated_config(dir / "screen_25.yaml");
   CHECK(screen.episode.planner.strategy == tbe::PlanStrategy::screened(25, 4));
 }

@@ -40,7 +40,7 @@ struct TimeGrid {
 struct WorldModel {
   ContactModelConfig contact{};
   // N: the robot ends a motion once the estimated external force exceeds this; the planner's and
-  // the filter's rollouts model it (the robot holds where it is).
+  // the filter's rollouts model it (the robot holds where it is). +inf: no early stop.
   double stop_force = 10.0;
   // m, lazy rollouts: clearance added to the hand's largest displacement between two samples
   // (tbe::touch_window): covers the resting box's settling (~0.1 mm in panda_box.xml) and a path
@@ -49,6 +49,9 @@ struct WorldModel {
   double near_contact_margin = 0.003;
   TimeGrid time{};
 };
+
+// The early stop as a rollout models it (PandaRolloutOptions::stop_force): 0, none, for +inf.
+[[nodiscard]] double modelled_stop_force(const WorldModel& w);
 
 // Throws InputError naming the first invalid field (the contact model's parameters, a
 // non-positive force or period, a measurement period that is no whole number of planning steps).

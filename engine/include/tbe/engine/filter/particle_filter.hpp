@@ -29,6 +29,7 @@
 
 #include "tbe/engine/core/belief.hpp"
 #include "tbe/engine/core/rng.hpp"
+#include "tbe/engine/core/world_model.hpp"
 #include "tbe/engine/filter/measurement.hpp"
 #include "tbe/engine/filter/resampling.hpp"
 #include "tbe/engine/mujoco/data.hpp"
@@ -59,14 +60,15 @@ enum class PredictMode {
   naive,
 };
 
+// What the filter shares with the planner and the robot is not here but in the WorldModel it is
+// given: the contact model of the update, the early stop its prediction models, the lazy
+// rollouts' near-contact margin (tbe::touch_window), the measurement period and the robot's settle
+// hold after each motion, both in whole steps of the scene's timestep.
 struct ParticleFilterConfig {
-  MeasurementConfig measurement{};
+  ReadingGrouping grouping = ReadingGrouping::runs;  // how a motion's readings combine
   ResampleConfig resample{};
   bool resample_enabled = true;
   PredictMode mode = PredictMode::lazy;
-  // Lazy mode, m: clearance added to the sweep between samples (tbe::touch_window; the reasoning
-  // of PlannerConfig::near_contact_margin).
-  double near_contact_margin = 0.003;
   // Lazy mode, m: 0 starts a windowed particle's full physics at its touch window's first
   // measurement (LazyStart::window_sample); > 0 at the first physics step at which the recorded
   // arm-only motion comes within this margin of the resting box, as the planner does
@@ -74,18 +76,13 @@ struct ParticleFilterConfig {
   // episodes' predictions (design.md, "Lazy rollouts").
   double touch_step_margin = 0.0;
   ImpedanceGains gains = localisation_gains();
-  // N: the robot's early stop, modelled in the prediction (PandaRolloutOptions::stop_force). A
-  // particle on which the robot would have stopped more than one measurement period before the
-  // executed motion ended contradicts that motion; its likelihood is multiplied by
-  // `early_stop_penalty`. 0 = not modelled.
-  double stop_force = 10.0;
+  // The robot's early stop (WorldModel::stop_force) is modelled in the prediction: a particle on
+  // which the robot would have stopped more than one measurement period before the executed
+  // motion ended contradicts that motion; its likelihood is multiplied by this (0: not used).
   double early_stop_penalty = 1e-3;
-  // Physics steps the robot holds after each motion before the belief is used (the episode's
-  // settle_time): a particle whose box the motion touched is simulated on through them
-  // (PandaRolloutOptions::settle_steps), so that a box left tipping or sliding comes to rest as
-  // the real one does, and the next plan starts from boxes at rest. 0 = the pose at the motion's
-  // end.
-  std::size_t settle_steps = 0;
+  // The settle hold (WorldModel::time.settle_time): a particle whose box the motion touched is
+  // simulated on through it (PandaRolloutOptions::settle_steps), so that a box left tipping or
+  // sliding comes to rest as the real one does, and the next plan starts from boxes at rest.
 };
 
 // What the robot did in one iteration.
@@ -140,10 +137,15 @@ struct ArmOnlyHint {
 
 class ParticleFilter {
  public:
-  // Throws InputError / SceneError as PandaRollouts does, InputError for an invalid config.
-  ParticleFilter(const PandaScene& scene, RolloutPool& pool, ParticleFilterConfig cfg = {});
+  // Throws InputError / SceneError as PandaRollouts does, InputError for an invalid config or a
+  // world whose measurement period is no whole number of the scene's timesteps.
+  ParticleFilter(const PandaScene& scene, RolloutPool& pool, ParticleFilterConfig cfg = {},
+                 const WorldModel& world = {});
 
   [[nodiscard]] const ParticleFilterConfig& config() const { return cfg_; }
+  [[nodiscard]] const WorldModel& world() const { return world_; }
+  // The update's model: the world's contact model, cfg.grouping, the period in steps.
+  [[nodiscard]] const MeasurementConfig& measurement() const { return measurement_; }
 
   // predict, update, then (if enabled and triggered) resample with `iteration_rng`.
   FilterReport step(Belief& b, const ExecutedMotion& motion, const Rng& iteration_rng,
@@ -199,6 +201,9 @@ class ParticleFilter {
 
  private:
   ParticleFilterConfig cfg_;
+  WorldModel world_;
+  MeasurementConfig measurement_;
+  std::size_t settle_steps_ = 0;  // world_.time.settle_time in steps
   PandaRollouts rollouts_;
   // Reused buffers.
   ArmOnlyBuffers arm_;

@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "tbe/engine/core/belief.hpp"
+#include "tbe/engine/core/world_model.hpp"
 #include "tbe/kernels/likelihood.hpp"
 
 namespace tbe {
@@ -34,8 +35,6 @@ struct GainConfig {
   std::size_t rho = 6;        // nearest neighbours for the kernel Omega
   double yaw_scale = 0.05;    // m per rad in the entropy coordinates (half the box's longest side)
   WeightTerm weight_term = WeightTerm::grouped;
-  kernels::ContactModel model = kernels::ContactModel::smooth;
-  kernels::ContactModelParams params{};
 };
 
 // The predicted belief along one candidate at its evaluation steps, SoA, step-major.
@@ -74,12 +73,13 @@ struct GainWorkspace {
   std::vector<double> history;  // (n_particles x n_particles), history variant only
 };
 
-// Fills `out` (resized as needed). Throws tbe::InputError on mismatched sizes or an invalid
-// config (rho < 2, non-finite weights or scale).
+// Fills `out` (resized as needed); `contact` is the measurement model the hypothetical readings
+// are scored with (the world model's, WorldModel::contact). Throws tbe::InputError on mismatched
+// sizes or an invalid config (rho < 2, non-finite weights or scale).
 void information_gain(const Belief& b0, const PredictedBelief& pred, const GainConfig& cfg,
-                      GainWorkspace& ws, GainCurve& out);
+                      const ContactModelConfig& contact, GainWorkspace& ws, GainCurve& out);
 GainCurve information_gain(const Belief& b0, const PredictedBelief& pred, const GainConfig& cfg,
-                           GainWorkspace& ws);
+                           const ContactModelConfig& contact, GainWorkspace& ws);
 
 // H_Omega (Eq. 8) of a belief's current particles in the entropy coordinates.
 double density_term(const Belief& b, std::size_t rho, double yaw_scale);

@@ -7,7 +7,7 @@
 //   lazy:  one arm-only rollout per candidate (the box out of reach); the SIMD distance kernel
 //          gives every particle's distance at every evaluation step along it; a particle gets full
 //          physics only over the samples where the hand may touch its resting box
-//          (tbe::touch_window with `near_contact_margin`), searched step by step for the first
+//          (tbe::touch_window with WorldModel::near_contact_margin), searched step by step for the first
 //          physics step at which the hand comes within `touch_step_margin` of the box
 //          (tbe::LazyPredictor with LazyStart::near_step): from that step to the candidate's end
 //          if the box is touched, else to the sample after the last such sample; a particle
@@ -98,28 +98,17 @@ struct PlannerConfig {
   GainConfig gain{};
   RolloutMode rollout = RolloutMode::lazy;
   SelectionMethod method = SelectionMethod::proposed;
-  // Seconds between evaluation steps of Alg. 1 (and between rollout samples); rounded to a whole
-  // number of planning-model steps. It is also the granularity of pruning.
-  double eval_period = 0.04;
-  // m, lazy mode: clearance added to the hand's largest displacement between two evaluation
-  // steps (tbe::touch_window). A touch at time t within [s, s + 1] puts the hand within its
-  // path length from s to t of the box at s, and within the rest of the path of it at s + 1;
-  // the smaller of the two is at most half the path, so the sweep alone leaves a slack of half
-  // a sweep. The margin covers what that slack may not: the resting box's settling (~0.1 mm in
-  // panda_box.xml) and a path that bends within one period. Checked pair by pair against naive
-  // rollouts (tests/engine/planning/test_planner.cpp). As ParticleFilterConfig's.
-  double near_contact_margin = 0.003;
   // m, lazy mode: within such a window a particle's full physics starts at the first physics
   // step at which the arm-only hand comes within this of its resting box
   // (tbe::first_near_steps; MuJoCo detects contacts only at steps, and the resting box
   // settles ~0.1 mm); with no such step the particle is untouched and gets no full physics.
   double touch_step_margin = 0.001;
-  // N: rollouts model the robot's early stop (ControlLoopConfig::early_stop_force): above this
-  // robot-box normal force the robot holds where it is. 0 = never stop.
-  double stop_force = 10.0;
   // Exact (the default) or an approximation that predicts less (config keys screen_particles,
   // screen_keep).
   PlanStrategy strategy{};
+  // What the planner shares with the filter and the robot (the contact model its gain scores
+  // hypothetical readings with, the early stop its rollouts model, the near-contact margin of the
+  // lazy rollouts, the evaluation period) is not here: it is the WorldModel the planner is given.
 };
 
 // Throws InputError naming the first invalid field.
@@ -157,7 +146,9 @@ class Planner {
   // `pool` must hold scene.model, the planning model (often a coarser copy of the robot's world,
   // see with_timestep); candidate trajectories are sampled at its timestep, so resample the
   // chosen one for a robot that runs at another rate. Throws InputError on an invalid config.
-  Planner(const PandaScene& scene, RolloutPool& pool, PlannerConfig cfg);
+  // The evaluation period is world.time.eval_period in whole steps of the scene's timestep.
+  Planner(const PandaScene& scene, RolloutPool& pool, PlannerConfig cfg = {},
+          const WorldModel& world = {});
 
   // One planning iteration from `belief` with the robot at rest in `robot`. Throws InputError
   // for an empty belief or no feasible candidate, MujocoError if MuJoCo fails.
@@ -173,6 +164,7 @@ class Planner {
                std::vector<PredictedBelief>& pred, PlanStats& stats);
 
   [[nodiscard]] const PlannerConfig& config() const { return cfg_; }
+  [[nodiscard]] const WorldModel& world() const { return world_; }
   // Planning-model steps between evaluation steps.
   [[nodiscard]] std::size_t eval_every() const { return eval_every_; }
   [[nodiscard]] PandaRollouts& rollouts() { return rollouts_; }
@@ -211,6 +203,7 @@ class Planner {
 
   const PandaScene* scene_;
   PlannerConfig cfg_;
+  WorldModel world_;
   std::size_t eval_every_ = 1;
   PandaRollouts rollouts_;
   DataPtr scratch_;  // kinematics for the candidates' IK

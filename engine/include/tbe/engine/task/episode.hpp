@@ -49,11 +49,6 @@ struct EpisodeConfig {
 // Throws InputError naming the first invalid field.
 void validate(const EpisodeConfig& cfg);
 
-// The planner's configuration with the world's facts (cfg.planner and cfg.world).
-PlannerConfig episode_planner_config(const EpisodeConfig& cfg);
-// The filter's configuration for a filter stepping at dt seconds: cfg.filter with the world's
-// contact model, early stop, margin, measurement period and settle hold (in steps of dt).
-ParticleFilterConfig episode_filter_config(const EpisodeConfig& cfg, double dt);
 
 struct IterationRecord {
   std::size_t iteration = 0;  // 1-based
