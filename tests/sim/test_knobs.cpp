@@ -129,6 +129,11 @@ TEST_CASE("knobs: tools/example_config.yaml is what `tbe_sim config example` pri
 TEST_CASE("knobs: a second document, a NUL in a path and a FIFO are one-line errors") {
   CHECK(error_of("particles: 5\n---\nparticles: 6\n").find("more than one YAML document") !=
         std::string::npos);
+  CHECK(error_of("particles: 5\n...\nparticles: 6\n").find("more than one YAML document") !=
+        std::string::npos);
+  CHECK(error_of("%YAML 1.2\n---\nparticles: 5\n...\n# end\n").empty());  // one document
+  // yaml-cpp reads this as no document at all (and its LoadAll never returns): not valid YAML.
+  CHECK(error_of(",particlse: 40\nweight_term: history\n") == "cfg.yaml: not valid YAML");
   CHECK_THROWS_WITH_AS(tbe::read_config_file(std::string("a\0b", 3)),
                        "a config path must not hold a NUL byte", tbe::InputError);
 }

@@ -70,16 +70,56 @@ KnobValue scalar_value(const KnobSpec& spec, const YAML::Node& n, const std::str
   fail(file, key, "has an unknown kind");
 }
 
-// Every document of `yaml`; InputError unless there is at most one.
+// What the text of a config holds outside comments, blank lines and directives: whether it has
+// content, and whether a second document follows the first (a "---" after content, or content
+// after a "..." end marker). Read from the text, since yaml-cpp's LoadAll can loop for ever, and
+// its Load return an empty node, on some invalid input (fuzz findings,
+// tests/fuzz/regressions/config/).
+struct DocumentShape {
+  bool content = false;
+  bool second = false;
+};
+DocumentShape document_shape(const std::string& yaml) {
+  DocumentShape d;
+  bool ended = false;
+  std::size_t start = 0;
+  while (start < yaml.size()) {
+    std::size_t end = yaml.find('\n', start);
+    if (end == std::string::npos) end = yaml.size();
+    const std::string_view line(yaml.data() + start, end - start);
+    start = end + 1;
+    const auto marker = [&](const char* m) {
+      return line.rfind(m, 0) == 0 &&
+             (line.size() == 3 || line[3] == ' ' || line[3] == '\t' || line[3] == '\r');
+    };
+    if (marker("---")) {
+      if (d.content || ended) d.second = true;
+      continue;
+    }
+    if (marker("...")) {
+      ended = true;
+      continue;
+    }
+    const auto first = line.find_first_not_of(" \t\r");
+    if (first == std::string_view::npos || line[first] == '#' || line[first] == '%') continue;
+    if (ended) d.second = true;
+    d.content = true;
+  }
+  return d;
+}
+
+// The one document of `yaml`; InputError for invalid YAML or a second document.
 YAML::Node single_document(const std::string& yaml, const std::string& file) {
-  std::vector<YAML::Node> docs;
+  const DocumentShape shape = document_shape(yaml);
+  if (shape.second) throw InputError(file + ": holds more than one YAML document");
+  YAML::Node root;
   try {
-    docs = YAML::LoadAll(yaml);
+    root = YAML::Load(yaml);
   } catch (const YAML::Exception& e) {
     throw InputError(file + ": not valid YAML (line " + std::to_string(e.mark.line + 1) + ")");
   }
-  if (docs.size() > 1) throw InputError(file + ": holds more than one YAML document");
-  return docs.empty() ? YAML::Node() : docs.front();
+  if (root.IsNull() && shape.content) throw InputError(file + ": not valid YAML");
+  return root;
 }
 
 // ---- The scenario section --------------------------------------------------------------------
