@@ -1,11 +1,15 @@
 #include "tbe/render/replay.hpp"
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <cmath>
 #include <cstdint>
-#include <fstream>
+#include <cstring>
 #include <optional>
 #include <string_view>
-#include <system_error>
 
 #include <fmt/core.h>
 #include <nlohmann/json.hpp>
@@ -17,13 +21,94 @@ namespace {
 
 using nlohmann::json;
 
-// Errors name the file and the line; `where` is "line N" or "line N, field F".
+using Limits = LogLimits;
+
+// The log file's lines, read through a descriptor opened without blocking (a FIFO fails at once
+// instead of waiting for a writer) and checked to be a regular file; at most
+// LogLimits::file_bytes in all and LogLimits::line_bytes a line, one line held at a time.
+class LogFile {
+ public:
+  explicit LogFile(const std::filesystem::path& log) : log_(log) {
+    fd_.fd = ::open(log.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC | O_NOCTTY);
+    if (fd_.fd < 0) fail_errno();
+    struct stat st {};
+    if (::fstat(fd_.fd, &st) != 0) fail_errno();
+    if (!S_ISREG(st.st_mode)) {
+      throw InputError(
+          log_.string() +
+          ": cannot be read: not a regular file (a directory, FIFO, socket or device)");
+    }
+    if (static_cast<std::uintmax_t>(st.st_size) > Limits::file_bytes) too_big();
+  }
+
+  // The next line (without its '\n') into `line`; false at the end of the file. `line_no` is
+  // the line's number, for the error of a line too long.
+  bool next_line(std::string& line, std::size_t line_no) {
+    line.clear();
+    for (;;) {
+      const std::size_t nl = buf_.find('\n', pos_);
+      const std::size_t end = nl == std::string::npos ? buf_.size() : nl;
+      if (line.size() + (end - pos_) > Limits::line_bytes) {
+        throw InputError(
+            fmt::format("{}: line {}: more than {} bytes in a line (the limit of a "
+                        "log, LogLimits)",
+                        log_.string(), line_no, Limits::line_bytes));
+      }
+      line.append(buf_, pos_, end - pos_);
+      if (nl != std::string::npos) {
+        pos_ = nl + 1;
+        return true;
+      }
+      pos_ = 0;
+      buf_.resize(std::size_t{1} << 16);
+      ssize_t got = 0;
+      do {
+        got = ::read(fd_.fd, buf_.data(), buf_.size());
+      } while (got < 0 && errno == EINTR);
+      if (got < 0) fail_errno();
+      buf_.resize(static_cast<std::size_t>(got));
+      read_ += static_cast<std::uintmax_t>(got);
+      if (read_ > Limits::file_bytes) too_big();  // it grew while read
+      if (got == 0) return !line.empty();
+    }
+  }
+
+ private:
+  [[noreturn]] void fail_errno() const {
+    throw InputError(fmt::format("{}: cannot be read ({})", log_.string(), std::strerror(errno)));
+  }
+  [[noreturn]] void too_big() const {
+    throw InputError(fmt::format("{}: more than {} bytes (the limit of a log, LogLimits)",
+                                 log_.string(), Limits::file_bytes));
+  }
+
+  struct Fd {  // closed however the constructor ends
+    int fd = -1;
+    Fd() = default;
+    Fd(const Fd&) = delete;
+    Fd& operator=(const Fd&) = delete;
+    ~Fd() {
+      if (fd >= 0) ::close(fd);
+    }
+  };
+  std::filesystem::path log_;
+  Fd fd_;
+  std::string buf_;
+  std::size_t pos_ = 0;
+  std::uintmax_t read_ = 0;
+};
+
+// Errors name the file and the line; `where` is "line N" or "line N, field F". Counts what the
+// log holds so far against LogLimits.
 class Reader {
  public:
   explicit Reader(std::filesystem::path log) : log_(std::move(log)) {}
 
   [[noreturn]] void fail(const std::string& where, const std::string& what) const {
     throw InputError(fmt::format("{}: {}: {}", log_.string(), where, what));
+  }
+  [[noreturn]] void over(const std::string& where, std::size_t limit, const char* what) const {
+    fail(where, fmt::format("more than {} {} (the limit of a log, LogLimits)", limit, what));
   }
 
   const json& field(const json& j, const char* key, const std::string& where) const {
@@ -49,35 +134,58 @@ class Reader {
     for (const json& e : j) v.push_back(number(e, where));
     return v;
   }
-  std::vector<std::array<double, 3>> points(const json& j, const std::string& where) const {
+  std::vector<std::array<double, 3>> points(const json& j, const std::string& where) {
     if (!j.is_array()) fail(where, "not an array");
+    if (j.size() > Limits::path_points) over(where, Limits::path_points, "points in a path");
+    path_points_ += j.size();
+    if (path_points_ > Limits::log_path_points) {
+      over(where, Limits::log_path_points, "path points in all");
+    }
     std::vector<std::array<double, 3>> out;
+    out.reserve(j.size());
     for (const json& e : j) {
       const auto p = numbers(e, 3, where);
       out.push_back({p[0], p[1], p[2]});
     }
     return out;
   }
-  std::vector<ReplayParticle> belief(const json& j, const std::string& where) const {
+  std::vector<ReplayParticle> belief(const json& j, const std::string& where) {
     if (!j.is_array() || j.empty()) fail(where, "not a non-empty array of particles");
+    if (j.size() > Limits::particles) over(where, Limits::particles, "particles in a belief");
+    particles_ += j.size();
+    if (particles_ > Limits::log_particles) {
+      over(where, Limits::log_particles, "particles in all the beliefs");
+    }
     std::vector<ReplayParticle> out;
+    out.reserve(j.size());
     for (const json& e : j) {
       const auto p = numbers(e, 5, where);
       if (p[4] < 0 || p[4] > 1) fail(where, "a weight outside [0, 1]");
+      for (int k = 0; k < 4; ++k) {
+        if (std::abs(p[k]) > Limits::coordinate) {
+          fail(where, fmt::format("a particle's x, y, z or yaw beyond +-{}", Limits::coordinate));
+        }
+      }
       out.push_back({p[0], p[1], p[2], p[3], p[4]});
     }
     return out;
   }
-  std::vector<double> rows(const json& replay, const std::string& where) const {
+  // Replay rows; their times increase through the whole log and lie in [0, LogLimits::time].
+  std::vector<double> rows(const json& replay, const std::string& where) {
     const json& r = field(replay, "rows", where);
-    if (!r.is_array()) fail(where + ", field rows", "not an array");
+    const std::string at = where + ", field rows";
+    if (!r.is_array()) fail(at, "not an array");
+    if (r.size() > Limits::replay_rows - rows_) over(at, Limits::replay_rows, "replay rows");
+    rows_ += r.size();
     std::vector<double> out;
     out.reserve(r.size() * kReplayWidth);
-    double last_t = -1;
     for (const json& e : r) {
-      const auto row = numbers(e, kReplayWidth, where + ", field rows");
-      if (row[0] <= last_t) fail(where + ", field rows", "times not increasing");
-      last_t = row[0];
+      const auto row = numbers(e, kReplayWidth, at);
+      if (row[0] < 0 || row[0] > Limits::time) {
+        fail(at, fmt::format("a time outside [0, {}] s", Limits::time));
+      }
+      if (last_t_ && row[0] <= *last_t_) fail(at, "times not increasing");
+      last_t_ = row[0];
       out.insert(out.end(), row.begin(), row.end());
     }
     return out;
@@ -85,29 +193,28 @@ class Reader {
 
  private:
   std::filesystem::path log_;
+  std::size_t particles_ = 0;
+  std::size_t path_points_ = 0;
+  std::size_t rows_ = 0;
+  std::optional<double> last_t_;
 };
 
 }  // namespace
 
 EpisodeReplay read_episode_log(const std::filesystem::path& log) {
-  const Reader rd(log);
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(log, ec)) {
-    throw InputError(log.string() + ": cannot be read (no such file)");
-  }
-  std::ifstream in(log, std::ios::binary);
-  if (!in) throw InputError(log.string() + ": cannot be read");
+  LogFile lines(log);
+  Reader rd(log);
   EpisodeReplay out;
-  std::string text;
   std::size_t line_no = 0;
   std::optional<json> grasp_line;  // the last line
   std::size_t grasp_line_no = 0;
   std::vector<ReplayParticle> before;
   double p_before = 0;
-  while (std::getline(in, text)) {
+  std::string text;
+  while (lines.next_line(text, line_no + 1)) {
     ++line_no;
-    if (text.find_first_not_of(" \t\r") == std::string::npos) continue;
     const std::string where = fmt::format("line {}", line_no);
+    if (text.find_first_not_of(" \t\r") == std::string::npos) continue;
     json j;
     try {
       j = json::parse(text);
@@ -123,15 +230,16 @@ EpisodeReplay read_episode_log(const std::filesystem::path& log) {
     }
     const auto f = [&](const char* key) -> const json& { return rd.field(j, key, where); };
     const auto at = [&](const char* key) { return where + ", field " + key; };
+    const json& it = f("iteration");
+    if (!it.is_number_unsigned() || it.get<std::size_t>() != out.iterations + 1) {
+      rd.fail(at("iteration"), fmt::format("expected iteration {}", out.iterations + 1));
+    }
+    if (out.iterations == Limits::iterations) rd.over(where, Limits::iterations, "iterations");
     const json& scene = f("scene");
     const json& file = rd.field(scene, "file", at("scene"));
     const json& fp = rd.field(scene, "fingerprint", at("scene"));
     if (!file.is_string() || !fp.is_string())
       rd.fail(at("scene"), "file and fingerprint must be strings");
-    const json& it = f("iteration");
-    if (!it.is_number_unsigned() || it.get<std::size_t>() != out.iterations + 1) {
-      rd.fail(at("iteration"), fmt::format("expected iteration {}", out.iterations + 1));
-    }
     const auto half = rd.numbers(f("box_half_size"), 3, at("box_half_size"));
     if (out.iterations == 0) {
       out.scene_file = file.get<std::string>();
@@ -159,8 +267,9 @@ EpisodeReplay read_episode_log(const std::filesystem::path& log) {
       rd.fail(at("z"), "not an array as long as executed_tcp_path");
     }
     for (std::size_t k = 0; k < z.size(); ++k) {
-      if (!z[k].is_number_integer()) rd.fail(at("z"), "not an array of 0 and 1");
-      if (z[k].get<int>() != 0) {
+      if (!z[k].is_number_integer() || (z[k] != 0 && z[k] != 1))
+        rd.fail(at("z"), "not an array of 0 and 1");
+      if (z[k] == 1) {
         s.contacts.push_back(tcp[k]);
         s.contact_times.push_back(static_cast<double>(k + 1) * period);
       }
@@ -179,7 +288,6 @@ EpisodeReplay read_episode_log(const std::filesystem::path& log) {
     p_before = s.grasp_probability;
     out.segments.push_back(std::move(s));
   }
-  if (in.bad()) throw InputError(log.string() + ": cannot be read");
   if (out.iterations == 0) throw InputError(log.string() + ": no iterations in the log");
   if (!grasp_line) {
     throw InputError(log.string() + ": no grasp line (the episode did not finish)");

@@ -1,22 +1,47 @@
 // `tbe_sim render`'s bad input, with or without rendering built: a missing, empty, malformed or
-// incomplete log, a log from another scene and an unwritable --out are each one line on stderr,
-// exit status 2, and nothing written.
+// incomplete log, a log from another scene, a log beyond LogLimits, a FIFO or device as the log
+// or scene and an unwritable --out are each one line on stderr, exit status 2, and nothing
+// written.
 #include <doctest/doctest.h>
+#include <sys/stat.h>
 
+#include <array>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
 #include <vector>
 
+#include <fmt/core.h>
 #include <nlohmann/json.hpp>
 
 #include "support/episode_log.hpp"
 #include "support/subprocess.hpp"
+#include "tbe/render/replay.hpp"
 
 namespace fs = std::filesystem;
 using tbe::test::count_lines;
 using tbe::test::run_process;
+
+namespace {
+
+// `tbe_sim render ARGS` (run in `cwd`, empty: this one) refuses its input as bad input: exit
+// status 2, one line on stderr holding `says`, nothing on stdout, and `out` not made.
+void check_refused(const std::vector<std::string>& args, const std::string& says,
+                   const fs::path& out, const std::string& cwd = "") {
+  std::vector<std::string> argv = {TBE_SIM_EXE, "render"};
+  argv.insert(argv.end(), args.begin(), args.end());
+  const auto r = run_process(argv, "", 60, cwd);
+  CHECK_MESSAGE(!r.timed_out, args[0]);
+  CHECK_MESSAGE(r.status == 2, args[0], ": ", r.err);
+  CHECK_MESSAGE(count_lines(r.err) == 1, r.err);
+  CHECK(r.out.empty());
+  CHECK_MESSAGE(r.err.find(says) != std::string::npos, args[0], ": ", r.err);
+  CHECK(!fs::exists(out));
+}
+
+}  // namespace
 
 TEST_CASE("render: a bad log, a log of another scene or an unwritable --out is a one-line error") {
   const fs::path dir = fs::temp_directory_path() / "tbe_test_render_command";
@@ -74,14 +99,153 @@ TEST_CASE("render: a bad log, a log of another scene or an unwritable --out is a
       {{log.string(), "--out", (dir / "a_file" / "sub").string()}, ""},
       {{log.string(), "--out", out.string(), "--camera", "front"}, "camera"},
   };
-  for (const Case& c : cases) {
-    std::vector<std::string> argv = {TBE_SIM_EXE, "render"};
-    argv.insert(argv.end(), c.args.begin(), c.args.end());
-    const auto r = run_process(argv, "", 60);
-    CHECK_MESSAGE(r.status == 2, c.args[0], ": ", r.err);
-    CHECK_MESSAGE(count_lines(r.err) == 1, r.err);
-    CHECK(r.out.empty());
-    CHECK_MESSAGE(r.err.find(c.says) != std::string::npos, r.err);
-    CHECK(!fs::exists(out));
+  for (const Case& c : cases) check_refused(c.args, c.says, out);
+}
+
+namespace {
+
+// The log's lines as JSON, and back.
+std::vector<nlohmann::json> log_lines(const std::string& text) {
+  std::vector<nlohmann::json> out;
+  std::istringstream lines(text);
+  std::string line;
+  while (std::getline(lines, line)) out.push_back(nlohmann::json::parse(line));
+  return out;
+}
+std::string log_text(const std::vector<nlohmann::json>& lines) {
+  std::string out;
+  for (const auto& j : lines) out += j.dump() + "\n";
+  return out;
+}
+nlohmann::json replay_row(double t) {
+  nlohmann::json row =
+      nlohmann::json::array({t, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0.5, 0, 0.03, 1, 0, 0, 0});
+  return row;
+}
+// `n` copies of [x, y, z, yaw, weight].
+nlohmann::json particles(std::size_t n) {
+  nlohmann::json b = nlohmann::json::array();
+  for (std::size_t k = 0; k < n; ++k)
+    b.push_back({0.5, 0.0, 0.03, 0.0, 1.0 / static_cast<double>(n)});
+  return b;
+}
+
+}  // namespace
+
+TEST_CASE("render: a log beyond LogLimits, or too long for --fps, is refused before any output" *
+          doctest::test_suite("slow")) {
+  using tbe::render::LogLimits;
+  const fs::path dir = fs::temp_directory_path() / "tbe_test_render_limits";
+  fs::remove_all(dir);
+  const fs::path log = tbe::test::short_episode_log(dir);
+  const std::vector<nlohmann::json> lines = log_lines(tbe::test::slurp_file(log));
+  REQUIRE(lines.size() == 3);  // two iterations, the grasp
+  const auto write = [&](const std::string& name, const std::string& content) {
+    std::ofstream(dir / name, std::ios::binary) << content;
+    return (dir / name).string();
+  };
+  auto huge_time = lines;  // the issue's log: a last replay time of 1e9 s
+  huge_time[2]["grasp"]["replay"]["rows"].back()[0] = 1e9;
+  auto backwards = lines;  // the second iteration's rows before the first's
+  backwards[1]["replay"]["rows"][0][0] = 0.001;
+  // LogLimits::iterations + 1 short iterations.
+  std::vector<nlohmann::json> many;
+  for (std::size_t i = 1; i <= LogLimits::iterations + 1; ++i) {
+    nlohmann::json j;
+    for (const char* key : {"scene", "box_half_size", "belief", "grasp_probability", "contact",
+                            "measurement_period"}) {
+      j[key] = lines[0][key];
+    }
+    if (i == 1) j["initial_belief"] = lines[0]["initial_belief"];
+    j["iteration"] = i;
+    j["replay"]["rows"] = nlohmann::json::array({replay_row(0.01 * static_cast<double>(i))});
+    j["z"] = nlohmann::json::array();
+    j["executed_tcp_path"] = nlohmann::json::array();
+    j["chosen"] = 0;
+    j["candidates"] = nlohmann::json::array();
+    many.push_back(j);
   }
+  many.push_back(lines[2]);
+  auto crowd = lines;  // one particle more than a belief may hold
+  crowd[0]["belief"] = particles(LogLimits::particles + 1);
+  auto far = lines;  // a particle 10 km away
+  far[0]["belief"][0][0] = 1e4;
+  auto long_path = lines;  // one point more than a path may hold
+  long_path[0]["executed_tcp_path"] = nlohmann::json::array();
+  long_path[0]["z"] = nlohmann::json::array();
+  for (std::size_t k = 0; k <= LogLimits::path_points; ++k) {
+    long_path[0]["executed_tcp_path"].push_back({0.4, 0.0, 0.1});
+    long_path[0]["z"].push_back(0);
+  }
+  // One replay row more than a log may hold, in the grasp line (written as text: quicker).
+  std::string rows_text = log_text({lines[0], lines[1]});
+  {
+    auto grasp = lines[2];
+    grasp["grasp"]["replay"]["rows"] = "ROWS";
+    std::string g = grasp.dump();
+    std::string rows = "[";
+    for (std::size_t k = 0; k <= LogLimits::replay_rows; ++k) {
+      if (k > 0) rows += ',';
+      rows += fmt::format("[{},0,0,0,0,0,0,0,0,0,0.5,0,0.03,1,0,0,0]",
+                          10 + 1e-3 * static_cast<double>(k));
+    }
+    rows += "]";
+    g.replace(g.find("\"ROWS\""), 6, rows);
+    rows_text += g + "\n";
+  }
+  // A file over LogLimits::file_bytes and a line over LogLimits::line_bytes (sparse: no disk).
+  const auto sparse = [&](const std::string& name, std::uintmax_t bytes) {
+    write(name, "");
+    fs::resize_file(dir / name, bytes);
+    return (dir / name).string();
+  };
+
+  const fs::path out = dir / "out";
+  struct Case {
+    std::vector<std::string> args;
+    std::string says;  // words the error must contain
+  };
+  const std::vector<Case> cases = {
+      {{write("huge_time.jsonl", log_text(huge_time)), "--out", out.string()}, "a time outside"},
+      {{write("huge_time.jsonl", log_text(huge_time)), "--out", out.string(), "--fps", "0.01"},
+       "a time outside"},
+      {{write("backwards.jsonl", log_text(backwards)), "--out", out.string()}, "not increasing"},
+      {{write("many.jsonl", log_text(many)), "--out", out.string()}, "more than 1000 iterations"},
+      {{write("crowd.jsonl", log_text(crowd)), "--out", out.string()},
+       "more than 100000 particles"},
+      {{write("far.jsonl", log_text(far)), "--out", out.string()}, "beyond"},
+      {{write("long_path.jsonl", log_text(long_path)), "--out", out.string()},
+       "more than 100000 points"},
+      {{write("rows.jsonl", rows_text), "--out", out.string()}, "more than 500000 replay rows"},
+      {{sparse("big.jsonl", LogLimits::file_bytes + 1), "--out", out.string()}, "bytes"},
+      {{sparse("line.jsonl", LogLimits::line_bytes + 1), "--out", out.string()}, "bytes in a line"},
+  };
+  for (const Case& c : cases) check_refused(c.args, c.says, out);
+  fs::remove(dir / "big.jsonl");
+  fs::remove(dir / "line.jsonl");
+}
+
+TEST_CASE("render: a FIFO, a device or a directory as the log or the scene is a one-line error") {
+  const fs::path dir = fs::temp_directory_path() / "tbe_test_render_fifo";
+  fs::remove_all(dir);
+  const fs::path log = tbe::test::short_episode_log(dir);
+  const fs::path fifo = dir / "fifo";
+  REQUIRE(::mkfifo(fifo.c_str(), 0600) == 0);
+  // A log naming the FIFO as its scene.
+  std::string fifo_scene;
+  for (auto j : log_lines(tbe::test::slurp_file(log))) {
+    j["scene"]["file"] = fifo.string();
+    fifo_scene += j.dump() + "\n";
+  }
+  std::ofstream(dir / "fifo_scene.jsonl") << fifo_scene;
+  const fs::path out = dir / "out";
+  const std::vector<std::vector<std::string>> cases = {
+      {fifo.string(), "--out", out.string()},
+      {"/dev/zero", "--out", out.string()},
+      {dir.string(), "--out", out.string()},
+      {log.string(), "--scene", fifo.string(), "--out", out.string()},
+      {log.string(), "--scene", "/dev/zero", "--out", out.string()},
+      {(dir / "fifo_scene.jsonl").string(), "--out", out.string()},
+  };
+  for (const auto& c : cases) check_refused(c, "not a regular file", out);
 }

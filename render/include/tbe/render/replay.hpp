@@ -11,6 +11,7 @@
 
 #include <array>
 #include <cstddef>
+#include <cstdint>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -56,10 +57,27 @@ struct EpisodeReplay {
   std::vector<ReplaySegment> segments;  // the iterations in order, then the grasp
 };
 
+// What a log may hold: each quantity that sets the work of reading or rendering it is bounded, so
+// that any log is finite work (a bigger one is refused, naming the limit). tbe_sim's own logs stay
+// well inside: its episode knobs allow at most 100000 particles and 1000 iterations.
+struct LogLimits {
+  static constexpr std::uintmax_t file_bytes = std::uintmax_t{1} << 30;  // the log file, 1 GiB
+  static constexpr std::size_t line_bytes = std::size_t{64} << 20;       // one line, 64 MiB
+  static constexpr std::size_t iterations = 1000;                        // localising iterations
+  static constexpr std::size_t particles = 100000;                       // one belief's particles
+  static constexpr std::size_t log_particles = 10000000;    // the particles of all its beliefs
+  static constexpr std::size_t replay_rows = 500000;        // replay rows, all segments together
+  static constexpr std::size_t path_points = 100000;        // one tcp path's points
+  static constexpr std::size_t log_path_points = 10000000;  // the points of all its tcp paths
+  static constexpr double time = 1e6;                       // s: replay times lie in [0, time]
+  static constexpr double coordinate = 1e3;      // a particle's |x|, |y|, |z| (m) and |yaw| (rad)
+};
+
 // Reads and checks a whole log. Throws tbe::InputError (one line naming the file, the line and
-// the field) for a missing or unreadable file, an empty log, malformed JSON, a missing or
-// ill-typed field, a row of the wrong width, non-finite numbers, iterations out of order, or a log
-// written without the replay fields (an older tbe_sim).
+// the field) for a missing or unreadable file, one that is not a regular file (a FIFO, a device, a
+// directory), an empty log, malformed JSON, a missing or ill-typed field, a row of the wrong
+// width, non-finite numbers, replay times not increasing through the log, iterations out of
+// order, a log written without the replay fields (an older tbe_sim), or a log beyond LogLimits.
 EpisodeReplay read_episode_log(const std::filesystem::path& log);
 
 // Throws tbe::InputError unless `scene` is the scene the log's episode ran in (same fingerprint).
