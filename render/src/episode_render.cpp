@@ -137,6 +137,7 @@ Image render_moment(OffscreenRenderer& r, const EpisodeReplay& replay, const Rep
 RenderStats render_episode(const EpisodeReplay& replay, const PandaScene& scene,
                            const RenderOptions& o, const PictureSink& sink) {
   check(o);
+  const std::vector<PlannedPicture> plan = plan_pictures(replay, o.fps);  // bounded, or throws
   OffscreenRenderer r(scene, o.width, o.height, o.camera);
   RenderStats stats;
   double render_s = 0;
@@ -146,29 +147,15 @@ RenderStats render_episode(const EpisodeReplay& replay, const PandaScene& scene,
     render_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return img;
   };
-  const double step = 1.0 / o.fps;
-  // Frame k shows the episode at t_first + k / fps: the last replay row at or before that time.
-  double t_first = -1;
-  std::size_t k = 0;
-  for (const ReplaySegment& seg : replay.segments) {
-    const std::size_t n = seg.rows.size() / kReplayWidth;
-    if (n == 0) continue;
-    const double t_start = seg.rows[0];
-    if (t_first < 0) t_first = t_start;
-    std::size_t i = 0;
-    for (;; ++k) {
-      const double t = t_first + static_cast<double>(k) * step;
-      if (t > seg.rows[(n - 1) * kReplayWidth] + 1e-9) break;
-      while (i + 1 < n && seg.rows[(i + 1) * kReplayWidth] <= t + 1e-9) ++i;
-      const Image img = timed(seg, seg.rows.data() + i * kReplayWidth, t - t_start, false);
-      sink(fmt::format("frame_{:05d}.png", stats.frames), encode_png(img));
-      ++stats.frames;
-    }
-    if (seg.iteration > 0) {
-      const double* last = seg.rows.data() + (n - 1) * kReplayWidth;
-      const Image img = timed(seg, last, last[0] - t_start, true);
+  for (const PlannedPicture& pic : plan) {
+    const ReplaySegment& seg = replay.segments[pic.segment];
+    const Image img = timed(seg, seg.rows.data() + pic.row * kReplayWidth, pic.t_motion, pic.key);
+    if (pic.key) {
       sink(fmt::format("iteration_{:02d}.png", seg.iteration), encode_png(img));
       ++stats.key_frames;
+    } else {
+      sink(fmt::format("frame_{:05d}.png", stats.frames), encode_png(img));
+      ++stats.frames;
     }
   }
   const std::size_t pictures = stats.frames + stats.key_frames;

@@ -314,6 +314,53 @@ EpisodeReplay read_episode_log(const std::filesystem::path& log) {
   return out;
 }
 
+namespace {
+
+double last_time(const EpisodeReplay& replay) {
+  double t = 0;
+  for (const ReplaySegment& seg : replay.segments) {
+    if (!seg.rows.empty()) t = seg.rows[seg.rows.size() - kReplayWidth];
+  }
+  return t;
+}
+
+}  // namespace
+
+std::vector<PlannedPicture> plan_pictures(const EpisodeReplay& replay, double fps) {
+  if (!(fps > 0 && fps <= 1000)) throw InputError("render: fps must be in (0, 1000]");
+  const double step = 1.0 / fps;
+  std::vector<PlannedPicture> out;
+  // Frame k shows the episode at t_first + k / fps: the last replay row at or before that time.
+  std::optional<double> t_first;
+  std::size_t k = 0;
+  std::size_t frames = 0;
+  for (std::size_t si = 0; si < replay.segments.size(); ++si) {
+    const ReplaySegment& seg = replay.segments[si];
+    const std::size_t n = seg.rows.size() / kReplayWidth;
+    if (n == 0) continue;
+    const double t_start = seg.rows[0];
+    const double t_last = seg.rows[(n - 1) * kReplayWidth];
+    if (!t_first) t_first = t_start;
+    std::size_t i = 0;
+    for (;; ++k) {
+      const double t = *t_first + static_cast<double>(k) * step;
+      if (t > t_last + 1e-9) break;
+      // Every pass makes a frame: the limit bounds this loop whatever the times.
+      if (frames == LogLimits::frames) {
+        throw InputError(fmt::format(
+            "render: more than {} frames (frame_00000..frame_99999): the episode's {:.6g} s at {} "
+            "fps; lower --fps",
+            LogLimits::frames, last_time(replay) - *t_first, fps));
+      }
+      while (i + 1 < n && seg.rows[(i + 1) * kReplayWidth] <= t + 1e-9) ++i;
+      out.push_back({si, i, t - t_start, false});
+      ++frames;
+    }
+    if (seg.iteration > 0) out.push_back({si, n - 1, t_last - t_start, true});
+  }
+  return out;
+}
+
 void check_same_scene(const EpisodeReplay& replay, const PandaScene& scene,
                       const std::filesystem::path& log) {
   const std::string fp = scene_fingerprint(*scene.model);

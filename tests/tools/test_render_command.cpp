@@ -1,7 +1,7 @@
 // `tbe_sim render`'s bad input, with or without rendering built: a missing, empty, malformed or
-// incomplete log, a log from another scene, a log beyond LogLimits, a FIFO or device as the log
-// or scene and an unwritable --out are each one line on stderr, exit status 2, and nothing
-// written.
+// incomplete log, a log from another scene, a log beyond LogLimits (or too long for --fps), a
+// FIFO or device as the log or scene and an unwritable --out are each one line on stderr, exit
+// status 2, and nothing written. And the frames a render plans (no GL).
 #include <doctest/doctest.h>
 #include <sys/stat.h>
 
@@ -18,6 +18,7 @@
 
 #include "support/episode_log.hpp"
 #include "support/subprocess.hpp"
+#include "tbe/engine/core/errors.hpp"
 #include "tbe/render/replay.hpp"
 
 namespace fs = std::filesystem;
@@ -146,6 +147,8 @@ TEST_CASE("render: a log beyond LogLimits, or too long for --fps, is refused bef
   };
   auto huge_time = lines;  // the issue's log: a last replay time of 1e9 s
   huge_time[2]["grasp"]["replay"]["rows"].back()[0] = 1e9;
+  auto long_episode = lines;  // within the time limit, but 2.5 million frames at 25 fps
+  long_episode[2]["grasp"]["replay"]["rows"].back()[0] = 1e5;
   auto backwards = lines;  // the second iteration's rows before the first's
   backwards[1]["replay"]["rows"][0][0] = 0.001;
   // LogLimits::iterations + 1 short iterations.
@@ -209,6 +212,8 @@ TEST_CASE("render: a log beyond LogLimits, or too long for --fps, is refused bef
       {{write("huge_time.jsonl", log_text(huge_time)), "--out", out.string()}, "a time outside"},
       {{write("huge_time.jsonl", log_text(huge_time)), "--out", out.string(), "--fps", "0.01"},
        "a time outside"},
+      {{write("long.jsonl", log_text(long_episode)), "--out", out.string()},
+       "more than 100000 frames"},
       {{write("backwards.jsonl", log_text(backwards)), "--out", out.string()}, "not increasing"},
       {{write("many.jsonl", log_text(many)), "--out", out.string()}, "more than 1000 iterations"},
       {{write("crowd.jsonl", log_text(crowd)), "--out", out.string()},
@@ -248,4 +253,50 @@ TEST_CASE("render: a FIFO, a device or a directory as the log or the scene is a 
       {(dir / "fifo_scene.jsonl").string(), "--out", out.string()},
   };
   for (const auto& c : cases) check_refused(c, "not a regular file", out);
+}
+
+TEST_CASE("render: the frames planned are the old loop's, and their number is bounded") {
+  const fs::path dir = fs::temp_directory_path() / "tbe_test_render_plan";
+  fs::remove_all(dir);
+  const tbe::render::EpisodeReplay replay =
+      tbe::render::read_episode_log(tbe::test::short_episode_log(dir));
+  using tbe::render::kReplayWidth;
+  for (const double fps : {0.01, 0.7, 2.0, 25.0, 49.9, 50.0, 1000.0}) {
+    // The loop render_episode ran before plan_pictures.
+    std::vector<tbe::render::PlannedPicture> old;
+    const double step = 1.0 / fps;
+    double t_first = -1;
+    std::size_t k = 0;
+    for (std::size_t si = 0; si < replay.segments.size(); ++si) {
+      const auto& seg = replay.segments[si];
+      const std::size_t n = seg.rows.size() / kReplayWidth;
+      if (n == 0) continue;
+      const double t_start = seg.rows[0];
+      if (t_first < 0) t_first = t_start;
+      std::size_t i = 0;
+      for (;; ++k) {
+        const double t = t_first + static_cast<double>(k) * step;
+        if (t > seg.rows[(n - 1) * kReplayWidth] + 1e-9) break;
+        while (i + 1 < n && seg.rows[(i + 1) * kReplayWidth] <= t + 1e-9) ++i;
+        old.push_back({si, i, t - t_start, false});
+      }
+      if (seg.iteration > 0) {
+        old.push_back({si, n - 1, seg.rows[(n - 1) * kReplayWidth] - t_start, true});
+      }
+    }
+    const auto plan = tbe::render::plan_pictures(replay, fps);
+    REQUIRE_MESSAGE(plan.size() == old.size(), fps);
+    for (std::size_t p = 0; p < plan.size(); ++p) {
+      CHECK(plan[p].segment == old[p].segment);
+      CHECK(plan[p].row == old[p].row);
+      CHECK(plan[p].t_motion == old[p].t_motion);
+      CHECK(plan[p].key == old[p].key);
+    }
+  }
+  // Whatever the times (here NaN, which no comparison ends), the plan stops at the limit.
+  tbe::render::EpisodeReplay odd = replay;
+  odd.segments.back().rows.back() = 0;
+  odd.segments.back().rows[odd.segments.back().rows.size() - kReplayWidth] = std::nan("");
+  CHECK_THROWS_AS(tbe::render::plan_pictures(odd, 25), tbe::InputError);
+  CHECK_THROWS_AS(tbe::render::plan_pictures(replay, 0), tbe::InputError);
 }

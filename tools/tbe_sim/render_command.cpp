@@ -116,6 +116,8 @@ void run_render(const RenderCommandOptions& o) {
   note_input(scene_path);
   const PandaScene scene = PandaScene::load(scene_path);
   render::check_same_scene(replay, scene, o.log);
+  // Every check of the log before any output: a log too long for --fps writes nothing.
+  (void)render::plan_pictures(replay, o.fps);
 #ifndef TBE_HAVE_RENDER
   throw UsageError(
       "render: this tbe_sim was built without rendering (OSMesa or lodepng not found at configure "

@@ -44,8 +44,9 @@ Image render_moment(OffscreenRenderer& r, const EpisodeReplay& replay, const Rep
                     const double* row, double t_motion, bool key, const RenderOptions& o);
 
 // Renders every frame and key frame of `replay` (checked against `scene` by the caller, see
-// check_same_scene) and hands each to `sink`, frames in order. Throws tbe::InputError for bad
-// options, and whatever `sink` throws.
+// check_same_scene) as plan_pictures plans them and hands each to `sink`, frames in order. Throws
+// tbe::InputError for bad options or too many frames (before any picture), and whatever `sink`
+// throws.
 RenderStats render_episode(const EpisodeReplay& replay, const PandaScene& scene,
                            const RenderOptions& o, const PictureSink& sink);
 

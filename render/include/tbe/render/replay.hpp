@@ -71,6 +71,7 @@ struct LogLimits {
   static constexpr std::size_t log_path_points = 10000000;  // the points of all its tcp paths
   static constexpr double time = 1e6;                       // s: replay times lie in [0, time]
   static constexpr double coordinate = 1e3;      // a particle's |x|, |y|, |z| (m) and |yaw| (rad)
+  static constexpr std::size_t frames = 100000;  // frames of a render (frame_00000..frame_99999)
 };
 
 // Reads and checks a whole log. Throws tbe::InputError (one line naming the file, the line and
@@ -79,6 +80,21 @@ struct LogLimits {
 // width, non-finite numbers, replay times not increasing through the log, iterations out of
 // order, a log written without the replay fields (an older tbe_sim), or a log beyond LogLimits.
 EpisodeReplay read_episode_log(const std::filesystem::path& log);
+
+// One picture of a render: segment `segment`'s replay row `row`, `t_motion` s after the segment's
+// first row; `key`: the iteration's key frame (after its frames), else a frame.
+struct PlannedPicture {
+  std::size_t segment = 0;
+  std::size_t row = 0;
+  double t_motion = 0;
+  bool key = false;
+};
+
+// The pictures of rendering `replay` at `fps` frames per second of episode time, in order: frame
+// k shows the episode at t_first + k / fps (the last replay row at or before that time, within
+// 1e-9 s), each iteration's frames followed by its key frame. Throws tbe::InputError for fps
+// outside (0, 1000] or more than LogLimits::frames frames, before any picture is made.
+std::vector<PlannedPicture> plan_pictures(const EpisodeReplay& replay, double fps);
 
 // Throws tbe::InputError unless `scene` is the scene the log's episode ran in (same fingerprint).
 void check_same_scene(const EpisodeReplay& replay, const PandaScene& scene,
