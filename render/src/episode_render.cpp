@@ -6,7 +6,6 @@
 
 #include <fmt/core.h>
 
-#include "tbe/engine/core/angles.hpp"
 #include "tbe/engine/core/errors.hpp"
 
 namespace tbe::render {
@@ -20,29 +19,12 @@ std::vector<Overlay> overlays_of(const EpisodeReplay& replay, const ReplaySegmen
                                  double t_motion, bool key, const RenderOptions& o) {
   std::vector<Overlay> out;
   if (o.draw_belief) {
-    // Particles within 5 mm and 0.05 rad of an earlier one are drawn as one box with their summed
-    // weight: resampling leaves many near-copies, and stacked translucent boxes would hide the
-    // true box under an opaque cloud wherever the belief is right.
-    struct Drawn {
-      ReplayParticle p;
-      double weight = 0;
-    };
-    std::vector<Drawn> drawn;
-    for (const ReplayParticle& p : key ? seg.belief_after : seg.belief_before) {
-      auto near = std::find_if(drawn.begin(), drawn.end(), [&](const Drawn& d) {
-        const double dyaw = wrap_half_turn(p.yaw - d.p.yaw);  // a box turned by pi looks the same
-        return std::abs(p.x - d.p.x) <= 0.005 && std::abs(p.y - d.p.y) <= 0.005 &&
-               std::abs(p.z - d.p.z) <= 0.005 && std::abs(dyaw) <= 0.05;
-      });
-      if (near == drawn.end()) {
-        drawn.push_back({p, p.weight});
-      } else {
-        near->weight += p.weight;
-      }
-    }
+    // Near-copies of a particle drawn as one box (merge_near_particles).
+    const std::vector<DrawnParticle> drawn =
+        merge_near_particles(key ? seg.belief_after : seg.belief_before);
     double w_max = 0;
-    for (const Drawn& d : drawn) w_max = std::max(w_max, d.weight);
-    for (const Drawn& d : drawn) {
+    for (const DrawnParticle& d : drawn) w_max = std::max(w_max, d.weight);
+    for (const DrawnParticle& d : drawn) {
       const double share = w_max > 0 ? d.weight / w_max : 1.0;
       // A fill whose opacity sums to at most 0.3 over the whole belief, and the twelve edges: the
       // true box stays visible inside the belief.
@@ -119,8 +101,8 @@ Image render_moment(OffscreenRenderer& r, const EpisodeReplay& replay, const Rep
   std::string labels;
   std::string values;
   if (seg.iteration > 0) {
-    bool contact_so_far = false;
-    for (const double t : seg.contact_times) contact_so_far = contact_so_far || t <= t_motion;
+    // contact_times increase (read_episode_log): the first one says whether any came yet.
+    const bool contact_so_far = !seg.contact_times.empty() && seg.contact_times[0] <= t_motion;
     const bool contact = key ? seg.contact : contact_so_far;
     const double p = key ? seg.grasp_probability : seg.grasp_probability_before;
     labels = "iteration\nP(grasp)\ncontact";

@@ -4,16 +4,20 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <numbers>
 #include <optional>
 #include <string_view>
+#include <unordered_map>
 
 #include <fmt/core.h>
 #include <nlohmann/json.hpp>
 
+#include "tbe/engine/core/angles.hpp"
 #include "tbe/engine/core/errors.hpp"
 
 namespace tbe::render {
@@ -359,6 +363,93 @@ std::vector<PlannedPicture> plan_pictures(const EpisodeReplay& replay, double fp
     if (seg.iteration > 0) out.push_back({si, n - 1, t_last - t_start, true});
   }
   return out;
+}
+
+namespace {
+
+// merge_near_particles' nearness, as drawn since the start (the reference of the grid below).
+bool near(const ReplayParticle& p, const ReplayParticle& d) {
+  const double dyaw = wrap_half_turn(p.yaw - d.yaw);  // a box turned by pi looks the same
+  return std::abs(p.x - d.x) <= 0.005 && std::abs(p.y - d.y) <= 0.005 &&
+         std::abs(p.z - d.z) <= 0.005 && std::abs(dyaw) <= 0.05;
+}
+
+// The grid: cells of 10.5 mm in x, y, z and pi/31 = 0.101 rad in yaw modulo pi (yaw cells wrap
+// around), each a little over twice the nearness. The particles near p then lie in p's own cell
+// or the neighbour on the side of the cell's middle that p lies on (p under half a cell from the
+// lower edge: none in the cell above, else none in the one below), with a margin far above the
+// rounding of coordinates within LogLimits::coordinate: 2 cells a dimension, 16 in all.
+constexpr double kCell = 0.0105;
+constexpr int kYawCells = 31;
+constexpr std::int64_t kCellReach = (std::int64_t{1} << 18) - 1;  // clamped: 19 bits a coordinate
+
+// v's cell and the neighbour on v's side of its middle, clamped to +-kCellReach.
+std::array<std::int64_t, 2> position_cells(double v) {
+  const double c = std::floor(v / kCell);
+  if (std::isnan(c)) return {0, 0};  // NaN is near nothing: any cell will do
+  const double side = v / kCell - c < 0.5 ? -1 : 1;
+  const auto clamped = [](double x) {
+    return static_cast<std::int64_t>(
+        std::clamp(x, static_cast<double>(-kCellReach), static_cast<double>(kCellReach)));
+  };
+  return {clamped(c), clamped(c + side)};
+}
+
+std::array<std::int64_t, 2> yaw_cells(double yaw) {
+  constexpr double width = std::numbers::pi / kYawCells;
+  double u = std::fmod(yaw, std::numbers::pi);  // exact
+  if (std::isnan(u)) return {0, 0};
+  if (u < 0) u += std::numbers::pi;
+  const int c = std::min(static_cast<int>(u / width), kYawCells - 1);
+  const int side = u / width - c < 0.5 ? -1 : 1;
+  return {c, (c + side + kYawCells) % kYawCells};
+}
+
+std::uint64_t cell_key(std::int64_t x, std::int64_t y, std::int64_t z, std::int64_t yaw) {
+  const auto part = [](std::int64_t c) { return static_cast<std::uint64_t>(c + kCellReach + 1); };
+  return (((part(x) << 19 | part(y)) << 19 | part(z)) << 5) | static_cast<std::uint64_t>(yaw);
+}
+
+}  // namespace
+
+std::vector<DrawnParticle> merge_near_particles(const std::vector<ReplayParticle>& belief) {
+  constexpr std::size_t none = static_cast<std::size_t>(-1);
+  std::vector<DrawnParticle> drawn;
+  std::vector<std::size_t> next;  // the next drawn box in the same cell, or none
+  struct Chain {
+    std::size_t head, tail;
+  };
+  std::unordered_map<std::uint64_t, Chain> cells;  // each cell's drawn boxes, in order
+  cells.reserve(belief.size());
+  for (const ReplayParticle& p : belief) {
+    const auto cx = position_cells(p.x);
+    const auto cy = position_cells(p.y);
+    const auto cz = position_cells(p.z);
+    const auto cyaw = yaw_cells(p.yaw);
+    // The first drawn box near p: the least index over the cells where one can lie.
+    std::size_t first = none;
+    for (int k = 0; k < 16; ++k) {
+      const auto c =
+          cells.find(cell_key(cx[k & 1], cy[(k >> 1) & 1], cz[(k >> 2) & 1], cyaw[k >> 3]));
+      if (c == cells.end()) continue;
+      for (std::size_t d = c->second.head; d != none && d < first; d = next[d]) {
+        if (near(p, drawn[d].p)) first = d;
+      }
+    }
+    if (first != none) {
+      drawn[first].weight += p.weight;
+      continue;
+    }
+    const std::size_t d = drawn.size();
+    drawn.push_back({p, p.weight});
+    next.push_back(none);
+    const auto [c, fresh] = cells.try_emplace(cell_key(cx[0], cy[0], cz[0], cyaw[0]), Chain{d, d});
+    if (!fresh) {
+      next[c->second.tail] = d;
+      c->second.tail = d;
+    }
+  }
+  return drawn;
 }
 
 void check_same_scene(const EpisodeReplay& replay, const PandaScene& scene,

@@ -1,14 +1,18 @@
 // `tbe_sim render`'s bad input, with or without rendering built: a missing, empty, malformed or
 // incomplete log, a log from another scene, a log beyond LogLimits (or too long for --fps), a
 // FIFO or device as the log or scene and an unwritable --out are each one line on stderr, exit
-// status 2, and nothing written. And the frames a render plans (no GL).
+// status 2, and nothing written. And the replay's parts that need no GL: the frames planned, the
+// belief's boxes merged.
 #include <doctest/doctest.h>
 #include <sys/stat.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <numbers>
+#include <random>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -18,6 +22,7 @@
 
 #include "support/episode_log.hpp"
 #include "support/subprocess.hpp"
+#include "tbe/engine/core/angles.hpp"
 #include "tbe/engine/core/errors.hpp"
 #include "tbe/render/replay.hpp"
 
@@ -299,4 +304,84 @@ TEST_CASE("render: the frames planned are the old loop's, and their number is bo
   odd.segments.back().rows[odd.segments.back().rows.size() - kReplayWidth] = std::nan("");
   CHECK_THROWS_AS(tbe::render::plan_pictures(odd, 25), tbe::InputError);
   CHECK_THROWS_AS(tbe::render::plan_pictures(replay, 0), tbe::InputError);
+}
+
+namespace {
+
+// The de-duplication render drew with before merge_near_particles: the first drawn box within
+// 5 mm and 0.05 rad (modulo pi), found by a scan of all of them.
+std::vector<tbe::render::DrawnParticle> merge_by_scan(
+    const std::vector<tbe::render::ReplayParticle>& belief) {
+  std::vector<tbe::render::DrawnParticle> drawn;
+  for (const auto& p : belief) {
+    auto near = std::find_if(drawn.begin(), drawn.end(), [&](const auto& d) {
+      const double dyaw = tbe::wrap_half_turn(p.yaw - d.p.yaw);
+      return std::abs(p.x - d.p.x) <= 0.005 && std::abs(p.y - d.p.y) <= 0.005 &&
+             std::abs(p.z - d.p.z) <= 0.005 && std::abs(dyaw) <= 0.05;
+    });
+    if (near == drawn.end()) {
+      drawn.push_back({p, p.weight});
+    } else {
+      near->weight += p.weight;
+    }
+  }
+  return drawn;
+}
+
+}  // namespace
+
+TEST_CASE("render: merge_near_particles draws the boxes the quadratic scan drew") {
+  std::mt19937_64 rng(37);
+  std::uniform_real_distribution<double> unit(0, 1);
+  const double pi = std::numbers::pi;
+  std::size_t merged = 0;
+  for (int trial = 0; trial < 60; ++trial) {
+    // Clusters of near-copies (resampling's), exact copies, points at exactly the tolerance
+    // apart, yaws about the half-turn wrap (+-pi/2, 0 and pi, beyond), and far-off coordinates.
+    const double spread = std::array{0.002, 0.01, 0.05, 0.3}[trial % 4];
+    const std::size_t n = 1 + static_cast<std::size_t>(unit(rng) * 3000);
+    std::vector<tbe::render::ReplayParticle> base;
+    for (std::size_t k = 0; k < 1 + n / 8; ++k) {
+      const double yaw =
+          std::array{0.0, pi / 2, -pi / 2, pi, 7 * pi, -999.0}[k % 6] + (unit(rng) - 0.5) * 0.2;
+      const double far = trial % 10 == 9 ? 990 : 0;
+      base.push_back({far + 0.5 + spread * (unit(rng) - 0.5), -far + spread * (unit(rng) - 0.5),
+                      0.03 + spread * 0.1 * (unit(rng) - 0.5), yaw, 0});
+    }
+    std::vector<tbe::render::ReplayParticle> belief;
+    for (std::size_t k = 0; k < n; ++k) {
+      tbe::render::ReplayParticle p = base[static_cast<std::size_t>(unit(rng) * base.size())];
+      switch (k % 5) {
+        case 0:  // an exact copy
+          break;
+        case 1:  // at the tolerance
+          p.x += 0.005;
+          p.yaw -= 0.05;
+          break;
+        case 2:  // by a half turn
+          p.yaw += pi;
+          break;
+        default:
+          p.x += 0.004 * (unit(rng) - 0.5);
+          p.y += 0.004 * (unit(rng) - 0.5);
+          p.z += 0.004 * (unit(rng) - 0.5);
+          p.yaw += 0.04 * (unit(rng) - 0.5);
+      }
+      p.weight = unit(rng) / static_cast<double>(n);
+      belief.push_back(p);
+    }
+    const auto want = merge_by_scan(belief);
+    const auto got = tbe::render::merge_near_particles(belief);
+    merged += belief.size() - want.size();
+    REQUIRE_MESSAGE(got.size() == want.size(), "trial ", trial);
+    for (std::size_t k = 0; k < want.size(); ++k) {
+      CHECK(got[k].p.x == want[k].p.x);
+      CHECK(got[k].p.y == want[k].p.y);
+      CHECK(got[k].p.z == want[k].p.z);
+      CHECK(got[k].p.yaw == want[k].p.yaw);
+      CHECK(got[k].weight == want[k].weight);  // summed in the same order
+    }
+  }
+  CHECK(merged > 10000);  // the inputs did have near-copies to merge
+  CHECK(tbe::render::merge_near_particles({}).empty());
 }

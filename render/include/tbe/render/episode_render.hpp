@@ -4,10 +4,10 @@
 // Each picture shows the Panda and the true box where the truth world had them (the replay row
 // at or before the frame's time), the belief as one translucent orange box per particle (during
 // a motion the belief before it, in a key frame the one after the filter; particles within 5 mm
-// and 0.05 rad of each other drawn as one box of their summed weight; a fill of opacity
-// 0.3 share / boxes drawn, and edges of opacity 0.05 + 0.45 share, share = weight / the largest),
-// the chosen candidate's tcp path as a line, the contact readings so far as red
-// markers, and a caption: iteration, P(grasp), the contact measured (the grasp: its result).
+// and 0.05 rad of each other drawn as one box of their summed weight, merge_near_particles; a fill
+// of opacity 0.3 share / boxes drawn, and edges of opacity 0.05 + 0.45 share, share = weight / the
+// largest), the chosen candidate's tcp path as a line, the contact readings so far as red markers,
+// and a caption: iteration, P(grasp), the contact measured (the grasp: its result).
 #pragma once
 
 #include <cstddef>

@@ -39,7 +39,8 @@ struct ReplaySegment {
   std::vector<ReplayParticle> belief_before;       // the belief during the motion
   std::vector<ReplayParticle> belief_after;        // after the filter (the grasp: same as before)
   std::vector<std::array<double, 3>> chosen_path;  // m, the chosen candidate's tcp path
-  // m, the tcp at each contact reading (z = 1) and its time (s since the motion started)
+  // m, the tcp at each contact reading (z = 1) and its time (s since the motion started,
+  // increasing)
   std::vector<std::array<double, 3>> contacts;
   std::vector<double> contact_times;
   double grasp_probability_before = 0;  // P(grasp) during the motion
@@ -95,6 +96,18 @@ struct PlannedPicture {
 // 1e-9 s), each iteration's frames followed by its key frame. Throws tbe::InputError for fps
 // outside (0, 1000] or more than LogLimits::frames frames, before any picture is made.
 std::vector<PlannedPicture> plan_pictures(const EpisodeReplay& replay, double fps);
+
+// One box of the belief as drawn: particles within 5 mm (in each of x, y, z) and 0.05 rad (yaw,
+// modulo a half turn: a box turned by pi looks the same) of an earlier drawn one are merged into
+// the first such, which carries their summed weight (added in the particles' order); the others
+// are drawn in the order of their first particle. Resampling leaves many near-copies, and stacked
+// translucent boxes would hide the true box under an opaque cloud wherever the belief is right.
+// Expected linear time (a hash grid); particles within LogLimits::coordinate, as read.
+struct DrawnParticle {
+  ReplayParticle p;   // the first particle of the box
+  double weight = 0;  // the summed weight
+};
+std::vector<DrawnParticle> merge_near_particles(const std::vector<ReplayParticle>& belief);
 
 // Throws tbe::InputError unless `scene` is the scene the log's episode ran in (same fingerprint).
 void check_same_scene(const EpisodeReplay& replay, const PandaScene& scene,
