@@ -128,3 +128,43 @@ TEST_CASE("render: tbe_sim render writes frames, key frames and the video") {
   CHECK(fs::exists(out / "frame_00000.png"));
   CHECK(!fs::exists(out / "episode.mp4"));
 }
+
+TEST_CASE("render: --out paths that look like ffmpeg options, patterns or protocols are paths") {
+  const bool has_ffmpeg = run_process({"/bin/sh", "-c", "command -v ffmpeg"}, "", 10).status == 0;
+  if (!has_ffmpeg) {
+    MESSAGE("no ffmpeg on PATH: skipped");
+    return;
+  }
+  const fs::path dir = fs::temp_directory_path() / "tbe_test_render_paths";
+  fs::remove_all(dir);
+  const fs::path log = tbe::test::short_episode_log(dir);
+  fs::copy_file(log, dir / "-episode.jsonl");
+  struct Case {
+    std::vector<std::string> args;  // after `render`, run in `dir`
+    std::string out;                // the directory the frames and the video are in
+  };
+  const std::vector<Case> cases = {
+      {{"episode.jsonl", "--out", "-y"}, "-y"},              // an ffmpeg option
+      {{"episode.jsonl", "--out=-i"}, "-i"},                 // another
+      {{"episode.jsonl", "--out", "p%d"}, "p%d"},            // an image2 pattern
+      {{"episode.jsonl", "--out", "a %05d%%"}, "a %05d%%"},  // more of one
+      {{"episode.jsonl", "--out", "pipe:"}, "pipe:"},        // a protocol
+      {{"episode.jsonl", "--out", "concat:x|y"}, "concat:x|y"},
+      {{"--out", "dashed", "--", "-episode.jsonl"}, "dashed"},  // `--`, then a log named -...
+  };
+  for (const Case& c : cases) {
+    std::vector<std::string> argv = {TBE_SIM_EXE, "render", "--width", "32",     "--height",
+                                     "24",        "--fps",  "1",       "--video"};
+    argv.insert(argv.end(), c.args.begin(), c.args.end());
+    const auto r = run_process(argv, "", 300, dir.string());
+    CHECK_MESSAGE(r.status == 0, c.out, ": ", r.err);
+    CHECK_MESSAGE(fs::exists(dir / c.out / "frame_00000.png"), c.out);
+    CHECK_MESSAGE(fs::exists(dir / c.out / "episode.mp4"), c.out);
+    if (fs::exists(dir / c.out / "episode.mp4")) {
+      CHECK(fs::file_size(dir / c.out / "episode.mp4") > 1000);
+    }
+    for (const auto& e : fs::directory_iterator(dir / c.out)) {  // no temporary left behind
+      CHECK_MESSAGE(e.path().filename().string().find(".tmp.") == std::string::npos, e.path());
+    }
+  }
+}

@@ -260,6 +260,14 @@ TEST_CASE("render: a FIFO, a device or a directory as the log or the scene is a 
   for (const auto& c : cases) check_refused(c, "not a regular file", out);
 }
 
+TEST_CASE("render: `--out --` is the end of the options, not a directory, nor is an empty --out") {
+  const fs::path dir = fs::temp_directory_path() / "tbe_test_render_dashes";
+  fs::remove_all(dir);
+  const fs::path log = tbe::test::short_episode_log(dir);
+  check_refused({log.string(), "--out", "--"}, "--out", dir / "--", dir.string());
+  check_refused({log.string(), "--out", ""}, "--out", dir / "out", dir.string());
+}
+
 TEST_CASE("render: the frames planned are the old loop's, and their number is bounded") {
   const fs::path dir = fs::temp_directory_path() / "tbe_test_render_plan";
   fs::remove_all(dir);

@@ -47,18 +47,23 @@ std::string find_ffmpeg() {
   while (start <= dirs.size()) {
     const std::size_t end = std::min(dirs.find(':', start), dirs.size());
     const fs::path candidate = fs::path(dirs.substr(start, end - start)) / "ffmpeg";
-    if (end > start && ::access(candidate.c_str(), X_OK) == 0) return candidate.string();
+    if (end > start && ::access(candidate.c_str(), X_OK) == 0) {
+      std::error_code ec;
+      const fs::path absolute = fs::absolute(candidate, ec);  // ffmpeg runs in another directory
+      return ec ? "" : absolute.string();
+    }
     start = end + 1;
   }
   return "";
 }
 
 // Runs ffmpeg on DIR/frame_%05d.png into DIR/episode.mp4 (through a temporary file). Returns
-// false if it fails.
+// false if it fails. ffmpeg runs in DIR and is given only names made here, each as a file: URL:
+// no part of DIR reaches it, so none is read as an option ("-y"), a protocol ("pipe:") or an
+// image sequence pattern ("%d").
 bool encode_video(const std::string& ffmpeg, const fs::path& dir, double fps) {
-  const fs::path tmp = dir / ("episode.mp4.tmp." + std::to_string(::getpid()));
+  const std::string tmp_name = "episode.mp4.tmp." + std::to_string(::getpid());
   const std::string rate = fmt::format("{}", fps);
-  const std::string input = (dir / "frame_%05d.png").string();
   std::vector<std::string> args = {ffmpeg,
                                    "-nostdin",
                                    "-y",
@@ -66,8 +71,12 @@ bool encode_video(const std::string& ffmpeg, const fs::path& dir, double fps) {
                                    "error",
                                    "-framerate",
                                    rate,
+                                   "-f",
+                                   "image2",
+                                   "-pattern_type",
+                                   "sequence",
                                    "-i",
-                                   input,
+                                   "file:frame_%05d.png",
                                    "-vf",
                                    "pad=ceil(iw/2)*2:ceil(ih/2)*2",
                                    "-c:v",
@@ -76,7 +85,7 @@ bool encode_video(const std::string& ffmpeg, const fs::path& dir, double fps) {
                                    "yuv420p",
                                    "-f",
                                    "mp4",
-                                   tmp.string()};
+                                   "file:" + tmp_name};
   std::vector<char*> argv;
   for (std::string& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);
@@ -84,10 +93,12 @@ bool encode_video(const std::string& ffmpeg, const fs::path& dir, double fps) {
   const pid_t pid = ::fork();
   if (pid < 0) return false;
   if (pid == 0) {
+    if (::chdir(dir.c_str()) != 0) ::_exit(127);
     ::execv(argv[0], argv.data());
     ::_exit(127);
   }
   int status = 0;
+  const fs::path tmp = dir / tmp_name;
   if (::waitpid(pid, &status, 0) != pid || !WIFEXITED(status) || WEXITSTATUS(status) != 0) {
     std::error_code ec;
     fs::remove(tmp, ec);
@@ -110,6 +121,9 @@ void remove_stale_frames(const fs::path& dir, std::size_t first) {
 #endif
 
 void run_render(const RenderCommandOptions& o) {
+  // CLI11 takes the `--` that ends the options as --out's value; a directory named so is ./--.
+  if (o.out == "--") throw UsageError("render --out: give a directory (`--` ends the options)");
+  if (o.out.empty()) throw UsageError("render --out: give a directory (not an empty path)");
   note_input(o.log);
   const render::EpisodeReplay replay = render::read_episode_log(o.log);
   const fs::path scene_path = o.scene.empty() ? replay.scene_file : fs::path(o.scene);
