@@ -19,6 +19,10 @@ function(tbe_fuzz_link target name)
   tbe_set_warnings(${target})
 endfunction()
 
+# The episode log reader that `tbe_sim render` reads (render/src/replay.cpp): fuzz_episode_log.cpp,
+# linked with tbe::replay below.
+list(APPEND TBE_FUZZ_TARGETS episode_log)
+
 foreach(t ${TBE_FUZZ_TARGETS})
   set(sources fuzz_${t}.cpp)
   if(t STREQUAL "kernel_json")
@@ -37,5 +41,12 @@ foreach(t ${TBE_FUZZ_TARGETS})
     endif()
     add_test(NAME fuzz/replay_${t} COMMAND tbe_fuzz_replay_${t} ${dirs})
     set_tests_properties(fuzz/replay_${t} PROPERTIES LABELS quick)
+  endif()
+endforeach()
+
+# episode_log's reader.
+foreach(exe tbe_fuzz_episode_log tbe_fuzz_replay_episode_log)
+  if(TARGET ${exe})
+    target_link_libraries(${exe} PRIVATE tbe::replay)
   endif()
 endforeach()
