@@ -4,10 +4,10 @@
 // Each picture shows the Panda and the true box where the truth world had them (the replay row
 // at or before the frame's time), the belief as one translucent orange box per particle (during
 // a motion the belief before it, in a key frame the one after the filter; particles within 5 mm
-// and 0.05 rad of each other drawn as one box of their summed weight; a fill of opacity
-// 0.3 share / boxes drawn, and edges of opacity 0.05 + 0.45 share, share = weight / the largest),
-// the chosen candidate's tcp path as a line, the contact readings so far as red
-// markers, and a caption: iteration, P(grasp), the contact measured (the grasp: its result).
+// and 0.05 rad of each other drawn as one box of their summed weight, merge_near_particles; a fill
+// of opacity 0.3 share / boxes drawn, and edges of opacity 0.05 + 0.45 share, share = weight / the
+// largest), the chosen candidate's tcp path as a line, the contact readings so far as red markers,
+// and a caption: iteration, P(grasp), the contact measured (the grasp: its result).
 #pragma once
 
 #include <cstddef>
@@ -44,8 +44,9 @@ Image render_moment(OffscreenRenderer& r, const EpisodeReplay& replay, const Rep
                     const double* row, double t_motion, bool key, const RenderOptions& o);
 
 // Renders every frame and key frame of `replay` (checked against `scene` by the caller, see
-// check_same_scene) and hands each to `sink`, frames in order. Throws tbe::InputError for bad
-// options, and whatever `sink` throws.
+// check_same_scene) as plan_pictures plans them and hands each to `sink`, frames in order. Throws
+// tbe::InputError for bad options or too many frames (before any picture), and whatever `sink`
+// throws.
 RenderStats render_episode(const EpisodeReplay& replay, const PandaScene& scene,
                            const RenderOptions& o, const PictureSink& sink);
 

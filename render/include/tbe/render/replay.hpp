@@ -11,6 +11,7 @@
 
 #include <array>
 #include <cstddef>
+#include <cstdint>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -38,7 +39,8 @@ struct ReplaySegment {
   std::vector<ReplayParticle> belief_before;       // the belief during the motion
   std::vector<ReplayParticle> belief_after;        // after the filter (the grasp: same as before)
   std::vector<std::array<double, 3>> chosen_path;  // m, the chosen candidate's tcp path
-  // m, the tcp at each contact reading (z = 1) and its time (s since the motion started)
+  // m, the tcp at each contact reading (z = 1) and its time (s since the motion started,
+  // increasing)
   std::vector<std::array<double, 3>> contacts;
   std::vector<double> contact_times;
   double grasp_probability_before = 0;  // P(grasp) during the motion
@@ -56,11 +58,56 @@ struct EpisodeReplay {
   std::vector<ReplaySegment> segments;  // the iterations in order, then the grasp
 };
 
+// What a log may hold: each quantity that sets the work of reading or rendering it is bounded, so
+// that any log is finite work (a bigger one is refused, naming the limit). tbe_sim's own logs stay
+// well inside: its episode knobs allow at most 100000 particles and 1000 iterations.
+struct LogLimits {
+  static constexpr std::uintmax_t file_bytes = std::uintmax_t{1} << 30;  // the log file, 1 GiB
+  static constexpr std::size_t line_bytes = std::size_t{64} << 20;       // one line, 64 MiB
+  static constexpr std::size_t iterations = 1000;                        // localising iterations
+  static constexpr std::size_t particles = 100000;                       // one belief's particles
+  static constexpr std::size_t log_particles = 10000000;    // the particles of all its beliefs
+  static constexpr std::size_t replay_rows = 500000;        // replay rows, all segments together
+  static constexpr std::size_t path_points = 100000;        // one tcp path's points
+  static constexpr std::size_t log_path_points = 10000000;  // the points of all its tcp paths
+  static constexpr double time = 1e6;                       // s: replay times lie in [0, time]
+  static constexpr double coordinate = 1e3;      // a particle's |x|, |y|, |z| (m) and |yaw| (rad)
+  static constexpr std::size_t frames = 100000;  // frames of a render (frame_00000..frame_99999)
+};
+
 // Reads and checks a whole log. Throws tbe::InputError (one line naming the file, the line and
-// the field) for a missing or unreadable file, an empty log, malformed JSON, a missing or
-// ill-typed field, a row of the wrong width, non-finite numbers, iterations out of order, or a log
-// written without the replay fields (an older tbe_sim).
+// the field) for a missing or unreadable file, one that is not a regular file (a FIFO, a device, a
+// directory), an empty log, malformed JSON, a missing or ill-typed field, a row of the wrong
+// width, non-finite numbers, replay times not increasing through the log, iterations out of
+// order, a log written without the replay fields (an older tbe_sim), or a log beyond LogLimits.
 EpisodeReplay read_episode_log(const std::filesystem::path& log);
+
+// One picture of a render: segment `segment`'s replay row `row`, `t_motion` s after the segment's
+// first row; `key`: the iteration's key frame (after its frames), else a frame.
+struct PlannedPicture {
+  std::size_t segment = 0;
+  std::size_t row = 0;
+  double t_motion = 0;
+  bool key = false;
+};
+
+// The pictures of rendering `replay` at `fps` frames per second of episode time, in order: frame
+// k shows the episode at t_first + k / fps (the last replay row at or before that time, within
+// 1e-9 s), each iteration's frames followed by its key frame. Throws tbe::InputError for fps
+// outside (0, 1000] or more than LogLimits::frames frames, before any picture is made.
+std::vector<PlannedPicture> plan_pictures(const EpisodeReplay& replay, double fps);
+
+// One box of the belief as drawn: particles within 5 mm (in each of x, y, z) and 0.05 rad (yaw,
+// modulo a half turn: a box turned by pi looks the same) of an earlier drawn one are merged into
+// the first such, which carries their summed weight (added in the particles' order); the others
+// are drawn in the order of their first particle. Resampling leaves many near-copies, and stacked
+// translucent boxes would hide the true box under an opaque cloud wherever the belief is right.
+// Expected linear time (a hash grid); particles within LogLimits::coordinate, as read.
+struct DrawnParticle {
+  ReplayParticle p;   // the first particle of the box
+  double weight = 0;  // the summed weight
+};
+std::vector<DrawnParticle> merge_near_particles(const std::vector<ReplayParticle>& belief);
 
 // Throws tbe::InputError unless `scene` is the scene the log's episode ran in (same fingerprint).
 void check_same_scene(const EpisodeReplay& replay, const PandaScene& scene,
