@@ -3,6 +3,7 @@
 
 #include <array>
 #include <cstddef>
+#include <string_view>
 
 namespace tbe {
 
@@ -19,5 +20,17 @@ struct JointState {
 inline constexpr std::size_t kRobotStateSize = 18;
 void flatten(const JointState& s, double* out);  // out: (18)
 JointState unflatten(const double* in);          // in: (18)
+
+// What a robot state given to the engine may hold (validate(JointState)): every value finite, and
+// within bounds a Panda cannot leave by far (its joints stay within +-3.76 rad, move at most
+// 2.61 rad/s, its fingers open 0 to 0.04 m each at at most 0.05 m/s).
+inline constexpr double kMaxJointAngle = 6.2832;  // rad, |q| (2 pi)
+inline constexpr double kMaxJointSpeed = 10.0;    // rad/s, |dq|
+inline constexpr double kFingerMin = -0.01;       // m, finger_q
+inline constexpr double kFingerMax = 0.05;        // m, finger_q
+inline constexpr double kMaxFingerSpeed = 1.0;    // m/s, |finger_dq|
+// Throws InputError whose message starts with `what` and names the first value out of bounds
+// (e.g. "plan: robot_state: finger_q[0] is nan").
+void validate(const JointState& s, std::string_view what);
 
 }  // namespace tbe
