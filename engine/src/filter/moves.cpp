@@ -2,6 +2,7 @@
 // their target and the contact-aware score read.
 #include <algorithm>
 #include <cmath>
+#include <string>
 
 #include "filter/support.hpp"
 #include "tbe/engine/filter/particle_filter.hpp"
@@ -14,6 +15,11 @@ using detail::perturbed;
 using detail::weighted_spread;
 
 void ParticleFilter::set_prior(const PriorConfig& prior) {
+  try {
+    validate(prior);
+  } catch (const InputError& e) {
+    throw InputError(std::string("ParticleFilter::set_prior: ") + e.what());
+  }
   if (!(prior.sigma_pos > 0) || !(prior.sigma_yaw > 0) || !std::isfinite(prior.sigma_pos) ||
       !std::isfinite(prior.sigma_yaw)) {
     throw InputError("ParticleFilter::set_prior: standard deviations must be finite and > 0");

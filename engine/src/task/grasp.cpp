@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <span>
+#include <string>
 
 #include "tbe/engine/core/angles.hpp"
 #include "tbe/engine/core/errors.hpp"
@@ -14,9 +15,9 @@ double yaw_error_mod_pi(double a, double b) {
   return wrap_half_turn(a - b);
 }
 
-}  // namespace
-
-namespace {
+// grasp_succeeds_on on inputs already checked.
+bool succeeds_on(const Pose& est, const Pose& p, const std::array<double, 3>& half,
+                 const GraspConfig& g);
 
 // The weighted mean pose of the particles within 3 cm and 0.3 rad (yaw modulo pi) of particle c.
 Pose local_mean(const Belief& b, std::span<const double> w, std::size_t c) {
@@ -40,16 +41,17 @@ double success_share(const Belief& b, std::span<const double> w, const Pose& est
                      const std::array<double, 3>& half, const GraspConfig& g) {
   double p = 0;
   for (std::size_t i = 0; i < b.size(); ++i) {
-    if (grasp_succeeds_on(est, b.pose(i), half, g)) p += w[i];
+    if (succeeds_on(est, b.pose(i), half, g)) p += w[i];
   }
   return std::clamp(p, 0.0, 1.0);
 }
 
-}  // namespace
-
-GraspEstimate grasp_estimate(const Belief& b, const std::array<double, 3>& half,
-                             const GraspConfig& g) {
-  if (b.size() == 0) throw InputError("grasp_estimate: the belief is empty");
+// grasp_estimate, its inputs checked as `fn`'s.
+GraspEstimate estimate(const Belief& b, const std::array<double, 3>& half, const GraspConfig& g,
+                       const std::string& fn) {
+  if (b.size() == 0) throw InputError(fn + ": the belief is empty");
+  validate(b, fn + ": belief");
+  validate_half_size(half, fn + ": half_size");
   const auto w = b.weights();
   // At most kMaxCentres centres, evenly spread over the particle indices.
   constexpr std::size_t kMaxCentres = 200;
@@ -63,8 +65,8 @@ GraspEstimate grasp_estimate(const Belief& b, const std::array<double, 3>& half,
   return best;
 }
 
-bool grasp_succeeds_on(const Pose& est, const Pose& p, const std::array<double, 3>& half,
-                       const GraspConfig& g) {
+bool succeeds_on(const Pose& est, const Pose& p, const std::array<double, 3>& half,
+                 const GraspConfig& g) {
   const double ye = yaw_of(est.quat);
   const double d = yaw_error_mod_pi(yaw_of(p.quat), ye);
   if (std::abs(d) > g.yaw_tolerance) return false;
@@ -101,9 +103,24 @@ bool grasp_succeeds_on(const Pose& est, const Pose& p, const std::array<double, 
   return true;
 }
 
+}  // namespace
+
+GraspEstimate grasp_estimate(const Belief& b, const std::array<double, 3>& half,
+                             const GraspConfig& g) {
+  return estimate(b, half, g, "grasp_estimate");
+}
+
+bool grasp_succeeds_on(const Pose& est, const Pose& p, const std::array<double, 3>& half,
+                       const GraspConfig& g) {
+  validate(est, "grasp_succeeds_on: estimate");
+  validate(p, "grasp_succeeds_on: particle");
+  validate_half_size(half, "grasp_succeeds_on: half_size");
+  return succeeds_on(est, p, half, g);
+}
+
 double grasp_success_probability(const Belief& b, const std::array<double, 3>& half,
                                  const GraspConfig& g) {
-  return grasp_estimate(b, half, g).probability;
+  return estimate(b, half, g, "grasp_success_probability").probability;
 }
 
 std::string to_string(const GraspOutcome& g, char separator) {

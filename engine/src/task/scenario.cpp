@@ -31,6 +31,10 @@ JointState home_state(const PandaScene& s) {
 
 PriorConfig bimodal_prior(const Pose& centre, const PriorModes& modes, double sigma_pos,
                           double sigma_yaw) {
+  validate(centre, "bimodal_prior: centre");
+  if (!std::isfinite(modes.offset[0]) || !std::isfinite(modes.offset[1])) {
+    throw InputError("bimodal_prior: the offset must be finite");
+  }
   PriorConfig cfg;
   cfg.modes = {centre, centre};
   for (int k = 0; k < 2; ++k) {

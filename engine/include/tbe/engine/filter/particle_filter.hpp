@@ -172,7 +172,8 @@ class ParticleFilter {
   [[nodiscard]] std::size_t history_size() const { return history_.size(); }
   // The prior the belief was drawn from: the moves' target includes it until a push clears the
   // history (a pushed box is no longer distributed as the prior says). Throws InputError for a
-  // prior without positive standard deviations.
+  // prior that validate(PriorConfig) refuses (no modes, a non-finite mode, bad weights) or without
+  // positive standard deviations.
   void set_prior(const PriorConfig& prior);
   [[nodiscard]] bool prior_active() const { return prior_.has_value(); }
   // After a push (move_steps > 0): the belief as the push left it, which replaces the prior in

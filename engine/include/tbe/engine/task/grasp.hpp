@@ -47,7 +47,8 @@ struct GraspConfig {
 // largest weighted share of particles wins (ties: the lower particle index). Centres: every
 // particle up to 200, else 200 spread evenly over the indices. After a systematic resampling all
 // weights are equal, so "the highest-weight particle" would be an arbitrary one. Throws
-// InputError on an empty belief.
+// InputError on an empty belief, a belief that validate(Belief) refuses (a non-finite or non-unit
+// pose, a NaN or +inf log-weight) and half sizes that are not finite and > 0.
 struct GraspEstimate {
   Pose pose;
   double probability = 0;  // the weighted share of particles on which the grasp succeeds
@@ -55,11 +56,12 @@ struct GraspEstimate {
 GraspEstimate grasp_estimate(const Belief& b, const std::array<double, 3>& half_size,
                              const GraspConfig& g);
 
-// Whether a grasp planned on `estimate` would succeed if the box were at `particle`.
+// Whether a grasp planned on `estimate` would succeed if the box were at `particle`. Throws
+// InputError for a pose that validate(Pose) refuses or half sizes that are not finite and > 0.
 bool grasp_succeeds_on(const Pose& estimate, const Pose& particle,
                        const std::array<double, 3>& half_size, const GraspConfig& g);
 
-// P(grasp success | belief): grasp_estimate(b, half_size, g).probability.
+// P(grasp success | belief): grasp_estimate(b, half_size, g).probability (its checks too).
 double grasp_success_probability(const Belief& b, const std::array<double, 3>& half_size,
                                  const GraspConfig& g);
 

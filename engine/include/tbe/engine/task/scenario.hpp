@@ -25,7 +25,8 @@ struct PriorModes {
   std::array<double, 2> offset{0.0, 0.1};
 };
 
-// The paper's prior around `centre`: PriorConfig with modes centre +- offset.
+// The paper's prior around `centre`: PriorConfig with modes centre +- offset. InputError for a
+// centre that validate(Pose) refuses or a non-finite offset.
 PriorConfig bimodal_prior(const Pose& centre, const PriorModes& modes = {}, double sigma_pos = 0.05,
                           double sigma_yaw = 0.4);
 

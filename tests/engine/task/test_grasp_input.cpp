@@ -1,0 +1,133 @@
+// The task's entry points refuse what is not a number or not physically meaningful (issue 37,
+// items 6 and 7): a NaN pose, belief or half size never gives a grasp answer; the filter weights
+// only the belief it predicted and takes only a prior it can use; a scenario's modes must lie on
+// the table within the arm's reach, checked before the episode moves the robot.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "support/panda_paths.hpp"
+#include "tbe/engine/core/errors.hpp"
+#include "tbe/engine/filter/particle_filter.hpp"
+#include "tbe/engine/task/grasp.hpp"
+#include "tbe/engine/task/scenario.hpp"
+#include "tbe/sim/simulated_episode.hpp"
+#include "tbe/sim/simulated_panda.hpp"
+
+using namespace tbe;
+using tbe::test::panda_scene;
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// The message of the InputError that f throws ("" if it throws none).
+template <class F>
+std::string input_error(F&& f) {
+  try {
+    f();
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+bool contains(const std::string& s, const std::string& part) {
+  return s.find(part) != std::string::npos;
+}
+
+Belief paper_belief(std::size_t n) {
+  return sample_prior(bimodal_prior(nominal_box_pose(panda_scene())), n, Rng(1));
+}
+
+}  // namespace
+
+TEST_CASE("grasp: a NaN pose, belief or half size is an InputError naming it, never an answer") {
+  const GraspConfig g;
+  const Pose box = nominal_box_pose(panda_scene());
+  const std::array<double, 3> half = panda_scene().index.box_half_size;
+  REQUIRE(grasp_succeeds_on(box, box, half, g));  // the grasp on the box itself succeeds
+
+  for (const double bad : {kNaN, kInf}) {
+    Pose p = box;
+    p.pos[0] = bad;
+    CHECK(contains(input_error([&] { grasp_succeeds_on(box, p, half, g); }),
+                   "grasp_succeeds_on: particle: position x"));
+    CHECK(contains(input_error([&] { grasp_succeeds_on(p, box, half, g); }),
+                   "grasp_succeeds_on: estimate"));
+    p = box;
+    p.quat[3] = bad;
+    CHECK(contains(input_error([&] { grasp_succeeds_on(box, p, half, g); }), "quaternion"));
+    CHECK(contains(input_error([&] {
+                     grasp_succeeds_on(box, box, {bad, bad, bad}, g);
+                   }),
+                   "grasp_succeeds_on: half_size"));
+  }
+  Pose skew = box;
+  skew.quat = {2, 0, 0, 0};  // not unit: yaw_of would misread it
+  CHECK(contains(input_error([&] { grasp_succeeds_on(box, skew, half, g); }), "norm 2"));
+  CHECK(contains(input_error([&] {
+                   grasp_succeeds_on(box, box, {0.05, 0.0, 0.03}, g);
+                 }),
+                 "half size 1 is 0"));
+
+  const Belief good = paper_belief(30);
+  const double p_good = grasp_success_probability(good, half, g);
+  CHECK(p_good >= 0);
+  CHECK(p_good <= 1);
+  const auto refused = [&](Belief b, const std::string& part) {
+    CHECK(contains(input_error([&] { grasp_estimate(b, half, g); }), "grasp_estimate: belief"));
+    const std::string m = input_error([&] { grasp_success_probability(b, half, g); });
+    INFO(m);
+    CHECK(contains(m, "grasp_success_probability: belief: particle 4: " + part));
+  };
+  Belief b = good;
+  b.x[4] = kNaN;
+  refused(b, "position x is nan");
+  b = good;
+  b.qz[4] = kNaN;
+  refused(b, "quaternion");
+  b = good;
+  b.log_w[4] = kInf;  // +inf is not "certain": it makes every weight NaN
+  refused(b, "log-weight is inf");
+  b = good;
+  b.log_w[4] = kNaN;
+  refused(b, "log-weight is nan");
+  b = good;
+  b.log_w[4] = -kInf;  // weight 0 is a weight
+  CHECK(std::isfinite(grasp_success_probability(b, half, g)));
+  CHECK(contains(input_error([&] {
+                   grasp_success_probability(good, {kNaN, 0.025, 0.03}, g);
+                 }),
+                 "grasp_success_probability: half_size: half size 0 is nan"));
+}
+
+TEST_CASE("prior: bimodal_prior and set_prior refuse a NaN mode, set_prior no modes") {
+  RolloutPool pool(panda_scene().model, 1);
+  ParticleFilter pf(panda_scene(), pool);
+  Pose centre = nominal_box_pose(panda_scene());
+  const PriorConfig prior = bimodal_prior(centre);
+  CHECK_NOTHROW(pf.set_prior(prior));
+  centre.pos[0] = kNaN;
+  CHECK(contains(input_error([&] { bimodal_prior(centre); }),
+                 "bimodal_prior: centre: position x is nan"));
+  PriorModes nan_offset;
+  nan_offset.offset[1] = kInf;
+  CHECK_THROWS_AS(bimodal_prior(nominal_box_pose(panda_scene()), nan_offset), InputError);
+  PriorConfig none = prior;
+  none.modes.clear();
+  none.weights.clear();
+  CHECK(contains(input_error([&] { pf.set_prior(none); }),
+                 "ParticleFilter::set_prior: the prior needs at least one mode"));
+  PriorConfig nan_mode = prior;
+  nan_mode.modes[1].pos[1] = kNaN;
+  CHECK(contains(input_error([&] { pf.set_prior(nan_mode); }),
+                 "ParticleFilter::set_prior: prior.modes[1]: position y is nan"));
+  nan_mode = prior;
+  nan_mode.modes[0].quat = {kNaN, 0, 0, 0};
+  CHECK(contains(input_error([&] { pf.set_prior(nan_mode); }), "prior.modes[0]: quaternion"));
+}
