@@ -91,6 +91,7 @@ PredictReport ParticleFilter::predict(Belief& b, const ExecutedMotion& motion,
   shift_.assign(n, 0.0);
   particles_ = n;
   samples_ = n_samples;
+  predicted_poses_ = 0;  // until this predict() completes
   dist_.assign(n_samples * n, kNaN);
   status_.assign(n, RolloutStatus{});
   specs_.clear();
@@ -129,6 +130,7 @@ PredictReport ParticleFilter::predict(Belief& b, const ExecutedMotion& motion,
     if (status_[i].valid()) continue;
     for (std::size_t s = 0; s < n_samples; ++s) dist_[s * n + i] = kNaN;
   }
+  predicted_poses_ = pose_fingerprint(b);
   return report;
 }
 
@@ -229,6 +231,13 @@ WeightUpdate ParticleFilter::update(Belief& b, const ExecutedMotion& motion) {
   const std::size_t n = b.size();
   if (n == 0 || n != particles_ || samples_ == 0) {
     throw InputError("ParticleFilter::update: call predict() on this belief first");
+  }
+  // The distances are those of the belief predict() left: another belief of the same size, or
+  // this one with poses changed since, would be weighted by them silently.
+  if (pose_fingerprint(b) != predicted_poses_) {
+    throw InputError(
+        "ParticleFilter::update: belief is not the one the last predict() rolled out (its poses "
+        "differ); call predict() on it first");
   }
   const std::size_t k = samples_ - 1;
   if (motion.z.size() != k) throw InputError("ParticleFilter::update: z does not match predict()");

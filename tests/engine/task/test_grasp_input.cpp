@@ -106,6 +106,38 @@ TEST_CASE("grasp: a NaN pose, belief or half size is an InputError naming it, ne
                  "grasp_success_probability: half_size: half size 0 is nan"));
 }
 
+TEST_CASE("filter: update refuses a belief other than the one predict() rolled out") {
+  const PandaScene& scene = panda_scene();
+  RolloutPool pool(scene.model, 1);
+  ParticleFilter pf(scene, pool);
+  JointState start;
+  ExecutedMotion mo;
+  mo.commands =
+      tbe::test::cartesian_path({{0.47, 0.045, 0.12}, {0.47, 0.045, 0.06}}, 0.3, 0.0, start);
+  mo.start = start;
+  mo.z.assign(mo.commands.steps() / pf.config().measurement.period_steps, 0);
+
+  Belief b1 = paper_belief(8);
+  Belief b2 = sample_prior(bimodal_prior(nominal_box_pose(scene)), 8, Rng(2));  // same size
+  pf.predict(b1, mo);
+  CHECK(contains(input_error([&] { pf.update(b2, mo); }),
+                 "ParticleFilter::update: belief is not the one the last predict() rolled out"));
+  Belief moved = b1;
+  moved.x[3] += 0.01;  // the predicted belief, a pose changed since
+  CHECK_THROWS_AS(pf.update(moved, mo), InputError);
+  Belief reweighted = b1;  // the same poses, other weights: the distances still hold
+  reweighted.log_w[0] = -kInf;
+  const Belief copy = b1;
+  CHECK_NOTHROW(pf.update(reweighted, mo));
+  Belief again = copy;  // a copy of the predicted belief is that belief
+  CHECK_NOTHROW(pf.update(again, mo));
+  CHECK_NOTHROW(pf.update(b1, mo));
+  // A predict() of b2 pairs with b2 and no longer with b1.
+  pf.predict(b2, mo);
+  CHECK_NOTHROW(pf.update(b2, mo));
+  CHECK_THROWS_AS(pf.update(b1, mo), InputError);
+}
+
 TEST_CASE("prior: bimodal_prior and set_prior refuse a NaN mode, set_prior no modes") {
   RolloutPool pool(panda_scene().model, 1);
   ParticleFilter pf(panda_scene(), pool);

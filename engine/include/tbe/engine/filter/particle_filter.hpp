@@ -157,7 +157,8 @@ class ParticleFilter {
   // fit, MujocoError if MuJoCo fails.
   PredictReport predict(Belief& b, const ExecutedMotion& motion, ArmOnlyHint arm_only = {});
   // Weights the particles by the measurements, with the distances of the last predict(). Throws
-  // InputError if no predict() for this belief size came first.
+  // InputError unless the last predict() left this belief: same size and poses
+  // (pose_fingerprint; the weights may differ).
   WeightUpdate update(Belief& b, const ExecutedMotion& motion);
   // Resamples if needs_resampling(b, floor): contact-aware if motion.z ends in a contact (scored
   // with the smooth model, whatever the update's model, against z_K = 1 at the last robot
@@ -266,6 +267,7 @@ class ParticleFilter {
   bool have_arm_end_ = false;
   std::size_t samples_ = 0;
   std::size_t particles_ = 0;
+  std::uint64_t predicted_poses_ = 0;  // pose_fingerprint of the belief the last predict() left
 };
 
 }  // namespace tbe
