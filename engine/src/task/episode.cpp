@@ -241,6 +241,7 @@ EpisodeResult run_episode(const PandaScene& scene, ControlLoop& robot, const Pos
                           const EpisodeConfig& cfg, const Rng& rng, int threads,
                           const SuccessJudge& judge, const IterationCallback& on_iteration) {
   validate(cfg);
+  validate(true_pose, "run_episode: true_pose");
   robot.set_early_stop_force(cfg.world.stop_force);  // the world model is the robot's too
   const PandaScene model = with_timestep(scene, cfg.world.time.planning_dt);
   const auto& half = scene.index.box_half_size;

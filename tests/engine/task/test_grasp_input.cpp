@@ -163,3 +163,62 @@ TEST_CASE("prior: bimodal_prior and set_prior refuse a NaN mode, set_prior no mo
   nan_mode.modes[0].quat = {kNaN, 0, 0, 0};
   CHECK(contains(input_error([&] { pf.set_prior(nan_mode); }), "prior.modes[0]: quaternion"));
 }
+
+TEST_CASE("scenario: a mode off the table, at the base or out of reach is refused by name") {
+  const PandaScene& scene = panda_scene();
+  const auto prior = [&](double x, double y) {
+    ScenarioConfig s;
+    s.modes = {{0.5, -0.1, 0.0, 1.0}, {x, y, 0.0, 1.0}};
+    return scenario_prior(scene, s, {}, 0.05, 0.4);
+  };
+  // The shipped scenarios' modes (tools/scenarios/) and the paper's default are fine.
+  CHECK_NOTHROW(prior(0.5, 0.1));
+  CHECK_NOTHROW(prior(0.62, 0.0));
+  CHECK_NOTHROW(scenario_prior(scene, ScenarioConfig{}, {}, 0.05, 0.4));
+  const auto message = [&](double x, double y) { return input_error([&] { prior(x, y); }); };
+  // Off the table (scenes/panda_box.xml: x in [-0.25, 0.95], y in [-0.6, 0.6]).
+  CHECK(contains(message(5.0, 0.0), "scenario.modes[1]: centre (5, 0) is off the table"));
+  CHECK(contains(message(0.5, 0.7), "is off the table"));
+  CHECK(contains(message(1e300, 0.0), "scenario.modes[1]: centre (1e+300, 0) is off the table"));
+  // On the table, but at the robot's base or beyond the arm's reach.
+  CHECK(contains(message(0.0, 0.0),
+                 "scenario.modes[1]: centre (0, 0) is 0 m from the robot's "
+                 "base, closer than 0.2 m"));
+  CHECK(contains(message(0.9, 0.3), "beyond the arm's reach (0.855 m)"));
+  CHECK(contains(message(kNaN, 0.0), "scenario.modes[1]: centre (nan, 0) is not finite"));
+  // Without modes, the modes the prior offset puts about the nominal box.
+  PriorModes wide;
+  wide.offset = {0.0, 0.7};
+  CHECK(contains(input_error([&] { scenario_prior(scene, ScenarioConfig{}, wide, 0.05, 0.4); }),
+                 "prior_offset (the mode at nominal - offset)"));
+  CHECK_NOTHROW(validate_box_position(scene, 0.5, 0.0, "x"));
+}
+
+TEST_CASE("episode: a mode off the table or a NaN truth ends it before any motion") {
+  const PandaScene& scene = panda_scene();
+  SimulatedEpisodeConfig c;
+  c.episode.particles = 10;
+  c.episode.max_iterations = 1;
+  c.episode.scenario.modes = {{0.5, 0.0, 0.0, 1.0}, {0.0, 0.0, 0.0, 1.0}};  // at the base
+  const Pose truth = nominal_box_pose(scene);
+  const auto episode = [&](const Pose& t) {
+    SimulatedPanda sim(scene.model, c.robot, Rng(1));
+    sim.reset(truth, home_state(scene).q);
+    ControlLoop loop(sim);
+    bool judged = false, iterated = false;
+    const std::string m = input_error([&] {
+      run_episode(
+          scene, loop, t, c.episode, Rng(1), 1, [&] { return judged = true; },
+          [&](const IterationRecord&) { iterated = true; });
+    });
+    CHECK_FALSE(judged);
+    CHECK_FALSE(iterated);
+    CHECK(sim.truth_data().time == 0.0);  // not one cycle ran
+    return m;
+  };
+  CHECK(contains(episode(truth), "scenario.modes[1]: centre (0, 0)"));
+  c.episode.scenario.modes.clear();
+  Pose nan_truth = truth;
+  nan_truth.pos[2] = kNaN;
+  CHECK(contains(episode(nan_truth), "run_episode: true_pose: position z is nan"));
+}

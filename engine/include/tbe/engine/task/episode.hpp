@@ -119,7 +119,8 @@ GraspOutcome execute_grasp(const PandaScene& model, ControlLoop& robot, const Po
 // cores). The prior is cfg.scenario's (scenario_prior) where it is fixed in the world; placed
 // around the truth, it is drawn around `true_pose` (one mode at it, the other 2 |offset| away, on
 // a side drawn from rng), and that is the only use of `true_pose`. Throws InputError for a bad
-// config, MujocoError if MuJoCo fails.
+// config, a true_pose that validate(Pose) refuses and a fixed prior's mode off the table or out
+// of the arm's reach (scenario_prior), all before any motion; MujocoError if MuJoCo fails.
 EpisodeResult run_episode(const PandaScene& scene, ControlLoop& robot, const Pose& true_pose,
                           const EpisodeConfig& cfg, const Rng& rng, int threads,
                           const SuccessJudge& judge, const IterationCallback& on_iteration = {});

@@ -68,9 +68,23 @@ struct ScenarioConfig {
 // zero, or a prior around the truth with modes or with a truth drawn from the prior.
 void validate(const ScenarioConfig& s);
 
+// Where the robot of a scene can touch and grasp a box: on the table, within the arm's reach of
+// its base and clear of the base itself. The Panda's reach is Franka's figure (855 mm); inside
+// kMinBaseDistance the box would stand in link0 (a 0.075 m capsule about the base axis, the box's
+// half diagonal 0.056 m) or under the arm's shoulder, where no top-down touch reaches it.
+inline constexpr double kArmReach = 0.855;        // m, in the table plane from the base (link0)
+inline constexpr double kMinBaseDistance = 0.20;  // m, likewise
+// Throws InputError naming `what` unless a box centred at (x, y) (m, world) lies on the scene's
+// table (geom "table", a plane or a box: within its top's extents; a plane of size 0 and a scene
+// without a table bound nothing) and between kMinBaseDistance and kArmReach from link0's origin
+// in the table plane, all at the scene's reference configuration (the home keyframe, else qpos0).
+void validate_box_position(const PandaScene& scene, double x, double y, std::string_view what);
+
 // The fixed prior of `s` in `scene` with the given standard deviations: its modes at their
 // centres (z and roll/pitch from the scene's nominal box pose), or without modes the nominal pose
-// -offset and +offset, weights 0.5 each. InputError for a prior placed around the truth.
+// -offset and +offset, weights 0.5 each. InputError for a prior placed around the truth, and for a
+// mode centre that validate_box_position refuses (named "scenario.modes[k]", or "prior_offset"
+// for the modes about the nominal box): the check at the start of an episode, before any motion.
 PriorConfig scenario_prior(const PandaScene& scene, const ScenarioConfig& s,
                            const PriorModes& offset, double sigma_pos, double sigma_yaw);
 
