@@ -41,14 +41,12 @@ Belief belief_from_arrays(const py::object& position, const py::object& quaterni
     const double* qd = data_of(q);
     for (std::size_t i = 0; i < n; ++i) {
       const double* r = qd + 4 * i;
-      const double norm = std::sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2] + r[3] * r[3]);
-      if (!(norm > 1e-9)) {
-        throw InputError("quaternion row " + std::to_string(i) + " is zero (not a rotation)");
-      }
-      b.qw[i] = r[0] / norm;
-      b.qx[i] = r[1] / norm;
-      b.qy[i] = r[2] / norm;
-      b.qz[i] = r[3] / norm;
+      const auto u = normalised_quat({r[0], r[1], r[2], r[3]},
+                                     "Belief.from_arrays: quaternion row " + std::to_string(i));
+      b.qw[i] = u[0];
+      b.qx[i] = u[1];
+      b.qy[i] = u[2];
+      b.qz[i] = u[3];
     }
   } else {
     const py::array y = doubles(yaw, "yaw", {n_});
@@ -70,33 +68,60 @@ Belief belief_from_arrays(const py::object& position, const py::object& quaterni
   return b;
 }
 
+// A Pose from Python: a finite position and the quaternion normalised (any finite, non-zero
+// norm); InputError naming `what` otherwise.
+Pose checked_pose(const std::array<double, 3>& pos, const std::array<double, 4>& quat,
+                  const std::string& what) {
+  Pose p;
+  p.pos = pos;
+  p.quat = normalised_quat(quat, what);
+  validate(p, what);
+  return p;
+}
+
+// A JointState with `field` replaced by v, if validate(JointState) takes it.
+template <class Array>
+void set_checked(JointState& s, Array JointState::*field, const Array& v, const char* name) {
+  JointState t = s;
+  t.*field = v;
+  validate(t, std::string("JointState.") + name);
+  s = t;
+}
+
 }  // namespace
 
 void bind_belief(py::module_& m) {
-  py::class_<Pose>(m, "Pose", "A box pose: position (m, world) and unit quaternion (w x y z).")
+  py::class_<Pose>(m, "Pose", R"(A box pose: position (m, world) and unit quaternion (w x y z).
+
+Every way in checks it: the position must be finite, the quaternion finite and non-zero (it is
+normalised, whatever its scale); anything else is a tbe.InputError.)")
       .def(py::init<>())
       .def(py::init([](std::array<double, 3> pos, std::array<double, 4> quat) {
-             Pose p;
-             p.pos = pos;
-             p.quat = quat;
-             for (double v : pos) {
-               if (!std::isfinite(v)) throw InputError("Pose: position must be finite");
-             }
-             return p;
+             return checked_pose(pos, quat, "Pose");
            }),
            py::arg("pos"), py::arg("quat") = std::array<double, 4>{1, 0, 0, 0})
       .def_static(
           "planar",
           [](double x, double y, double z, double yaw) {
+            if (!std::isfinite(yaw)) {
+              throw InputError("Pose.planar: yaw is " + std::to_string(yaw) + " (must be finite)");
+            }
             Pose p;
             p.pos = {x, y, z};
             p.quat = with_yaw(yaw);
+            validate(p, "Pose.planar");
             return p;
           },
           py::arg("x"), py::arg("y"), py::arg("z"), py::arg("yaw"),
           "A pose at (x, y, z) turned by yaw (rad) about world z.")
-      .def_readwrite("pos", &Pose::pos)
-      .def_readwrite("quat", &Pose::quat)
+      .def_property(
+          "pos", [](const Pose& p) { return p.pos; },
+          [](Pose& p, const std::array<double, 3>& pos) {
+            p = checked_pose(pos, p.quat, "Pose.pos");
+          })
+      .def_property(
+          "quat", [](const Pose& p) { return p.quat; },
+          [](Pose& p, const std::array<double, 4>& q) { p = checked_pose(p.pos, q, "Pose.quat"); })
       .def_property_readonly("yaw", [](const Pose& p) { return yaw_of(p.quat); })
       .def("__repr__", [](const Pose& p) {
         return "Pose(pos=(" + std::to_string(p.pos[0]) + ", " + std::to_string(p.pos[1]) + ", " +
@@ -126,12 +151,31 @@ void bind_belief(py::module_& m) {
       .def("next_u64", &Rng::next_u64)
       .def_property_readonly("key", &Rng::key);
 
-  py::class_<JointState>(m, "JointState", "Arm q, dq (7 each, rad, rad/s), fingers (2 each, m).")
+  py::class_<JointState>(m, "JointState", R"(Arm q, dq (7 each, rad, rad/s), fingers (2 each, m).
+
+Each assignment is checked (tbe.InputError naming the field): finite, |q| <= 2 pi rad,
+|dq| <= 10 rad/s, finger_q in [-0.01, 0.05] m, |finger_dq| <= 1 m/s.)")
       .def(py::init<>())
-      .def_readwrite("q", &JointState::q)
-      .def_readwrite("dq", &JointState::dq)
-      .def_readwrite("finger_q", &JointState::finger_q)
-      .def_readwrite("finger_dq", &JointState::finger_dq);
+      .def_property(
+          "q", [](const JointState& s) { return s.q; },
+          [](JointState& s, const std::array<double, kArmDof>& v) {
+            set_checked(s, &JointState::q, v, "q");
+          })
+      .def_property(
+          "dq", [](const JointState& s) { return s.dq; },
+          [](JointState& s, const std::array<double, kArmDof>& v) {
+            set_checked(s, &JointState::dq, v, "dq");
+          })
+      .def_property(
+          "finger_q", [](const JointState& s) { return s.finger_q; },
+          [](JointState& s, const std::array<double, 2>& v) {
+            set_checked(s, &JointState::finger_q, v, "finger_q");
+          })
+      .def_property(
+          "finger_dq", [](const JointState& s) { return s.finger_dq; },
+          [](JointState& s, const std::array<double, 2>& v) {
+            set_checked(s, &JointState::finger_dq, v, "finger_dq");
+          });
 
   py::class_<PandaScene>(m, "PandaScene", "A validated Panda-and-box MJCF scene.")
       .def_static(

@@ -151,6 +151,7 @@ void bind_kernels(py::module_& parent) {
         if (!t || t.ndim() != 1 || !(t.dtype().kind() == 'i' || t.dtype().kind() == 'u')) {
           throw InputError("types must be a 1-D integer array (0 sphere, 1 capsule, 2 box)");
         }
+        validate(boxes, "box_distance: boxes");
         const py::ssize_t p = t.shape(0);
         const py::array s = doubles(sizes, "sizes", {p, 3});
         const py::array x = doubles(positions, "positions", {p, 3});
@@ -175,7 +176,7 @@ void bind_kernels(py::module_& parent) {
       py::arg("types"), py::arg("sizes"), py::arg("positions"), py::arg("rotations"),
       py::arg("half_size"), py::arg("boxes"), py::arg("isa") = "best",
       "Signed distance (m) from the primitives (MuJoCo geom conventions) to each box of a "
-      "Belief (its columns are read in place).");
+      "Belief (its columns are read in place; every pose finite and unit, else InputError).");
 }
 
 }  // namespace tbe::python

@@ -108,3 +108,89 @@ def test_prior_and_rng(world):
     assert r.split(tbe.RngPurpose.prior).key != r.split(1).key
     u = r.uniform()
     assert 0 <= u < 1 and r.uniform() != u
+
+
+def test_a_pose_is_finite_and_unit_whichever_way_it_comes_in():
+    nan, inf = float("nan"), float("inf")
+    for args, match in [(([nan, 0, 0],), "Pose: position x is nan"),
+                        (([0, 0, 0], [nan, 0, 0, 0]), "Pose: the quaternion must be finite"),
+                        (([0, 0, 0], [0, 0, 0, 0]), "Pose: the quaternion is zero")]:
+        with pytest.raises(tbe.InputError, match=match):
+            tbe.Pose(*args)
+    with pytest.raises(tbe.InputError, match="Pose.planar: position x is nan"):
+        tbe.Pose.planar(nan, 0, 0.03, 0)
+    with pytest.raises(tbe.InputError, match="Pose.planar: yaw is inf"):
+        tbe.Pose.planar(0.5, 0, 0.03, inf)
+    p = tbe.Pose([0.5, 0, 0.03], [0, 0, 0, 2.0])  # normalised, whatever the scale
+    assert p.quat == [0, 0, 0, 1.0]
+    assert tbe.Pose([0, 0, 0], [1e300, 0, 0, 1e300]).quat == pytest.approx([2**-0.5, 0, 0, 2**-0.5])
+    with pytest.raises(tbe.InputError, match="Pose.pos: position z is inf"):
+        p.pos = [0, 0, inf]
+    with pytest.raises(tbe.InputError, match="Pose.quat: the quaternion must be finite"):
+        p.quat = [1, nan, 0, 0]
+    assert p.pos == [0.5, 0, 0.03] and p.quat == [0, 0, 0, 1.0]  # a refused write changes nothing
+    # A 1e300 quaternion row was stored as zero (its sum of squares overflowed).
+    b = tbe.Belief.from_arrays(np.zeros((2, 3)), quaternion=np.array([[1e300, 0, 0, 0],
+                                                                       [0, 1e-300, 0, 0]]))
+    assert [b.qw[0], b.qx[1]] == [1.0, 1.0]
+
+
+def test_a_robot_state_is_checked_field_by_field(world):
+    s = world.home_state()
+    for field, value, match in [("finger_q", [float("nan"), 0.04], r"finger_q\[0\] is nan"),
+                                ("dq", [1e6] + [0] * 6, r"dq\[0\] is 1e\+06"),
+                                ("q", [0] * 6 + [float("inf")], r"q\[6\] is inf"),
+                                ("finger_dq", [0, -3.0], r"finger_dq\[1\] is -3")]:
+        before = getattr(s, field)
+        with pytest.raises(tbe.InputError, match=f"JointState.{field}: {match}"):
+            setattr(s, field, value)
+        assert getattr(s, field) == before
+    s.dq = [0.5] * 7
+    assert s.dq == [0.5] * 7
+
+
+def test_the_engine_refuses_a_nan_belief_pose_or_prior(world, scene):
+    half = world.box_half_size
+    b = prior_belief(world)
+    assert 0 <= tbe.grasp_probability(b, half) <= 1
+    for column, value, match in [("x", np.nan, "particle 3: position x is nan"),
+                                 ("qw", np.nan, "particle 3: quaternion"),
+                                 ("qz", 3.0, "particle 3: quaternion has norm"),
+                                 ("log_w", np.inf, "particle 3: log-weight is inf")]:
+        c = b.copy()
+        getattr(c, column)[3] = value
+        with pytest.raises(tbe.InputError, match="grasp_success_probability: belief: " + match):
+            tbe.grasp_probability(c, half)
+        with pytest.raises(tbe.InputError, match="grasp_estimate: belief"):
+            tbe.grasp_estimate(c, half)
+    with pytest.raises(tbe.InputError, match="half_size: half size 1 is nan"):
+        tbe.grasp_probability(b, (0.05, float("nan"), 0.03))
+    with pytest.raises(tbe.InputError, match="grasp_succeeds_on: half_size"):
+        tbe.grasp_succeeds_on(b.pose(0), b.pose(1), (0.05, 0.025, -1.0))
+    prior = tbe.bimodal_prior(world.nominal_box_pose())
+    empty = tbe.bimodal_prior(world.nominal_box_pose())
+    empty.modes = []
+    filt = tbe.ParticleFilter(scene, {"measurement_period": 0.02}, threads=1)
+    filt.set_prior(prior)
+    with pytest.raises(tbe.InputError, match="set_prior: the prior needs at least one mode"):
+        filt.set_prior(empty)
+
+
+def test_the_filter_updates_only_the_belief_it_predicted(scene):
+    planner = tbe.Planner(scene, candidates=4, yaw_scale=max(scene.box_half_size), threads=1)
+    b1 = prior_belief(scene, n=20)
+    res = planner.plan(b1, scene.home_state(), tbe.Rng(1).split(0))
+    filt = tbe.ParticleFilter(scene, {"measurement_period": 0.02}, threads=1)
+    k = res.trajectory.shape[0] // filt.period_steps
+    motion = tbe.Motion(scene.home_state(), res.trajectory, res.trajectory_dq,
+                        dt=res.trajectory_dt, z=np.zeros(k, dtype=bool))
+    b2 = prior_belief(scene, n=20, seed=2)  # the same size, other poses
+    filt.predict(b1, motion)
+    with pytest.raises(tbe.InputError, match="not the one the last predict"):
+        filt.update(b2, motion)  # used b1's distances before
+    x0 = b1.x[0]
+    b1.x[0] += 0.01  # b1 itself, moved since the prediction
+    with pytest.raises(tbe.InputError, match="not the one the last predict"):
+        filt.update(b1, motion)
+    b1.x[0] = x0
+    assert filt.update(b1, motion)["dropped"] == 0

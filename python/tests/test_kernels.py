@@ -133,6 +133,16 @@ def test_box_distance_against_numpy():
                            atol=1e-12)
 
 
+def test_box_distance_refuses_a_non_finite_box():
+    boxes = tbe.Belief.from_arrays(np.array([[0.5, 0, 0.03], [0.5, 0.1, 0.03]]), yaw=np.zeros(2))
+    args = (np.array([0]), np.array([[0.01, 0, 0]]), np.array([[0.5, 0, 0.2]]),
+            np.eye(3).reshape(1, 3, 3).copy(), (0.05, 0.025, 0.03))
+    assert np.all(np.isfinite(K.box_distance(*args, boxes)))
+    boxes.z[1] = np.nan  # answered -0.01 for a NaN box before
+    with pytest.raises(tbe.InputError, match="box_distance: boxes: particle 1: position z is nan"):
+        K.box_distance(*args, boxes)
+
+
 def test_kernel_arguments_are_checked():
     with pytest.raises(tbe.InputError, match="float64"):
         K.weight_entropy(np.zeros(4, dtype=np.float32))
