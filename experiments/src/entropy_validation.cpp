@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <numbers>
 #include <numeric>
@@ -39,8 +40,17 @@ void validate(const EntropyFamilyParams& p) {
   }
 }
 
+// %g of v.
+std::string shown(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
 void validate_beta(double beta) {
-  require(positive_finite(beta), "beta must be finite and > 0");
+  require(beta >= kEntropyBetaMin && beta <= kEntropyBetaMax,
+          "beta must be in [" + shown(kEntropyBetaMin) + ", " + shown(kEntropyBetaMax) + "], not " +
+              shown(beta));
 }
 
 // The mixture at beta as (mean, sigma, normalised weight) per component: component 0's y standard
@@ -315,7 +325,7 @@ double spearman_rank_correlation(std::span<const double> a, std::span<const doub
 EntropyValidationResult run_entropy_validation(const EntropyValidationConfig& c) {
   require(c.particles >= 2, "particles must be >= 2");
   require(c.seeds >= 1, "seeds must be >= 1");
-  require(c.rho >= 2, "rho must be >= 2");
+  require(c.rho >= 2 && c.rho <= c.particles, "rho must be in [2, particles]");
   require(c.betas.size() >= 2, "at least 2 betas are needed");
   for (const double beta : c.betas) validate_beta(beta);
   validate(c.params);
@@ -341,7 +351,14 @@ EntropyValidationResult run_entropy_validation(const EntropyValidationConfig& c)
         Rng rng = family_rng.split(bi).split(s);
         sample_family(f, c.params, beta, rng, xs, ys);
         const auto e = kernels::particle_entropy(coords, n, log_w, c.rho, omega, scratch);
-        result.rows.push_back({f, beta, s, truth, e.h_upper, e.h_w + e.h_omega});
+        const EntropyValidationRow row{f, beta, s, truth, e.h_upper, e.h_w + e.h_omega};
+        if (!std::isfinite(row.ground_truth) || !std::isfinite(row.h_upper) ||
+            !std::isfinite(row.h_w_plus_h_omega)) {
+          throw Error("entropy validation: a non-finite entropy for " + std::string(to_string(f)) +
+                      " at beta " + shown(beta) + ", seed " + std::to_string(s) +
+                      " (no row is written from NaN)");
+        }
+        result.rows.push_back(row);
       }
     }
 

@@ -254,6 +254,22 @@ TEST_CASE("entropy validation rows: ordered, deterministic, each reproducible fr
   CHECK(e.h_w == doctest::Approx(std::log(40.0)));
 }
 
+TEST_CASE("entropy validation: the ends of the beta range give finite rows") {
+  tbe::EntropyValidationConfig c;
+  c.particles = 20;
+  c.seeds = 1;
+  c.rho = 20;
+  c.betas = {tbe::kEntropyBetaMin, tbe::kEntropyBetaMax};
+  const auto r = tbe::run_entropy_validation(c);
+  REQUIRE(r.rows.size() == 6);
+  for (const auto& row : r.rows) {
+    INFO(tbe::to_string(row.family), " beta ", row.beta);
+    CHECK(std::isfinite(row.ground_truth));
+    CHECK(std::isfinite(row.h_upper));
+    CHECK(std::isfinite(row.h_w_plus_h_omega));
+  }
+}
+
 TEST_CASE("entropy validation rejects configurations outside the documented ranges") {
   const auto fails = [](auto&& edit) {
     tbe::EntropyValidationConfig c;
@@ -267,6 +283,30 @@ TEST_CASE("entropy validation rejects configurations outside the documented rang
   fails([](auto& c) { c.betas = {1.0}; });
   fails([](auto& c) { c.betas = {1.0, -2.0}; });
   fails([](auto& c) { c.betas = {1.0, std::nan("")}; });
+  // Finite but beyond what the families hold: at 1e300 the Gaussian's entropies were NaN rows.
+  fails([](auto& c) { c.betas = {1.0, 1e300}; });
+  fails([](auto& c) { c.betas = {1e-300, 1.0}; });
+  fails([](auto& c) { c.betas = {1.0, std::nextafter(tbe::kEntropyBetaMax, 1e300)}; });
+  fails([](auto& c) { c.rho = c.particles + 1; });
+  // The range is the check that says so (the mixture's grid cap stopped 1e300 only by chance,
+  // after NaN rows for the Gaussian), and the families' own entry points keep to it.
+  tbe::EntropyValidationConfig huge;
+  huge.seeds = 1;
+  huge.betas = {1.0, 1e300};
+  try {
+    tbe::run_entropy_validation(huge);
+    FAIL("beta 1e300 was accepted");
+  } catch (const tbe::InputError& e) {
+    CHECK(std::string(e.what()) ==
+          "entropy validation: beta must be in [1e-06, 1e+06], not 1e+300");
+  }
+  CHECK_THROWS_AS(tbe::ground_truth_entropy(EntropyFamily::gaussian, huge.params, 1e300),
+                  tbe::InputError);
+  // Parameters that pass their own checks but overflow: an error, never a NaN row.
+  tbe::EntropyValidationConfig wide;
+  wide.seeds = 1;
+  wide.params.gaussian_cov = {1e300, 0.0, 1e300};  // its determinant overflows to inf
+  CHECK_THROWS_AS(tbe::run_entropy_validation(wide), tbe::Error);
   fails([](auto& c) { c.params.gamma_shape = 0.0; });
   fails([](auto& c) { c.params.gaussian_cov = {1.0, 2.0, 1.0}; });
   fails([](auto& c) { c.params.mixture_sigma[1][0] = 0.0; });

@@ -171,6 +171,10 @@ TEST_CASE("experiment entropy-validation: bad input exits 2 with one stderr line
       {tmp.path() / "rho", {"--rho", "1"}},
       {tmp.path() / "betas", {"--betas", "1"}},
       {tmp.path() / "range", {"--beta-min", "2", "--beta-max", "1"}},
+      {tmp.path() / "huge", {"--beta-max", "1e300"}},  // exited 0 with NaN rows
+      {tmp.path() / "tiny", {"--beta-min", "1e-300"}},
+      {tmp.path() / "inf", {"--beta-max", "inf"}},
+      {tmp.path() / "rho_n", {"--rho", "101"}},  // more neighbours than particles
       {tmp.path() / "nan", {"--particles", "many"}},
   };
   for (const auto& c : cases) {
@@ -182,6 +186,9 @@ TEST_CASE("experiment entropy-validation: bad input exits 2 with one stderr line
     CHECK(r.status == 2);
     CHECK(count_lines(r.err) == 1);
     CHECK(r.err.rfind("tbe_sim: error: ", 0) == 0);
+    if (c.out.filename() == "huge" || c.out.filename() == "tiny" || c.out.filename() == "inf") {
+      CHECK(r.err.find("must satisfy 1e-06 <= min < max <= 1e+06") != std::string::npos);
+    }
   }
   // Nothing but the regular file was created, and it is untouched.
   CHECK(entries_in(tmp.path()) == 1);

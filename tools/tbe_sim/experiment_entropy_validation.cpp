@@ -43,11 +43,12 @@ EntropyValidationConfig to_config(const EntropyValidationOptions& o) {
     throw UsageError("--particles must be in [2, 100000]");
   }
   if (o.seeds < 1 || o.seeds > 100000) throw UsageError("--seeds must be in [1, 100000]");
-  if (o.rho < 2) throw UsageError("--rho must be >= 2");
+  if (o.rho < 2 || o.rho > o.particles) throw UsageError("--rho must be in [2, --particles]");
   if (o.betas < 2 || o.betas > 10000) throw UsageError("--betas must be in [2, 10000]");
-  if (!(std::isfinite(o.beta_min) && std::isfinite(o.beta_max) && o.beta_min > 0.0 &&
+  if (!(o.beta_min >= kEntropyBetaMin && o.beta_max <= kEntropyBetaMax &&
         o.beta_min < o.beta_max)) {
-    throw UsageError("--beta-min and --beta-max must satisfy 0 < min < max");
+    throw UsageError(fmt::format("--beta-min and --beta-max must satisfy {:g} <= min < max <= {:g}",
+                                 kEntropyBetaMin, kEntropyBetaMax));
   }
   EntropyValidationConfig c;
   c.particles = static_cast<std::size_t>(o.particles);

@@ -58,17 +58,24 @@ struct EntropyFamilyParams {
   std::array<double, 3> mixture_weight{2.0, 1.0, 1.0};
 };
 
+/// The range of beta the experiment takes: twelve decades about 1. Beyond it the families leave
+/// what doubles and the quadrature hold (at 1e300 the Gaussian's determinant overflows and its
+/// entropies are NaN; past about 1e8 the mixture's grid exceeds its cap).
+inline constexpr double kEntropyBetaMin = 1e-6;
+inline constexpr double kEntropyBetaMax = 1e6;
+
 /// The default beta grid: 12 values log-spaced over four decades, [0.01, 100].
 std::vector<double> default_entropy_betas();
 /// n >= 2 values log-spaced from lo to hi inclusive (0 < lo < hi, finite); throws InputError.
 std::vector<double> log_spaced(double lo, double hi, std::size_t n);
 
 struct EntropyValidationConfig {
-  std::size_t particles = 100;                          ///< N_p per set, >= 2
-  std::size_t seeds = 10;                               ///< particle sets per (family, beta), >= 1
-  std::vector<double> betas = default_entropy_betas();  ///< >= 2 values, each finite and > 0
-  std::size_t rho = 6;                                  ///< neighbours of the kernel (Eq. 4), >= 2
-  std::uint64_t seed = 1;                               ///< root of every stream
+  std::size_t particles = 100;  ///< N_p per set, >= 2
+  std::size_t seeds = 10;       ///< particle sets per (family, beta), >= 1
+  /// >= 2 values, each in [kEntropyBetaMin, kEntropyBetaMax]
+  std::vector<double> betas = default_entropy_betas();
+  std::size_t rho = 6;     ///< neighbours of the kernel (Eq. 4), in [2, particles]
+  std::uint64_t seed = 1;  ///< root of every stream
   EntropyFamilyParams params{};
 };
 
@@ -104,10 +111,12 @@ struct EntropyValidationResult {
   std::array<EntropyValidationSummary, 3> summaries{};
 };
 
-/// Runs the whole experiment. Throws InputError for a config outside the documented ranges.
+/// Runs the whole experiment. Throws InputError for a config outside the documented ranges, and
+/// tbe::Error rather than return a row whose ground truth or entropies are not finite.
 EntropyValidationResult run_entropy_validation(const EntropyValidationConfig& config);
 
-/// The true differential entropy (nats) of family f at beta (> 0).
+/// The true differential entropy (nats) of family f at beta (in [kEntropyBetaMin,
+/// kEntropyBetaMax], else InputError).
 double ground_truth_entropy(EntropyFamily f, const EntropyFamilyParams& params, double beta);
 
 /// log p(x, y) of family f at beta; -inf outside the support (gamma: x <= 0 or y <= 0).
