@@ -159,7 +159,8 @@ class ParticleFilter {
   // fit, MujocoError if MuJoCo fails.
   PredictReport predict(Belief& b, const ExecutedMotion& motion, ArmOnlyHint arm_only = {});
   // Weights the particles by the measurements, with the distances of the last predict(). Throws
-  // InputError if no predict() for this belief size came first.
+  // InputError unless the last predict() left this belief: same size and poses
+  // (pose_fingerprint; the weights may differ).
   WeightUpdate update(Belief& b, const ExecutedMotion& motion);
   // Resamples if needs_resampling(b, floor): contact-aware if motion.z ends in a contact (scored
   // with the smooth model, whatever the update's model, against z_K = 1 at the last robot
@@ -174,7 +175,8 @@ class ParticleFilter {
   [[nodiscard]] std::size_t history_size() const { return history_.size(); }
   // The prior the belief was drawn from: the moves' target includes it until a push clears the
   // history (a pushed box is no longer distributed as the prior says). Throws InputError for a
-  // prior without positive standard deviations.
+  // prior that validate(PriorConfig) refuses (no modes, a non-finite mode, bad weights) or without
+  // positive standard deviations.
   void set_prior(const PriorConfig& prior);
   [[nodiscard]] bool prior_active() const { return prior_.has_value(); }
   // After a push (move_steps > 0): the belief as the push left it, which replaces the prior in
@@ -264,6 +266,7 @@ class ParticleFilter {
   bool have_arm_end_ = false;
   std::size_t samples_ = 0;
   std::size_t particles_ = 0;
+  std::uint64_t predicted_poses_ = 0;  // pose_fingerprint of the belief the last predict() left
 };
 
 }  // namespace tbe
