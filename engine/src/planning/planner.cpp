@@ -417,6 +417,9 @@ PlanResult Planner::plan(const Belief& b, const JointState& robot, const Rng& rn
 
 void Planner::plan(const Belief& b, const JointState& robot, const Rng& rng, PlanResult& res) {
   if (b.size() == 0) throw InputError("planner: the belief is empty");
+  // A NaN pose or a +inf log-weight would give NaN gains; a NaN robot state, -inf ones.
+  validate(b, "planner: belief");
+  validate(robot, "planner: robot state");
   res.stats = {};
   sample_candidates(*scene_->model, scene_->index, *scratch_, b, robot.q, cfg_.candidates, rng,
                     cand_ws_, res.candidates);

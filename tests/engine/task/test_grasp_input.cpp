@@ -115,7 +115,7 @@ TEST_CASE("filter: update refuses a belief other than the one predict() rolled o
   mo.commands =
       tbe::test::cartesian_path({{0.47, 0.045, 0.12}, {0.47, 0.045, 0.06}}, 0.3, 0.0, start);
   mo.start = start;
-  mo.z.assign(mo.commands.steps() / pf.config().measurement.period_steps, 0);
+  mo.z.assign(mo.commands.steps() / pf.measurement().period_steps, 0);
 
   Belief b1 = paper_belief(8);
   Belief b2 = sample_prior(bimodal_prior(nominal_box_pose(scene)), 8, Rng(2));  // same size
