@@ -7,7 +7,7 @@ Reads DIR/summary.json, DIR/filter_ablation.csv and DIR/example_runs.json, write
 DIR/filter_ablation.png. Top row: one run with contact, the final particles of each filter
 (box outlines, opacity by weight) beside the true box (dashed: start, solid: end) and the probe's
 path (dots: measurement times, filled where z = 1). Bottom row: the share of active particles
-(ap_floor, weight >= 0.1 / N) per run (histogram), its means with standard deviations next to the
+(ap, weight >= ap_threshold_factor / N) per run (histogram), its means with standard deviations next to the
 paper's Table II, and the mean MSE (cm^2; summary.json gives m^2) with the prior's MSE marked.
 """
 import csv
@@ -81,7 +81,7 @@ def main():
     n = summary["particles"]
     bins = [(k - 0.5) / n for k in range(n + 2)]  # one bin per possible share k / N
     for v in VARIANTS:
-        ap = [float(r["ap_floor"]) for r in rows if r["variant"] == v]
+        ap = [float(r["ap"]) for r in rows if r["variant"] == v]
         ax.hist(ap, bins=bins, histtype="step", color=COLOURS[v], label=TITLES[v], lw=1.4)
     ax.set_xlabel("share of active particles per run", fontsize=8)
     ax.set_ylabel("runs", fontsize=8)
@@ -91,8 +91,8 @@ def main():
     paper = summary["paper"]
     ax = fig.add_subplot(grid[1, 1])
     xs = range(len(VARIANTS))
-    ax.bar([x - 0.2 for x in xs], [summary[v]["ap_floor"]["mean"] for v in VARIANTS], 0.4,
-           yerr=[summary[v]["ap_floor"]["std"] for v in VARIANTS],
+    ax.bar([x - 0.2 for x in xs], [summary[v]["ap"]["mean"] for v in VARIANTS], 0.4,
+           yerr=[summary[v]["ap"]["std"] for v in VARIANTS],
            color=[COLOURS[v] for v in VARIANTS], capsize=3, label="ours")
     ax.bar([x + 0.2 for x in xs], [paper[v]["ap"]["mean"] for v in VARIANTS], 0.4,
            yerr=[paper[v]["ap"]["std"] for v in VARIANTS], color="lightgrey", capsize=3,

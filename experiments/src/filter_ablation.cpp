@@ -145,21 +145,23 @@ struct ProbeState {
 
 // Weighted MSE, active shares and ESS / N of `b` against the true pose (x, y, yaw).
 AblationOutcome final_outcome(const Belief& b, const std::array<double, 3>& truth, double yaw_scale,
-                              double active_threshold) {
+                              double active_threshold, double trigger_threshold) {
   AblationOutcome o;
   const std::vector<double> w = b.weights();
   const auto n = static_cast<double>(b.size());
   // Equal weights normalise to 1 / N only up to rounding; they must all count as uniform.
   const double uniform = (1.0 - 1e-9) / n;
-  std::size_t floor_count = 0, uniform_count = 0;
+  std::size_t active_count = 0, floor_count = 0, uniform_count = 0;
   for (std::size_t i = 0; i < b.size(); ++i) {
     const double ex = b.x[i] - truth[0];
     const double ey = b.y[i] - truth[1];
     const double eyaw = yaw_scale * wrap_angle(b.yaw(i) - truth[2]);
     o.mse += w[i] * (ex * ex + ey * ey + eyaw * eyaw);
-    if (w[i] >= active_threshold) ++floor_count;  // exactly the resampling trigger's floor
+    if (w[i] >= active_threshold) ++active_count;
+    if (w[i] >= trigger_threshold) ++floor_count;  // exactly the resampling trigger's floor
     if (w[i] >= uniform) ++uniform_count;
   }
+  o.ap = static_cast<double>(active_count) / n;
   o.ap_floor = static_cast<double>(floor_count) / n;
   o.ap_uniform = static_cast<double>(uniform_count) / n;
   o.ess_over_n = b.effective_sample_size() / n;
@@ -246,11 +248,13 @@ class Experiment {
     smooth_.model = kernels::ContactModel::smooth;
     smooth_.params = cfg.contact;
     threshold_ = cfg.resample.weight_floor_factor / static_cast<double>(n_);
+    active_ = cfg.ap_threshold_factor / static_cast<double>(n_);
     samples_ = cfg.resample.contact_samples == 0 ? n_ : cfg.resample.contact_samples;
   }
 
   [[nodiscard]] std::size_t steps() const { return steps_; }
   [[nodiscard]] double threshold() const { return threshold_; }
+  [[nodiscard]] double active_threshold() const { return active_; }
 
   void run(std::size_t r, mjData& d, Workspace& ws, AblationRun& out, AblationTrace* trace) const;
 
@@ -350,6 +354,7 @@ class Experiment {
   std::size_t st_ = 0;     // truth physics steps per period
   MeasurementConfig binary_, smooth_;
   double threshold_ = 0;
+  double active_ = 0;
   std::size_t samples_ = 0;  // M
 };
 
@@ -518,7 +523,7 @@ void Experiment::contact_aware(Belief& b, Workspace& ws, std::size_t k,
     ws.prim[0] = probe_primitive(g_, probe[0], probe[1]);
     ws.scratch.resize(c.size());
     kernels::box_distance(ws.prim, g_.ix.box_half_size, box_poses(c), ws.scratch);
-    for (double& v : ws.scratch) v = std::abs(v);
+    // Eq. 21 as the filters score readings: a penetrating candidate is in contact (distance 0).
     kernels::contact_log_likelihood(kernels::ContactModel::smooth, cfg_.contact, true, ws.scratch,
                                     scores);
   };
@@ -564,7 +569,7 @@ void Experiment::run(std::size_t r, mjData& d, Workspace& ws, AblationRun& out,
     trace->sweep_end = ws.sweep[1];
     write_particles(shared, trace->initial);
   }
-  out.initial_mse = final_outcome(shared, truth, cfg_.yaw_scale, threshold_).mse;
+  out.initial_mse = final_outcome(shared, truth, cfg_.yaw_scale, active_, threshold_).mse;
 
   if (!simulate_truth(ws, out, truth, run_rng.split(RngPurpose::sensor_noise))) return;
   for (std::size_t k = 1; k <= steps_; ++k) {
@@ -597,13 +602,14 @@ void Experiment::run(std::size_t r, mjData& d, Workspace& ws, AblationRun& out,
   out.truth_shift_xy = std::hypot(truth_end[0] - truth[0], truth_end[1] - truth[1]);
   out.truth_shift_yaw = std::abs(wrap_angle(truth_end[2] - truth[2]));
   const double s = cfg_.yaw_scale;
-  const AblationOutcome fb = final_outcome(shared, truth_end, s, threshold_);
-  const AblationOutcome fs = final_outcome(smooth, truth_end, s, threshold_);
-  const AblationOutcome fr = final_outcome(resampled, truth_end, s, threshold_);
+  const AblationOutcome fb = final_outcome(shared, truth_end, s, active_, threshold_);
+  const AblationOutcome fs = final_outcome(smooth, truth_end, s, active_, threshold_);
+  const AblationOutcome fr = final_outcome(resampled, truth_end, s, active_, threshold_);
   ob = fb;
   os = fs;
   ob.dropped = os.dropped = shared_dropped;
   orr.mse = fr.mse;
+  orr.ap = fr.ap;
   orr.ap_floor = fr.ap_floor;
   orr.ap_uniform = fr.ap_uniform;
   orr.ess_over_n = fr.ess_over_n;
@@ -659,6 +665,9 @@ void validate(const FilterAblationConfig& c) {
   require(std::isfinite(c.resample.weight_floor_factor) && c.resample.weight_floor_factor >= 0 &&
               c.resample.weight_floor_factor <= 1,
           "weight_floor_factor must be in [0, 1]");
+  require(std::isfinite(c.ap_threshold_factor) && c.ap_threshold_factor > 0 &&
+              c.ap_threshold_factor <= 1,
+          "ap_threshold must be in (0, 1] (a share of 1 / N)");
   try {
     kernels::validate(c.contact);
   } catch (const std::invalid_argument& e) {
@@ -693,6 +702,7 @@ AblationStats summarise(const std::vector<AblationRun>& runs, AblationVariant v,
     const AblationOutcome& o = r.outcome[vi];
     s.mse_mean += o.mse;
     s.prior_mse_mean += r.initial_mse;
+    s.ap_mean += o.ap;
     s.ap_floor_mean += o.ap_floor;
     s.ap_uniform_mean += o.ap_uniform;
     s.ess_over_n_mean += o.ess_over_n;
@@ -701,6 +711,7 @@ AblationStats summarise(const std::vector<AblationRun>& runs, AblationVariant v,
   const auto n = static_cast<double>(s.count);
   s.mse_mean /= n;
   s.prior_mse_mean /= n;
+  s.ap_mean /= n;
   s.ap_floor_mean /= n;
   s.ap_uniform_mean /= n;
   s.ess_over_n_mean /= n;
@@ -711,11 +722,12 @@ AblationStats summarise(const std::vector<AblationRun>& runs, AblationVariant v,
     if (!counted(r)) continue;
     const AblationOutcome& o = r.outcome[vi];
     s.mse_std += sq(o.mse - s.mse_mean);
+    s.ap_std += sq(o.ap - s.ap_mean);
     s.ap_floor_std += sq(o.ap_floor - s.ap_floor_mean);
     s.ap_uniform_std += sq(o.ap_uniform - s.ap_uniform_mean);
     s.ess_over_n_std += sq(o.ess_over_n - s.ess_over_n_mean);
   }
-  for (double* x : {&s.mse_std, &s.ap_floor_std, &s.ap_uniform_std, &s.ess_over_n_std}) {
+  for (double* x : {&s.mse_std, &s.ap_std, &s.ap_floor_std, &s.ap_uniform_std, &s.ess_over_n_std}) {
     *x = std::sqrt(*x / (n - 1));
   }
   return s;
@@ -759,7 +771,8 @@ FilterAblationResult run_filter_ablation(const PlanarScene& scene, const FilterA
                                    : copy_with_timestep(*scene.model, c.truth_timestep, false);
   const Experiment exp(scene, c, *filter_model, *truth_model);
   res.steps = exp.steps();
-  res.active_threshold = exp.threshold();
+  res.active_threshold = exp.active_threshold();
+  res.trigger_threshold = exp.threshold();
 
   RolloutPool pool(filter_model, threads);
   res.threads = pool.slots();

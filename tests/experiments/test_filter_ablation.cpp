@@ -19,6 +19,7 @@
 #include "tbe/engine/core/errors.hpp"
 #include "tbe/engine/mujoco/scene.hpp"
 #include "tbe/experiments/filter_ablation.hpp"
+#include "tbe/sim/simulated_config.hpp"
 
 namespace {
 
@@ -95,6 +96,7 @@ TEST_CASE(
   CHECK(r.contact_runs > 150);  // the sweeps do reach the box in most runs
   CHECK(r.steps == 30);
   CHECK(r.active_threshold == doctest::Approx(0.1 / 15));
+  CHECK(r.trigger_threshold == doctest::Approx(tbe::kPaperWeightFloorFactor / 15));
   CHECK(r.config.yaw_scale == doctest::Approx(0.05));
 
   const AblationStats& b = stats(r, AblationVariant::binary);
@@ -122,8 +124,9 @@ TEST_CASE(
       CHECK(o.mse >= 0.0);
       CHECK(o.ap_floor >= 0.0);
       CHECK(o.ap_floor <= 1.0);
-      CHECK(o.ap_uniform <= o.ap_floor);  // 1 / N > weight_floor_factor / N
-      CHECK(o.ap_uniform > 0.0);          // the heaviest particle weighs >= 1 / N
+      CHECK(o.ap_uniform <= o.ap);  // 1 / N > ap_threshold_factor / N
+      CHECK(o.ap <= o.ap_floor);    // ap_threshold_factor > weight_floor_factor
+      CHECK(o.ap_uniform > 0.0);    // the heaviest particle weighs >= 1 / N
       CHECK(o.ess_over_n >= 1.0 / 15.0 - 1e-9);
       CHECK(o.ess_over_n <= 1.0 + 1e-9);
     }
@@ -297,6 +300,15 @@ TEST_CASE("filter ablation: progress after each batch, on the calling thread") {
   });
   const std::vector<std::pair<std::size_t, std::size_t>> want = {{4, 10}, {8, 10}, {10, 10}};
   CHECK(calls == want);
+}
+
+TEST_CASE("filter ablation: one paper weight floor for Table I's paper filter and Table II") {
+  const auto paper =
+      tbe::load_simulated_config(std::string(TBE_SOURCE_DIR) + "/tools/configs/paper_filter.yaml");
+  CHECK(paper.episode.filter.resample.weight_floor_factor == tbe::kPaperWeightFloorFactor);
+  CHECK(FilterAblationConfig{}.resample.weight_floor_factor == tbe::kPaperWeightFloorFactor);
+  // Active particles are counted at their own threshold, not at the resampling trigger.
+  CHECK(FilterAblationConfig{}.ap_threshold_factor != tbe::kPaperWeightFloorFactor);
 }
 
 TEST_CASE("filter ablation: bad configurations throw InputError") {

@@ -4,6 +4,6 @@
 # moves. Combine it with a scenario by copying its keys into that file.
 reading_grouping: each       # every reading is one factor of Eq. 21
 contact_replace_share: 0     # no resampling forced by a contact ...
-weight_floor_factor: 0.001   # ... only when a weight falls below the floor
+weight_floor_factor: 0.001   # ... only when a weight falls below the floor (kPaperWeightFloorFactor, as Table II)
 score_sequence: false        # contact-aware candidates scored on the last measurement only
 move_steps: 0                # no Metropolis-Hastings moves after resampling

@@ -41,6 +41,9 @@ struct FilterAblationOptions {
   double force_threshold = FilterAblationConfig{}.force_threshold;
   double force_noise = FilterAblationConfig{}.force_noise;
   double force_lag = FilterAblationConfig{}.force_lag;
+  double gamma = FilterAblationConfig{}.contact.gamma;
+  double period = FilterAblationConfig{}.period;
+  double ap_threshold = FilterAblationConfig{}.ap_threshold_factor;
   bool no_guarded_stop = false;
   bool quiet = false;
   bool no_plot = false;
@@ -65,10 +68,12 @@ constexpr const char* kPriorDefinition =
     "pose, mean over the same runs; mse_over_prior = mse_m2.mean / mse_prior_m2, the ratio of the "
     "means (below 1: the filter ends nearer the final truth than it started from the initial one)";
 constexpr const char* kActiveDefinition =
-    "ap_floor: share of particles whose normalised weight after the last step is >= "
-    "active_threshold = weight_floor_factor / N, the low-weight floor that also triggers "
-    "resampling (the paper's share of active particles); ap_uniform: share with weight >= 1 / N "
-    "(to within 1e-9 relative, so equal weights count); ess_over_n: (1 / sum_i w_i^2) / N";
+    "ap: share of particles whose normalised weight after the last step is >= active_threshold "
+    "= ap_threshold_factor / N (the paper's share of active particles, weights not close to "
+    "zero); ap_floor: the same at trigger_threshold = weight_floor_factor / N, the floor that "
+    "triggers resampling (smooth_resampled is active there by construction after resampling); "
+    "ap_uniform: share with weight >= 1 / N (to within 1e-9 relative, so equal weights count); "
+    "ess_over_n: (1 / sum_i w_i^2) / N";
 constexpr const char* kSensorDefinition =
     "z_k at t_k = k * period from the truth's physics: F = sum of the normal forces of the "
     "probe-box contacts (mj_contactForce) in each truth physics step, low-passed with time "
@@ -84,8 +89,7 @@ std::string duration_text(double seconds) {
 }
 
 bool ap_ordering(const FilterAblationResult& r) {
-  return r.stats[0].ap_floor_mean < r.stats[1].ap_floor_mean &&
-         r.stats[1].ap_floor_mean < r.stats[2].ap_floor_mean;
+  return r.stats[0].ap_mean < r.stats[1].ap_mean && r.stats[1].ap_mean < r.stats[2].ap_mean;
 }
 bool mse_criterion(const FilterAblationResult& r) {
   return r.stats[2].mse_mean <= r.stats[0].mse_mean + r.stats[0].mse_std;
@@ -100,6 +104,7 @@ json stats_json(const AblationStats& s) {
           {"mse_m2", mean_std(s.mse_mean, s.mse_std)},
           {"mse_prior_m2", s.prior_mse_mean},
           {"mse_over_prior", s.mse_over_prior},
+          {"ap", mean_std(s.ap_mean, s.ap_std)},
           {"ap_floor", mean_std(s.ap_floor_mean, s.ap_floor_std)},
           {"ap_uniform", mean_std(s.ap_uniform_mean, s.ap_uniform_std)},
           {"ess_over_n", mean_std(s.ess_over_n_mean, s.ess_over_n_std)}};
@@ -112,15 +117,15 @@ json displacement_json(const AblationDisplacement& d) {
 
 std::string rows_csv(const FilterAblationResult& r) {
   std::string s =
-      "run,variant,valid,mse_m2,mse_prior_m2,ap_floor,ap_uniform,ess_over_n,contact_steps,"
+      "run,variant,valid,mse_m2,mse_prior_m2,ap,ap_floor,ap_uniform,ess_over_n,contact_steps,"
       "positives,stop_step,truth_shift_xy_m,truth_shift_yaw_rad,resample_systematic,"
       "resample_contact,dropped\n";
   for (std::size_t i = 0; i < r.runs.size(); ++i) {
     const AblationRun& run = r.runs[i];
     for (AblationVariant v : kAllAblationVariants) {
       const AblationOutcome& o = run.outcome[static_cast<std::size_t>(v)];
-      s += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", i, to_string(v),
-                       run.valid ? 1 : 0, o.mse, run.initial_mse, o.ap_floor, o.ap_uniform,
+      s += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", i, to_string(v),
+                       run.valid ? 1 : 0, o.mse, run.initial_mse, o.ap, o.ap_floor, o.ap_uniform,
                        o.ess_over_n, run.contact_steps, run.positives, run.stop_step,
                        run.truth_shift_xy, run.truth_shift_yaw, o.resample_systematic,
                        o.resample_contact, o.dropped);
@@ -155,6 +160,8 @@ json summary_json(const FilterAblationResult& r, const std::string& scene) {
       {"mse_prior", kPriorDefinition},
       {"active", kActiveDefinition},
       {"active_threshold", r.active_threshold},
+      {"ap_threshold_factor", c.ap_threshold_factor},
+      {"trigger_threshold", r.trigger_threshold},
       {"weight_floor_factor", c.resample.weight_floor_factor},
       {"mean_std", "mean and sample standard deviation (n - 1) over the valid runs"},
       {"measurement", kSensorDefinition},
@@ -168,7 +175,7 @@ json summary_json(const FilterAblationResult& r, const std::string& scene) {
       {"resampling",
        "smooth_resampled only, after each update when any normalised weight < "
        "weight_floor_factor / N: contact-aware after z_k = 1 (M candidates by importance sampling "
-       "plus noise, scored by the smooth model against z = 1 at |probe-box distance|, replacing "
+       "plus noise, scored by the smooth model (Eq. 21) against z = 1, replacing "
        "the low-weight particles), systematic with jitter of duplicates after z_k = 0"},
       {"distribution",
        "truth x, y ~ N(0, truth_sigma_pos), yaw ~ N(0, truth_sigma_yaw); estimate mu = truth + "
@@ -217,7 +224,7 @@ json summary_json(const FilterAblationResult& r, const std::string& scene) {
   }
   paper["note"] =
       "Table II of the paper; its MSE unit is not stated; its share of active particles (weights "
-      "not close to zero) is what ap_floor measures";
+      "not close to zero) is what ap measures, at ap_threshold_factor / N";
   out["paper"] = paper;
   out["acceptance"] = {{"ap_binary_lt_smooth_lt_resampled", ap_ordering(r)},
                        {"mse_resampled_le_binary_plus_one_std", mse_criterion(r)}};
@@ -247,6 +254,7 @@ std::string table_md(const FilterAblationResult& r) {
   const Cell ratio = [](const AblationStats& a, std::size_t) {
     return fmt::format("{:.2f}", a.mse_over_prior);
   };
+  const Cell active = [&](const AblationStats& a, std::size_t) { return pm(a.ap_mean, a.ap_std); };
   const Cell floor = [&](const AblationStats& a, std::size_t) {
     return pm(a.ap_floor_mean, a.ap_floor_std);
   };
@@ -276,12 +284,16 @@ std::string table_md(const FilterAblationResult& r) {
   s += row("MSE, paper (unit not stated)", r.stats, paper_mse);
   s += row("MSE of the prior, ours (cm²)", r.stats, prior);
   s += row("MSE / prior MSE, ours", r.stats, ratio);
-  s += row("AP (w ≥ 0.1/N), ours", r.stats, floor);
+  const std::string ap_name = fmt::format("AP (w ≥ {:g}/N), ours", c.ap_threshold_factor);
+  s += row(ap_name, r.stats, active);
   s += row("Share of AP, paper", r.stats, paper_ap);
+  s += row(fmt::format("AP at the resampling trigger (w ≥ {:g}/N), ours",
+                       c.resample.weight_floor_factor),
+           r.stats, floor);
   s += row("AP (w ≥ 1/N), ours", r.stats, uniform);
   s += row("ESS / N, ours", r.stats, ess);
   s += row("MSE / prior MSE, ours, contact runs only", contact, ratio);
-  s += row("AP (w ≥ 0.1/N), ours, contact runs only", contact, floor);
+  s += row(ap_name + ", contact runs only", contact, active);
   s += "\n";
   const AblationDisplacement& d = r.displacement;
   s += fmt::format(
@@ -360,6 +372,9 @@ void run_filter_ablation_command(const FilterAblationOptions& o) {
   cfg.seed = o.seed;
   cfg.mode = o.rollout == "naive" ? PredictMode::naive : PredictMode::lazy;
   cfg.force_threshold = o.force_threshold;
+  cfg.contact.gamma = o.gamma;
+  cfg.period = o.period;
+  cfg.ap_threshold_factor = o.ap_threshold;
   cfg.force_noise = o.force_noise;
   cfg.force_lag = o.force_lag;
   cfg.guarded_stop = !o.no_guarded_stop;
@@ -409,13 +424,14 @@ void run_filter_ablation_command(const FilterAblationOptions& o) {
       "{} threads ({:.1f} s)\n",
       r.runs.size(), r.valid_runs, r.contact_runs, r.config.particles, r.config.seed, r.threads,
       seconds);
-  fmt::print("{:<18} {:>22} {:>9} {:>14} {:>10} {:>7}\n", "variant", "MSE (cm^2)", "/prior",
-             "AP floor", "AP 1/N", "ESS/N");
+  fmt::print("{:<18} {:>22} {:>9} {:>14} {:>9} {:>10} {:>7}\n", "variant", "MSE (cm^2)", "/prior",
+             "AP", "AP floor", "AP 1/N", "ESS/N");
   for (AblationVariant v : kAllAblationVariants) {
     const AblationStats& s = r.stats[static_cast<std::size_t>(v)];
-    fmt::print("{:<18} {:>10.3f} +- {:<8.3f} {:>9.3f} {:>5.2f} +- {:.2f} {:>10.2f} {:>7.2f}\n",
-               to_string(v), s.mse_mean * kCm2PerM2, s.mse_std * kCm2PerM2, s.mse_over_prior,
-               s.ap_floor_mean, s.ap_floor_std, s.ap_uniform_mean, s.ess_over_n_mean);
+    fmt::print(
+        "{:<18} {:>10.3f} +- {:<8.3f} {:>9.3f} {:>5.2f} +- {:.2f} {:>9.2f} {:>10.2f} {:>7.2f}\n",
+        to_string(v), s.mse_mean * kCm2PerM2, s.mse_std * kCm2PerM2, s.mse_over_prior, s.ap_mean,
+        s.ap_std, s.ap_floor_mean, s.ap_uniform_mean, s.ess_over_n_mean);
   }
   fmt::print("truth moved {:.2f} mm mean, {:.2f} mm median, {:.2f} mm p95; {} runs stopped\n",
              r.displacement.xy_mean * 1e3, r.displacement.xy_median * 1e3,
@@ -466,6 +482,19 @@ void add_filter_ablation_command(CLI::App& experiment) {
       ->capture_default_str();
   cmd->add_option("--force-lag", o->force_lag,
                   "contact sensor: time constant of the first-order low-pass, s (>= 0; 0: no lag)")
+      ->capture_default_str();
+  cmd->add_option("--gamma", o->gamma,
+                  "the smooth model's decay (Eq. 21) in the smooth filters, 1/m (>= 0)")
+      ->check(CLI::Range(0.0, 1e6))
+      ->capture_default_str();
+  cmd->add_option("--period", o->period,
+                  "between readings, s: a whole number of the truth's and the filters' steps")
+      ->check(CLI::Range(0.001, 1.0))
+      ->capture_default_str();
+  cmd->add_option("--ap-threshold", o->ap_threshold,
+                  "a particle is active when its weight is >= this / N (reported as ap beside "
+                  "ap_floor, the resampling trigger's floor); in (0, 1]")
+      ->check(CLI::Range(1e-9, 1.0))
       ->capture_default_str();
   cmd->add_flag("--no-guarded-stop", o->no_guarded_stop,
                 "keep sweeping after the first positive reading (default: the servo target holds "

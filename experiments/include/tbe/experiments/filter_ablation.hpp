@@ -61,20 +61,20 @@
 //     needs_resampling (any normalised weight < weight_floor_factor / N), contact-aware resampling
 //     when z_k = 1, else systematic resampling (tbe::contact_aware_resample,
 //     tbe::systematic_resample). The contact-aware candidates are scored with the smooth model
-//     against z = 1 at the measured probe position at t_k, evaluated at the unsigned distance |d|
-//     between the probe and the candidate box (a candidate that penetrates the probe is no closer
-//     to the contact manifold than one as far outside; Eq. 21 alone would rank every penetrating
-//     pose first). The binary and smooth filters do not resample, so their particles follow the
-//     same rollouts (made once) and differ only in their weights.
+//     (Eq. 21, as the filters score readings: a candidate penetrating the probe counts as in
+//     contact) against z = 1 at the measured probe position at t_k. The binary and smooth filters
+//     do not resample, so their particles follow the same rollouts (made once) and differ only in
+//     their weights.
 //  6. After step K, per filter (normalised weights w; state coordinates x, y in m, yaw in rad):
 //     MSE = sum_i w_i ||(x_i - x, y_i - y, s wrap(yaw_i - yaw))||^2, m^2, against the true final
 //       pose (x, y, yaw), s = yaw_scale m/rad (default half the box's longest side,
 //       docs/design.md's entropy coordinates), wrap to (-pi, pi]; the prior's MSE is the same
 //       formula for the initial belief against the true initial pose;
-//     AP floor = #{i : w_i >= weight_floor_factor / N} / N: a particle is active if it is not a
-//       low-weight particle in the sense of the resampling trigger, so after a resampling step
-//       (or a step that did not trigger one) every particle of smooth_resampled is active, up to
-//       the renormalisation of the particles a contact-aware step kept;
+//     AP = #{i : w_i >= ap_threshold_factor / N} / N: the share of active particles, at its own
+//       threshold (default 0.1 / N, a weight not close to zero);
+//     AP floor = #{i : w_i >= weight_floor_factor / N} / N: the same at the resampling trigger's
+//       floor, where smooth_resampled is active by construction after each resampling step (up to
+//       the renormalisation of the particles a contact-aware step kept);
 //     AP uniform = #{i : w_i >= 1 / N} / N (to within 1e-9 relative, so that equal weights all
 //       count): the share at least as heavy as a uniform weight, a stricter sign of diversity;
 //     ESS / N, ESS = 1 / sum_i w_i^2, in [1 / N, 1].
@@ -153,9 +153,13 @@ struct FilterAblationConfig {
   kernels::ContactModelParams contact{};  // the filters' models: alpha_tp 0.5, alpha_fp 0.1,
                                           // gamma 1000 /m
 
-  // Resampling of smooth_resampled; weight_floor_factor also defines "active".
-  // contact_samples 0 = N.
-  ResampleConfig resample{0.1, 0, {0.01, 0.01, 0.1}, {0.002, 0.002, 0.02}};
+  // Resampling of smooth_resampled, triggered by a weight below weight_floor_factor / N (the
+  // paper's floor, kPaperWeightFloorFactor); contact_samples 0 = N.
+  ResampleConfig resample{kPaperWeightFloorFactor, 0, {0.01, 0.01, 0.1}, {0.002, 0.002, 0.02}};
+  // A particle is active (the paper's "weights that are not close to zero") when its normalised
+  // weight is at least ap_threshold_factor / N; in (0, 1]. Its own threshold, not the resampling
+  // trigger's, so that the resampled filter's AP is measured, not implied.
+  double ap_threshold_factor = 0.1;
   double yaw_scale = 0.0;  // m/rad in the MSE; 0 = half the box's longest side
 
   PredictMode mode = PredictMode::lazy;
@@ -169,10 +173,11 @@ struct FilterAblationConfig {
 
 // One filter's state after the last step of one run.
 struct AblationOutcome {
-  double mse = 0.0;                       // m^2, weighted MSE (header comment)
-  double ap_floor = 0.0;                  // in [0, 1], share with w_i >= weight_floor_factor / N
-  double ap_uniform = 0.0;                // in [0, 1], share with w_i >= 1 / N
-  double ess_over_n = 0.0;                // in [1 / N, 1]
+  double mse = 0.0;         // m^2, weighted MSE (header comment)
+  double ap = 0.0;          // in [0, 1], share with w_i >= ap_threshold_factor / N (active)
+  double ap_floor = 0.0;    // in [0, 1], share with w_i >= weight_floor_factor / N (the trigger's)
+  double ap_uniform = 0.0;  // in [0, 1], share with w_i >= 1 / N
+  double ess_over_n = 0.0;  // in [1 / N, 1]
   std::uint32_t resample_systematic = 0;  // smooth_resampled: systematic resampling steps
   std::uint32_t resample_contact = 0;     // smooth_resampled: contact-aware resampling steps
   std::uint32_t dropped = 0;              // particle rollouts that diverged (weight set to 0)
@@ -217,6 +222,8 @@ struct AblationStats {
   double mse_std = 0.0;
   double prior_mse_mean = 0.0;  // m^2, AblationRun::initial_mse over the same runs
   double mse_over_prior = 0.0;  // mse_mean / prior_mse_mean (NaN when that is 0)
+  double ap_mean = 0.0;
+  double ap_std = 0.0;
   double ap_floor_mean = 0.0;
   double ap_floor_std = 0.0;
   double ap_uniform_mean = 0.0;
@@ -239,8 +246,9 @@ struct FilterAblationResult {
   FilterAblationConfig config;    // as run: truth_timestep, yaw_scale and the derived values filled
   std::size_t steps = 0;          // K
   std::size_t threads = 0;        // pool slots used
-  double active_threshold = 0.0;  // weight_floor_factor / N
-  std::vector<AblationRun> runs;  // (runs) by run index
+  double active_threshold = 0.0;  // ap_threshold_factor / N
+  double trigger_threshold = 0.0;     // weight_floor_factor / N
+  std::vector<AblationRun> runs;      // (runs) by run index
   std::vector<AblationTrace> traces;  // (min(record_runs, runs)) by run index
   std::array<AblationStats, kAblationVariants> stats{};
   std::size_t valid_runs = 0;

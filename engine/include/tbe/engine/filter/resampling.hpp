@@ -41,6 +41,12 @@ struct PoseNoise {
   double yaw = 0.0;
 };
 
+// The low-weight floor of "the paper's filter" wherever tbe runs it
+// (tools/configs/paper_filter.yaml for Table I, the Table II ablation's default): the paper states
+// no value; a particle a thousand times less likely than the average is "low" (tbe's own filter
+// uses 0.1, ResampleConfig).
+inline constexpr double kPaperWeightFloorFactor = 1e-3;
+
 // True if any normalised weight is below weight_floor_factor / N (a dropped particle always is).
 [[nodiscard]] bool needs_resampling(const Belief& b, double weight_floor_factor);
 
