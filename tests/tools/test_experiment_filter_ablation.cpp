@@ -69,16 +69,17 @@ TEST_CASE("filter-ablation: a tiny run writes every output" * doctest::test_suit
   }
   const std::string csv = read(dir.path / "filter_ablation.csv");
   CHECK(count_lines(csv) == 1 + 12 * 3);
-  CHECK(csv.rfind("run,variant,valid,mse_m2,mse_prior_m2,ap_floor,ap_uniform,ess_over_n", 0) == 0);
+  CHECK(csv.rfind("run,variant,valid,mse_m2,mse_prior_m2,ap,ap_floor,ap_uniform,ess_over_n", 0) ==
+        0);
 
   const json s = json::parse(read(dir.path / "summary.json"));
   for (const char* v : {"binary", "smooth", "smooth_resampled"}) {
     CAPTURE(v);
     REQUIRE(s.contains(v));
     const json& x = s[v];
-    CHECK(x.size() == 7);
+    CHECK(x.size() == 8);
     CHECK(x["runs"] == s["valid_runs"]);
-    for (const char* k : {"mse_m2", "ap_floor", "ap_uniform", "ess_over_n"}) {
+    for (const char* k : {"mse_m2", "ap", "ap_floor", "ap_uniform", "ess_over_n"}) {
       CAPTURE(k);
       REQUIRE(x.contains(k));
       REQUIRE(x[k]["mean"].is_number());
