@@ -128,8 +128,10 @@ SelectionMethod selection_method(const std::string& name) {
   throw InputError("unknown method \"" + name + "\" (proposed or uninformed)");
 }
 
-GraspEpisodeRow run_grasp_episode(const PandaScene& scene, const SimulatedEpisodeConfig& base,
-                                  const GraspSweep& sweep, const std::string& method, int episode) {
+std::optional<GraspEpisodeRow> run_grasp_episode(const PandaScene& scene,
+                                                 const SimulatedEpisodeConfig& base,
+                                                 const GraspSweep& sweep, const std::string& method,
+                                                 int episode, const std::function<bool()>& stop) {
   SimulatedEpisodeConfig cfg = base;
   cfg.episode.particles = static_cast<std::size_t>(sweep.particles);
   cfg.episode.planner.candidates.count = static_cast<std::size_t>(sweep.candidates);
@@ -140,9 +142,21 @@ GraspEpisodeRow run_grasp_episode(const PandaScene& scene, const SimulatedEpisod
   GraspEpisodeRow row;
   row.method = method;
   row.episode = episode;
+  // Thrown from the iteration callback when `stop` says so: no std::exception, so that it is
+  // not taken for the episode's own error.
+  struct Stopped {};
+  IterationCallback after_iteration;
+  if (stop) {
+    after_iteration = [&stop](const IterationRecord&) {
+      if (stop()) throw Stopped{};
+    };
+  }
   EpisodeResult r;
   try {
-    r = run_simulated_episode(scene, cfg, random_true_pose(scene, cfg.episode, rng), rng, 1);
+    r = run_simulated_episode(scene, cfg, random_true_pose(scene, cfg.episode, rng), rng, 1,
+                              after_iteration);
+  } catch (const Stopped&) {
+    return std::nullopt;
   } catch (const std::exception& e) {
     row.grasp_end = "none";
     row.error = csv_safe(fmt::format("episode {} of {}: {}", episode, method, e.what()));

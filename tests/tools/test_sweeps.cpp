@@ -1,10 +1,11 @@
 // `tbe_sim experiment grasp` as a sweep that loses nothing: rows on disk as episodes finish, a
-// real interrupt and --resume, errored episodes as rows, an owned and locked output directory,
-// provenance, strict flags, and `merge` that refuses its own input, a used --out, malformed
-// rows, mixed files and shards of differing provenance.
+// real interrupt (honoured within a running episode) and --resume, errored episodes as rows, an
+// owned and locked output directory, provenance, strict flags, and `merge` that refuses its own
+// input, a used --out, malformed rows, mixed files and shards of differing provenance.
 #include <doctest/doctest.h>
 #include <signal.h>
 
+#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -382,5 +383,50 @@ TEST_CASE("experiment merge refuses its own input as --out, and parses rows stri
     // The strict row check refuses it, not the SHA-256 check that follows it.
     CHECK(r.err.find("summary.json names") == std::string::npos);
     CHECK(!fs::exists(dir / ("bad" + std::to_string(b)) / "grasp.csv"));
+  }
+}
+
+TEST_CASE(
+    "experiment grasp: SIGTERM or SIGINT stops a running episode after its current iteration, "
+    "not at its end" *
+    doctest::test_suite("slow")) {
+  // One episode of up to 1000 iterations that does not localise (readings nearly
+  // uninformative, no contact ever read, no resampling): over a minute if it ran to the end,
+  // about 0.1 s an iteration.
+  const fs::path dir = fs::temp_directory_path() / "tbe_test_sweep_long_episode";
+  fs::remove_all(dir);
+  for (const int sig : {SIGTERM, SIGINT}) {
+    const fs::path out = dir / std::to_string(sig);
+    std::vector<std::string> a =
+        sweep(out, 1,
+              {"--set", "grasp_threshold=1", "--set", "alpha_fp=0.499", "--set",
+               "contact_threshold=100", "--set", "resample=false"});
+    a[12] = "uninformed";  // --method
+    a[10] = "1000";        // --max-iterations
+    a[6] = "20";           // --particles
+    // Signalled half a second into the episode (sweep.json is written just before it starts).
+    std::chrono::steady_clock::time_point started{}, signalled{};
+    bool sent = false;
+    const auto r = run_process_signalled(
+        a, 200,
+        [&] {
+          if (!fs::exists(out / "sweep.json")) return false;
+          const auto now = std::chrono::steady_clock::now();
+          if (started == std::chrono::steady_clock::time_point{}) started = now;
+          if (now - started < std::chrono::milliseconds(500)) return false;
+          signalled = now;
+          return true;
+        },
+        sig, sent);
+    const double after_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - signalled).count();
+    REQUIRE(sent);
+    INFO(r.err);
+    CHECK(r.status == 128 + sig);
+    CHECK(count_lines(r.err) == 1);
+    CHECK(r.err.find("0 of 1 episode runs") != std::string::npos);
+    CHECK(r.err.find("--resume") != std::string::npos);
+    CHECK(after_s < 15);  // an iteration and the exit; the whole episode takes over a minute
+    CHECK(files_in(out / "episodes") == 0);  // the abandoned episode left no row
   }
 }

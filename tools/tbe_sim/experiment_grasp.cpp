@@ -28,8 +28,6 @@
 #include <fmt/core.h>
 #include <nlohmann/json.hpp>
 
-#include <csignal>
-
 #include "errors.hpp"
 #include "experiment_commands.hpp"
 #include "flags.hpp"
@@ -131,6 +129,7 @@ std::unique_ptr<DirLock> own_output_dir(const fs::path& out, const std::string& 
   bool empty = true;
   if (fs::is_directory(out, ec)) {
     for (const auto& entry : fs::directory_iterator(out)) {
+      stop_if_interrupted([] { return std::string("before the run changed anything"); });
       const std::string name = entry.path().filename().string();
       if (name == kLockFile) continue;
       empty = false;
@@ -179,8 +178,10 @@ std::unique_ptr<DirLock> own_output_dir(const fs::path& out, const std::string& 
 // Writes the final files of `rows` into `out` and prints the table: grasp.csv, table.md and
 // grasp.png are made in a staging directory, then renamed into place, summary.json (the run id,
 // `extra`, and the SHA-256 of grasp.csv and table.md) last.
+// A signal before the renames stops it with interruption(`stopped`), nothing committed.
 void commit_outputs(const fs::path& out, std::vector<GraspEpisodeRow> rows, const GraspSweep& sweep,
-                    const std::string& shard, bool no_plot, const nlohmann::json& extra) {
+                    const std::string& shard, bool no_plot, const nlohmann::json& extra,
+                    const std::string& stopped) {
   sort_rows(sweep, rows);
   GraspTables t = grasp_tables(sweep, rows, shard);
   t.summary["run_id"] = new_run_id();
@@ -194,6 +195,10 @@ void commit_outputs(const fs::path& out, std::vector<GraspEpisodeRow> rows, cons
   write_file_atomically(staging / "table.md", t.table_md);
   write_file_atomically(staging / "summary.json", t.summary.dump(2) + "\n");
   if (!no_plot) run_plot_script("plot_grasp.py", staging);
+  if (interrupted() != 0) {
+    fs::remove_all(staging, ec);
+    throw interruption(stopped);
+  }
   for (const char* f : kFinalFiles) {
     if (!fs::exists(staging / f)) continue;
     check_output_file(out / f);
@@ -210,6 +215,9 @@ fs::path row_file(const fs::path& out, const std::string& method, int episode) {
 }
 
 void run_grasp(const GraspOptions& o) {
+  // SIGINT and SIGTERM are recorded from the start and honoured in every loop below, the
+  // running episodes' included (after their current iteration).
+  const InterruptScope scope;
   const auto [shard_k, shard_n] = parse_shard(o.shard);
   if (o.resume && o.force) throw UsageError("--resume and --force exclude each other");
   const auto path = o.scene.empty() ? default_scene_dir() / "panda_box.xml" : fs::path(o.scene);
@@ -238,6 +246,7 @@ void run_grasp(const GraspOptions& o) {
     sweep.provenance.config_sha256 = sha256_hex(sweep.provenance.config_content);
   }
   const fs::path out(o.out);
+  stop_if_interrupted([] { return std::string("before the sweep started: nothing written"); });
   // After the inputs are checked: a bad one leaves no directory.
   const auto lock = own_output_dir(out, sweep_identity_json(sweep, o.shard), {o.resume, o.force});
 
@@ -259,32 +268,35 @@ void run_grasp(const GraspOptions& o) {
     }
   }
   const bool progress = !o.quiet && ::isatty(STDERR_FILENO) && ::isatty(STDOUT_FILENO);
-  {
-    const InterruptScope scope;
-    run_jobs(
-        jobs.size(), o.threads, progress, "episodes",
-        [&](std::size_t j) {
-          const GraspEpisodeRow row =
-              run_grasp_episode(scene, base, sweep, jobs[j].method, jobs[j].episode);
-          write_file_atomically(row_file(out, row.method, row.episode), grasp_csv_line(row) + "\n");
-        },
-        [] { return interrupted() != 0; });
-    if (const int sig = interrupted()) {
-      std::size_t done = 0;
-      for (const auto& entry : fs::directory_iterator(out / kEpisodeDir)) {
-        done += entry.path().extension() == ".csv";
-      }
-      throw CommandExit{
-          128 + sig, fmt::format("interrupted by {}: {} of {} episode runs (methods x episodes) "
-                                 "done and kept in {}; run the same command with --resume to "
-                                 "finish",
-                                 sig == SIGINT ? "SIGINT" : "SIGTERM", done, total, out.string())};
+  const auto stop = [] { return interrupted() != 0; };
+  run_jobs(
+      jobs.size(), o.threads, progress, "episodes",
+      [&](std::size_t j) {
+        const auto row =
+            run_grasp_episode(scene, base, sweep, jobs[j].method, jobs[j].episode, stop);
+        if (!row) return;  // stopped by a signal: the episode runs again on --resume
+        write_file_atomically(row_file(out, row->method, row->episode),
+                              grasp_csv_line(*row) + "\n");
+      },
+      stop);
+  if (interrupted() != 0) {
+    std::size_t done = 0;
+    for (const auto& entry : fs::directory_iterator(out / kEpisodeDir)) {
+      done += entry.path().extension() == ".csv";
     }
+    throw interruption(
+        fmt::format("{} of {} episode runs (methods x episodes) done and kept in "
+                    "{}; run the same command with --resume to finish",
+                    done, total, out.string()));
   }
   std::vector<GraspEpisodeRow> rows;
   for (const std::string& m : methods) {
     for (int e = 0; e < o.episodes; ++e) {
       if (e % shard_n != shard_k - 1) continue;
+      stop_if_interrupted([&] {
+        return "while reading the rows kept in " + (out / kEpisodeDir).string() +
+               "; they stay: run the same command with --resume to finish";
+      });
       const fs::path f = row_file(out, m, e);
       std::string line = read_text(f);
       if (line.empty() || line.back() != '\n') throw UsageError(f.string() + ": cut or missing");
@@ -294,7 +306,10 @@ void run_grasp(const GraspOptions& o) {
   }
   const auto errored = static_cast<std::size_t>(std::count_if(
       rows.begin(), rows.end(), [](const GraspEpisodeRow& r) { return !r.error.empty(); }));
-  commit_outputs(out, std::move(rows), sweep, o.shard, o.no_plot, nlohmann::json::object());
+  commit_outputs(out, std::move(rows), sweep, o.shard, o.no_plot, nlohmann::json::object(),
+                 fmt::format("every episode is done and kept in {}; run the same command with "
+                             "--resume to write the tables",
+                             out.string()));
   if (errored > 0) {
     throw CommandExit{kExitErrored, fmt::format("{} of {} episodes raised an error (grasp.csv, "
                                                 "column error)",
@@ -311,6 +326,7 @@ std::string read_shard_file(const std::filesystem::path& f) {
 
 void run_merge(const std::vector<std::string>& dirs, const std::string& out_dir, bool force,
                bool no_plot) {
+  const InterruptScope scope;
   std::error_code ec;
   for (const std::string& d : dirs) {
     if (fs::equivalent(d, out_dir, ec)) {
@@ -321,6 +337,7 @@ void run_merge(const std::vector<std::string>& dirs, const std::string& out_dir,
   std::vector<GraspEpisodeRow> rows;
   nlohmann::json merged_from = nlohmann::json::array();
   for (std::size_t d = 0; d < dirs.size(); ++d) {
+    stop_if_interrupted([] { return std::string("while reading the shards: nothing written"); });
     const fs::path dir(dirs[d]);
     const std::string summary_text = read_shard_file(dir / "summary.json");
     const std::string csv_text = read_shard_file(dir / "grasp.csv");
@@ -352,8 +369,11 @@ void run_merge(const std::vector<std::string>& dirs, const std::string& out_dir,
   check_whole_sweep(sweep, rows);
   sweep.provenance.command_line = command_line();
   const fs::path out(out_dir);
+  stop_if_interrupted([] { return std::string("while reading the shards: nothing written"); });
   const auto lock = own_output_dir(out, "", {false, force});
-  commit_outputs(out, std::move(rows), sweep, "1/1", no_plot, {{"merged_from", merged_from}});
+  commit_outputs(
+      out, std::move(rows), sweep, "1/1", no_plot, {{"merged_from", merged_from}},
+      "while writing the merge into " + out.string() + ": nothing committed; run the merge again");
 }
 
 }  // namespace

@@ -33,4 +33,10 @@ int interrupted() noexcept {
   return g_signal;
 }
 
+CommandExit interruption(const std::string& what) {
+  const int sig = interrupted();
+  return CommandExit{128 + sig, std::string("interrupted by ") +
+                                    (sig == SIGINT ? "SIGINT" : "SIGTERM") + ": " + what};
+}
+
 }  // namespace tbe::cli

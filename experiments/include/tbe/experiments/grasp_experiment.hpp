@@ -6,6 +6,8 @@
 
 #include <array>
 #include <cstddef>
+#include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -76,9 +78,14 @@ SelectionMethod selection_method(const std::string& name);
 
 // Runs episode `episode` of `sweep` with `method` on one thread: `base` with the sweep's
 // particles, candidates and max_iterations. An episode that throws gives a row with `error`
-// set (never an exception: the sweep goes on).
-GraspEpisodeRow run_grasp_episode(const PandaScene& scene, const SimulatedEpisodeConfig& base,
-                                  const GraspSweep& sweep, const std::string& method, int episode);
+// set (never an exception: the sweep goes on). `stop` (if given) is asked after every
+// localising iteration: once it returns true the episode is abandoned there and no row comes
+// (std::nullopt; an interrupted sweep reruns the episode whole, which gives the same row).
+std::optional<GraspEpisodeRow> run_grasp_episode(const PandaScene& scene,
+                                                 const SimulatedEpisodeConfig& base,
+                                                 const GraspSweep& sweep,
+                                                 const std::string& method, int episode,
+                                                 const std::function<bool()>& stop = {});
 
 // Wilson score interval for k successes in n trials at 95 %.
 std::array<double, 2> wilson95(int k, int n);
