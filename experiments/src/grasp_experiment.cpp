@@ -17,6 +17,7 @@
 #include <nlohmann/json.hpp>
 
 #include "tbe/engine/core/errors.hpp"
+#include "tbe/engine/robot/robot_interface.hpp"
 #include "tbe/experiments/paired_statistics.hpp"
 #include "tbe/sim/simulated_episode.hpp"
 
@@ -319,22 +320,61 @@ GraspTables grasp_tables(const GraspSweep& sweep, const std::vector<GraspEpisode
   return t;
 }
 
-GraspSweep parse_grasp_summary(const std::string& summary_json, const std::string& name) {
-  GraspSweep sweep;
+GraspShardSummary parse_grasp_summary(const std::string& summary_json, const std::string& name) {
+  GraspShardSummary out;
+  GraspSweep& sweep = out.sweep;
+  const auto not_ours = [&](const std::string& what) {
+    return InputError(name + ": not a tbe_sim experiment grasp summary (" + what + ")");
+  };
+  nlohmann::json j;
   try {
-    const nlohmann::json j = nlohmann::json::parse(summary_json);
-    sweep.seed = j.at("seed").get<unsigned long long>();
-    sweep.episodes = j.at("episodes_total").get<int>();
-    sweep.particles = j.at("particles").get<int>();
-    sweep.candidates = j.at("candidates").get<int>();
-    sweep.max_iterations = j.at("max_iterations").get<int>();
+    j = nlohmann::json::parse(summary_json);
+  } catch (const nlohmann::json::exception&) {
+    throw not_ours("not JSON");
+  }
+  // An integer key within [lo, hi] (a float, a bool or a string is not one).
+  const auto integer = [&](const char* key, long long lo, long long hi) {
+    const nlohmann::json* v = j.is_object() && j.contains(key) ? &j[key] : nullptr;
+    if (v == nullptr || !v->is_number_integer() || v->get<long long>() < lo ||
+        v->get<long long>() > hi) {
+      throw not_ours(fmt::format("{} is not a whole number in [{}, {}]", key, lo, hi));
+    }
+    return v->get<long long>();
+  };
+  if (!j.is_object()) throw not_ours("not a JSON object");
+  if (!j.contains("seed") || !j["seed"].is_number_unsigned()) {
+    throw not_ours("seed is not a whole number >= 0");
+  }
+  sweep.seed = j["seed"].get<unsigned long long>();
+  sweep.episodes = static_cast<int>(integer("episodes_total", 1, 100000));
+  sweep.particles = static_cast<int>(integer("particles", 1, 100000));
+  sweep.candidates = static_cast<int>(integer("candidates", 1, 10000));
+  sweep.max_iterations = static_cast<int>(integer("max_iterations", 0, 1000));
+  try {
     sweep.config = j.at("config").get<std::string>();
     sweep.methods = j.at("methods").get<std::vector<std::string>>();
     sweep.provenance = parse_provenance(j.at("provenance"));
+    const std::string shard = j.at("shard").get<std::string>();
+    try {
+      out.shard = parse_shard(shard);
+    } catch (const InputError&) {
+      throw not_ours("shard is not K/N with 1 <= K <= N <= " + std::to_string(kMaxShards));
+    }
+    if (j.contains("files") && j["files"].is_object() && j["files"].contains("grasp.csv")) {
+      out.grasp_csv_sha256 = j["files"]["grasp.csv"].get<std::string>();
+    }
+    if (j.contains("run_id")) out.run_id = j["run_id"].get<std::string>();
   } catch (const nlohmann::json::exception&) {
-    throw InputError(name + ": not a tbe_sim experiment grasp summary");
+    throw not_ours("a key missing or of another type");
   }
-  return sweep;
+  const std::vector<std::string>& m = sweep.methods;
+  const bool methods_ok =
+      !m.empty() && m.size() <= 2 &&
+      std::all_of(m.begin(), m.end(),
+                  [](const std::string& x) { return x == "proposed" || x == "uninformed"; }) &&
+      (m.size() == 1 || m[0] != m[1]);
+  if (!methods_ok) throw not_ours("methods are not proposed and uninformed, each at most once");
+  return out;
 }
 
 std::string grasp_csv_line(const GraspEpisodeRow& r) {
@@ -347,34 +387,90 @@ const char* grasp_csv_header() {
   return kCsvHeader;
 }
 
+namespace {
+
+// grasp_end of a row: "none" (an errored episode), "ik_failed", or the grasp's motions' MotionEnd
+// names joined by '+' (tbe::to_string(GraspOutcome, '+')).
+bool valid_grasp_end(const std::string& e) {
+  if (e == "none" || e == "ik_failed") return true;
+  if (e.empty() || e.size() > 256) return false;
+  std::size_t from = 0;
+  for (int motions = 0; motions < 16; ++motions) {
+    const std::size_t plus = e.find('+', from);
+    const std::string_view name = std::string_view(e).substr(
+        from, plus == std::string::npos ? std::string::npos : plus - from);
+    bool known = false;
+    for (int k = 0; k <= static_cast<int>(MotionEnd::cycle_limit); ++k) {
+      known = known || to_string(static_cast<MotionEnd>(k)) == name;
+    }
+    if (!known) return false;
+    if (plus == std::string::npos) return true;
+    from = plus + 1;
+  }
+  return false;
+}
+
+}  // namespace
+
 GraspEpisodeRow parse_grasp_row(const std::string& line, const GraspSweep& sweep,
                                 const std::string& name) {
-  const std::vector<std::string> f = split_fields(line);
-  GraspEpisodeRow r;
-  int success = -1;
-  std::size_t iterations = 0;
-  const auto valid_end = [](const std::string& e) {
-    return !e.empty() && e.size() < 128 && std::all_of(e.begin(), e.end(), [](char c) {
-      return (c >= 'a' && c <= 'z') || c == '_' || c == '+';
-    });
+  const auto bad = [&](const std::string& what) {
+    return InputError(name + ": malformed row (" + what + ")");
   };
-  const bool ok =
-      f.size() == 10 &&
-      std::find(sweep.methods.begin(), sweep.methods.end(), f[0]) != sweep.methods.end() &&
-      parse_number(f[1], r.episode) && r.episode >= 0 && r.episode < sweep.episodes &&
-      parse_number(f[2], success) && (success == 0 || success == 1) &&
-      parse_number(f[3], iterations) &&
-      iterations <= static_cast<std::size_t>(std::max(0, sweep.max_iterations)) &&
-      parse_number(f[4], r.grasp_probability) && r.grasp_probability >= 0 &&
-      r.grasp_probability <= 1 && parse_number(f[5], r.error_mm) && r.error_mm >= 0 &&
-      parse_number(f[6], r.wall_s) && r.wall_s >= 0 && parse_number(f[7], r.mean_latency_s) &&
-      r.mean_latency_s >= 0 && valid_end(f[8]) && csv_safe(f[9]) == (f[9].empty() ? "error" : f[9]);
-  if (!ok) throw InputError(name + ": malformed row");
+  const std::vector<std::string> f = split_fields(line);
+  if (f.size() != 10) throw bad(fmt::format("{} fields, not 10", f.size()));
+  GraspEpisodeRow r;
+  if (std::find(sweep.methods.begin(), sweep.methods.end(), f[0]) == sweep.methods.end()) {
+    throw bad("method not one of the sweep's");
+  }
   r.method = f[0];
+  if (!parse_number(f[1], r.episode) || r.episode < 0 || r.episode >= sweep.episodes) {
+    throw bad(fmt::format("episode not in [0, {})", sweep.episodes));
+  }
+  int success = -1;
+  if (!parse_number(f[2], success) || (success != 0 && success != 1)) {
+    throw bad("success not 0 or 1");
+  }
   r.success = success == 1;
-  r.iterations = iterations;
+  if (!parse_number(f[3], r.iterations) ||
+      r.iterations > static_cast<std::size_t>(std::max(0, sweep.max_iterations))) {
+    throw bad(fmt::format("iterations not in [0, {}]", sweep.max_iterations));
+  }
+  if (!parse_number(f[4], r.grasp_probability) || r.grasp_probability < 0 ||
+      r.grasp_probability > 1) {
+    throw bad("grasp_probability not in [0, 1]");
+  }
+  const std::pair<double*, const char*> non_negative[] = {
+      {&r.error_mm, "estimate_error_mm"},
+      {&r.wall_s, "wall_s"},
+      {&r.mean_latency_s, "mean_planning_latency_s"}};
+  for (std::size_t k = 0; k < 3; ++k) {
+    if (!parse_number(f[5 + k], *non_negative[k].first) || *non_negative[k].first < 0) {
+      throw bad(std::string(non_negative[k].second) + " not a finite number >= 0");
+    }
+  }
+  if (!valid_grasp_end(f[8])) throw bad("grasp_end not \"none\", \"ik_failed\" or motion ends");
   r.grasp_end = f[8];
+  if (csv_safe(f[9]) != (f[9].empty() ? "error" : f[9]))
+    throw bad(
+        "error holds a character "
+        "tbe_sim does not write");
   r.error = f[9];
+  // The fields together: what an episode can give.
+  if (!r.error.empty()) {
+    if (r.success || r.iterations != 0 || r.grasp_probability != 0 || r.error_mm != 0 ||
+        r.mean_latency_s != 0 || r.grasp_end != "none") {
+      throw bad(
+          "an errored episode with a result: its fields but wall_s must be zero, "
+          "grasp_end none");
+    }
+    return r;
+  }
+  if (r.success && (r.grasp_end == "none" || r.grasp_end == "ik_failed")) {
+    throw bad("success without a grasp: grasp_end " + r.grasp_end);
+  }
+  if (r.grasp_end == "none") throw bad("grasp_end none without an error");
+  if (r.iterations == 0 && r.mean_latency_s != 0) throw bad("planning latency without iterations");
   return r;
 }
 
@@ -385,8 +481,13 @@ std::string sweep_identity_json(const GraspSweep& sweep, const std::string& shar
   return j.dump(2) + "\n";
 }
 
+bool in_shard(int episode, const std::array<int, 2>& shard) {
+  return episode >= 0 && episode % shard[1] == shard[0] - 1;
+}
+
 void parse_grasp_csv(const std::string& csv_text, const std::string& csv_name,
-                     const GraspSweep& sweep, std::vector<GraspEpisodeRow>& rows) {
+                     const GraspSweep& sweep, const std::array<int, 2>& shard,
+                     std::vector<GraspEpisodeRow>& rows) {
   std::istringstream csv(csv_text);
   std::string line;
   if (!std::getline(csv, line) || line != kCsvHeader) {
@@ -395,8 +496,22 @@ void parse_grasp_csv(const std::string& csv_text, const std::string& csv_name,
   if (!csv_text.empty() && csv_text.back() != '\n') {
     throw InputError(csv_name + ": its last row is cut (no final newline)");
   }
+  std::map<std::pair<std::string, int>, int> line_of;  // (method, episode) -> its line
   for (int n = 2; std::getline(csv, line); ++n) {
-    rows.push_back(parse_grasp_row(line, sweep, fmt::format("{}:{}", csv_name, n)));
+    const std::string where = fmt::format("{}:{}", csv_name, n);
+    GraspEpisodeRow r = parse_grasp_row(line, sweep, where);
+    if (!in_shard(r.episode, shard)) {
+      throw InputError(fmt::format(
+          "{}: episode {} is not one of shard {}/{}'s (episode e belongs to shard K/N iff e mod "
+          "N = K - 1)",
+          where, r.episode, shard[0], shard[1]));
+    }
+    const auto [at, fresh] = line_of.emplace(std::pair{r.method, r.episode}, n);
+    if (!fresh) {
+      throw InputError(fmt::format("{}: episode {} of {} again (also line {})", where, r.episode,
+                                   r.method, at->second));
+    }
+    rows.push_back(std::move(r));
   }
 }
 
@@ -409,13 +524,21 @@ void check_whole_sweep(const GraspSweep& merged, const std::vector<GraspEpisodeR
   for (const GraspEpisodeRow& r : rows) {
     if (!seen.insert({r.method, r.episode}).second) {
       throw InputError(
-          fmt::format("episode {} of {} appears in more than one shard", r.episode, r.method));
+          fmt::format("episode {} of {} is among the rows twice", r.episode, r.method));
     }
   }
-  const std::size_t expected = merged.methods.size() * static_cast<std::size_t>(merged.episodes);
-  if (rows.size() != expected) {
-    throw InputError(fmt::format("the shards hold {} of the sweep's {} episodes: one is missing",
-                                 rows.size(), expected));
+  for (const std::string& m : merged.methods) {
+    for (int e = 0; e < merged.episodes; ++e) {
+      if (seen.count({m, e}) == 0) {
+        throw InputError(fmt::format(
+            "episode {} of {} is in none of the shards (they hold {} of the sweep's {} rows)", e, m,
+            rows.size(), merged.methods.size() * static_cast<std::size_t>(merged.episodes)));
+      }
+    }
+  }
+  if (rows.size() != seen.size() ||
+      rows.size() != merged.methods.size() * static_cast<std::size_t>(merged.episodes)) {
+    throw InputError("the shards' rows are not those of the sweep");
   }
 }
 

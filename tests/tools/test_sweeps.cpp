@@ -1,9 +1,13 @@
 // `tbe_sim experiment grasp` as a sweep that loses nothing: rows on disk as episodes finish, a
 // real interrupt (honoured within a running episode) and --resume, errored episodes as rows, an
 // owned and locked output directory, provenance, strict flags, and `merge` that refuses its own
-// input, a used --out, malformed rows, mixed files and shards of differing provenance.
+// input, a used --out, malformed rows, mixed files and shards of differing provenance. What
+// --resume and merge read back is checked before it is believed: only regular files are read
+// (a FIFO would block), and a row must be the one its file's name and its shard say, consistent
+// in itself.
 #include <doctest/doctest.h>
 #include <signal.h>
+#include <sys/stat.h>
 
 #include <chrono>
 #include <filesystem>
@@ -327,15 +331,14 @@ TEST_CASE("experiment merge refuses its own input as --out, and parses rows stri
   // A grasp.csv that is not the one its summary.json names (valid rows of another run):
   // refused.
   {
+    // The first row's wall_s (column 7) changed: still a valid row, of another run.
     std::string other = s1_csv;
-    const auto at = other.find(",1,", other.find('\n'));  // a success flipped, still a valid row
-    const auto at0 = other.find(",0,", other.find('\n'));
-    REQUIRE((at != std::string::npos || at0 != std::string::npos));
-    if (at != std::string::npos) {
-      other.replace(at, 3, ",0,");
-    } else {
-      other.replace(at0, 3, ",1,");
-    }
+    std::size_t at = other.find('\n');
+    for (int comma = 0; comma < 6; ++comma) at = other.find(',', at + 1);
+    const std::size_t end = other.find(',', at + 1);
+    REQUIRE(end != std::string::npos);
+    const std::string wall = other.substr(at + 1, end - at - 1);
+    other.replace(at + 1, end - at - 1, wall == "9.999" ? "8.888" : "9.999");
     std::ofstream(dir / "s1" / "grasp.csv") << other;
     r = merge((dir / "mixed").string());
     CHECK(r.status == 2);
@@ -386,6 +389,53 @@ TEST_CASE("experiment merge refuses its own input as --out, and parses rows stri
   }
 }
 
+namespace {
+
+// A copy of directory `from` at `to` (replacing it).
+void copy_dir(const fs::path& from, const fs::path& to) {
+  fs::remove_all(to);
+  fs::copy(from, to, fs::copy_options::recursive);
+}
+
+// Replaces `file` by a FIFO, a directory or a symbolic link to `target`.
+enum class Odd { fifo, dir, link };
+void make_odd(const fs::path& file, Odd kind, const fs::path& target = {}) {
+  fs::remove_all(file);
+  switch (kind) {
+    case Odd::fifo:
+      REQUIRE(::mkfifo(file.c_str(), 0644) == 0);
+      break;
+    case Odd::dir:
+      fs::create_directories(file / "inside");
+      break;
+    case Odd::link:
+      fs::create_symlink(target, file);
+      break;
+  }
+}
+
+// Sets summary.json's SHA-256 of grasp.csv to that of the grasp.csv beside it (a shard whose
+// rows were changed and whose summary was made to name them).
+void rename_grasp_csv(const fs::path& dir) {
+  auto j = nlohmann::json::parse(read(dir / "summary.json"));
+  j["files"]["grasp.csv"] = sha256_of(dir / "grasp.csv");
+  std::ofstream(dir / "summary.json") << j.dump(2);
+}
+
+// The lines of a text file, and back.
+std::vector<std::string> lines_of(const fs::path& f) {
+  std::istringstream in(read(f));
+  std::vector<std::string> v;
+  for (std::string line; std::getline(in, line);) v.push_back(line);
+  return v;
+}
+void write_lines(const fs::path& f, const std::vector<std::string>& v) {
+  std::ofstream out(f, std::ios::trunc);
+  for (const auto& line : v) out << line << "\n";
+}
+
+}  // namespace
+
 TEST_CASE(
     "experiment grasp: SIGTERM or SIGINT stops a running episode after its current iteration, "
     "not at its end" *
@@ -428,5 +478,193 @@ TEST_CASE(
     CHECK(r.err.find("--resume") != std::string::npos);
     CHECK(after_s < 15);  // an iteration and the exit; the whole episode takes over a minute
     CHECK(files_in(out / "episodes") == 0);  // the abandoned episode left no row
+  }
+}
+
+TEST_CASE(
+    "experiment grasp --resume and merge read only regular files: a FIFO, a directory or a "
+    "link where they read is exit 2 naming it, never waited on") {
+  const fs::path dir = fs::temp_directory_path() / "tbe_test_sweep_odd_files";
+  fs::remove_all(dir);
+  REQUIRE(run_process(sweep(dir / "ref", 2), "", 120).status == 0);
+  const fs::path r = dir / "r";
+  struct Case {
+    std::string file;  // in the sweep directory
+    Odd kind;
+  };
+  const std::vector<Case> resume_cases = {{"episodes/proposed-000001.csv", Odd::fifo},
+                                          {"episodes/proposed-000001.csv", Odd::dir},
+                                          {"episodes/proposed-000001.csv", Odd::link},
+                                          {"sweep.json", Odd::fifo},
+                                          {"sweep.json", Odd::dir},
+                                          {"grasp.csv", Odd::fifo},
+                                          {"summary.json", Odd::dir},
+                                          {"episodes", Odd::fifo}};
+  for (const Case& c : resume_cases) {
+    copy_dir(dir / "ref", r);
+    make_odd(r / c.file, c.kind, dir / "ref" / c.file);
+    const auto res = run_process(sweep(r, 2, {"--resume"}), "", 30);
+    INFO(c.file, " ", static_cast<int>(c.kind), ": ", res.err);
+    CHECK_FALSE(res.timed_out);
+    CHECK(res.status == 2);
+    CHECK(count_lines(res.err) == 1);
+    CHECK(res.err.find((r / c.file).string() + ":") != std::string::npos);
+  }
+  REQUIRE(run_process(sweep(dir / "s1", 2, {"--shard", "1/2"}), "", 120).status == 0);
+  REQUIRE(run_process(sweep(dir / "s2", 2, {"--shard", "2/2"}), "", 120).status == 0);
+  const std::vector<Case> merge_cases = {{"grasp.csv", Odd::fifo},
+                                         {"summary.json", Odd::fifo},
+                                         {"grasp.csv", Odd::dir},
+                                         {"summary.json", Odd::link}};
+  for (const Case& c : merge_cases) {
+    copy_dir(dir / "s2", dir / "m2");
+    make_odd(dir / "m2" / c.file, c.kind, dir / "s2" / c.file);
+    const auto res =
+        run_process({TBE_SIM_EXE, "experiment", "merge", (dir / "s1").string(),
+                     (dir / "m2").string(), "--out", (dir / "merged").string(), "--no-plot"},
+                    "", 30);
+    INFO(c.file, " ", static_cast<int>(c.kind), ": ", res.err);
+    CHECK_FALSE(res.timed_out);
+    CHECK(res.status == 2);
+    CHECK(count_lines(res.err) == 1);
+    CHECK(res.err.find((dir / "m2" / c.file).string() + ": not a regular file") !=
+          std::string::npos);
+    CHECK_FALSE(fs::exists(dir / "merged" / "grasp.csv"));
+  }
+}
+
+TEST_CASE(
+    "experiment grasp --resume: a row file holds its own episode's row, of this shard, "
+    "consistent in itself") {
+  const fs::path dir = fs::temp_directory_path() / "tbe_test_sweep_resume_rows";
+  fs::remove_all(dir);
+  // Shard 1/2 of 6 episodes: episodes 0, 2 and 4 of both methods.
+  REQUIRE(run_process(sweep(dir / "ref", 6, {"--shard", "1/2"}), "", 120).status == 0);
+  const fs::path r = dir / "r", ep = r / "episodes";
+  const std::string row2 = read(dir / "ref" / "episodes" / "proposed-000002.csv");
+  struct Case {
+    std::string what, file, content, says;  // the row file written, what the message says
+  };
+  const std::vector<Case> cases = {
+      {"another episode's row", "proposed-000000.csv", row2, "holds the row of episode 2"},
+      {"another method's row", "uninformed-000002.csv", row2,
+       "of proposed, not of episode 2 of "
+       "uninformed"},
+      {"an episode of another shard", "proposed-000001.csv",
+       "proposed,1,0,3,0.5,10.0,0.1,0.0100,finished,\n", "not the row file of an episode"},
+      {"a file of another name", "notes.csv", row2, "not the row file of an episode"},
+      {"two rows", "proposed-000002.csv", row2 + row2, "more than one line"},
+      {"success without a grasp", "proposed-000002.csv",
+       "proposed,2,1,0,0.900000,1.000,0.100,0.0000,none,\n", "success without a grasp"},
+      {"success after ik_failed", "proposed-000002.csv",
+       "proposed,2,1,2,0.900000,1.000,0.100,0.0100,ik_failed,\n", "success without a grasp"},
+      {"an errored episode with a result", "proposed-000002.csv",
+       "proposed,2,0,2,0.500000,1.000,0.100,0.0100,finished,episode 2 failed\n", "errored"},
+      {"no error and no grasp", "proposed-000002.csv",
+       "proposed,2,0,2,0.500000,1.000,0.100,0.0100,none,\n", "grasp_end none without"},
+      {"an unknown motion end", "proposed-000002.csv",
+       "proposed,2,0,2,0.500000,1.000,0.100,0.0100,finished+flying,\n", "grasp_end"},
+      {"latency without iterations", "proposed-000002.csv",
+       "proposed,2,0,0,0.500000,1.000,0.100,0.0100,finished,\n", "latency without iterations"},
+  };
+  for (const Case& c : cases) {
+    copy_dir(dir / "ref", r);
+    std::ofstream(ep / c.file, std::ios::trunc) << c.content;
+    const auto res = run_process(sweep(r, 6, {"--shard", "1/2", "--resume"}), "", 60);
+    INFO(c.what, ": ", res.err);
+    CHECK(res.status == 2);
+    CHECK(count_lines(res.err) == 1);
+    CHECK(res.err.find((ep / c.file).string() + ":") != std::string::npos);
+    CHECK(res.err.find(c.says) != std::string::npos);
+    CHECK_FALSE(fs::exists(r / "grasp.csv"));
+  }
+  // An errored episode's row as tbe_sim writes it is taken: the sweep ends with exit 4.
+  copy_dir(dir / "ref", r);
+  std::ofstream(ep / "proposed-000002.csv", std::ios::trunc)
+      << "proposed,2,0,0,0.000000,0.000,0.100,0.0000,none,episode 2 of proposed: failed\n";
+  const auto res = run_process(sweep(r, 6, {"--shard", "1/2", "--resume"}), "", 60);
+  INFO(res.err);
+  CHECK(res.status == 4);
+  CHECK(count_lines(read(r / "grasp.csv")) == 7);
+}
+
+TEST_CASE(
+    "experiment merge: a shard's rows are of its own slice, each once, consistent in "
+    "themselves, and its summary is strict") {
+  const fs::path dir = fs::temp_directory_path() / "tbe_test_sweep_merge_rows";
+  fs::remove_all(dir);
+  for (const char* k : {"1", "2"}) {
+    REQUIRE(run_process(sweep(dir / (std::string("s") + k), 4, {"--shard", std::string(k) + "/2"}),
+                        "", 120)
+                .status == 0);
+  }
+  REQUIRE(run_process(sweep(dir / "q1", 4, {"--shard", "1/4"}), "", 120).status == 0);
+  const fs::path m1 = dir / "m1", m2 = dir / "m2";
+  const auto merge = [&](std::vector<fs::path> shards) {
+    std::vector<std::string> a = {TBE_SIM_EXE, "experiment", "merge"};
+    for (const auto& s : shards) a.push_back(s.string());
+    a.insert(a.end(), {"--out", (dir / "merged").string(), "--no-plot"});
+    fs::remove_all(dir / "merged");
+    return run_process(a, "", 60);
+  };
+  const auto fresh = [&] {
+    copy_dir(dir / "s1", m1);
+    copy_dir(dir / "s2", m2);
+  };
+  fresh();
+  REQUIRE(merge({m1, m2}).status == 0);
+  const auto refused = [&](const tbe::test::ProcessResult& res, const std::string& file,
+                           const std::string& says) {
+    INFO(file, ": ", res.err);
+    CHECK(res.status == 2);
+    CHECK(count_lines(res.err) == 1);
+    CHECK(res.err.find(file) != std::string::npos);
+    CHECK(res.err.find(says) != std::string::npos);
+    CHECK_FALSE(fs::exists(dir / "merged" / "grasp.csv"));
+  };
+  // Episode 1 of proposed moved from shard 2/2 into shard 1/2 (each summary naming its rows).
+  {
+    fresh();
+    auto a = lines_of(m1 / "grasp.csv"), b = lines_of(m2 / "grasp.csv");
+    a.push_back(b[1]);
+    b.erase(b.begin() + 1);
+    write_lines(m1 / "grasp.csv", a);
+    write_lines(m2 / "grasp.csv", b);
+    rename_grasp_csv(m1);
+    rename_grasp_csv(m2);
+    refused(merge({m1, m2}), (m1 / "grasp.csv").string() + ":", "not one of shard 1/2's");
+  }
+  // A row twice in one shard: named as such, not as a row "in more than one shard".
+  {
+    fresh();
+    auto a = lines_of(m1 / "grasp.csv");
+    a.push_back(a[1]);
+    write_lines(m1 / "grasp.csv", a);
+    rename_grasp_csv(m1);
+    const auto res = merge({m1, m2});
+    refused(res, (m1 / "grasp.csv").string() + ":", "again (also line 2)");
+    CHECK(res.err.find("more than one shard") == std::string::npos);
+  }
+  // Shards whose slices overlap (1/2 and 1/4 both hold episode 0), and a shard given twice.
+  fresh();
+  refused(merge({m1, m2, dir / "q1"}), (dir / "q1" / "grasp.csv").string(), "too");
+  refused(merge({m1, m2, m1}), m1.string(), "given twice");
+  // A success with 0 iterations and no grasp.
+  {
+    fresh();
+    auto a = lines_of(m1 / "grasp.csv");
+    a[1] = "proposed,0,1,0,0.900000,1.000,0.100,0.0000,none,";
+    write_lines(m1 / "grasp.csv", a);
+    rename_grasp_csv(m1);
+    refused(merge({m1, m2}), (m1 / "grasp.csv").string() + ":2", "success without a grasp");
+  }
+  // summary.json: a shard that is not K/N, a run id that is not a string, a float count.
+  for (const auto& [key, value] : std::vector<std::pair<std::string, nlohmann::json>>{
+           {"shard", "1/x"}, {"run_id", 7}, {"episodes_total", 4.5e9}, {"seed", -1}}) {
+    fresh();
+    auto j = nlohmann::json::parse(read(m1 / "summary.json"));
+    j[key] = value;
+    std::ofstream(m1 / "summary.json", std::ios::trunc) << j.dump(2);
+    refused(merge({m1, m2}), (m1 / "summary.json").string(), "not a tbe_sim experiment grasp");
   }
 }

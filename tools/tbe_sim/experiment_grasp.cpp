@@ -8,6 +8,7 @@
 // last (docs/design.md, "Sweeps that lose nothing").
 #include <fcntl.h>
 #include <sys/file.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -15,11 +16,8 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
-#include <iterator>
 #include <memory>
-#include <set>
-#include <sstream>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -36,6 +34,7 @@
 #include "output_files.hpp"
 #include "parallel_jobs.hpp"
 #include "provenance.hpp"
+#include "sweep_dir.hpp"
 #include "tbe/engine/task/config.hpp"
 #include "tbe/experiments/grasp_experiment.hpp"
 
@@ -62,10 +61,8 @@ namespace fs = std::filesystem;
 // The final files of a sweep or a merge, in the order they are committed: summary.json last, for
 // it names the run and the SHA-256 of grasp.csv and table.md.
 const char* const kFinalFiles[] = {"grasp.csv", "table.md", "grasp.png", "summary.json"};
-constexpr const char* kIdentityFile = "sweep.json";  // what --resume compares
-constexpr const char* kEpisodeDir = "episodes";      // one finished row per file
-constexpr const char* kLockFile = ".lock";           // flock'ed while a run writes the directory
-constexpr const char* kStagingPrefix = ".commit-";   // the final files before they are committed
+constexpr const char* kLockFile = ".lock";          // flock'ed while a run writes the directory
+constexpr const char* kStagingPrefix = ".commit-";  // the final files before they are committed
 
 // Whether `name` in an output directory is one experiment grasp or merge writes (--force removes
 // those and refuses a directory holding anything else).
@@ -80,10 +77,18 @@ bool ours(const std::string& name) {
   return name.rfind(std::string(kIdentityFile) + ".tmp.", 0) == 0;
 }
 
-// Reads a small text file whole ("" if it cannot be read).
-std::string read_text(const fs::path& f) {
-  std::ifstream in(f);
-  return std::string(std::istreambuf_iterator<char>(in), {});
+// An entry of an output directory named as one of tbe's must be what tbe_sim makes there:
+// episodes/ and the staging directories directories, the rest regular files. Anything else (a
+// FIFO named grasp.csv, a directory named sweep.json) tbe_sim did not write: it is neither read
+// nor removed. Throws UsageError naming it.
+void check_ours_kind(const fs::path& entry) {
+  const std::string name = entry.filename().string();
+  const bool dir = name == kEpisodeDir || name.rfind(kStagingPrefix, 0) == 0;
+  std::error_code ec;
+  const fs::file_status st = fs::symlink_status(entry, ec);
+  if (dir ? fs::is_directory(st) : fs::is_regular_file(st)) return;
+  throw UsageError(entry.string() + ": not a " + (dir ? "directory" : "regular file") +
+                   ", so not one tbe_sim wrote: refused (neither read nor removed)");
 }
 
 // An exclusive flock on DIR/.lock for the object's lifetime: a second run into DIR is refused
@@ -91,8 +96,14 @@ std::string read_text(const fs::path& f) {
 class DirLock {
  public:
   explicit DirLock(const fs::path& dir) {
-    fd_ = ::open((dir / kLockFile).c_str(), O_RDWR | O_CREAT | O_CLOEXEC | O_NOFOLLOW, 0644);
+    fd_ = ::open((dir / kLockFile).c_str(), O_RDWR | O_CREAT | O_CLOEXEC | O_NOFOLLOW | O_NONBLOCK,
+                 0644);
     if (fd_ < 0) throw UsageError(dir.string() + ": cannot create its lock file " + kLockFile);
+    struct stat st {};
+    if (::fstat(fd_, &st) != 0 || !S_ISREG(st.st_mode)) {
+      ::close(fd_);
+      throw UsageError((dir / kLockFile).string() + ": not a regular file: refused");
+    }
     if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
       ::close(fd_);
       throw UsageError(dir.string() + ": another tbe_sim run is writing into it (" + kLockFile +
@@ -131,6 +142,7 @@ std::unique_ptr<DirLock> own_output_dir(const fs::path& out, const std::string& 
     for (const auto& entry : fs::directory_iterator(out)) {
       stop_if_interrupted([] { return std::string("before the run changed anything"); });
       const std::string name = entry.path().filename().string();
+      if (ours(name)) check_ours_kind(entry.path());
       if (name == kLockFile) continue;
       empty = false;
       if (!ours(name) && foreign.empty()) foreign = name;
@@ -148,14 +160,7 @@ std::unique_ptr<DirLock> own_output_dir(const fs::path& out, const std::string& 
     throw UsageError(out.string() + ": holds " + foreign +
                      ", which tbe_sim did not write: --force refused");
   }
-  if (resuming) {
-    if (read_text(out / kIdentityFile) != identity) {
-      throw UsageError(out.string() +
-                       ": holds another sweep or none (its sweep.json differs from this one's "
-                       "seed, episodes, shard, particles, candidates, iterations, methods, "
-                       "scene, config, scenario, version or commit): --resume refused");
-    }
-  }
+  if (resuming) check_sweep_identity(out, identity);
   ensure_output_dir(out);
   auto lock = std::make_unique<DirLock>(out);
   for (const auto& entry : fs::directory_iterator(out)) {
@@ -209,16 +214,12 @@ void commit_outputs(const fs::path& out, std::vector<GraspEpisodeRow> rows, cons
   fmt::print("{}", t.table_md);
 }
 
-// The row file of one episode.
-fs::path row_file(const fs::path& out, const std::string& method, int episode) {
-  return out / kEpisodeDir / fmt::format("{}-{:06d}.csv", method, episode);
-}
-
 void run_grasp(const GraspOptions& o) {
   // SIGINT and SIGTERM are recorded from the start and honoured in every loop below, the
   // running episodes' included (after their current iteration).
   const InterruptScope scope;
-  const auto [shard_k, shard_n] = parse_shard(o.shard);
+  const auto before_start = [] { return std::string("before the sweep started: nothing written"); };
+  const auto shard = parse_shard(o.shard);
   if (o.resume && o.force) throw UsageError("--resume and --force exclude each other");
   const auto path = o.scene.empty() ? default_scene_dir() / "panda_box.xml" : fs::path(o.scene);
   note_input(path);
@@ -246,64 +247,43 @@ void run_grasp(const GraspOptions& o) {
     sweep.provenance.config_sha256 = sha256_hex(sweep.provenance.config_content);
   }
   const fs::path out(o.out);
-  stop_if_interrupted([] { return std::string("before the sweep started: nothing written"); });
+  stop_if_interrupted(before_start);
   // After the inputs are checked: a bad one leaves no directory.
   const auto lock = own_output_dir(out, sweep_identity_json(sweep, o.shard), {o.resume, o.force});
 
-  // The episodes of this shard that have no row yet (a resumed sweep keeps its finished ones).
-  // Episodes run side by side, one thread each (a planning iteration has too little work to keep
-  // several threads busy as well as whole episodes do); each row reaches the disk as its
-  // episode ends.
-  struct Job {
-    std::string method;
-    int episode;
-  };
-  std::vector<Job> jobs;
-  std::size_t total = 0;
-  for (const std::string& m : methods) {
-    for (int e = 0; e < o.episodes; ++e) {
-      if (e % shard_n != shard_k - 1) continue;
-      ++total;
-      if (!fs::exists(row_file(out, m, e))) jobs.push_back({m, e});
-    }
-  }
-  const bool progress = !o.quiet && ::isatty(STDERR_FILENO) && ::isatty(STDOUT_FILENO);
+  // The episodes of this shard that have no row yet (a resumed sweep keeps its finished ones,
+  // each checked against its file's name and the shard). Episodes run side by side, one thread
+  // each (a planning iteration has too little work to keep several threads busy as well as
+  // whole episodes do); each row reaches the disk as its episode ends.
+  const KeptRows kept = read_kept_rows(out, sweep, shard);
+  const auto& jobs = kept.missing;
+  const std::size_t total = kept.rows.size() + jobs.size();
+  std::vector<std::optional<GraspEpisodeRow>> fresh(jobs.size());
   const auto stop = [] { return interrupted() != 0; };
+  const bool progress = !o.quiet && ::isatty(STDERR_FILENO) && ::isatty(STDOUT_FILENO);
   run_jobs(
       jobs.size(), o.threads, progress, "episodes",
       [&](std::size_t j) {
-        const auto row =
-            run_grasp_episode(scene, base, sweep, jobs[j].method, jobs[j].episode, stop);
+        const auto row = run_grasp_episode(scene, base, sweep, jobs[j].first, jobs[j].second, stop);
         if (!row) return;  // stopped by a signal: the episode runs again on --resume
-        write_file_atomically(row_file(out, row->method, row->episode),
-                              grasp_csv_line(*row) + "\n");
+        const std::string line = grasp_csv_line(*row);
+        const fs::path f = row_file(out, row->method, row->episode);
+        write_file_atomically(f, line + "\n");
+        // As --resume reads it back (the measured times rounded as written).
+        fresh[j] = parse_grasp_row(line, sweep, f.string());
       },
       stop);
   if (interrupted() != 0) {
-    std::size_t done = 0;
-    for (const auto& entry : fs::directory_iterator(out / kEpisodeDir)) {
-      done += entry.path().extension() == ".csv";
-    }
+    const auto done = kept.rows.size() +
+                      static_cast<std::size_t>(std::count_if(
+                          fresh.begin(), fresh.end(), [](const auto& r) { return r.has_value(); }));
     throw interruption(
         fmt::format("{} of {} episode runs (methods x episodes) done and kept in "
                     "{}; run the same command with --resume to finish",
                     done, total, out.string()));
   }
-  std::vector<GraspEpisodeRow> rows;
-  for (const std::string& m : methods) {
-    for (int e = 0; e < o.episodes; ++e) {
-      if (e % shard_n != shard_k - 1) continue;
-      stop_if_interrupted([&] {
-        return "while reading the rows kept in " + (out / kEpisodeDir).string() +
-               "; they stay: run the same command with --resume to finish";
-      });
-      const fs::path f = row_file(out, m, e);
-      std::string line = read_text(f);
-      if (line.empty() || line.back() != '\n') throw UsageError(f.string() + ": cut or missing");
-      line.pop_back();
-      rows.push_back(parse_grasp_row(line, sweep, f.string()));
-    }
-  }
+  std::vector<GraspEpisodeRow> rows = kept.rows;
+  for (auto& r : fresh) rows.push_back(std::move(*r));
   const auto errored = static_cast<std::size_t>(std::count_if(
       rows.begin(), rows.end(), [](const GraspEpisodeRow& r) { return !r.error.empty(); }));
   commit_outputs(out, std::move(rows), sweep, o.shard, o.no_plot, nlohmann::json::object(),
@@ -317,13 +297,6 @@ void run_grasp(const GraspOptions& o) {
   }
 }
 
-// Reads a file of a shard's outputs whole.
-std::string read_shard_file(const std::filesystem::path& f) {
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(f, ec)) throw UsageError(f.string() + ": no such file");
-  return read_whole_file(f);
-}
-
 void run_merge(const std::vector<std::string>& dirs, const std::string& out_dir, bool force,
                bool no_plot) {
   const InterruptScope scope;
@@ -333,46 +306,13 @@ void run_merge(const std::vector<std::string>& dirs, const std::string& out_dir,
       throw UsageError(out_dir + ": is one of the shards merged: --out must be another directory");
     }
   }
-  GraspSweep sweep;
-  std::vector<GraspEpisodeRow> rows;
-  nlohmann::json merged_from = nlohmann::json::array();
-  for (std::size_t d = 0; d < dirs.size(); ++d) {
-    stop_if_interrupted([] { return std::string("while reading the shards: nothing written"); });
-    const fs::path dir(dirs[d]);
-    const std::string summary_text = read_shard_file(dir / "summary.json");
-    const std::string csv_text = read_shard_file(dir / "grasp.csv");
-    const GraspSweep s = parse_grasp_summary(summary_text, (dir / "summary.json").string());
-    parse_grasp_csv(csv_text, (dir / "grasp.csv").string(), s, rows);
-    // summary.json is committed last and names grasp.csv's bytes: a directory whose run was
-    // cut during its commit, or whose files come from two runs, is refused.
-    const nlohmann::json j = nlohmann::json::parse(summary_text);
-    const nlohmann::json* files = j.contains("files") ? &j["files"] : nullptr;
-    if (files == nullptr || !files->contains("grasp.csv") ||
-        (*files)["grasp.csv"] != sha256_hex(csv_text)) {
-      throw UsageError((dir / "grasp.csv").string() +
-                       ": not the file its summary.json names (a run cut while committing, or "
-                       "files of two runs)");
-    }
-    merged_from.push_back({{"dir", fs::absolute(dir).lexically_normal().string()},
-                           {"shard", j.value("shard", "")},
-                           {"run_id", j.value("run_id", "")}});
-    if (d == 0) {
-      sweep = s;
-    } else if (!same_sweep(s, sweep)) {
-      throw UsageError(dirs[d] + ": its settings differ from " + dirs[0] +
-                       "'s (seed, episodes, particles, candidates, iterations, config, methods)");
-    } else if (const std::string what = provenance_difference(s.provenance, sweep.provenance);
-               !what.empty()) {
-      throw UsageError(dirs[d] + ": its provenance differs from " + dirs[0] + "'s (" + what + ")");
-    }
-  }
-  check_whole_sweep(sweep, rows);
-  sweep.provenance.command_line = command_line();
+  ShardsRead in = read_shards(dirs);
+  in.sweep.provenance.command_line = command_line();
   const fs::path out(out_dir);
   stop_if_interrupted([] { return std::string("while reading the shards: nothing written"); });
   const auto lock = own_output_dir(out, "", {false, force});
   commit_outputs(
-      out, std::move(rows), sweep, "1/1", no_plot, {{"merged_from", merged_from}},
+      out, std::move(in.rows), in.sweep, "1/1", no_plot, {{"merged_from", in.merged_from}},
       "while writing the merge into " + out.string() + ": nothing committed; run the merge again");
 }
 

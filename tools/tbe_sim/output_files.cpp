@@ -134,6 +134,71 @@ void LineFile::close() {
     throw OutputError(path_.string() + ": write failed (" + std::strerror(errno) + ")");
 }
 
+namespace {
+
+// What a file that is not a regular one is, for messages.
+const char* file_kind(mode_t mode) {
+  if (S_ISDIR(mode)) return "a directory";
+  if (S_ISFIFO(mode)) return "a FIFO";
+  if (S_ISSOCK(mode)) return "a socket";
+  if (S_ISLNK(mode)) return "a symbolic link";
+  if (S_ISCHR(mode) || S_ISBLK(mode)) return "a device";
+  return "not a regular file";
+}
+
+UsageError not_regular(const std::filesystem::path& file, mode_t mode) {
+  return UsageError(file.string() + ": not a regular file (" + file_kind(mode) + "): not read");
+}
+
+}  // namespace
+
+std::string read_input_file(const std::filesystem::path& file, std::size_t max_bytes) {
+  struct stat before {};
+  if (::lstat(file.c_str(), &before) != 0) {
+    const int err = errno;
+    throw UsageError(file.string() + (err == ENOENT ? std::string(": no such file")
+                                                    : ": cannot be read (" +
+                                                          std::string(std::strerror(err)) + ")"));
+  }
+  if (!S_ISREG(before.st_mode)) throw not_regular(file, before.st_mode);
+  const int fd = ::open(file.c_str(), O_RDONLY | O_CLOEXEC | O_NOCTTY | O_NONBLOCK | O_NOFOLLOW);
+  if (fd < 0) {
+    const int err = errno;
+    throw UsageError(file.string() + ": cannot be read (" + std::strerror(err) + ")");
+  }
+  struct stat st {};
+  if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+    const mode_t mode = st.st_mode;
+    ::close(fd);
+    throw not_regular(file, mode);
+  }
+  if (static_cast<unsigned long long>(st.st_size) > max_bytes) {
+    ::close(fd);
+    throw UsageError(file.string() + ": larger than " + std::to_string(max_bytes) +
+                     " bytes: not one tbe_sim wrote");
+  }
+  std::string text;
+  char buf[65536];
+  for (;;) {
+    const ssize_t n = ::read(fd, buf, sizeof buf);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) {
+      const int err = errno;
+      ::close(fd);
+      throw UsageError(file.string() + ": cannot be read (" + std::strerror(err) + ")");
+    }
+    if (n == 0) break;
+    text.append(buf, static_cast<std::size_t>(n));
+    if (text.size() > max_bytes) {
+      ::close(fd);
+      throw UsageError(file.string() + ": larger than " + std::to_string(max_bytes) +
+                       " bytes: not one tbe_sim wrote");
+    }
+  }
+  ::close(fd);
+  return text;
+}
+
 void ensure_output_dir(const std::filesystem::path& dir) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);

@@ -4,6 +4,7 @@
 // none replaces one of the run's inputs.
 #pragma once
 
+#include <cstddef>
 #include <filesystem>
 #include <initializer_list>
 #include <string>
@@ -43,6 +44,14 @@ class LineFile {
   std::filesystem::path path_;
   int fd_ = -1;
 };
+
+// Reads a file of a sweep directory (a row, sweep.json, summary.json, grasp.csv) whole, only
+// if it is a regular file: its lstat first, so that nothing opens a FIFO (which would block until
+// a writer comes), a socket, a device, a directory or a symbolic link (tbe_sim writes none of
+// them there); then open with O_NONBLOCK and O_NOFOLLOW and fstat again, so that a file swapped
+// in between is refused too, never waited on. A file over `max_bytes` is refused. Throws
+// UsageError naming the file and the problem.
+std::string read_input_file(const std::filesystem::path& file, std::size_t max_bytes);
 
 // Creates `dir` (and parents) if needed; throws UsageError if it is not a writable directory.
 void ensure_output_dir(const std::filesystem::path& dir);

@@ -83,8 +83,8 @@ SelectionMethod selection_method(const std::string& name);
 // (std::nullopt; an interrupted sweep reruns the episode whole, which gives the same row).
 std::optional<GraspEpisodeRow> run_grasp_episode(const PandaScene& scene,
                                                  const SimulatedEpisodeConfig& base,
-                                                 const GraspSweep& sweep,
-                                                 const std::string& method, int episode,
+                                                 const GraspSweep& sweep, const std::string& method,
+                                                 int episode,
                                                  const std::function<bool()>& stop = {});
 
 // Wilson score interval for k successes in n trials at 95 %.
@@ -94,8 +94,12 @@ std::array<double, 2> wilson95(int k, int n);
 void sort_rows(const GraspSweep& sweep, std::vector<GraspEpisodeRow>& rows);
 
 // One row as a line of grasp.csv (no newline), and back: strictly, every field range-checked
-// against `sweep` (no missing or extra field, nan, inf, negative or out-of-range value). Throws
-// InputError("<name>: malformed row") otherwise.
+// against `sweep` (no missing or extra field, nan, inf, negative or out-of-range value,
+// iterations within [0, max_iterations], grasp_end "none", "ik_failed" or MotionEnd names joined
+// by '+'), and the row consistent in itself: an errored row has every other field zero (its
+// measured wall_s aside) and grasp_end "none", any other row a grasp (not "none"); a success
+// has a grasp that ran (not "ik_failed"); no iteration, no planning latency. Throws
+// InputError("<name>: malformed row (<the problem>)") otherwise.
 std::string grasp_csv_line(const GraspEpisodeRow& row);
 GraspEpisodeRow parse_grasp_row(const std::string& line, const GraspSweep& sweep,
                                 const std::string& name);
@@ -125,18 +129,32 @@ struct GraspTables {
 GraspTables grasp_tables(const GraspSweep& sweep, const std::vector<GraspEpisodeRow>& rows,
                          const std::string& shard);
 
-// A shard's outputs read back: its summary.json text (with the provenance), and its grasp.csv
-// text, whose rows are appended to `rows` (`name`: the file, for messages). Throw InputError
-// naming the file (and row) that is not a sweep's.
-GraspSweep parse_grasp_summary(const std::string& summary_json, const std::string& name);
+// Whether shard K/N (`shard`, as parse_shard gives it) holds episode e: e mod N = K - 1.
+bool in_shard(int episode, const std::array<int, 2>& shard);
+
+// A shard's summary.json read back: the sweep's settings and provenance, its shard, the
+// SHA-256 it names for grasp.csv ("" when it names none) and its run id. Every setting is
+// range-checked as the flags are (episodes in [1, 100000], ...; methods "proposed" and
+// "uninformed", each once). Throws InputError naming the file otherwise.
+struct GraspShardSummary {
+  GraspSweep sweep;
+  std::array<int, 2> shard{1, 1};
+  std::string grasp_csv_sha256;
+  std::string run_id;
+};
+GraspShardSummary parse_grasp_summary(const std::string& summary_json, const std::string& name);
+
+// A shard's grasp.csv text read back: its rows (parse_grasp_row), each of an episode of
+// `shard` and none twice, are appended to `rows` (`name`: the file, for messages). Throws
+// InputError naming the file and line otherwise.
 void parse_grasp_csv(const std::string& csv, const std::string& name, const GraspSweep& sweep,
-                     std::vector<GraspEpisodeRow>& rows);
+                     const std::array<int, 2>& shard, std::vector<GraspEpisodeRow>& rows);
 
 // Whether two shards' settings are those of one sweep.
 bool same_sweep(const GraspSweep& a, const GraspSweep& b);
 
 // Checks that the rows of the shards of `sweep` (one sweep: same_sweep) make it whole: no
-// episode twice, none missing. Throws InputError otherwise.
+// episode twice, none missing. Throws InputError naming the first episode twice or missing.
 void check_whole_sweep(const GraspSweep& sweep, const std::vector<GraspEpisodeRow>& rows);
 
 }  // namespace tbe
