@@ -2,7 +2,9 @@
 # tools/slurm on a throwaway one-node Slurm cluster (cluster.sh): the merged result of each sweep
 # must equal a single-machine run of it (tools/compare_sweeps.py, measured times aside).
 #   test_array_sweep.sh TBE_SIM SOURCE_DIR
-# Case "array": a 4-task array plus the merge job (afterok).
+# Case "array": a 4-task array plus the merge job (afterok), into an OUT whose name holds a
+# space and a '%' before a letter of Slurm's file name patterns (submit.sh writes it %%), and
+# with a flag whose value holds a space (SWEEP_FLAGS_FILE).
 # Case "requeue": a 1-task array (the whole sweep, to keep the test short) with a 1-minute time
 # limit and more work than fits before Slurm's warning: the warning signal
 # (--signal=B:USR1@WARN) makes the task stop and requeue itself, each rerun resumes, and the
@@ -61,19 +63,24 @@ per_episode=$(python3 -c "print(round(($EPOCHREALTIME - $t0) / 4, 3))")
 requeue_episodes=$(python3 -c "import math; print(max(40, math.ceil(50 / $per_episode)))")
 echo "case requeue: $requeue_episodes episodes (${per_episode} s each)"
 
-submit() {  # NAME EPISODES TASKS TIME FLAGS; prints "array_id merge_id"
+submit() {  # NAME EPISODES TASKS TIME FLAGS [FLAGS_FILE]; prints "array_id merge_id"
   TBE_SIM=$tbe_sim OUT="$work/$1" EPISODES=$2 TASKS=$3 TIME=$4 WARN=28 SWEEP_FLAGS=$5 \
-    PARTITION=test "$src/tools/slurm/submit.sh"
+    SWEEP_FLAGS_FILE=${6:-} PARTITION=test "$src/tools/slurm/submit.sh"
 }
 ids=$(submit requeue "$requeue_episodes" 1 1 "$requeue_flags")
 read -r requeue_array requeue_merge <<<"$ids"
-ids=$(submit array 16 4 10 "$array_flags")
+array_out="array 100%j"
+mkdir -p "$work/conf dir"
+echo "sigma_yaw: 0.4" >"$work/conf dir/c.yaml"  # the default, so that the rows are unchanged
+printf '%s\n' --config "$work/conf dir/c.yaml" >"$work/array.flags"
+ids=$(submit "$array_out" 16 4 10 "$array_flags" "$work/array.flags")
 read -r array_array array_merge <<<"$ids"
 echo "submitted: arrays $array_array and $requeue_array, merges $array_merge and $requeue_merge"
 
 # The same sweeps on this machine, while the cluster works.
 read -ra f <<<"$array_flags"
 sim experiment grasp --out single-array --episodes 16 --threads 1 --quiet --no-plot "${f[@]}" \
+  --config "$work/conf dir/c.yaml" \
   >single-array.log 2>&1 || { cat single-array.log; fail "single run (array)"; }
 read -ra f <<<"$requeue_flags"
 sim experiment grasp --out single-requeue --episodes "$requeue_episodes" --threads 1 --quiet \
@@ -98,7 +105,9 @@ for job in "$array_merge" "$requeue_merge" "${array_array}_"{1,2,3,4} "${requeue
 done
 for k in 1 2 3 4; do
   [ "$(job_field "${array_array}_$k" Restarts)" = 0 ] || fail "task ${array_array}_$k was requeued"
+  [ -s "$array_out/slurm-${array_array}_$k.out" ] || fail "no log of task $k in '$array_out'"
 done
+[ -s "$array_out/slurm-$array_merge-merge.out" ] || fail "no log of the merge in '$array_out'"
 
 # The requeue happened, through the time limit; the task's output file tells the story.
 log="requeue/slurm-${requeue_array}_1.out"
@@ -113,9 +122,10 @@ grep -q "run $((restarts + 1))," "$log" || fail "no run $((restarts + 1)) in $lo
 
 # The merged tables equal the single runs'; and the comparison does tell two sweeps apart.
 cmp=(python3 "$src/tools/compare_sweeps.py")
-"${cmp[@]}" array/merged single-array || fail "case array: merged differs from the single run"
+"${cmp[@]}" "$array_out/merged" single-array ||
+  fail "case array: merged differs from the single run"
 "${cmp[@]}" requeue/merged single-requeue || fail "case requeue: merged differs from the single run"
-if "${cmp[@]}" array/merged single-requeue >/dev/null; then
+if "${cmp[@]}" "$array_out/merged" single-requeue >/dev/null; then
   fail "compare_sweeps.py finds two different sweeps equal"
 fi
 echo "ok: both merged tables equal the single runs' ($(since))"

@@ -12,6 +12,7 @@ WARN=${WARN:-300}                  # seconds before it at which a task stops and
                                    # (more than an episode takes; Slurm may signal 30 s early)
 PARTITION=${PARTITION:-}           # partition; empty: the cluster's default
 SWEEP_FLAGS=${SWEEP_FLAGS:---seed 1}  # the other flags of experiment grasp, same for every task
+SWEEP_FLAGS_FILE=${SWEEP_FLAGS_FILE:-}  # more of them, one argument a line, spaces kept (flags.sh)
 # Prints the array's job id and the merge job's id (Slurm cancels the merge if a task fails).
 # The table ends up in $OUT/merged (table.md, grasp.csv, summary.json); each task's log in
 # $OUT/slurm-<array id>_<task>.out.
@@ -20,15 +21,25 @@ SWEEP_FLAGS=${SWEEP_FLAGS:---seed 1}  # the other flags of experiment grasp, sam
 # finishes an unfinished sweep, with the same tbe_sim: a rebuilt one (other version or commit)
 # refuses to resume the shards, so point TBE_SIM at a copy that stays put while the sweep runs.
 # Without Slurm, GNU parallel runs the same sweep: tools/slurm/parallel.sh.
+# OUT may hold spaces and '%' (Slurm reads '%' in --output as a pattern: it is written %% there),
+# not a backslash (which turns Slurm's patterns off, so that every task would log to one file).
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 [ -x "$TBE_SIM" ] || { echo "submit.sh: $TBE_SIM: no tbe_sim there (set TBE_SIM)" >&2; exit 2; }
+if [[ "$OUT" == *\\* ]]; then
+  echo "submit.sh: OUT=$OUT: holds a backslash, which Slurm's --output cannot take" >&2
+  exit 2
+fi
+# shellcheck source-path=SCRIPTDIR source=flags.sh
+source "$here/flags.sh"
+sweep_argv || exit 2
 mkdir -p "$OUT"
-export TBE_SIM EPISODES TASKS OUT SWEEP_FLAGS
+export TBE_SIM EPISODES TASKS OUT SWEEP_ARGV
+logs=${OUT//%/%%}
 opts=(--parsable --export=ALL --open-mode=append ${PARTITION:+--partition="$PARTITION"} "$@")
 array=$(sbatch "${opts[@]}" --array=1-"$TASKS" --time="$TIME" --signal=B:USR1@"$WARN" \
-  --output="$OUT/slurm-%A_%a.out" "$here/sweep.sbatch")
+  --output="$logs/slurm-%A_%a.out" "$here/sweep.sbatch")
 array=${array%%;*}
 merge=$(sbatch "${opts[@]}" --dependency=afterok:"$array" --kill-on-invalid-dep=yes --time=30 \
-  --output="$OUT/slurm-%j-merge.out" "$here/merge.sbatch")
+  --output="$logs/slurm-%j-merge.out" "$here/merge.sbatch")
 echo "$array ${merge%%;*}"
