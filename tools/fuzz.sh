@@ -2,8 +2,11 @@
 # Builds the libFuzzer targets (preset `fuzz`: clang, ASan + UBSan) and runs each for SECONDS
 # (default 60) of wall time on a scratch copy of its committed corpus, tests/fuzz/corpus/<target>/
 # (plus the shipped tools/example_config.yaml and scenes/*_box.xml as seeds). The targets run side
-# by side, so the whole run takes SECONDS plus the build.
-#   bash tools/fuzz.sh [SECONDS] [TARGET...]      targets: config scene kernel_json
+# by side, each for the whole SECONDS, so the whole run takes SECONDS plus the build, however many
+# targets there are.
+#   bash tools/fuzz.sh [SECONDS] [TARGET...]      targets: config scene kernel_json sweep_dir
+# sweep_dir: the sweep directories `experiment grasp --resume` and `experiment merge` read
+# (tests/fuzz/fuzz_sweep_dir.cpp).
 # Prints each target's executions. A finding (crash, sanitizer report, uncaught exception) is
 # written to build/fuzz/findings/<target>/ and makes this script exit 1: copy it into
 # tests/fuzz/regressions/<target>/, fix the cause, and the normal test run replays it for good.
@@ -12,7 +15,7 @@ cd "$(dirname "$0")/.."
 seconds="${1:-60}"
 shift || true
 targets=("$@")
-[ ${#targets[@]} -eq 0 ] && targets=(config scene kernel_json)
+[ ${#targets[@]} -eq 0 ] && targets=(config scene kernel_json sweep_dir)
 if ! [[ "$seconds" =~ ^[0-9]+$ ]] || [ "$seconds" -lt 1 ]; then
   echo "fuzz.sh: SECONDS must be a positive whole number" >&2
   exit 2

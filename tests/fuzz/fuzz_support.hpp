@@ -11,10 +11,9 @@
 
 namespace tbe::fuzz {
 
-// Writes the input to `name` in a directory of this process (made once, holding a copy of
-// scenes/panda.xml so that scenes including it load) and returns its path.
-inline std::filesystem::path write_input(const std::string& name, const std::uint8_t* data,
-                                         std::size_t size) {
+// A directory of this process (made once, holding a copy of scenes/panda.xml so that scenes
+// including it load).
+inline const std::filesystem::path& scratch_dir() {
   static const std::filesystem::path dir = [] {
     auto d = std::filesystem::temp_directory_path() / ("tbe_fuzz_" + std::to_string(::getpid()));
     std::filesystem::create_directories(d);
@@ -22,7 +21,13 @@ inline std::filesystem::path write_input(const std::string& name, const std::uin
                                std::filesystem::copy_options::overwrite_existing);
     return d;
   }();
-  const auto path = dir / name;
+  return dir;
+}
+
+// Writes the input to `name` in scratch_dir() and returns its path.
+inline std::filesystem::path write_input(const std::string& name, const std::uint8_t* data,
+                                         std::size_t size) {
+  const auto path = scratch_dir() / name;
   std::ofstream(path, std::ios::binary | std::ios::trunc)
       .write(reinterpret_cast<const char*>(data), static_cast<std::streamsize>(size));
   return path;
