@@ -2,9 +2,12 @@
 # Builds the libFuzzer targets (preset `fuzz`: clang, ASan + UBSan) and runs each for SECONDS
 # (default 60) of wall time on a scratch copy of its committed corpus, tests/fuzz/corpus/<target>/
 # (plus the shipped tools/example_config.yaml and scenes/*_box.xml as seeds). The targets run side
-# by side, so the whole run takes SECONDS plus the build, however many targets there are.
-#   bash tools/fuzz.sh [SECONDS] [TARGET...]      targets: config scene kernel_json episode_log
-# (default: every target with a committed corpus, tests/fuzz/corpus/<target>/)
+# by side, each for the whole SECONDS, so the whole run takes SECONDS plus the build, however many
+# targets there are.
+#   bash tools/fuzz.sh [SECONDS] [TARGET...]  targets: config scene kernel_json episode_log sweep_dir
+# (default: every target with a committed corpus, tests/fuzz/corpus/<target>/). episode_log: what
+# `tbe_sim render` reads; sweep_dir: the sweep directories `experiment grasp --resume` and
+# `experiment merge` read (tests/fuzz/fuzz_sweep_dir.cpp).
 # Prints each target's executions. A finding (crash, sanitizer report, uncaught exception) is
 # written to build/fuzz/findings/<target>/ and makes this script exit 1: copy it into
 # tests/fuzz/regressions/<target>/, fix the cause, and the normal test run replays it for good.
