@@ -129,6 +129,16 @@ TEST_CASE("experiment grasp rejects a bad shard and a bad output directory") {
   CHECK(count_lines(r.err) == 1);
   CHECK(r.err.find("box_size_error") != std::string::npos);
   CHECK(!fs::exists(dir));
+  // So does a scenario whose prior mode is off the table (before: every episode errored, exit 4).
+  const fs::path off = fs::temp_directory_path() / "tbe_test_grasp_off_table.yaml";
+  std::ofstream(off) << "scenario: {modes: [{centre: [5, 0, 0]}]}\n";
+  a = args(dir, "1/1");
+  a.insert(a.end(), {"--config", off.string()});
+  r = run_process(a, "", 30);
+  CHECK(r.status == 2);
+  CHECK(count_lines(r.err) == 1);
+  CHECK(r.err.find("scenario.modes") != std::string::npos);
+  CHECK(!fs::exists(dir));
 }
 
 TEST_CASE("experiment grasp-tolerance: a small grid writes its table, and bad grids exit 2") {

@@ -36,6 +36,7 @@
 #include "provenance.hpp"
 #include "sweep_dir.hpp"
 #include "tbe/engine/task/config.hpp"
+#include "tbe/engine/task/scenario.hpp"
 #include "tbe/experiments/grasp_experiment.hpp"
 
 namespace tbe::cli {
@@ -228,6 +229,12 @@ void run_grasp(const GraspOptions& o) {
   const PandaScene scene = PandaScene::load(path);
   const SimulatedEpisodeConfig base = o.knobs->config();
   check_box_size_error(base.robot.truth, scene.index.box_half_size, config);
+  // A prior fixed in the world that the scene cannot hold (a mode off the table or out of reach)
+  // is bad input for the whole sweep, not an error of every episode.
+  if (base.episode.scenario.prior == PriorPlacement::fixed) {
+    const EpisodeConfig& e = base.episode;
+    (void)scenario_prior(scene, e.scenario, e.prior, e.sigma_pos, e.sigma_yaw);
+  }
   std::vector<std::string> methods;
   if (o.method == "both" || o.method == "proposed") methods.push_back("proposed");
   if (o.method == "both" || o.method == "uninformed") methods.push_back("uninformed");

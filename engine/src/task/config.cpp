@@ -324,18 +324,18 @@ KnobTable<E> make_episode_knobs() {
       "touch_step_margin", "m", closed(0, 0.1),
       "lazy planning: full physics from the first step this near",
       [](auto& c) -> auto& { return c.planner.touch_step_margin; }));
-  t.push_back({{"screen_particles", KnobKind::count, "",
-                "approximation: screen the candidates on this many particles (0: exact)",
-                closed(0, 100000)},
-               [](const E& c) {
-                 const PlanStrategy& p = c.planner.strategy;
-                 return KnobValue(static_cast<double>(
-                     p.kind == PlanStrategy::Kind::screen ? p.screen.particles : 0));
-               },
-               [](E& c, const KnobValue& v) {
-                 c.planner.strategy.set_screen_particles(
-                     static_cast<std::size_t>(std::get<double>(v)));
-               }});
+  t.push_back(
+      {{"screen_particles", KnobKind::count, "",
+        "approximation: screen the candidates on this many particles (0: exact)",
+        closed(0, 100000)},
+       [](const E& c) {
+         const PlanStrategy& p = c.planner.strategy;
+         return KnobValue(
+             static_cast<double>(p.kind == PlanStrategy::Kind::screen ? p.screen.particles : 0));
+       },
+       [](E& c, const KnobValue& v) {
+         c.planner.strategy.set_screen_particles(static_cast<std::size_t>(std::get<double>(v)));
+       }});
   t.push_back(count_knob<E>(
       "screen_keep", "", closed(1, 10000), "candidates a screen passes on to be predicted exactly",
       [](auto& c) -> auto& { return c.planner.strategy.screen.keep; }));
