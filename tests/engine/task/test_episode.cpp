@@ -201,9 +201,10 @@ TEST_CASE("grasp_succeeds_on: the fingers' clearance and the box's ends, exactly
 }
 
 TEST_CASE("grasp_succeeds_on agrees with simulated grasps on either side of its boundary") {
-  // Offsets from the grasp-tolerance grid (docs/results.md, "Grasp tolerance") where the truth world's grasp and the
-  // prediction agree, away from the boundary. The earlier predicate (5 mm clearance on the whole
-  // box outline, 3 cm along, 0.3 rad) called the first, third and fifth of these failures.
+  // Offsets from the grasp-tolerance grid (docs/results.md, "Grasp tolerance") where the truth
+  // world's grasp and the prediction agree, away from the boundary. The earlier predicate (5 mm
+  // clearance on the whole box outline, 3 cm along, 0.3 rad) called the first, third and fifth of
+  // these failures.
   const PandaScene& scene = panda_scene();
   const SimulatedEpisodeConfig cfg;
   struct Offset {
