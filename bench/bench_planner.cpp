@@ -38,7 +38,8 @@
 //
 // Counter allocations_per_plan: heap allocations (global operator new, all threads) during a
 // steady planning iteration into a reused PlanResult, i.e. after three warm-up plan() calls that
-// size the planner's buffers (tests/engine/planning/test_allocations.cpp counts malloc too, on new seeds).
+// size the planner's buffers (tests/engine/planning/test_allocations.cpp counts malloc too, on new
+// seeds).
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -271,7 +272,9 @@ const tbe::EpisodeConfig& corpus_episode() {
 }
 
 // The episodes' world model (their early stop, contact model, margins, evaluation period).
-const tbe::WorldModel& corpus_world() { return corpus_episode().world; }
+const tbe::WorldModel& corpus_world() {
+  return corpus_episode().world;
+}
 
 tbe::PlannerConfig corpus_config(tbe::RolloutMode mode, std::size_t candidates) {
   tbe::PlannerConfig cfg = corpus_episode().planner;
@@ -345,8 +348,7 @@ void BM_CorpusRatio(benchmark::State& state) {
   tbe::RolloutPool pool(scene.model, threads);
   tbe::Planner naive(scene, pool, corpus_config(tbe::RolloutMode::naive, candidates),
                      corpus_world());
-  tbe::Planner lazy(scene, pool, corpus_config(tbe::RolloutMode::lazy, candidates),
-                    corpus_world());
+  tbe::Planner lazy(scene, pool, corpus_config(tbe::RolloutMode::lazy, candidates), corpus_world());
   tbe::PlanResult rn, rl;
   lazy.plan(beliefs[0], corpus[0].start, tbe::bench::plan_rng(corpus[0]), rl);  // warm-up
   std::vector<double> tn, tl;

@@ -364,9 +364,8 @@ GIL released. threads: as Planner's.)")
              return std::make_unique<PyFilter>(scene, config_of(config, kw), n);
            }),
            py::arg("scene"), py::arg("config") = py::none(), py::kw_only(), py::arg("threads") = 0)
-      .def_property_readonly(
-          "period_steps",
-          [](const PyFilter& f) { return f.filter->measurement().period_steps; })
+      .def_property_readonly("period_steps",
+                             [](const PyFilter& f) { return f.filter->measurement().period_steps; })
       .def(
           "set_prior", [](PyFilter& f, const PriorConfig& p) { f.filter->set_prior(p); },
           py::arg("prior"))

@@ -248,8 +248,8 @@ WeightUpdate ParticleFilter::update(Belief& b, const ExecutedMotion& motion) {
   const std::size_t k = samples_ - 1;
   if (motion.z.size() != k) throw InputError("ParticleFilter::update: z does not match predict()");
   log_lik_.resize(n);
-  sequence_log_likelihood(measurement_, motion.z,
-                          std::span<const double>(dist_).subspan(n, k * n), log_lik_);
+  sequence_log_likelihood(measurement_, motion.z, std::span<const double>(dist_).subspan(n, k * n),
+                          log_lik_);
   if (cfg_.early_stop_penalty > 0 && stopped_early_.size() == n) {
     const double penalty = std::log(cfg_.early_stop_penalty);
     for (std::size_t i = 0; i < n; ++i) {

@@ -84,7 +84,8 @@ TEST_CASE(
   for (std::size_t k = 0; k < 6; ++k) {
     CHECK(grouped.expected_hw[k] == doctest::Approx(pairwise.expected_hw[k]).epsilon(1e-12));
     CHECK(grouped.expected_hw[k] ==
-          doctest::Approx(direct_expected_hw(w.b, w.pred, k, tbe::ContactModelConfig{})).epsilon(1e-10));
+          doctest::Approx(direct_expected_hw(w.b, w.pred, k, tbe::ContactModelConfig{}))
+              .epsilon(1e-10));
     CHECK(grouped.h_omega[k] == grouped.h_omega0);
   }
   // Touching a third of the particles is informative; the best step is the first touch.

@@ -65,7 +65,7 @@ TEST_CASE("values from the file override the base, and bad files are one-line er
                         "reading_grouping: each\nearly_stop_force: 4\n"
                         "grasp_early_stop_force: 12\nscreen_particles: 30\nscreen_keep: 3\n");
   const auto c = tbe::load_episode_config(ok);
-  CHECK(c.world.stop_force == 4.0);  // the robot's stop and its model in the rollouts
+  CHECK(c.world.stop_force == 4.0);         // the robot's stop and its model in the rollouts
   CHECK(c.grasp.early_stop_force == 12.0);  // the grasp's own
   CHECK(c.planner.strategy == tbe::PlanStrategy::screened(30, 3));
   CHECK(c.particles == 40);

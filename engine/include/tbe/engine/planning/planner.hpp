@@ -7,8 +7,8 @@
 //   lazy:  one arm-only rollout per candidate (the box out of reach); the SIMD distance kernel
 //          gives every particle's distance at every evaluation step along it; a particle gets full
 //          physics only over the samples where the hand may touch its resting box
-//          (tbe::touch_window with WorldModel::near_contact_margin), searched step by step for the first
-//          physics step at which the hand comes within `touch_step_margin` of the box
+//          (tbe::touch_window with WorldModel::near_contact_margin), searched step by step for the
+//          first physics step at which the hand comes within `touch_step_margin` of the box
 //          (tbe::LazyPredictor with LazyStart::near_step): from that step to the candidate's end
 //          if the box is touched, else to the sample after the last such sample; a particle
 //          never that near gets no full physics.

@@ -49,7 +49,6 @@ struct EpisodeConfig {
 // Throws InputError naming the first invalid field.
 void validate(const EpisodeConfig& cfg);
 
-
 struct IterationRecord {
   std::size_t iteration = 0;  // 1-based
   double planning_latency_s = 0;
