@@ -18,16 +18,10 @@ KnobTable<S> make_simulated_knobs() {
       "truth_friction_scale", "", closed_range(0.01, 100),
       "truth world: multiplies every geom's sliding friction",
       [](auto& c) -> auto& { return c.robot.truth.friction_scale; }));
-  t.push_back(list_knob<S>(
-      "truth_box_size_error", "m", 3, closed_range(-0.1, 0.1),
+  t.push_back(array_knob<S>(
+      "truth_box_size_error", "m", closed_range(-0.1, 0.1),
       "truth world: added to the box's half sizes [dx, dy, dz]",
-      [](const S& c) {
-        const auto& e = c.robot.truth.box_size_error;
-        return std::vector<double>(e.begin(), e.end());
-      },
-      [](S& c, const std::vector<double>& v) {
-        for (std::size_t k = 0; k < 3; ++k) c.robot.truth.box_size_error[k] = v[k];
-      }));
+      [](auto& c) -> auto& { return c.robot.truth.box_size_error; }));
   t.push_back(real_knob<S>(
       "torque_noise_std", "Nm", closed_range(0, 10),
       "sensors: white noise on each joint torque, per cycle",
@@ -44,16 +38,10 @@ KnobTable<S> make_simulated_knobs() {
       "sensor_dropout_rate", "", closed_range(0, 1),
       "faults: share of cycles whose state arrives stale",
       [](auto& c) -> auto& { return c.robot.faults.sensor_dropout_rate; }));
-  t.push_back(list_knob<S>(
-      "torque_bias_drift", "Nm/s", 7, closed_range(-10, 10),
+  t.push_back(array_knob<S>(
+      "torque_bias_drift", "Nm/s", closed_range(-10, 10),
       "faults: drift of each joint's torque bias",
-      [](const S& c) {
-        const auto& d = c.robot.faults.torque_bias_drift;
-        return std::vector<double>(d.begin(), d.end());
-      },
-      [](S& c, const std::vector<double>& v) {
-        for (std::size_t k = 0; k < 7; ++k) c.robot.faults.torque_bias_drift[k] = v[k];
-      }));
+      [](auto& c) -> auto& { return c.robot.faults.torque_bias_drift; }));
   return t;
 }
 

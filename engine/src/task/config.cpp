@@ -275,15 +275,10 @@ KnobTable<E> make_episode_knobs() {
   t.push_back(real_knob<E>(
       "sigma_yaw", "rad", closed(0, 10), "prior: yaw std of each mode",
       [](auto& c) -> auto& { return c.sigma_yaw; }));
-  t.push_back(list_knob<E>(
-      "prior_offset", "m", 2, closed(-1, 1),
+  t.push_back(array_knob<E>(
+      "prior_offset", "m", closed(-1, 1),
       "without scenario modes the two prior modes sit at the nominal box -+ [dx, dy]",
-      [](const E& c) {
-        return std::vector<double>{c.prior.offset[0], c.prior.offset[1]};
-      },
-      [](E& c, const std::vector<double>& v) {
-        c.prior.offset = {v[0], v[1]};
-      }));
+      [](auto& c) -> auto& { return c.prior.offset; }));
   t.push_back({{"scenario", KnobKind::section, "",
                 "{name, truth: nominal_uniform|mixture|mode_centre, prior: fixed|around_truth, "
                 "modes: [{centre: [x, y, yaw], weight}]} (tools/scenarios/)"},

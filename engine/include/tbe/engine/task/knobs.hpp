@@ -9,12 +9,15 @@
 // YAML mapping, e.g. `scenario:`) as its text, a list as its numbers.
 #pragma once
 
+#include <algorithm>
+#include <array>
 #include <cstddef>
 #include <functional>
 #include <iosfwd>
 #include <optional>
 #include <string>
 #include <string_view>
+#include <type_traits>
 #include <utility>
 #include <variant>
 #include <vector>
@@ -156,6 +159,22 @@ Knob<Root> list_knob(std::string_view key, std::string_view unit, std::size_t le
   return {{key, KnobKind::list, unit, doc, range, {}, length},
           [get](const Root& r) { return KnobValue(get(r)); },
           [put](Root& r, const KnobValue& v) { put(r, std::get<std::vector<double>>(v)); }};
+}
+
+// A list over a std::array<double, N> field: `field` as for real_knob, the length N.
+template <class Root, class Field>
+Knob<Root> array_knob(std::string_view key, std::string_view unit, KnobRange range,
+                      std::string_view doc, Field field) {
+  using A = std::remove_cvref_t<decltype(field(std::declval<Root&>()))>;
+  return list_knob<Root>(
+      key, unit, std::tuple_size_v<A>, range, doc,
+      [field](const Root& r) {
+        const A& a = field(r);
+        return std::vector<double>(a.begin(), a.end());
+      },
+      [field](Root& r, const std::vector<double>& v) {
+        std::copy(v.begin(), v.end(), field(r).begin());
+      });
 }
 
 }  // namespace tbe
