@@ -1,0 +1,99 @@
+#pragma once
+// Signed distance between the robot's hand-side collision primitives and N poses of one rigid
+// object made of convex geoms (issue 34): for each pose, the minimum over primitives and over the
+// object's geoms of the primitive-to-geom signed distance.
+//
+// An object is a union of geoms fixed in its body frame, each a MuJoCo geom type: box, sphere,
+// capsule, cylinder, ellipsoid, or a convex mesh (MuJoCo collides a mesh through its convex hull,
+// and so does this kernel). The poses are poses of the object's body frame in the world.
+//
+// A robot primitive is a sphere or a capsule (every geom of the shipped robots is one); a robot
+// box primitive is accepted only against an object that is a single centred box (the box kernel).
+//
+// Sign convention (as tbe::kernels::box_distance): positive = separated, the exact Euclidean
+// distance in m (to floating-point rounding and, for the iterative shapes, to 1e-10 m); 0 or
+// negative = touching or penetrating (the value is then not the penetration depth in general).
+//
+// An object that is a single box geom at its body origin with the identity orientation
+// (ObjectShape::single_centred_box) is computed by box_distance itself: the same bits.
+//
+// Conventions are MuJoCo's: geom sizes as geom_size (box: half sizes; sphere: radius; capsule and
+// cylinder: radius, half-length along local z; ellipsoid: semi-axes), quaternions (w, x, y, z)
+// rotate geom-local coordinates into the body frame.
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "tbe/kernels/box_distance.hpp"
+#include "tbe/kernels/isa.hpp"
+
+namespace tbe::kernels {
+
+enum class ShapeType : std::uint8_t {
+  box = 0,
+  sphere = 1,
+  capsule = 2,
+  cylinder = 3,
+  ellipsoid = 4,
+  convex = 5
+};
+
+// One geom of the object, in the object's body frame.
+struct ObjectGeom {
+  ShapeType type = ShapeType::box;
+  std::array<double, 3> size{};            // MuJoCo geom_size (unused for convex)
+  std::array<double, 3> pos{};             // geom centre in the body frame, m
+  std::array<double, 4> quat{1, 0, 0, 0};  // geom-local -> body frame, unit (w x y z)
+  std::vector<double> vertices;            // convex only: (3 V) points in the geom frame, m;
+                                           // the geom is their convex hull (V >= 4, not coplanar)
+};
+
+// A validated object: its geoms and what the kernel derives from them once (hull faces, ...).
+class ObjectShape {
+ public:
+  // Throws std::invalid_argument naming the geom and the reason: no geoms, a size that is not
+  // finite and > 0 where the type uses it, a non-unit or non-finite quaternion (to 1e-6), a convex
+  // geom with fewer than 4 points or whose points are coplanar.
+  explicit ObjectShape(std::vector<ObjectGeom> geoms);
+  // A single box of these half sizes at the body origin, identity orientation.
+  static ObjectShape box(const std::array<double, 3>& half_size);
+
+  [[nodiscard]] std::span<const ObjectGeom> geoms() const { return geoms_; }
+  // One box geom at the body origin with the identity orientation: box_distance's case.
+  [[nodiscard]] bool single_centred_box() const;
+  // The half sizes of that box (single_centred_box() only).
+  [[nodiscard]] std::array<double, 3> box_half_size() const;
+
+  // A convex geom's hull in its geom frame: outward face planes n.x <= d and triangles.
+  struct Hull {
+    std::vector<double> vertices;  // (3 V) the hull's vertices
+    std::vector<int> triangles;    // (3 T) vertex indices, counter-clockwise seen from outside
+    std::vector<double> planes;    // (4 F) unit outward normal and offset of each face
+  };
+  [[nodiscard]] const std::vector<Hull>& hulls() const { return hulls_; }
+
+ private:
+  std::vector<ObjectGeom> geoms_;
+  std::vector<Hull> hulls_;  // one per convex geom, in geom order
+};
+
+// N object body poses, structure-of-arrays (the box kernel's type).
+using ObjectPoses = BoxPoses;
+
+// For each pose, the minimum over primitives and geoms of the signed distance.
+// primitives: (P) robot primitives (spheres and capsules; see above); P = 0 gives +infinity.
+// poses: the n body poses; distance: (n) output, m.
+// isa: Isa::best runs the SIMD kernel vectorised across poses, Isa::scalar the scalar reference.
+// Throws std::invalid_argument on the checks of box_distance and on a robot box primitive against
+// an object that is not a single centred box, before writing any output.
+void object_distance(std::span<const Primitive> primitives, const ObjectShape& shape,
+                     const ObjectPoses& poses, std::span<double> distance, Isa isa = Isa::best);
+
+// The scalar reference: object_distance(..., Isa::scalar).
+void object_distance_scalar(std::span<const Primitive> primitives, const ObjectShape& shape,
+                            const ObjectPoses& poses, std::span<double> distance);
+
+}  // namespace tbe::kernels
