@@ -56,7 +56,8 @@ int total_warnings(const mjData& d) {
   return n;
 }
 
-const std::array<std::string, 3> kScenes = {"panda.xml", "panda_box.xml", "planar_box.xml"};
+const std::array<std::string, 5> kScenes = {"panda.xml", "panda_box.xml", "planar_box.xml",
+                                            "ur5e.xml", "ur5e_box.xml"};
 const std::array<std::string, 2> kPandaScenes = {"panda.xml", "panda_box.xml"};
 
 // Franka's published tables (Franka Control Interface documentation, robot and interface
@@ -135,6 +136,34 @@ int id_of(const mjModel& m, mjtObj type, const std::string& name) {
 
 int joint_id(const mjModel& m, int i) {  // i = 1..7
   return id_of(m, mjOBJ_JOINT, "joint" + std::to_string(i));
+}
+
+// The UR5e's standard DH table (Universal Robots' published parameters): frame i = frame i-1 *
+// RotZ(theta) * TransZ(d) * TransX(a) * RotX(alpha), theta = q_i; frame 6 is the flange.
+constexpr std::array<DhRow, 6> kUr5eDh = {{{0, 0.1625, kHalfPi},
+                                           {-0.425, 0, 0},
+                                           {-0.3922, 0, 0},
+                                           {0, 0.1333, kHalfPi},
+                                           {0, 0.0997, -kHalfPi},
+                                           {0, 0.0996, 0}}};
+// UR5e technical specifications: torque limits and joint ranges (symmetric).
+constexpr std::array<double, 6> kUr5eTauMax = {150, 150, 150, 28, 28, 28};  // Nm
+constexpr std::array<double, 6> kUr5eQMax = {6.2832, 6.2832, 3.1416, 6.2832, 6.2832, 6.2832};
+
+// The UR5e's joint bodies 1..6 (frame i-1 turned by q_i) and the flange (frame 6), in the
+// world: the base is turned by pi about z.
+std::array<Eigen::Isometry3d, 7> ur5e_frames(const std::array<double, 6>& q) {
+  std::array<Eigen::Isometry3d, 7> frames;
+  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+  t.rotate(Eigen::AngleAxisd(std::numbers::pi, Eigen::Vector3d::UnitZ()));
+  for (int i = 0; i < 6; ++i) {
+    t.rotate(Eigen::AngleAxisd(q[i], Eigen::Vector3d::UnitZ()));
+    frames[i] = t;
+    t.translate(Eigen::Vector3d(kUr5eDh[i].a, 0, kUr5eDh[i].d));
+    t.rotate(Eigen::AngleAxisd(kUr5eDh[i].alpha, Eigen::Vector3d::UnitX()));
+  }
+  frames[6] = t;
+  return frames;
 }
 
 }  // namespace
@@ -525,4 +554,111 @@ TEST_CASE("scenes: panda_box.xml steps bit-identically with its pairs and with t
   CHECK(robot_table > 0);
   CHECK(box_table > 0);
   CHECK(total_warnings(*a) == 0);
+}
+
+TEST_CASE("scenes: UR5e joint bodies, flange and tcp equal UR's DH kinematics") {
+  constexpr int kConfigurations = 200;
+  constexpr double kTolerance = 1e-9;  // m and rad
+  const std::array<std::string, 6> bodies = {"shoulder_link", "upper_arm_link", "forearm_link",
+                                             "wrist1_link",   "wrist2_link",    "wrist3_link"};
+  for (const std::string file : {"ur5e.xml", "ur5e_box.xml"}) {
+    CAPTURE(file);
+    UniqueModel m = require_scene(file);
+    const tbe::DataPtr d = tbe::make_data(*m);
+    const int flange = id_of(*m, mjOBJ_SITE, "flange");
+    const int tcp = id_of(*m, mjOBJ_SITE, "tcp");
+    REQUIRE(flange >= 0);
+    REQUIRE(tcp >= 0);
+    std::array<int, 6> body{};
+    std::array<int, 6> qadr{};
+    for (int i = 0; i < 6; ++i) {
+      body[i] = id_of(*m, mjOBJ_BODY, bodies[i]);
+      REQUIRE(body[i] >= 0);
+      qadr[i] = m->jnt_qposadr[joint_id(*m, i + 1)];
+    }
+    std::mt19937_64 rng(20240301);
+    double worst_position = 0;
+    double worst_angle = 0;
+    for (int sample = 0; sample < kConfigurations; ++sample) {
+      std::array<double, 6> q{};
+      for (int i = 0; i < 6; ++i) {
+        q[i] = std::uniform_real_distribution<double>(-kUr5eQMax[i], kUr5eQMax[i])(rng);
+        d->qpos[qadr[i]] = q[i];
+      }
+      mj_kinematics(m.get(), d.get());
+      const std::array<Eigen::Isometry3d, 7> frames = ur5e_frames(q);
+      // tcp: 0.1034 m beyond the flange along its z axis, the hand not turned.
+      const Eigen::Isometry3d tcp_dh = frames[6] * Eigen::Translation3d(0, 0, kTcpOffset);
+      auto record = [&](const Eigen::Isometry3d& expected, const Eigen::Vector3d& position,
+                        const Eigen::Matrix3d& rotation) {
+        worst_position = std::max(worst_position, (expected.translation() - position).norm());
+        worst_angle = std::max(worst_angle, rotation_angle_between(expected.linear(), rotation));
+      };
+      for (int i = 0; i < 6; ++i) {
+        record(frames[i], body_position(*d, body[i]), body_rotation(*d, body[i]));
+      }
+      record(frames[6], site_position(*d, flange), site_rotation(*d, flange));
+      record(tcp_dh, site_position(*d, tcp), site_rotation(*d, tcp));
+    }
+    MESSAGE(file, ": worst position error ", worst_position, " m, worst angle ", worst_angle,
+            " rad over ", kConfigurations, " configurations");
+    CHECK(worst_position < kTolerance);
+    CHECK(worst_angle < kTolerance);
+  }
+}
+
+TEST_CASE("scenes: UR5e joint limits and actuators equal the UR5e's specifications") {
+  UniqueModel m = require_scene("ur5e_box.xml");
+  for (int i = 0; i < 6; ++i) {
+    CAPTURE(i + 1);
+    const int j = joint_id(*m, i + 1);
+    REQUIRE(j >= 0);
+    CHECK(m->jnt_type[j] == mjJNT_HINGE);
+    CHECK(m->jnt_range[2 * j] == -kUr5eQMax[i]);
+    CHECK(m->jnt_range[2 * j + 1] == kUr5eQMax[i]);
+    const int a = id_of(*m, mjOBJ_ACTUATOR, "actuator" + std::to_string(i + 1));
+    REQUIRE(a >= 0);
+    CHECK(m->actuator_trnid[2 * a] == j);
+    CHECK(m->actuator_biastype[a] == mjBIAS_NONE);
+    CHECK(m->actuator_ctrlrange[2 * a + 1] == kUr5eTauMax[i]);
+    CHECK(m->actuator_forcerange[2 * a] == -kUr5eTauMax[i]);
+  }
+  CHECK(id_of(*m, mjOBJ_JOINT, "joint7") == -1);
+  const int dq_max = id_of(*m, mjOBJ_NUMERIC, "ur5e_dq_max");
+  REQUIRE(dq_max >= 0);
+  CHECK(m->numeric_size[dq_max] == 6);
+  CHECK(m->numeric_data[m->numeric_adr[dq_max]] == 3.1416);
+}
+
+TEST_CASE("scenes: the UR5e holds still at home under joint impedance, the box rests") {
+  UniqueModel m = require_scene("ur5e_box.xml");
+  const tbe::DataPtr d = tbe::make_data(*m);
+  const int home = id_of(*m, mjOBJ_KEY, "home");
+  REQUIRE(home >= 0);
+  mj_resetDataKeyframe(m.get(), d.get(), home);
+  const std::vector<double> q0(d->qpos, d->qpos + 6);
+  const int box = id_of(*m, mjOBJ_BODY, "box");
+  const int box_z = m->jnt_qposadr[m->body_jntadr[box]] + 2;
+  const double z0 = d->qpos[box_z];
+  for (int step = 0; step < 1000; ++step) {
+    mj_forward(m.get(), d.get());
+    // Joint impedance around home plus gravity and Coriolis compensation.
+    for (int i = 0; i < 6; ++i) {
+      d->ctrl[i] = d->qfrc_bias[i] + 200.0 * (q0[i] - d->qpos[i]) - 20.0 * d->qvel[i];
+    }
+    mj_step(m.get(), d.get());
+  }
+  CHECK(total_warnings(*d) == 0);
+  for (int i = 0; i < 6; ++i) {
+    CHECK(std::abs(d->qpos[i] - q0[i]) < 1e-3);
+  }
+  // Only the box touches the table: the arm at home touches nothing.
+  const int table = id_of(*m, mjOBJ_GEOM, "table");
+  const int box_geom = id_of(*m, mjOBJ_GEOM, "box_geom");
+  for (int c = 0; c < d->ncon; ++c) {
+    const mjContact& con = d->contact[c];
+    CHECK(((con.geom1 == table && con.geom2 == box_geom) ||
+           (con.geom1 == box_geom && con.geom2 == table)));
+  }
+  CHECK(std::abs(d->qpos[box_z] - z0) < 2e-4);
 }
