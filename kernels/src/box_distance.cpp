@@ -40,9 +40,83 @@
 #include <stdexcept>
 #include <string>
 
+#include "distance_checks.hpp"
 #include "simd/dispatch.hpp"
 
 namespace tbe::kernels {
+namespace detail {
+namespace {
+
+[[noreturn]] void fail_primitive(const char* kernel, std::size_t index, const char* what) {
+  throw std::invalid_argument(std::string(kernel) + ": primitive " + std::to_string(index) + ": " +
+                              what);
+}
+
+void check_primitive(const char* kernel, const Primitive& p, std::size_t index) {
+  int n_sizes = 0;
+  switch (p.type) {
+    case PrimitiveType::sphere:
+      n_sizes = 1;
+      break;
+    case PrimitiveType::capsule:
+      n_sizes = 2;
+      break;
+    case PrimitiveType::box:
+      n_sizes = 3;
+      break;
+    default:
+      fail_primitive(kernel, index, "unknown type");
+  }
+  for (int i = 0; i < n_sizes; ++i) {
+    if (!(std::isfinite(p.size[i]) && p.size[i] >= 0.0)) {
+      fail_primitive(kernel, index, "size must be finite and >= 0");
+    }
+  }
+  for (double v : p.pos) {
+    if (!std::isfinite(v)) {
+      fail_primitive(kernel, index, "position must be finite");
+    }
+  }
+  // Rotation: R R^T = I to 1e-6 and det(R) > 0.
+  const double* m = p.mat;
+  for (int i = 0; i < 3; ++i) {
+    for (int j = i; j < 3; ++j) {
+      const double rr =
+          m[3 * i] * m[3 * j] + m[3 * i + 1] * m[3 * j + 1] + m[3 * i + 2] * m[3 * j + 2];
+      if (!(std::abs(rr - (i == j ? 1.0 : 0.0)) <= 1e-6)) {
+        fail_primitive(kernel, index, "mat is not a rotation matrix");
+      }
+    }
+  }
+  const double det = m[0] * (m[4] * m[8] - m[5] * m[7]) - m[1] * (m[3] * m[8] - m[5] * m[6]) +
+                     m[2] * (m[3] * m[7] - m[4] * m[6]);
+  if (!(det > 0.0)) {
+    fail_primitive(kernel, index, "mat is not a rotation matrix");
+  }
+}
+
+}  // namespace
+
+void check_pose_columns(const char* kernel, const BoxPoses& poses, std::size_t n) {
+  const std::span<const double> columns[7] = {poses.x,  poses.y,  poses.z, poses.qw,
+                                              poses.qx, poses.qy, poses.qz};
+  for (const auto& column : columns) {
+    if (column.size() != n) {
+      throw std::invalid_argument(
+          std::string(kernel) + ": every box column must have the length of distance (" +
+          std::to_string(n) + "), one has " + std::to_string(column.size()));
+    }
+  }
+}
+
+void check_primitives(const char* kernel, std::span<const Primitive> primitives) {
+  for (std::size_t k = 0; k < primitives.size(); ++k) {
+    check_primitive(kernel, primitives[k], k);
+  }
+}
+
+}  // namespace detail
+
 namespace {
 
 using simd::BoxDistanceArgs;
@@ -58,73 +132,17 @@ bool finite_non_negative(double v) {
   return std::isfinite(v) && v >= 0.0;
 }
 
-[[noreturn]] void fail_primitive(std::size_t index, const char* what) {
-  fail("primitive " + std::to_string(index) + ": " + what);
-}
-
-void check_primitive(const Primitive& p, std::size_t index) {
-  int n_sizes = 0;
-  switch (p.type) {
-    case PrimitiveType::sphere:
-      n_sizes = 1;
-      break;
-    case PrimitiveType::capsule:
-      n_sizes = 2;
-      break;
-    case PrimitiveType::box:
-      n_sizes = 3;
-      break;
-    default:
-      fail_primitive(index, "unknown type");
-  }
-  for (int i = 0; i < n_sizes; ++i) {
-    if (!finite_non_negative(p.size[i])) {
-      fail_primitive(index, "size must be finite and >= 0");
-    }
-  }
-  for (double v : p.pos) {
-    if (!std::isfinite(v)) {
-      fail_primitive(index, "position must be finite");
-    }
-  }
-  // Rotation: R R^T = I to 1e-6 and det(R) > 0.
-  const double* m = p.mat;
-  for (int i = 0; i < 3; ++i) {
-    for (int j = i; j < 3; ++j) {
-      const double rr =
-          m[3 * i] * m[3 * j] + m[3 * i + 1] * m[3 * j + 1] + m[3 * i + 2] * m[3 * j + 2];
-      if (!(std::abs(rr - (i == j ? 1.0 : 0.0)) <= 1e-6)) {
-        fail_primitive(index, "mat is not a rotation matrix");
-      }
-    }
-  }
-  const double det = m[0] * (m[4] * m[8] - m[5] * m[7]) - m[1] * (m[3] * m[8] - m[5] * m[6]) +
-                     m[2] * (m[3] * m[7] - m[4] * m[6]);
-  if (!(det > 0.0)) {
-    fail_primitive(index, "mat is not a rotation matrix");
-  }
-}
-
 BoxDistanceArgs make_args(std::span<const Primitive> primitives,
                           const std::array<double, 3>& half_size, const BoxPoses& boxes,
                           std::span<double> distance) {
   const std::size_t n = distance.size();
-  const std::span<const double> columns[7] = {boxes.x,  boxes.y,  boxes.z, boxes.qw,
-                                              boxes.qx, boxes.qy, boxes.qz};
-  for (const auto& column : columns) {
-    if (column.size() != n) {
-      fail("every box column must have the length of distance (" + std::to_string(n) +
-           "), one has " + std::to_string(column.size()));
-    }
-  }
+  detail::check_pose_columns("box_distance", boxes, n);
   for (double h : half_size) {
     if (!finite_non_negative(h)) {
       fail("half_size must be finite and >= 0");
     }
   }
-  for (std::size_t k = 0; k < primitives.size(); ++k) {
-    check_primitive(primitives[k], k);
-  }
+  detail::check_primitives("box_distance", primitives);
   BoxDistanceArgs args;
   args.primitives = primitives.data();
   args.n_primitives = primitives.size();

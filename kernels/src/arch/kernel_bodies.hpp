@@ -13,6 +13,8 @@
 #include <limits>
 
 #include "simd/functors.hpp"
+#include "simd/geometry.hpp"
+#include "simd/object_geometry.hpp"
 
 namespace tbe::kernels::simd {
 namespace body {
@@ -156,132 +158,8 @@ batch<A> clamp_below_zero(const batch<A>& d) noexcept {
   return xsimd::select(d < batch<A>(0.0), batch<A>(0.0), d);
 }
 
-// The box distance's geometry, vectorised across boxes (one box per lane), templated on the batch
-// type B: the formulas of the scalar reference in box_distance.cpp, with branches turned into
-// selects; the derivation is there.
-
-template <class B>
-struct Vec3 {
-  B x, y, z;
-};
-
-template <class B>
-inline B dot(const Vec3<B>& a, const Vec3<B>& b) {
-  return a.x * b.x + a.y * b.y + a.z * b.z;
-}
-
-// A box frame per lane: centre c and local axes e0, e1, e2 (columns of the rotation), world.
-template <class B>
-struct Frame {
-  Vec3<B> c, e0, e1, e2;
-};
-
-template <class B>
-inline Vec3<B> to_local_dir(const Frame<B>& f, const Vec3<B>& v) {
-  return {dot(f.e0, v), dot(f.e1, v), dot(f.e2, v)};
-}
-
-template <class B>
-inline Vec3<B> to_local_point(const Frame<B>& f, const Vec3<B>& p) {
-  return to_local_dir(f, Vec3<B>{p.x - f.c.x, p.y - f.c.y, p.z - f.c.z});
-}
-
-template <class B>
-inline B clamp01(B t) {
-  return xsimd::min(xsimd::max(t, B(0.0)), B(1.0));
-}
-
-// Signed distance from local point p to the centred box of half-sizes h.
-template <class B>
-inline B point_box_signed(const Vec3<B>& p, const Vec3<B>& h) {
-  const B qx = xsimd::abs(p.x) - h.x;
-  const B qy = xsimd::abs(p.y) - h.y;
-  const B qz = xsimd::abs(p.z) - h.z;
-  const B zero(0.0);
-  const B ox = xsimd::max(qx, zero);
-  const B oy = xsimd::max(qy, zero);
-  const B oz = xsimd::max(qz, zero);
-  const B inside = xsimd::min(xsimd::max(qx, xsimd::max(qy, qz)), zero);
-  return xsimd::sqrt(ox * ox + oy * oy + oz * oz) + inside;
-}
-
-// Excess of coordinate p over [-h, h] (0 inside).
-template <class B>
-inline B excess(B p, B h) {
-  return p - xsimd::min(xsimd::max(p, -h), h);
-}
-
-// Half the derivative of the squared outside distance at segment parameter t.
-template <class B>
-inline B half_slope(const Vec3<B>& p0, const Vec3<B>& d, const Vec3<B>& h, B t) {
-  return d.x * excess(p0.x + t * d.x, h.x) + d.y * excess(p0.y + t * d.y, h.y) +
-         d.z * excess(p0.z + t * d.z, h.z);
-}
-
-// Outside distance at segment parameter t.
-template <class B>
-inline B outside_distance_at(const Vec3<B>& p0, const Vec3<B>& d, const Vec3<B>& h, B t) {
-  const B ex = excess(p0.x + t * d.x, h.x);
-  const B ey = excess(p0.y + t * d.y, h.y);
-  const B ez = excess(p0.z + t * d.z, h.z);
-  return xsimd::sqrt(ex * ex + ey * ey + ez * ez);
-}
-
-// Bracket update with the kinks of one axis (where coordinate p0 + t d crosses -h and +h):
-// kinks strictly inside (0, 1) only, where the axis' own term of the slope is exactly 0 and the
-// other two axes give the slope.
-template <class B>
-inline void bracket_axis(B p0, B d, B h, B q0, B qd, B qh, B r0, B rd, B rh, B& left, B& g_left,
-                         B& right, B& g_right) {
-  const B zero(0.0);
-  const B one(1.0);
-  const auto moving = xsimd::abs(d) > B(1e-300);
-  const B inv = one / xsimd::select(moving, d, one);
-  for (const B& side : {-h, h}) {
-    const B t = (side - p0) * inv;
-    const auto inside = moving && (t > zero) && (t < one);
-    const B g = qd * excess(q0 + t * qd, qh) + rd * excess(r0 + t * rd, rh);
-    const auto take_left = inside && (g <= zero) && (t >= left);
-    const auto take_right = inside && (g > zero) && (t <= right);
-    left = xsimd::select(take_left, t, left);
-    g_left = xsimd::select(take_left, g, g_left);
-    right = xsimd::select(take_right, t, right);
-    g_right = xsimd::select(take_right, g, g_right);
-  }
-}
-
-// Exact unsigned distance from the segment p0 + t d, t in [0, 1], to the centred box h.
-template <class B>
-inline B segment_box_unsigned(const Vec3<B>& p0, const Vec3<B>& d, const Vec3<B>& h) {
-  const B zero(0.0);
-  const B one(1.0);
-  const B g0 = half_slope(p0, d, h, zero);
-  const B g1 = half_slope(p0, d, h, one);
-  const auto at_start = g0 > zero;
-  const auto at_end = g1 <= zero;
-  if (xsimd::all(at_start || at_end)) {
-    // Every lane's minimum is at an end point: no kinks needed.
-    return outside_distance_at(p0, d, h, xsimd::select(at_start, zero, one));
-  }
-  B left = zero;
-  B g_left = g0;
-  B right = one;
-  B g_right = g1;
-  bracket_axis(p0.x, d.x, h.x, p0.y, d.y, h.y, p0.z, d.z, h.z, left, g_left, right, g_right);
-  bracket_axis(p0.y, d.y, h.y, p0.z, d.z, h.z, p0.x, d.x, h.x, left, g_left, right, g_right);
-  bracket_axis(p0.z, d.z, h.z, p0.x, d.x, h.x, p0.y, d.y, h.y, left, g_left, right, g_right);
-  const B root = clamp01(left - g_left * (right - left) / (g_right - g_left));
-  const B t = xsimd::select(at_start, zero, xsimd::select(at_end, one, root));
-  return outside_distance_at(p0, d, h, t);
-}
-
-// Signed core distance of a segment: exact when separated, <= 0 when it meets the box.
-template <class B>
-inline B segment_box_signed(const Vec3<B>& p0, const Vec3<B>& d, const Vec3<B>& h) {
-  const Vec3<B> p1{p0.x + d.x, p0.y + d.y, p0.z + d.z};
-  return xsimd::min(segment_box_unsigned(p0, d, h),
-                    xsimd::min(point_box_signed(p0, h), point_box_signed(p1, h)));
-}
+// The box distance's geometry (Vec3, Frame, point_box_signed, segment_box_signed, ...) is in
+// simd/geometry.hpp, shared with the object distance; what follows is box-only.
 
 // Box (centre t, half-edge vectors u[k], in the frame of the target box h) to the target box:
 // min over its 8 vertices (signed) and 12 edges (unsigned).
@@ -430,19 +308,6 @@ B batch_distance(const BoxDistanceArgs& args, const Frame<B>& f) {
     }
   }
   return best;
-}
-
-// Box frames from centres and (not necessarily unit) quaternions w, x, y, z.
-template <class B>
-inline Frame<B> make_frame(B cx, B cy, B cz, B w, B x, B y, B z) {
-  const B s = B(2.0) / (w * w + x * x + y * y + z * z);
-  const B one(1.0);
-  Frame<B> f;
-  f.c = Vec3<B>{cx, cy, cz};
-  f.e0 = Vec3<B>{one - s * (y * y + z * z), s * (x * y + w * z), s * (x * z - w * y)};
-  f.e1 = Vec3<B>{s * (x * y - w * z), one - s * (x * x + z * z), s * (y * z + w * x)};
-  f.e2 = Vec3<B>{s * (x * z + w * y), s * (y * z - w * x), one - s * (x * x + y * y)};
-  return f;
 }
 
 }  // namespace body
@@ -827,40 +692,56 @@ void UniformKernelSidesKernel::operator()(Arch, const double* const* coords, std
   }
 }
 
-template <class Arch>
-void BoxDistanceKernel::operator()(Arch, const BoxDistanceArgs& args) const noexcept {
+// Runs lanes(frame) -> batch on every batch of poses (the columns of BoxPoses) and stores the
+// results. Tail: the last partial batch is padded with copies of its last pose (a real pose, so
+// that the padded lanes neither produce NaN nor defeat the culling); only the real lanes are kept.
+template <class Arch, class Lanes>
+void for_pose_batches(const double* const (&columns)[7], std::size_t n, double* out,
+                      const Lanes& lanes) noexcept {
   using B = body::batch<Arch>;
   constexpr std::size_t width = B::size;
   std::size_t i = 0;
-  for (; i + width <= args.n; i += width) {
-    const body::Frame<B> f = body::make_frame(
-        B::load_unaligned(args.x + i), B::load_unaligned(args.y + i), B::load_unaligned(args.z + i),
-        B::load_unaligned(args.qw + i), B::load_unaligned(args.qx + i),
-        B::load_unaligned(args.qy + i), B::load_unaligned(args.qz + i));
-    body::batch_distance(args, f).store_unaligned(args.distance + i);
+  for (; i + width <= n; i += width) {
+    const body::Frame<B> f =
+        body::make_frame(B::load_unaligned(columns[0] + i), B::load_unaligned(columns[1] + i),
+                         B::load_unaligned(columns[2] + i), B::load_unaligned(columns[3] + i),
+                         B::load_unaligned(columns[4] + i), B::load_unaligned(columns[5] + i),
+                         B::load_unaligned(columns[6] + i));
+    lanes(f).store_unaligned(out + i);
   }
-  if (i == args.n) {
+  if (i == n) {
     return;
   }
-  // Tail: pad the last partial batch with copies of its last box (a real pose, so that the
-  // padded lanes neither produce NaN nor defeat the culling), keep only the real lanes.
-  const double* columns[7] = {args.x, args.y, args.z, args.qw, args.qx, args.qy, args.qz};
-  alignas(64) double lanes[7][width];
+  alignas(64) double padded[7][width];
   for (std::size_t c = 0; c < 7; ++c) {
     for (std::size_t l = 0; l < width; ++l) {
-      const std::size_t src = i + l < args.n ? i + l : args.n - 1;
-      lanes[c][l] = columns[c][src];
+      const std::size_t src = i + l < n ? i + l : n - 1;
+      padded[c][l] = columns[c][src];
     }
   }
-  const body::Frame<B> f = body::make_frame(B::load_aligned(lanes[0]), B::load_aligned(lanes[1]),
-                                            B::load_aligned(lanes[2]), B::load_aligned(lanes[3]),
-                                            B::load_aligned(lanes[4]), B::load_aligned(lanes[5]),
-                                            B::load_aligned(lanes[6]));
-  alignas(64) double out[width];
-  body::batch_distance(args, f).store_aligned(out);
-  for (std::size_t l = 0; i + l < args.n; ++l) {
-    args.distance[i + l] = out[l];
+  const body::Frame<B> f = body::make_frame(B::load_aligned(padded[0]), B::load_aligned(padded[1]),
+                                            B::load_aligned(padded[2]), B::load_aligned(padded[3]),
+                                            B::load_aligned(padded[4]), B::load_aligned(padded[5]),
+                                            B::load_aligned(padded[6]));
+  alignas(64) double result[width];
+  lanes(f).store_aligned(result);
+  for (std::size_t l = 0; i + l < n; ++l) {
+    out[i + l] = result[l];
   }
+}
+
+template <class Arch>
+void BoxDistanceKernel::operator()(Arch, const BoxDistanceArgs& args) const noexcept {
+  const double* columns[7] = {args.x, args.y, args.z, args.qw, args.qx, args.qy, args.qz};
+  for_pose_batches<Arch>(columns, args.n, args.distance,
+                         [&args](const auto& f) { return body::batch_distance(args, f); });
+}
+
+template <class Arch>
+void ObjectDistanceKernel::operator()(Arch, const ObjectDistanceArgs& args) const noexcept {
+  const double* columns[7] = {args.x, args.y, args.z, args.qw, args.qx, args.qy, args.qz};
+  for_pose_batches<Arch>(columns, args.n, args.distance,
+                         [&args](const auto& f) { return body::object_lanes(args, f); });
 }
 
 }  // namespace tbe::kernels::simd

@@ -18,6 +18,7 @@
 
 #include "tbe/kernels/box_distance.hpp"
 #include "tbe/kernels/likelihood.hpp"
+#include "tbe/kernels/object_distance.hpp"
 
 namespace tbe::kernels::simd {
 
@@ -63,6 +64,25 @@ struct BoxDistanceArgs {
   const double* qy = nullptr;        // (n)
   const double* qz = nullptr;        // (n)
   double* distance = nullptr;        // (n) output, m
+  std::size_t n = 0;
+};
+
+/// Validated arguments of one object_distance call, as plain pointers.
+struct ObjectDistanceArgs {
+  const Primitive* primitives = nullptr;  // (n_primitives) spheres and capsules
+  std::size_t n_primitives = 0;
+  const detail::PreparedGeom* geoms = nullptr;  // (n_geoms)
+  std::size_t n_geoms = 0;
+  const double* faces = nullptr;  // hull face records (detail::kFaceRecord doubles each)
+  const double* edges = nullptr;  // hull edge records (detail::kEdgeRecord doubles each)
+  const double* x = nullptr;      // (n) body poses, as BoxPoses
+  const double* y = nullptr;
+  const double* z = nullptr;
+  const double* qw = nullptr;
+  const double* qx = nullptr;
+  const double* qy = nullptr;
+  const double* qz = nullptr;
+  double* distance = nullptr;  // (n) output, m
   std::size_t n = 0;
 };
 
@@ -142,6 +162,12 @@ struct BoxDistanceKernel {
   void operator()(Arch, const BoxDistanceArgs& args) const noexcept;
 };
 
+// distance[i] = min over primitives and the object's geoms of the signed distance at pose i.
+struct ObjectDistanceKernel {
+  template <class Arch>
+  void operator()(Arch, const ObjectDistanceArgs& args) const noexcept;
+};
+
 }  // namespace tbe::kernels::simd
 
 // Explicit instantiations of every functor for ARCH; PREFIX is `extern` (declaration) or empty
@@ -170,7 +196,9 @@ struct BoxDistanceKernel {
       ARCH, const double* const*, std::size_t, std::size_t, std::size_t, double*, double*)       \
       const noexcept;                                                                            \
   PREFIX template void tbe::kernels::simd::BoxDistanceKernel::operator()<ARCH>(                  \
-      ARCH, const BoxDistanceArgs&) const noexcept
+      ARCH, const BoxDistanceArgs&) const noexcept;                                              \
+  PREFIX template void tbe::kernels::simd::ObjectDistanceKernel::operator()<ARCH>(               \
+      ARCH, const ObjectDistanceArgs&) const noexcept
 
 namespace tbe::kernels::simd {
 TBE_KERNELS_SIMD_INSTANTIATIONS(extern, xsimd::sse2);

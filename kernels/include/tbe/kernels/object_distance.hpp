@@ -51,6 +51,26 @@ struct ObjectGeom {
                                            // the geom is their convex hull (V >= 4, not coplanar)
 };
 
+namespace detail {
+// What the kernels read of one geom, derived once by ObjectShape (internal to tbe::kernels; plain
+// arrays for the SIMD bodies, see Primitive). Offsets, not pointers, so that ObjectShape copies.
+struct PreparedGeom {
+  ShapeType type = ShapeType::box;
+  double size[3] = {0.0, 0.0, 0.0};                               // geom_size
+  double pos[3] = {0.0, 0.0, 0.0};                                // geom centre in the body frame
+  double rot[9] = {1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0};  // geom -> body, row-major
+  double centre[3] = {0.0, 0.0, 0.0};  // bounding sphere: centre in the geom frame (inside the
+  double radius = 0.0;                 //   geom) and radius
+  std::size_t face_begin = 0;          // convex: first face record in ObjectShape::hull_faces()
+  std::size_t n_faces = 0;
+  std::size_t edge_begin = 0;  // convex: first edge record in ObjectShape::hull_edges()
+  std::size_t n_edges = 0;
+};
+// Record sizes of ObjectShape::hull_faces() and hull_edges(), in doubles.
+inline constexpr std::size_t kFaceRecord = 16;  // n (3), d, then per edge k: m_k (3), c_k
+inline constexpr std::size_t kEdgeRecord = 6;   // start (3), end - start (3)
+}  // namespace detail
+
 // A validated object: its geoms and what the kernel derives from them once (hull faces, ...).
 class ObjectShape {
  public:
@@ -75,9 +95,21 @@ class ObjectShape {
   };
   [[nodiscard]] const std::vector<Hull>& hulls() const { return hulls_; }
 
+  // The kernels' view (internal): one entry per geom, in geom order, and the hulls' features.
+  // A face record: unit outward normal n and offset d (n.x <= d inside), then for each of the
+  // triangle's edges k the inward edge normal m_k = n x (v_{k+1} - v_k) and c_k = m_k . v_k
+  // (x projects into the triangle iff m_k . x >= c_k for all k). An edge record: each
+  // undirected hull edge once.
+  [[nodiscard]] std::span<const detail::PreparedGeom> prepared() const { return prepared_; }
+  [[nodiscard]] std::span<const double> hull_faces() const { return hull_faces_; }
+  [[nodiscard]] std::span<const double> hull_edges() const { return hull_edges_; }
+
  private:
   std::vector<ObjectGeom> geoms_;
   std::vector<Hull> hulls_;  // one per convex geom, in geom order
+  std::vector<detail::PreparedGeom> prepared_;
+  std::vector<double> hull_faces_;  // (kFaceRecord per face) all hulls' faces, hull by hull
+  std::vector<double> hull_edges_;  // (kEdgeRecord per edge) all hulls' edges, hull by hull
 };
 
 // N object body poses, structure-of-arrays (the box kernel's type).

@@ -1,0 +1,440 @@
+// The object distance's geometry (object_distance.cpp derives why each formula is exact), lane-
+// generic like simd/geometry.hpp: B = double for the scalar reference (object_distance.cpp),
+// B = an xsimd batch in the SIMD kernel (arch/kernel_bodies.hpp), one pose per lane. Branches are
+// selects, so every lane runs the same fixed number of steps (the iterative shapes included); a
+// branch that all lanes agree on is taken as a branch (an early out, the same value).
+//
+// A robot primitive's core is a point (sphere) or the segment p0 + t d, t in [0, 1] (capsule);
+// every function below gets the core in the geom's frame and returns the core's signed value:
+// the exact distance from the core to the geom when they are disjoint, <= 0 otherwise.
+#pragma once
+
+#include <cmath>
+#include <cstddef>
+#include <limits>
+
+#include "simd/functors.hpp"
+#include "simd/geometry.hpp"
+#include "tbe/kernels/object_distance.hpp"
+
+namespace tbe::kernels::simd {
+
+namespace body {
+
+/// Newton steps of the point-to-ellipsoid root solve (see ellipsoid_value).
+inline constexpr int kEllipsoidNewtonSteps = 24;
+/// The bisection along a segment stops when its bracket times the segment length is below this.
+inline constexpr double kBisectionResolution = 1e-12;
+/// Culling slack: a geom is skipped only if its lower bound beats the running minimum by this
+/// much, so that rounding in the bound can never drop the true minimum.
+inline constexpr double kCullSlack = 1e-9;
+
+template <class B>
+inline Vec3<B> add(const Vec3<B>& a, const Vec3<B>& b) {
+  return {a.x + b.x, a.y + b.y, a.z + b.z};
+}
+
+template <class B>
+inline Vec3<B> sub(const Vec3<B>& a, const Vec3<B>& b) {
+  return {a.x - b.x, a.y - b.y, a.z - b.z};
+}
+
+template <class B>
+inline Vec3<B> along(const Vec3<B>& p, const B& t, const Vec3<B>& d) {
+  return {p.x + t * d.x, p.y + t * d.y, p.z + t * d.z};
+}
+
+template <class B>
+inline B norm(const Vec3<B>& a) {
+  return vsqrt(dot(a, a));
+}
+
+template <class B>
+inline Vec3<B> splat(const double* v) {
+  return {B(v[0]), B(v[1]), B(v[2])};
+}
+
+/// Distance from p to the segment q0 + s e, s in [0, 1] (e may be zero).
+template <class B>
+inline B point_segment(const Vec3<B>& p, const Vec3<B>& q0, const Vec3<B>& e) {
+  const Vec3<B> r = sub(p, q0);
+  const B ee = dot(e, e);
+  const B s = clamp01(dot(r, e) / vselect(ee > B(0.0), ee, B(1.0)));
+  return norm(sub(r, Vec3<B>{s * e.x, s * e.y, s * e.z}));
+}
+
+/// Distance between the segments p0 + s d and q0 + t e, s, t in [0, 1]: the least of the four
+/// end-point-to-segment distances and of the pair at the lines' clamped common perpendicular.
+/// Every candidate is the distance of a real pair of points, and the closest pair is one of them
+/// (an end point of one segment, or interior points of both, then on the common perpendicular).
+template <class B>
+inline B segment_segment(const Vec3<B>& p0, const Vec3<B>& d, const Vec3<B>& q0, const Vec3<B>& e) {
+  const Vec3<B> p1 = add(p0, d);
+  const Vec3<B> q1 = add(q0, e);
+  B best = vmin(vmin(point_segment(p0, q0, e), point_segment(p1, q0, e)),
+                vmin(point_segment(q0, p0, d), point_segment(q1, p0, d)));
+  const Vec3<B> r = sub(p0, q0);
+  const B a = dot(d, d);
+  const B b = dot(d, e);
+  const B c = dot(d, r);
+  const B ee = dot(e, e);
+  const B f = dot(e, r);
+  const B denom = a * ee - b * b;
+  const auto proper = denom > B(1e-300);
+  const B inv = B(1.0) / vselect(proper, denom, B(1.0));
+  const B s = clamp01((b * f - c * ee) * inv);
+  const B t = clamp01((a * f - b * c) * inv);
+  const B cross = norm(sub(along(p0, s, d), along(q0, t, e)));
+  return vselect(proper, vmin(best, cross), best);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Point values with a (sub)gradient, for the minimisation along a segment.
+
+/// Signed distance of p to the cylinder |xy| <= R, |z| <= a, and a subgradient of it.
+template <class B>
+inline B cylinder_value(const Vec3<B>& p, const B& radius, const B& half, Vec3<B>* grad) {
+  const B zero(0.0);
+  const B rxy = vsqrt(p.x * p.x + p.y * p.y);
+  const B qa = rxy - radius;
+  const B qb = vabs(p.z) - half;
+  const B oa = vmax(qa, zero);
+  const B ob = vmax(qb, zero);
+  const B out = vsqrt(oa * oa + ob * ob);
+  const B value = out + vmin(vmax(qa, qb), zero);
+  if (grad != nullptr) {
+    const auto has_radial = rxy > zero;
+    const B inv_r = B(1.0) / vselect(has_radial, rxy, B(1.0));
+    const B ux = vselect(has_radial, p.x * inv_r, zero);
+    const B uy = vselect(has_radial, p.y * inv_r, zero);
+    const B sz = vselect(p.z > zero, B(1.0), vselect(p.z < zero, B(-1.0), zero));
+    const auto outside = out > zero;
+    const B inv_out = B(1.0) / vselect(outside, out, B(1.0));
+    // Outside: the unit vector from the closest point; inside: the nearest face's normal.
+    const auto radial_in = qa > qb;
+    const B wr = vselect(outside, oa * inv_out, vselect(radial_in, B(1.0), zero));
+    const B wz = vselect(outside, ob * inv_out, vselect(radial_in, zero, B(1.0)));
+    *grad = Vec3<B>{wr * ux, wr * uy, wz * sz};
+  }
+  return value;
+}
+
+/// Ellipsoid with semi-axes a (a_min the least). Outside (sum (p_i / a_i)^2 > 1): the exact
+/// distance; the closest point is x_i = a_i^2 p_i / (t + a_i^2) with t > 0 the root of
+/// phi(t) = 1, phi = S^(-1/2), S(t) = sum (a_i p_i / (t + a_i^2))^2. phi is increasing and
+/// concave on t >= 0 (a power mean of exponent -2 of the affine t + a_i^2), so Newton from
+/// t = 0 < root climbs monotonically to the root, never past it, quadratically at the end.
+/// Inside: (|p / a| - 1) a_min, which is <= 0 and together with the outside distance convex
+/// along any line (its gradient at the surface is the outward normal scaled by at most 1).
+template <class B>
+inline B ellipsoid_value(const Vec3<B>& p, const double* a, double a_min, Vec3<B>* grad) {
+  const B zero(0.0);
+  const B one(1.0);
+  const B a0(a[0]), a1(a[1]), a2(a[2]);
+  const B s0 = (p.x / a0) * (p.x / a0) + (p.y / a1) * (p.y / a1) + (p.z / a2) * (p.z / a2);
+  const auto inside = s0 <= one;
+  const B rs = vsqrt(s0);
+  const B inside_value = (rs - one) * B(a_min);
+  // Inside lanes solve for a harmless outside point (their result is not used).
+  const Vec3<B> y{vselect(inside, B(2.0 * a[0]), p.x), vselect(inside, zero, p.y),
+                  vselect(inside, zero, p.z)};
+  const B q0(a[0] * a[0]), q1(a[1] * a[1]), q2(a[2] * a[2]);
+  B t = zero;
+  B u0 = one / q0;
+  B u1 = one / q1;
+  B u2 = one / q2;
+  for (int k = 0; k < kEllipsoidNewtonSteps; ++k) {
+    const B w0 = a0 * y.x * u0;
+    const B w1 = a1 * y.y * u1;
+    const B w2 = a2 * y.z * u2;
+    const B s = w0 * w0 + w1 * w1 + w2 * w2;
+    const B phi = one / vsqrt(s);
+    const B slope = phi * phi * phi * (w0 * w0 * u0 + w1 * w1 * u1 + w2 * w2 * u2);
+    t = vmax(t + (one - phi) / slope, t);
+    u0 = one / (t + q0);
+    u1 = one / (t + q1);
+    u2 = one / (t + q2);
+  }
+  const Vec3<B> e{y.x - q0 * y.x * u0, y.y - q1 * y.y * u1, y.z - q2 * y.z * u2};
+  const B out = norm(e);
+  if (grad != nullptr) {
+    const auto has_out = out > zero;
+    const B inv_out = one / vselect(has_out, out, one);
+    const auto has_in = rs > zero;
+    const B k_in = B(a_min) / vselect(has_in, rs, one);
+    const Vec3<B> g_in{k_in * p.x / (a0 * a0), k_in * p.y / (a1 * a1), k_in * p.z / (a2 * a2)};
+    *grad = Vec3<B>{vselect(inside, g_in.x, e.x * inv_out), vselect(inside, g_in.y, e.y * inv_out),
+                    vselect(inside, g_in.z, e.z * inv_out)};
+  }
+  return vselect(inside, inside_value, out);
+}
+
+/// min over t in [0, 1] of a convex point value v along p0 + t d: the least of v at both ends
+/// and, where the slope changes sign inside, v at the end of a bisection on the sign of the
+/// (sub)gradient's component along d, run for `steps` halvings (lockstep across lanes).
+template <class B, class Value>
+inline B minimise_along(const Vec3<B>& p0, const Vec3<B>& d, int steps, const Value& value) {
+  const B zero(0.0);
+  Vec3<B> g{zero, zero, zero};
+  const B f0 = value(p0, &g);
+  const B s0 = dot(g, d);
+  const B f1 = value(add(p0, d), &g);
+  const B s1 = dot(g, d);
+  const B ends = vmin(f0, f1);
+  const auto interior = (s0 < zero) && (s1 > zero);
+  if (!any_lane(interior)) {
+    return ends;
+  }
+  B lo = zero;
+  B hi(1.0);
+  const B half(0.5);
+  for (int k = 0; k < steps; ++k) {
+    const B mid = (lo + hi) * half;
+    value(along(p0, mid, d), &g);
+    const auto rising = dot(g, d) > zero;
+    hi = vselect(rising, mid, hi);
+    lo = vselect(rising, lo, mid);
+  }
+  const B inner = value(along(p0, (lo + hi) * half, d), static_cast<Vec3<B>*>(nullptr));
+  return vselect(interior, vmin(ends, inner), ends);
+}
+
+/// Halvings that bring the bracket of a segment of this length below kBisectionResolution
+/// (templated on the lane type only to keep each ISA's copy apart).
+template <class B>
+inline int bisection_steps_for(double length) {
+  if (!(length > kBisectionResolution)) {
+    return 0;
+  }
+  const double steps = std::ceil(std::log2(length / kBisectionResolution));
+  return steps < 64.0 ? static_cast<int>(steps) : 64;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Convex hulls (face and edge records: see ObjectShape::hull_faces)
+
+/// max over the faces of n . p - d: <= 0 exactly when p is in the hull (then minus the depth).
+template <class B>
+inline B hull_plane_value(const Vec3<B>& p, const double* faces, std::size_t n_faces) {
+  B s(-std::numeric_limits<double>::infinity());
+  for (std::size_t f = 0; f < n_faces; ++f) {
+    const double* r = faces + f * detail::kFaceRecord;
+    s = vmax(s, dot(p, splat<B>(r)) - B(r[3]));
+  }
+  return s;
+}
+
+/// Least distance from p to the faces whose triangle p projects into (plane distance).
+template <class B>
+inline B hull_face_distance(const Vec3<B>& p, const double* faces, std::size_t n_faces, B best) {
+  for (std::size_t f = 0; f < n_faces; ++f) {
+    const double* r = faces + f * detail::kFaceRecord;
+    const auto in = (dot(p, splat<B>(r + 4)) >= B(r[7])) && (dot(p, splat<B>(r + 8)) >= B(r[11])) &&
+                    (dot(p, splat<B>(r + 12)) >= B(r[15]));
+    if (!any_lane(in)) {
+      continue;
+    }
+    const B h = vabs(dot(p, splat<B>(r)) - B(r[3]));
+    best = vselect(in, vmin(best, h), best);
+  }
+  return best;
+}
+
+/// Point p to the hull: outside, the least distance to a face (where p projects into it) or an
+/// edge, which is the distance to the hull's surface; inside, the plane value.
+template <class B>
+inline B hull_point_value(const Vec3<B>& p, const detail::PreparedGeom& g, const double* faces,
+                          const double* edges) {
+  const double* fr = faces + g.face_begin * detail::kFaceRecord;
+  const B s = hull_plane_value(p, fr, g.n_faces);
+  const auto inside = s <= B(0.0);
+  if (all_lanes(inside)) {
+    return s;
+  }
+  B best = hull_face_distance(p, fr, g.n_faces, B(std::numeric_limits<double>::infinity()));
+  const double* er = edges + g.edge_begin * detail::kEdgeRecord;
+  for (std::size_t k = 0; k < g.n_edges; ++k) {
+    const double* r = er + k * detail::kEdgeRecord;
+    best = vmin(best, point_segment(p, splat<B>(r), splat<B>(r + 3)));
+  }
+  return vselect(inside, s, best);
+}
+
+/// Segment p0 + t d to the hull. Clipped against every face plane, the segment meets the hull iff
+/// the interval left is not empty; then the value is min(0, plane values of its ends). Otherwise
+/// the closest pair has an end point of the segment against a face it projects into, or a point
+/// of the segment against a hull edge (a segment parallel to a face slides to one of those), so
+/// the distance is the least of those face distances and segment-to-edge distances.
+template <class B>
+inline B hull_segment_value(const Vec3<B>& p0, const Vec3<B>& d, const detail::PreparedGeom& g,
+                            const double* faces, const double* edges) {
+  const B zero(0.0);
+  const B one(1.0);
+  const double* fr = faces + g.face_begin * detail::kFaceRecord;
+  B t_in = zero;
+  B t_out = one;
+  B s0(-std::numeric_limits<double>::infinity());
+  B s1 = s0;
+  auto missed = zero > one;  // all false
+  for (std::size_t f = 0; f < g.n_faces; ++f) {
+    const double* r = fr + f * detail::kFaceRecord;
+    const Vec3<B> n = splat<B>(r);
+    const B num = B(r[3]) - dot(p0, n);  // n . p0 <= d  <=>  num >= 0
+    const B den = dot(d, n);
+    s0 = vmax(s0, -num);
+    s1 = vmax(s1, den - num);
+    const auto parallel = den == zero;
+    missed = missed || (parallel && (num < zero));
+    const B t = num / vselect(parallel, one, den);
+    t_in = vselect(den < zero, vmax(t_in, t), t_in);
+    t_out = vselect(den > zero, vmin(t_out, t), t_out);
+  }
+  const auto meets = !missed && (t_in <= t_out);
+  const B inner = vmin(zero, vmin(s0, s1));
+  if (all_lanes(meets)) {
+    return inner;
+  }
+  B best = hull_face_distance(p0, fr, g.n_faces, B(std::numeric_limits<double>::infinity()));
+  best = hull_face_distance(add(p0, d), fr, g.n_faces, best);
+  const double* er = edges + g.edge_begin * detail::kEdgeRecord;
+  for (std::size_t k = 0; k < g.n_edges; ++k) {
+    const double* r = er + k * detail::kEdgeRecord;
+    best = vmin(best, segment_segment(p0, d, splat<B>(r), splat<B>(r + 3)));
+  }
+  return vselect(meets, inner, best);
+}
+
+// ---------------------------------------------------------------------------------------------
+// One core against one geom, and the minimum over primitives and geoms
+
+/// A robot primitive's core in some frame: the point p0, or the segment p0 + t d.
+template <class B>
+struct Core {
+  Vec3<B> p0;
+  Vec3<B> d;
+  bool segment = false;
+  int steps = 0;  // bisection halvings for this segment's length
+};
+
+/// The core's signed value against geom g (the core in g's frame).
+template <class B>
+inline B core_value(const Core<B>& c, const detail::PreparedGeom& g, const double* faces,
+                    const double* edges) {
+  const Vec3<B> origin{B(0.0), B(0.0), B(0.0)};
+  switch (g.type) {
+    case ShapeType::box: {
+      const Vec3<B> h = splat<B>(g.size);
+      return c.segment ? segment_box_signed(c.p0, c.d, h) : point_box_signed(c.p0, h);
+    }
+    case ShapeType::sphere:
+      return (c.segment ? point_segment(origin, c.p0, c.d) : norm(c.p0)) - B(g.size[0]);
+    case ShapeType::capsule: {
+      const Vec3<B> a0{B(0.0), B(0.0), B(-g.size[1])};
+      const Vec3<B> axis{B(0.0), B(0.0), B(2.0 * g.size[1])};
+      return (c.segment ? segment_segment(c.p0, c.d, a0, axis) : point_segment(c.p0, a0, axis)) -
+             B(g.size[0]);
+    }
+    case ShapeType::cylinder: {
+      const B radius(g.size[0]);
+      const B half(g.size[1]);
+      const auto value = [&](const Vec3<B>& p, Vec3<B>* grad) {
+        return cylinder_value(p, radius, half, grad);
+      };
+      return c.segment ? minimise_along(c.p0, c.d, c.steps, value)
+                       : cylinder_value(c.p0, radius, half, static_cast<Vec3<B>*>(nullptr));
+    }
+    case ShapeType::ellipsoid: {
+      const double a_min = g.size[0] < g.size[1] ? (g.size[0] < g.size[2] ? g.size[0] : g.size[2])
+                                                 : (g.size[1] < g.size[2] ? g.size[1] : g.size[2]);
+      const auto value = [&](const Vec3<B>& p, Vec3<B>* grad) {
+        return ellipsoid_value(p, g.size, a_min, grad);
+      };
+      return c.segment ? minimise_along(c.p0, c.d, c.steps, value)
+                       : ellipsoid_value(c.p0, g.size, a_min, static_cast<Vec3<B>*>(nullptr));
+    }
+    case ShapeType::convex:
+      return c.segment ? hull_segment_value(c.p0, c.d, g, faces, edges)
+                       : hull_point_value(c.p0, g, faces, edges);
+  }
+  return B(std::numeric_limits<double>::quiet_NaN());
+}
+
+/// A primitive's core in the body frame f (sphere: its centre; capsule: its axis segment).
+template <class B>
+inline Core<B> core_in_body(const Primitive& prim, const Frame<B>& f) {
+  Core<B> c;
+  if (prim.type == PrimitiveType::capsule) {
+    const double a = prim.size[1];
+    const Vec3<B> end0{B(prim.pos[0] - a * prim.mat[2]), B(prim.pos[1] - a * prim.mat[5]),
+                       B(prim.pos[2] - a * prim.mat[8])};
+    const Vec3<B> axis{B(2.0 * a * prim.mat[2]), B(2.0 * a * prim.mat[5]),
+                       B(2.0 * a * prim.mat[8])};
+    c.p0 = to_local_point(f, end0);
+    c.d = to_local_dir(f, axis);
+    c.segment = true;
+    c.steps = bisection_steps_for<B>(2.0 * a);
+  } else {
+    c.p0 = to_local_point(f, splat<B>(prim.pos));
+    c.d = Vec3<B>{B(0.0), B(0.0), B(0.0)};
+  }
+  return c;
+}
+
+/// The same core in geom g's frame (g.rot maps geom to body; its transpose maps back).
+template <class B>
+inline Core<B> core_in_geom(const Core<B>& body_core, const detail::PreparedGeom& g) {
+  const double* m = g.rot;
+  const auto to_geom = [m](const Vec3<B>& v) {
+    return Vec3<B>{B(m[0]) * v.x + B(m[3]) * v.y + B(m[6]) * v.z,
+                   B(m[1]) * v.x + B(m[4]) * v.y + B(m[7]) * v.z,
+                   B(m[2]) * v.x + B(m[5]) * v.y + B(m[8]) * v.z};
+  };
+  Core<B> c = body_core;
+  c.p0 = to_geom(sub(body_core.p0, splat<B>(g.pos)));
+  if (c.segment) {
+    c.d = to_geom(body_core.d);
+  }
+  return c;
+}
+
+/// Distance from the core to geom g's bounding-sphere centre (inside g).
+template <class B>
+inline B centre_distance(const Core<B>& c, const detail::PreparedGeom& g) {
+  const Vec3<B> centre = splat<B>(g.centre);
+  return c.segment ? point_segment(centre, c.p0, c.d) : norm(sub(c.p0, centre));
+}
+
+/// One batch of poses: min over primitives and geoms. With q the distance from the core to a
+/// geom's bounding centre (a point of the geom), q - r bounds the value above and
+/// q - r - radius below (also in penetration: see object_distance.cpp), so a pair whose lower
+/// bound is above every upper bound, or not below the running minimum, is skipped (exact).
+template <class B>
+B object_lanes(const ObjectDistanceArgs& a, const Frame<B>& f) {
+  constexpr double infinity = std::numeric_limits<double>::infinity();
+  B best_upper(infinity);
+  for (std::size_t k = 0; k < a.n_primitives; ++k) {
+    const Core<B> body_core = core_in_body(a.primitives[k], f);
+    for (std::size_t j = 0; j < a.n_geoms; ++j) {
+      const B q = centre_distance(core_in_geom(body_core, a.geoms[j]), a.geoms[j]);
+      best_upper = vmin(best_upper, q - B(a.primitives[k].size[0]));
+    }
+  }
+  B best(infinity);
+  for (std::size_t k = 0; k < a.n_primitives; ++k) {
+    const Primitive& prim = a.primitives[k];
+    const Core<B> body_core = core_in_body(prim, f);
+    for (std::size_t j = 0; j < a.n_geoms; ++j) {
+      const detail::PreparedGeom& g = a.geoms[j];
+      const Core<B> c = core_in_geom(body_core, g);
+      const B lower = centre_distance(c, g) - B(prim.size[0] + g.radius + kCullSlack);
+      if (all_lanes((lower > best_upper) || (lower >= best))) {
+        continue;
+      }
+      best = vmin(best, core_value(c, g, a.faces, a.edges) - B(prim.size[0]));
+    }
+  }
+  return best;
+}
+
+}  // namespace body
+}  // namespace tbe::kernels::simd
