@@ -177,6 +177,14 @@ std::optional<ObjectShape::Hull> convex_hull(std::span<const double> points, std
     for (const auto& edge : horizon) {
       add_face(edge[0], edge[1], k);
     }
+    // A closed hull of V vertices has 2 V - 4 faces; far more means the rounding broke it.
+    if (faces.size() > 8 * count + 64 &&
+        2 * static_cast<std::size_t>(
+                std::count_if(faces.begin(), faces.end(), [](const Face& f) { return f.alive; })) >
+            4 * count + 16) {
+      why = "the hull's construction failed (points too close to degenerate)";
+      return std::nullopt;
+    }
     if (faces.size() > 64 &&
         2 * static_cast<std::size_t>(
                 std::count_if(faces.begin(), faces.end(), [](const Face& f) { return f.alive; })) <

@@ -386,6 +386,32 @@ TEST_CASE("object_distance: every shape against the independent oracle") {
   g_hull = nullptr;
 }
 
+TEST_CASE("object_distance: ellipsoids of extreme aspect against the oracle") {
+  // Semi-axes log-uniform over four decades: the Newton solve's hardest cases.
+  auto g = kt::rng(29);
+  int positive = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    ObjectGeom e = random_geom(g, ShapeType::ellipsoid, true);
+    for (double& a : e.size) a = std::exp(kt::uniform(g, std::log(1e-5), std::log(0.1)));
+    const ObjectShape shape({e});
+    std::vector<Primitive> prims{random_primitive(g, trial % 2 == 0)};
+    prims[0].size[0] = 0.0;
+    const Poses poses = random_poses(g, 4, 0.06);
+    const std::vector<double> out = run(prims, shape, poses, Isa::best);
+    for (std::size_t i = 0; i < out.size(); ++i) {
+      const double d = oracle_core_geom(core_of(prims[0]), e, poses.pos(i), poses.quat(i));
+      INFO("trial " << trial << " pose " << i << " oracle " << d << " kernel " << out[i]);
+      if (d > 1e-9) {
+        CHECK(std::abs(out[i] - d) <= 1e-10);
+        ++positive;
+      } else {
+        CHECK(out[i] <= 1e-9);
+      }
+    }
+  }
+  CHECK(positive > 500);
+}
+
 TEST_CASE("object_distance: near touching, the sign and the exact gap") {
   // A radius just below / above the core's oracle distance: the value is the gap (> 0) or <= 0.
   auto g = kt::rng(31);
@@ -516,12 +542,23 @@ TEST_CASE("ObjectShape: the hull of a point set") {
       }
     }
   }
-  SUBCASE("random clouds: closed, outward, counter-clockwise, every point inside") {
-    for (int trial = 0; trial < 20; ++trial) {
+  SUBCASE("clouds: closed, outward, counter-clockwise, every point inside") {
+    for (int trial = 0; trial < 22; ++trial) {
       ObjectGeom geom;
       geom.type = ShapeType::convex;
       const int count = trial < 10 ? 12 : 2000;
-      for (int i = 0; i < count; ++i) {
+      if (trial >= 20) {
+        // A 32-gon prism with points on its caps and sides: many coplanar points.
+        for (int i = 0; i < 32; ++i) {
+          const double a = 2.0 * 3.14159265358979323846 * i / 32.0;
+          for (const double z : {-0.04, 0.0, 0.04}) {
+            geom.vertices.insert(geom.vertices.end(), {0.03 * std::cos(a), 0.03 * std::sin(a), z});
+            geom.vertices.insert(geom.vertices.end(),
+                                 {0.01 * std::cos(a), 0.02 * std::sin(a), 0.04});
+          }
+        }
+      }
+      for (int i = 0; i < count && trial < 20; ++i) {
         V3 v = random_in(g, 0.05);
         if (trial % 2 == 0) v = (0.05 / norm(v)) * v;  // all on a sphere: many hull vertices
         geom.vertices.insert(geom.vertices.end(), {v.x, v.y, v.z});
@@ -557,8 +594,9 @@ TEST_CASE("ObjectShape: the hull of a point set") {
       for (const auto& [u, v] : directed) CHECK(directed.count({v, u}) == 1);  // closed
       CHECK(static_cast<long>(n_vert) - static_cast<long>(directed.size() / 2) +
                 static_cast<long>(n_tri) ==
-            2);                                                // Euler
-      if (trial % 2 == 0 && count == 12) CHECK(n_vert == 12);  // every point of a sphere
+            2);                                                              // Euler
+      if (trial % 2 == 0 && count == 12 && trial < 20) CHECK(n_vert == 12);  // on a sphere
+      if (trial >= 20) CHECK(n_vert == 64);  // the prism's corners only
     }
   }
 }
