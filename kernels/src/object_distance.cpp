@@ -31,11 +31,13 @@
 //    min(0, its ends' plane values)); otherwise the closest pair has an end point against a face
 //    or a segment point against an edge (a segment parallel to a face slides to one of these),
 //    so the least end-to-face and segment-to-edge distance is exact.
-//  * Union: min over geoms. Culling: with q the distance from the core to a point c of the geom
-//    (its centre, or the hull's vertex centroid) and rho the geom's radius about c,
-//    value <= q - r and value >= q - r - rho, the lower bound also in penetration: every
-//    negative core value above is minus the depth of a point of the core (or the ellipsoid's
-//    proxy, which is above it), and a point at depth delta satisfies |p - c| + delta <= rho.
+//  * Union: min over geoms. Culling: each geom lies in a capsule of radius rho around a segment S
+//    inside it (the axis of a capsule, cylinder, box or ellipsoid along its longest axis; the
+//    vertex centroid of a hull, a point). With q the distance from the core to S,
+//    value <= q - r (S is in the geom) and value >= q - r - rho, the lower bound also in
+//    penetration: every negative core value above is minus the depth of a point p of the core
+//    (or the ellipsoid's proxy, which is above it), and the ball of radius delta = depth around p
+//    lies in the capsule, so dist(p, S) + delta <= rho.
 
 #include "tbe/kernels/object_distance.hpp"
 
@@ -163,22 +165,35 @@ ObjectShape::ObjectShape(std::vector<ObjectGeom> geoms) : geoms_(std::move(geoms
         s * (x * z - w * y),       s * (y * z + w * x),       1.0 - s * (x * x + y * y)};
     std::copy(rot, rot + 9, pg.rot);
     const double* sz = pg.size;
+    // The bounding capsule's axis along local axis k from -half to +half.
+    const auto along_axis = [&pg](int k, double half) {
+      pg.axis0[k] = -half;
+      pg.axis[k] = 2.0 * half;
+    };
+    const auto longest = [sz]() {
+      return sz[0] >= sz[1] ? (sz[0] >= sz[2] ? 0 : 2) : (sz[1] >= sz[2] ? 1 : 2);
+    };
     switch (g.type) {
-      case ShapeType::box:
-        pg.radius = length3(sz[0], sz[1], sz[2]);
+      case ShapeType::box: {
+        const int k = longest();
+        along_axis(k, sz[k]);
+        pg.radius = std::hypot(sz[(k + 1) % 3], sz[(k + 2) % 3]);
         break;
+      }
       case ShapeType::sphere:
         pg.radius = sz[0];
         break;
       case ShapeType::capsule:
-        pg.radius = sz[0] + sz[1];
-        break;
       case ShapeType::cylinder:
-        pg.radius = std::hypot(sz[0], sz[1]);
+        along_axis(2, sz[1]);
+        pg.radius = sz[0];
         break;
-      case ShapeType::ellipsoid:
-        pg.radius = std::max({sz[0], sz[1], sz[2]});
+      case ShapeType::ellipsoid: {
+        const int k = longest();
+        along_axis(k, sz[k]);
+        pg.radius = std::max(sz[(k + 1) % 3], sz[(k + 2) % 3]);
         break;
+      }
       case ShapeType::convex: {
         std::string why;
         auto hull = detail::convex_hull(g.vertices, why);
@@ -189,14 +204,13 @@ ObjectShape::ObjectShape(std::vector<ObjectGeom> geoms) : geoms_(std::move(geoms
         const std::size_t n_vertices = v.size() / 3;
         for (std::size_t j = 0; j < n_vertices; ++j) {
           for (int k = 0; k < 3; ++k) {
-            pg.centre[k] +=
-                v[3 * j + static_cast<std::size_t>(k)] / static_cast<double>(n_vertices);
+            pg.axis0[k] += v[3 * j + static_cast<std::size_t>(k)] / static_cast<double>(n_vertices);
           }
         }
         for (std::size_t j = 0; j < n_vertices; ++j) {
           pg.radius =
-              std::max(pg.radius, length3(v[3 * j] - pg.centre[0], v[3 * j + 1] - pg.centre[1],
-                                          v[3 * j + 2] - pg.centre[2]));
+              std::max(pg.radius, length3(v[3 * j] - pg.axis0[0], v[3 * j + 1] - pg.axis0[1],
+                                          v[3 * j + 2] - pg.axis0[2]));
         }
         // Face records, and each undirected edge once.
         pg.face_begin = hull_faces_.size() / detail::kFaceRecord;

@@ -23,6 +23,9 @@ namespace body {
 
 /// Newton steps of the point-to-ellipsoid root solve (see ellipsoid_value).
 inline constexpr int kEllipsoidNewtonSteps = 24;
+/// Newton steps of the solves that only give the bisection its slope's sign, warm-started from
+/// the previous point's root (a nearby point: its root is close).
+inline constexpr int kEllipsoidWarmSteps = 6;
 /// The bisection along a segment stops when its bracket times the segment length is below this.
 inline constexpr double kBisectionResolution = 1e-12;
 /// Culling slack: a geom is skipped only if its lower bound beats the running minimum by this
@@ -89,97 +92,94 @@ inline B segment_segment(const Vec3<B>& p0, const Vec3<B>& d, const Vec3<B>& q0,
 }
 
 // ---------------------------------------------------------------------------------------------
-// Point values with a (sub)gradient, for the minimisation along a segment.
+// Point values, and the slope along a segment for the minimisation along it.
 
-/// Signed distance of p to the cylinder |xy| <= R, |z| <= a, and a subgradient of it.
+/// Signed distance of p to the cylinder |xy| <= R, |z| <= a. With slope: also a number with the
+/// sign of the derivative along d (of a subgradient's component): outside the gradient is
+/// (o_a u + o_b s e_z) / |(o_a, o_b)| (u the radial unit vector, s the sign of z), whose sign
+/// along d is that of o_a (p_xy . d_xy) + o_b s d_z |p_xy| (o_b s d_z alone when o_a = 0);
+/// inside, the nearest face's normal. One square root, no division.
 template <class B>
-inline B cylinder_value(const Vec3<B>& p, const B& radius, const B& half, Vec3<B>* grad) {
+inline B cylinder_value(const Vec3<B>& p, const B& radius, const B& half, const Vec3<B>* d,
+                        B* slope) {
   const B zero(0.0);
   const B rxy = vsqrt(p.x * p.x + p.y * p.y);
   const B qa = rxy - radius;
   const B qb = vabs(p.z) - half;
   const B oa = vmax(qa, zero);
   const B ob = vmax(qb, zero);
-  const B out = vsqrt(oa * oa + ob * ob);
-  const B value = out + vmin(vmax(qa, qb), zero);
-  if (grad != nullptr) {
-    const auto has_radial = rxy > zero;
-    const B inv_r = B(1.0) / vselect(has_radial, rxy, B(1.0));
-    const B ux = vselect(has_radial, p.x * inv_r, zero);
-    const B uy = vselect(has_radial, p.y * inv_r, zero);
-    const B sz = vselect(p.z > zero, B(1.0), vselect(p.z < zero, B(-1.0), zero));
-    const auto outside = out > zero;
-    const B inv_out = B(1.0) / vselect(outside, out, B(1.0));
-    // Outside: the unit vector from the closest point; inside: the nearest face's normal.
-    const auto radial_in = qa > qb;
-    const B wr = vselect(outside, oa * inv_out, vselect(radial_in, B(1.0), zero));
-    const B wz = vselect(outside, ob * inv_out, vselect(radial_in, zero, B(1.0)));
-    *grad = Vec3<B>{wr * ux, wr * uy, wz * sz};
+  if (slope != nullptr) {
+    const B radial = p.x * d->x + p.y * d->y;
+    const B axial = vselect(p.z > zero, d->z, vselect(p.z < zero, -d->z, zero));
+    const B outside_slope = vselect(oa > zero, oa * radial + ob * axial * rxy, ob * axial);
+    const B inside_slope = vselect(qa > qb, radial, axial);
+    *slope = vselect((qa > zero) || (qb > zero), outside_slope, inside_slope);
   }
-  return value;
+  return vsqrt(oa * oa + ob * ob) + vmin(vmax(qa, qb), zero);
 }
 
 /// Ellipsoid with semi-axes a (a_min the least). Outside (sum (p_i / a_i)^2 > 1): the exact
 /// distance; the closest point is x_i = a_i^2 p_i / (t + a_i^2) with t > 0 the root of
 /// phi(t) = 1, phi = S^(-1/2), S(t) = sum (a_i p_i / (t + a_i^2))^2. phi is increasing and
 /// concave on t >= 0 (a power mean of exponent -2 of the affine t + a_i^2), so Newton from
-/// t = 0 < root climbs monotonically to the root, never past it, quadratically at the end.
-/// Inside: (|p / a| - 1) a_min, which is <= 0 and together with the outside distance convex
-/// along any line (its gradient at the surface is the outward normal scaled by at most 1).
+/// t = 0 < root climbs monotonically to the root, never past it, quadratically at the end (from
+/// a start above the root its first step lands below it). Inside: (|p / a| - 1) a_min, which is
+/// <= 0 and together with the outside distance convex along any line (its gradient at the
+/// surface is the outward normal scaled by at most 1).
+/// t: the Newton start on entry (>= 0), the root on exit; steps: Newton steps. With slope: a
+/// number with the sign of the derivative along d ((p - x) . d outside, (p / a^2) . d inside).
 template <class B>
-inline B ellipsoid_value(const Vec3<B>& p, const double* a, double a_min, Vec3<B>* grad) {
+inline B ellipsoid_value(const Vec3<B>& p, const double* a, double a_min, B& t, int steps,
+                         const Vec3<B>* d, B* slope) {
   const B zero(0.0);
   const B one(1.0);
   const B a0(a[0]), a1(a[1]), a2(a[2]);
   const B s0 = (p.x / a0) * (p.x / a0) + (p.y / a1) * (p.y / a1) + (p.z / a2) * (p.z / a2);
   const auto inside = s0 <= one;
-  const B rs = vsqrt(s0);
-  const B inside_value = (rs - one) * B(a_min);
   // Inside lanes solve for a harmless outside point (their result is not used).
   const Vec3<B> y{vselect(inside, B(2.0 * a[0]), p.x), vselect(inside, zero, p.y),
                   vselect(inside, zero, p.z)};
   const B q0(a[0] * a[0]), q1(a[1] * a[1]), q2(a[2] * a[2]);
-  B t = zero;
-  B u0 = one / q0;
-  B u1 = one / q1;
-  B u2 = one / q2;
-  for (int k = 0; k < kEllipsoidNewtonSteps; ++k) {
+  // u_i = 1 / (t + a_i^2), the three from one division.
+  B u0, u1, u2;
+  const auto reciprocals = [&]() {
+    const B b0 = t + q0;
+    const B b1 = t + q1;
+    const B b2 = t + q2;
+    const B inv = one / (b0 * b1 * b2);
+    u0 = b1 * b2 * inv;
+    u1 = b0 * b2 * inv;
+    u2 = b0 * b1 * inv;
+  };
+  reciprocals();
+  for (int k = 0; k < steps; ++k) {
     const B w0 = a0 * y.x * u0;
     const B w1 = a1 * y.y * u1;
     const B w2 = a2 * y.z * u2;
-    const B s = w0 * w0 + w1 * w1 + w2 * w2;
-    const B phi = one / vsqrt(s);
-    const B slope = phi * phi * phi * (w0 * w0 * u0 + w1 * w1 * u1 + w2 * w2 * u2);
-    t = vmax(t + (one - phi) / slope, t);
-    u0 = one / (t + q0);
-    u1 = one / (t + q1);
-    u2 = one / (t + q2);
+    // Newton on phi = S^(-1/2): (1 - phi) / phi' = (sqrt(S) - 1) S / sum w_i^2 u_i.
+    const B sq = w0 * w0 + w1 * w1 + w2 * w2;
+    t = vmax(t + (vsqrt(sq) - one) * sq / (w0 * w0 * u0 + w1 * w1 * u1 + w2 * w2 * u2), zero);
+    reciprocals();
   }
   const Vec3<B> e{y.x - q0 * y.x * u0, y.y - q1 * y.y * u1, y.z - q2 * y.z * u2};
-  const B out = norm(e);
-  if (grad != nullptr) {
-    const auto has_out = out > zero;
-    const B inv_out = one / vselect(has_out, out, one);
-    const auto has_in = rs > zero;
-    const B k_in = B(a_min) / vselect(has_in, rs, one);
-    const Vec3<B> g_in{k_in * p.x / (a0 * a0), k_in * p.y / (a1 * a1), k_in * p.z / (a2 * a2)};
-    *grad = Vec3<B>{vselect(inside, g_in.x, e.x * inv_out), vselect(inside, g_in.y, e.y * inv_out),
-                    vselect(inside, g_in.z, e.z * inv_out)};
+  if (slope != nullptr) {
+    const B inward = p.x * d->x / q0 + p.y * d->y / q1 + p.z * d->z / q2;
+    *slope = vselect(inside, inward, dot(e, *d));
   }
-  return vselect(inside, inside_value, out);
+  return vselect(inside, (vsqrt(s0) - one) * B(a_min), norm(e));
 }
 
-/// min over t in [0, 1] of a convex point value v along p0 + t d: the least of v at both ends
-/// and, where the slope changes sign inside, v at the end of a bisection on the sign of the
-/// (sub)gradient's component along d, run for `steps` halvings (lockstep across lanes).
-template <class B, class Value>
-inline B minimise_along(const Vec3<B>& p0, const Vec3<B>& d, int steps, const Value& value) {
+/// min over t in [0, 1] of a convex point value along p0 + t d: the least of the value at both
+/// ends and, where the slope changes sign inside, the value at the end of a bisection on the
+/// slope's sign, run for `steps` halvings (lockstep across lanes). probe(p, value) returns the
+/// slope at p and, when value is not null, stores the exact value there.
+template <class B, class Probe>
+inline B minimise_along(const Vec3<B>& p0, const Vec3<B>& d, int steps, const Probe& probe) {
   const B zero(0.0);
-  Vec3<B> g{zero, zero, zero};
-  const B f0 = value(p0, &g);
-  const B s0 = dot(g, d);
-  const B f1 = value(add(p0, d), &g);
-  const B s1 = dot(g, d);
+  B f0 = zero;
+  B f1 = zero;
+  const B s0 = probe(p0, &f0);
+  const B s1 = probe(add(p0, d), &f1);
   const B ends = vmin(f0, f1);
   const auto interior = (s0 < zero) && (s1 > zero);
   if (!any_lane(interior)) {
@@ -190,12 +190,12 @@ inline B minimise_along(const Vec3<B>& p0, const Vec3<B>& d, int steps, const Va
   const B half(0.5);
   for (int k = 0; k < steps; ++k) {
     const B mid = (lo + hi) * half;
-    value(along(p0, mid, d), &g);
-    const auto rising = dot(g, d) > zero;
+    const auto rising = probe(along(p0, mid, d), static_cast<B*>(nullptr)) > zero;
     hi = vselect(rising, mid, hi);
     lo = vselect(rising, lo, mid);
   }
-  const B inner = value(along(p0, (lo + hi) * half, d), static_cast<Vec3<B>*>(nullptr));
+  B inner = zero;
+  probe(along(p0, (lo + hi) * half, d), &inner);
   return vselect(interior, vmin(ends, inner), ends);
 }
 
@@ -337,20 +337,53 @@ inline B core_value(const Core<B>& c, const detail::PreparedGeom& g, const doubl
     case ShapeType::cylinder: {
       const B radius(g.size[0]);
       const B half(g.size[1]);
-      const auto value = [&](const Vec3<B>& p, Vec3<B>* grad) {
-        return cylinder_value(p, radius, half, grad);
+      if (!c.segment) {
+        return cylinder_value(c.p0, radius, half, static_cast<const Vec3<B>*>(nullptr),
+                              static_cast<B*>(nullptr));
+      }
+      // Where the segment's nearest approach to the axis line is off the side (|xy| >= R there,
+      // |z| <= a), the distance is |xy| - R there: the signed distance is >= |xy| - R everywhere.
+      const B dd = c.d.x * c.d.x + c.d.y * c.d.y;
+      const B ts = clamp01(-(c.p0.x * c.d.x + c.p0.y * c.d.y) / vselect(dd > B(0.0), dd, B(1.0)));
+      const Vec3<B> ps = along(c.p0, ts, c.d);
+      const B rs = vsqrt(ps.x * ps.x + ps.y * ps.y);
+      const auto side = (rs >= radius) && (vabs(ps.z) <= half);
+      if (all_lanes(side)) {
+        return rs - radius;
+      }
+      const Vec3<B>* dir = &c.d;
+      const auto probe = [&](const Vec3<B>& p, B* value) {
+        B slope(0.0);
+        const B v = cylinder_value(p, radius, half, dir, &slope);
+        if (value != nullptr) {
+          *value = v;
+        }
+        return slope;
       };
-      return c.segment ? minimise_along(c.p0, c.d, c.steps, value)
-                       : cylinder_value(c.p0, radius, half, static_cast<Vec3<B>*>(nullptr));
+      return vselect(side, rs - radius, minimise_along(c.p0, c.d, c.steps, probe));
     }
     case ShapeType::ellipsoid: {
       const double a_min = g.size[0] < g.size[1] ? (g.size[0] < g.size[2] ? g.size[0] : g.size[2])
                                                  : (g.size[1] < g.size[2] ? g.size[1] : g.size[2]);
-      const auto value = [&](const Vec3<B>& p, Vec3<B>* grad) {
-        return ellipsoid_value(p, g.size, a_min, grad);
+      const Vec3<B>* dir = &c.d;
+      // Exact values solve from t = 0; the bisection's slopes warm-start from the last root.
+      B warm(0.0);
+      const auto probe = [&](const Vec3<B>& p, B* value) {
+        B slope(0.0);
+        if (value != nullptr) {
+          B t(0.0);
+          *value = ellipsoid_value(p, g.size, a_min, t, kEllipsoidNewtonSteps, dir, &slope);
+          warm = t;
+        } else {
+          ellipsoid_value(p, g.size, a_min, warm, kEllipsoidWarmSteps, dir, &slope);
+        }
+        return slope;
       };
-      return c.segment ? minimise_along(c.p0, c.d, c.steps, value)
-                       : ellipsoid_value(c.p0, g.size, a_min, static_cast<Vec3<B>*>(nullptr));
+      B t(0.0);
+      return c.segment
+                 ? minimise_along(c.p0, c.d, c.steps, probe)
+                 : ellipsoid_value(c.p0, g.size, a_min, t, kEllipsoidNewtonSteps,
+                                   static_cast<const Vec3<B>*>(nullptr), static_cast<B*>(nullptr));
     }
     case ShapeType::convex:
       return c.segment ? hull_segment_value(c.p0, c.d, g, faces, edges)
@@ -397,15 +430,19 @@ inline Core<B> core_in_geom(const Core<B>& body_core, const detail::PreparedGeom
   return c;
 }
 
-/// Distance from the core to geom g's bounding-sphere centre (inside g).
+/// Distance from the core to the axis of geom g's bounding capsule (a segment inside g).
 template <class B>
-inline B centre_distance(const Core<B>& c, const detail::PreparedGeom& g) {
-  const Vec3<B> centre = splat<B>(g.centre);
-  return c.segment ? point_segment(centre, c.p0, c.d) : norm(sub(c.p0, centre));
+inline B axis_distance(const Core<B>& c, const detail::PreparedGeom& g) {
+  const Vec3<B> a0 = splat<B>(g.axis0);
+  if (g.axis[0] == 0.0 && g.axis[1] == 0.0 && g.axis[2] == 0.0) {
+    return c.segment ? point_segment(a0, c.p0, c.d) : norm(sub(c.p0, a0));
+  }
+  const Vec3<B> axis = splat<B>(g.axis);
+  return c.segment ? segment_segment(c.p0, c.d, a0, axis) : point_segment(c.p0, a0, axis);
 }
 
 /// One batch of poses: min over primitives and geoms. With q the distance from the core to a
-/// geom's bounding centre (a point of the geom), q - r bounds the value above and
+/// geom's bounding-capsule axis (inside the geom), q - r bounds the value above and
 /// q - r - radius below (also in penetration: see object_distance.cpp), so a pair whose lower
 /// bound is above every upper bound, or not below the running minimum, is skipped (exact).
 template <class B>
@@ -415,7 +452,7 @@ B object_lanes(const ObjectDistanceArgs& a, const Frame<B>& f) {
   for (std::size_t k = 0; k < a.n_primitives; ++k) {
     const Core<B> body_core = core_in_body(a.primitives[k], f);
     for (std::size_t j = 0; j < a.n_geoms; ++j) {
-      const B q = centre_distance(core_in_geom(body_core, a.geoms[j]), a.geoms[j]);
+      const B q = axis_distance(core_in_geom(body_core, a.geoms[j]), a.geoms[j]);
       best_upper = vmin(best_upper, q - B(a.primitives[k].size[0]));
     }
   }
@@ -426,7 +463,7 @@ B object_lanes(const ObjectDistanceArgs& a, const Frame<B>& f) {
     for (std::size_t j = 0; j < a.n_geoms; ++j) {
       const detail::PreparedGeom& g = a.geoms[j];
       const Core<B> c = core_in_geom(body_core, g);
-      const B lower = centre_distance(c, g) - B(prim.size[0] + g.radius + kCullSlack);
+      const B lower = axis_distance(c, g) - B(prim.size[0] + g.radius + kCullSlack);
       if (all_lanes((lower > best_upper) || (lower >= best))) {
         continue;
       }

@@ -59,9 +59,12 @@ struct PreparedGeom {
   double size[3] = {0.0, 0.0, 0.0};                               // geom_size
   double pos[3] = {0.0, 0.0, 0.0};                                // geom centre in the body frame
   double rot[9] = {1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0};  // geom -> body, row-major
-  double centre[3] = {0.0, 0.0, 0.0};  // bounding sphere: centre in the geom frame (inside the
-  double radius = 0.0;                 //   geom) and radius
-  std::size_t face_begin = 0;          // convex: first face record in ObjectShape::hull_faces()
+  // Bounding capsule, in the geom frame: a segment inside the geom, axis0 + s axis, s in [0, 1]
+  // (axis = 0: a point), and the radius around it that holds the whole geom.
+  double axis0[3] = {0.0, 0.0, 0.0};
+  double axis[3] = {0.0, 0.0, 0.0};
+  double radius = 0.0;
+  std::size_t face_begin = 0;  // convex: first face record in ObjectShape::hull_faces()
   std::size_t n_faces = 0;
   std::size_t edge_begin = 0;  // convex: first edge record in ObjectShape::hull_edges()
   std::size_t n_edges = 0;
