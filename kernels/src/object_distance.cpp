@@ -243,8 +243,9 @@ ObjectShape::ObjectShape(std::vector<ObjectGeom> geoms) : geoms_(std::move(geoms
         for (const auto& [a, b] : edges) {
           const double* pa = &v[3 * static_cast<std::size_t>(a)];
           const double* pb = &v[3 * static_cast<std::size_t>(b)];
-          hull_edges_.insert(hull_edges_.end(),
-                             {pa[0], pa[1], pa[2], pb[0] - pa[0], pb[1] - pa[1], pb[2] - pa[2]});
+          const double e[3] = {pb[0] - pa[0], pb[1] - pa[1], pb[2] - pa[2]};
+          hull_edges_.insert(hull_edges_.end(), {pa[0], pa[1], pa[2], e[0], e[1], e[2],
+                                                 1.0 / (e[0] * e[0] + e[1] * e[1] + e[2] * e[2])});
         }
         pg.n_faces = n_tri;
         pg.n_edges = edges.size();

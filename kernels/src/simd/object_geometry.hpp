@@ -57,25 +57,42 @@ inline Vec3<B> splat(const double* v) {
   return {B(v[0]), B(v[1]), B(v[2])};
 }
 
-/// Distance from p to the segment q0 + s e, s in [0, 1] (e may be zero).
+/// 1 / |v|^2 of a constant vector, 0 for v = 0 (templated on the lane type only to keep each
+/// ISA's copy apart).
 template <class B>
-inline B point_segment(const Vec3<B>& p, const Vec3<B>& q0, const Vec3<B>& e) {
-  const Vec3<B> r = sub(p, q0);
-  const B ee = dot(e, e);
-  const B s = clamp01(dot(r, e) / vselect(ee > B(0.0), ee, B(1.0)));
-  return norm(sub(r, Vec3<B>{s * e.x, s * e.y, s * e.z}));
+inline double inverse_square(const double* v) {
+  const double vv = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
+  return vv > 0.0 ? 1.0 / vv : 0.0;
 }
 
-/// Distance between the segments p0 + s d and q0 + t e, s, t in [0, 1]: the least of the four
-/// end-point-to-segment distances and of the pair at the lines' clamped common perpendicular.
-/// Every candidate is the distance of a real pair of points, and the closest pair is one of them
-/// (an end point of one segment, or interior points of both, then on the common perpendicular).
+/// Squared distance from p to the segment q0 + s e, s in [0, 1]; inv_ee = 1 / |e|^2 (0 if
+/// e = 0), known per primitive or geom (a rotation keeps lengths), so no division per lane.
 template <class B>
-inline B segment_segment(const Vec3<B>& p0, const Vec3<B>& d, const Vec3<B>& q0, const Vec3<B>& e) {
+inline B point_segment_sq(const Vec3<B>& p, const Vec3<B>& q0, const Vec3<B>& e, const B& inv_ee) {
+  const Vec3<B> r = sub(p, q0);
+  const B s = clamp01(dot(r, e) * inv_ee);
+  const Vec3<B> off = sub(r, Vec3<B>{s * e.x, s * e.y, s * e.z});
+  return dot(off, off);
+}
+
+template <class B>
+inline B point_segment(const Vec3<B>& p, const Vec3<B>& q0, const Vec3<B>& e, const B& inv_ee) {
+  return vsqrt(point_segment_sq(p, q0, e, inv_ee));
+}
+
+/// Distance between the segments p0 + s d and q0 + t e, s, t in [0, 1] (inv_dd, inv_ee as in
+/// point_segment_sq): the least of the four end-point-to-segment distances and of the pair at
+/// the lines' clamped common perpendicular. Every candidate is the distance of a real pair of
+/// points, and the closest pair is one of them (an end point of one segment, or interior points
+/// of both, then on the common perpendicular).
+template <class B>
+inline B segment_segment(const Vec3<B>& p0, const Vec3<B>& d, const B& inv_dd, const Vec3<B>& q0,
+                         const Vec3<B>& e, const B& inv_ee) {
   const Vec3<B> p1 = add(p0, d);
   const Vec3<B> q1 = add(q0, e);
-  B best = vmin(vmin(point_segment(p0, q0, e), point_segment(p1, q0, e)),
-                vmin(point_segment(q0, p0, d), point_segment(q1, p0, d)));
+  const B ends =
+      vmin(vmin(point_segment_sq(p0, q0, e, inv_ee), point_segment_sq(p1, q0, e, inv_ee)),
+           vmin(point_segment_sq(q0, p0, d, inv_dd), point_segment_sq(q1, p0, d, inv_dd)));
   const Vec3<B> r = sub(p0, q0);
   const B a = dot(d, d);
   const B b = dot(d, e);
@@ -87,8 +104,8 @@ inline B segment_segment(const Vec3<B>& p0, const Vec3<B>& d, const Vec3<B>& q0,
   const B inv = B(1.0) / vselect(proper, denom, B(1.0));
   const B s = clamp01((b * f - c * ee) * inv);
   const B t = clamp01((a * f - b * c) * inv);
-  const B cross = norm(sub(along(p0, s, d), along(q0, t, e)));
-  return vselect(proper, vmin(best, cross), best);
+  const Vec3<B> gap = sub(along(p0, s, d), along(q0, t, e));
+  return vsqrt(vselect(proper, vmin(ends, dot(gap, gap)), ends));
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -255,7 +272,7 @@ inline B hull_point_value(const Vec3<B>& p, const detail::PreparedGeom& g, const
   const double* er = edges + g.edge_begin * detail::kEdgeRecord;
   for (std::size_t k = 0; k < g.n_edges; ++k) {
     const double* r = er + k * detail::kEdgeRecord;
-    best = vmin(best, point_segment(p, splat<B>(r), splat<B>(r + 3)));
+    best = vmin(best, point_segment(p, splat<B>(r), splat<B>(r + 3), B(r[6])));
   }
   return vselect(inside, s, best);
 }
@@ -266,8 +283,9 @@ inline B hull_point_value(const Vec3<B>& p, const detail::PreparedGeom& g, const
 /// of the segment against a hull edge (a segment parallel to a face slides to one of those), so
 /// the distance is the least of those face distances and segment-to-edge distances.
 template <class B>
-inline B hull_segment_value(const Vec3<B>& p0, const Vec3<B>& d, const detail::PreparedGeom& g,
-                            const double* faces, const double* edges) {
+inline B hull_segment_value(const Vec3<B>& p0, const Vec3<B>& d, const B& inv_dd,
+                            const detail::PreparedGeom& g, const double* faces,
+                            const double* edges) {
   const B zero(0.0);
   const B one(1.0);
   const double* fr = faces + g.face_begin * detail::kFaceRecord;
@@ -299,7 +317,7 @@ inline B hull_segment_value(const Vec3<B>& p0, const Vec3<B>& d, const detail::P
   const double* er = edges + g.edge_begin * detail::kEdgeRecord;
   for (std::size_t k = 0; k < g.n_edges; ++k) {
     const double* r = er + k * detail::kEdgeRecord;
-    best = vmin(best, segment_segment(p0, d, splat<B>(r), splat<B>(r + 3)));
+    best = vmin(best, segment_segment(p0, d, inv_dd, splat<B>(r), splat<B>(r + 3), B(r[6])));
   }
   return vselect(meets, inner, best);
 }
@@ -313,7 +331,8 @@ struct Core {
   Vec3<B> p0;
   Vec3<B> d;
   bool segment = false;
-  int steps = 0;  // bisection halvings for this segment's length
+  double inv_dd = 0.0;  // 1 / |d|^2 (0 for a zero-length segment)
+  int steps = 0;        // bisection halvings for this segment's length
 };
 
 /// The core's signed value against geom g (the core in g's frame).
@@ -327,11 +346,14 @@ inline B core_value(const Core<B>& c, const detail::PreparedGeom& g, const doubl
       return c.segment ? segment_box_signed(c.p0, c.d, h) : point_box_signed(c.p0, h);
     }
     case ShapeType::sphere:
-      return (c.segment ? point_segment(origin, c.p0, c.d) : norm(c.p0)) - B(g.size[0]);
+      return (c.segment ? point_segment(origin, c.p0, c.d, B(c.inv_dd)) : norm(c.p0)) -
+             B(g.size[0]);
     case ShapeType::capsule: {
       const Vec3<B> a0{B(0.0), B(0.0), B(-g.size[1])};
       const Vec3<B> axis{B(0.0), B(0.0), B(2.0 * g.size[1])};
-      return (c.segment ? segment_segment(c.p0, c.d, a0, axis) : point_segment(c.p0, a0, axis)) -
+      const B inv_axis(0.25 / (g.size[1] * g.size[1]));
+      return (c.segment ? segment_segment(c.p0, c.d, B(c.inv_dd), a0, axis, inv_axis)
+                        : point_segment(c.p0, a0, axis, inv_axis)) -
              B(g.size[0]);
     }
     case ShapeType::cylinder: {
@@ -386,7 +408,7 @@ inline B core_value(const Core<B>& c, const detail::PreparedGeom& g, const doubl
                                    static_cast<const Vec3<B>*>(nullptr), static_cast<B*>(nullptr));
     }
     case ShapeType::convex:
-      return c.segment ? hull_segment_value(c.p0, c.d, g, faces, edges)
+      return c.segment ? hull_segment_value(c.p0, c.d, B(c.inv_dd), g, faces, edges)
                        : hull_point_value(c.p0, g, faces, edges);
   }
   return B(std::numeric_limits<double>::quiet_NaN());
@@ -406,6 +428,7 @@ inline Core<B> core_in_body(const Primitive& prim, const Frame<B>& f) {
     c.d = to_local_dir(f, axis);
     c.segment = true;
     c.steps = bisection_steps_for<B>(2.0 * a);
+    c.inv_dd = a > 0.0 ? 0.25 / (a * a) : 0.0;
   } else {
     c.p0 = to_local_point(f, splat<B>(prim.pos));
     c.d = Vec3<B>{B(0.0), B(0.0), B(0.0)};
@@ -435,10 +458,12 @@ template <class B>
 inline B axis_distance(const Core<B>& c, const detail::PreparedGeom& g) {
   const Vec3<B> a0 = splat<B>(g.axis0);
   if (g.axis[0] == 0.0 && g.axis[1] == 0.0 && g.axis[2] == 0.0) {
-    return c.segment ? point_segment(a0, c.p0, c.d) : norm(sub(c.p0, a0));
+    return c.segment ? point_segment(a0, c.p0, c.d, B(c.inv_dd)) : norm(sub(c.p0, a0));
   }
   const Vec3<B> axis = splat<B>(g.axis);
-  return c.segment ? segment_segment(c.p0, c.d, a0, axis) : point_segment(c.p0, a0, axis);
+  const B inv_axis(inverse_square<B>(g.axis));
+  return c.segment ? segment_segment(c.p0, c.d, B(c.inv_dd), a0, axis, inv_axis)
+                   : point_segment(c.p0, a0, axis, inv_axis);
 }
 
 /// One batch of poses: min over primitives and geoms. With q the distance from the core to a

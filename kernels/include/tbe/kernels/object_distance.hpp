@@ -71,7 +71,7 @@ struct PreparedGeom {
 };
 // Record sizes of ObjectShape::hull_faces() and hull_edges(), in doubles.
 inline constexpr std::size_t kFaceRecord = 16;  // n (3), d, then per edge k: m_k (3), c_k
-inline constexpr std::size_t kEdgeRecord = 6;   // start (3), end - start (3)
+inline constexpr std::size_t kEdgeRecord = 7;   // start (3), end - start (3), 1 / |end - start|^2
 }  // namespace detail
 
 // A validated object: its geoms and what the kernel derives from them once (hull faces, ...).
@@ -102,7 +102,7 @@ class ObjectShape {
   // A face record: unit outward normal n and offset d (n.x <= d inside), then for each of the
   // triangle's edges k the inward edge normal m_k = n x (v_{k+1} - v_k) and c_k = m_k . v_k
   // (x projects into the triangle iff m_k . x >= c_k for all k). An edge record: each
-  // undirected hull edge once.
+  // undirected hull edge once, with its inverse squared length.
   [[nodiscard]] std::span<const detail::PreparedGeom> prepared() const { return prepared_; }
   [[nodiscard]] std::span<const double> hull_faces() const { return hull_faces_; }
   [[nodiscard]] std::span<const double> hull_edges() const { return hull_edges_; }
