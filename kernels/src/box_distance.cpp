@@ -147,15 +147,7 @@ BoxDistanceArgs make_args(std::span<const Primitive> primitives,
   args.primitives = primitives.data();
   args.n_primitives = primitives.size();
   std::copy(half_size.begin(), half_size.end(), args.half);
-  args.x = boxes.x.data();
-  args.y = boxes.y.data();
-  args.z = boxes.z.data();
-  args.qw = boxes.qw.data();
-  args.qx = boxes.qx.data();
-  args.qy = boxes.qy.data();
-  args.qz = boxes.qz.data();
-  args.distance = distance.data();
-  args.n = n;
+  detail::set_pose_columns(args, boxes, distance);
   return args;
 }
 

@@ -24,7 +24,11 @@
 //    end where the slope there points inward, else found by bisection on the sign of the slope
 //    (a subgradient's component along the segment) for ceil(log2(L / 1e-12)) halvings; the
 //    value at the last midpoint is within L 2^-(k+1) <= 5e-13 m of the minimum (the distance is
-//    1-Lipschitz) and never below it (it is the value at a real point).
+//    1-Lipschitz) and never below it (it is the value at a real point). Only the slope's sign
+//    is needed: for the ellipsoid it comes from a short Newton solve warm-started at the previous
+//    point's root (the values at the ends and the last midpoint solve from t = 0). A cylinder
+//    needs no bisection where the segment's nearest approach to the axis line has |z| <= a and
+//    |xy| >= R: the signed distance is >= |xy| - R everywhere and equals it there.
 //  * Convex hull (point): inside, max over faces of n . p - d (<= 0); outside, the least distance
 //    to a triangle that p projects into or to a hull edge, which is the distance to the surface.
 //    Segment: clipped by every face plane, it meets the hull iff an interval remains (value
@@ -302,15 +306,7 @@ simd::ObjectDistanceArgs make_args(std::span<const Primitive> primitives, const 
   args.n_geoms = shape.prepared().size();
   args.faces = shape.hull_faces().data();
   args.edges = shape.hull_edges().data();
-  args.x = poses.x.data();
-  args.y = poses.y.data();
-  args.z = poses.z.data();
-  args.qw = poses.qw.data();
-  args.qx = poses.qx.data();
-  args.qy = poses.qy.data();
-  args.qz = poses.qz.data();
-  args.distance = distance.data();
-  args.n = n;
+  detail::set_pose_columns(args, poses, distance);
   return args;
 }
 

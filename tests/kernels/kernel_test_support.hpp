@@ -55,4 +55,30 @@ inline std::size_t uniform_index(std::mt19937_64& g, std::size_t lo, std::size_t
   return std::uniform_int_distribution<std::size_t>(lo, hi)(g);
 }
 
+/// A small 3-vector for the geometry oracles (independent of the kernels' code).
+struct V3 {
+  double x = 0.0, y = 0.0, z = 0.0;
+};
+inline V3 operator+(V3 a, V3 b) {
+  return {a.x + b.x, a.y + b.y, a.z + b.z};
+}
+inline V3 operator-(V3 a, V3 b) {
+  return {a.x - b.x, a.y - b.y, a.z - b.z};
+}
+inline V3 operator*(double s, V3 a) {
+  return {s * a.x, s * a.y, s * a.z};
+}
+inline double dot(V3 a, V3 b) {
+  return a.x * b.x + a.y * b.y + a.z * b.z;
+}
+inline V3 cross(V3 a, V3 b) {
+  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+}
+inline double norm(V3 a) {
+  return std::sqrt(dot(a, a));
+}
+inline double comp(V3 a, int i) {
+  return i == 0 ? a.x : (i == 1 ? a.y : a.z);
+}
+
 }  // namespace tbe::kernels::test

@@ -16,6 +16,7 @@
 
 #include <doctest/doctest.h>
 
+#include "kernels/kernel_test_support.hpp"
 #include "tbe/kernels/box_distance.hpp"
 
 namespace {
@@ -32,30 +33,11 @@ constexpr double kPi = 3.14159265358979323846;
 // ----------------------------------------------------------------------------------------------
 // Small test-local geometry (independent of the kernel's code)
 
-struct V3 {
-  double x = 0.0, y = 0.0, z = 0.0;
-};
-V3 operator+(V3 a, V3 b) {
-  return {a.x + b.x, a.y + b.y, a.z + b.z};
-}
-V3 operator-(V3 a, V3 b) {
-  return {a.x - b.x, a.y - b.y, a.z - b.z};
-}
-V3 operator*(double s, V3 a) {
-  return {s * a.x, s * a.y, s * a.z};
-}
-double dot(V3 a, V3 b) {
-  return a.x * b.x + a.y * b.y + a.z * b.z;
-}
-V3 cross(V3 a, V3 b) {
-  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
-}
-double norm(V3 a) {
-  return std::sqrt(dot(a, a));
-}
-double comp(V3 a, int i) {
-  return i == 0 ? a.x : (i == 1 ? a.y : a.z);
-}
+using tbe::kernels::test::comp;
+using tbe::kernels::test::cross;
+using tbe::kernels::test::dot;
+using tbe::kernels::test::norm;
+using tbe::kernels::test::V3;
 
 using Quat = std::array<double, 4>;  // w, x, y, z
 

@@ -40,27 +40,10 @@ namespace kt = tbe::kernels::test;
 // ----------------------------------------------------------------------------------------------
 // Test-local geometry (independent of the kernel's code)
 
-struct V3 {
-  double x = 0.0, y = 0.0, z = 0.0;
-};
-V3 operator+(V3 a, V3 b) {
-  return {a.x + b.x, a.y + b.y, a.z + b.z};
-}
-V3 operator-(V3 a, V3 b) {
-  return {a.x - b.x, a.y - b.y, a.z - b.z};
-}
-V3 operator*(double s, V3 a) {
-  return {s * a.x, s * a.y, s * a.z};
-}
-double dot(V3 a, V3 b) {
-  return a.x * b.x + a.y * b.y + a.z * b.z;
-}
-V3 cross(V3 a, V3 b) {
-  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
-}
-double norm(V3 a) {
-  return std::sqrt(dot(a, a));
-}
+using tbe::kernels::test::cross;
+using tbe::kernels::test::dot;
+using tbe::kernels::test::norm;
+using tbe::kernels::test::V3;
 
 using Quat = std::array<double, 4>;  // w, x, y, z
 
