@@ -8,6 +8,11 @@
 // (the planner's near-contact regime; far boxes are culled and cheaper). Counters: items/s = boxes
 // per second. Compare the SIMD and scalar rows of one run (same machine, same data); with
 // --benchmark_repetitions=N the "min" rows are the least disturbed by other load.
+//
+// BM_ObjectDistance (issue 34): the same panda hand side and poses against objects of every other
+// geom type (object_distance), each about the box's size: a standing cylinder, a sphere, a
+// capsule, an ellipsoid, a wedge (a convex mesh of 6 points), a 40-point random hull, a box off
+// its body origin (the object kernel's box path), and a bottle of two cylinders (a union).
 
 #include <algorithm>
 #include <array>
@@ -27,12 +32,16 @@
 #include "tbe/engine/rollouts/rollout_pool.hpp"
 #include "tbe/engine/task/scenario.hpp"
 #include "tbe/kernels/box_distance.hpp"
+#include "tbe/kernels/object_distance.hpp"
 
 namespace {
 
 using tbe::kernels::Isa;
+using tbe::kernels::ObjectGeom;
+using tbe::kernels::ObjectShape;
 using tbe::kernels::Primitive;
 using tbe::kernels::PrimitiveType;
+using tbe::kernels::ShapeType;
 
 struct HandSide {
   std::vector<Primitive> primitives;
@@ -129,12 +138,12 @@ Poses poses_near(const HandSide& h, std::size_t n) {
   return p;
 }
 
-void BM_BoxDistance(benchmark::State& state, Isa isa, bool mixed) {
-  const HandSide& h = hand_side(mixed);
+// Runs kernel(poses, out) over distinct pose sets near the hand side h, cycled through, about
+// 2^14 poses in all: the kernel never sees the same data twice in a row in the planner, and
+// repeating one small set would let the branch predictor learn the scalar path's branches.
+template <class Kernel>
+void run_poses(benchmark::State& state, Isa isa, const HandSide& h, const Kernel& kernel) {
   const auto n = static_cast<std::size_t>(state.range(0));
-  // Distinct pose sets, cycled through, about 2^14 boxes in all: the kernel never sees the same
-  // data twice in a row in the planner, and repeating one small set would let the branch
-  // predictor learn the scalar path's branches.
   const std::size_t n_sets = std::max<std::size_t>(1, 16384 / std::max<std::size_t>(n, 1));
   const Poses p = poses_near(h, n * n_sets);
   std::vector<tbe::kernels::BoxPoses> views;
@@ -148,7 +157,7 @@ void BM_BoxDistance(benchmark::State& state, Isa isa, bool mixed) {
   std::vector<double> out(n);
   std::size_t k = 0;
   for (auto _ : state) {
-    tbe::kernels::box_distance(h.primitives, h.half, views[k], out, isa);
+    kernel(views[k], out);
     benchmark::DoNotOptimize(out.data());
     benchmark::ClobberMemory();
     k = k + 1 == n_sets ? 0 : k + 1;
@@ -160,6 +169,61 @@ void BM_BoxDistance(benchmark::State& state, Isa isa, bool mixed) {
                  ", " + std::to_string(h.primitives.size()) + " primitives");
 }
 
+void BM_BoxDistance(benchmark::State& state, Isa isa, bool mixed) {
+  const HandSide& h = hand_side(mixed);
+  run_poses(state, isa, h, [&](const tbe::kernels::BoxPoses& poses, std::vector<double>& out) {
+    tbe::kernels::box_distance(h.primitives, h.half, poses, out, isa);
+  });
+}
+
+ObjectGeom geom(ShapeType type, std::array<double, 3> size, std::array<double, 3> pos = {}) {
+  ObjectGeom g;
+  g.type = type;
+  g.size = size;
+  g.pos = pos;
+  return g;
+}
+
+// The objects of the BM_ObjectDistance rows, by name.
+std::vector<std::pair<std::string, ObjectShape>> bench_objects() {
+  std::vector<std::pair<std::string, ObjectShape>> out;
+  const auto add = [&out](const char* name, std::vector<ObjectGeom> geoms) {
+    out.emplace_back(name, ObjectShape(std::move(geoms)));
+  };
+  add("cylinder", {geom(ShapeType::cylinder, {0.03, 0.06, 0.0})});
+  add("sphere", {geom(ShapeType::sphere, {0.04, 0.0, 0.0})});
+  add("capsule", {geom(ShapeType::capsule, {0.03, 0.04, 0.0})});
+  add("ellipsoid", {geom(ShapeType::ellipsoid, {0.05, 0.03, 0.04})});
+  ObjectGeom wedge = geom(ShapeType::convex, {});
+  for (const double z : {-0.03, 0.03}) {
+    wedge.vertices.insert(wedge.vertices.end(),
+                          {-0.05, -0.025, z, 0.05, -0.025, z, -0.05, 0.025, z});
+  }
+  add("wedge", {wedge});
+  ObjectGeom cloud = geom(ShapeType::convex, {});
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(-0.04, 0.04);
+  for (int i = 0; i < 40; ++i) {
+    cloud.vertices.insert(cloud.vertices.end(), {u(rng), u(rng), u(rng)});
+  }
+  add("hull40", {cloud});
+  add("box_offset", {geom(ShapeType::box, {0.05, 0.025, 0.03}, {0.0, 0.0, 0.01})});
+  add("bottle", {geom(ShapeType::cylinder, {0.035, 0.06, 0.0}),
+                 geom(ShapeType::cylinder, {0.012, 0.03, 0.0}, {0.0, 0.0, 0.09})});
+  return out;
+}
+
+void BM_ObjectDistance(benchmark::State& state, Isa isa, const ObjectShape& shape) {
+  const HandSide& h = hand_side(false);
+  run_poses(state, isa, h, [&](const tbe::kernels::ObjectPoses& poses, std::vector<double>& out) {
+    tbe::kernels::object_distance(h.primitives, shape, poses, out, isa);
+  });
+}
+
+double min_of(const std::vector<double>& v) {
+  return *std::min_element(v.begin(), v.end());
+}
+
 // Rows: scalar, the dispatched SIMD set ("simd"), and each compiled SIMD set this CPU runs;
 // each with a "min" statistic over repetitions (robust on a shared machine).
 const bool registered = [] {
@@ -167,6 +231,21 @@ const bool registered = [] {
   for (Isa isa : tbe::kernels::compiled_simd_isas()) {
     if (tbe::kernels::isa_available(isa)) {
       paths.emplace_back(tbe::kernels::isa_name(isa), isa);
+    }
+  }
+  static const std::vector<std::pair<std::string, ObjectShape>> objects = bench_objects();
+  for (const auto& [object, shape] : objects) {
+    // Scalar and the dispatched set only: the per-set rows are the box's.
+    for (const auto& [name, isa] : {paths[0], paths[1]}) {
+      const std::string label = "BM_ObjectDistance/" + object + "_" + name;
+      benchmark::RegisterBenchmark(label.c_str(),
+                                   [isa = isa, &shape = shape](benchmark::State& state) {
+                                     BM_ObjectDistance(state, isa, shape);
+                                   })
+          ->Arg(15)
+          ->Arg(100)
+          ->Arg(1000)
+          ->ComputeStatistics("min", min_of);
     }
   }
   for (bool mixed : {false, true}) {
@@ -179,9 +258,7 @@ const bool registered = [] {
           ->Arg(15)
           ->Arg(100)
           ->Arg(1000)
-          ->ComputeStatistics("min", [](const std::vector<double>& v) {
-            return *std::min_element(v.begin(), v.end());
-          });
+          ->ComputeStatistics("min", min_of);
     }
   }
   return true;
