@@ -9,6 +9,9 @@
 //
 // A robot primitive is a sphere or a capsule (every geom of the shipped robots is one); a robot
 // box primitive is accepted only against an object that is a single centred box (the box kernel).
+// How each geom type is computed and why it is exact: kernels/src/object_distance.cpp and
+// docs/design.md. Outside the box kernel's case, the scalar reference and the SIMD kernel run the
+// same steps on every pose and give the same bits.
 //
 // Sign convention (as tbe::kernels::box_distance): positive = separated, the exact Euclidean
 // distance in m (to floating-point rounding and, for the iterative shapes, to 1e-10 m); 0 or
@@ -77,9 +80,11 @@ inline constexpr std::size_t kEdgeRecord = 7;   // start (3), end - start (3), 1
 // A validated object: its geoms and what the kernel derives from them once (hull faces, ...).
 class ObjectShape {
  public:
-  // Throws std::invalid_argument naming the geom and the reason: no geoms, a size that is not
-  // finite and > 0 where the type uses it, a non-unit or non-finite quaternion (to 1e-6), a convex
-  // geom with fewer than 4 points or whose points are coplanar.
+  // Throws std::invalid_argument naming the geom and the reason: no geoms, an unknown type, a
+  // size that is not finite and > 0 where the type uses it, a position that is not finite, a
+  // non-unit or non-finite quaternion (to 1e-6), a convex geom whose vertices are not 3 finite
+  // coordinates per point, with fewer than 4 points, or whose points are collinear or coplanar.
+  // Message: "ObjectShape: geom I (TYPE): REASON", one line.
   explicit ObjectShape(std::vector<ObjectGeom> geoms);
   // A single box of these half sizes at the body origin, identity orientation.
   static ObjectShape box(const std::array<double, 3>& half_size);
@@ -90,11 +95,12 @@ class ObjectShape {
   // The half sizes of that box (single_centred_box() only).
   [[nodiscard]] std::array<double, 3> box_half_size() const;
 
-  // A convex geom's hull in its geom frame: outward face planes n.x <= d and triangles.
+  // A convex geom's hull in its geom frame: outward face planes n.x <= d and triangles. Only
+  // the points that are hull vertices are kept (points inside or on a face are dropped).
   struct Hull {
     std::vector<double> vertices;  // (3 V) the hull's vertices
     std::vector<int> triangles;    // (3 T) vertex indices, counter-clockwise seen from outside
-    std::vector<double> planes;    // (4 F) unit outward normal and offset of each face
+    std::vector<double> planes;    // (4 T) unit outward normal and offset, one per triangle
   };
   [[nodiscard]] const std::vector<Hull>& hulls() const { return hulls_; }
 
