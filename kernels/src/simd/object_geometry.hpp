@@ -187,11 +187,14 @@ inline B ellipsoid_value(const Vec3<B>& p, const double* a, double a_min, B& t, 
 }
 
 /// min over t in [0, 1] of a convex point value along p0 + t d: the least of the value at both
-/// ends and, where the slope changes sign inside, the value at the end of a bisection on the
-/// slope's sign, run for `steps` halvings (lockstep across lanes). probe(p, value) returns the
-/// slope at p and, when value is not null, stores the exact value there.
-template <class B, class Probe>
-inline B minimise_along(const Vec3<B>& p0, const Vec3<B>& d, int steps, const Probe& probe) {
+/// ends and, where the slope changes sign inside, the value at the middle of a bracket of the
+/// slope's sign change after `halvings` halvings of it (lockstep across lanes). Quarters: each
+/// step probes the bracket's three quarter points (independent probes, which a cheap probe
+/// overlaps) and keeps the quarter where the slope first rises, two halvings per step; otherwise
+/// one midpoint per step (for a probe that warm-starts from the previous one). probe(p, value)
+/// returns the slope at p and, when value is not null, stores the exact value there.
+template <bool Quarters, class B, class Probe>
+inline B minimise_along(const Vec3<B>& p0, const Vec3<B>& d, int halvings, const Probe& probe) {
   const B zero(0.0);
   B f0 = zero;
   B f1 = zero;
@@ -205,11 +208,28 @@ inline B minimise_along(const Vec3<B>& p0, const Vec3<B>& d, int steps, const Pr
   B lo = zero;
   B hi(1.0);
   const B half(0.5);
-  for (int k = 0; k < steps; ++k) {
-    const B mid = (lo + hi) * half;
-    const auto rising = probe(along(p0, mid, d), static_cast<B*>(nullptr)) > zero;
-    hi = vselect(rising, mid, hi);
-    lo = vselect(rising, lo, mid);
+  if constexpr (Quarters) {
+    const B quarter(0.25);
+    const B three_quarters(0.75);
+    for (int k = 0; k < halvings; k += 2) {
+      const B w = hi - lo;
+      const B m1 = lo + quarter * w;
+      const B m2 = lo + half * w;
+      const B m3 = lo + three_quarters * w;
+      const auto r1 = probe(along(p0, m1, d), static_cast<B*>(nullptr)) > zero;
+      const auto r2 = probe(along(p0, m2, d), static_cast<B*>(nullptr)) > zero;
+      const auto r3 = probe(along(p0, m3, d), static_cast<B*>(nullptr)) > zero;
+      const B new_lo = vselect(r1, lo, vselect(r2, m1, vselect(r3, m2, m3)));
+      hi = vselect(r1, m1, vselect(r2, m2, vselect(r3, m3, hi)));
+      lo = new_lo;
+    }
+  } else {
+    for (int k = 0; k < halvings; ++k) {
+      const B mid = (lo + hi) * half;
+      const auto rising = probe(along(p0, mid, d), static_cast<B*>(nullptr)) > zero;
+      hi = vselect(rising, mid, hi);
+      lo = vselect(rising, lo, mid);
+    }
   }
   B inner = zero;
   probe(along(p0, (lo + hi) * half, d), &inner);
@@ -382,7 +402,7 @@ inline B core_value(const Core<B>& c, const detail::PreparedGeom& g, const doubl
         }
         return slope;
       };
-      return vselect(side, rs - radius, minimise_along(c.p0, c.d, c.steps, probe));
+      return vselect(side, rs - radius, minimise_along<true>(c.p0, c.d, c.steps, probe));
     }
     case ShapeType::ellipsoid: {
       const double a_min = g.size[0] < g.size[1] ? (g.size[0] < g.size[2] ? g.size[0] : g.size[2])
@@ -403,7 +423,7 @@ inline B core_value(const Core<B>& c, const detail::PreparedGeom& g, const doubl
       };
       B t(0.0);
       return c.segment
-                 ? minimise_along(c.p0, c.d, c.steps, probe)
+                 ? minimise_along<false>(c.p0, c.d, c.steps, probe)
                  : ellipsoid_value(c.p0, g.size, a_min, t, kEllipsoidNewtonSteps,
                                    static_cast<const Vec3<B>*>(nullptr), static_cast<B*>(nullptr));
     }
