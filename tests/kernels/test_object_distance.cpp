@@ -1,9 +1,9 @@
 // Robot primitives to an object of geoms (issue 34): the SIMD kernel against the scalar reference
 // on every instruction set this CPU has, both against an independent oracle written here (closest
 // point projections: box and cylinder by clamping, ellipsoid by bisection on the Lagrange
-// equation, hull by Ericson's closest point on each triangle; segments by golden section), the
-// sign at near-touching radii, the box kernel's own bits for a centred box, the hull's structure,
-// and the argument checks.
+// equation, hull by Ericson's closest point on each triangle; segments by golden section) and
+// dense sampling of both surfaces, the sign at near-touching radii, the box kernel's own bits for a
+// centred box, the hull's structure, and the argument checks.
 
 #include <algorithm>
 #include <array>
@@ -367,6 +367,137 @@ TEST_CASE("object_distance: every shape against the independent oracle") {
     CHECK(meeting > 20);
   }
   g_hull = nullptr;
+}
+
+// Dense points on the surface of geom g (its frame), about `step` apart.
+std::vector<V3> surface_samples(const ObjectGeom& g, const ObjectShape& shape, double step) {
+  std::vector<V3> out;
+  const double pi = 3.14159265358979323846;
+  const auto grid = [step](double length) { return std::max(2, static_cast<int>(length / step)); };
+  const auto fibonacci = [&](int n, const auto& emit) {
+    for (int i = 0; i < n; ++i) {
+      const double z = 1.0 - 2.0 * (i + 0.5) / n;
+      const double r = std::sqrt(1.0 - z * z);
+      const double a = pi * (3.0 - std::sqrt(5.0)) * i;
+      emit(V3{r * std::cos(a), r * std::sin(a), z});
+    }
+  };
+  const double* sz = g.size.data();
+  switch (g.type) {
+    case ShapeType::box:
+      for (int axis = 0; axis < 3; ++axis) {
+        const int u = (axis + 1) % 3, v = (axis + 2) % 3;
+        const int nu = grid(2 * sz[u]), nv = grid(2 * sz[v]);
+        for (const double side : {-1.0, 1.0}) {
+          for (int i = 0; i <= nu; ++i) {
+            for (int j = 0; j <= nv; ++j) {
+              double c[3];
+              c[axis] = side * sz[axis];
+              c[u] = -sz[u] + 2 * sz[u] * i / nu;
+              c[v] = -sz[v] + 2 * sz[v] * j / nv;
+              out.push_back({c[0], c[1], c[2]});
+            }
+          }
+        }
+      }
+      break;
+    case ShapeType::sphere:
+    case ShapeType::ellipsoid: {
+      const V3 a = g.type == ShapeType::sphere ? V3{sz[0], sz[0], sz[0]} : V3{sz[0], sz[1], sz[2]};
+      const double big = std::max({a.x, a.y, a.z});
+      fibonacci(4 * grid(pi * big) * grid(pi * big), [&](V3 q) {
+        out.push_back({a.x * q.x, a.y * q.y, a.z * q.z});
+      });
+      break;
+    }
+    case ShapeType::capsule:
+    case ShapeType::cylinder: {
+      const int na = grid(2 * pi * sz[0]), nz = grid(2 * sz[1]);
+      for (int i = 0; i < na; ++i) {
+        const double a = 2 * pi * i / na;
+        for (int j = 0; j <= nz; ++j) {
+          out.push_back({sz[0] * std::cos(a), sz[0] * std::sin(a), -sz[1] + 2 * sz[1] * j / nz});
+        }
+      }
+      if (g.type == ShapeType::capsule) {
+        fibonacci(4 * grid(pi * sz[0]) * grid(pi * sz[0]), [&](V3 q) {
+          out.push_back({sz[0] * q.x, sz[0] * q.y, sz[0] * q.z + (q.z > 0 ? sz[1] : -sz[1])});
+        });
+      } else {
+        const int nr = grid(sz[0]);
+        for (const double side : {-1.0, 1.0}) {
+          for (int k = 1; k <= nr; ++k) {
+            const double r = sz[0] * k / nr;
+            const int nk = grid(2 * pi * r);
+            for (int i = 0; i < nk; ++i) {
+              const double a = 2 * pi * i / nk;
+              out.push_back({r * std::cos(a), r * std::sin(a), side * sz[1]});
+            }
+          }
+        }
+      }
+      break;
+    }
+    case ShapeType::convex: {
+      const ObjectShape::Hull& h = shape.hulls()[0];
+      const auto vert = [&](int i) {
+        const std::size_t k = 3 * static_cast<std::size_t>(i);
+        return V3{h.vertices[k], h.vertices[k + 1], h.vertices[k + 2]};
+      };
+      for (std::size_t t = 0; t + 2 < h.triangles.size(); t += 3) {
+        const V3 a = vert(h.triangles[t]), b = vert(h.triangles[t + 1]),
+                 c = vert(h.triangles[t + 2]);
+        const int n = grid(std::max({norm(b - a), norm(c - a), norm(c - b)}));
+        for (int i = 0; i <= n; ++i) {
+          for (int j = 0; i + j <= n; ++j) {
+            out.push_back(a + (static_cast<double>(i) / n) * (b - a) +
+                          (static_cast<double>(j) / n) * (c - a));
+          }
+        }
+      }
+      break;
+    }
+  }
+  return out;
+}
+
+TEST_CASE("object_distance: every shape against dense sampling of both surfaces") {
+  // The least distance between ~1 mm samples of the core and of the geom's surface is a real
+  // pair's distance (never below the kernel's) and within the samples' spacing of the truth.
+  auto g = kt::rng(37);
+  const double step = 1e-3;
+  for (const ShapeType type : kTypes) {
+    INFO("shape " << type_name(type));
+    int tested = 0;
+    for (int trial = 0; trial < 24; ++trial) {
+      const ObjectGeom geom = random_geom(g, type, true);
+      const ObjectShape shape({geom});
+      const std::vector<V3> surface = surface_samples(geom, shape, step);
+      Primitive prim = random_primitive(g, trial % 2 == 0);
+      prim.size[0] = 0.0;
+      const Poses one = random_poses(g, 1, 0.08);
+      const double kernel = run({&prim, 1}, shape, one, Isa::best)[0];
+      if (!(kernel > 2e-3)) continue;  // separated: both surfaces are the boundaries
+      ++tested;
+      const CoreW core = core_of(prim);
+      const Quat gq{geom.quat[0], geom.quat[1], geom.quat[2], geom.quat[3]};
+      const V3 gpos{geom.pos[0], geom.pos[1], geom.pos[2]};
+      const auto local = [&](V3 w) {
+        return unrotate(gq, unrotate(one.quat(0), w - one.pos(0)) - gpos);
+      };
+      const V3 a = local(core.a), b = local(core.b);
+      const int n_core = std::max(1, static_cast<int>(norm(b - a) / step));
+      double sampled = std::numeric_limits<double>::infinity();
+      for (int i = 0; i <= n_core; ++i) {
+        const V3 p = a + (static_cast<double>(i) / n_core) * (b - a);
+        for (const V3& q : surface) sampled = std::min(sampled, norm(p - q));
+      }
+      INFO("trial " << trial << " kernel " << kernel << " sampled " << sampled);
+      CHECK(sampled >= kernel - 1e-12);
+      CHECK(sampled - kernel <= 1.5e-3);
+    }
+    CHECK(tested >= 8);
+  }
 }
 
 TEST_CASE("object_distance: ellipsoids of extreme aspect against the oracle") {
