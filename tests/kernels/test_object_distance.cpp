@@ -2,8 +2,8 @@
 // on every instruction set this CPU has, both against an independent oracle written here (closest
 // point projections: box and cylinder by clamping, ellipsoid by bisection on the Lagrange
 // equation, hull by Ericson's closest point on each triangle; segments by golden section) and
-// dense sampling of both surfaces, the sign at near-touching radii, the box kernel's own bits for a
-// centred box, the hull's structure, and the argument checks.
+// against dense sampling of both surfaces; the sign at near-touching radii, the box kernel's own
+// bits for a centred box, the hull's structure, and the argument checks.
 
 #include <algorithm>
 #include <array>
