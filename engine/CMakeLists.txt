@@ -7,6 +7,7 @@
 # layer fails the build.
 set(TBE_ENGINE_MUJOCO_FREE_SOURCES
     src/core/belief.cpp
+    src/core/object_geometry.cpp
     src/core/joint_state.cpp
     src/core/joint_trajectory.cpp
     src/core/world_model.cpp
