@@ -231,15 +231,24 @@ NarrowestWidth narrowest_width(const kernels::ObjectShape& shape, const Pose& po
   constexpr int kSpread = 2 * kFootprintSamples;
   for (int k = 0; k < kSpread; ++k) angles.push_back(pi * k / kSpread);
   std::sort(angles.begin(), angles.end());
-  double best = angles.front(), best_w = width(best), widest = best_w;
-  for (const double a : angles) {
-    const double w = width(a);
-    if (w < best_w) best = a, best_w = w;
-    widest = std::max(widest, w);
+  std::vector<double> widths;
+  for (const double a : angles) widths.push_back(width(a));
+  const double best_w0 = *std::min_element(widths.begin(), widths.end());
+  const double widest = *std::max_element(widths.begin(), widths.end());
+  // Ties (a square's two sides): the direction turned least from the pose's x axis, so that the
+  // choice turns with the body.
+  const double yaw = yaw_of(pose.quat);
+  const auto from_x = [&](double a) { return a - yaw - pi * std::floor((a - yaw) / pi); };
+  double best = 0, best_w = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < angles.size(); ++i) {
+    if (widths[i] > best_w0 + 1e-12) continue;
+    if (best_w == std::numeric_limits<double>::infinity() ||
+        from_x(angles[i]) < from_x(best) - 1e-9) {
+      best = angles[i], best_w = widths[i];
+    }
   }
   NarrowestWidth out;
-  if (widest - best_w <= 1e-9) {
-    const double yaw = yaw_of(pose.quat);
+  if (widest - best_w0 <= 1e-9) {
     out.width = best_w;
     out.direction = {-std::sin(yaw), std::cos(yaw)};
     out.round = true;

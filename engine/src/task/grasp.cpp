@@ -2,11 +2,16 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <limits>
 #include <span>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "tbe/engine/core/angles.hpp"
 #include "tbe/engine/core/errors.hpp"
+#include "tbe/engine/core/object_geometry.hpp"
 
 namespace tbe {
 namespace {
@@ -103,6 +108,197 @@ bool succeeds_on(const Pose& est, const Pose& p, const std::array<double, 3>& ha
   return true;
 }
 
+// ---- Any rigid object (issue 34). ----
+
+// The object's footprint at one orientation, its body origin at the plane's origin: the
+// particles whose orientation is a turn of this one about the vertical share it, turned.
+struct Outline {
+  std::array<double, 4> quat{};
+  std::vector<Point2> poly;
+  Point2 across{};  // the closing direction: across the narrowest width
+  Point2 along{};   // the long axis: across turned a quarter turn
+  Point2 centre{};  // the grasp point: the centre of the extent across and along
+  bool round = false;
+  bool half_turn = false;          // the footprint looks the same turned by pi about the origin
+  double lowest = 0, highest = 0;  // m, z relative to the body origin
+};
+
+Outline outline_at(const kernels::ObjectShape& shape, const std::array<double, 4>& quat) {
+  Outline o;
+  o.quat = quat;
+  const Pose at{{0, 0, 0}, quat};
+  o.poly = footprint(shape, at);
+  const NarrowestWidth n = narrowest_width(shape, at);
+  o.across = n.direction;
+  o.along = {-n.direction[1], n.direction[0]};
+  o.round = n.round;
+  const auto mid = [&](const Point2& u) {
+    return 0.5 * (horizontal_support(shape, at, u) - horizontal_support(shape, at, {-u[0], -u[1]}));
+  };
+  const double ca = mid(o.across), cm = mid(o.along);
+  o.centre = {ca * o.across[0] + cm * o.along[0], ca * o.across[1] + cm * o.along[1]};
+  o.half_turn = std::all_of(o.poly.begin(), o.poly.end(), [&](const Point2& v) {
+    return polygon_distance(o.poly, {-v[0], -v[1]}) <= 1e-9;
+  });
+  const VerticalExtent v = vertical_extent(shape, at);
+  o.lowest = v.lowest;
+  o.highest = v.highest;
+  return o;
+}
+
+Point2 turned(double yaw, const Point2& v) {
+  const double c = std::cos(yaw), s = std::sin(yaw);
+  return {c * v[0] - s * v[1], s * v[0] + c * v[1]};
+}
+
+// The grasp planned on an estimate whose orientation is `o`'s turned by `yaw`: the closing line
+// (a point and a unit direction, world xy) and the tcp height.
+struct Line {
+  Point2 point{};
+  Point2 dir{};
+  double z = 0;
+};
+
+Line grasp_line(const Outline& o, double yaw, const Pose& est, const GraspConfig& g) {
+  const Point2 c = turned(yaw, o.centre);
+  const double middle = est.pos[2] + 0.5 * (o.lowest + o.highest);
+  const double floor = est.pos[2] + o.lowest + g.finger_depth + g.support_clearance;
+  return {{est.pos[0] + c[0], est.pos[1] + c[1]},
+          turned(yaw, o.across),
+          std::max(middle + g.grasp_height, floor)};
+}
+
+double dot2(const Point2& a, const Point2& b) {
+  return a[0] * b[0] + a[1] * b[1];
+}
+
+// Whether the grasp along `line` succeeds on a particle at `p` whose orientation is `o`'s turned
+// by `yaw`: the checks of grasp.hpp in the frame of `o`'s footprint.
+bool line_succeeds_on(const Line& line, const Outline& o, double yaw, const Pose& p,
+                      const GraspConfig& g) {
+  const Point2 c = turned(-yaw, {line.point[0] - p.pos[0], line.point[1] - p.pos[1]});
+  const Point2 a = turned(-yaw, line.dir);
+  if (!o.round) {
+    const double d = std::atan2(o.across[0] * a[1] - o.across[1] * a[0], dot2(o.across, a));
+    if (std::abs(wrap_half_turn(d)) > g.yaw_tolerance) return false;
+  }
+  const double reach = 0.5 * g.open_width + g.finger_radius;
+  for (const double side : {-1.0, 1.0}) {
+    const double d =
+        polygon_distance(o.poly, {c[0] + side * reach * a[0], c[1] + side * reach * a[1]});
+    if (d == 0 || d < g.finger_radius + g.lateral_margin) return false;
+  }
+  // Where the line c + t a lies in the footprint (each edge's half-plane, Cyrus-Beck).
+  double t0 = -std::numeric_limits<double>::infinity(), t1 = -t0;
+  const std::size_t n = o.poly.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    const Point2& u = o.poly[i];
+    const Point2& v = o.poly[(i + 1) % n];
+    const Point2 normal{v[1] - u[1], u[0] - v[0]};  // outward, counter-clockwise polygon
+    const double off = dot2(normal, {c[0] - u[0], c[1] - u[1]}), rate = dot2(normal, a);
+    if (rate == 0) {
+      if (off > 0) return false;
+    } else if (rate > 0) {
+      t1 = std::min(t1, -off / rate);
+    } else {
+      t0 = std::max(t0, -off / rate);
+    }
+  }
+  if (!(t0 <= t1) || std::abs(t0) >= reach || std::abs(t1) >= reach) return false;
+  const Point2 m = o.round ? Point2{-a[1], a[0]} : o.along;
+  const double lo = -polygon_support(o.poly, {-m[0], -m[1]}), hi = polygon_support(o.poly, m);
+  for (const double t : {t0, t1}) {
+    const double s = dot2(m, {c[0] + t * a[0], c[1] + t * a[1]});
+    if (s < lo + g.end_margin || s > hi - g.end_margin) return false;
+  }
+  return true;
+}
+
+// Every particle's outline (shared by those whose orientations are turns of one another) and
+// its turn from it.
+struct ParticleOutlines {
+  std::vector<Outline> outlines;
+  std::vector<std::size_t> which;
+  std::vector<double> yaw;
+};
+
+// The outline `p`'s orientation is a turn of (made if none is) and the turn.
+std::pair<std::size_t, double> outline_of(std::vector<Outline>& outlines,
+                                          const kernels::ObjectShape& shape,
+                                          const std::array<double, 4>& quat) {
+  for (std::size_t k = 0; k < outlines.size(); ++k) {
+    const PlanarTurn t = planar_turn(outlines[k].quat, quat);
+    if (t.planar) return {k, t.yaw};
+  }
+  outlines.push_back(outline_at(shape, quat));
+  return {outlines.size() - 1, 0.0};
+}
+
+ParticleOutlines particle_outlines(const Belief& b, const kernels::ObjectShape& shape) {
+  ParticleOutlines po;
+  for (std::size_t i = 0; i < b.size(); ++i) {
+    const auto [k, yaw] = outline_of(po.outlines, shape, b.pose(i).quat);
+    po.which.push_back(k);
+    po.yaw.push_back(yaw);
+  }
+  return po;
+}
+
+// The object's local_mean: yaws relative to particle c's orientation.
+Pose object_local_mean(const Belief& b, std::span<const double> w, std::size_t c, bool half_turn) {
+  const Pose pc = b.pose(c);
+  double sw = 0, mx = 0, my = 0, mz = 0, dyaw = 0;
+  for (std::size_t i = 0; i < b.size(); ++i) {
+    const double dx = b.x[i] - b.x[c], dy = b.y[i] - b.y[c];
+    const double turn = planar_turn(pc.quat, b.pose(i).quat).yaw;
+    const double e = half_turn ? wrap_half_turn(turn) : turn;
+    if (dx * dx + dy * dy > 0.03 * 0.03 || std::abs(e) > 0.3) continue;
+    sw += w[i];
+    mx += w[i] * b.x[i];
+    my += w[i] * b.y[i];
+    mz += w[i] * b.z[i];
+    dyaw += w[i] * e;
+  }
+  if (!(sw > 0)) return pc;
+  return {{mx / sw, my / sw, mz / sw}, with_yaw(dyaw / sw, pc.quat)};
+}
+
+// The box overloads' path: one box geom at the body origin, unturned, its long side along x
+// (ObjectShape::single_centred_box with h[0] >= h[1]). Its half sizes, or none.
+const std::array<double, 3>* box_path(const kernels::ObjectShape& s) {
+  const auto geoms = s.geoms();
+  if (geoms.size() != 1) return nullptr;
+  const kernels::ObjectGeom& g = geoms[0];
+  const bool centred = g.type == kernels::ShapeType::box && g.pos == std::array<double, 3>{} &&
+                       g.quat == std::array<double, 4>{1, 0, 0, 0};
+  return centred && g.size[0] >= g.size[1] ? &g.size : nullptr;
+}
+
+GraspEstimate object_estimate(const Belief& b, const kernels::ObjectShape& shape,
+                              const GraspConfig& g, const std::string& fn) {
+  if (const auto* half = box_path(shape)) return estimate(b, *half, g, fn);
+  if (b.size() == 0) throw InputError(fn + ": the belief is empty");
+  validate(b, fn + ": belief");
+  const auto w = b.weights();
+  ParticleOutlines po = particle_outlines(b, shape);
+  constexpr std::size_t kMaxCentres = 200;
+  const std::size_t stride = (b.size() + kMaxCentres - 1) / kMaxCentres;
+  const bool half_turn = po.outlines[0].half_turn;
+  GraspEstimate best{object_local_mean(b, w, 0, half_turn), -1.0};
+  for (std::size_t c = 0; c < b.size(); c += stride) {
+    const Pose est = object_local_mean(b, w, c, half_turn);
+    const auto [k, yaw] = outline_of(po.outlines, shape, est.quat);
+    const Line line = grasp_line(po.outlines[k], yaw, est, g);
+    double p = 0;
+    for (std::size_t i = 0; i < b.size(); ++i) {
+      if (line_succeeds_on(line, po.outlines[po.which[i]], po.yaw[i], b.pose(i), g)) p += w[i];
+    }
+    p = std::clamp(p, 0.0, 1.0);
+    if (p > best.probability) best = {est, p};
+  }
+  return best;
+}
+
 }  // namespace
 
 GraspEstimate grasp_estimate(const Belief& b, const std::array<double, 3>& half,
@@ -121,6 +317,57 @@ bool grasp_succeeds_on(const Pose& est, const Pose& p, const std::array<double, 
 double grasp_success_probability(const Belief& b, const std::array<double, 3>& half,
                                  const GraspConfig& g) {
   return estimate(b, half, g, "grasp_success_probability").probability;
+}
+
+GraspEstimate grasp_estimate(const Belief& b, const kernels::ObjectShape& object,
+                             const GraspConfig& g) {
+  return object_estimate(b, object, g, "grasp_estimate");
+}
+
+bool grasp_succeeds_on(const Pose& est, const Pose& p, const kernels::ObjectShape& object,
+                       const GraspConfig& g) {
+  validate(est, "grasp_succeeds_on: estimate");
+  validate(p, "grasp_succeeds_on: particle");
+  if (const auto* half = box_path(object)) return succeeds_on(est, p, *half, g);
+  std::vector<Outline> outlines{outline_at(object, est.quat)};
+  const Line line = grasp_line(outlines[0], 0.0, est, g);
+  const auto [k, yaw] = outline_of(outlines, object, p.quat);
+  return line_succeeds_on(line, outlines[k], yaw, p, g);
+}
+
+double grasp_success_probability(const Belief& b, const kernels::ObjectShape& object,
+                                 const GraspConfig& g) {
+  return object_estimate(b, object, g, "grasp_success_probability").probability;
+}
+
+GraspTarget grasp_target(const Pose& est, const GraspConfig& g) {
+  validate(est, "grasp_target: estimate");
+  return {{est.pos[0], est.pos[1], est.pos[2] + g.grasp_height}, yaw_of(est.quat)};
+}
+
+GraspTarget grasp_target(const Pose& est, const kernels::ObjectShape& object,
+                         const GraspConfig& g) {
+  if (box_path(object)) return grasp_target(est, g);
+  validate(est, "grasp_target: estimate");
+  const Line line = grasp_line(outline_at(object, est.quat), 0.0, est, g);
+  return {{line.point[0], line.point[1], line.z}, std::atan2(-line.dir[0], line.dir[1])};
+}
+
+void check_graspable(const kernels::ObjectShape& object, const Pose& nominal,
+                     const GraspConfig& g) {
+  if (g.mode == GraspMode::none) return;
+  validate(nominal, "check_graspable: nominal pose");
+  const double width = narrowest_width(object, nominal).width;
+  const double gap = g.open_width - 2 * g.finger_radius;
+  if (width >= gap) {
+    char buf[320];
+    std::snprintf(buf, sizeof buf,
+                  "object: the gripper cannot close on it in any direction: its narrowest "
+                  "horizontal width %.4g m is at least open_width - 2 finger_radius = %.4g m (set "
+                  "`grasp: none` to localise it without a grasp)",
+                  width, gap);
+    throw InputError(buf);
+  }
 }
 
 std::string to_string(const GraspOutcome& g, char separator) {

@@ -44,7 +44,9 @@ std::vector<Point2> footprint(const kernels::ObjectShape& shape, const Pose& pos
 // closes in), its angle in [0, pi). `round`: the width is the same in every direction (within
 // 1e-9 m: a sphere, a standing cylinder or capsule, concentric ones); the direction is then the
 // pose's y axis turned into the plane, (-sin yaw, cos yaw), yaw = yaw_of(pose.quat), as for a
-// box, whose narrowest width is across its y axis when its half size 0 is the larger.
+// box, whose narrowest width is across its y axis when its half size 0 is the larger. Equal
+// narrowest widths (within 1e-12 m: a square) go to the direction turned least counter-clockwise
+// from the pose's x axis, so that the choice turns with the body.
 struct NarrowestWidth {
   double width = 0;        // m
   Point2 direction{0, 1};  // unit
