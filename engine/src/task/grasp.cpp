@@ -120,6 +120,7 @@ struct Outline {
   Point2 centre{};  // the grasp point: the centre of the extent across and along
   bool round = false;
   bool half_turn = false;          // the footprint looks the same turned by pi about the origin
+  bool pivots = false;             // a curved geom: the fingers hold it at a point each
   double lowest = 0, highest = 0;  // m, z relative to the body origin
 };
 
@@ -139,6 +140,9 @@ Outline outline_at(const kernels::ObjectShape& shape, const std::array<double, 4
   o.centre = {ca * o.across[0] + cm * o.along[0], ca * o.across[1] + cm * o.along[1]};
   o.half_turn = std::all_of(o.poly.begin(), o.poly.end(), [&](const Point2& v) {
     return polygon_distance(o.poly, {-v[0], -v[1]}) <= 1e-9;
+  });
+  o.pivots = std::any_of(shape.geoms().begin(), shape.geoms().end(), [](const auto& geom) {
+    return geom.type != kernels::ShapeType::box && geom.type != kernels::ShapeType::convex;
   });
   const VerticalExtent v = vertical_extent(shape, at);
   o.lowest = v.lowest;
@@ -205,6 +209,10 @@ bool line_succeeds_on(const Line& line, const Outline& o, double yaw, const Pose
     }
   }
   if (!(t0 <= t1) || std::abs(t0) >= reach || std::abs(t1) >= reach) return false;
+  if (o.pivots &&
+      std::abs(-a[1] * (c[0] - o.centre[0]) + a[0] * (c[1] - o.centre[1])) > g.pivot_offset) {
+    return false;
+  }
   const Point2 m = o.round ? Point2{-a[1], a[0]} : o.along;
   const double lo = -polygon_support(o.poly, {-m[0], -m[1]}), hi = polygon_support(o.poly, m);
   for (const double t : {t0, t1}) {

@@ -54,6 +54,12 @@ struct GraspConfig {
   // support_clearance above the object's lowest point.
   double finger_depth = 0.017;       // m
   double support_clearance = 0.005;  // m
+  // An object with a curved geom (sphere, capsule, cylinder, ellipsoid): MuJoCo holds it at one
+  // contact point per finger (a flat face against a finger capsule: a contact line), and it
+  // pivots about the line through the two unless that line passes within pivot_offset of the
+  // footprint's centre (the standing 5 cm cylinder of tests/engine/task/test_grasp_cylinder.cpp
+  // lifts with the line 6 mm off its centre, not 9 mm, on the side away from the robot).
+  double pivot_offset = 0.007;  // m
 };
 
 // Where the open-loop grasp goes, and P(grasp success | belief) for it. Each candidate is the
@@ -93,6 +99,8 @@ double grasp_success_probability(const Belief& b, const std::array<double, 3>& h
 //   footprint: the closing line's normal), so the pads squeeze its sides, not its ends. The
 //   object's width across the closing line (that chord) is then at most the pads' opening: a
 //   convex footprint between two fingers that lie outside it;
+// - an object with a curved geom: the closing line passes within pivot_offset of the centre of
+//   the particle's footprint (the grasp point's place on it);
 // - where the footprint is not round (narrowest_width's `round`), the yaw error modulo pi
 //   between the particle's narrowest direction and the closing line is at most yaw_tolerance.
 // On a box of half sizes h (h[0] >= h[1]) these are the box predicate's checks, point for point.
