@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <optional>
 #include <span>
 #include <string>
 #include <utility>
@@ -271,20 +272,18 @@ Pose object_local_mean(const Belief& b, std::span<const double> w, std::size_t c
   return {{mx / sw, my / sw, mz / sw}, with_yaw(dyaw / sw, pc.quat)};
 }
 
-// The box overloads' path: one box geom at the body origin, unturned, its long side along x
-// (ObjectShape::single_centred_box with h[0] >= h[1]). Its half sizes, or none.
-const std::array<double, 3>* box_path(const kernels::ObjectShape& s) {
-  const auto geoms = s.geoms();
-  if (geoms.size() != 1) return nullptr;
-  const kernels::ObjectGeom& g = geoms[0];
-  const bool centred = g.type == kernels::ShapeType::box && g.pos == std::array<double, 3>{} &&
-                       g.quat == std::array<double, 4>{1, 0, 0, 0};
-  return centred && g.size[0] >= g.size[1] ? &g.size : nullptr;
+// The box overloads' path: ObjectShape::single_centred_box with its long side along x. Its half
+// sizes, or none.
+std::optional<std::array<double, 3>> box_path(const kernels::ObjectShape& s) {
+  if (!s.single_centred_box()) return std::nullopt;
+  const auto h = s.box_half_size();
+  if (!(h[0] >= h[1])) return std::nullopt;
+  return h;
 }
 
 GraspEstimate object_estimate(const Belief& b, const kernels::ObjectShape& shape,
                               const GraspConfig& g, const std::string& fn) {
-  if (const auto* half = box_path(shape)) return estimate(b, *half, g, fn);
+  if (const auto half = box_path(shape)) return estimate(b, *half, g, fn);
   if (b.size() == 0) throw InputError(fn + ": the belief is empty");
   validate(b, fn + ": belief");
   const auto w = b.weights();
@@ -336,7 +335,7 @@ bool grasp_succeeds_on(const Pose& est, const Pose& p, const kernels::ObjectShap
                        const GraspConfig& g) {
   validate(est, "grasp_succeeds_on: estimate");
   validate(p, "grasp_succeeds_on: particle");
-  if (const auto* half = box_path(object)) return succeeds_on(est, p, *half, g);
+  if (const auto half = box_path(object)) return succeeds_on(est, p, *half, g);
   std::vector<Outline> outlines{outline_at(object, est.quat)};
   const Line line = grasp_line(outlines[0], 0.0, est, g);
   const auto [k, yaw] = outline_of(outlines, object, p.quat);
