@@ -21,7 +21,7 @@ message(STATUS "tbe: Python bindings for ${Python3_EXECUTABLE} (Python ${Python3
 
 # The package as it is imported: build/<preset>/python/tbe/{__init__.py, _tbe*.so}.
 set(TBE_PYTHON_DIR ${PROJECT_BINARY_DIR}/python)
-pybind11_add_module(tbe_python MODULE src/module.cpp src/bind_belief.cpp src/bind_planning.cpp
+pybind11_add_module(tbe_python MODULE src/module.cpp src/bind_belief.cpp src/bind_object.cpp src/bind_planning.cpp
                     src/bind_kernels.cpp src/bind_episode.cpp)
 set_target_properties(tbe_python PROPERTIES OUTPUT_NAME _tbe LIBRARY_OUTPUT_DIRECTORY
                                                              ${TBE_PYTHON_DIR}/tbe)

@@ -6,6 +6,7 @@
 #include "tbe/engine/core/errors.hpp"
 #include "tbe/engine/mujoco/scene.hpp"
 #include "tbe/engine/task/scenario.hpp"
+#include "tbe/kernels/object_distance.hpp"
 
 namespace tbe::python {
 
@@ -194,6 +195,10 @@ Each assignment is checked (tbe.InputError naming the field): finite, |q| <= 2 p
       .def_property_readonly("timestep", [](const PandaScene& s) { return s.model->opt.timestep; })
       .def_property_readonly("box_half_size",
                              [](const PandaScene& s) { return s.index.box_half_size; })
+      .def_property_readonly(
+          "object",
+          [](const PandaScene& s) { return kernels::ObjectShape::box(s.index.box_half_size); },
+          "The object tbe localises (tbe.ObjectShape): its geoms, footprint and widths.")
       .def("nominal_box_pose", &nominal_box_pose)
       .def("home_state", &home_state);
   m.def("default_scene_dir", [] { return default_scene_dir().string(); });

@@ -434,6 +434,44 @@ GIL released. threads: as Planner's.)")
       },
       py::arg("estimate"), py::arg("particle"), py::arg("half_size"),
       py::arg("config") = py::none());
+  // The same on any rigid object (tbe.ObjectShape) instead of the box's half sizes.
+  m.def(
+      "grasp_estimate",
+      [](const Belief& b, const kernels::ObjectShape& object, const py::object& config) {
+        const GraspConfig g = grasp_config(config);
+        const GraspEstimate e = without_gil([&] { return grasp_estimate(b, object, g); });
+        return py::make_tuple(e.pose, e.probability);
+      },
+      py::arg("belief"), py::arg("object"), py::arg("config") = py::none());
+  m.def(
+      "grasp_probability",
+      [](const Belief& b, const kernels::ObjectShape& object, const py::object& config) {
+        const GraspConfig g = grasp_config(config);
+        return without_gil([&] { return grasp_success_probability(b, object, g); });
+      },
+      py::arg("belief"), py::arg("object"), py::arg("config") = py::none());
+  m.def(
+      "grasp_succeeds_on",
+      [](const Pose& estimate, const Pose& particle, const kernels::ObjectShape& object,
+         const py::object& config) {
+        return grasp_succeeds_on(estimate, particle, object, grasp_config(config));
+      },
+      py::arg("estimate"), py::arg("particle"), py::arg("object"), py::arg("config") = py::none());
+  m.def(
+      "grasp_target",
+      [](const Pose& estimate, const kernels::ObjectShape& object, const py::object& config) {
+        const GraspTarget t = grasp_target(estimate, object, grasp_config(config));
+        return py::make_tuple(t.position, t.yaw);
+      },
+      py::arg("estimate"), py::arg("object"), py::arg("config") = py::none(),
+      "(tcp position, hand yaw): where the hand closes, across the object's narrowest width.");
+  m.def(
+      "check_graspable",
+      [](const kernels::ObjectShape& object, const Pose& nominal, const py::object& config) {
+        check_graspable(object, nominal, grasp_config(config));
+      },
+      py::arg("object"), py::arg("nominal"), py::arg("config") = py::none(),
+      "tbe.InputError when the gripper cannot close on the object in any direction.");
 }
 
 }  // namespace tbe::python

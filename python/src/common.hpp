@@ -60,6 +60,7 @@ decltype(auto) without_gil(F&& f) {
 }
 
 void bind_belief(py::module_& m);
+void bind_object(py::module_& m);
 void bind_planning(py::module_& m);
 void bind_kernels(py::module_& m);
 void bind_episode(py::module_& m);

@@ -217,6 +217,7 @@ PYBIND11_MODULE(_tbe, m) {
 
   const auto before = registered_classes();
   bind_belief(m);
+  bind_object(m);
   bind_planning(m);
   bind_kernels(m);
   bind_episode(m);
