@@ -7,8 +7,8 @@ Reads LOG.jsonl (one JSON object per localising iteration) and writes into OUTDI
 missing):
 
   iteration_NN.png  one per iteration (NN = its `iteration`, two digits at least): a top view
-                    (x-y in metres, equal aspect, the same limits in every frame) of the true box
-                    (solid black), each particle's box outline after this iteration's filter
+                    (x-y in metres, equal aspect, the same limits in every frame) of the true
+                    object (solid black), each particle's outline after this iteration's filter
                     update (opacity by weight / largest weight), every candidate's hand (tcp)
                     path (thin, faint), the chosen candidate's path (bold) and target (star), the
                     executed path at the measurements with its contact points (z = 1, red dots).
@@ -23,6 +23,12 @@ anything is written: a wrong argument count, a missing or unreadable log, an emp
 malformed line is reported in one line on stderr with exit status 2. Blank lines are skipped; a
 null scalar (how nlohmann::json writes NaN) in expected_gain, grasp_probability, h_w or h_omega is
 drawn as a gap and titled "n/a". Only the standard library and matplotlib (Agg).
+
+The outline drawn for the object (issue 34): a record's "object": {"footprint": [[x, y], ...]},
+the object's footprint in its planar body frame (core/object_geometry.hpp, planar_footprint: the
+convex hull of its projection at its resting orientation turned to yaw 0, m, relative to the body
+origin, at least 3 points), placed at each particle's and the truth's (x, y, yaw); a log without
+it (the box's): the rectangle of box_half_size.
 """
 import json
 import math
@@ -98,6 +104,19 @@ def _boolean(v, what):
     return v
 
 
+def _outline(rec):
+    """The object's footprint in its planar body frame: the log's object.footprint, else the
+    rectangle of box_half_size."""
+    obj = rec.get("object")
+    if isinstance(obj, dict) and "footprint" in obj:
+        pts = obj["footprint"]
+        if not isinstance(pts, list) or len(pts) < 3:
+            raise LogError("'object.footprint' is not a list of at least 3 points")
+        return [tuple(_vector(q, 2, "object.footprint")) for q in pts]
+    hx, hy = _vector(_get(rec, "box_half_size"), 2, "box_half_size")
+    return [(-hx, -hy), (hx, -hy), (hx, hy), (-hx, hy)]
+
+
 def parse_record(rec):
     """The fields drawn here, checked; anything wrong raises LogError."""
     r = {
@@ -115,7 +134,7 @@ def parse_record(rec):
         "true_box": (_vector(rec["true_box_now"], 3, "true_box_now")
                      if rec.get("true_box_now") is not None
                      else _vector(_get(rec, "true_box"), 3, "true_box")),
-        "half": _vector(_get(rec, "box_half_size"), 2, "box_half_size"),
+        "outline": _outline(rec),
     }
     belief = _get(rec, "belief")
     if not isinstance(belief, list):
@@ -179,20 +198,19 @@ def read_log(path):
 # Drawing
 
 
-def box_corners(x, y, yaw, hx, hy):
+def placed(x, y, yaw, outline):
+    """The outline (body frame) turned by yaw and moved to (x, y)."""
     c, s = math.cos(yaw), math.sin(yaw)
-    return [(x + c * px - s * py, y + s * px + c * py)
-            for px, py in ((-hx, -hy), (hx, -hy), (hx, hy), (-hx, hy))]
+    return [(x + c * px - s * py, y + s * px + c * py) for px, py in outline]
 
 
 def view_limits(records):
     """(xmin, xmax, ymin, ymax) over the whole log, so that all frames line up."""
     pts = []
     for r in records:
-        hx, hy = r["half"]
-        pts += box_corners(*r["true_box"], hx, hy)
+        pts += placed(*r["true_box"], r["outline"])
         for x, y, yaw, _ in r["belief"]:
-            pts += box_corners(x, y, yaw, hx, hy)
+            pts += placed(x, y, yaw, r["outline"])
         for c in r["candidates"]:
             pts += c["path"] + [c["target"]]
         pts += r["executed"]
@@ -213,18 +231,17 @@ def draw_iteration(r, limits):
     fig = plt.figure(figsize=(left + ax_w + right, bottom + ax_h + top))
     W, H = fig.get_size_inches()
     ax = fig.add_axes([left / W, bottom / H, ax_w / W, ax_h / H])
-    hx, hy = r["half"]
 
     # Particles, lightest first so that the heavy ones lie on top.
     belief = sorted(r["belief"], key=lambda p: p[3])
     wmax = max((p[3] for p in belief), default=0.0)
-    polys = [box_corners(x, y, yaw, hx, hy) for x, y, yaw, _ in belief]
+    polys = [placed(x, y, yaw, r["outline"]) for x, y, yaw, _ in belief]
     colours = [PARTICLE_COLOUR + (0.04 + 0.66 * (w / wmax if wmax > 0 else 1.0),)
                for *_, w in belief]
     ax.add_collection(PolyCollection(polys, closed=True, facecolors="none", edgecolors=colours,
                                      linewidths=0.8, zorder=2))
 
-    ax.add_patch(plt.Polygon(box_corners(*r["true_box"], hx, hy), closed=True, fill=False,
+    ax.add_patch(plt.Polygon(placed(*r["true_box"], r["outline"]), closed=True, fill=False,
                              edgecolor="black", linewidth=2.2, zorder=4))
 
     others = [c for k, c in enumerate(r["candidates"]) if k != r["chosen"]]
@@ -262,7 +279,7 @@ def draw_iteration(r, limits):
                  f"ESS {fmt(r['ess'], '.1f')}{', retreat' if r['retreat'] else ''}",
                  fontsize=9)
     handles = [
-        Line2D([], [], color="black", lw=2.2, label="true box"),
+        Line2D([], [], color="black", lw=2.2, label="true object"),
         Patch(facecolor="none", edgecolor=PARTICLE_COLOUR,
               label=f"particles ({len(belief)}),\nopacity by weight"),
         Line2D([], [], color="0.45", lw=0.6, alpha=0.6,

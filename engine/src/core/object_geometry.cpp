@@ -210,6 +210,11 @@ std::vector<Point2> footprint(const kernels::ObjectShape& shape, const Pose& pos
   return convex_hull(std::move(pts));
 }
 
+std::vector<Point2> planar_footprint(const kernels::ObjectShape& shape,
+                                     const std::array<double, 4>& quat) {
+  return footprint(shape, {{0, 0, 0}, with_yaw(-yaw_of(quat), quat)});
+}
+
 NarrowestWidth narrowest_width(const kernels::ObjectShape& shape, const Pose& pose) {
   const auto placed = place(shape, pose);
   const auto width = [&](double a) {

@@ -345,6 +345,21 @@ TEST_CASE("object geometry: round footprints, turned footprints and planar turns
                 .epsilon(1e-9));
     }
   }
+  // planar_footprint turned to a pose's yaw and moved to its (x, y) is its footprint.
+  for (const auto& geoms : objects(rng)) {
+    const ObjectShape shape(geoms);
+    const Pose p = random_pose(rng);
+    const auto local = planar_footprint(shape, p.quat);
+    const auto world = footprint(shape, p);
+    const double yaw = yaw_of(p.quat);
+    for (int k = 0; k < 16; ++k) {
+      const double ang = 2 * kPi * k / 16;
+      const Point2 u{std::cos(ang), std::sin(ang)};
+      const Point2 back{std::cos(ang - yaw), std::sin(ang - yaw)};
+      CHECK(polygon_support(world, u) - (u[0] * p.pos[0] + u[1] * p.pos[1]) ==
+            doctest::Approx(polygon_support(local, back)).epsilon(1e-9));
+    }
+  }
   const std::array<double, 4> up{std::sqrt(0.5), 0, -std::sqrt(0.5), 0};  // body x vertical
   const PlanarTurn t = planar_turn(up, with_yaw(-2.5, up));
   CHECK(t.planar);

@@ -40,6 +40,13 @@ double horizontal_width(const kernels::ObjectShape& shape, const Pose& pose, con
 // collinear (at least one vertex; fewer than three only for a degenerate outline).
 std::vector<Point2> footprint(const kernels::ObjectShape& shape, const Pose& pose);
 
+// The footprint in the body's planar frame, for a log and its 2D pictures: at orientation `quat`
+// turned about the vertical to yaw_of 0, relative to the body origin. A pose whose orientation
+// is `quat` turned about the vertical, at (x, y) and yaw_of = yaw, has the footprint
+// R(yaw) F + (x, y).
+std::vector<Point2> planar_footprint(const kernels::ObjectShape& shape,
+                                     const std::array<double, 4>& quat);
+
 // The narrowest horizontal width and the unit direction across it (the direction a grasp
 // closes in), its angle in [0, pi). `round`: the width is the same in every direction (within
 // 1e-9 m: a sphere, a standing cylinder or capsule, concentric ones); the direction is then the
