@@ -25,13 +25,15 @@ double yaw_error_mod_pi(double a, double b) {
 bool succeeds_on(const Pose& est, const Pose& p, const std::array<double, 3>& half,
                  const GraspConfig& g);
 
-// The weighted mean pose of the particles within 3 cm and 0.3 rad (yaw modulo pi) of particle c.
-Pose local_mean(const Belief& b, std::span<const double> w, std::size_t c) {
-  const double yaw0 = b.yaw(c);
+// The weighted mean pose of the particles within 3 cm and 0.3 rad of particle c: `error(i)` is
+// particle i's yaw error (rad) from c, `turned(mean error)` the mean's orientation.
+template <class YawError, class Turned>
+Pose neighbourhood_mean(const Belief& b, std::span<const double> w, std::size_t c,
+                        const YawError& error, const Turned& turned) {
   double sw = 0, mx = 0, my = 0, mz = 0, dyaw = 0;
   for (std::size_t i = 0; i < b.size(); ++i) {
     const double dx = b.x[i] - b.x[c], dy = b.y[i] - b.y[c];
-    const double e = yaw_error_mod_pi(b.yaw(i), yaw0);
+    const double e = error(i);
     if (dx * dx + dy * dy > 0.03 * 0.03 || std::abs(e) > 0.3) continue;
     sw += w[i];
     mx += w[i] * b.x[i];
@@ -40,7 +42,15 @@ Pose local_mean(const Belief& b, std::span<const double> w, std::size_t c) {
     dyaw += w[i] * e;
   }
   if (!(sw > 0)) return b.pose(c);  // a zero-weight neighbourhood: the particle itself
-  return {{mx / sw, my / sw, mz / sw}, with_yaw(yaw0 + dyaw / sw)};
+  return {{mx / sw, my / sw, mz / sw}, turned(dyaw / sw)};
+}
+
+// The box's: yaw modulo pi, the mean's yaw about the identity.
+Pose local_mean(const Belief& b, std::span<const double> w, std::size_t c) {
+  const double yaw0 = b.yaw(c);
+  return neighbourhood_mean(
+      b, w, c, [&](std::size_t i) { return yaw_error_mod_pi(b.yaw(i), yaw0); },
+      [&](double mean) { return with_yaw(yaw0 + mean); });
 }
 
 double success_share(const Belief& b, std::span<const double> w, const Pose& est,
@@ -253,23 +263,17 @@ ParticleOutlines particle_outlines(const Belief& b, const kernels::ObjectShape& 
   return po;
 }
 
-// The object's local_mean: yaws relative to particle c's orientation.
+// The object's local_mean: yaws relative to particle c's orientation (modulo pi where the
+// footprint looks the same turned by pi), the mean turned from it.
 Pose object_local_mean(const Belief& b, std::span<const double> w, std::size_t c, bool half_turn) {
-  const Pose pc = b.pose(c);
-  double sw = 0, mx = 0, my = 0, mz = 0, dyaw = 0;
-  for (std::size_t i = 0; i < b.size(); ++i) {
-    const double dx = b.x[i] - b.x[c], dy = b.y[i] - b.y[c];
-    const double turn = planar_turn(pc.quat, b.pose(i).quat).yaw;
-    const double e = half_turn ? wrap_half_turn(turn) : turn;
-    if (dx * dx + dy * dy > 0.03 * 0.03 || std::abs(e) > 0.3) continue;
-    sw += w[i];
-    mx += w[i] * b.x[i];
-    my += w[i] * b.y[i];
-    mz += w[i] * b.z[i];
-    dyaw += w[i] * e;
-  }
-  if (!(sw > 0)) return pc;
-  return {{mx / sw, my / sw, mz / sw}, with_yaw(dyaw / sw, pc.quat)};
+  const std::array<double, 4> q = b.pose(c).quat;
+  return neighbourhood_mean(
+      b, w, c,
+      [&](std::size_t i) {
+        const double turn = planar_turn(q, b.pose(i).quat).yaw;
+        return half_turn ? wrap_half_turn(turn) : turn;
+      },
+      [&](double mean) { return with_yaw(mean, q); });
 }
 
 // The box overloads' path: ObjectShape::single_centred_box with its long side along x. Its half

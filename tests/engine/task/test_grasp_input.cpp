@@ -106,6 +106,36 @@ TEST_CASE("grasp: a NaN pose, belief or half size is an InputError naming it, ne
                  "grasp_success_probability: half_size: half size 0 is nan"));
 }
 
+TEST_CASE("object grasp: the load-time check and the inputs it refuses") {
+  const GraspConfig g;
+  const Pose est{{0.5, -0.05, 0.0299}, with_yaw(0.25)};
+  const auto cylinder = [](double r, double half_height) {
+    return kernels::ObjectShape({kernels::ObjectGeom{
+        kernels::ShapeType::cylinder, {r, half_height, 0}, {}, {1, 0, 0, 0}, {}}});
+  };
+  // The gripper closes on the box and on a 6 cm cylinder; not on a 6.22 cm one in any direction.
+  CHECK_NOTHROW(check_graspable(kernels::ObjectShape::box({0.05, 0.025, 0.03}), est, g));
+  CHECK_NOTHROW(check_graspable(cylinder(0.0309, 0.03), est, g));
+  const std::string m = input_error([&] { check_graspable(cylinder(0.0311, 0.03), est, g); });
+  CHECK(m ==
+        "object: the gripper cannot close on it in any direction: its narrowest horizontal width "
+        "0.0622 m is at least open_width - 2 finger_radius = 0.062 m (set `grasp: none` to "
+        "localise it without a grasp)");
+  GraspConfig none = g;
+  none.mode = GraspMode::none;
+  CHECK_NOTHROW(check_graspable(cylinder(0.0311, 0.03), est, none));
+  Pose bad = est;
+  bad.pos[0] = std::nan("");
+  CHECK(input_error([&] {
+          grasp_target(bad, cylinder(0.02, 0.03), g);
+        }).find("grasp_target: estimate") == 0);
+  CHECK(input_error([&] {
+          grasp_succeeds_on(est, bad, cylinder(0.02, 0.03), g);
+        }).find("grasp_succeeds_on: particle") == 0);
+  CHECK(input_error([&] { grasp_estimate(Belief{}, cylinder(0.02, 0.03), g); }) ==
+        "grasp_estimate: the belief is empty");
+}
+
 TEST_CASE("filter: update refuses a belief other than the one predict() rolled out") {
   const PandaScene& scene = panda_scene();
   RolloutPool pool(scene.model, 1);

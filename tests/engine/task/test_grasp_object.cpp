@@ -71,16 +71,6 @@ Belief random_belief(std::mt19937_64& rng, std::size_t n) {
   return b;
 }
 
-template <class F>
-std::string input_error(F&& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
-}
-
 }  // namespace
 
 TEST_CASE("object grasp: on a box the general path answers as the box predicate") {
@@ -192,7 +182,7 @@ TEST_CASE("object grasp: a lying capsule closes across its axis, with the yaw to
   CHECK_FALSE(grasp_succeeds_on(est, offset(est, 0.0551, 0, 0), shape, loose));
 }
 
-TEST_CASE("object grasp: the grasp target and the load-time check") {
+TEST_CASE("object grasp: the grasp target") {
   const GraspConfig g;
   const Pose est{{0.5, -0.05, 0.0299}, with_yaw(0.25)};
   // The box's: the estimate raised by grasp_height, its yaw; the single centred box alike.
@@ -216,26 +206,4 @@ TEST_CASE("object grasp: the grasp target and the load-time check") {
   const GraspTarget bt = grasp_target({{0.5, 0, 0.02}, with_yaw(kPi / 2)}, ball, g);
   CHECK(bt.position[0] == doctest::Approx(0.5).epsilon(1e-12));
   CHECK(bt.position[1] == doctest::Approx(0.03).epsilon(1e-12));
-
-  // The gripper closes on the box and on a 6 cm cylinder; not on a 6.22 cm one in any direction.
-  CHECK_NOTHROW(check_graspable(ObjectShape::box(kHalf), est, g));
-  CHECK_NOTHROW(check_graspable(cylinder(0.0309, 0.03), est, g));
-  const std::string m = input_error([&] { check_graspable(cylinder(0.0311, 0.03), est, g); });
-  CHECK(m ==
-        "object: the gripper cannot close on it in any direction: its narrowest horizontal width "
-        "0.0622 m is at least open_width - 2 finger_radius = 0.062 m (set `grasp: none` to "
-        "localise it without a grasp)");
-  GraspConfig none = g;
-  none.mode = GraspMode::none;
-  CHECK_NOTHROW(check_graspable(cylinder(0.0311, 0.03), est, none));
-  Pose bad = est;
-  bad.pos[0] = std::nan("");
-  CHECK(input_error([&] {
-          grasp_target(bad, cylinder(0.02, 0.03), g);
-        }).find("grasp_target: estimate") == 0);
-  CHECK(input_error([&] {
-          grasp_succeeds_on(est, bad, cylinder(0.02, 0.03), g);
-        }).find("grasp_succeeds_on: particle") == 0);
-  CHECK(input_error([&] { grasp_estimate(Belief{}, cylinder(0.02, 0.03), g); }) ==
-        "grasp_estimate: the belief is empty");
 }
