@@ -7,7 +7,9 @@ For each log (one row of the figure, titled LABEL and the log's candidate_family
 iteration's candidates: a top view (x-y, m) of the prior's particle boxes (faint), the true box
 (black) and every candidate's hand (tcp) path with its target (dot); and a side view (x-z, m) of
 the same paths over the table (z = 0, grey) and the true box's silhouette. Paths are the log's
-tcp_path (every 10th set-point). A wrong argument, an unreadable or malformed log, or a log
+tcp_path (every 10th set-point). The object is drawn as the log's object.footprint where it has
+one (its planar body-frame footprint, as plot_episode.py reads it), else box_half_size's
+rectangle; the side view's height is 2 box_half_size[2]. A wrong argument, an unreadable or malformed log, or a log
 without an iteration is one line on stderr and exit status 2; nothing is written then. Only the
 standard library and matplotlib (Agg).
 """
@@ -56,26 +58,36 @@ def parse(rec, path):
         prior = rec.get("initial_belief", rec["belief"])
         particles = [(float(p[0]), float(p[1]), float(p[3]), float(p[4])) for p in prior]
         family = str(rec.get("candidate_family", "poke"))
+        # The object's outline in its planar body frame (plot_episode.py): the log's
+        # object.footprint, else the box's rectangle.
+        obj = rec.get("object")
+        if isinstance(obj, dict) and "footprint" in obj:
+            outline = [(float(q[0]), float(q[1])) for q in obj["footprint"]]
+        else:
+            outline = [(half[0], half[1]), (-half[0], half[1]), (-half[0], -half[1]),
+                       (half[0], -half[1])]
     except (KeyError, TypeError, ValueError, IndexError) as e:
         raise InputError(f"{path}: not a tbe_sim --log iteration line ({e})") from None
-    if not cands or len(truth) != 3 or len(half) != 3:
-        raise InputError(f"{path}: no candidates, or a malformed true_box / box_half_size")
-    return cands, truth, half, particles, family
+    if not cands or len(truth) != 3 or len(half) != 3 or len(outline) < 3:
+        raise InputError(f"{path}: no candidates, or a malformed true_box / box_half_size / "
+                         "object.footprint")
+    return cands, truth, (half, outline), particles, family
 
 
-def corners(x, y, yaw, hx, hy):
+def corners(x, y, yaw, outline):
+    """The outline turned by yaw, moved to (x, y), closed."""
     c, s = math.cos(yaw), math.sin(yaw)
-    pts = [(hx, hy), (-hx, hy), (-hx, -hy), (hx, -hy), (hx, hy)]
+    pts = outline + outline[:1]
     return [x + c * a - s * b for a, b in pts], [y + s * a + c * b for a, b in pts]
 
 
 def draw_row(ax_top, ax_side, label, data):
-    cands, truth, half, particles, family = data
+    cands, truth, (half, outline), particles, family = data
     wmax = max((p[3] for p in particles), default=1.0) or 1.0
     for x, y, yaw, w in particles:
-        xs, ys = corners(x, y, yaw, half[0], half[1])
+        xs, ys = corners(x, y, yaw, outline)
         ax_top.plot(xs, ys, color="tab:blue", lw=0.5, alpha=0.15 * w / wmax + 0.03)
-    xs, ys = corners(truth[0], truth[1], truth[2], half[0], half[1])
+    xs, ys = corners(truth[0], truth[1], truth[2], outline)
     ax_top.plot(xs, ys, color="black", lw=1.5)
     colours = plt.cm.viridis([i / max(1, len(cands) - 1) for i in range(len(cands))])
     for (path, target), col in zip(cands, colours):
@@ -85,7 +97,7 @@ def draw_row(ax_top, ax_side, label, data):
         ax_side.plot(target[0], target[2], "o", color=col, ms=3)
     ax_side.axhspan(-0.05, 0.0, color="0.85")
     ax_side.axhline(0.0, color="0.4", lw=0.8)
-    bx = corners(truth[0], truth[1], truth[2], half[0], half[1])[0]
+    bx = corners(truth[0], truth[1], truth[2], outline)[0]
     ax_side.fill([min(bx), max(bx), max(bx), min(bx)], [0, 0, 2 * half[2], 2 * half[2]],
                  facecolor="none", edgecolor="black", lw=1.5)
     ax_top.set_title(f"{label} ({family}): top view, {len(cands)} candidates")
