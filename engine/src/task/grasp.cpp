@@ -130,9 +130,11 @@ struct Outline {
   Point2 along{};   // the long axis: across turned a quarter turn
   Point2 centre{};  // the grasp point: the centre of the extent across and along
   bool round = false;
-  bool half_turn = false;          // the footprint looks the same turned by pi about the origin
-  bool pivots = false;             // a curved geom: the fingers hold it at a point each
-  double lowest = 0, highest = 0;  // m, z relative to the body origin
+  bool half_turn = false;             // the footprint looks the same turned by pi about the origin
+  double radius = 0;                  // m, the farthest vertex from the centre
+  double lo_along = 0, hi_along = 0;  // m, the footprint's extent along the long axis
+  bool pivots = false;                // a curved geom: the fingers hold it at a point each
+  double lowest = 0, highest = 0;     // m, z relative to the body origin
 };
 
 Outline outline_at(const kernels::ObjectShape& shape, const std::array<double, 4>& quat) {
@@ -155,6 +157,11 @@ Outline outline_at(const kernels::ObjectShape& shape, const std::array<double, 4
   o.pivots = std::any_of(shape.geoms().begin(), shape.geoms().end(), [](const auto& geom) {
     return geom.type != kernels::ShapeType::box && geom.type != kernels::ShapeType::convex;
   });
+  for (const Point2& q : o.poly) {
+    o.radius = std::max(o.radius, std::hypot(q[0] - o.centre[0], q[1] - o.centre[1]));
+  }
+  o.lo_along = -polygon_support(o.poly, {-o.along[0], -o.along[1]});
+  o.hi_along = polygon_support(o.poly, o.along);
   const VerticalExtent v = vertical_extent(shape, at);
   o.lowest = v.lowest;
   o.highest = v.highest;
@@ -197,11 +204,18 @@ bool line_succeeds_on(const Line& line, const Outline& o, double yaw, const Pose
     const double d = std::atan2(o.across[0] * a[1] - o.across[1] * a[0], dot2(o.across, a));
     if (std::abs(wrap_half_turn(d)) > g.yaw_tolerance) return false;
   }
+  // The line's offset from the footprint's centre: the pivot, and a line that misses it.
+  const double offset = std::abs(-a[1] * (c[0] - o.centre[0]) + a[0] * (c[1] - o.centre[1]));
+  if (o.pivots && offset > g.pivot_offset) return false;
+  if (offset > o.radius) return false;
   const double reach = 0.5 * g.open_width + g.finger_radius;
+  const double clear = g.finger_radius + g.lateral_margin;
   for (const double side : {-1.0, 1.0}) {
-    const double d =
-        polygon_distance(o.poly, {c[0] + side * reach * a[0], c[1] + side * reach * a[1]});
-    if (d == 0 || d < g.finger_radius + g.lateral_margin) return false;
+    const Point2 f{c[0] + side * reach * a[0], c[1] + side * reach * a[1]};
+    // Farther from the centre than every vertex by `clear`: clear of the footprint.
+    if (std::hypot(f[0] - o.centre[0], f[1] - o.centre[1]) > o.radius + clear + 1e-12) continue;
+    const double d = polygon_distance(o.poly, f);
+    if (d == 0 || d < clear) return false;
   }
   // Where the line c + t a lies in the footprint (each edge's half-plane, Cyrus-Beck).
   double t0 = -std::numeric_limits<double>::infinity(), t1 = -t0;
@@ -220,12 +234,9 @@ bool line_succeeds_on(const Line& line, const Outline& o, double yaw, const Pose
     }
   }
   if (!(t0 <= t1) || std::abs(t0) >= reach || std::abs(t1) >= reach) return false;
-  if (o.pivots &&
-      std::abs(-a[1] * (c[0] - o.centre[0]) + a[0] * (c[1] - o.centre[1])) > g.pivot_offset) {
-    return false;
-  }
   const Point2 m = o.round ? Point2{-a[1], a[0]} : o.along;
-  const double lo = -polygon_support(o.poly, {-m[0], -m[1]}), hi = polygon_support(o.poly, m);
+  const double lo = o.round ? -polygon_support(o.poly, {-m[0], -m[1]}) : o.lo_along;
+  const double hi = o.round ? polygon_support(o.poly, m) : o.hi_along;
   for (const double t : {t0, t1}) {
     const double s = dot2(m, {c[0] + t * a[0], c[1] + t * a[1]});
     if (s < lo + g.end_margin || s > hi - g.end_margin) return false;
