@@ -47,7 +47,7 @@ HandSide panda_hand_side() {
   tbe::RolloutPool pool(scene.model, 1);
   tbe::PandaRollouts rollouts(scene, pool);
   HandSide h;
-  h.half = scene.index.box_half_size;
+  h.half = scene.index.object.bound_half;
   h.primitives.resize(rollouts.primitive_count());
   rollouts.primitives_for_state(tbe::home_state(scene), h.primitives);
   for (const Primitive& p : h.primitives) {

@@ -107,7 +107,7 @@ nlohmann::json EpisodeLog::iteration(const IterationRecord& r) {
       {"true_box", {truth_.pos[0], truth_.pos[1], yaw_of(truth_.quat)}},
       {"true_box_now",
        now ? nlohmann::json{now->pos[0], now->pos[1], yaw_of(now->quat)} : nlohmann::json(nullptr)},
-      {"box_half_size", scene_.index.box_half_size},
+      {"box_half_size", scene_.index.object.bound_half},
       {"candidates", cands},
       {"belief", belief_json(r.belief)},
       {"scene", scene_id_},

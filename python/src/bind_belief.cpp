@@ -193,7 +193,7 @@ Each assignment is checked (tbe.InputError naming the field): finite, |q| <= 2 p
       .def_property_readonly("path", [](const PandaScene& s) { return s.path.string(); })
       .def_property_readonly("timestep", [](const PandaScene& s) { return s.model->opt.timestep; })
       .def_property_readonly("box_half_size",
-                             [](const PandaScene& s) { return s.index.box_half_size; })
+                             [](const PandaScene& s) { return s.index.object.bound_half; })
       .def("nominal_box_pose", &nominal_box_pose)
       .def("home_state", &home_state);
   m.def("default_scene_dir", [] { return default_scene_dir().string(); });

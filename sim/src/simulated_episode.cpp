@@ -36,7 +36,7 @@ class TracingBackend final : public RobotBackend {
     trace_.rows.push_back(d.time);
     for (const int a : ix.arm_qpos) trace_.rows.push_back(d.qpos[a]);
     for (const int f : ix.finger_qpos) trace_.rows.push_back(d.qpos[f]);
-    for (int k = 0; k < 7; ++k) trace_.rows.push_back(d.qpos[ix.box_qpos + k]);
+    for (int k = 0; k < 7; ++k) trace_.rows.push_back(d.qpos[ix.object.qpos + k]);
   }
 
   SimulatedPanda& panda_;
@@ -66,7 +66,7 @@ EpisodeResult run_simulated_episode(const PandaScene& scene, const SimulatedEpis
                                     const Pose& true_pose, const Rng& rng, int threads,
                                     const IterationCallback& on_iteration, TruthTrace* trace) {
   SimulatedPanda panda(scene.model, cfg.robot, rng.split(RngPurpose::sensor_noise),
-                       scene.path.string());
+                       scene.path.string(), scene.index.object.selection());
   panda.reset(true_pose, home_state(scene).q);
   std::optional<TracingBackend> tracing;
   if (trace != nullptr) tracing.emplace(panda, *trace);
@@ -102,10 +102,10 @@ GraspTrial simulate_grasp_trial(const PandaScene& scene, const SimulatedEpisodeC
   box.pos[0] += std::cos(ye) * along - std::sin(ye) * across;
   box.pos[1] += std::sin(ye) * along + std::cos(ye) * across;
   box.quat = with_yaw(yaw, target.quat);  // turned by yaw about the vertical
-  t.predicted = grasp_succeeds_on(target, box, scene.index.box_half_size, cfg.episode.grasp);
+  t.predicted = grasp_succeeds_on(target, box, scene.index.object.bound_half, cfg.episode.grasp);
 
   SimulatedPanda panda(scene.model, cfg.robot, rng.split(RngPurpose::sensor_noise),
-                       scene.path.string());
+                       scene.path.string(), scene.index.object.selection());
   panda.reset(box, home_state(scene).q);
   ControlLoop loop(panda, cfg.episode.loop, cfg.episode.world);
   const PandaScene model = with_timestep(scene, cfg.episode.world.time.planning_dt);

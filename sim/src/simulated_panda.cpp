@@ -72,8 +72,15 @@ std::string_view to_string(ForceModel f) noexcept {
   return "?";
 }
 
-void check_box_size_error(const TruthWorldConfig& t, const std::array<double, 3>& half,
+void check_box_size_error(const TruthWorldConfig& t, const SceneObject& object,
                           const std::string& name) {
+  if (!object.is_box()) {
+    if (t.box_size_error != std::array<double, 3>{0, 0, 0}) {
+      throw InputError(name + ": truth.box_size_error applies to an object that is one box only");
+    }
+    return;
+  }
+  const std::array<double, 3> half = object.shape->box_half_size();
   for (int k = 0; k < 3; ++k) {
     if (!(half[k] + t.box_size_error[k] > 1e-3)) {
       throw InputError(name + ": truth.box_size_error leaves a box half size below 1 mm");
@@ -115,11 +122,12 @@ void SimulatedPanda::ModelDeleter::operator()(mjModel* m) const {
 }
 
 SimulatedPanda::SimulatedPanda(const std::filesystem::path& scene, const SimulatedPandaConfig& cfg,
-                               const Rng& rng)
-    : SimulatedPanda(PandaScene::load(scene).model, cfg, rng, scene.string()) {}
+                               const Rng& rng, const ObjectSelection& object)
+    : SimulatedPanda(PandaScene::load(scene, object).model, cfg, rng, scene.string(), object) {}
 
 SimulatedPanda::SimulatedPanda(const ModelPtr& model, const SimulatedPandaConfig& cfg,
-                               const Rng& rng, const std::string& name)
+                               const Rng& rng, const std::string& name,
+                               const ObjectSelection& object)
     : cfg_(cfg), rng_(rng), torque_limiter_(cfg.limits, kCycle) {
   validate(cfg_);
   if (!model) throw InputError("simulated panda: no model");
@@ -130,7 +138,7 @@ SimulatedPanda::SimulatedPanda(const ModelPtr& model, const SimulatedPandaConfig
   guarded([&] { copy = mj_copyModel(nullptr, model.get()); });
   if (!copy) throw MujocoError(name + ": could not copy the model");
   model_.reset(copy);
-  ix_ = index_panda_scene(*model_, name);
+  ix_ = index_panda_scene(*model_, name, object);
   apply_truth_config(name);
 
   data_ = make_data(*model_, name.c_str());
@@ -168,7 +176,7 @@ SimulatedPanda::SimulatedPanda(const ModelPtr& model, const SimulatedPandaConfig
     inertia_error_[j] = (sign.uniform() < 0.5 ? -1.0 : 1.0) * kPandaInertiaError;
   }
 
-  // Start at the home keyframe (or qpos0), with the scene's box pose.
+  // Start at the home keyframe (or qpos0), with the scene's object pose.
   const mjtNum* q0 =
       ix_.home_key >= 0 ? model_->key_qpos + ix_.home_key * model_->nq : model_->qpos0;
   JointVector q{};
@@ -178,8 +186,8 @@ SimulatedPanda::SimulatedPanda(const ModelPtr& model, const SimulatedPandaConfig
   const double width =
       std::clamp(q0[ix_.finger_qpos[0]] + q0[ix_.finger_qpos[1]], 0.0, kMaxFingerWidth);
   Pose box;
-  for (int k = 0; k < 3; ++k) box.pos[k] = q0[ix_.box_qpos + k];
-  for (int k = 0; k < 4; ++k) box.quat[k] = q0[ix_.box_qpos + 3 + k];
+  for (int k = 0; k < 3; ++k) box.pos[k] = q0[ix_.object.qpos + k];
+  for (int k = 0; k < 4; ++k) box.quat[k] = q0[ix_.object.qpos + 3 + k];
   box.pos[2] -= cfg_.truth.box_size_error[2];  // reset() adds it back
   reset(box, q, width);
 }
@@ -189,24 +197,28 @@ SimulatedPanda::~SimulatedPanda() = default;
 void SimulatedPanda::apply_truth_config(const std::string& name) {
   mjModel& m = *model_;
   const TruthWorldConfig& t = cfg_.truth;
-  const int b = ix_.box_body;
-  const int g = ix_.box_geom;
-  // Box size; the inertia about each axis follows (h_a^2 + h_b^2) of the two other half sizes.
-  std::array<double, 3> h_old{};
-  std::array<double, 3> h_new{};
-  for (int k = 0; k < 3; ++k) h_old[k] = m.geom_size[3 * g + k];
-  check_box_size_error(cfg_.truth, h_old, name);
-  for (int k = 0; k < 3; ++k) h_new[k] = h_old[k] + t.box_size_error[k];
-  for (int k = 0; k < 3; ++k) {
-    m.geom_size[3 * g + k] = h_new[k];
-    const int a1 = (k + 1) % 3;
-    const int a2 = (k + 2) % 3;
-    const double before = h_old[a1] * h_old[a1] + h_old[a2] * h_old[a2];
-    const double after = h_new[a1] * h_new[a1] + h_new[a2] * h_new[a2];
-    m.body_inertia[3 * b + k] *= after / before;
+  const int b = ix_.object.body;
+  check_box_size_error(cfg_.truth, ix_.object, name);
+  if (ix_.object.is_box()) {
+    const int g = ix_.object.geoms.front();
+    // Box size; the inertia about each axis follows (h_a^2 + h_b^2) of the two other half sizes.
+    std::array<double, 3> h_old{};
+    std::array<double, 3> h_new{};
+    for (int k = 0; k < 3; ++k) h_old[k] = m.geom_size[3 * g + k];
+    for (int k = 0; k < 3; ++k) h_new[k] = h_old[k] + t.box_size_error[k];
+    for (int k = 0; k < 3; ++k) {
+      m.geom_size[3 * g + k] = h_new[k];
+      const int a1 = (k + 1) % 3;
+      const int a2 = (k + 2) % 3;
+      const double before = h_old[a1] * h_old[a1] + h_old[a2] * h_old[a2];
+      const double after = h_new[a1] * h_new[a1] + h_new[a2] * h_new[a2];
+      m.body_inertia[3 * b + k] *= after / before;
+    }
+    m.geom_rbound[g] = std::sqrt(h_new[0] * h_new[0] + h_new[1] * h_new[1] + h_new[2] * h_new[2]);
+    ix_.object.shape =
+        std::make_shared<const kernels::ObjectShape>(kernels::ObjectShape::box(h_new));
+    ix_.object.bound_half = h_new;
   }
-  m.geom_rbound[g] = std::sqrt(h_new[0] * h_new[0] + h_new[1] * h_new[1] + h_new[2] * h_new[2]);
-  ix_.box_half_size = h_new;
   // Box mass; subtree masses of the box and all its ancestors follow.
   const double delta = m.body_mass[b] * (t.box_mass_scale - 1.0);
   m.body_mass[b] *= t.box_mass_scale;
@@ -252,9 +264,9 @@ void SimulatedPanda::reset(const Pose& box_pose, const JointVector& q, double fi
     d->qpos[ix_.finger_qpos[f]] =
         std::clamp(0.5 * finger_width, m->jnt_range[2 * jid], m->jnt_range[2 * jid + 1]);
   }
-  for (int k = 0; k < 3; ++k) d->qpos[ix_.box_qpos + k] = box_pose.pos[k];
-  d->qpos[ix_.box_qpos + 2] += cfg_.truth.box_size_error[2];
-  for (int k = 0; k < 4; ++k) d->qpos[ix_.box_qpos + 3 + k] = box_pose.quat[k] / qn;
+  for (int k = 0; k < 3; ++k) d->qpos[ix_.object.qpos + k] = box_pose.pos[k];
+  d->qpos[ix_.object.qpos + 2] += cfg_.truth.box_size_error[2];
+  for (int k = 0; k < 4; ++k) d->qpos[ix_.object.qpos + 3 + k] = box_pose.quat[k] / qn;
   for (int a : ix_.finger_actuator) d->ctrl[a] = 0.5 * finger_width;
   set_finger_force_cap(0.0);
   guarded([&] { mj_forward(m, d); });
@@ -270,7 +282,7 @@ void SimulatedPanda::reset(const Pose& box_pose, const JointVector& q, double fi
   command_.q_d = q;
   command_.finger_width = finger_width;
   has_pending_ = false;
-  box_rest_z_ = d->qpos[ix_.box_qpos + 2];
+  box_rest_z_ = d->qpos[ix_.object.qpos + 2];
   ++epoch_;
   start_observer();
   state_ = RobotState{};
@@ -474,26 +486,33 @@ CycleReport SimulatedPanda::advance() {
 
 Pose SimulatedPanda::true_box_pose() const {
   Pose p;
-  for (int k = 0; k < 3; ++k) p.pos[k] = data_->qpos[ix_.box_qpos + k];
-  for (int k = 0; k < 4; ++k) p.quat[k] = data_->qpos[ix_.box_qpos + 3 + k];
+  for (int k = 0; k < 3; ++k) p.pos[k] = data_->qpos[ix_.object.qpos + k];
+  for (int k = 0; k < 4; ++k) p.quat[k] = data_->qpos[ix_.object.qpos + 3 + k];
   return p;
 }
 
 bool SimulatedPanda::robot_touches_box() const {
   for (int i = 0; i < data_->ncon; ++i) {
     const mjContact& c = data_->contact[i];
-    if (c.geom1 == ix_.box_geom && is_robot_geom_[static_cast<std::size_t>(c.geom2)]) return true;
-    if (c.geom2 == ix_.box_geom && is_robot_geom_[static_cast<std::size_t>(c.geom1)]) return true;
+    const auto g1 = static_cast<std::size_t>(c.geom1), g2 = static_cast<std::size_t>(c.geom2);
+    if (ix_.object.is_geom[g1] && is_robot_geom_[g2]) return true;
+    if (ix_.object.is_geom[g2] && is_robot_geom_[g1]) return true;
   }
   return false;
 }
 
 bool SimulatedPanda::box_lifted(double min_rise) const {
-  if (data_->qpos[ix_.box_qpos + 2] - box_rest_z_ < min_rise) return false;
+  if (data_->qpos[ix_.object.qpos + 2] - box_rest_z_ < min_rise) return false;
+  const std::vector<std::uint8_t>& is_object = ix_.object.is_geom;
   for (int i = 0; i < data_->ncon; ++i) {
     const mjContact& c = data_->contact[i];
-    const int other = c.geom1 == ix_.box_geom ? c.geom2 : c.geom2 == ix_.box_geom ? c.geom1 : -1;
-    if (other >= 0 && !is_robot_geom_[static_cast<std::size_t>(other)]) return false;
+    const auto g1 = static_cast<std::size_t>(c.geom1), g2 = static_cast<std::size_t>(c.geom2);
+    // Any contact of the object with something other than the robot: it is not held up.
+    const int other = is_object[g1] ? c.geom2 : is_object[g2] ? c.geom1 : -1;
+    if (other >= 0 && !is_object[static_cast<std::size_t>(other)] &&
+        !is_robot_geom_[static_cast<std::size_t>(other)]) {
+      return false;
+    }
   }
   return robot_touches_box();
 }

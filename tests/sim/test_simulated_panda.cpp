@@ -399,7 +399,7 @@ TEST_CASE("SimulatedPanda: a sideways push into a heavy box is detected") {
   tbe::SimulatedPandaConfig cfg;
   cfg.truth.box_mass_scale = 10.0;  // 2 kg: the box resists with about 20 N of friction
   tbe::SimulatedPanda sim(kScene, cfg, tbe::Rng(6));
-  CHECK(sim.truth_model().body_mass[sim.index().box_body] == doctest::Approx(2.0));
+  CHECK(sim.truth_model().body_mass[sim.index().object.body] == doctest::Approx(2.0));
   sim.reset(box_at(0.5, 0.0), kHome);
   const JointVector start = tcp_ik(sim.truth_model(), sim.index(), kHome, {0.5, -0.2, 0.04});
   const JointVector end = tcp_ik(sim.truth_model(), sim.index(), start, {0.5, 0.05, 0.04});
@@ -559,12 +559,12 @@ TEST_CASE("SimulatedPanda: the truth world's physics can differ from the scene")
   tbe::SimulatedPanda sim(kScene, cfg, tbe::Rng(9));
   const mjModel& m = sim.truth_model();
   const tbe::PandaIndex& ix = sim.index();
-  CHECK(m.body_mass[ix.box_body] == doctest::Approx(0.6));
-  CHECK(m.geom_size[3 * ix.box_geom + 0] == doctest::Approx(0.06));
-  CHECK(m.geom_size[3 * ix.box_geom + 2] == doctest::Approx(0.035));
-  CHECK(ix.box_half_size[0] == doctest::Approx(0.06));
-  CHECK(m.geom_friction[3 * ix.box_geom] == doctest::Approx(0.5));
-  CHECK(m.geom_friction[3 * ix.table_geom] == doctest::Approx(0.5));
+  CHECK(m.body_mass[ix.object.body] == doctest::Approx(0.6));
+  CHECK(m.geom_size[3 * ix.object.geoms.front() + 0] == doctest::Approx(0.06));
+  CHECK(m.geom_size[3 * ix.object.geoms.front() + 2] == doctest::Approx(0.035));
+  CHECK(ix.object.bound_half[0] == doctest::Approx(0.06));
+  CHECK(m.geom_friction[3 * ix.object.geoms.front()] == doctest::Approx(0.5));
+  CHECK(m.geom_friction[3 * ix.object.support_geom] == doctest::Approx(0.5));
   // The scene's predefined contact pairs carry their own friction, scaled alike.
   REQUIRE(m.npair > 0);
   for (int p = 0; p < m.npair; ++p) {
@@ -581,8 +581,8 @@ TEST_CASE("SimulatedPanda: the truth world's physics can differ from the scene")
   int box_table = 0;
   for (int c = 0; c < d.ncon; ++c) {
     const mjContact& con = d.contact[c];
-    if ((con.geom1 == ix.table_geom && con.geom2 == ix.box_geom) ||
-        (con.geom2 == ix.table_geom && con.geom1 == ix.box_geom)) {
+    if ((con.geom1 == ix.object.support_geom && con.geom2 == ix.object.geoms.front()) ||
+        (con.geom2 == ix.object.support_geom && con.geom1 == ix.object.geoms.front())) {
       ++box_table;
       CHECK(con.friction[0] == doctest::Approx(0.5));
     }
@@ -595,7 +595,7 @@ TEST_CASE("SimulatedPanda: the truth world's physics can differ from the scene")
   CHECK_FALSE(sim.box_lifted());
   // The scene file's model is untouched: a second world built from it is nominal.
   tbe::SimulatedPanda nominal(kScene, {}, tbe::Rng(9));
-  CHECK(nominal.truth_model().body_mass[ix.box_body] == doctest::Approx(0.2));
+  CHECK(nominal.truth_model().body_mass[ix.object.body] == doctest::Approx(0.2));
 }
 
 TEST_CASE("SimulatedPanda: the same seed gives the same run, another seed other noise") {

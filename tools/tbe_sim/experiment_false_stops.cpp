@@ -57,9 +57,9 @@ void run_false_stops(const FalseStopOptions& o) {
       o.scene.empty() ? default_scene_dir() / "panda_box.xml" : std::filesystem::path(o.scene);
   note_input(path);
   if (!o.knobs->config_file().empty()) note_input(o.knobs->config_file());
-  const PandaScene scene = PandaScene::load(path);
   const SimulatedEpisodeConfig base = o.knobs->config();
-  check_box_size_error(base.robot.truth, scene.index.box_half_size, o.knobs->config_file());
+  const PandaScene scene = PandaScene::load(path, base.episode.object);
+  check_box_size_error(base.robot.truth, scene.index.object, o.knobs->config_file());
   const std::filesystem::path out(o.out);
   ensure_output_dir(out);  // after the inputs are checked: a bad one leaves no directory
   check_output_files(out, {"false_stops.csv", "summary.json"});

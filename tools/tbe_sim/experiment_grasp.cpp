@@ -227,9 +227,9 @@ void run_grasp(const GraspOptions& o) {
   note_input(path);
   const std::string& config = o.knobs->config_file();
   if (!config.empty()) note_input(config);
-  const PandaScene scene = PandaScene::load(path);
   const SimulatedEpisodeConfig base = o.knobs->config();
-  check_box_size_error(base.robot.truth, scene.index.box_half_size, config);
+  const PandaScene scene = PandaScene::load(path, base.episode.object);
+  check_box_size_error(base.robot.truth, scene.index.object, config);
   // A prior fixed in the world that the scene cannot hold (a mode off the table or out of reach)
   // is bad input for the whole sweep, not an error of every episode.
   if (base.episode.scenario.prior == PriorPlacement::fixed) {

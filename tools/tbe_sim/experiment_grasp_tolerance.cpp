@@ -70,10 +70,10 @@ void run_grasp_tolerance(const GraspToleranceOptions& o) {
       o.scene.empty() ? default_scene_dir() / "panda_box.xml" : std::filesystem::path(o.scene);
   note_input(path);
   if (!o.config.empty()) note_input(o.config);
-  const PandaScene scene = PandaScene::load(path);
   SimulatedEpisodeConfig cfg;
   if (!o.config.empty()) cfg = load_simulated_config(o.config);
-  check_box_size_error(cfg.robot.truth, scene.index.box_half_size, o.config);
+  const PandaScene scene = PandaScene::load(path, cfg.episode.object);
+  check_box_size_error(cfg.robot.truth, scene.index.object, o.config);
   const std::filesystem::path out(o.out);
   ensure_output_dir(out);  // after the inputs are checked: a bad one leaves no directory
   check_output_files(out, {"grasp_tolerance.csv", "summary.json", "grasp_tolerance.png"});

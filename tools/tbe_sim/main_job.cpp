@@ -23,9 +23,9 @@ int run_main_job(const MainOptions& o) {
   note_input(path);
   if (!o.knobs->config_file().empty()) note_input(o.knobs->config_file());
   if (!o.log.empty()) check_output_file(o.log);
-  const PandaScene scene = PandaScene::load(path);
   SimulatedEpisodeConfig sim = o.knobs->config();
-  check_box_size_error(sim.robot.truth, scene.index.box_half_size, o.knobs->config_file());
+  const PandaScene scene = PandaScene::load(path, sim.episode.object);
+  check_box_size_error(sim.robot.truth, scene.index.object, o.knobs->config_file());
   const EpisodeConfig& cfg = sim.episode;
   const std::string method(to_string(cfg.planner.method));
   const std::string rollout(to_string(cfg.planner.rollout));

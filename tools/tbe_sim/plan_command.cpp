@@ -36,11 +36,11 @@ void run_plan(const PlanOptions& o) {
       o.scene.empty() ? default_scene_dir() / "panda_box.xml" : std::filesystem::path(o.scene);
   // The planner's keys from --config (an early-stop force, a screen, ...); the flags given win.
   const EpisodeConfig ec = o.knobs->config().episode;
-  const PandaScene world = PandaScene::load(path);
+  const PandaScene world = PandaScene::load(path, ec.object);
   const PandaScene scene = with_timestep(world, ec.world.time.planning_dt);
   PlannerConfig cfg = ec.planner;
   const std::size_t particles = ec.particles;
-  const auto& half = scene.index.box_half_size;
+  const auto& half = scene.index.object.bound_half;
   cfg.gain.yaw_scale = std::max({half[0], half[1], half[2]});
   RolloutPool pool(scene.model, o.threads);
   Planner planner(scene, pool, cfg, ec.world);

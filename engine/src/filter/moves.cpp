@@ -67,7 +67,7 @@ void ParticleFilter::move_target(const Belief& c, std::span<double> out) {
   if (out.size() != c.size())
     throw InputError("ParticleFilter::move_target: out has the wrong size");
   std::fill(out.begin(), out.end(), 0.0);
-  const std::array<double, 3> half = rollouts_.index().box_half_size;
+  const kernels::ObjectShape& shape = *rollouts_.index().object.shape;
   const std::size_t P = rollouts_.primitive_count();
   const std::size_t first = history_.size() - std::min(history_.size(), cfg_.resample.move_history);
   score_dist_.resize(c.size());
@@ -76,7 +76,7 @@ void ParticleFilter::move_target(const Belief& c, std::span<double> out) {
   for (std::size_t h = first; h < history_.size(); ++h) {
     const PastMotion& past = history_[h];
     const auto row = [&](std::size_t j) {
-      kernels::box_distance({past.path.data() + j * P, P}, half, box_poses(c), score_dist_);
+      kernels::object_distance({past.path.data() + j * P, P}, shape, box_poses(c), score_dist_);
       return std::span<const double>(score_dist_);
     };
     detail::accumulate_readings(smooth, past.z, false, row, factors_, run_min_, out);

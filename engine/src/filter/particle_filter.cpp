@@ -5,7 +5,7 @@
 
 #include "filter/support.hpp"
 #include "tbe/engine/rollouts/panda_rollouts.hpp"
-#include "tbe/kernels/box_distance.hpp"
+#include "tbe/kernels/object_distance.hpp"
 
 namespace tbe {
 
@@ -322,13 +322,13 @@ ResampleReport ParticleFilter::resample(Belief& b, const ExecutedMotion& motion,
 
 void ParticleFilter::contact_score(const Belief& c, const ExecutedMotion& motion, std::size_t j,
                                    bool sequence, std::span<double> out) {
-  const std::array<double, 3> half = rollouts_.index().box_half_size;
+  const kernels::ObjectShape& shape = *rollouts_.index().object.shape;
   const kernels::ContactModelParams params = measurement_.params;
   MeasurementConfig smooth = measurement_;  // the score's model, whatever the update's
   smooth.model = kernels::ContactModel::smooth;
   const std::size_t P = rollouts_.primitive_count();
   score_dist_.resize(c.size());
-  kernels::box_distance(last_prims_, half, box_poses(c), score_dist_);
+  kernels::object_distance(last_prims_, shape, box_poses(c), score_dist_);
   kernels::contact_log_likelihood(kernels::ContactModel::smooth, params, true, score_dist_, out);
   if (!sequence) return;
   // Measurements 1..j-1 along the arm-only path (sample j is measurement j), as
@@ -350,7 +350,7 @@ void ParticleFilter::contact_score(const Belief& c, const ExecutedMotion& motion
   // This motion's readings 1..j-1; reading j, a contact, is the score above.
   const kernels::Primitive* path = arm_path_.data() + P;
   const auto row = [&](std::size_t r) {
-    kernels::box_distance({path + r * P, P}, half, box_poses(near_belief_), score_dist_);
+    kernels::object_distance({path + r * P, P}, shape, box_poses(near_belief_), score_dist_);
     return std::span<const double>(score_dist_);
   };
   detail::accumulate_readings(smooth, std::span<const std::uint8_t>(motion.z).first(j - 1), true,

@@ -206,7 +206,8 @@ ModelPtr load_model_from_string(const std::string& xml, const std::string& name)
   return model;
 }
 
-PandaIndex index_panda_scene(const mjModel& m, const std::string& scene) {
+PandaIndex index_panda_scene(const mjModel& m, const std::string& scene,
+                             const ObjectSelection& object) {
   PandaIndex ix;
   for (int j = 0; j < kArmDof; ++j) {
     const std::string jn = "joint" + std::to_string(j + 1);
@@ -266,24 +267,15 @@ PandaIndex index_panda_scene(const mjModel& m, const std::string& scene) {
     throw SceneError(scene + ": the hand-side links have no collision geoms");
   ix.flange_site = require_id(m, mjOBJ_SITE, "site", "flange", scene);
   ix.tcp_site = require_id(m, mjOBJ_SITE, "site", "tcp", scene);
-  ix.box_body = require_id(m, mjOBJ_BODY, "body", "box", scene);
-  if (m.body_jntnum[ix.box_body] != 1 || m.jnt_type[m.body_jntadr[ix.box_body]] != mjJNT_FREE) {
-    throw SceneError(scene + ": body 'box' must have exactly one free joint");
-  }
-  ix.box_joint = m.body_jntadr[ix.box_body];
-  ix.box_qpos = m.jnt_qposadr[ix.box_joint];
-  ix.box_dof = m.jnt_dofadr[ix.box_joint];
-  ix.box_geom = first_box_geom(m, ix.box_body, scene);
-  for (int k = 0; k < 3; ++k) ix.box_half_size[k] = m.geom_size[3 * ix.box_geom + k];
-  ix.table_geom = mj_name2id(&m, mjOBJ_GEOM, "table");
+  ix.object = read_scene_object(m, scene, object, ix.robot_bodies.front());
   ix.home_key = mj_name2id(&m, mjOBJ_KEY, "home");
   return ix;
 }
 
-PandaScene PandaScene::load(const std::filesystem::path& path) {
+PandaScene PandaScene::load(const std::filesystem::path& path, const ObjectSelection& object) {
   PandaScene s;
   s.model = load_model(path);
-  s.index = index_panda_scene(*s.model, path.string());
+  s.index = index_panda_scene(*s.model, path.string(), object);
   s.path = path;
   return s;
 }

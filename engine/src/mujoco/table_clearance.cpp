@@ -42,7 +42,7 @@ double table_top(const mjModel& m, const mjData& d, int g) {
 }  // namespace
 
 TableClearance table_clearance(const mjModel& m, const PandaIndex& ix, const mjData& d) {
-  const int table = ix.table_geom;
+  const int table = ix.object.support_geom;
   double lowest = std::numeric_limits<double>::infinity();
   for (int g : ix.robot_geoms) {
     if (m.body_weldid[m.geom_bodyid[g]] == 0) continue;  // welded to the world (link0)

@@ -1,5 +1,6 @@
-// How far the robot is above the table: the bound that lets a caller skip MuJoCo's collision
-// test where no robot geom can reach the table (tbe::first_table_contact, the arm-only rollouts).
+// How far the robot is above the table (the object's support plane): the bound that lets a caller
+// skip MuJoCo's collision test where no robot geom can reach the table (tbe::first_table_contact,
+// the arm-only rollouts).
 #pragma once
 
 #include <mujoco/mujoco.h>
@@ -18,7 +19,7 @@ struct TableClearance {
                               // point lies at or below the top, so gap > 0 means no contact
 };
 
-// For the kinematics in d (geom_xpos, geom_xmat current). ix.table_geom must be >= 0.
+// For the kinematics in d (geom_xpos, geom_xmat current). The table is ix.object.support_geom.
 TableClearance table_clearance(const mjModel& m, const PandaIndex& ix, const mjData& d);
 
 }  // namespace tbe::detail

@@ -42,14 +42,45 @@ std::string_view to_string(CandidateFamily f) noexcept {
   return "?";
 }
 
-std::array<double, 3> sample_point_in_box(const Pose& pose, const std::array<double, 3>& half,
-                                          Rng& rng) {
-  mjtNum local[3], world[3];
-  for (int k = 0; k < 3; ++k) local[k] = half[k] * (2.0 * rng.uniform() - 1.0);
+namespace {
+
+// A body-frame point at `pose`, in the world.
+std::array<double, 3> at_pose(const Pose& pose, const mjtNum local[3]) {
+  mjtNum world[3];
   mjtNum quat[4] = {pose.quat[0], pose.quat[1], pose.quat[2], pose.quat[3]};
   mju_normalize4(quat);
   mju_rotVecQuat(world, local, quat);
   return {pose.pos[0] + world[0], pose.pos[1] + world[1], pose.pos[2] + world[2]};
+}
+
+// Draws of the bounding box a target may take before the object is taken to have no volume
+// there (a valid object fills a fair share of its bound; this is never reached in practice).
+constexpr int kMaxPointDraws = 1000000;
+
+}  // namespace
+
+std::array<double, 3> sample_point_in_box(const Pose& pose, const std::array<double, 3>& half,
+                                          Rng& rng) {
+  mjtNum local[3];
+  for (int k = 0; k < 3; ++k) local[k] = half[k] * (2.0 * rng.uniform() - 1.0);
+  return at_pose(pose, local);
+}
+
+std::array<double, 3> sample_point_in_object(const Pose& pose, const SceneObject& object,
+                                             Rng& rng) {
+  if (object.is_box()) return sample_point_in_box(pose, object.bound_half, rng);
+  for (int draw = 0; draw < kMaxPointDraws; ++draw) {
+    std::array<double, 3> p{};
+    for (std::size_t k = 0; k < 3; ++k) {
+      p[k] = object.bound_centre[k] + object.bound_half[k] * (2.0 * rng.uniform() - 1.0);
+    }
+    if (object_contains(object, p)) {
+      const mjtNum local[3] = {p[0], p[1], p[2]};
+      return at_pose(pose, local);
+    }
+  }
+  throw InputError("candidates: no point of the object's bounding box in " +
+                   std::to_string(kMaxPointDraws) + " draws lies in the object");
 }
 
 bool within_joint_limits(const PandaIndex& ix, const JointTrajectory& traj,
@@ -68,14 +99,14 @@ bool within_joint_limits(const PandaIndex& ix, const JointTrajectory& traj,
 std::optional<std::size_t> first_table_contact(const mjModel& m, const PandaIndex& ix, mjData& d,
                                                const JointTrajectory& traj, std::size_t stride,
                                                double margin) {
-  if (ix.table_geom < 0 || traj.steps() == 0) return std::nullopt;
+  if (ix.object.support_geom < 0 || traj.steps() == 0) return std::nullopt;
   stride = std::max<std::size_t>(stride, 1);
   const mjModel* mp = &m;
   mjData* dp = &d;
   guarded([mp, dp] { mj_resetData(mp, dp); });
-  // The box leaves the world: touching it is the point of a candidate, not a failure.
+  // The object leaves the world: touching it is the point of a candidate, not a failure.
   const double away[7] = {0, 0, 1e3, 1, 0, 0, 0};
-  for (int k = 0; k < 7; ++k) d.qpos[ix.box_qpos + k] = away[k];
+  for (int k = 0; k < 7; ++k) d.qpos[ix.object.qpos + k] = away[k];
   for (int f = 0; f < 2; ++f) {
     const int jnt = ix.finger_joint[f];
     d.qpos[ix.finger_qpos[f]] =
@@ -84,7 +115,7 @@ std::optional<std::size_t> first_table_contact(const mjModel& m, const PandaInde
   auto is_robot = [&ix](int g) {  // a handful of geoms: a scan, no mask to allocate
     return std::find(ix.robot_geoms.begin(), ix.robot_geoms.end(), g) != ix.robot_geoms.end();
   };
-  const int table = ix.table_geom;
+  const int table = ix.object.support_geom;
 
   // The exact contact check (mj_collision, about 20 us here) only matters where a robot geom
   // comes near the table top (detail::table_clearance). The cheap bound runs first.
@@ -163,14 +194,14 @@ void sample_candidates(const mjModel& m, const PandaIndex& ix, mjData& scratch,
     Candidate& c = ws.attempt;
     c.attempt = a;
 
-    // Importance-sampled particle and a point in its box.
+    // Importance-sampled particle and a point in the object at its pose.
     Rng pr = particle_rng.split(a);
     const double u = pr.uniform() * cdf.back();
     c.particle = std::min<std::size_t>(
         static_cast<std::size_t>(std::upper_bound(cdf.begin(), cdf.end(), u) - cdf.begin()),
         cdf.size() - 1);
     Rng pt = point_rng.split(a);
-    c.target = sample_point_in_box(belief.pose(c.particle), ix.box_half_size, pt);
+    c.target = sample_point_in_object(belief.pose(c.particle), ix.object, pt);
     const Rng ik_a = ik_rng.split(a);
     if (poke) c.target[2] = std::max(c.target[2], cfg.min_target_z);
     // Fingers down, free yaw, from q0: poke's approach above the target, the paper's goal on it.

@@ -108,8 +108,8 @@ void first_near_steps(const PandaRollouts& rollouts, const ArmOnlyBuffers& arm, 
       const auto col = [m](const std::vector<double>& v) {
         return std::span<const double>(v.data(), m);
       };
-      kernels::box_distance(
-          ws.prims, rollouts.index().box_half_size,
+      kernels::object_distance(
+          ws.prims, *rollouts.index().object.shape,
           {col(ws.x), col(ws.y), col(ws.z), col(ws.qw), col(ws.qx), col(ws.qy), col(ws.qz)},
           {ws.dist.data(), m});
     }
@@ -153,10 +153,10 @@ void LazyPredictor::find(const ArmOnlyBuffers& arm, std::size_t b, std::size_t s
       (step_exact && !d)) {
     throw InputError("LazyPredictor::find: sizes do not fit the arm-only rollout");
   }
-  // Every particle's distance at every sample, its box resting.
-  const auto half = rollouts_->index().box_half_size;
+  // Every particle's distance at every sample, its object resting.
+  const kernels::ObjectShape& shape = *rollouts_->index().object.shape;
   for (std::size_t s = 0; s < samples; ++s) {
-    kernels::box_distance(arm.primitives_at(b, s), half, boxes, dist.subspan(s * n, n));
+    kernels::object_distance(arm.primitives_at(b, s), shape, boxes, dist.subspan(s * n, n));
   }
   detail::resize_with_headroom(ws.sweep, samples - 1);
   PandaRollouts::primitive_sweep(arm, b, ws.sweep);

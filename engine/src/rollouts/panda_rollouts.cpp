@@ -73,38 +73,32 @@ PandaRollouts::PandaRollouts(const PandaScene& scene, RolloutPool& pool)
                          " is not a sphere, capsule or box (the distance kernel's primitives)");
     }
   }
-  const int bg = ix_.box_geom;
-  const double* gp = m.geom_pos + 3 * bg;
-  const double* gq = m.geom_quat + 4 * bg;
-  const double off = std::abs(gp[0]) + std::abs(gp[1]) + std::abs(gp[2]) + std::abs(gq[1]) +
-                     std::abs(gq[2]) + std::abs(gq[3]) + std::abs(gq[0] - 1.0);
-  if (off > 1e-12) {
-    throw SceneError(scene.path.string() + ": the box geom must sit at the box body's origin");
-  }
-
   is_robot_geom_.assign(static_cast<std::size_t>(m.ngeom), 0);
   for (int g : ix_.robot_geoms) is_robot_geom_[static_cast<std::size_t>(g)] = 1;
 
   // Arm-only steps skip MuJoCo's collision detection while the robot is clear of the table
-  // (detail::table_clearance): with the box parked, the table is the only thing the robot could
-  // touch, if every geom pair MuJoCo may test is the table with a robot geom or involves the box,
+  // (detail::table_clearance): with the object parked, the table (the object's support) is the
+  // only thing the robot could touch, if every geom pair MuJoCo may test is the table with a
+  // robot geom or involves the object,
   // with margins well inside the bound. The pairs it may test: the scene's predefined pairs
   // (unless collision = dynamic) and, unless collision = predefined, those its broadphase admits:
   // then no other geom may collide at all, nor two robot geoms with each other.
-  bool only_table = ix_.table_geom >= 0;
+  const int table = ix_.object.support_geom;
+  const auto is_object = [this](int g) { return ix_.object.is_geom[static_cast<std::size_t>(g)]; };
+  bool only_table = table >= 0;
   const auto is_robot = [this](int g) { return is_robot_geom_[static_cast<std::size_t>(g)] != 0; };
   // The table's clearance test leaves out robot geoms welded to the world (link0): a predefined
   // pair of one with the table (which MuJoCo would test, unlike the broadphase) rules the skip out.
   const auto moving_robot = [&](int g) {
     return is_robot(g) && m.body_weldid[m.geom_bodyid[g]] != 0;
   };
-  const auto table_or_box_pair = [&](int a, int b) {
-    return a == ix_.box_geom || b == ix_.box_geom || (a == ix_.table_geom && moving_robot(b)) ||
-           (b == ix_.table_geom && moving_robot(a));
+  const auto table_or_object_pair = [&](int a, int b) {
+    return is_object(a) || is_object(b) || (a == table && moving_robot(b)) ||
+           (b == table && moving_robot(a));
   };
   if (m.opt.collision != mjCOL_DYNAMIC) {
     for (int p = 0; p < m.npair && only_table; ++p) {
-      if (!table_or_box_pair(m.pair_geom1[p], m.pair_geom2[p]) ||
+      if (!table_or_object_pair(m.pair_geom1[p], m.pair_geom2[p]) ||
           m.pair_margin[p] > 0.5 * detail::kTableNear) {
         only_table = false;
       }
@@ -115,7 +109,7 @@ PandaRollouts::PandaRollouts(const PandaScene& scene, RolloutPool& pool)
     for (int g = 0; g < m.ngeom && only_table; ++g) {
       if (!collides(g)) continue;
       if (m.geom_margin[g] > 0.5 * detail::kTableNear) only_table = false;
-      if (!is_robot(g) && g != ix_.box_geom && g != ix_.table_geom) only_table = false;
+      if (!is_robot(g) && !is_object(g) && g != table) only_table = false;
     }
     for (int a : ix_.robot_geoms) {
       for (int b : ix_.robot_geoms) {

@@ -1,4 +1,4 @@
-// Reading and writing the Panda-and-box state of an mjData, for the Panda rollouts. Private.
+// Reading and writing the Panda-and-object state of an mjData, for the Panda rollouts. Private.
 #pragma once
 
 #include <algorithm>
@@ -11,7 +11,7 @@
 #include "tbe/engine/core/belief.hpp"
 #include "tbe/engine/core/joint_state.hpp"
 #include "tbe/engine/mujoco/scene.hpp"
-#include "tbe/kernels/box_distance.hpp"
+#include "tbe/kernels/object_distance.hpp"
 
 namespace tbe::detail {
 
@@ -41,9 +41,9 @@ inline JointState get_robot_state(const PandaIndex& ix, const mjData& d) {
   return s;
 }
 
-// The box at rest at `pose`.
+// The object's body at rest at `pose`.
 inline void set_box(const PandaIndex& ix, mjData& d, const Pose& p) {
-  double* q = d.qpos + ix.box_qpos;
+  double* q = d.qpos + ix.object.qpos;
   q[0] = p.pos[0];
   q[1] = p.pos[1];
   q[2] = p.pos[2];
@@ -51,10 +51,10 @@ inline void set_box(const PandaIndex& ix, mjData& d, const Pose& p) {
   q[4] = p.quat[1];
   q[5] = p.quat[2];
   q[6] = p.quat[3];
-  std::fill(d.qvel + ix.box_dof, d.qvel + ix.box_dof + 6, 0.0);
+  std::fill(d.qvel + ix.object.dof, d.qvel + ix.object.dof + 6, 0.0);
 }
 
-// Arm-only rollouts park the box far above the table (out of every geom's reach; below a plane
+// Arm-only rollouts park the object far above the table (out of every geom's reach; below a plane
 // table it would collide with it), at rest, before every step.
 inline const Pose kParkedBox{{0.0, 0.0, 50.0}, {1.0, 0.0, 0.0, 0.0}};
 
@@ -64,15 +64,16 @@ inline kernels::Primitive nan_primitive() {
   return p;
 }
 
-// Any contact with dist <= 0 between geom `a` (or any robot geom if a < 0) and a robot geom.
-// Sum of the normal forces of the contacts between geom a and robot geoms (N); d after mj_step2.
+// Sum of the normal forces of the contacts between an object geom (is_object) and a robot geom
+// (N); d after mj_step2.
 inline double robot_contact_force(const mjModel& m, mjData& d,
-                                  const std::vector<std::uint8_t>& is_robot, int a) {
+                                  const std::vector<std::uint8_t>& is_robot,
+                                  const std::vector<std::uint8_t>& is_object) {
   double total = 0;
   for (int c = 0; c < d.ncon; ++c) {
     const mjContact& con = d.contact[c];
     const int g1 = con.geom1, g2 = con.geom2;
-    if (!((g1 == a && is_robot[g2]) || (g2 == a && is_robot[g1]))) continue;
+    if (!((is_object[g1] && is_robot[g2]) || (is_object[g2] && is_robot[g1]))) continue;
     mjtNum f[6];
     mj_contactForce(&m, &d, c, f);
     total += std::abs(f[0]);
@@ -80,16 +81,24 @@ inline double robot_contact_force(const mjModel& m, mjData& d,
   return total;
 }
 
-inline bool touches_robot(const mjData& d, const std::vector<std::uint8_t>& is_robot, int a) {
+// Any contact with dist <= 0 between an object geom (is_object) and a robot geom.
+inline bool touches_robot(const mjData& d, const std::vector<std::uint8_t>& is_robot,
+                          const std::vector<std::uint8_t>& is_object) {
   for (int c = 0; c < d.ncon; ++c) {
     const mjContact& con = d.contact[c];
     if (con.dist > 0) continue;
     const int g1 = con.geom1, g2 = con.geom2;
-    if (a < 0) {
-      if (is_robot[g1] || is_robot[g2]) return true;
-    } else if ((g1 == a && is_robot[g2]) || (g2 == a && is_robot[g1])) {
-      return true;
-    }
+    if ((is_object[g1] && is_robot[g2]) || (is_object[g2] && is_robot[g1])) return true;
+  }
+  return false;
+}
+
+// Any contact with dist <= 0 that involves a robot geom.
+inline bool touches_robot(const mjData& d, const std::vector<std::uint8_t>& is_robot) {
+  for (int c = 0; c < d.ncon; ++c) {
+    const mjContact& con = d.contact[c];
+    if (con.dist > 0) continue;
+    if (is_robot[con.geom1] || is_robot[con.geom2]) return true;
   }
   return false;
 }

@@ -137,15 +137,15 @@ class RolloutTask {
     if constexpr (kArmOnly) {
       c_.rollouts.hand_side_primitives(d_, {out_.primitive.data() + bs * P, P});
       flatten(get_robot_state(c_.ix, d_), out_.robot_state.data() + bs * kRobotStateSize);
-      out_.contact[bs] = touches_robot(d_, c_.is_robot, -1) ? 1 : 0;
+      out_.contact[bs] = touches_robot(d_, c_.is_robot) ? 1 : 0;
     } else {
-      const double* q = d_.qpos + c_.ix.box_qpos;
+      const double* q = d_.qpos + c_.ix.object.qpos;
       std::copy(q, q + kPoseSize, out_.box_pose.data() + bs * kPoseSize);
-      out_.contact[bs] = touches_robot(d_, c_.is_robot, c_.ix.box_geom) ? 1 : 0;
+      out_.contact[bs] = touches_robot(d_, c_.is_robot, c_.ix.object.is_geom) ? 1 : 0;
       c_.rollouts.hand_side_primitives(d_, prims_);
-      const kernels::BoxPoses box{{q + 0, 1}, {q + 1, 1}, {q + 2, 1}, {q + 3, 1},
-                                  {q + 4, 1}, {q + 5, 1}, {q + 6, 1}};
-      kernels::box_distance(prims_, c_.ix.box_half_size, box, {out_.distance.data() + bs, 1});
+      const kernels::ObjectPoses body{{q + 0, 1}, {q + 1, 1}, {q + 2, 1}, {q + 3, 1},
+                                      {q + 4, 1}, {q + 5, 1}, {q + 6, 1}};
+      kernels::object_distance(prims_, *c_.ix.object.shape, body, {out_.distance.data() + bs, 1});
       if (c_.opt.record_robot_q) {
         for (int j = 0; j < kArmDof; ++j) {
           out_.robot_q[bs * kArmDof + static_cast<std::size_t>(j)] = d_.qpos[c_.ix.arm_qpos[j]];
@@ -233,7 +233,7 @@ class RolloutTask {
       next_sample_ = k / c_.shape.every + 1;
     }
     if constexpr (!kArmOnly) {
-      if (!status_.touched && touches_robot(d_, c_.is_robot, c_.ix.box_geom)) {
+      if (!status_.touched && touches_robot(d_, c_.is_robot, c_.ix.object.is_geom)) {
         status_.touched = true;
       }
       if (!status_.touched && k >= sp_.stop_if_untouched_at) {
@@ -255,7 +255,7 @@ class RolloutTask {
     if (!step2(model, q_d, dq_d, k)) return false;
     if constexpr (!kArmOnly) {
       if (c_.opt.stop_force > 0 &&
-          robot_contact_force(c_.m, d_, c_.is_robot, c_.ix.box_geom) > c_.opt.stop_force) {
+          robot_contact_force(c_.m, d_, c_.is_robot, c_.ix.object.is_geom) > c_.opt.stop_force) {
         force_stop_ = true;
       }
     }
@@ -292,7 +292,7 @@ class RolloutTask {
     if (RolloutFailure f = check_step(c_.m, d_); f != RolloutFailure::none) fail(f, horizon_);
     if (status_.valid()) write_step(horizon_);
     if constexpr (!kArmOnly) {
-      if (touches_robot(d_, c_.is_robot, c_.ix.box_geom)) status_.touched = true;
+      if (touches_robot(d_, c_.is_robot, c_.ix.object.is_geom)) status_.touched = true;
     }
     const std::size_t every = c_.shape.every;
     if (status_.valid() && horizon_ % every == 0 && next_sample_ * every == horizon_) {
@@ -351,7 +351,7 @@ class RolloutTask {
       if constexpr (kArmOnly) {
         c_.rollouts.hand_side_primitives(d_, {out_.final_primitive.data() + b_ * P, P});
       } else {
-        const double* q = d_.qpos + c_.ix.box_qpos;
+        const double* q = d_.qpos + c_.ix.object.qpos;
         std::copy(q, q + kPoseSize, out_.final_box_pose.data() + b_ * kPoseSize);
       }
     } else {

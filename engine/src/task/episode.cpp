@@ -222,7 +222,9 @@ EpisodeResult run_episode(const PandaScene& scene, ControlLoop& robot, const Pos
   validate(true_pose, "run_episode: true_pose");
   robot.set_early_stop_force(cfg.world.stop_force);  // the world model is the robot's too
   const PandaScene model = with_timestep(scene, cfg.world.time.planning_dt);
-  const auto& half = scene.index.box_half_size;
+  // The grasp's box until it takes the object's own shape: the object's body-frame bound (a box
+  // object: its half sizes).
+  const auto& half = scene.index.object.bound_half;
   RolloutPool pool(model.model, threads);
   PlannerConfig pc = cfg.planner;
   if (!(pc.gain.yaw_scale > 0)) pc.gain.yaw_scale = std::max({half[0], half[1], half[2]});

@@ -34,7 +34,7 @@ void validate_box_position(const PandaScene& scene, double x, double y, std::str
   const DataPtr d = make_data(m, "validate_box_position");
   std::copy_n(reference_qpos(scene), m.nq, d->qpos);
   mj_kinematics(&m, d.get());
-  const int t = scene.index.table_geom;
+  const int t = scene.index.object.support_geom;
   if (t >= 0 && (m.geom_type[t] == mjGEOM_PLANE || m.geom_type[t] == mjGEOM_BOX)) {
     const double* c = d->geom_xpos + 3 * t;
     const double* r = d->geom_xmat + 9 * t;  // row-major: column k is the geom's axis k
@@ -61,13 +61,12 @@ void validate_box_position(const PandaScene& scene, double x, double y, std::str
   }
   if (dist < kMinBaseDistance) {
     throw InputError(where + " is " + shown(dist) + " m from the robot's base, closer than " +
-                     shown(kMinBaseDistance) + " m (the box would stand in the base)");
+                     shown(kMinBaseDistance) + " m (the object would stand in the base)");
   }
 }
 
 Pose nominal_box_pose(const PandaScene& s) {
-  const double* q = reference_qpos(s) + s.index.box_qpos;
-  return {{q[0], q[1], q[2]}, {q[3], q[4], q[5], q[6]}};
+  return s.index.object.nominal;
 }
 
 JointState home_state(const PandaScene& s) {

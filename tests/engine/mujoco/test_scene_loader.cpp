@@ -95,8 +95,8 @@ TEST_CASE("the shipped scenes load and index") {
   const auto& ix = scene.index;
   CHECK(ix.hand_side_geoms.size() > 0);
   CHECK(ix.robot_geoms.size() >= ix.hand_side_geoms.size());
-  CHECK(ix.box_geom >= 0);
-  CHECK(ix.table_geom >= 0);
+  CHECK(ix.object.geoms.front() >= 0);
+  CHECK(ix.object.support_geom >= 0);
   CHECK(ix.home_key >= 0);
   for (int j = 0; j < tbe::kArmDof; ++j) CHECK(ix.tau_max[j] == doctest::Approx(j < 4 ? 87 : 12));
   const auto planar = tbe::PlanarScene::load(dir / "planar_box.xml");

@@ -36,7 +36,7 @@ struct Fixture {
 // The paper's bimodal prior around two box poses resting on the table.
 tbe::Belief prior_belief(std::uint64_t seed, const tbe::PandaIndex& ix, std::size_t n = 100) {
   tbe::PriorConfig cfg;
-  const double z = ix.box_half_size[2];
+  const double z = ix.object.bound_half[2];
   cfg.modes[0].pos = {0.5, 0.12, z};
   cfg.modes[0].quat = tbe::with_yaw(0.3);
   cfg.modes[1].pos = {0.45, -0.12, z};
@@ -61,17 +61,17 @@ bool inside_box(const tbe::Pose& pose, const std::array<double, 3>& half,
 // sample (box removed), any active contact between the table and a robot geom.
 bool touches_table(const mjModel& m, const tbe::PandaIndex& ix, const tbe::JointTrajectory& t) {
   const DataPtr d = tbe::make_data(m);
-  d->qpos[ix.box_qpos + 2] = -5.0;  // under the table and far from the robot
+  d->qpos[ix.object.qpos + 2] = -5.0;  // under the table and far from the robot
   for (int f = 0; f < 2; ++f) d->qpos[ix.finger_qpos[f]] = 0.5 * t.finger_width;
   for (std::size_t k = 0; k < t.steps(); ++k) {
     for (int j = 0; j < 7; ++j) d->qpos[ix.arm_qpos[j]] = t.q_at(k)[j];
     mj_forward(&m, d.get());
     for (int c = 0; c < d->ncon; ++c) {
       const mjContact& con = d->contact[c];
-      const int other = con.geom1 == ix.table_geom   ? con.geom2
-                        : con.geom2 == ix.table_geom ? con.geom1
-                                                     : -1;
-      if (other < 0 || other == ix.box_geom || con.dist >= 0) continue;
+      const int other = con.geom1 == ix.object.support_geom   ? con.geom2
+                        : con.geom2 == ix.object.support_geom ? con.geom1
+                                                              : -1;
+      if (other < 0 || other == ix.object.geoms.front() || con.dist >= 0) continue;
       return true;
     }
   }
@@ -100,7 +100,7 @@ TEST_CASE("candidates: a prior belief gives N_cand candidates that end on their 
   double mean_duration = 0;
   for (const tbe::Candidate& c : set.candidates) {
     REQUIRE(c.particle < belief.size());
-    CHECK(inside_box(belief.pose(c.particle), f.ix().box_half_size, c.target));
+    CHECK(inside_box(belief.pose(c.particle), f.ix().object.bound_half, c.target));
     const tbe::JointTrajectory& t = c.trajectory;
     REQUIRE(t.steps() > 0);
     CHECK(t.dt == cfg.timing.dt);
@@ -298,8 +298,8 @@ TEST_CASE("candidates: the paper family's targets are uniform in the particle's 
   CHECK(set.counts.attempted == cfg.count);  // every drawn target kept: the test sees them all
   std::vector<std::array<double, 3>> u;
   for (const tbe::Candidate& c : set.candidates) {
-    CHECK(inside_box(belief.pose(c.particle), f.ix().box_half_size, c.target));
-    u.push_back(box_local(belief.pose(c.particle), f.ix().box_half_size, c.target));
+    CHECK(inside_box(belief.pose(c.particle), f.ix().object.bound_half, c.target));
+    u.push_back(box_local(belief.pose(c.particle), f.ix().object.bound_half, c.target));
   }
   check_uniform_in_volume(u);
 }
@@ -319,7 +319,7 @@ TEST_CASE("candidates: the paper family ends on the IK configuration of the unra
     const tbe::ArmConfig q0 = f.home();
     for (const tbe::Candidate& c : set.candidates) {
       ++n;
-      CHECK(inside_box(belief.pose(c.particle), f.ix().box_half_size, c.target));
+      CHECK(inside_box(belief.pose(c.particle), f.ix().object.bound_half, c.target));
       below += c.target[2] < cfg.min_target_z;
       const tbe::JointTrajectory& t = c.trajectory;
       REQUIRE(t.steps() > 0);

@@ -470,7 +470,7 @@ TEST_CASE("panda rollouts: arm-only primitives give the full rollout's distances
     const double px[] = {box.pos[0]}, py[] = {box.pos[1]}, pz[] = {box.pos[2]};
     const double qw[] = {box.quat[0]}, qx[] = {box.quat[1]}, qy[] = {box.quat[2]},
                  qz[] = {box.quat[3]};
-    kernels::box_distance(arm.primitives_at(0, s), panda_scene().index.box_half_size,
+    kernels::box_distance(arm.primitives_at(0, s), panda_scene().index.object.bound_half,
                           {px, py, pz, qw, qx, qy, qz}, {&d, 1});
     if (d < 0.03) {
       first_near = s;
@@ -713,7 +713,7 @@ TEST_CASE(
       double d = 0;
       const std::size_t i = queries[q].particle;
       kernels::box_distance(
-          prims, panda_scene().index.box_half_size,
+          prims, panda_scene().index.object.bound_half,
           {{&x[i], 1}, {&y[i], 1}, {&z[i], 1}, {&qw[i], 1}, {&qx[i], 1}, {&qy[i], 1}, {&qz[i], 1}},
           {&d, 1});
       if (d <= margin) {

@@ -231,7 +231,7 @@ TEST_CASE("grasp_estimate: the mode the grasp succeeds on most, whatever the par
   // Uniform weights, as after a systematic resampling: 40 particles in mode A listed first, 60
   // in mode B 10 cm away. "The highest-weight particle" would be particle 0, in A.
   const PandaScene& scene = panda_scene();
-  const auto& half = scene.index.box_half_size;
+  const auto& half = scene.index.object.bound_half;
   const GraspConfig g;
   Belief b(100);
   for (std::size_t i = 0; i < 100; ++i) {

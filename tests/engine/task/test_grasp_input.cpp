@@ -49,7 +49,7 @@ Belief paper_belief(std::size_t n) {
 TEST_CASE("grasp: a NaN pose, belief or half size is an InputError naming it, never an answer") {
   const GraspConfig g;
   const Pose box = nominal_box_pose(panda_scene());
-  const std::array<double, 3> half = panda_scene().index.box_half_size;
+  const std::array<double, 3> half = panda_scene().index.object.bound_half;
   REQUIRE(grasp_succeeds_on(box, box, half, g));  // the grasp on the box itself succeeds
 
   for (const double bad : {kNaN, kInf}) {

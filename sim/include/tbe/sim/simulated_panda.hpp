@@ -68,7 +68,7 @@ namespace tbe {
 // How the truth world differs from the scene file, applied to a private mj_copyModel copy before
 // its mjData is made.
 struct TruthWorldConfig {
-  double box_mass_scale = 1.0;  // > 0; multiplies the box body's mass and inertia
+  double box_mass_scale = 1.0;  // > 0; multiplies the object body's mass and inertia
   double friction_scale = 1.0;  // > 0; multiplies the sliding friction of EVERY geom and
                                 // predefined contact pair (MuJoCo takes the larger of two geoms'
                                 // coefficients, so scaling only the box would often change
@@ -77,7 +77,8 @@ struct TruthWorldConfig {
                                                   // result must stay > 1 mm); the inertia follows
                                                   // the new size; reset() raises the box by
                                                   // box_size_error[2] so it rests where the nominal
-                                                  // box rests
+                                                  // box rests. An object other than one box
+                                                  // (SceneObject::is_box) takes 0 only.
 };
 
 // The external-force estimate's error model (step 3 above).
@@ -120,10 +121,10 @@ struct SimulatedPandaConfig {
 
 // Throws InputError (one line, naming the field) for a non-finite or out-of-range value.
 void validate(const SimulatedPandaConfig& c);
-// Throws InputError (prefixed by `name`) if t.box_size_error leaves a half size of a box with
-// half sizes `half` at or below 1 mm: the check SimulatedPanda makes on its scene, for a caller
-// that wants the error before it starts anything.
-void check_box_size_error(const TruthWorldConfig& t, const std::array<double, 3>& half,
+// Throws InputError (prefixed by `name`) if t.box_size_error leaves a half size of a box object
+// at or below 1 mm, or is not 0 for an object other than one box: the check SimulatedPanda makes
+// on its scene, for a caller that wants the error before it starts anything.
+void check_box_size_error(const TruthWorldConfig& t, const SceneObject& object,
                           const std::string& name);
 
 class SimulatedPanda final : public RobotBackend {
@@ -132,11 +133,12 @@ class SimulatedPanda final : public RobotBackend {
   // applies cfg.truth. Throws tbe::SceneError for a bad scene or a timestep other than 1 ms,
   // tbe::InputError for a bad config. The robot starts at the scene's "home" keyframe (or
   // qpos0) with the scene's box pose; call reset() to place it.
+  // `object` selects the scene's object as tbe::PandaScene::load does.
   SimulatedPanda(const std::filesystem::path& scene, const SimulatedPandaConfig& cfg,
-                 const Rng& rng);
+                 const Rng& rng, const ObjectSelection& object = {});
   // Same from a loaded model (e.g. the planner's); the model is copied, never modified.
   SimulatedPanda(const ModelPtr& model, const SimulatedPandaConfig& cfg, const Rng& rng,
-                 const std::string& name = "<model>");
+                 const std::string& name = "<model>", const ObjectSelection& object = {});
   ~SimulatedPanda() override;
 
   // Puts the box at `box_pose` (world frame; quaternion normalised) at rest, the arm at q (rad,

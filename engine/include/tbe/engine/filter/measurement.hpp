@@ -4,7 +4,7 @@
 // Measurements. The robot's binary contact signal is sampled every `period_steps` physics steps
 // (default 10 steps = 10 ms at the 1 kHz control rate): z_j is the signal at t_j = j * period,
 // j = 1..K, K = executed steps / period_steps. Particle i's signed distance d_ij between the box
-// and the hand-side links at t_j (tbe::kernels::box_distance; <= 0 touching) enters
+// and the hand-side links at t_j (tbe::kernels::object_distance; <= 0 touching) enters
 //   log L_i = sum over the motion's factors of log P(z | d)
 // with P from tbe::kernels (smooth: alpha_fp + (alpha_tp - alpha_fp) exp(-gamma max(d, 0));
 // binary: alpha_tp if d <= 0 else alpha_fp). By default (ReadingGrouping::runs) a factor is a

@@ -13,6 +13,7 @@
 #include <mujoco/mujoco.h>
 
 #include "tbe/engine/core/joint_state.hpp"
+#include "tbe/engine/mujoco/scene_object.hpp"
 
 namespace tbe {
 
@@ -31,7 +32,8 @@ ModelPtr load_model_from_string(const std::string& xml, const std::string& name 
 // Throws SceneError if any real-valued array of the model holds a NaN or inf.
 void validate_finite(const mjModel& m, const std::string& name);
 
-// Indices into a Panda-and-box model (names as in docs/design.md, "Scene conventions").
+// Indices into a model of the Panda and one object (names as in docs/design.md, "Scene
+// conventions"; the object as in "The object").
 struct PandaIndex {
   std::array<int, kArmDof> arm_joint{};     // joint ids of joint1..joint7
   std::array<int, kArmDof> arm_qpos{};      // qpos addresses of joint1..joint7
@@ -50,26 +52,22 @@ struct PandaIndex {
   int flange_site = -1;
   int tcp_site = -1;
   int hand_body = -1;
-  int box_body = -1;
-  int box_joint = -1;                     // the box's free joint
-  int box_qpos = -1;                      // qpos address of the free joint (x y z qw qx qy qz)
-  int box_dof = -1;                       // dof address of the free joint (6 dofs)
-  int box_geom = -1;                      // the box's box-type collision geom
-  std::array<double, 3> box_half_size{};  // half sizes of box_geom (m)
-  int table_geom = -1;                    // geom named "table", -1 if the scene has none
-  int home_key = -1;                      // keyframe named "home", -1 if none
+  SceneObject object;  // the object tbe localises and its support (scene_object.hpp)
+  int home_key = -1;   // keyframe named "home", -1 if none
 };
 
-// Builds the index; throws SceneError naming the first required name that is missing.
-PandaIndex index_panda_scene(const mjModel& m, const std::string& name);
+// Builds the index; throws SceneError naming the first required name that is missing, or what
+// read_scene_object finds wrong with the object.
+PandaIndex index_panda_scene(const mjModel& m, const std::string& name,
+                             const ObjectSelection& object = {});
 
-// A validated Panda-and-box scene.
+// A validated scene of the Panda and one object.
 struct PandaScene {
   ModelPtr model;
   PandaIndex index;
   std::filesystem::path path;
 
-  static PandaScene load(const std::filesystem::path& path);
+  static PandaScene load(const std::filesystem::path& path, const ObjectSelection& object = {});
 };
 
 // A copy of `scene` whose model steps at `timestep` seconds (same names and indices), e.g. the

@@ -4,8 +4,8 @@
 // depend on thread scheduling or on earlier attempts' outcomes):
 //   1. a particle i by multinomial importance sampling on the normalised weights (inverse CDF of
 //      one uniform from rng.split(candidate_particle).split(a));
-//   2. a target point uniform in the volume of the box at particle i's pose
-//      (rng.split(candidate_point).split(a));
+//   2. a target point uniform in the volume of the object at particle i's pose
+//      (rng.split(candidate_point).split(a); sample_point_in_object);
 // then, by `family`:
 //   poke (the default):
 //     the target is raised to min_target_z if it lies lower;
@@ -14,7 +14,7 @@
 //        then the goal configuration: IK for the tcp at the target with the approach's yaw,
 //        seeded at and pulled toward the approach configuration
 //        (rng.split(ik_restart).split(a).split(1)), so the last segment is a short, nearly
-//        vertical descent onto the box;
+//        vertical descent onto the object;
 //     4. the trajectory: the rest-to-rest VP-STO spline q0 -> q_approach (s = 1/2) -> q_goal
 //        (s = 1), timed by `timing` (see spline.hpp), sampled at timing.dt.
 //   paper (the paper's words: "uniformly sample a point within the object volume and compute
@@ -30,7 +30,7 @@
 // An attempt is rejected, in this order, when an IK fails (ik_failed), when a sample leaves the
 // joint range or exceeds the (unscaled) velocity limit (limit_violation), or when the arm touches
 // the table along the trajectory (table_collision: a kinematic sweep every `sweep_period` and at
-// the last sample, with the box moved out of the world; a contact with dist < 0 between a robot
+// the last sample, with the object moved out of the world; a contact with dist < 0 between a robot
 // geom and the `table` geom, or a robot geom that is not welded to the world reaching below the
 // table top, for the paper family within paper_table_margin of it). Attempts stop when `count`
 // candidates are accepted or after max_attempts_factor * count attempts; a shortfall is reported,
@@ -84,12 +84,13 @@ struct CandidateConfig {
 };
 
 struct Candidate {
-  std::size_t particle = 0;        // index of the sampled particle in the belief
-  std::size_t attempt = 0;         // the attempt index a that produced it
-  std::array<double, 3> target{};  // m, world: the sampled point inside that particle's box
-  ArmConfig q_approach{};          // rad, poke: tcp approach_height above target; paper: q_goal
-  ArmConfig q_goal{};              // rad, tcp at target (fingers down)
-  double yaw = 0;                  // rad, tcp yaw at both via-points (inverse_kinematics.hpp)
+  std::size_t particle = 0;  // index of the sampled particle in the belief
+  std::size_t attempt = 0;   // the attempt index a that produced it
+  std::array<double, 3>
+      target{};            // m, world: the sampled point inside the object at that particle's pose
+  ArmConfig q_approach{};  // rad, poke: tcp approach_height above target; paper: q_goal
+  ArmConfig q_goal{};      // rad, tcp at target (fingers down)
+  double yaw = 0;          // rad, tcp yaw at both via-points (inverse_kinematics.hpp)
   double goal_position_error = 0;  // m, IK residual at q_goal
   std::vector<double> via_points;  // (N_via x 7) rad: poke q_approach, q_goal; paper q_goal
   JointTrajectory trajectory;      // (steps x 7), ends exactly at q_goal with zero velocity
@@ -122,7 +123,7 @@ struct CandidateWorkspace {
   std::size_t longest = 0;  // steps every trajectory slot reserves (high-water mark + half)
 };
 
-// Samples candidates for `belief` (box half sizes from ix.box_half_size) from the arm at rest at
+// Samples candidates for `belief` (the object of ix.object) from the arm at rest at
 // q0. `scratch` is any mjData of m; its state is overwritten (qpos, kinematics, contacts) and
 // must be reset before it is used for dynamics. Throws InputError for an empty belief, a
 // non-finite q0 or an invalid config; MujocoError if MuJoCo fails.
@@ -142,6 +143,11 @@ CandidateSet sample_candidates(const PandaScene& scene, const Belief& belief, co
 // A point uniform in the box with half sizes `half` (m) at `pose`, from three uniforms of rng.
 std::array<double, 3> sample_point_in_box(const Pose& pose, const std::array<double, 3>& half,
                                           Rng& rng);
+// A point uniform in the object's volume (the union of its geoms, a mesh's hull) with its body
+// at `pose`: for a box object (SceneObject::is_box) sample_point_in_box of its half sizes, the
+// same draws; otherwise uniform points of its body-frame bounding box until one lies in the
+// object (object_contains), three uniforms each. InputError if a million draws find none.
+std::array<double, 3> sample_point_in_object(const Pose& pose, const SceneObject& object, Rng& rng);
 
 // Whether every sample of `traj` is inside the joint range [q_min, q_max] and within the
 // unscaled velocity limit of `timing`.
@@ -149,13 +155,13 @@ bool within_joint_limits(const PandaIndex& ix, const JointTrajectory& traj,
                          const TrajectoryTiming& timing);
 
 // The first sample index, checking every `stride` samples and the last one, at which a robot
-// geom touches the `table` geom (dist < 0) or a robot geom not welded to the world is below the
-// table top (with `margin` > 0: within `margin` m above it, by the same bound), with the box
-// moved out of the world and the fingers at traj.finger_width / 2 each;
-// nullopt if none (or if the scene has no table). The below-the-top bound is evaluated from the
-// geoms' shapes at every checked sample; MuJoCo's mj_collision runs only where a robot geom is
-// within 1 cm of the top (or always, for a table that is not an axis-aligned box or plane), since
-// a geom wholly above an axis-aligned table's top cannot touch it. Overwrites `scratch`'s state.
+// geom touches the support geom (the table) (dist < 0) or a robot geom not welded to the world is
+// below the table top (with `margin` > 0: within `margin` m above it, by the same bound), with the
+// object moved out of the world and the fingers at traj.finger_width / 2 each; nullopt if none. The
+// below-the-top bound is evaluated from the geoms' shapes at every checked sample; MuJoCo's
+// mj_collision runs only where a robot geom is within 1 cm of the top (or always, for a table that
+// is not an axis-aligned box or plane), since a geom wholly above an axis-aligned table's top
+// cannot touch it. Overwrites `scratch`'s state.
 std::optional<std::size_t> first_table_contact(const mjModel& m, const PandaIndex& ix,
                                                mjData& scratch, const JointTrajectory& traj,
                                                std::size_t stride, double margin = 0.0);

@@ -35,7 +35,7 @@
 #include "tbe/engine/core/joint_state.hpp"
 #include "tbe/engine/core/joint_trajectory.hpp"
 #include "tbe/engine/rollouts/panda_rollouts.hpp"
-#include "tbe/kernels/box_distance.hpp"
+#include "tbe/kernels/object_distance.hpp"
 
 namespace tbe {
 
@@ -78,7 +78,7 @@ struct NearSearchWorkspace {
 // The step-exact start. For each query, the first trajectory step k in [first_step, last_step]
 // at which the hand-side primitives of arm-only rollout b (its steps recorded:
 // PandaRolloutOptions::record_steps) are within `margin` of the query's box resting at
-// boxes[particle] (tbe::kernels::box_distance); kNoStop where there is none. A resting box that
+// boxes[particle] (tbe::kernels::object_distance); kNoStop where there is none. A resting box that
 // the arm-only motion never brings within `margin` (the box's settling, ~0.1 mm in
 // panda_box.xml) at a step is not touched in full physics either. The steps are searched in
 // order, the primitives posed once per step for all open queries (kinematics on `d`, a pool

@@ -1,4 +1,6 @@
-// Rollouts of the Panda-and-box world on a RolloutPool.
+// Rollouts of the Panda-and-box world on a RolloutPool. "The box" in this file's names and notes
+// is the scene's object (PandaIndex::object, any shape): its body pose, its geoms' contacts, its
+// distance (kernels::object_distance) to the hand.
 //
 // `PandaRollouts` steps the Panda-and-box world under joint impedance control along a
 // JointTrajectory and samples box pose, contact, box-to-hand distance and robot state into
@@ -29,7 +31,7 @@
 #include "tbe/engine/mujoco/impedance.hpp"
 #include "tbe/engine/mujoco/scene.hpp"
 #include "tbe/engine/rollouts/rollout_pool.hpp"
-#include "tbe/kernels/box_distance.hpp"
+#include "tbe/kernels/object_distance.hpp"
 
 namespace tbe {
 
@@ -150,11 +152,11 @@ struct PandaRolloutOptions {
 struct PandaRolloutBuffers {
   std::size_t batch = 0;               // B
   std::size_t samples = 0;             // S
-  std::vector<double> box_pose;        // (B x S x 7) box body pose, x y z qw qx qy qz (qpos)
-  std::vector<std::uint8_t> contact;   // (B x S) 1 if any MuJoCo contact with dist <= 0 joins the
-                                       //         box geom and a robot geom
-  std::vector<double> distance;        // (B x S) signed min distance between the box and the
-                                       //         hand-side primitives (tbe::kernels::box_distance,
+  std::vector<double> box_pose;        // (B x S x 7) object body pose, x y z qw qx qy qz (qpos)
+  std::vector<std::uint8_t> contact;   // (B x S) 1 if any MuJoCo contact with dist <= 0 joins an
+                                       //         object geom and a robot geom
+  std::vector<double> distance;        // (B x S) signed min distance between the object and the
+                                       //         hand-side primitives (kernels::object_distance,
                                        //         m; <= 0 touching or penetrating)
   std::vector<double> robot_q;         // (B x S x 7) arm joint positions (empty unless asked)
   std::vector<double> final_box_pose;  // (B x 7) box pose after the last step
@@ -209,14 +211,13 @@ struct ArmOnlyBuffers {
 };
 
 // Rollouts of the Panda-and-box world (scenes/panda_box.xml or any scene with the names of
-// docs/design.md "Scene conventions"). Control at every step k: joint impedance with gravity
-// compensation (tbe::apply_joint_impedance) towards the trajectory's set-point k, each finger
-// servo's target = trajectory.finger_width / 2.
+// docs/design.md "Scene conventions" and an object as in "The object"). Control at every step k:
+// joint impedance with gravity compensation (tbe::apply_joint_impedance) towards the trajectory's
+// set-point k, each finger servo's target = trajectory.finger_width / 2.
 class PandaRollouts {
  public:
   // `pool` must hold scene.model (the same model object). Throws InputError otherwise, SceneError
-  // if a hand-side geom is not a sphere, capsule or box, if the box geom is not at the box body's
-  // origin (the distance is computed from the body pose), or if the integrator is RK4.
+  // if a hand-side geom is not a sphere, capsule or box, or if the integrator is RK4.
   PandaRollouts(const PandaScene& scene, RolloutPool& pool);
 
   [[nodiscard]] const PandaIndex& index() const { return ix_; }

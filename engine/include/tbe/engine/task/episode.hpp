@@ -26,6 +26,9 @@
 namespace tbe {
 
 struct EpisodeConfig {
+  // Which body of the scene is the object and which plane it rests on (empty: the scene's one
+  // body on a free joint, the plane under it); PandaScene::load takes it.
+  ObjectSelection object{};
   std::size_t particles = 100;  // N_p
   ScenarioConfig scenario{};    // where the prior's modes are and how the truth is drawn
   PriorModes prior{};           // without scenario modes: half the distance of the two modes

@@ -1,5 +1,6 @@
-// The default task on a Panda-and-box scene: where the box nominally is, where the robot starts,
-// and the paper's bimodal prior around the box (Appendix E "Initial belief").
+// The default task on a scene of the Panda and one object ("the box" below and in the names: the
+// scene's object, PandaIndex::object): where the object nominally is, where the robot starts,
+// and the paper's bimodal prior around it (Appendix E "Initial belief").
 #pragma once
 
 #include <array>
@@ -13,7 +14,7 @@
 
 namespace tbe {
 
-// The box pose of the scene's `home` keyframe (else of qpos0).
+// The object's body pose in the scene's `home` keyframe (else qpos0): PandaIndex::object.nominal.
 Pose nominal_box_pose(const PandaScene& scene);
 
 // The robot at rest in the `home` keyframe (else qpos0), fingers as there.
@@ -68,16 +69,15 @@ struct ScenarioConfig {
 // zero, or a prior around the truth with modes or with a truth drawn from the prior.
 void validate(const ScenarioConfig& s);
 
-// Where the robot of a scene can touch and grasp a box: on the table, within the arm's reach of
-// its base and clear of the base itself. The Panda's reach is Franka's figure (855 mm); inside
-// kMinBaseDistance the box would stand in link0 (a 0.075 m capsule about the base axis, the box's
-// half diagonal 0.056 m) or under the arm's shoulder, where no top-down touch reaches it.
-inline constexpr double kArmReach = 0.855;        // m, in the table plane from the base (link0)
-inline constexpr double kMinBaseDistance = 0.20;  // m, likewise
-// Throws InputError naming `what` unless a box centred at (x, y) (m, world) lies on the scene's
-// table (geom "table", a plane or a box: within its top's extents; a plane of size 0 and a scene
-// without a table bound nothing) and between kMinBaseDistance and kArmReach from link0's origin
-// in the table plane, all at the scene's reference configuration (the home keyframe, else qpos0).
+// Where the robot of a scene can touch and grasp the object: on the table, within the arm's reach
+// (kArmReach, scene_object.hpp) of its base and clear of the base itself: inside kMinBaseDistance
+// the default box would stand in link0 (a 0.075 m capsule about the base axis, the box's half
+// diagonal 0.056 m) or under the arm's shoulder, where no top-down touch reaches it.
+inline constexpr double kMinBaseDistance = 0.20;  // m, in the table plane from the base (link0)
+// Throws InputError naming `what` unless an object centred at (x, y) (m, world) lies on the
+// scene's table (the object's support plane: within its drawn extents; a plane of size 0 bounds
+// nothing) and between kMinBaseDistance and kArmReach from link0's origin in the table plane, all
+// at the scene's reference configuration (the home keyframe, else qpos0).
 void validate_box_position(const PandaScene& scene, double x, double y, std::string_view what);
 
 // The fixed prior of `s` in `scene` with the given standard deviations: its modes at their
