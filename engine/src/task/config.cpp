@@ -239,6 +239,40 @@ std::string scenario_text(const ScenarioConfig& s) {
   return out.c_str();
 }
 
+// ---- The object section ---------------------------------------------------------------------
+
+void read_object(const std::string& text, EpisodeConfig& c) {
+  const YAML::Node n = YAML::Load(text);  // emitted by scalar_value: valid YAML
+  ObjectSelection sel;
+  std::set<std::string> seen;
+  for (const auto& kv : n) {
+    if (!kv.first.IsScalar()) throw InputError("key 'object' must have plain names as keys");
+    const std::string key = "object." + kv.first.Scalar();
+    if (!seen.insert(key).second) throw InputError("key '" + key + "' is given twice");
+    const YAML::Node& v = kv.second;
+    std::string* field = key == "object.body"      ? &sel.body
+                         : key == "object.support" ? &sel.support
+                                                   : nullptr;
+    if (field == nullptr)
+      throw InputError("key '" + key + "' is not an object key (body, support)");
+    if (!v.IsScalar() || v.Scalar().empty()) {
+      throw InputError("key '" + key + "' must be the name of a " +
+                       (field == &sel.body ? "body" : "geom") + " of the scene");
+    }
+    *field = v.Scalar();
+  }
+  c.object = sel;
+}
+
+std::string object_text(const ObjectSelection& s) {
+  YAML::Emitter out;
+  out << YAML::Flow << YAML::BeginMap;
+  if (!s.body.empty()) out << YAML::Key << "body" << YAML::Value << s.body;
+  if (!s.support.empty()) out << YAML::Key << "support" << YAML::Value << s.support;
+  out << YAML::EndMap;
+  return out.c_str();
+}
+
 // ---- The episode's rows ----------------------------------------------------------------------
 
 using E = EpisodeConfig;
@@ -256,7 +290,12 @@ PoseNoise pose_noise_of(const std::vector<double>& v) {
 
 KnobTable<E> make_episode_knobs() {
   KnobTable<E> t;
-  // The belief and the task.
+  // The object and the belief.
+  t.push_back({{"object", KnobKind::section, "",
+                "{body: NAME, support: GEOM}: the scene's object (default: its one body on a free "
+                "joint) and the plane it rests on (default: the one under it)"},
+               [](const E& c) { return KnobValue(object_text(c.object)); },
+               [](E& c, const KnobValue& v) { read_object(std::get<std::string>(v), c); }});
   t.push_back(count_knob<E>(
       "particles", "", closed(1, 100000), "N_p, particles of the belief",
       [](auto& c) -> auto& { return c.particles; }));
