@@ -19,6 +19,43 @@ nlohmann::json belief_json(const Belief& b) {
   return ps;  // rows: x y z yaw weight
 }
 
+namespace {
+
+// The scene's object as the log names it: its body, its collision geoms (name and MuJoCo type)
+// and the plane it rests on.
+nlohmann::json object_json(const mjModel& m, const SceneObject& o) {
+  nlohmann::json geoms = nlohmann::json::array();
+  for (std::size_t i = 0; i < o.geoms.size(); ++i) {
+    const char* type = "?";
+    switch (m.geom_type[o.geoms[i]]) {
+      case mjGEOM_BOX:
+        type = "box";
+        break;
+      case mjGEOM_SPHERE:
+        type = "sphere";
+        break;
+      case mjGEOM_CAPSULE:
+        type = "capsule";
+        break;
+      case mjGEOM_CYLINDER:
+        type = "cylinder";
+        break;
+      case mjGEOM_ELLIPSOID:
+        type = "ellipsoid";
+        break;
+      case mjGEOM_MESH:
+        type = "mesh";
+        break;
+      default:
+        break;
+    }
+    geoms.push_back({{"name", o.geom_names[i]}, {"type", type}});
+  }
+  return {{"body", o.body_name}, {"geoms", geoms}, {"support", o.support_name}};
+}
+
+}  // namespace
+
 EpisodeLog::EpisodeLog(const PandaScene& scene, const Pose& truth, const EpisodeConfig& cfg)
     : scene_(scene),
       truth_(truth),
@@ -28,7 +65,8 @@ EpisodeLog::EpisodeLog(const PandaScene& scene, const Pose& truth, const Episode
       scene_id_(
           {{"file",
             std::filesystem::weakly_canonical(std::filesystem::absolute(scene.path)).string()},
-           {"fingerprint", scene_fingerprint(*scene.model)}}),
+           {"fingerprint", scene_fingerprint(*scene.model)},
+           {"object", object_json(*scene.model, scene.index.object)}}),
       d_(make_data(*scene.model, "EpisodeLog")) {
   trace_.every_cycles = 20;  // 50 Hz
 }

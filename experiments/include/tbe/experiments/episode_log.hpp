@@ -3,9 +3,10 @@
 //
 // One JSON object per localising iteration: the plan (candidates and their family, gain curves,
 // chosen trajectory), the motion and its readings, the filter's outcome, the belief after it, the
-// true box, and what `tbe_sim render` replays: the scene's identity ("scene": file and
-// fingerprint), the measurement period and "replay", the truth world sampled during the
-// iteration. The first iteration's line also holds "initial_belief" (the prior). After the last
+// true box, and what `tbe_sim render` replays: the scene's identity ("scene": file, fingerprint
+// and "object": its body, its collision geoms {name, type} and the support plane; a name is ""
+// where the scene gives none), the measurement period and "replay", the truth world sampled during
+// the iteration. The first iteration's line also holds "initial_belief" (the prior). After the last
 // iteration one more line holds "grasp" (the estimate, how the grasp ended, whether the box was
 // lifted, and the grasp's own replay rows) and "scene", and no "iteration".
 #pragma once
