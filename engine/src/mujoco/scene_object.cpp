@@ -191,27 +191,9 @@ SceneObject read_scene_object(const mjModel& m, const std::string& scene,
     throw SceneError(who + ": " + e.what());
   }
 
-  // The body-frame bounding box.
-  Vec3 lo{}, hi{};
-  for (std::size_t i = 0; i < geoms.size(); ++i) {
-    const auto r = rotation(geoms[i].quat);
-    for (std::size_t k = 0; k < 3; ++k) {
-      Vec3 e{};
-      e[k] = 1;
-      const double up = geoms[i].pos[k] + support(geoms[i], to_local(r, e));
-      const double down = lowest_along(geoms[i], r, geoms[i].pos, e);
-      lo[k] = i == 0 ? down : std::min(lo[k], down);
-      hi[k] = i == 0 ? up : std::max(hi[k], up);
-    }
-  }
-  for (std::size_t k = 0; k < 3; ++k) {
-    o.bound_centre[k] = 0.5 * (lo[k] + hi[k]);
-    o.bound_half[k] = 0.5 * (hi[k] - lo[k]);
-  }
-  if (o.is_box()) {  // exactly the box's half sizes
-    o.bound_centre = {0, 0, 0};
-    o.bound_half = o.shape->box_half_size();
-  }
+  const ObjectBound bound = object_bound(*o.shape);
+  o.bound_centre = bound.centre;
+  o.bound_half = bound.half;
 
   // The nominal pose and the world at it.
   const int key = mj_name2id(&m, mjOBJ_KEY, "home");
@@ -295,6 +277,32 @@ SceneObject read_scene_object(const mjModel& m, const std::string& scene,
                      shown(kArmReach) + " m)");
   }
   return o;
+}
+
+ObjectBound object_bound(const kernels::ObjectShape& shape) {
+  ObjectBound out;
+  if (shape.single_centred_box()) {  // exactly the box's half sizes
+    out.half = shape.box_half_size();
+    return out;
+  }
+  const auto geoms = shape.geoms();
+  Vec3 lo{}, hi{};
+  for (std::size_t i = 0; i < geoms.size(); ++i) {
+    const auto r = rotation(geoms[i].quat);
+    for (std::size_t k = 0; k < 3; ++k) {
+      Vec3 e{};
+      e[k] = 1;
+      const double up = geoms[i].pos[k] + support(geoms[i], to_local(r, e));
+      const double down = lowest_along(geoms[i], r, geoms[i].pos, e);
+      lo[k] = i == 0 ? down : std::min(lo[k], down);
+      hi[k] = i == 0 ? up : std::max(hi[k], up);
+    }
+  }
+  for (std::size_t k = 0; k < 3; ++k) {
+    out.centre[k] = 0.5 * (lo[k] + hi[k]);
+    out.half[k] = 0.5 * (hi[k] - lo[k]);
+  }
+  return out;
 }
 
 bool object_contains(const SceneObject& object, const std::array<double, 3>& p) {

@@ -43,8 +43,7 @@ struct SceneObject {
   std::vector<std::uint8_t> is_geom;  // (ngeom) 1 for the geoms above
   // The geoms in the body frame, in the order of `geoms` (a mesh: its vertices, mesh_vert).
   std::shared_ptr<const kernels::ObjectShape> shape;
-  // The body-frame box that bounds every geom (a mesh: its vertices): centre and half sizes (m).
-  // A single box geom at the body origin: centre 0 and its half sizes, exactly.
+  // object_bound(*shape): the body-frame box that bounds every geom, its centre and half sizes.
   std::array<double, 3> bound_centre{};
   std::array<double, 3> bound_half{};
   Pose nominal;           // body pose in the `home` keyframe, else qpos0 (quaternion normalised)
@@ -70,6 +69,14 @@ struct SceneObject {
 // nominal pose (its yaw would be undefined); an object beyond the arm's reach.
 SceneObject read_scene_object(const mjModel& m, const std::string& scene,
                               const ObjectSelection& selection, int base_body);
+
+// The body-frame box that bounds every geom of `shape` (a mesh: its vertices): its centre and
+// half sizes, m. A single centred box: centre 0 and the box's half sizes, exactly.
+struct ObjectBound {
+  std::array<double, 3> centre{};
+  std::array<double, 3> half{};
+};
+ObjectBound object_bound(const kernels::ObjectShape& shape);
 
 // Whether body-frame point p lies in the object (the union of its geoms; a mesh: its hull).
 bool object_contains(const SceneObject& object, const std::array<double, 3>& p);
