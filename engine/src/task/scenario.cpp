@@ -72,7 +72,10 @@ Pose nominal_box_pose(const PandaScene& s) {
 JointState home_state(const PandaScene& s) {
   const double* q = reference_qpos(s);
   JointState r;
-  for (int j = 0; j < kArmDof; ++j) r.q[j] = q[s.index.arm_qpos[j]];
+  // Clamped to the joint ranges: a scene without a home keyframe has qpos0 = 0, outside joint4's.
+  for (int j = 0; j < kArmDof; ++j) {
+    r.q[j] = std::clamp(q[s.index.arm_qpos[j]], s.index.q_min[j], s.index.q_max[j]);
+  }
   for (int f = 0; f < 2; ++f) r.finger_q[f] = q[s.index.finger_qpos[f]];
   return r;
 }

@@ -17,7 +17,8 @@ namespace tbe {
 // The object's body pose in the scene's `home` keyframe (else qpos0): PandaIndex::object.nominal.
 Pose nominal_box_pose(const PandaScene& scene);
 
-// The robot at rest in the `home` keyframe (else qpos0), fingers as there.
+// The robot at rest in the `home` keyframe (else qpos0, the arm's joints clamped to their
+// ranges), fingers as there.
 JointState home_state(const PandaScene& scene);
 
 // The two prior modes: the nominal pose shifted by +offset and -offset (m, world x y), so the
