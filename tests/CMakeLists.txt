@@ -75,4 +75,10 @@ add_test(NAME tools/paired_sweeps
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_paired_sweeps.sh ${Python3_EXECUTABLE}
                  ${PROJECT_SOURCE_DIR}/tools/paired_sweeps.py ${PROJECT_BINARY_DIR}/paired-sweeps-test)
 set_tests_properties(tools/paired_sweeps PROPERTIES LABELS quick)
+# tools/make_wedge_mesh.py writes the shipped scenes/wedge.obj again, byte for byte.
+add_test(NAME tools/wedge_mesh
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/test_wedge_mesh.sh ${Python3_EXECUTABLE}
+                 ${PROJECT_SOURCE_DIR}/tools/make_wedge_mesh.py ${PROJECT_SOURCE_DIR}/scenes/wedge.obj
+                 ${PROJECT_BINARY_DIR}/wedge-mesh-test)
+set_tests_properties(tools/wedge_mesh PROPERTIES LABELS quick)
 add_subdirectory(slurm)
