@@ -39,7 +39,10 @@ std::string free_box(const std::string& name, double x, double y, double z) {
 
 tbe::PandaScene load_text(const std::string& name, const std::string& xml,
                           const tbe::ObjectSelection& sel = {}) {
-  const fs::path dir = fs::temp_directory_path() / "tbe_test_scene_object";
+  // A directory of its own per scene: test cases run in parallel, and a copy of panda.xml being
+  // rewritten while another case's load reads it would be read as empty.
+  const fs::path dir =
+      fs::temp_directory_path() / ("tbe_test_scene_object_" + fs::path(name).stem().string());
   fs::create_directories(dir);
   fs::copy_file(kScenes / "panda.xml", dir / "panda.xml", fs::copy_options::overwrite_existing);
   const fs::path p = dir / name;
