@@ -194,10 +194,9 @@ Each assignment is checked (tbe.InputError naming the field): finite, |q| <= 2 p
       .def_property_readonly("path", [](const PandaScene& s) { return s.path.string(); })
       .def_property_readonly("timestep", [](const PandaScene& s) { return s.model->opt.timestep; })
       .def_property_readonly("box_half_size",
-                             [](const PandaScene& s) { return s.index.box_half_size; })
+                             [](const PandaScene& s) { return s.index.object.bound_half; })
       .def_property_readonly(
-          "object",
-          [](const PandaScene& s) { return kernels::ObjectShape::box(s.index.box_half_size); },
+          "object", [](const PandaScene& s) { return *s.index.object.shape; },
           "The object tbe localises (tbe.ObjectShape): its geoms, footprint and widths.")
       .def("nominal_box_pose", &nominal_box_pose)
       .def("home_state", &home_state);
