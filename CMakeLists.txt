@@ -57,7 +57,9 @@ install(TARGETS tbe_engine tbe_kernels EXPORT tbeTargets
         INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(TARGETS tbe_sim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY engine/include/ kernels/include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-install(FILES scenes/panda.xml scenes/panda_box.xml scenes/planar_box.xml
+install(FILES scenes/panda.xml scenes/panda_box.xml scenes/planar_box.xml scenes/panda_cylinder.xml
+              scenes/panda_wedge.xml scenes/wedge.obj scenes/panda_bottle.xml scenes/ur5e.xml
+              scenes/ur5e_box.xml
         DESTINATION ${TBE_INSTALL_SCENEDIR})
 install(EXPORT tbeTargets NAMESPACE tbe:: DESTINATION ${TBE_INSTALL_CMAKEDIR})
 configure_package_config_file(cmake/tbeConfig.cmake.in ${PROJECT_BINARY_DIR}/tbeConfig.cmake

@@ -6,6 +6,7 @@ particles: 100                      # N_p, particles of the belief; [1, 100000]
 candidates: 20                      # N_cand, candidate motions a plan; [1, 10000]
 max_iterations: 15                  # localising motions before the grasp regardless; [0, 1000]
 grasp_threshold: 0.75               # P(grasp success) that ends localisation; [0, 1]
+grasp: top_down                     # top_down: across the object's narrowest width; none: localise only, no grasp; top_down | none
 sigma_pos: 0.05                     # prior: position std of each mode; [0, 1] m
 sigma_yaw: 0.4                      # prior: yaw std of each mode; [0, 10] rad
 prior_offset: [0, 0.1]              # without scenario modes the two prior modes sit at the nominal box -+ [dx, dy]; 2 numbers in [-1, 1] m

@@ -24,11 +24,12 @@ malformed line is reported in one line on stderr with exit status 2. Blank lines
 null scalar (how nlohmann::json writes NaN) in expected_gain, grasp_probability, h_w or h_omega is
 drawn as a gap and titled "n/a". Only the standard library and matplotlib (Agg).
 
-The outline drawn for the object (issue 34): a record's "object": {"footprint": [[x, y], ...]},
+The outline drawn for the object: a record's "scene": {"object": {"footprint": [[x, y], ...]}}
+(or a top-level "object" record of that form),
 the object's footprint in its planar body frame (core/object_geometry.hpp, planar_footprint: the
 convex hull of its projection at its resting orientation turned to yaw 0, m, relative to the body
 origin, at least 3 points), placed at each particle's and the truth's (x, y, yaw); a log without
-it (the box's): the rectangle of box_half_size.
+it (older logs): the rectangle of box_half_size.
 """
 import json
 import math
@@ -108,6 +109,9 @@ def _outline(rec):
     """The object's footprint in its planar body frame: the log's object.footprint, else the
     rectangle of box_half_size."""
     obj = rec.get("object")
+    scene = rec.get("scene")
+    if not isinstance(obj, dict) and isinstance(scene, dict):
+        obj = scene.get("object")
     if isinstance(obj, dict) and "footprint" in obj:
         pts = obj["footprint"]
         if not isinstance(pts, list) or len(pts) < 3:

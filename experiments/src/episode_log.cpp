@@ -6,6 +6,7 @@
 #include <string>
 #include <utility>
 
+#include "tbe/engine/core/object_geometry.hpp"
 #include "tbe/engine/kinematics/inverse_kinematics.hpp"
 
 namespace tbe {
@@ -51,7 +52,11 @@ nlohmann::json object_json(const mjModel& m, const SceneObject& o) {
     }
     geoms.push_back({{"name", o.geom_names[i]}, {"type", type}});
   }
-  return {{"body", o.body_name}, {"geoms", geoms}, {"support", o.support_name}};
+  // The outline the 2D pictures draw: the footprint in the body's planar frame.
+  nlohmann::json outline = nlohmann::json::array();
+  for (const Point2& p : planar_footprint(*o.shape, o.nominal.quat)) outline.push_back(p);
+  return {
+      {"body", o.body_name}, {"geoms", geoms}, {"support", o.support_name}, {"footprint", outline}};
 }
 
 }  // namespace

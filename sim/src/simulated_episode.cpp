@@ -102,7 +102,7 @@ GraspTrial simulate_grasp_trial(const PandaScene& scene, const SimulatedEpisodeC
   box.pos[0] += std::cos(ye) * along - std::sin(ye) * across;
   box.pos[1] += std::sin(ye) * along + std::cos(ye) * across;
   box.quat = with_yaw(yaw, target.quat);  // turned by yaw about the vertical
-  t.predicted = grasp_succeeds_on(target, box, scene.index.object.bound_half, cfg.episode.grasp);
+  t.predicted = grasp_succeeds_on(target, box, *scene.index.object.shape, cfg.episode.grasp);
 
   SimulatedPanda panda(scene.model, cfg.robot, rng.split(RngPurpose::sensor_noise),
                        scene.path.string(), scene.index.object.selection());

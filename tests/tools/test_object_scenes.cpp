@@ -37,6 +37,9 @@ std::string panda_with(const std::string& world, const std::string& extra = "") 
 }
 
 const std::string kTable = R"(<geom name="top" type="plane" size="0.6 0.6 0.05"/>)";
+// A 20 x 20 cm crate: wider than the open gripper (8 cm less the fingers) whichever way.
+const std::string kCrate = R"(<body name="crate" pos="0.5 0 0.03"><freejoint/>)"
+                           R"(<geom type="box" size="0.1 0.1 0.03" mass="0.3"/></body>)";
 
 std::string free_box(const std::string& name, const std::string& pos) {
   return "<body name=\"" + name + "\" pos=\"" + pos +
@@ -99,6 +102,8 @@ TEST_CASE("bad object scenes: exit 2, one stderr line naming the problem, no log
        "at least 4", ""},
       {"out of the arm's reach", panda_with(kTable + free_box("o", "0.95 0 0.03")),
        "beyond the arm's reach", ""},
+      {"too wide for the gripper in every direction", panda_with(kTable + kCrate),
+       "the gripper cannot close on it in any direction", ""},
   };
   const fs::path log = dir / "log.jsonl";
   for (const Case& c : cases) {
@@ -131,6 +136,32 @@ TEST_CASE("bad object scenes: exit 2, one stderr line naming the problem, no log
     CHECK(count_lines(r.err) == 1);
     CHECK_MESSAGE(r.err.find(mentions) != std::string::npos, r.err);
   }
+}
+
+TEST_CASE("grasp: none localises an object the gripper cannot hold, and grasps nothing") {
+  const fs::path dir = fresh_dir("tbe_test_object_no_grasp");
+  const fs::path scene = put(dir, "crate.xml", panda_with(kTable + kCrate));
+  const fs::path log = dir / "log.jsonl";
+  const auto r = run_process({TBE_SIM_EXE, "--scene", scene.string(), "--config",
+                              put(dir, "g.yaml", "grasp: none\n").string(), "--particles", "20",
+                              "--candidates", "3", "--max-iterations", "2", "--log", log.string()},
+                             "", 300);
+  INFO(r.err);
+  CHECK(r.status == 1);  // no success without a grasp
+  CHECK(r.out.find("no grasp (grasp: none)") != std::string::npos);
+  CHECK(r.out.find("2 iterations") != std::string::npos);  // the budget, whatever P(grasp) says
+  std::istringstream lines(slurp(log));
+  std::string line, last;
+  int n = 0;
+  while (std::getline(lines, line)) {
+    last = line;
+    ++n;
+  }
+  CHECK(n == 3);  // two iterations and the end record
+  const auto end = nlohmann::json::parse(last)["grasp"];
+  CHECK(end["lifted"] == false);
+  CHECK(end["end"] == "");
+  CHECK(end["replay"]["rows"].empty());
 }
 
 TEST_CASE("the config's object section picks one of two free bodies, the log names it") {

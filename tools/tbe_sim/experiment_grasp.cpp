@@ -36,6 +36,7 @@
 #include "provenance.hpp"
 #include "sweep_dir.hpp"
 #include "tbe/engine/task/config.hpp"
+#include "tbe/engine/task/grasp.hpp"
 #include "tbe/engine/task/scenario.hpp"
 #include "tbe/experiments/grasp_experiment.hpp"
 #include "tbe_git_commit.hpp"
@@ -230,6 +231,7 @@ void run_grasp(const GraspOptions& o) {
   const SimulatedEpisodeConfig base = o.knobs->config();
   const PandaScene scene = PandaScene::load(path, base.episode.object);
   check_box_size_error(base.robot.truth, scene.index.object, config);
+  check_graspable(*scene.index.object.shape, scene.index.object.nominal, base.episode.grasp);
   // A prior fixed in the world that the scene cannot hold (a mode off the table or out of reach)
   // is bad input for the whole sweep, not an error of every episode.
   if (base.episode.scenario.prior == PriorPlacement::fixed) {

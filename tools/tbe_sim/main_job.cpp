@@ -11,6 +11,7 @@
 #include "output_files.hpp"
 #include "tbe/engine/core/errors.hpp"
 #include "tbe/engine/task/episode.hpp"
+#include "tbe/engine/task/grasp.hpp"
 #include "tbe/experiments/episode_log.hpp"
 #include "tbe/sim/simulated_episode.hpp"
 
@@ -27,6 +28,7 @@ int run_main_job(const MainOptions& o) {
   const PandaScene scene = PandaScene::load(path, sim.episode.object);
   check_box_size_error(sim.robot.truth, scene.index.object, o.knobs->config_file());
   const EpisodeConfig& cfg = sim.episode;
+  check_graspable(*scene.index.object.shape, scene.index.object.nominal, cfg.grasp);
   const std::string method(to_string(cfg.planner.method));
   const std::string rollout(to_string(cfg.planner.rollout));
 
@@ -88,10 +90,17 @@ int run_main_job(const MainOptions& o) {
     const double ey = res.estimate.pos[1] - truth.pos[1];
     fmt::print("box at grasp: x {:.3f} y {:.3f} yaw {:.3f}\n", truth.pos[0], truth.pos[1],
                yaw_of(truth.quat));
-    fmt::print("grasp at x {:.3f} y {:.3f} yaw {:.3f} (error {:.1f} mm): {} [{}]\n",
-               res.estimate.pos[0], res.estimate.pos[1], yaw_of(res.estimate.quat),
-               1000 * std::hypot(ex, ey), res.success ? "lifted" : "failed",
-               to_string(res.grasp_end));
+    if (cfg.grasp.mode == GraspMode::none) {
+      fmt::print(
+          "estimate x {:.3f} y {:.3f} yaw {:.3f} (error {:.1f} mm): no grasp (grasp: none)\n",
+          res.estimate.pos[0], res.estimate.pos[1], yaw_of(res.estimate.quat),
+          1000 * std::hypot(ex, ey));
+    } else {
+      fmt::print("grasp at x {:.3f} y {:.3f} yaw {:.3f} (error {:.1f} mm): {} [{}]\n",
+                 res.estimate.pos[0], res.estimate.pos[1], yaw_of(res.estimate.quat),
+                 1000 * std::hypot(ex, ey), res.success ? "lifted" : "failed",
+                 to_string(res.grasp_end));
+    }
     fmt::print("summary: success {}, {} iterations, P(grasp) {:.3f}, wall {:.1f} s\n",
                res.success ? "yes" : "no", res.iterations, res.grasp_probability, wall);
   }

@@ -308,6 +308,10 @@ KnobTable<E> make_episode_knobs() {
   t.push_back(real_knob<E>(
       "grasp_threshold", "", closed(0, 1), "P(grasp success) that ends localisation",
       [](auto& c) -> auto& { return c.grasp_threshold; }));
+  t.push_back(choice_knob<E, GraspMode>(
+      "grasp", "top_down: across the object's narrowest width; none: localise only, no grasp",
+      {{"top_down", GraspMode::top_down}, {"none", GraspMode::none}},
+      [](auto& c) -> auto& { return c.grasp.mode; }));
   t.push_back(real_knob<E>(
       "sigma_pos", "m", closed(0, 1), "prior: position std of each mode",
       [](auto& c) -> auto& { return c.sigma_pos; }));

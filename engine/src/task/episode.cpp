@@ -170,10 +170,12 @@ GraspOutcome execute_grasp(const PandaScene& model, ControlLoop& robot, const Po
   const ArmConfig q_now = robot.read_state().q;
   IkTarget target;
   target.orientation = TcpOrientation::down_fixed_yaw;
-  target.yaw = yaw_of(est.quat);
+  // Across the object's narrowest width at the estimate (the box: across its y axis, at its
+  // centre plus grasp_height, as before).
+  const GraspTarget across = grasp_target(est, *model.index.object.shape, cfg.grasp);
+  target.yaw = across.yaw;
   target.yaw_modulo_pi = true;
-  const std::array<double, 3> grasp_point{est.pos[0], est.pos[1],
-                                          est.pos[2] + cfg.grasp.grasp_height};
+  const std::array<double, 3> grasp_point = across.position;
   IkConfig ik;
   const Rng ik_rng = rng.split(RngPurpose::ik_restart).split(1000);
   target.position = {grasp_point[0], grasp_point[1], grasp_point[2] + cfg.grasp.approach_height};
@@ -220,10 +222,12 @@ EpisodeResult run_episode(const PandaScene& scene, ControlLoop& robot, const Pos
                           const SuccessJudge& judge, const IterationCallback& on_iteration) {
   validate(cfg);
   validate(true_pose, "run_episode: true_pose");
+  const kernels::ObjectShape& object = *scene.index.object.shape;
+  check_graspable(object, scene.index.object.nominal, cfg.grasp);  // skipped for grasp: none
+  const bool grasping = cfg.grasp.mode != GraspMode::none;
   robot.set_early_stop_force(cfg.world.stop_force);  // the world model is the robot's too
   const PandaScene model = with_timestep(scene, cfg.world.time.planning_dt);
-  // The grasp's box until it takes the object's own shape: the object's body-frame bound (a box
-  // object: its half sizes).
+  // The yaw scale's default: the largest half size of the object's body-frame bound.
   const auto& half = scene.index.object.bound_half;
   RolloutPool pool(model.model, threads);
   PlannerConfig pc = cfg.planner;
@@ -261,9 +265,9 @@ EpisodeResult run_episode(const PandaScene& scene, ControlLoop& robot, const Pos
   // Scratch for the inverse kinematics of the withdrawals and the grasp.
   const DataPtr d = make_data(*model.model);
 
-  GraspEstimate grasp = grasp_estimate(b, half, cfg.grasp);  // where to grasp, P(success)
-  for (std::size_t it = 1; it <= cfg.max_iterations && grasp.probability < cfg.grasp_threshold;
-       ++it) {
+  GraspEstimate grasp = grasp_estimate(b, object, cfg.grasp);  // where to grasp, P(success)
+  for (std::size_t it = 1;
+       it <= cfg.max_iterations && (!grasping || grasp.probability < cfg.grasp_threshold); ++it) {
     const Rng it_rng = rng.split(it);
     IterationRecord rec;
     rec.iteration = it;
@@ -314,7 +318,7 @@ EpisodeResult run_episode(const PandaScene& scene, ControlLoop& robot, const Pos
         filter_step(filter, b, back, it_rng.split(3), rec.moves_accepted);
       }
     }
-    grasp = grasp_estimate(b, half, cfg.grasp);
+    grasp = grasp_estimate(b, object, cfg.grasp);
     rec.grasp_probability = grasp.probability;
     rec.spread = weighted_spread(b);
     rec.ess = b.effective_sample_size();
@@ -329,6 +333,7 @@ EpisodeResult run_episode(const PandaScene& scene, ControlLoop& robot, const Pos
 
   // The open-loop grasp on the estimate.
   res.estimate = grasp.pose;
+  if (!grasping) return res;  // localisation only: no grasp, no success
   res.grasp_end = execute_grasp(model, robot, res.estimate, cfg, rng, *d);
   res.success = !res.grasp_end.ik_failed && judge && judge();
   return res;

@@ -185,9 +185,10 @@ Line grasp_line(const Outline& o, double yaw, const Pose& est, const GraspConfig
   const Point2 c = turned(yaw, o.centre);
   const double middle = est.pos[2] + 0.5 * (o.lowest + o.highest);
   const double floor = est.pos[2] + o.lowest + g.finger_depth + g.support_clearance;
+  const double under_hand = est.pos[2] + o.highest + g.support_clearance - g.hand_height;
   return {{est.pos[0] + c[0], est.pos[1] + c[1]},
           turned(yaw, o.across),
-          std::max(middle + g.grasp_height, floor)};
+          std::max({middle + g.grasp_height, floor, under_hand})};
 }
 
 double dot2(const Point2& a, const Point2& b) {

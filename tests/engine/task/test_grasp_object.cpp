@@ -200,6 +200,14 @@ TEST_CASE("object grasp: the grasp target") {
   const Pose puck{{0.5, 0, 0.008}, {1, 0, 0, 0}};
   CHECK(grasp_target(puck, cylinder(0.02, 0.008), g).position[2] ==
         doctest::Approx(0.0 + g.finger_depth + g.support_clearance));
+  // A 16 cm bottle: the tcp goes up until the hand's underside clears its top by
+  // support_clearance (the pads close on the neck), not to its middle.
+  const ObjectShape bottle(
+      {ObjectGeom{ShapeType::cylinder, {0.03, 0.05, 0}, {}, {1, 0, 0, 0}, {}},
+       ObjectGeom{ShapeType::cylinder, {0.012, 0.03, 0}, {0, 0, 0.08}, {1, 0, 0, 0}, {}}});
+  const Pose standing{{0.5, 0, 0.05}, {1, 0, 0, 0}};
+  CHECK(grasp_target(standing, bottle, g).position[2] ==
+        doctest::Approx(0.05 + 0.11 + g.support_clearance - g.hand_height));
   // A sphere off its body origin: the target follows the footprint's centre.
   const ObjectShape ball(
       {ObjectGeom{ShapeType::sphere, {0.02, 0, 0}, {0.03, 0, 0}, {1, 0, 0, 0}, {}}});

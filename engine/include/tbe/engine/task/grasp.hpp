@@ -52,8 +52,12 @@ struct GraspConfig {
   // An object's grasp height (grasp_target): the finger capsules' lowest point lies this far
   // below the tcp (the scene's Panda: 0.1114 + 0.009 - 0.1034 m), and it is kept at least
   // support_clearance above the object's lowest point.
+  // A tall object's grasp goes higher: the hand's lowest point lies hand_height above the tcp
+  // (the scene's Panda: 0.1034 - 0.06 m, the hand capsule's underside) and stays at least
+  // support_clearance above the object's highest point, so the pads close on its top part.
   double finger_depth = 0.017;       // m
   double support_clearance = 0.005;  // m
+  double hand_height = 0.0434;       // m
   // An object with a curved geom (sphere, capsule, cylinder, ellipsoid): MuJoCo holds it at one
   // contact point per finger (a flat face against a finger capsule: a contact line), and it
   // pivots about the line through the two unless that line passes within pivot_offset of the
