@@ -116,6 +116,17 @@ double rotation_angle_between(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b
   return std::atan2(0.5 * skew.norm(), 0.5 * (r.trace() - 1.0));
 }
 
+// The worst position and angle errors of model frames against their expected poses.
+struct FrameErrors {
+  double position = 0;  // m
+  double angle = 0;     // rad
+  void record(const Eigen::Isometry3d& expected, const Eigen::Vector3d& p,
+              const Eigen::Matrix3d& r) {
+    position = std::max(position, (expected.translation() - p).norm());
+    angle = std::max(angle, rotation_angle_between(expected.linear(), r));
+  }
+};
+
 Eigen::Vector3d site_position(const mjData& d, int site) {
   return Eigen::Vector3d(d.site_xpos[3 * site], d.site_xpos[3 * site + 1],
                          d.site_xpos[3 * site + 2]);
@@ -298,8 +309,7 @@ TEST_CASE("scenes: Panda link frames, flange and tcp equal the modified-DH kinem
     flange_to_tcp.translate(Eigen::Vector3d(0, 0, kTcpOffset));
 
     std::mt19937_64 rng(20190704);
-    double worst_position = 0;
-    double worst_angle = 0;
+    FrameErrors worst;
     for (int sample = 0; sample < kConfigurations; ++sample) {
       std::array<double, 7> q{};
       for (int i = 0; i < 7; ++i) {
@@ -310,21 +320,16 @@ TEST_CASE("scenes: Panda link frames, flange and tcp equal the modified-DH kinem
       const std::array<Eigen::Isometry3d, 8> frames = dh_frames(q);
       const Eigen::Isometry3d tcp_dh = frames[7] * flange_to_tcp;
 
-      auto record = [&](const Eigen::Isometry3d& expected, const Eigen::Vector3d& position,
-                        const Eigen::Matrix3d& rotation) {
-        worst_position = std::max(worst_position, (expected.translation() - position).norm());
-        worst_angle = std::max(worst_angle, rotation_angle_between(expected.linear(), rotation));
-      };
       for (int i = 0; i < 7; ++i) {
-        record(frames[i], body_position(*d, link[i]), body_rotation(*d, link[i]));
+        worst.record(frames[i], body_position(*d, link[i]), body_rotation(*d, link[i]));
       }
-      record(frames[7], site_position(*d, flange), site_rotation(*d, flange));
-      record(tcp_dh, site_position(*d, tcp), site_rotation(*d, tcp));
+      worst.record(frames[7], site_position(*d, flange), site_rotation(*d, flange));
+      worst.record(tcp_dh, site_position(*d, tcp), site_rotation(*d, tcp));
     }
-    MESSAGE(file, ": worst position error ", worst_position, " m, worst angle ", worst_angle,
+    MESSAGE(file, ": worst position error ", worst.position, " m, worst angle ", worst.angle,
             " rad over ", kConfigurations, " configurations");
-    CHECK(worst_position < kTolerance);
-    CHECK(worst_angle < kTolerance);
+    CHECK(worst.position < kTolerance);
+    CHECK(worst.angle < kTolerance);
   }
 }
 
@@ -577,8 +582,7 @@ TEST_CASE("scenes: UR5e joint bodies, flange and tcp equal UR's DH kinematics") 
       qadr[i] = m->jnt_qposadr[joint_id(*m, i + 1)];
     }
     std::mt19937_64 rng(20240301);
-    double worst_position = 0;
-    double worst_angle = 0;
+    FrameErrors worst;
     for (int sample = 0; sample < kConfigurations; ++sample) {
       std::array<double, 6> q{};
       for (int i = 0; i < 6; ++i) {
@@ -589,21 +593,16 @@ TEST_CASE("scenes: UR5e joint bodies, flange and tcp equal UR's DH kinematics") 
       const std::array<Eigen::Isometry3d, 7> frames = ur5e_frames(q);
       // tcp: 0.1034 m beyond the flange along its z axis, the hand not turned.
       const Eigen::Isometry3d tcp_dh = frames[6] * Eigen::Translation3d(0, 0, kTcpOffset);
-      auto record = [&](const Eigen::Isometry3d& expected, const Eigen::Vector3d& position,
-                        const Eigen::Matrix3d& rotation) {
-        worst_position = std::max(worst_position, (expected.translation() - position).norm());
-        worst_angle = std::max(worst_angle, rotation_angle_between(expected.linear(), rotation));
-      };
       for (int i = 0; i < 6; ++i) {
-        record(frames[i], body_position(*d, body[i]), body_rotation(*d, body[i]));
+        worst.record(frames[i], body_position(*d, body[i]), body_rotation(*d, body[i]));
       }
-      record(frames[6], site_position(*d, flange), site_rotation(*d, flange));
-      record(tcp_dh, site_position(*d, tcp), site_rotation(*d, tcp));
+      worst.record(frames[6], site_position(*d, flange), site_rotation(*d, flange));
+      worst.record(tcp_dh, site_position(*d, tcp), site_rotation(*d, tcp));
     }
-    MESSAGE(file, ": worst position error ", worst_position, " m, worst angle ", worst_angle,
+    MESSAGE(file, ": worst position error ", worst.position, " m, worst angle ", worst.angle,
             " rad over ", kConfigurations, " configurations");
-    CHECK(worst_position < kTolerance);
-    CHECK(worst_angle < kTolerance);
+    CHECK(worst.position < kTolerance);
+    CHECK(worst.angle < kTolerance);
   }
 }
 
