@@ -30,8 +30,8 @@ approach_height: 0.12               # candidates: poke's approach via-point abov
 velocity_scale: 0.5                 # candidates: share of the velocity limits they use; (0, 1]
 acceleration_scale: 0.5             # candidates: share of the acceleration limits they use; (0, 1]
 measurement_model: smooth           # contact model of the filter and the planner's gain; smooth | binary
-alpha_tp: 0.5                       # P(z = 1) in contact (Eq. 21); (0, 1)
-alpha_fp: 0.1                       # P(z = 1) far from contact (Eq. 21); (0, 1)
+alpha_tp: 0.9                       # P(z = 1) in contact (Eq. 21); (0, 1)
+alpha_fp: 0.02                      # P(z = 1) far from contact (Eq. 21); (0, 1)
 gamma: 1000                         # decay of the smooth model (Eq. 21); [0, 1000000] 1/m
 near_contact_margin: 0.003          # lazy rollouts: clearance on top of the hand's sweep; [0, 0.1] m
 early_stop_force: 10                # the robot ends a motion above this force; planner and filter model it; (0, 30) N

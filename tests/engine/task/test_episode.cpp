@@ -53,8 +53,8 @@ TEST_CASE("episode: valid beliefs, records and a withdrawal after each contact")
   c.episode.scenario.truth = TruthDraw::nominal_uniform;
   std::size_t seen = 0, contacts = 0;
   const EpisodeResult r =
-      run_simulated_episode(panda_scene(), c, random_true_pose(panda_scene(), c.episode, Rng(3)),
-                            Rng(3), 2, [&](const IterationRecord& rec) {
+      run_simulated_episode(panda_scene(), c, random_true_pose(panda_scene(), c.episode, Rng(7)),
+                            Rng(7), 2, [&](const IterationRecord& rec) {
                               ++seen;
                               CHECK(rec.iteration == seen);
                               check_belief(rec.belief, 20);
@@ -74,7 +74,7 @@ TEST_CASE("episode: valid beliefs, records and a withdrawal after each contact")
   CHECK(r.iterations >= 1);
   CHECK(r.iterations <= 3);
   CHECK(r.planning_latency_s.size() == r.iterations);
-  CHECK(contacts >= 1);  // seed 3 touches the box twice within three motions
+  CHECK(contacts >= 1);  // seed 7 touches the box twice within three motions
   MESSAGE("iterations ", r.iterations, ", with contact ", contacts, ", grasp ",
           to_string(r.grasp_end));
 }

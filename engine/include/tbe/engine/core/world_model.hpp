@@ -11,10 +11,13 @@
 namespace tbe {
 
 // The contact model P(z | d) of the filter's update and the planner's gain (paper Eq. 21, or
-// Hebert et al.'s binary model).
+// Hebert et al.'s binary model). The rates default to what the simulated robot's contact signal
+// gives (a touch that presses almost always reads as one, a reading far from the object almost
+// never does), not to the paper's alpha_tp 0.5 and alpha_fp 0.1: Table I chose them
+// (docs/results.md, "Choosing the defaults by data"); gamma is the paper's 1000 /m.
 struct ContactModelConfig {
   kernels::ContactModel model = kernels::ContactModel::smooth;
-  kernels::ContactModelParams params{};  // alpha_tp 0.5, alpha_fp 0.1, gamma 1000 /m
+  kernels::ContactModelParams params{.alpha_tp = 0.9, .alpha_fp = 0.02, .gamma = 1000.0};
 };
 
 // The time grids, in seconds.
