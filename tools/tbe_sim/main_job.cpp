@@ -31,6 +31,9 @@ int run_main_job(const MainOptions& o) {
   check_graspable(*scene.index.object.shape, scene.index.object.nominal, cfg.grasp);
   const std::string method(to_string(cfg.planner.method));
   const std::string rollout(to_string(cfg.planner.rollout));
+  // What the text calls the object: its body's name (the box scene's "box"), else "object".
+  const std::string object =
+      scene.index.object.body_name.empty() ? "object" : scene.index.object.body_name;
 
   // experiment grasp runs episode e from Rng(seed).split(e).
   const Rng rng =
@@ -48,8 +51,8 @@ int run_main_job(const MainOptions& o) {
   if (!o.json) {
     fmt::print("tbe_sim: {} particles, {} candidates, method {}, rollout {}, seed {}\n",
                cfg.particles, cfg.planner.candidates.count, method, rollout, o.seed);
-    fmt::print("true box: x {:.3f} y {:.3f} yaw {:.3f}\n", true_pose.pos[0], true_pose.pos[1],
-               yaw_of(true_pose.quat));
+    fmt::print("true {}: x {:.3f} y {:.3f} yaw {:.3f}\n", object, true_pose.pos[0],
+               true_pose.pos[1], yaw_of(true_pose.quat));
     fmt::print("{:>4} {:>10} {:>9} {:>8} {:>8} {:>9} {:>8}\n", "iter", "latency_s", "gain",
                "contact", "P_grasp", "spread_m", "motion");
   }
@@ -84,11 +87,12 @@ int run_main_job(const MainOptions& o) {
                                 {"threads", o.threads}};
     fmt::print("{}\n", out.dump());
   } else {
-    // The error is against where the box was when the grasp started (it may have been pushed).
+    // The error is against where the object was when the grasp started (it may have been
+    // pushed).
     const Pose& truth = res.true_pose_at_grasp.value_or(true_pose);
     const double ex = res.estimate.pos[0] - truth.pos[0];
     const double ey = res.estimate.pos[1] - truth.pos[1];
-    fmt::print("box at grasp: x {:.3f} y {:.3f} yaw {:.3f}\n", truth.pos[0], truth.pos[1],
+    fmt::print("{} at grasp: x {:.3f} y {:.3f} yaw {:.3f}\n", object, truth.pos[0], truth.pos[1],
                yaw_of(truth.quat));
     if (cfg.grasp.mode == GraspMode::none) {
       fmt::print(
