@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <map>
+#include <numbers>
+#include <utility>
 
 #include <fmt/core.h>
 
@@ -15,50 +18,210 @@ constexpr std::array<float, 3> kBeliefColour{1.0F, 0.55F, 0.0F};           // or
 constexpr std::array<float, 4> kPathColour{0.85F, 0.1F, 0.85F, 1.0F};      // magenta
 constexpr std::array<float, 4> kContactColour{0.95F, 0.05F, 0.05F, 1.0F};  // red
 
-std::vector<Overlay> overlays_of(const EpisodeReplay& replay, const ReplaySegment& seg,
-                                 double t_motion, bool key, const RenderOptions& o) {
-  std::vector<Overlay> out;
-  if (o.draw_belief) {
-    // Near-copies of a particle drawn as one box (merge_near_particles).
-    const std::vector<DrawnParticle> drawn =
-        merge_near_particles(key ? seg.belief_after : seg.belief_before);
-    double w_max = 0;
-    for (const DrawnParticle& d : drawn) w_max = std::max(w_max, d.weight);
-    for (const DrawnParticle& d : drawn) {
-      const double share = w_max > 0 ? d.weight / w_max : 1.0;
-      // A fill whose opacity sums to at most 0.3 over the whole belief, and the twelve edges: the
-      // true box stays visible inside the belief.
-      Overlay b;
-      b.kind = Overlay::Kind::box;
-      b.a = {d.p.x, d.p.y, d.p.z};
-      b.size = replay.box_half_size;
-      b.yaw = d.p.yaw;
-      b.rgba = {kBeliefColour[0], kBeliefColour[1], kBeliefColour[2],
-                static_cast<float>(0.3 * share / static_cast<double>(drawn.size()))};
-      out.push_back(b);
-      const auto& h = replay.box_half_size;
-      const double c = std::cos(d.p.yaw);
-      const double s = std::sin(d.p.yaw);
+// Row-major 3x3 products and the rotation of a unit quaternion (w x y z).
+using Mat3 = std::array<double, 9>;
+using Vec3 = std::array<double, 3>;
+
+Mat3 quat_mat(const std::array<double, 4>& q) {
+  Mat3 r{};
+  mju_quat2Mat(r.data(), q.data());
+  return r;
+}
+
+Mat3 mat_mul(const Mat3& a, const Mat3& b) {
+  Mat3 r{};
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) {
+      r[3 * i + j] = a[3 * i] * b[j] + a[3 * i + 1] * b[3 + j] + a[3 * i + 2] * b[6 + j];
+    }
+  }
+  return r;
+}
+
+Vec3 mat_vec(const Mat3& a, const Vec3& v) {
+  return {a[0] * v[0] + a[1] * v[1] + a[2] * v[2], a[3] * v[0] + a[4] * v[1] + a[5] * v[2],
+          a[6] * v[0] + a[7] * v[1] + a[8] * v[2]};
+}
+
+Vec3 vec_add(const Vec3& a, const Vec3& b) {
+  return {a[0] + b[0], a[1] + b[1], a[2] + b[2]};
+}
+
+// A particle's pose as the rotation R_z(theta) applied after the nominal orientation N and its
+// position p: body point v is at p + R_z(theta) N v. Applied as two steps, R_z last and without
+// its zero terms, so that for the box scene (N = 1, a centred box) every number is the one the
+// box overlay has always had (p.x + c lx - s ly).
+struct ParticleFrame {
+  Vec3 p{};
+  double c = 1, s = 0;  // cos and sin of theta
+  Mat3 nominal{1, 0, 0, 0, 1, 0, 0, 0, 1};
+
+  [[nodiscard]] Vec3 point(const Vec3& body) const {
+    const Vec3 v = mat_vec(nominal, body);
+    return {p[0] + c * v[0] - s * v[1], p[1] + s * v[0] + c * v[1], p[2] + v[2]};
+  }
+  [[nodiscard]] Mat3 rotation(const Mat3& body) const {
+    const Mat3 m = mat_mul(nominal, body);
+    Mat3 r{};
+    for (int j = 0; j < 3; ++j) {
+      r[j] = c * m[j] - s * m[3 + j];
+      r[3 + j] = s * m[j] + c * m[3 + j];
+      r[6 + j] = m[6 + j];
+    }
+    return r;
+  }
+};
+
+ParticleFrame particle_frame(const SceneObject& object, const ReplayParticle& p) {
+  const double theta = p.yaw - yaw_of(object.nominal.quat);
+  return {{p.x, p.y, p.z}, std::cos(theta), std::sin(theta), quat_mat(object.nominal.quat)};
+}
+
+// Overlay::Kind lists the solids in kernels::ShapeType's order (box ... convex: mesh).
+Overlay::Kind solid_kind(kernels::ShapeType t) {
+  static_assert(static_cast<int>(kernels::ShapeType::convex) ==
+                static_cast<int>(Overlay::Kind::mesh));
+  return static_cast<Overlay::Kind>(static_cast<int>(t));
+}
+
+// The segments (geom frame) outlining one geom: a box's twelve edges (in the order the box
+// overlay has always drawn them), the rims of a cylinder and of a capsule's cylindrical part, a
+// sphere's and an ellipsoid's equator in the geom's xy plane (kRimSegments each), a convex
+// hull's edges between faces of different planes.
+constexpr int kRimSegments = 16;
+
+std::vector<std::array<Vec3, 2>> outline(const kernels::ObjectGeom& g,
+                                         const kernels::ObjectShape::Hull* hull) {
+  std::vector<std::array<Vec3, 2>> out;
+  const auto& h = g.size;
+  const auto ellipse = [&](double rx, double ry, double z) {
+    for (int k = 0; k < kRimSegments; ++k) {
+      const double a0 = 2 * std::numbers::pi * k / kRimSegments;
+      const double a1 = 2 * std::numbers::pi * (k + 1) / kRimSegments;
+      out.push_back({Vec3{rx * std::cos(a0), ry * std::sin(a0), z},
+                     Vec3{rx * std::cos(a1), ry * std::sin(a1), z}});
+    }
+  };
+  switch (g.type) {
+    case kernels::ShapeType::box: {
       const auto corner = [&](int i) {
-        const double lx = (i & 1) != 0 ? h[0] : -h[0];
-        const double ly = (i & 2) != 0 ? h[1] : -h[1];
-        const double lz = (i & 4) != 0 ? h[2] : -h[2];
-        return std::array<double, 3>{d.p.x + c * lx - s * ly, d.p.y + s * lx + c * ly, d.p.z + lz};
+        return Vec3{(i & 1) != 0 ? h[0] : -h[0], (i & 2) != 0 ? h[1] : -h[1],
+                    (i & 4) != 0 ? h[2] : -h[2]};
       };
       for (int i = 0; i < 8; ++i) {
         for (const int bit : {1, 2, 4}) {
           if ((i & bit) != 0) continue;  // each edge once: from the corner without the bit
-          Overlay e;
-          e.kind = Overlay::Kind::line;
-          e.a = corner(i);
-          e.b = corner(i | bit);
-          e.size = {1.5, 0, 0};
-          e.rgba = {kBeliefColour[0], kBeliefColour[1], kBeliefColour[2],
-                    static_cast<float>(0.05 + 0.45 * share)};
-          out.push_back(e);
+          out.push_back({corner(i), corner(i | bit)});
         }
       }
+      break;
     }
+    case kernels::ShapeType::sphere:
+      ellipse(h[0], h[0], 0);
+      break;
+    case kernels::ShapeType::capsule:
+    case kernels::ShapeType::cylinder:
+      ellipse(h[0], h[0], -h[1]);
+      ellipse(h[0], h[0], h[1]);
+      break;
+    case kernels::ShapeType::ellipsoid:
+      ellipse(h[0], h[1], 0);
+      break;
+    case kernels::ShapeType::convex: {
+      // Each triangle edge once, kept where the two triangles on it lie in different planes.
+      const std::vector<int>& t = hull->triangles;
+      const std::vector<double>& pl = hull->planes;
+      std::map<std::pair<int, int>, std::vector<std::size_t>> faces;
+      for (std::size_t f = 0; 3 * f < t.size(); ++f) {
+        for (int k = 0; k < 3; ++k) {
+          const int u = t[3 * f + k];
+          const int v = t[3 * f + (k + 1) % 3];
+          faces[{std::min(u, v), std::max(u, v)}].push_back(f);
+        }
+      }
+      const auto vertex = [&](int i) {
+        const auto j = static_cast<std::size_t>(3 * i);
+        return Vec3{hull->vertices[j], hull->vertices[j + 1], hull->vertices[j + 2]};
+      };
+      for (const auto& [edge, fs] : faces) {
+        bool coplanar = fs.size() == 2;
+        for (std::size_t k = 0; coplanar && k < 4; ++k) {
+          coplanar = std::abs(pl[4 * fs[0] + k] - pl[4 * fs[1] + k]) < 1e-9;
+        }
+        if (!coplanar) out.push_back({vertex(edge.first), vertex(edge.second)});
+      }
+      break;
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+double belief_yaw_period(const SceneObject& object) {
+  return object.is_box() ? std::numbers::pi : 2 * std::numbers::pi;
+}
+
+std::vector<Overlay> belief_overlays(const mjModel& m, const SceneObject& object,
+                                     const std::vector<ReplayParticle>& belief) {
+  std::vector<Overlay> out;
+  // Near-copies of a particle drawn once (merge_near_particles).
+  const std::vector<DrawnParticle> drawn = merge_near_particles(belief, belief_yaw_period(object));
+  double w_max = 0;
+  for (const DrawnParticle& d : drawn) w_max = std::max(w_max, d.weight);
+  const auto geoms = object.shape->geoms();
+  // Each geom's outline in its geom frame, once.
+  std::vector<std::vector<std::array<Vec3, 2>>> outlines;
+  std::vector<Mat3> geom_mat;
+  std::size_t hull = 0;
+  for (const kernels::ObjectGeom& g : geoms) {
+    const bool convex = g.type == kernels::ShapeType::convex;
+    outlines.push_back(outline(g, convex ? &object.shape->hulls()[hull] : nullptr));
+    if (convex) ++hull;
+    geom_mat.push_back(quat_mat(g.quat));
+  }
+  for (const DrawnParticle& d : drawn) {
+    const double share = w_max > 0 ? d.weight / w_max : 1.0;
+    const ParticleFrame f = particle_frame(object, d.p);
+    for (std::size_t i = 0; i < geoms.size(); ++i) {
+      const kernels::ObjectGeom& g = geoms[i];
+      // A fill whose opacity sums to at most 0.3 over the whole belief, and the outline: the
+      // true object stays visible inside the belief.
+      Overlay b;
+      b.kind = solid_kind(g.type);
+      b.a = f.point(g.pos);
+      b.size = g.size;
+      b.mat = f.rotation(geom_mat[i]);
+      if (b.kind == Overlay::Kind::mesh) {
+        b.mesh = m.geom_dataid[object.geoms[i]];
+        b.size = {m.geom_size[3 * object.geoms[i]], m.geom_size[3 * object.geoms[i] + 1],
+                  m.geom_size[3 * object.geoms[i] + 2]};
+      }
+      b.rgba = {kBeliefColour[0], kBeliefColour[1], kBeliefColour[2],
+                static_cast<float>(0.3 * share / static_cast<double>(drawn.size()))};
+      out.push_back(b);
+      for (const auto& [u, v] : outlines[i]) {
+        Overlay e;
+        e.kind = Overlay::Kind::line;
+        e.a = f.point(vec_add(g.pos, mat_vec(geom_mat[i], u)));
+        e.b = f.point(vec_add(g.pos, mat_vec(geom_mat[i], v)));
+        e.size = {1.5, 0, 0};
+        e.rgba = {kBeliefColour[0], kBeliefColour[1], kBeliefColour[2],
+                  static_cast<float>(0.05 + 0.45 * share)};
+        out.push_back(e);
+      }
+    }
+  }
+  return out;
+}
+
+namespace {
+
+std::vector<Overlay> overlays_of(const OffscreenRenderer& r, const ReplaySegment& seg,
+                                 double t_motion, bool key, const RenderOptions& o) {
+  std::vector<Overlay> out;
+  if (o.draw_belief) {
+    out = belief_overlays(r.model(), r.index().object, key ? seg.belief_after : seg.belief_before);
   }
   for (std::size_t k = 1; k < seg.chosen_path.size(); ++k) {
     Overlay s;
@@ -94,10 +257,10 @@ Image render_moment(OffscreenRenderer& r, const EpisodeReplay& replay, const Rep
                     const double* row, double t_motion, bool key, const RenderOptions& o) {
   std::array<double, 7> q{};
   std::array<double, 2> fingers{};
-  std::array<double, 7> box{};
+  std::array<double, 7> object{};
   std::copy_n(row + 1, 7, q.begin());
   std::copy_n(row + 8, 2, fingers.begin());
-  std::copy_n(row + 10, 7, box.begin());
+  std::copy_n(row + 10, 7, object.begin());
   std::string labels;
   std::string values;
   if (seg.iteration > 0) {
@@ -113,7 +276,7 @@ Image render_moment(OffscreenRenderer& r, const EpisodeReplay& replay, const Rep
     values = fmt::format("after {} iterations\n{:.2f}\n{}", replay.iterations,
                          seg.grasp_probability, seg.lifted ? "lifted" : "failed");
   }
-  return r.render(q, fingers, box, overlays_of(replay, seg, t_motion, key, o), labels, values);
+  return r.render(q, fingers, object, overlays_of(r, seg, t_motion, key, o), labels, values);
 }
 
 RenderStats render_episode(const EpisodeReplay& replay, const PandaScene& scene,

@@ -19,6 +19,10 @@ namespace {
 
 constexpr int kMaxGeom = 12000;  // the scene's geoms plus the overlays
 
+// The MuJoCo geom type of each solid Overlay::Kind, in the enum's order.
+constexpr int kSolidTypes[] = {mjGEOM_BOX,      mjGEOM_SPHERE,    mjGEOM_CAPSULE,
+                               mjGEOM_CYLINDER, mjGEOM_ELLIPSOID, mjGEOM_MESH};
+
 struct ModelDeleter {
   void operator()(mjModel* m) const { mj_deleteModel(m); }
 };
@@ -135,13 +139,17 @@ OffscreenRenderer::OffscreenRenderer(const PandaScene& scene, int width, int hei
 
 OffscreenRenderer::~OffscreenRenderer() = default;
 
+const mjModel& OffscreenRenderer::model() const {
+  return *gl_->model;
+}
+
 std::size_t OffscreenRenderer::max_overlays() const {
   return static_cast<std::size_t>(kMaxGeom - gl_->model->ngeom - 64);
 }
 
 Image OffscreenRenderer::render(const std::array<double, 7>& q,
                                 const std::array<double, 2>& fingers,
-                                const std::array<double, 7>& box,
+                                const std::array<double, 7>& object,
                                 const std::vector<Overlay>& overlays, const std::string& labels,
                                 const std::string& values) {
   Gl& g = *gl_;
@@ -149,7 +157,7 @@ Image OffscreenRenderer::render(const std::array<double, 7>& q,
   mjData* d = g.data.get();
   for (std::size_t j = 0; j < 7; ++j) d->qpos[index_.arm_qpos[j]] = q[j];
   for (std::size_t j = 0; j < 2; ++j) d->qpos[index_.finger_qpos[j]] = fingers[j];
-  for (int k = 0; k < 7; ++k) d->qpos[index_.object.qpos + k] = box[static_cast<std::size_t>(k)];
+  for (int k = 0; k < 7; ++k) d->qpos[index_.object.qpos + k] = object[static_cast<std::size_t>(k)];
   Image img;
   img.width = width_;
   img.height = height_;
@@ -173,16 +181,17 @@ Image OffscreenRenderer::render(const std::array<double, 7>& q,
       mjvGeom* geom = s.geoms + s.ngeom;
       mjtNum size[3] = {o.size[0], o.size[1], o.size[2]};
       mjtNum pos[3] = {o.a[0], o.a[1], o.a[2]};
-      const double c = std::cos(o.yaw);
-      const double sn = std::sin(o.yaw);
-      mjtNum mat[9] = {c, -sn, 0, sn, c, 0, 0, 0, 1};
+      const mjtNum* mat = o.mat.data();
       const float* rgba = o.rgba.data();
       switch (o.kind) {
         case Overlay::Kind::box:
-          mjv_initGeom(geom, mjGEOM_BOX, size, pos, mat, rgba);
-          break;
         case Overlay::Kind::sphere:
-          mjv_initGeom(geom, mjGEOM_SPHERE, size, pos, nullptr, rgba);
+        case Overlay::Kind::capsule:
+        case Overlay::Kind::cylinder:
+        case Overlay::Kind::ellipsoid:
+        case Overlay::Kind::mesh:
+          mjv_initGeom(geom, kSolidTypes[static_cast<int>(o.kind)], size, pos, mat, rgba);
+          geom->dataid = o.mesh;  // a mesh: its id, as mjv_updateScene sets it in MuJoCo 2.2
           break;
         case Overlay::Kind::segment:
           mjv_initGeom(geom, mjGEOM_CAPSULE, size, pos, nullptr, rgba);

@@ -11,13 +11,13 @@
 #include <cstring>
 #include <numbers>
 #include <optional>
+#include <stdexcept>
 #include <string_view>
 #include <unordered_map>
 
 #include <fmt/core.h>
 #include <nlohmann/json.hpp>
 
-#include "tbe/engine/core/angles.hpp"
 #include "tbe/engine/core/errors.hpp"
 
 namespace tbe::render {
@@ -248,6 +248,16 @@ EpisodeReplay read_episode_log(const std::filesystem::path& log) {
     if (out.iterations == 0) {
       out.scene_file = file.get<std::string>();
       out.fingerprint = fp.get<std::string>();
+      // The object the episode localised (logs since issue 34): body and support by name.
+      if (scene.contains("object")) {
+        const json& obj = scene.at("object");
+        const json& body = rd.field(obj, "body", at("scene"));
+        const json& support = rd.field(obj, "support", at("scene"));
+        if (!body.is_string() || !support.is_string()) {
+          rd.fail(at("scene"), "object body and support must be strings");
+        }
+        out.object = {body.get<std::string>(), support.get<std::string>()};
+      }
       out.box_half_size = {half[0], half[1], half[2]};
       before = rd.belief(f("initial_belief"), at("initial_belief"));
     } else if (file.get<std::string>() != out.scene_file.string() ||
@@ -368,17 +378,19 @@ std::vector<PlannedPicture> plan_pictures(const EpisodeReplay& replay, double fp
 namespace {
 
 // merge_near_particles' nearness, as drawn since the start (the reference of the grid below).
-bool near(const ReplayParticle& p, const ReplayParticle& d) {
-  const double dyaw = wrap_half_turn(p.yaw - d.yaw);  // a box turned by pi looks the same
+bool near(const ReplayParticle& p, const ReplayParticle& d, double yaw_period) {
+  // A box turned by pi looks the same (yaw_period pi), any other object only by a full turn.
+  const double dyaw = std::remainder(p.yaw - d.yaw, yaw_period);
   return std::abs(p.x - d.x) <= 0.005 && std::abs(p.y - d.y) <= 0.005 &&
          std::abs(p.z - d.z) <= 0.005 && std::abs(dyaw) <= 0.05;
 }
 
-// The grid: cells of 10.5 mm in x, y, z and pi/31 = 0.101 rad in yaw modulo pi (yaw cells wrap
-// around), each a little over twice the nearness. The particles near p then lie in p's own cell
-// or the neighbour on the side of the cell's middle that p lies on (p under half a cell from the
-// lower edge: none in the cell above, else none in the one below), with a margin far above the
-// rounding of coordinates within LogLimits::coordinate: 2 cells a dimension, 16 in all.
+// The grid: cells of 10.5 mm in x, y, z and yaw_period / 31 (pi / 31 = 0.101 rad, 2 pi / 31 =
+// 0.203 rad) in yaw modulo yaw_period (yaw cells wrap around), each at least twice the
+// nearness. The particles near p then lie in p's own cell or the neighbour on the side of the
+// cell's middle that p lies on (p under half a cell from the lower edge: none in the cell above,
+// else none in the one below), with a margin far above the rounding of coordinates within
+// LogLimits::coordinate: 2 cells a dimension, 16 in all.
 constexpr double kCell = 0.0105;
 constexpr int kYawCells = 31;
 constexpr std::int64_t kCellReach = (std::int64_t{1} << 18) - 1;  // clamped: 19 bits a coordinate
@@ -395,11 +407,11 @@ std::array<std::int64_t, 2> position_cells(double v) {
   return {clamped(c), clamped(c + side)};
 }
 
-std::array<std::int64_t, 2> yaw_cells(double yaw) {
-  constexpr double width = std::numbers::pi / kYawCells;
-  double u = std::fmod(yaw, std::numbers::pi);  // exact
+std::array<std::int64_t, 2> yaw_cells(double yaw, double yaw_period) {
+  const double width = yaw_period / kYawCells;
+  double u = std::fmod(yaw, yaw_period);  // exact
   if (std::isnan(u)) return {0, 0};
-  if (u < 0) u += std::numbers::pi;
+  if (u < 0) u += yaw_period;
   const int c = std::min(static_cast<int>(u / width), kYawCells - 1);
   const int side = u / width - c < 0.5 ? -1 : 1;
   return {c, (c + side + kYawCells) % kYawCells};
@@ -412,7 +424,11 @@ std::uint64_t cell_key(std::int64_t x, std::int64_t y, std::int64_t z, std::int6
 
 }  // namespace
 
-std::vector<DrawnParticle> merge_near_particles(const std::vector<ReplayParticle>& belief) {
+std::vector<DrawnParticle> merge_near_particles(const std::vector<ReplayParticle>& belief,
+                                                double yaw_period) {
+  if (yaw_period != std::numbers::pi && yaw_period != 2 * std::numbers::pi) {
+    throw std::invalid_argument("merge_near_particles: yaw_period must be pi or 2 pi");
+  }
   constexpr std::size_t none = static_cast<std::size_t>(-1);
   std::vector<DrawnParticle> drawn;
   std::vector<std::size_t> next;  // the next drawn box in the same cell, or none
@@ -425,7 +441,7 @@ std::vector<DrawnParticle> merge_near_particles(const std::vector<ReplayParticle
     const auto cx = position_cells(p.x);
     const auto cy = position_cells(p.y);
     const auto cz = position_cells(p.z);
-    const auto cyaw = yaw_cells(p.yaw);
+    const auto cyaw = yaw_cells(p.yaw, yaw_period);
     // The first drawn box near p: the least index over the cells where one can lie.
     std::size_t first = none;
     for (int k = 0; k < 16; ++k) {
@@ -433,7 +449,7 @@ std::vector<DrawnParticle> merge_near_particles(const std::vector<ReplayParticle
           cells.find(cell_key(cx[k & 1], cy[(k >> 1) & 1], cz[(k >> 2) & 1], cyaw[k >> 3]));
       if (c == cells.end()) continue;
       for (std::size_t d = c->second.head; d != none && d < first; d = next[d]) {
-        if (near(p, drawn[d].p)) first = d;
+        if (near(p, drawn[d].p, yaw_period)) first = d;
       }
     }
     if (first != none) {

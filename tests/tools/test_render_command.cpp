@@ -14,6 +14,7 @@
 #include <numbers>
 #include <random>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -317,13 +318,15 @@ TEST_CASE("render: the frames planned are the old loop's, and their number is bo
 namespace {
 
 // The de-duplication render drew with before merge_near_particles: the first drawn box within
-// 5 mm and 0.05 rad (modulo pi), found by a scan of all of them.
+// 5 mm and 0.05 rad (modulo pi; for an object other than a box, modulo 2 pi), found by a scan of
+// all of them.
 std::vector<tbe::render::DrawnParticle> merge_by_scan(
-    const std::vector<tbe::render::ReplayParticle>& belief) {
+    const std::vector<tbe::render::ReplayParticle>& belief, bool full_turn) {
   std::vector<tbe::render::DrawnParticle> drawn;
   for (const auto& p : belief) {
     auto near = std::find_if(drawn.begin(), drawn.end(), [&](const auto& d) {
-      const double dyaw = tbe::wrap_half_turn(p.yaw - d.p.yaw);
+      const double dyaw =
+          full_turn ? tbe::wrap_angle(p.yaw - d.p.yaw) : tbe::wrap_half_turn(p.yaw - d.p.yaw);
       return std::abs(p.x - d.p.x) <= 0.005 && std::abs(p.y - d.p.y) <= 0.005 &&
              std::abs(p.z - d.p.z) <= 0.005 && std::abs(dyaw) <= 0.05;
     });
@@ -338,7 +341,7 @@ std::vector<tbe::render::DrawnParticle> merge_by_scan(
 
 }  // namespace
 
-TEST_CASE("render: merge_near_particles draws the boxes the quadratic scan drew") {
+TEST_CASE("render: merge_near_particles draws the particles the quadratic scan drew") {
   std::mt19937_64 rng(37);
   std::uniform_real_distribution<double> unit(0, 1);
   const double pi = std::numbers::pi;
@@ -366,8 +369,8 @@ TEST_CASE("render: merge_near_particles draws the boxes the quadratic scan drew"
           p.x += 0.005;
           p.yaw -= 0.05;
           break;
-        case 2:  // by a half turn
-          p.yaw += pi;
+        case 2:  // by a half turn (the same box, another wedge) or a full one
+          p.yaw += k % 10 == 2 ? pi : 2 * pi;
           break;
         default:
           p.x += 0.004 * (unit(rng) - 0.5);
@@ -378,18 +381,22 @@ TEST_CASE("render: merge_near_particles draws the boxes the quadratic scan drew"
       p.weight = unit(rng) / static_cast<double>(n);
       belief.push_back(p);
     }
-    const auto want = merge_by_scan(belief);
-    const auto got = tbe::render::merge_near_particles(belief);
-    merged += belief.size() - want.size();
-    REQUIRE_MESSAGE(got.size() == want.size(), "trial ", trial);
-    for (std::size_t k = 0; k < want.size(); ++k) {
-      CHECK(got[k].p.x == want[k].p.x);
-      CHECK(got[k].p.y == want[k].p.y);
-      CHECK(got[k].p.z == want[k].p.z);
-      CHECK(got[k].p.yaw == want[k].p.yaw);
-      CHECK(got[k].weight == want[k].weight);  // summed in the same order
+    for (const bool full_turn : {false, true}) {
+      const auto want = merge_by_scan(belief, full_turn);
+      const auto got = full_turn ? tbe::render::merge_near_particles(belief, 2 * pi)
+                                 : tbe::render::merge_near_particles(belief);
+      merged += belief.size() - want.size();
+      REQUIRE_MESSAGE(got.size() == want.size(), "trial ", trial, ", full turn ", full_turn);
+      for (std::size_t k = 0; k < want.size(); ++k) {
+        CHECK(got[k].p.x == want[k].p.x);
+        CHECK(got[k].p.y == want[k].p.y);
+        CHECK(got[k].p.z == want[k].p.z);
+        CHECK(got[k].p.yaw == want[k].p.yaw);
+        CHECK(got[k].weight == want[k].weight);  // summed in the same order
+      }
     }
   }
-  CHECK(merged > 10000);  // the inputs did have near-copies to merge
+  CHECK(merged > 20000);  // the inputs did have near-copies to merge
   CHECK(tbe::render::merge_near_particles({}).empty());
+  CHECK_THROWS_AS(tbe::render::merge_near_particles({}, 1.0), std::invalid_argument);
 }

@@ -128,7 +128,7 @@ void run_render(const RenderCommandOptions& o) {
   const render::EpisodeReplay replay = render::read_episode_log(o.log);
   const fs::path scene_path = o.scene.empty() ? replay.scene_file : fs::path(o.scene);
   note_input(scene_path);
-  const PandaScene scene = PandaScene::load(scene_path);
+  const PandaScene scene = PandaScene::load(scene_path, replay.object);
   render::check_same_scene(replay, scene, o.log);
   // Every check of the log before any output: a log too long for --fps writes nothing.
   (void)render::plan_pictures(replay, o.fps);

@@ -1,4 +1,4 @@
-// Offscreen pictures of a Panda-and-box scene with MuJoCo 2.2's renderer, in a software GL
+// Offscreen pictures of a Panda-and-object scene with MuJoCo 2.2's renderer, in a software GL
 // context (OSMesa): no display, no GPU. The GL context is current on the constructing thread
 // only; use an OffscreenRenderer on that thread.
 #pragma once
@@ -14,8 +14,8 @@
 namespace tbe::render {
 
 enum class CameraView {
-  oblique,  // from the front left, above the table: the arm, the box and the belief
-  top,      // straight down on the table around the box
+  oblique,  // from the front left, above the table: the arm, the object and the belief
+  top,      // straight down on the table around the object
   side,     // from the robot's left, nearly level
 };
 
@@ -35,12 +35,25 @@ std::string encode_png(const Image& image);
 
 // A translucent or opaque shape added to one picture on top of the scene's own geoms.
 struct Overlay {
-  enum class Kind { box, sphere, segment, line } kind = Kind::box;
-  std::array<double, 3> a{};     // m: box or sphere centre, segment or line start
+  // The solids are MuJoCo's geom types (box, sphere, capsule, cylinder, ellipsoid, mesh); a
+  // segment is a capsule from a to b, a line a line from a to b.
+  enum class Kind {
+    box,
+    sphere,
+    capsule,
+    cylinder,
+    ellipsoid,
+    mesh,
+    segment,
+    line
+  } kind = Kind::box;
+  std::array<double, 3> a{};     // m: a solid's centre, a segment's or line's start
   std::array<double, 3> b{};     // m: segment or line end
-  std::array<double, 3> size{};  // box half sizes (m); size[0]: sphere and segment (a capsule)
-                                 // radius (m), line width (pixels)
-  double yaw = 0;                // rad, box only: turn about the vertical
+  std::array<double, 3> size{};  // a solid's MuJoCo geom_size (m; a mesh's is not drawn); size[0]:
+                                 // segment radius (m), line width (pixels)
+  // A solid's orientation: geom frame -> world, row-major (MuJoCo's geom_xmat).
+  std::array<double, 9> mat{1, 0, 0, 0, 1, 0, 0, 0, 1};
+  int mesh = -1;  // Kind::mesh: the mesh id in the scene's model (drawn as MuJoCo draws it)
   std::array<float, 4> rgba{1, 1, 1, 1};
 };
 
@@ -54,11 +67,12 @@ class OffscreenRenderer {
   OffscreenRenderer(const OffscreenRenderer&) = delete;
   OffscreenRenderer& operator=(const OffscreenRenderer&) = delete;
 
-  // Renders the scene with the arm at q (q1..q7, rad), the fingers at `fingers` (m) and the box at
-  // `box` (x y z m, qw qx qy qz), plus `overlays` (at most max_overlays(); more are dropped) and
-  // a caption in the top-left corner: `labels` and `values` are two columns, lines split by '\n'.
+  // Renders the scene with the arm at q (q1..q7, rad), the fingers at `fingers` (m) and the
+  // object's body at `object` (x y z m, qw qx qy qz), plus `overlays` (at most max_overlays(); more
+  // are dropped) and a caption in the top-left corner: `labels` and `values` are two columns, lines
+  // split by '\n'.
   Image render(const std::array<double, 7>& q, const std::array<double, 2>& fingers,
-               const std::array<double, 7>& box, const std::vector<Overlay>& overlays,
+               const std::array<double, 7>& object, const std::vector<Overlay>& overlays,
                const std::string& labels, const std::string& values);
 
   // Where the world point p (m) lies in the last rendered picture: (column, row from the top) in
@@ -68,6 +82,9 @@ class OffscreenRenderer {
   [[nodiscard]] std::size_t max_overlays() const;
   [[nodiscard]] int width() const { return width_; }
   [[nodiscard]] int height() const { return height_; }
+  // The scene's model (the renderer's copy) and index, as the constructor read them.
+  [[nodiscard]] const mjModel& model() const;
+  [[nodiscard]] const PandaIndex& index() const { return index_; }
 
  private:
   struct Gl;

@@ -13,6 +13,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
+#include <numbers>
 #include <string>
 #include <vector>
 
@@ -26,8 +27,8 @@ namespace tbe::render {
 inline constexpr std::size_t kReplayWidth = 17;
 
 struct ReplayParticle {
-  double x = 0, y = 0, z = 0;  // m, box centre
-  double yaw = 0;              // rad
+  double x = 0, y = 0, z = 0;  // m, the object's body origin (the box's centre)
+  double yaw = 0;              // rad, yaw_of the body's orientation
   double weight = 0;           // normalised
 };
 
@@ -53,7 +54,10 @@ struct ReplaySegment {
 struct EpisodeReplay {
   std::filesystem::path scene_file;       // as the log names it
   std::string fingerprint;                // scene_fingerprint of the scene the episode ran in
-  std::array<double, 3> box_half_size{};  // m
+  std::array<double, 3> box_half_size{};  // m: the object's bounding box half sizes
+  // The object the episode localised, by name (the log's scene.object; empty in an older log):
+  // PandaScene::load(scene_file, object) finds it again.
+  ObjectSelection object;
   std::size_t iterations = 0;
   std::vector<ReplaySegment> segments;  // the iterations in order, then the grasp
 };
@@ -97,17 +101,20 @@ struct PlannedPicture {
 // outside (0, 1000] or more than LogLimits::frames frames, before any picture is made.
 std::vector<PlannedPicture> plan_pictures(const EpisodeReplay& replay, double fps);
 
-// One box of the belief as drawn: particles within 5 mm (in each of x, y, z) and 0.05 rad (yaw,
-// modulo a half turn: a box turned by pi looks the same) of an earlier drawn one are merged into
-// the first such, which carries their summed weight (added in the particles' order); the others
-// are drawn in the order of their first particle. Resampling leaves many near-copies, and stacked
-// translucent boxes would hide the true box under an opaque cloud wherever the belief is right.
-// Expected linear time (a hash grid); particles within LogLimits::coordinate, as read.
+// One drawn particle of the belief: particles within 5 mm (in each of x, y, z) and 0.05 rad (yaw,
+// modulo `yaw_period`: pi for a box, which looks the same turned by a half turn, 2 pi for an
+// object that may not) of an earlier drawn one are merged into the first such, which carries
+// their summed weight (added in the particles' order); the others are drawn in the order of
+// their first particle. Resampling leaves many near-copies, and stacked translucent shapes would
+// hide the true object under an opaque cloud wherever the belief is right. Expected linear time
+// (a hash grid); particles within LogLimits::coordinate, as read. `yaw_period`: pi or 2 pi
+// (std::invalid_argument otherwise).
 struct DrawnParticle {
-  ReplayParticle p;   // the first particle of the box
+  ReplayParticle p;   // the first particle of the drawn one
   double weight = 0;  // the summed weight
 };
-std::vector<DrawnParticle> merge_near_particles(const std::vector<ReplayParticle>& belief);
+std::vector<DrawnParticle> merge_near_particles(const std::vector<ReplayParticle>& belief,
+                                                double yaw_period = std::numbers::pi);
 
 // Throws tbe::InputError unless `scene` is the scene the log's episode ran in (same fingerprint).
 void check_same_scene(const EpisodeReplay& replay, const PandaScene& scene,
