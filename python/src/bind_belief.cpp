@@ -178,16 +178,20 @@ Each assignment is checked (tbe.InputError naming the field): finite, |q| <= 2 p
             set_checked(s, &JointState::finger_dq, v, "finger_dq");
           });
 
-  py::class_<PandaScene>(m, "PandaScene", "A validated Panda-and-box MJCF scene.")
+  py::class_<PandaScene>(m, "PandaScene", "A validated MJCF scene of the Panda and one object.")
       .def_static(
           "load",
-          [](const py::object& path) {
+          [](const py::object& path, const py::object& config) {
             const std::filesystem::path p =
                 path.is_none() ? default_scene_dir() / "panda_box.xml" : path_arg(path);
-            return without_gil([&] { return PandaScene::load(p); });
+            const ObjectSelection object = object_selection_of(config);
+            return without_gil([&] { return PandaScene::load(p, object); });
           },
-          py::arg("path") = py::none(),
-          "Loads `path` (str, bytes or os.PathLike; default: the shipped scenes/panda_box.xml).")
+          py::arg("path") = py::none(), py::arg("config") = py::none(),
+          "Loads `path` (str, bytes or os.PathLike; default: the shipped scenes/panda_box.xml). "
+          "config (a tbe.Config or a dict of YAML keys): its `object: {body, support}` names the "
+          "object and its support, as tbe_sim --config does (default: the scene's one body on a "
+          "free joint, the plane under it); a name the scene lacks is a tbe.SceneError.")
       .def(
           "with_timestep", [](const PandaScene& s, double dt) { return with_timestep(s, dt); },
           py::arg("dt"), "A copy whose model steps at dt seconds (0 < dt <= 0.02).")
@@ -198,6 +202,12 @@ Each assignment is checked (tbe.InputError naming the field): finite, |q| <= 2 p
       .def_property_readonly(
           "object", [](const PandaScene& s) { return *s.index.object.shape; },
           "The object tbe localises (tbe.ObjectShape): its geoms, footprint and widths.")
+      .def_property_readonly(
+          "object_body", [](const PandaScene& s) { return s.index.object.body_name; },
+          "The object's body name in the scene (\"\" if unnamed).")
+      .def_property_readonly(
+          "object_support", [](const PandaScene& s) { return s.index.object.support_name; },
+          "The name of the plane geom the object rests on (\"\" if unnamed).")
       .def("nominal_box_pose", &nominal_box_pose)
       .def("home_state", &home_state);
   m.def("default_scene_dir", [] { return default_scene_dir().string(); });

@@ -151,6 +151,11 @@ GraspConfig grasp_config(const py::object& config) {
 
 }  // namespace
 
+ObjectSelection object_selection_of(const py::object& config) {
+  if (config.is_none()) return {};
+  return config_of(config, py::kwargs()).episode.object;
+}
+
 void bind_planning(py::module_& m) {
   py::class_<SimulatedEpisodeConfig> config_class(m, "Config",
                                                   R"(Every episode and simulated-robot parameter.

@@ -13,6 +13,10 @@
 
 #include "tbe/engine/core/belief.hpp"
 
+namespace tbe {
+struct ObjectSelection;
+}
+
 namespace tbe::python {
 
 namespace py = pybind11;
@@ -51,6 +55,11 @@ int threads_arg(const py::handle& threads);
 // stays in it, for the engine's loaders to refuse (a C path would end there: another file,
 // silently). Anything else is os.fsencode's TypeError.
 std::filesystem::path path_arg(const py::handle& path);
+
+// The object section (`object: {body, support}`) of a `config` argument: None, a tbe.Config or a
+// dict of YAML keys, read as tbe.Config reads it (bind_planning.cpp); a bad key or value is a
+// tbe.InputError naming it.
+ObjectSelection object_selection_of(const py::object& config);
 
 // Runs `f` with the GIL released.
 template <class F>

@@ -63,15 +63,16 @@ def run_simulated_episode(scene=None, config=None, seed=1, on_iteration=None, *,
                           episode=-1, **keys):
     """One blind-grasp episode against the simulated Panda, as `tbe_sim --seed seed` runs it.
 
-    scene: a PandaScene (default: the shipped scene); config: a tbe.Config or a dict of YAML keys,
-    keyword arguments on top; episode >= 0: episode E of `tbe_sim experiment grasp --seed seed`.
+    scene: a PandaScene (default: the shipped scene, its object as config's `object` section
+    names it); config: a tbe.Config or a dict of YAML keys, keyword arguments on top (its
+    `object` section must name the scene's object, if it names one); episode >= 0: episode E of `tbe_sim experiment grasp --seed seed`.
     on_iteration(record) is called after each iteration with an IterationRecord, holding the GIL
     (the engine runs without it). Ctrl-C stops the episode at the next iteration. threads: 0 =
     all cores, at most 1024. Returns an EpisodeResult.
     """
     threads = _threads_arg(threads)  # first, as Planner and ParticleFilter check it
-    if scene is None:
-        scene = PandaScene.load()
     config = Config(config, **keys)
+    if scene is None:
+        scene = PandaScene.load(config=config)
     record = None if on_iteration is None else (lambda line: on_iteration(IterationRecord(line)))
     return _run_simulated_episode(scene, config, int(seed), int(episode), threads, record)

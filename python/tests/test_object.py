@@ -1,6 +1,9 @@
 """The object's description (tbe.ObjectShape, PandaScene.object): geoms, footprint and widths,
 each against numpy computed here, and the grasp on an object against the box's."""
 
+import shutil
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -117,3 +120,56 @@ def test_the_grasp_on_the_scene_object_is_the_box_grasp(world):
     wide = tbe.ObjectShape([tbe.ObjectGeom("cylinder", size=(0.04, 0.03, 0))])
     with pytest.raises(tbe.InputError, match="cannot close on it in any direction"):
         tbe.check_graspable(wide, world.nominal_box_pose())
+
+
+def _two_objects(tmp_path):
+    """A scene of the Panda, a table and two bodies on free joints (a copy of panda.xml beside)."""
+    scenes = Path(tbe.default_scene_dir())
+    shutil.copy(scenes / "panda.xml", tmp_path / "panda.xml")
+    path = tmp_path / "two.xml"
+    path.write_text("""<mujoco><include file="panda.xml"/><worldbody>
+      <geom name="table" type="plane" size="0.6 0.6 0.05"/>
+      <body name="block" pos="0.3 -0.3 0.03"><freejoint/>
+        <geom type="box" size="0.02 0.02 0.03" mass="0.1"/></body>
+      <body name="can" pos="0.5 0.05 0.04"><freejoint/>
+        <geom name="can_shell" type="cylinder" size="0.025 0.04" mass="0.1"/></body>
+    </worldbody></mujoco>""")
+    return path
+
+
+def test_the_scene_object_is_chosen_by_the_config(tmp_path):
+    can = tbe.PandaScene.load(Path(tbe.default_scene_dir()) / "panda_cylinder.xml")
+    assert (can.object_body, can.object_support) == ("can", "tabletop")
+    assert [g.type for g in can.object.geoms] == ["cylinder"]
+    path = _two_objects(tmp_path)
+    with pytest.raises(tbe.SceneError, match="2 bodies on free joints"):
+        tbe.PandaScene.load(path)  # two bodies on free joints, none named
+    for config in (tbe.Config(object={"body": "can"}), {"object": {"body": "can"}},
+                   {"object": {"body": "can", "support": "table"}}):
+        s = tbe.PandaScene.load(path, config=config)
+        assert (s.object_body, s.object_support) == ("can", "table")
+        [g] = s.object.geoms
+        assert g.type == "cylinder" and g.size[:2] == pytest.approx([0.025, 0.04])
+    block = tbe.PandaScene.load(str(path), tbe.Config(object={"body": "block"}))
+    assert block.object_body == "block" and block.object.single_centred_box
+    # The object as tbe_sim --config names it.
+    cfg = tmp_path / "cfg.yaml"
+    cfg.write_text("object: {body: can}\n")
+    assert tbe.PandaScene.load(path, config=tbe.Config.from_yaml(cfg)).object_body == "can"
+
+
+def test_a_bad_object_selection_is_an_error(tmp_path):
+    path = _two_objects(tmp_path)
+    with pytest.raises(tbe.SceneError, match="nope"):
+        tbe.PandaScene.load(path, config={"object": {"body": "nope"}})
+    with pytest.raises(tbe.SceneError, match="not_a_plane"):
+        tbe.PandaScene.load(path, config={"object": {"body": "can", "support": "not_a_plane"}})
+    with pytest.raises(tbe.InputError, match="object.bod"):
+        tbe.PandaScene.load(path, config={"object": {"bod": "can"}})
+    with pytest.raises(tbe.InputError):
+        tbe.PandaScene.load(path, config=3)
+    # A scene loaded for one object and a config naming another: refused, not ignored.
+    can = tbe.PandaScene.load(path, config={"object": {"body": "can"}})
+    with pytest.raises(tbe.InputError, match="is not the scene's"):
+        tbe.run_simulated_episode(can, {"object": {"body": "block"}}, particles=4, candidates=1,
+                                  max_iterations=0)
