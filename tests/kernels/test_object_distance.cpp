@@ -334,6 +334,36 @@ TEST_CASE("object_distance: SIMD equals scalar on every shape and on unions") {
   }
 }
 
+TEST_CASE("object_distance: SIMD equals scalar over many poses, culled pairs compacted") {
+  // The SIMD kernel takes the poses in chunks and evaluates a costly geom's surviving poses
+  // gathered into full batches (simd::body::object_chunk): pose counts across several chunks,
+  // primitives spread so that each culls a different share of the poses.
+  auto g = kt::rng(13);
+  for (int trial = 0; trial < 12; ++trial) {
+    std::vector<ObjectGeom> geoms;
+    const ShapeType costly[3] = {ShapeType::ellipsoid, ShapeType::cylinder, ShapeType::convex};
+    geoms.push_back(random_geom(g, costly[trial % 3], true));
+    if (trial % 2 == 1) geoms.push_back(random_geom(g, kTypes[trial % 6], true));
+    const ObjectShape shape(geoms);
+    std::vector<Primitive> prims;
+    for (std::size_t k = 0; k < 6; ++k) prims.push_back(random_primitive(g, k % 3 != 0));
+    for (std::size_t k = 0; k < prims.size(); ++k) prims[k].pos[0] += 0.03 * static_cast<double>(k);
+    const std::size_t n = kt::uniform_index(g, 129, 700);
+    const Poses poses = random_poses(g, n, 0.12);
+    const std::vector<double> ref = run(prims, shape, poses, Isa::scalar);
+    for (const Isa isa : kt::simd_isas_here()) {
+      const std::vector<double> out = run(prims, shape, poses, isa);
+      std::size_t differ = 0;
+      for (std::size_t i = 0; i < n; ++i) {
+        differ +=
+            std::bit_cast<std::uint64_t>(out[i]) == std::bit_cast<std::uint64_t>(ref[i]) ? 0 : 1;
+      }
+      INFO("trial " << trial << " isa " << kt::name(isa) << " poses " << n);
+      CHECK(differ == 0);
+    }
+  }
+}
+
 TEST_CASE("object_distance: every shape against the independent oracle") {
   auto g = kt::rng(23);
   for (const ShapeType type : kTypes) {

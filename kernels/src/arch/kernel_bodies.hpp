@@ -739,9 +739,22 @@ void BoxDistanceKernel::operator()(Arch, const BoxDistanceArgs& args) const noex
 
 template <class Arch>
 void ObjectDistanceKernel::operator()(Arch, const ObjectDistanceArgs& args) const noexcept {
+  // Chunks of poses, each padded to whole batches with copies of its last pose (a real pose, as
+  // in for_pose_batches); body::object_chunk evaluates them.
+  using B = body::batch<Arch>;
+  constexpr std::size_t chunk = body::kChunkPoses;
   const double* columns[7] = {args.x, args.y, args.z, args.qw, args.qx, args.qy, args.qz};
-  for_pose_batches<Arch>(columns, args.n, args.distance,
-                         [&args](const auto& f) { return body::object_lanes(args, f); });
+  alignas(64) double pose[7][chunk];
+  for (std::size_t i = 0; i < args.n; i += chunk) {
+    const std::size_t m = args.n - i < chunk ? args.n - i : chunk;
+    const std::size_t padded = (m + B::size - 1) / B::size * B::size;
+    for (std::size_t c = 0; c < 7; ++c) {
+      for (std::size_t l = 0; l < padded; ++l) {
+        pose[c][l] = columns[c][i + (l < m ? l : m - 1)];
+      }
+    }
+    body::object_chunk<B>(args, pose, m, args.distance + i);
+  }
 }
 
 }  // namespace tbe::kernels::simd

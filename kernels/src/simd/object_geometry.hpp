@@ -1,6 +1,7 @@
 // The object distance's geometry (object_distance.cpp derives why each formula is exact), lane-
-// generic like simd/geometry.hpp: B = double for the scalar reference (object_distance.cpp),
-// B = an xsimd batch in the SIMD kernel (arch/kernel_bodies.hpp), one pose per lane. Branches are
+// generic like simd/geometry.hpp: B = double for the scalar reference (object_distance.cpp,
+// object_lanes), B = an xsimd batch in the SIMD kernel (arch/kernel_bodies.hpp, object_chunk),
+// one pose per lane. Branches are
 // selects, so every lane runs the same fixed number of steps (the iterative shapes included); a
 // branch that all lanes agree on is taken as a branch (an early out, the same value).
 //
@@ -486,7 +487,8 @@ inline B axis_distance(const Core<B>& c, const detail::PreparedGeom& g) {
                    : point_segment(c.p0, a0, axis, inv_axis);
 }
 
-/// One batch of poses: min over primitives and geoms. With q the distance from the core to a
+/// One pose (the scalar reference; the SIMD kernel is object_chunk, the same steps per lane):
+/// min over primitives and geoms. With q the distance from the core to a
 /// geom's bounding-capsule axis (inside the geom), q - r bounds the value above and
 /// q - r - radius below (also in penetration: see object_distance.cpp), so a pair whose lower
 /// bound is above every upper bound, or not below the running minimum, is skipped (exact).
@@ -516,6 +518,113 @@ B object_lanes(const ObjectDistanceArgs& a, const Frame<B>& f) {
     }
   }
   return best;
+}
+
+/// Poses per chunk of the SIMD kernel (object_chunk): a multiple of every batch width.
+inline constexpr std::size_t kChunkPoses = 128;
+
+/// Whether the SIMD kernel evaluates a geom type on compacted lanes (object_chunk): the types
+/// whose value costs far more than the culling bound (iterative searches, hull features).
+template <class B>
+inline bool compacts(ShapeType t) {
+  return t == ShapeType::ellipsoid || t == ShapeType::cylinder || t == ShapeType::convex;
+}
+
+/// The SIMD kernel on n <= kChunkPoses poses (pose: the 7 pose columns, padded to a whole
+/// number of batches with real poses): out[i] = object_lanes of pose i, bit for bit. Each pose's
+/// lane takes object_lanes' steps (the same bounds, the same pairs culled, the same values in
+/// the same order), but the pairs are not evaluated batch by batch: where a costly geom type
+/// (compacts) survives the culling on only some lanes of a batch, the surviving poses' cores
+/// are gathered into full batches first, so that a batch never evaluates the search of a pose
+/// that the scalar reference skips. The other types are evaluated on the batch and kept only
+/// on the surviving lanes.
+template <class B>
+void object_chunk(const ObjectDistanceArgs& a, const double (&pose)[7][kChunkPoses], std::size_t n,
+                  double* out) {
+  constexpr std::size_t width = B::size;
+  constexpr double infinity = std::numeric_limits<double>::infinity();
+  const std::size_t n_batches = (n + width - 1) / width;
+  alignas(64) double upper[kChunkPoses];
+  alignas(64) double best[kChunkPoses];
+  alignas(64) double core[6][kChunkPoses];  // a pair's cores in the geom frame: p0, d
+  alignas(64) double keep[kChunkPoses];
+  std::size_t list[kChunkPoses];
+  const auto frame_at = [&pose](std::size_t o) {
+    return make_frame(B::load_aligned(pose[0] + o), B::load_aligned(pose[1] + o),
+                      B::load_aligned(pose[2] + o), B::load_aligned(pose[3] + o),
+                      B::load_aligned(pose[4] + o), B::load_aligned(pose[5] + o),
+                      B::load_aligned(pose[6] + o));
+  };
+  for (std::size_t o = 0; o < n_batches * width; o += width) {
+    const Frame<B> f = frame_at(o);
+    B best_upper(infinity);
+    for (std::size_t k = 0; k < a.n_primitives; ++k) {
+      const Core<B> body_core = core_in_body(a.primitives[k], f);
+      for (std::size_t j = 0; j < a.n_geoms; ++j) {
+        const B q = axis_distance(core_in_geom(body_core, a.geoms[j]), a.geoms[j]);
+        best_upper = vmin(best_upper, q - B(a.primitives[k].size[0]));
+      }
+    }
+    best_upper.store_aligned(upper + o);
+    B(infinity).store_aligned(best + o);
+  }
+  for (std::size_t k = 0; k < a.n_primitives; ++k) {
+    const Primitive& prim = a.primitives[k];
+    const B radius(prim.size[0]);
+    for (std::size_t j = 0; j < a.n_geoms; ++j) {
+      const detail::PreparedGeom& g = a.geoms[j];
+      const bool compact = compacts<B>(g.type);
+      Core<B> c;
+      std::size_t m = 0;  // surviving poses of a costly type, in list
+      for (std::size_t o = 0; o < n_batches * width; o += width) {
+        c = core_in_geom(core_in_body(prim, frame_at(o)), g);
+        const B lower = axis_distance(c, g) - B(prim.size[0] + g.radius + kCullSlack);
+        B b = B::load_aligned(best + o);
+        const auto survives = !((lower > B::load_aligned(upper + o)) || (lower >= b));
+        if (!any_lane(survives)) {
+          continue;
+        }
+        if (!compact) {
+          b = vselect(survives, vmin(b, core_value(c, g, a.faces, a.edges) - radius), b);
+          b.store_aligned(best + o);
+          continue;
+        }
+        const B coords[6] = {c.p0.x, c.p0.y, c.p0.z, c.d.x, c.d.y, c.d.z};
+        for (std::size_t v = 0; v < 6; ++v) {
+          coords[v].store_aligned(core[v] + o);
+        }
+        vselect(survives, B(1.0), B(0.0)).store_aligned(keep + o);
+        for (std::size_t l = 0; l < width && o + l < n; ++l) {
+          if (keep[o + l] != 0.0) {
+            list[m++] = o + l;
+          }
+        }
+      }
+      // The survivors, a full batch at a time (the last one padded with its last survivor).
+      for (std::size_t s = 0; s < m; s += width) {
+        alignas(64) double gathered[7][width];
+        for (std::size_t l = 0; l < width; ++l) {
+          const std::size_t i = list[s + l < m ? s + l : m - 1];
+          for (std::size_t v = 0; v < 6; ++v) {
+            gathered[v][l] = core[v][i];
+          }
+          gathered[6][l] = best[i];
+        }
+        c.p0 = {B::load_aligned(gathered[0]), B::load_aligned(gathered[1]),
+                B::load_aligned(gathered[2])};
+        c.d = {B::load_aligned(gathered[3]), B::load_aligned(gathered[4]),
+               B::load_aligned(gathered[5])};
+        vmin(B::load_aligned(gathered[6]), core_value(c, g, a.faces, a.edges) - radius)
+            .store_aligned(gathered[6]);
+        for (std::size_t l = 0; l < width && s + l < m; ++l) {
+          best[list[s + l]] = gathered[6][l];
+        }
+      }
+    }
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    out[i] = best[i];
+  }
 }
 
 }  // namespace body
