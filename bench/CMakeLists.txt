@@ -1,16 +1,19 @@
 # Motions and paths on panda_box.xml shared with the tests (tests/support/panda_paths), and the
-# in-episode planning corpus (support/corpus.hpp; the committed file is corpus/in_episode.txt).
+# in-episode planning corpus (support/corpus.hpp; the committed files are corpus/in_episode.txt
+# and, for the standing cylinder, corpus/in_episode_cylinder.txt).
 add_library(tbe_bench_support STATIC support/panda_motions.cpp support/corpus.cpp
                                      ${PROJECT_SOURCE_DIR}/tests/support/panda_paths.cpp)
 target_include_directories(tbe_bench_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
                                                     ${PROJECT_SOURCE_DIR}/tests)
 target_link_libraries(tbe_bench_support PUBLIC tbe::engine tbe::experiments)
 target_compile_definitions(tbe_bench_support PRIVATE TBE_SCENE_DIR="${PROJECT_SOURCE_DIR}/scenes"
-                           TBE_CORPUS_FILE="${CMAKE_CURRENT_SOURCE_DIR}/corpus/in_episode.txt")
+                           TBE_CORPUS_FILE="${CMAKE_CURRENT_SOURCE_DIR}/corpus/in_episode.txt"
+                           TBE_CYLINDER_CORPUS_FILE="${CMAKE_CURRENT_SOURCE_DIR}/corpus/in_episode_cylinder.txt")
 tbe_set_warnings(tbe_bench_support)
 
 # Regenerates the corpus from simulated episodes (corpus/make_corpus.cpp):
 #   tbe_bench_corpus --out bench/corpus/in_episode.txt
+#   tbe_bench_corpus --out bench/corpus/in_episode_cylinder.txt --scene scenes/panda_cylinder.xml
 add_executable(tbe_bench_corpus corpus/make_corpus.cpp)
 target_link_libraries(tbe_bench_corpus PRIVATE tbe::experiments tbe_bench_support)
 target_compile_definitions(tbe_bench_corpus PRIVATE TBE_SCENE_DIR="${PROJECT_SOURCE_DIR}/scenes")

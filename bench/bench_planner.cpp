@@ -16,6 +16,12 @@
 //       time: the mean per plan; counters mean_s median_s p95_s worst_s, physics steps per plan,
 //       per phase). particles 100..2000 x 20 and 100 x 10..80 are the growth curves (lazy, 2
 //       threads; 2000 particles take some minutes).
+//   BM_CorpusCylinder/<particles>/<candidates>/<threads>     the standing cylinder beside the
+//       box: the cylinder's corpus (bench/corpus/in_episode_cylinder.txt, episodes on
+//       scenes/panda_cylinder.xml; $TBE_BENCH_CYLINDER_CORPUS for another file) and the box's,
+//       entry k of each planned in turn (lazy, each on its own scene's planning model):
+//       cylinder_over_box and each side's latency counters. 25 x 5 on 1 thread is
+//       bench/regression.py's gate (in_episode_cylinder_over_box, a ceiling).
 //   BM_CorpusRatio/<particles>/<candidates>/<threads>        naive and lazy on every entry,
 //       alternately (drift cancels): naive_over_lazy, both latencies, and whether lazy chooses
 //       what naive chooses (the tolerance of tests/engine/planning/test_planner.cpp). At 100 x 20
@@ -233,9 +239,11 @@ double process_cpu_s() {
 
 // The corpus's beliefs at `particles` (0 or the recorded size: as recorded; else resampled from
 // the entry's own stream, so every size is a fixed set).
-std::vector<tbe::Belief> corpus_beliefs(std::size_t particles) {
+std::vector<tbe::Belief> corpus_beliefs(
+    std::size_t particles,
+    const std::vector<tbe::bench::CorpusEntry>& corpus = tbe::bench::in_episode_corpus()) {
   std::vector<tbe::Belief> out;
-  for (const auto& e : tbe::bench::in_episode_corpus()) {
+  for (const auto& e : corpus) {
     if (particles == 0 || particles == e.belief.size()) {
       out.push_back(e.belief);
     } else {
@@ -261,18 +269,20 @@ void latency_counters(benchmark::State& state, const std::string& prefix,
   state.counters[prefix + "worst_s"] = t.empty() ? 0.0 : *std::max_element(t.begin(), t.end());
 }
 
+// A corpus's episode configuration: the defaults, or its config lines' keys.
+tbe::EpisodeConfig episode_of(const std::string& yaml) {
+  if (yaml.empty()) return tbe::EpisodeConfig{};
+  try {
+    return tbe::parse_simulated_config(yaml, "the corpus's config lines").episode;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "tbe_bench_planner: %s\n", e.what());
+    std::exit(1);
+  }
+}
+
 // The episodes' configuration: the defaults, or their config's keys.
 const tbe::EpisodeConfig& corpus_episode() {
-  static const tbe::EpisodeConfig episode = [] {
-    const std::string& yaml = tbe::bench::in_episode_corpus_config();
-    if (yaml.empty()) return tbe::EpisodeConfig{};
-    try {
-      return tbe::parse_simulated_config(yaml, "the corpus's config lines").episode;
-    } catch (const std::exception& e) {
-      std::fprintf(stderr, "tbe_bench_planner: %s\n", e.what());
-      std::exit(1);
-    }
-  }();
+  static const tbe::EpisodeConfig episode = episode_of(tbe::bench::in_episode_corpus_config());
   return episode;
 }
 
@@ -341,6 +351,100 @@ void BM_Corpus(benchmark::State& state) {
     state.counters["episode_choice_share"] = same / n;
   }
   state.SetLabel(std::string(tbe::to_string(mode)) + ", in-episode corpus");
+}
+
+// The standing cylinder (scenes/panda_cylinder.xml, its planning model at 4 ms) and its
+// episodes' configuration (the cylinder corpus's).
+const tbe::PandaScene& cylinder_planning_scene() {
+  static const tbe::PandaScene scene = tbe::with_timestep(
+      tbe::PandaScene::load(std::string(TBE_SCENE_DIR) + "/panda_cylinder.xml"), 0.004);
+  return scene;
+}
+
+const tbe::EpisodeConfig& cylinder_episode() {
+  static const tbe::EpisodeConfig episode = episode_of(tbe::bench::cylinder_corpus_config());
+  return episode;
+}
+
+// The box's and the standing cylinder's in-episode latency in one run: each corpus's entry k
+// planned in turn (lazy, each object on its own scene's planning model with its corpus's planner
+// keys and world), so that machine drift cancels. Counters as BM_Corpus's under box_ and
+// cylinder_, and cylinder_over_box (the ratio of the mean latencies; _cpu: of the process CPU
+// time). choice_share: the plans that chose what their episode chose (at the corpus's size).
+void BM_CorpusCylinder(benchmark::State& state) {
+  const auto particles = static_cast<std::size_t>(state.range(0));
+  const auto candidates = static_cast<std::size_t>(state.range(1));
+  const int threads = static_cast<int>(state.range(2));
+  struct Side {
+    const std::vector<tbe::bench::CorpusEntry>* corpus;
+    const tbe::PandaScene* scene;
+    const tbe::EpisodeConfig* episode;
+    std::vector<tbe::Belief> beliefs{};
+    std::vector<double> t{};
+    double cpu = 0, full = 0, pairs = 0, same = 0;
+  };
+  Side sides[2] = {
+      {&tbe::bench::in_episode_corpus(), &planning_scene(), &corpus_episode()},
+      {&tbe::bench::cylinder_corpus(), &cylinder_planning_scene(), &cylinder_episode()}};
+  std::vector<std::unique_ptr<tbe::RolloutPool>> pools;
+  std::vector<std::unique_ptr<tbe::Planner>> planners;
+  for (Side& side : sides) {
+    side.beliefs = corpus_beliefs(particles, *side.corpus);
+    tbe::PlannerConfig cfg = side.episode->planner;
+    cfg.rollout = tbe::RolloutMode::lazy;
+    cfg.candidates.count = candidates;
+    pools.push_back(std::make_unique<tbe::RolloutPool>(side.scene->model, threads));
+    planners.push_back(
+        std::make_unique<tbe::Planner>(*side.scene, *pools.back(), cfg, side.episode->world));
+  }
+  tbe::PlanResult res;
+  for (std::size_t o = 0; o < 2; ++o) {  // warm-up
+    const auto& e = (*sides[o].corpus)[0];
+    planners[o]->plan(sides[o].beliefs[0], e.start, tbe::bench::plan_rng(e), res);
+  }
+  const std::size_t entries = std::max(sides[0].corpus->size(), sides[1].corpus->size());
+  for (auto _ : state) {
+    for (Side& side : sides) {
+      side.t.clear();
+      side.cpu = side.full = side.pairs = side.same = 0;
+    }
+    for (std::size_t k = 0; k < entries; ++k) {
+      for (std::size_t o = 0; o < 2; ++o) {
+        Side& side = sides[o];
+        if (k >= side.corpus->size()) continue;
+        const auto& e = (*side.corpus)[k];
+        const double c0 = process_cpu_s();
+        const auto t0 = clock_type::now();
+        planners[o]->plan(side.beliefs[k], e.start, tbe::bench::plan_rng(e), res);
+        side.t.push_back(seconds_since(t0));
+        side.cpu += process_cpu_s() - c0;
+        side.full += static_cast<double>(res.stats.full_physics_steps);
+        side.pairs +=
+            static_cast<double>(res.stats.full_rollouts) /
+            static_cast<double>(res.candidates.candidates.size() * side.beliefs[k].size());
+        side.same += res.chosen == e.chosen ? 1 : 0;
+      }
+    }
+  }
+  const char* names[2] = {"box_", "cylinder_"};
+  for (std::size_t o = 0; o < 2; ++o) {
+    const Side& side = sides[o];
+    const double n = static_cast<double>(side.corpus->size());
+    const std::string p = names[o];
+    latency_counters(state, p, side.t);
+    state.counters[p + "plans"] = n;
+    state.counters[p + "cpu_mean_s"] = side.cpu / n;
+    state.counters[p + "full_steps_per_plan"] = side.full / n;
+    state.counters[p + "full_pair_share"] = side.pairs / n;
+    if (particles == (*side.corpus)[0].belief.size() && candidates == 20) {
+      state.counters[p + "choice_share"] = side.same / n;
+    }
+  }
+  state.counters["cylinder_over_box"] = mean_of(sides[1].t) / mean_of(sides[0].t);
+  state.counters["cylinder_over_box_cpu"] =
+      (sides[1].cpu / static_cast<double>(sides[1].corpus->size())) /
+      (sides[0].cpu / static_cast<double>(sides[0].corpus->size()));
+  state.SetLabel("lazy, box and cylinder in-episode corpora");
 }
 
 void BM_CorpusRatio(benchmark::State& state) {
@@ -879,6 +983,14 @@ BENCHMARK(BM_Corpus)
     ->Args({0, 100, 20, 2})
     ->Unit(benchmark::kMillisecond)
     ->UseManualTime()
+    ->Iterations(1);
+// The standing cylinder beside the box: the paper's size on 2 threads, and 25 x 5 on 1 thread.
+BENCHMARK(BM_CorpusCylinder)
+    ->ArgNames({"particles", "candidates", "threads"})
+    ->Args({100, 20, 2})
+    ->Args({25, 5, 1})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
     ->Iterations(1);
 // Naive and lazy on the corpus in one run: the paper's size (several minutes), and the
 // regression gate's 25 x 5 on 1 thread (bench/regression.py: in_episode_lazy_over_naive).

@@ -9,8 +9,8 @@ Usage:
 
 Figures (bench/floors.json holds the floors):
   - ratios measured in one run of the Google Benchmark suites (JSON output): SIMD / scalar of
-    the pairwise expected weight entropy and of the distance kernel, grouped / pairwise (both
-    SIMD), lazy / naive planning at 25 particles x 5 candidates, and lazy / naive planning in episodes
+    the pairwise expected weight entropy, of the distance kernel and of the object distance on
+    an ellipsoid (BM_ObjectDistance, its iterative search), grouped / pairwise (both SIMD), lazy / naive planning at 25 particles x 5 candidates, and lazy / naive planning in episodes
     (BM_CorpusRatio over bench/corpus/in_episode.txt, its beliefs resampled to 25 particles, 5
     candidates, 1 thread: naive and lazy alternately on every entry, 25-35 s). The corpus's
     full-size rows (BM_Corpus, BM_CorpusBreakdown, BM_CorpusRatio at 100 x 20, the growth
@@ -19,6 +19,10 @@ Figures (bench/floors.json holds the floors):
     candidates, 1 thread, its budget in steps): no plan may spend more than its steps
     (`budget_work_over_steps`, a ceiling), and every candidate it refined must carry the exact
     planner's gains bit for bit;
+  - the standing cylinder's in-episode planning against the box's (BM_CorpusCylinder over
+    bench/corpus/in_episode.txt and in_episode_cylinder.txt, resampled to 25 particles, 5
+    candidates, 1 thread, the two planned alternately, about 8 s): the ratio of their mean
+    latencies may not exceed `in_episode_cylinder_over_box` (a ceiling);
   - the 2-thread speed-up of the rollout pool (BM_ThreadRatio), judged against the parallelism
     the machine gave the benchmark while it ran (see thread_check);
   - instruction counts of the small kernels (tbe_bench_icount, scalar and SSE2 paths) under
@@ -42,8 +46,9 @@ ICOUNT_ISAS = ["scalar", "sse2"]
 def run_bench(exe, pattern, extra=()):
     cmd = [exe, "--benchmark_filter=" + pattern, "--benchmark_format=json"] + list(extra)
     # The floors are the committed corpus's: a corpus named in the caller's environment
-    # (TBE_BENCH_CORPUS, for measuring another robot) is not gated.
-    env = {k: v for k, v in os.environ.items() if k != "TBE_BENCH_CORPUS"}
+    # (TBE_BENCH_CORPUS or TBE_BENCH_CYLINDER_CORPUS, for measuring another robot) is not gated.
+    named = ("TBE_BENCH_CORPUS", "TBE_BENCH_CYLINDER_CORPUS")
+    env = {k: v for k, v in os.environ.items() if k not in named}
     out = subprocess.run(cmd, check=True, capture_output=True, text=True, env=env).stdout
     return {b["name"]: b for b in json.loads(out)["benchmarks"]}
 
@@ -60,7 +65,8 @@ def ratios(bench_dir):
                   "^BM_ExpectedEntropy(Pairwise|Grouped)/(scalar|simd)/100$",
                   ["--benchmark_min_time=0.1"])
     d = run_bench(os.path.join(bench_dir, "tbe_bench_distance"),
-                  "^BM_BoxDistance/panda_(scalar|simd)/100$", ["--benchmark_min_time=0.1"])
+                  "^(BM_BoxDistance/panda|BM_ObjectDistance/ellipsoid)_(scalar|simd)/100$",
+                  ["--benchmark_min_time=0.1"])
     p = run_bench(os.path.join(bench_dir, "tbe_bench_planner"),
                   "^BM_Plan/naive:[01]/particles:25/candidates:5/threads:1/")
     times = {
@@ -69,11 +75,14 @@ def ratios(bench_dir):
         "grouped simd": find(k, "BM_ExpectedEntropyGrouped/simd/100")["real_time"],
         "distance scalar": find(d, "BM_BoxDistance/panda_scalar/100")["real_time"],
         "distance simd": find(d, "BM_BoxDistance/panda_simd/100")["real_time"],
+        "ellipsoid scalar": find(d, "BM_ObjectDistance/ellipsoid_scalar/100")["real_time"],
+        "ellipsoid simd": find(d, "BM_ObjectDistance/ellipsoid_simd/100")["real_time"],
         "plan lazy": find(p, "BM_Plan/naive:0/")["real_time"],
         "plan naive": find(p, "BM_Plan/naive:1/")["real_time"],
     }
     units = {"pairwise scalar": "ns", "pairwise simd": "ns", "grouped simd": "ns",
-             "distance scalar": "ns", "distance simd": "ns", "plan lazy": "ms",
+             "distance scalar": "ns", "distance simd": "ns", "ellipsoid scalar": "ns",
+             "ellipsoid simd": "ns", "plan lazy": "ms",
              "plan naive": "ms"}
     for name, v in times.items():
         print(f"  time  {name:<18} {v:12.1f} {units[name]}  (printed, not gated)")
@@ -81,6 +90,7 @@ def ratios(bench_dir):
         "pairwise_simd_over_scalar": times["pairwise scalar"] / times["pairwise simd"],
         "grouped_over_pairwise": times["pairwise simd"] / times["grouped simd"],
         "distance_simd_over_scalar": times["distance scalar"] / times["distance simd"],
+        "ellipsoid_simd_over_scalar": times["ellipsoid scalar"] / times["ellipsoid simd"],
         "lazy_over_naive": times["plan naive"] / times["plan lazy"],
         "in_episode_lazy_over_naive": in_episode_ratio(bench_dir),
     }
@@ -122,6 +132,26 @@ def budget_check(bench_dir, ceilings):
              f"exact best in {b['agree_share']:.0%}  (printed, not gated)",
              f"  {'ok  ' if ok else 'FAIL'}  {'budget_work_over_steps':<28} {over:8.3f}  <= "
              f"{ceiling} (the most a plan spent over its steps), refined gains differing: {differ}"]
+    return ok, lines
+
+
+# The cylinder gate's size: both corpora resampled to 25 particles, 5 candidates, 1 thread.
+CYLINDER = "BM_CorpusCylinder/particles:25/candidates:5/threads:1"
+
+
+def cylinder_check(bench_dir, ceilings):
+    """Returns (ok, lines to print): the standing cylinder's in-episode planning within its
+    ceiling of the box's (BM_CorpusCylinder, one run)."""
+    p = run_bench(os.path.join(bench_dir, "tbe_bench_planner"), "^" + CYLINDER + "/")
+    b = find(p, CYLINDER)
+    ceiling = ceilings["in_episode_cylinder_over_box"]
+    ratio = b["cylinder_over_box"]
+    ok = ratio <= ceiling
+    lines = [f"  time  in-episode box      {1000 * b['box_mean_s']:12.1f} ms  cylinder "
+             f"{1000 * b['cylinder_mean_s']:.1f} ms, means of {int(b['box_plans'])} and "
+             f"{int(b['cylinder_plans'])} plans  (printed, not gated)",
+             f"  {'ok  ' if ok else 'FAIL'}  {'in_episode_cylinder_over_box':<28} {ratio:8.2f}  <= "
+             f"{ceiling}"]
     return ok, lines
 
 
@@ -244,6 +274,10 @@ def main():
     print("\n".join(lines))
     if not ok:
         failed.append("budget_work_over_steps")
+    ok, lines = cylinder_check(bench_dir, floors["ceilings"])
+    print("\n".join(lines))
+    if not ok:
+        failed.append("in_episode_cylinder_over_box")
     ok, lines = thread_check(bench_dir, floors["threads"])
     print("\n".join(lines))
     if not ok:

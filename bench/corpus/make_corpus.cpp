@@ -1,9 +1,10 @@
 // tbe_bench_corpus: writes the in-episode planning corpus (bench/support/corpus.hpp).
 //
 //   tbe_bench_corpus --out bench/corpus/in_episode.txt [--seeds 1 6] [--per-episode 8]
-//                    [--threads 2] [--config FILE.yaml]
+//                    [--threads 2] [--config FILE.yaml] [--scene FILE.xml]
 //
 // Runs the main job's episode (tbe_sim --seed S: run_simulated_episode on scenes/panda_box.xml,
+// or on --scene FILE as tbe_sim --scene FILE --seed S, whose name the corpus then records,
 // the default SimulatedEpisodeConfig, 100 particles, 20 candidates, Rng(S); or tbe_sim --seed S
 // --config FILE, whose lines the corpus then carries as its config records, so that the
 // benchmarks plan with that robot's planner keys) for every seed and
@@ -15,6 +16,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <sstream>
@@ -31,14 +33,14 @@ namespace {
 
 int usage() {
   std::cerr << "usage: tbe_bench_corpus --out FILE [--seeds FIRST LAST] [--per-episode K] "
-               "[--threads T] [--config FILE.yaml]\n";
+               "[--threads T] [--config FILE.yaml] [--scene FILE.xml]\n";
   return 2;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string out_path, config_path;
+  std::string out_path, config_path, scene_path;
   std::uint64_t first = 1, last = 6;
   std::size_t per_episode = 8;
   int threads = 2;
@@ -59,14 +61,14 @@ int main(int argc, char** argv) {
       threads = std::stoi(value());
     } else if (arg == "--config") {
       config_path = value();
+    } else if (arg == "--scene") {
+      scene_path = value();
     } else {
       return usage();
     }
   }
   if (out_path.empty() || last < first || per_episode == 0) return usage();
 
-  const tbe::PandaScene scene =
-      tbe::PandaScene::load(std::string(TBE_SCENE_DIR) + "/panda_box.xml");
   tbe::SimulatedEpisodeConfig cfg;  // tbe_sim's defaults: 100 particles, 20 candidates
   std::string config_text;
   if (!config_path.empty()) {
@@ -87,6 +89,9 @@ int main(int argc, char** argv) {
       return 1;
     }
   }
+  const tbe::PandaScene scene = tbe::PandaScene::load(
+      scene_path.empty() ? std::string(TBE_SCENE_DIR) + "/panda_box.xml" : scene_path,
+      cfg.episode.object);
   std::ostringstream body;
   std::size_t entries = 0;
   double max_tilt = 0;
@@ -126,13 +131,18 @@ int main(int argc, char** argv) {
     }
     std::cerr << "seed " << seed << ": " << n << " iterations, " << k << " kept\n";
   }
+  // The scene by its file name only, so that the bytes do not depend on where the tree is.
+  const std::string scene_name =
+      scene_path.empty() ? std::string() : std::filesystem::path(scene_path).filename().string();
   std::ofstream out(out_path, std::ios::binary);
   out << "# tbe in-episode planning corpus (format: bench/support/corpus.hpp).\n"
       << "# Made by: tbe_bench_corpus --out FILE --seeds " << first << ' ' << last
       << " --per-episode " << per_episode
-      << (config_path.empty() ? std::string() : " --config " + config_path) << "\n"
+      << (config_path.empty() ? std::string() : " --config " + config_path)
+      << (scene_name.empty() ? std::string() : " --scene scenes/" + scene_name) << "\n"
       << "# " << entries << " entries: the beliefs and robot states of tbe_sim --seed S "
-      << (config_path.empty() ? std::string() : "--config FILE (its lines below) ") << "("
+      << (config_path.empty() ? std::string() : "--config FILE (its lines below) ")
+      << (scene_name.empty() ? std::string() : "--scene scenes/" + scene_name + " ") << "("
       << cfg.episode.particles << " particles, 20 candidates), iterations evenly spaced over "
       << "each episode.\n";
   std::istringstream config_lines(config_text);

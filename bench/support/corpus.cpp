@@ -143,15 +143,23 @@ struct LoadedCorpus {
   std::string config_yaml;
 };
 
+// The file named by the environment variable `env`, else `file`.
+LoadedCorpus load_corpus(const char* env, const char* file) {
+  const char* named = std::getenv(env);
+  LoadedCorpus c;
+  c.entries = read_corpus(
+      named != nullptr && *named != '\0' ? std::string(named) : std::string(file), &c.config_yaml);
+  return c;
+}
+
 const LoadedCorpus& loaded_corpus() {
-  static const LoadedCorpus corpus = [] {
-    const char* env = std::getenv("TBE_BENCH_CORPUS");
-    LoadedCorpus c;
-    c.entries = read_corpus(
-        env != nullptr && *env != '\0' ? std::string(env) : std::string(TBE_CORPUS_FILE),
-        &c.config_yaml);
-    return c;
-  }();
+  static const LoadedCorpus corpus = load_corpus("TBE_BENCH_CORPUS", TBE_CORPUS_FILE);
+  return corpus;
+}
+
+const LoadedCorpus& loaded_cylinder_corpus() {
+  static const LoadedCorpus corpus =
+      load_corpus("TBE_BENCH_CYLINDER_CORPUS", TBE_CYLINDER_CORPUS_FILE);
   return corpus;
 }
 
@@ -163,6 +171,14 @@ const std::vector<CorpusEntry>& in_episode_corpus() {
 
 const std::string& in_episode_corpus_config() {
   return loaded_corpus().config_yaml;
+}
+
+const std::vector<CorpusEntry>& cylinder_corpus() {
+  return loaded_cylinder_corpus().entries;
+}
+
+const std::string& cylinder_corpus_config() {
+  return loaded_cylinder_corpus().config_yaml;
 }
 
 Rng plan_rng(const CorpusEntry& e) {

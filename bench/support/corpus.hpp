@@ -54,6 +54,12 @@ const std::vector<CorpusEntry>& in_episode_corpus();
 // Its episodes' config (YAML text; empty: the defaults), for planning with their planner keys.
 const std::string& in_episode_corpus_config();
 
+// The standing cylinder's corpus (bench/corpus/in_episode_cylinder.txt, made by
+// tbe_bench_corpus --scene scenes/panda_cylinder.xml; $TBE_BENCH_CYLINDER_CORPUS for another
+// file), for the cylinder's rows beside the box's, and its episodes' config (empty: defaults).
+const std::vector<CorpusEntry>& cylinder_corpus();
+const std::string& cylinder_corpus_config();
+
 // The Rng the episode's planner used at that iteration (tbe_sim --seed S: run_simulated_episode
 // with Rng(S), whose episode plans iteration k with rng.split(experiment).split(k).split(1)).
 Rng plan_rng(const CorpusEntry& e);
