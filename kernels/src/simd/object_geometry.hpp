@@ -487,6 +487,21 @@ inline B axis_distance(const Core<B>& c, const detail::PreparedGeom& g) {
                    : point_segment(c.p0, a0, axis, inv_axis);
 }
 
+/// The least upper bound of the value over primitives and geoms: min of q - r (q the core's
+/// distance to the geom's bounding-capsule axis, r the primitive's radius).
+template <class B>
+B upper_bound(const ObjectDistanceArgs& a, const Frame<B>& f) {
+  B best_upper(std::numeric_limits<double>::infinity());
+  for (std::size_t k = 0; k < a.n_primitives; ++k) {
+    const Core<B> body_core = core_in_body(a.primitives[k], f);
+    for (std::size_t j = 0; j < a.n_geoms; ++j) {
+      const B q = axis_distance(core_in_geom(body_core, a.geoms[j]), a.geoms[j]);
+      best_upper = vmin(best_upper, q - B(a.primitives[k].size[0]));
+    }
+  }
+  return best_upper;
+}
+
 /// One pose (the scalar reference; the SIMD kernel is object_chunk, the same steps per lane):
 /// min over primitives and geoms. With q the distance from the core to a
 /// geom's bounding-capsule axis (inside the geom), q - r bounds the value above and
@@ -495,14 +510,7 @@ inline B axis_distance(const Core<B>& c, const detail::PreparedGeom& g) {
 template <class B>
 B object_lanes(const ObjectDistanceArgs& a, const Frame<B>& f) {
   constexpr double infinity = std::numeric_limits<double>::infinity();
-  B best_upper(infinity);
-  for (std::size_t k = 0; k < a.n_primitives; ++k) {
-    const Core<B> body_core = core_in_body(a.primitives[k], f);
-    for (std::size_t j = 0; j < a.n_geoms; ++j) {
-      const B q = axis_distance(core_in_geom(body_core, a.geoms[j]), a.geoms[j]);
-      best_upper = vmin(best_upper, q - B(a.primitives[k].size[0]));
-    }
-  }
+  const B best_upper = upper_bound(a, f);
   B best(infinity);
   for (std::size_t k = 0; k < a.n_primitives; ++k) {
     const Primitive& prim = a.primitives[k];
@@ -556,16 +564,7 @@ void object_chunk(const ObjectDistanceArgs& a, const double (&pose)[7][kChunkPos
                       B::load_aligned(pose[6] + o));
   };
   for (std::size_t o = 0; o < n_batches * width; o += width) {
-    const Frame<B> f = frame_at(o);
-    B best_upper(infinity);
-    for (std::size_t k = 0; k < a.n_primitives; ++k) {
-      const Core<B> body_core = core_in_body(a.primitives[k], f);
-      for (std::size_t j = 0; j < a.n_geoms; ++j) {
-        const B q = axis_distance(core_in_geom(body_core, a.geoms[j]), a.geoms[j]);
-        best_upper = vmin(best_upper, q - B(a.primitives[k].size[0]));
-      }
-    }
-    best_upper.store_aligned(upper + o);
+    upper_bound(a, frame_at(o)).store_aligned(upper + o);
     B(infinity).store_aligned(best + o);
   }
   for (std::size_t k = 0; k < a.n_primitives; ++k) {
