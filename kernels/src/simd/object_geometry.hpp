@@ -187,25 +187,30 @@ inline B ellipsoid_value(const Vec3<B>& p, const double* a, double a_min, B& t, 
   return vselect(inside, (vsqrt(s0) - one) * B(a_min), norm(e));
 }
 
-/// min over t in [0, 1] of a convex point value along p0 + t d: the least of the value at both
-/// ends and, where the slope changes sign inside, the value at the middle of a bracket of the
-/// slope's sign change after `halvings` halvings of it (lockstep across lanes). Quarters: each
-/// step probes the bracket's three quarter points (independent probes, which a cheap probe
-/// overlaps) and keeps the quarter where the slope first rises, two halvings per step; otherwise
-/// one midpoint per step (for a probe that warm-starts from the previous one). probe(p, value)
-/// returns the slope at p and, when value is not null, stores the exact value there.
-template <bool Quarters, class B, class Probe>
-inline B minimise_along(const Vec3<B>& p0, const Vec3<B>& d, int halvings, const Probe& probe) {
+/// minimise_along's first stage: the least of the values at both ends, and the lanes whose
+/// slope changes sign inside (their minimum may be inside).
+template <class B>
+struct AlongEnds {
+  B value;
+  decltype(B(0.0) < B(0.0)) interior;
+};
+
+template <class B, class Probe>
+inline AlongEnds<B> along_ends(const Vec3<B>& p0, const Vec3<B>& d, const Probe& probe) {
   const B zero(0.0);
   B f0 = zero;
   B f1 = zero;
   const B s0 = probe(p0, &f0);
   const B s1 = probe(add(p0, d), &f1);
-  const B ends = vmin(f0, f1);
-  const auto interior = (s0 < zero) && (s1 > zero);
-  if (!any_lane(interior)) {
-    return ends;
-  }
+  return {vmin(f0, f1), (s0 < zero) && (s1 > zero)};
+}
+
+/// minimise_along's second stage on the lanes of `ends` (the probe's state as the first stage
+/// left it): the bracket search, and min(ends, the value found) on the interior lanes.
+template <bool Quarters, class B, class Probe>
+inline B search_along(const Vec3<B>& p0, const Vec3<B>& d, int halvings, const Probe& probe,
+                      const AlongEnds<B>& ends) {
+  const B zero(0.0);
   B lo = zero;
   B hi(1.0);
   const B half(0.5);
@@ -234,7 +239,23 @@ inline B minimise_along(const Vec3<B>& p0, const Vec3<B>& d, int halvings, const
   }
   B inner = zero;
   probe(along(p0, (lo + hi) * half, d), &inner);
-  return vselect(interior, vmin(ends, inner), ends);
+  return vselect(ends.interior, vmin(ends.value, inner), ends.value);
+}
+
+/// min over t in [0, 1] of a convex point value along p0 + t d: the least of the value at both
+/// ends and, where the slope changes sign inside, the value at the middle of a bracket of the
+/// slope's sign change after `halvings` halvings of it (lockstep across lanes). Quarters: each
+/// step probes the bracket's three quarter points (independent probes, which a cheap probe
+/// overlaps) and keeps the quarter where the slope first rises, two halvings per step; otherwise
+/// one midpoint per step (for a probe that warm-starts from the previous one). probe(p, value)
+/// returns the slope at p and, when value is not null, stores the exact value there.
+template <bool Quarters, class B, class Probe>
+inline B minimise_along(const Vec3<B>& p0, const Vec3<B>& d, int halvings, const Probe& probe) {
+  const AlongEnds<B> ends = along_ends(p0, d, probe);
+  if (!any_lane(ends.interior)) {
+    return ends.value;
+  }
+  return search_along<Quarters>(p0, d, halvings, probe, ends);
 }
 
 /// Halvings that bring the bracket of a segment of this length below kBisectionResolution
@@ -356,6 +377,32 @@ struct Core {
   int steps = 0;        // bisection halvings for this segment's length
 };
 
+/// An ellipsoid geom's least semi-axis (templated on the lane type only to keep each ISA's copy
+/// apart).
+template <class B>
+inline double ellipsoid_min_axis(const detail::PreparedGeom& g) {
+  return g.size[0] < g.size[1] ? (g.size[0] < g.size[2] ? g.size[0] : g.size[2])
+                               : (g.size[1] < g.size[2] ? g.size[1] : g.size[2]);
+}
+
+/// The probe of the search along a segment (direction *dir) against ellipsoid g: exact values
+/// solve from t = 0 and leave their root in `warm`; the bisection's slopes warm-start from it.
+template <class B>
+inline auto ellipsoid_probe(const detail::PreparedGeom& g, const Vec3<B>* dir, B& warm) {
+  const double a_min = ellipsoid_min_axis<B>(g);
+  return [&g, a_min, dir, &warm](const Vec3<B>& p, B* value) {
+    B slope(0.0);
+    if (value != nullptr) {
+      B t(0.0);
+      *value = ellipsoid_value(p, g.size, a_min, t, kEllipsoidNewtonSteps, dir, &slope);
+      warm = t;
+    } else {
+      ellipsoid_value(p, g.size, a_min, warm, kEllipsoidWarmSteps, dir, &slope);
+    }
+    return slope;
+  };
+}
+
 /// The core's signed value against geom g (the core in g's frame).
 template <class B>
 inline B core_value(const Core<B>& c, const detail::PreparedGeom& g, const double* faces,
@@ -406,26 +453,12 @@ inline B core_value(const Core<B>& c, const detail::PreparedGeom& g, const doubl
       return vselect(side, rs - radius, minimise_along<true>(c.p0, c.d, c.steps, probe));
     }
     case ShapeType::ellipsoid: {
-      const double a_min = g.size[0] < g.size[1] ? (g.size[0] < g.size[2] ? g.size[0] : g.size[2])
-                                                 : (g.size[1] < g.size[2] ? g.size[1] : g.size[2]);
-      const Vec3<B>* dir = &c.d;
-      // Exact values solve from t = 0; the bisection's slopes warm-start from the last root.
       B warm(0.0);
-      const auto probe = [&](const Vec3<B>& p, B* value) {
-        B slope(0.0);
-        if (value != nullptr) {
-          B t(0.0);
-          *value = ellipsoid_value(p, g.size, a_min, t, kEllipsoidNewtonSteps, dir, &slope);
-          warm = t;
-        } else {
-          ellipsoid_value(p, g.size, a_min, warm, kEllipsoidWarmSteps, dir, &slope);
-        }
-        return slope;
-      };
+      const auto probe = ellipsoid_probe(g, &c.d, warm);
       B t(0.0);
       return c.segment
                  ? minimise_along<false>(c.p0, c.d, c.steps, probe)
-                 : ellipsoid_value(c.p0, g.size, a_min, t, kEllipsoidNewtonSteps,
+                 : ellipsoid_value(c.p0, g.size, ellipsoid_min_axis<B>(g), t, kEllipsoidNewtonSteps,
                                    static_cast<const Vec3<B>*>(nullptr), static_cast<B*>(nullptr));
     }
     case ShapeType::convex:
@@ -544,8 +577,10 @@ inline bool compacts(ShapeType t) {
 /// the same order), but the pairs are not evaluated batch by batch: where a costly geom type
 /// (compacts) survives the culling on only some lanes of a batch, the surviving poses' cores
 /// are gathered into full batches first, so that a batch never evaluates the search of a pose
-/// that the scalar reference skips. The other types are evaluated on the batch and kept only
-/// on the surviving lanes.
+/// that the scalar reference skips; a segment against an ellipsoid is taken in minimise_along's
+/// two stages, the values at its ends on every survivor and then the search on the survivors
+/// whose minimum may be inside, gathered again (42 % of them on tbe_bench_distance's poses). The
+/// other types are evaluated on the batch and kept only on the surviving lanes.
 template <class B>
 void object_chunk(const ObjectDistanceArgs& a, const double (&pose)[7][kChunkPoses], std::size_t n,
                   double* out) {
@@ -556,7 +591,10 @@ void object_chunk(const ObjectDistanceArgs& a, const double (&pose)[7][kChunkPos
   alignas(64) double best[kChunkPoses];
   alignas(64) double core[6][kChunkPoses];  // a pair's cores in the geom frame: p0, d
   alignas(64) double keep[kChunkPoses];
+  alignas(64) double ends[kChunkPoses];  // an ellipsoid search's end values, and its warm start
+  alignas(64) double warm[kChunkPoses];
   std::size_t list[kChunkPoses];
+  std::size_t searching[kChunkPoses];
   const auto frame_at = [&pose](std::size_t o) {
     return make_frame(B::load_aligned(pose[0] + o), B::load_aligned(pose[1] + o),
                       B::load_aligned(pose[2] + o), B::load_aligned(pose[3] + o),
@@ -599,25 +637,68 @@ void object_chunk(const ObjectDistanceArgs& a, const double (&pose)[7][kChunkPos
           }
         }
       }
+      // A segment against an ellipsoid searches along it only where its minimum may be inside
+      // (minimise_along): the ends first, then the search on those poses alone, gathered again.
+      const bool two_stages = g.type == ShapeType::ellipsoid && c.segment;
+      std::size_t n_searching = 0;
       // The survivors, a full batch at a time (the last one padded with its last survivor).
-      for (std::size_t s = 0; s < m; s += width) {
-        alignas(64) double gathered[7][width];
+      alignas(64) double gathered[9][width];  // p0, d, best, and for a search its ends and warm
+      const auto gather = [&](const std::size_t* from, std::size_t count, std::size_t s,
+                              bool search) {
         for (std::size_t l = 0; l < width; ++l) {
-          const std::size_t i = list[s + l < m ? s + l : m - 1];
+          const std::size_t i = from[s + l < count ? s + l : count - 1];
           for (std::size_t v = 0; v < 6; ++v) {
             gathered[v][l] = core[v][i];
           }
           gathered[6][l] = best[i];
+          if (search) {
+            gathered[7][l] = ends[i];
+            gathered[8][l] = warm[i];
+          }
         }
         c.p0 = {B::load_aligned(gathered[0]), B::load_aligned(gathered[1]),
                 B::load_aligned(gathered[2])};
         c.d = {B::load_aligned(gathered[3]), B::load_aligned(gathered[4]),
                B::load_aligned(gathered[5])};
-        vmin(B::load_aligned(gathered[6]), core_value(c, g, a.faces, a.edges) - radius)
-            .store_aligned(gathered[6]);
-        for (std::size_t l = 0; l < width && s + l < m; ++l) {
-          best[list[s + l]] = gathered[6][l];
+      };
+      const auto scatter_best = [&](const std::size_t* to, std::size_t count, std::size_t s,
+                                    const B& value) {
+        vmin(B::load_aligned(gathered[6]), value - radius).store_aligned(gathered[6]);
+        for (std::size_t l = 0; l < width && s + l < count; ++l) {
+          best[to[s + l]] = gathered[6][l];
         }
+      };
+      for (std::size_t s = 0; s < m; s += width) {
+        gather(list, m, s, false);
+        if (!two_stages) {
+          scatter_best(list, m, s, core_value(c, g, a.faces, a.edges));
+          continue;
+        }
+        B t(0.0);
+        const AlongEnds<B> e = along_ends(c.p0, c.d, ellipsoid_probe(g, &c.d, t));
+        alignas(64) double inside[width];
+        vselect(e.interior, B(1.0), B(0.0)).store_aligned(inside);
+        e.value.store_aligned(gathered[7]);
+        t.store_aligned(gathered[8]);
+        const B b = vmin(B::load_aligned(gathered[6]), e.value - radius);
+        b.store_aligned(gathered[6]);
+        for (std::size_t l = 0; l < width && s + l < m; ++l) {
+          const std::size_t i = list[s + l];
+          if (inside[l] != 0.0) {
+            ends[i] = gathered[7][l];
+            warm[i] = gathered[8][l];
+            searching[n_searching++] = i;
+          } else {
+            best[i] = gathered[6][l];
+          }
+        }
+      }
+      for (std::size_t s = 0; s < n_searching; s += width) {
+        gather(searching, n_searching, s, true);
+        B t = B::load_aligned(gathered[8]);
+        const AlongEnds<B> e{B::load_aligned(gathered[7]), B(0.0) == B(0.0)};
+        scatter_best(searching, n_searching, s,
+                     search_along<false>(c.p0, c.d, c.steps, ellipsoid_probe(g, &c.d, t), e));
       }
     }
   }
