@@ -18,6 +18,7 @@ set(TBE_ENGINE_SOURCES
     src/mujoco/data.cpp
     src/mujoco/guard.cpp
     src/mujoco/impedance.cpp
+    src/mujoco/robot_description.cpp
     src/mujoco/scene.cpp
     src/mujoco/scene_object.cpp
     src/mujoco/table_clearance.cpp

@@ -59,6 +59,24 @@ nlohmann::json object_json(const mjModel& m, const SceneObject& o) {
       {"body", o.body_name}, {"geoms", geoms}, {"support", o.support_name}, {"footprint", outline}};
 }
 
+// The robot as the log names it: its description (the config's robot: section, every key).
+nlohmann::json robot_json(const RobotDescription& r) {
+  return {{"arm_joints", r.arm_joints},
+          {"arm_actuators", r.arm_actuators},
+          {"finger_joints", r.finger_joints},
+          {"finger_actuators", r.finger_actuators},
+          {"tcp_site", r.tcp_site},
+          {"contact_bodies", r.contact_bodies},
+          {"sensing_joints", r.sensing_joints},
+          {"home_keyframe", r.home_keyframe},
+          {"velocity_limits", r.velocity_limits},
+          {"acceleration_limits", r.acceleration_limits},
+          {"stiffness", r.stiffness},
+          {"damping", r.damping},
+          {"grasp_stiffness", r.grasp_stiffness},
+          {"grasp_damping", r.grasp_damping}};
+}
+
 }  // namespace
 
 EpisodeLog::EpisodeLog(const PandaScene& scene, const Pose& truth, const EpisodeConfig& cfg)
@@ -71,7 +89,8 @@ EpisodeLog::EpisodeLog(const PandaScene& scene, const Pose& truth, const Episode
           {{"file",
             std::filesystem::weakly_canonical(std::filesystem::absolute(scene.path)).string()},
            {"fingerprint", scene_fingerprint(*scene.model)},
-           {"object", object_json(*scene.model, scene.index.object)}}),
+           {"object", object_json(*scene.model, scene.index.object)},
+           {"robot", robot_json(scene.index.robot)}}),
       d_(make_data(*scene.model, "EpisodeLog")) {
   trace_.every_cycles = 20;  // 50 Hz
 }

@@ -72,7 +72,8 @@ FreeMotionTrial run_free_motion(const PandaScene& scene, const SimulatedEpisodeC
   FreeMotionTrial t;
   t.motion = motion;
   t.duration_s = traj.duration();
-  SimulatedPanda panda(scene.model, cfg.robot, rng.split(1000000 + motion), scene.path.string());
+  SimulatedPanda panda(scene.model, cfg.robot, rng.split(1000000 + motion), scene.path.string(),
+                       scene.index.object.selection(), scene.index.robot);
   Pose away = nominal_box_pose(scene);
   away.pos[0] += 3.0;  // on the table, 3 m beyond reach
   panda.reset(away, home_state(scene).q);
@@ -82,6 +83,7 @@ FreeMotionTrial run_free_motion(const PandaScene& scene, const SimulatedEpisodeC
   ExecutionConfig ec;
   ec.measurement_period = cfg.episode.world.time.measurement_period;
   ec.contact_threshold = cfg.episode.contact_threshold;
+  ec.sensing_joints = scene.index.robot.sensing_joints;
   ec.aggregation = ContactAggregation::any;  // as the episode reads contacts
   const ExecutionResult ex = execute_trajectory(loop, traj, ec);
   t.end = ex.outcome.reason;

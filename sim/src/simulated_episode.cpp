@@ -66,7 +66,7 @@ EpisodeResult run_simulated_episode(const PandaScene& scene, const SimulatedEpis
                                     const Pose& true_pose, const Rng& rng, int threads,
                                     const IterationCallback& on_iteration, TruthTrace* trace) {
   SimulatedPanda panda(scene.model, cfg.robot, rng.split(RngPurpose::sensor_noise),
-                       scene.path.string(), scene.index.object.selection());
+                       scene.path.string(), scene.index.object.selection(), scene.index.robot);
   panda.reset(true_pose, home_state(scene).q);
   std::optional<TracingBackend> tracing;
   if (trace != nullptr) tracing.emplace(panda, *trace);
@@ -105,7 +105,7 @@ GraspTrial simulate_grasp_trial(const PandaScene& scene, const SimulatedEpisodeC
   t.predicted = grasp_succeeds_on(target, box, *scene.index.object.shape, cfg.episode.grasp);
 
   SimulatedPanda panda(scene.model, cfg.robot, rng.split(RngPurpose::sensor_noise),
-                       scene.path.string(), scene.index.object.selection());
+                       scene.path.string(), scene.index.object.selection(), scene.index.robot);
   panda.reset(box, home_state(scene).q);
   ControlLoop loop(panda, cfg.episode.loop, cfg.episode.world);
   const PandaScene model = with_timestep(scene, cfg.episode.world.time.planning_dt);

@@ -122,13 +122,15 @@ void SimulatedPanda::ModelDeleter::operator()(mjModel* m) const {
 }
 
 SimulatedPanda::SimulatedPanda(const std::filesystem::path& scene, const SimulatedPandaConfig& cfg,
-                               const Rng& rng, const ObjectSelection& object)
-    : SimulatedPanda(PandaScene::load(scene, object).model, cfg, rng, scene.string(), object) {}
+                               const Rng& rng, const ObjectSelection& object,
+                               const RobotDescription& robot)
+    : SimulatedPanda(PandaScene::load(scene, object, robot).model, cfg, rng, scene.string(), object,
+                     robot) {}
 
 SimulatedPanda::SimulatedPanda(const ModelPtr& model, const SimulatedPandaConfig& cfg,
                                const Rng& rng, const std::string& name,
-                               const ObjectSelection& object)
-    : cfg_(cfg), rng_(rng), torque_limiter_(cfg.limits, kCycle) {
+                               const ObjectSelection& object, const RobotDescription& robot)
+    : cfg_(cfg), limits_(cfg.limits), rng_(rng), torque_limiter_(cfg.limits, kCycle) {
   validate(cfg_);
   if (!model) throw InputError("simulated panda: no model");
   if (std::abs(model->opt.timestep - kCycle) > 1e-12) {
@@ -138,7 +140,18 @@ SimulatedPanda::SimulatedPanda(const ModelPtr& model, const SimulatedPandaConfig
   guarded([&] { copy = mj_copyModel(nullptr, model.get()); });
   if (!copy) throw MujocoError(name + ": could not copy the model");
   model_.reset(copy);
-  ix_ = index_panda_scene(*model_, name, object);
+  ix_ = index_panda_scene(*model_, name, object, robot);
+  // The robot's own limits: its joint ranges and motor limits, its velocity and acceleration
+  // limits (a motor without a control range keeps the config's torque limit).
+  for (int j = 0; j < kArmDof; ++j) {
+    limits_.q_min[j] = ix_.q_min[j];
+    limits_.q_max[j] = ix_.q_max[j];
+    if (ix_.tau_max[j] > 0) limits_.tau_max[j] = ix_.tau_max[j];
+    limits_.dq_max[j] = ix_.robot.velocity_limits[j];
+    limits_.ddq_max[j] = ix_.robot.acceleration_limits[j];
+  }
+  validate_limits(limits_);
+  torque_limiter_ = TorqueLimiter(limits_, kCycle);
   apply_truth_config(name);
 
   data_ = make_data(*model_, name.c_str());
@@ -147,7 +160,8 @@ SimulatedPanda::SimulatedPanda(const ModelPtr& model, const SimulatedPandaConfig
   validate_finite(*model_, name + " (truth world)");
 
   dt_ = model_->opt.timestep;
-  default_gains_ = cfg_.default_gains ? to_impedance(*cfg_.default_gains) : localisation_gains();
+  default_gains_ =
+      cfg_.default_gains ? to_impedance(*cfg_.default_gains) : localisation_gains(ix_.robot);
   robot_dofs_.assign(ix_.arm_dof.begin(), ix_.arm_dof.end());
   robot_dofs_.push_back(ix_.finger_dof[0]);
   robot_dofs_.push_back(ix_.finger_dof[1]);

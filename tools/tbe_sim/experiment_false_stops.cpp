@@ -58,7 +58,7 @@ void run_false_stops(const FalseStopOptions& o) {
   note_input(path);
   if (!o.knobs->config_file().empty()) note_input(o.knobs->config_file());
   const SimulatedEpisodeConfig base = o.knobs->config();
-  const PandaScene scene = PandaScene::load(path, base.episode.object);
+  const PandaScene scene = PandaScene::load(path, base.episode.object, base.episode.robot);
   check_box_size_error(base.robot.truth, scene.index.object, o.knobs->config_file());
   const std::filesystem::path out(o.out);
   ensure_output_dir(out);  // after the inputs are checked: a bad one leaves no directory

@@ -229,7 +229,7 @@ void run_grasp(const GraspOptions& o) {
   const std::string& config = o.knobs->config_file();
   if (!config.empty()) note_input(config);
   const SimulatedEpisodeConfig base = o.knobs->config();
-  const PandaScene scene = PandaScene::load(path, base.episode.object);
+  const PandaScene scene = PandaScene::load(path, base.episode.object, base.episode.robot);
   check_box_size_error(base.robot.truth, scene.index.object, config);
   check_graspable(*scene.index.object.shape, scene.index.object.nominal, base.episode.grasp);
   // A prior fixed in the world that the scene cannot hold (a mode off the table or out of reach)

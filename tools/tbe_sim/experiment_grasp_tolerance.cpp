@@ -72,7 +72,7 @@ void run_grasp_tolerance(const GraspToleranceOptions& o) {
   if (!o.config.empty()) note_input(o.config);
   SimulatedEpisodeConfig cfg;
   if (!o.config.empty()) cfg = load_simulated_config(o.config);
-  const PandaScene scene = PandaScene::load(path, cfg.episode.object);
+  const PandaScene scene = PandaScene::load(path, cfg.episode.object, cfg.episode.robot);
   check_box_size_error(cfg.robot.truth, scene.index.object, o.config);
   const std::filesystem::path out(o.out);
   ensure_output_dir(out);  // after the inputs are checked: a bad one leaves no directory

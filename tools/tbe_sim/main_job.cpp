@@ -25,7 +25,7 @@ int run_main_job(const MainOptions& o) {
   if (!o.knobs->config_file().empty()) note_input(o.knobs->config_file());
   if (!o.log.empty()) check_output_file(o.log);
   SimulatedEpisodeConfig sim = o.knobs->config();
-  const PandaScene scene = PandaScene::load(path, sim.episode.object);
+  const PandaScene scene = PandaScene::load(path, sim.episode.object, sim.episode.robot);
   check_box_size_error(sim.robot.truth, scene.index.object, o.knobs->config_file());
   const EpisodeConfig& cfg = sim.episode;
   check_graspable(*scene.index.object.shape, scene.index.object.nominal, cfg.grasp);

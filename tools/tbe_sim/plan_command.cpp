@@ -36,7 +36,7 @@ void run_plan(const PlanOptions& o) {
       o.scene.empty() ? default_scene_dir() / "panda_box.xml" : std::filesystem::path(o.scene);
   // The planner's keys from --config (an early-stop force, a screen, ...); the flags given win.
   const EpisodeConfig ec = o.knobs->config().episode;
-  const PandaScene world = PandaScene::load(path, ec.object);
+  const PandaScene world = PandaScene::load(path, ec.object, ec.robot);
   const PandaScene scene = with_timestep(world, ec.world.time.planning_dt);
   PlannerConfig cfg = ec.planner;
   const std::size_t particles = ec.particles;

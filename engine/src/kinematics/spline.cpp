@@ -253,6 +253,17 @@ TrajectoryTiming timing_from_model(const mjModel& m, TrajectoryTiming base) {
   return base;
 }
 
+TrajectoryTiming robot_timing(const RobotDescription& robot, TrajectoryTiming base) {
+  if (robot.velocity_limits.size() != kArmDof || robot.acceleration_limits.size() != kArmDof) {
+    throw InputError("trajectory timing: one velocity and acceleration limit per arm joint");
+  }
+  std::copy(robot.velocity_limits.begin(), robot.velocity_limits.end(),
+            base.velocity_limit.begin());
+  std::copy(robot.acceleration_limits.begin(), robot.acceleration_limits.end(),
+            base.acceleration_limit.begin());
+  return base;
+}
+
 double minimum_duration(const ViaPointSpline& spline, const TrajectoryTiming& timing) {
   if (spline.dof() != kArmDof) throw InputError("trajectory timing: the spline must have 7 joints");
   check_timing(timing);

@@ -3,14 +3,38 @@
 #include <algorithm>
 #include <cmath>
 
+#include "tbe/engine/core/errors.hpp"
+
 namespace tbe {
 
+namespace {
+
+ImpedanceGains gains_of(const std::vector<double>& k, const std::vector<double>& d) {
+  if (k.size() != kArmDof || d.size() != kArmDof) {
+    throw InputError("impedance gains: one stiffness and one damping per arm joint");
+  }
+  ImpedanceGains g;
+  std::copy(k.begin(), k.end(), g.stiffness.begin());
+  std::copy(d.begin(), d.end(), g.damping.begin());
+  return g;
+}
+
+}  // namespace
+
+ImpedanceGains localisation_gains(const RobotDescription& robot) {
+  return gains_of(robot.stiffness, robot.damping);
+}
+
+ImpedanceGains grasp_gains(const RobotDescription& robot) {
+  return gains_of(robot.grasp_stiffness, robot.grasp_damping);
+}
+
 ImpedanceGains localisation_gains() {
-  return {{600, 600, 600, 600, 250, 150, 50}, {50, 50, 50, 50, 30, 25, 15}};
+  return localisation_gains(RobotDescription{});
 }
 
 ImpedanceGains grasp_gains() {
-  return {{300, 300, 300, 300, 125, 75, 25}, {35, 35, 35, 35, 21, 18, 11}};
+  return grasp_gains(RobotDescription{});
 }
 
 void apply_joint_impedance(const mjModel& m, mjData& d, const PandaIndex& ix,

@@ -206,54 +206,103 @@ ModelPtr load_model_from_string(const std::string& xml, const std::string& name)
   return model;
 }
 
+namespace {
+
+// The id of the object `n` of `type`, SceneError "SCENE: robot KEY 'n' is missing" if none.
+int robot_id(const mjModel& m, mjtObj type, const char* key, const std::string& n,
+             const std::string& scene) {
+  const int id = mj_name2id(&m, type, n.c_str());
+  if (id < 0) throw SceneError(scene + ": robot." + key + " '" + n + "' is missing");
+  return id;
+}
+
+[[noreturn]] void robot_error(const std::string& scene, const char* key, const std::string& n,
+                              const std::string& what) {
+  throw SceneError(scene + ": robot." + key + " '" + n + "' " + what);
+}
+
+// Whether body b is `root` or below it.
+bool in_subtree(const mjModel& m, int b, int root) {
+  while (b > 0 && b != root) b = m.body_parentid[b];
+  return b == root;
+}
+
+}  // namespace
+
 PandaIndex index_panda_scene(const mjModel& m, const std::string& scene,
-                             const ObjectSelection& object) {
+                             const ObjectSelection& object, const RobotDescription& robot) {
+  validate(robot);
   PandaIndex ix;
+  ix.robot = robot;
   for (int j = 0; j < kArmDof; ++j) {
-    const std::string jn = "joint" + std::to_string(j + 1);
-    const int id = require_id(m, mjOBJ_JOINT, "joint", jn, scene);
-    if (m.jnt_type[id] != mjJNT_HINGE)
-      throw SceneError(scene + ": joint '" + jn + "' is not a hinge");
+    const std::string& jn = robot.arm_joints[j];
+    const int id = robot_id(m, mjOBJ_JOINT, "arm_joints", jn, scene);
+    if (m.jnt_type[id] != mjJNT_HINGE) robot_error(scene, "arm_joints", jn, "is not a hinge");
     ix.arm_joint[j] = id;
     ix.arm_qpos[j] = m.jnt_qposadr[id];
     ix.arm_dof[j] = m.jnt_dofadr[id];
     ix.q_min[j] = m.jnt_range[2 * id];
     ix.q_max[j] = m.jnt_range[2 * id + 1];
     if (!m.jnt_limited[id] || !(ix.q_min[j] < ix.q_max[j])) {
-      throw SceneError(scene + ": joint '" + jn + "' has no valid range");
+      robot_error(scene, "arm_joints", jn, "has no valid range");
     }
-    const int act = actuator_for_joint(m, id);
-    if (act < 0) throw SceneError(scene + ": joint '" + jn + "' has no actuator");
+    if (j > 0 && !in_subtree(m, m.jnt_bodyid[id], m.jnt_bodyid[ix.arm_joint[j - 1]])) {
+      robot_error(scene, "arm_joints", jn,
+                  "is not below '" + robot.arm_joints[j - 1] + "' (list them base to tip)");
+    }
+    const std::string& an = robot.arm_actuators[j];
+    const int act = robot_id(m, mjOBJ_ACTUATOR, "arm_actuators", an, scene);
+    const double* gear = m.actuator_gear + 6 * act;
+    if (m.actuator_trntype[act] != mjTRN_JOINT || m.actuator_trnid[2 * act] != id) {
+      robot_error(scene, "arm_actuators", an, "does not drive joint '" + jn + "'");
+    }
+    if (m.actuator_dyntype[act] != mjDYN_NONE || m.actuator_gaintype[act] != mjGAIN_FIXED ||
+        m.actuator_biastype[act] != mjBIAS_NONE || m.actuator_gainprm[10 * act] != 1 ||
+        gear[0] != 1) {
+      robot_error(scene, "arm_actuators", an, "is not a torque motor (motor, gear 1)");
+    }
     ix.arm_actuator[j] = act;
     ix.tau_max[j] = m.actuator_ctrllimited[act] ? m.actuator_ctrlrange[2 * act + 1] : 0.0;
   }
+  // The robot: the base (the first arm joint's body's parent) and every body below it.
+  const int base = m.body_parentid[m.jnt_bodyid[ix.arm_joint[0]]];
+  for (int b = 0; b < m.nbody; ++b) {
+    if (b == base || (b > base && in_subtree(m, b, base))) ix.robot_bodies.push_back(b);
+  }
+  const int tip = m.jnt_bodyid[ix.arm_joint[kArmDof - 1]];
   for (int f = 0; f < 2; ++f) {
-    const std::string jn = "finger_joint" + std::to_string(f + 1);
-    const int id = require_id(m, mjOBJ_JOINT, "joint", jn, scene);
-    if (m.jnt_type[id] != mjJNT_SLIDE)
-      throw SceneError(scene + ": joint '" + jn + "' is not a slide");
+    const std::string& jn = robot.finger_joints[f];
+    const int id = robot_id(m, mjOBJ_JOINT, "finger_joints", jn, scene);
+    if (m.jnt_type[id] != mjJNT_SLIDE) robot_error(scene, "finger_joints", jn, "is not a slide");
+    if (!in_subtree(m, m.jnt_bodyid[id], tip)) {
+      robot_error(scene, "finger_joints", jn,
+                  "is not below the last arm joint '" + robot.arm_joints.back() + "'");
+    }
     ix.finger_joint[f] = id;
     ix.finger_qpos[f] = m.jnt_qposadr[id];
     ix.finger_dof[f] = m.jnt_dofadr[id];
-    for (int a = 0; a < m.nu; ++a) {
-      if (m.actuator_trntype[a] == mjTRN_JOINT && m.actuator_trnid[2 * a] == id) {
-        ix.finger_actuator.push_back(a);
-      }
+    const std::string& an = robot.finger_actuators[f];
+    const int a = robot_id(m, mjOBJ_ACTUATOR, "finger_actuators", an, scene);
+    if (m.actuator_trntype[a] != mjTRN_JOINT || m.actuator_trnid[2 * a] != id) {
+      robot_error(scene, "finger_actuators", an, "does not drive joint '" + jn + "'");
     }
+    if (m.actuator_gaintype[a] != mjGAIN_FIXED || m.actuator_biastype[a] != mjBIAS_AFFINE) {
+      robot_error(scene, "finger_actuators", an, "is not a position servo");
+    }
+    ix.finger_actuator.push_back(a);
   }
-  const char* robot_bodies[] = {"link0", "link1", "link2", "link3",       "link4",       "link5",
-                                "link6", "link7", "hand",  "left_finger", "right_finger"};
   std::vector<int> hand_side;
-  for (const char* b : robot_bodies) {
-    const int id = require_id(m, mjOBJ_BODY, "body", b, scene);
-    ix.robot_bodies.push_back(id);
-    const std::string bn = b;
-    if (bn == "link5" || bn == "link6" || bn == "link7" || bn == "hand" || bn == "left_finger" ||
-        bn == "right_finger") {
-      hand_side.push_back(id);
-    }
+  for (const std::string& bn : robot.contact_bodies) {
+    const int id = robot_id(m, mjOBJ_BODY, "contact_bodies", bn, scene);
+    if (!in_subtree(m, id, base)) robot_error(scene, "contact_bodies", bn, "is not on the robot");
+    hand_side.push_back(id);
   }
-  ix.hand_body = require_id(m, mjOBJ_BODY, "body", "hand", scene);
+  ix.tcp_site = robot_id(m, mjOBJ_SITE, "tcp_site", robot.tcp_site, scene);
+  ix.hand_body = m.site_bodyid[ix.tcp_site];
+  if (!in_subtree(m, ix.hand_body, tip)) {
+    robot_error(scene, "tcp_site", robot.tcp_site,
+                "is not below the last arm joint '" + robot.arm_joints.back() + "'");
+  }
   for (int g = 0; g < m.ngeom; ++g) {
     if (!is_collision_geom(m, g)) continue;
     for (int b : ix.robot_bodies) {
@@ -264,18 +313,23 @@ PandaIndex index_panda_scene(const mjModel& m, const std::string& scene,
     }
   }
   if (ix.hand_side_geoms.empty())
-    throw SceneError(scene + ": the hand-side links have no collision geoms");
-  ix.flange_site = require_id(m, mjOBJ_SITE, "site", "flange", scene);
-  ix.tcp_site = require_id(m, mjOBJ_SITE, "site", "tcp", scene);
-  ix.object = read_scene_object(m, scene, object, ix.robot_bodies.front());
-  ix.home_key = mj_name2id(&m, mjOBJ_KEY, "home");
+    throw SceneError(scene + ": the robot's contact_bodies have no collision geoms");
+  ix.flange_site = mj_name2id(&m, mjOBJ_SITE, "flange");
+  if (!robot.home_keyframe.empty()) {
+    ix.home_key = mj_name2id(&m, mjOBJ_KEY, robot.home_keyframe.c_str());
+    if (ix.home_key < 0 && robot.home_keyframe != RobotDescription{}.home_keyframe) {
+      throw SceneError(scene + ": robot.home_keyframe '" + robot.home_keyframe + "' is missing");
+    }
+  }
+  ix.object = read_scene_object(m, scene, object, ix.robot_bodies.front(), ix.home_key);
   return ix;
 }
 
-PandaScene PandaScene::load(const std::filesystem::path& path, const ObjectSelection& object) {
+PandaScene PandaScene::load(const std::filesystem::path& path, const ObjectSelection& object,
+                            const RobotDescription& robot) {
   PandaScene s;
   s.model = load_model(path);
-  s.index = index_panda_scene(*s.model, path.string(), object);
+  s.index = index_panda_scene(*s.model, path.string(), object, robot);
   s.path = path;
   return s;
 }

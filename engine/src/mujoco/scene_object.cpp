@@ -165,7 +165,7 @@ int object_body(const mjModel& m, const std::string& scene, const ObjectSelectio
 }  // namespace
 
 SceneObject read_scene_object(const mjModel& m, const std::string& scene,
-                              const ObjectSelection& sel, int base_body) {
+                              const ObjectSelection& sel, int base_body, int home_key) {
   SceneObject o;
   o.body = object_body(m, scene, sel);
   o.body_name = name_of(m, mjOBJ_BODY, o.body);
@@ -196,8 +196,8 @@ SceneObject read_scene_object(const mjModel& m, const std::string& scene,
   o.bound_half = bound.half;
 
   // The nominal pose and the world at it.
-  const int key = mj_name2id(&m, mjOBJ_KEY, "home");
-  const mjtNum* q0 = key >= 0 ? m.key_qpos + static_cast<std::size_t>(key) * m.nq : m.qpos0;
+  const mjtNum* q0 =
+      home_key >= 0 ? m.key_qpos + static_cast<std::size_t>(home_key) * m.nq : m.qpos0;
   const mjtNum* q = q0 + o.qpos;
   const double qn = std::sqrt(q[3] * q[3] + q[4] * q[4] + q[5] * q[5] + q[6] * q[6]);
   if (!(qn > 0)) throw SceneError(who + ": its nominal orientation is a zero quaternion");

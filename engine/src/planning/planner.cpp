@@ -142,6 +142,8 @@ Planner::Planner(const PandaScene& scene, RolloutPool& pool, PlannerConfig cfg,
   }
   // Candidates are sampled at the planning model's own step, one set-point per physics step.
   cfg_.candidates.timing.dt = scene.model->opt.timestep;
+  // ... within the robot's velocity and acceleration limits.
+  cfg_.candidates.timing = robot_timing(scene.index.robot, cfg_.candidates.timing);
   const double dt = scene.model->opt.timestep;
   eval_every_ = world_.time.eval_steps(dt);
   scratch_ = make_data(*scene.model, "planner");

@@ -373,6 +373,9 @@ ExecutionResult execute_trajectory(ControlLoop& loop, const JointTrajectory& tra
   if (!std::isfinite(cfg.contact_threshold) || cfg.contact_threshold < 0) {
     throw InputError("execute_trajectory: contact_threshold must be finite and >= 0");
   }
+  if (cfg.sensing_joints < 1 || cfg.sensing_joints > static_cast<std::size_t>(kArmDof)) {
+    throw InputError("execute_trajectory: sensing_joints must be in [1, 7]");
+  }
   if (!std::isfinite(cfg.settle_time) || cfg.settle_time < 0) {
     throw InputError("execute_trajectory: settle_time must be finite and >= 0");
   }
@@ -402,13 +405,14 @@ ExecutionResult execute_trajectory(ControlLoop& loop, const JointTrajectory& tra
     res.t_meas.push_back(static_cast<double>(c) * cycle);
     res.step_meas.push_back(reached > 0 ? reached - 1 : 0);
     res.q_meas.insert(res.q_meas.end(), s.q.begin(), s.q.end());
-    res.contact_torque.push_back(contact_torque_norm(s));
+    res.contact_torque.push_back(contact_torque_norm(s, cfg.sensing_joints));
     res.stale.push_back(s.fresh ? 0 : 1);
     last_recorded = c;
     period_any = false;
   };
   auto signal = [&](const RobotState& s) {
-    return std::isfinite(contact_torque_norm(s)) && contact_signal(s, cfg.contact_threshold);
+    return std::isfinite(contact_torque_norm(s, cfg.sensing_joints)) &&
+           contact_signal(s, cfg.contact_threshold, cfg.sensing_joints);
   };
   auto take = [&](const RobotState& s, std::uint64_t c, bool on_grid) {
     const bool zs = signal(s);

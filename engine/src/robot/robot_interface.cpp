@@ -35,14 +35,19 @@ double external_force_norm(const RobotState& s) {
                    s.wrench_ext[2] * s.wrench_ext[2]);
 }
 
-double contact_torque_norm(const RobotState& s) {
+double contact_torque_norm(const RobotState& s, std::size_t sensing_joints) {
+  if (sensing_joints < 1 || sensing_joints > s.tau_ext_estimated.size()) {
+    throw InputError("contact_torque_norm: sensing_joints must be in [1, 7]");
+  }
   double sq = 0;
-  for (int j = 0; j < 5; ++j) sq += s.tau_ext_estimated[j] * s.tau_ext_estimated[j];
+  for (std::size_t j = 0; j < sensing_joints; ++j) {
+    sq += s.tau_ext_estimated[j] * s.tau_ext_estimated[j];
+  }
   return std::sqrt(sq);
 }
 
-bool contact_signal(const RobotState& s, double threshold) {
-  return contact_torque_norm(s) > threshold;
+bool contact_signal(const RobotState& s, double threshold, std::size_t sensing_joints) {
+  return contact_torque_norm(s, sensing_joints) > threshold;
 }
 
 bool state_is_finite(const RobotState& s) {

@@ -228,7 +228,9 @@ void PandaRollouts::run_arm_only(std::span<const ArmOnlySpec> specs, const Panda
 template <bool kArmOnly, class Spec, class Out>
 void PandaRollouts::run_impl(std::span<const Spec> specs, const PandaRolloutOptions& opt,
                              Out& out) {
-  const BatchShape shape = validate_batch(specs, opt, model_->opt.timestep, primitive_count());
+  const ImpedanceGains gains = opt.gains ? *opt.gains : localisation_gains(ix_.robot);
+  const BatchShape shape =
+      validate_batch(specs, opt, gains, model_->opt.timestep, primitive_count());
   if constexpr (kArmOnly) {
     out.resize(specs.size(), shape.samples, shape.primitives, shape.recorded_steps);
   } else {
@@ -239,7 +241,7 @@ void PandaRollouts::run_impl(std::span<const Spec> specs, const PandaRolloutOpti
       *model_, kArmOnly && opt.skip_clear_collisions ? no_contact_model_.get() : nullptr,
       ix_,     is_robot_geom_,
       *this,   opt,
-      shape};
+      shape,   gains};
   pool_->for_each(specs.size(), [&](std::size_t b, std::size_t slot, mjData& d) {
     std::span<kernels::Primitive> prims(slot_prims_.data() + slot * shape.primitives,
                                         shape.primitives);

@@ -34,10 +34,10 @@ struct BatchShape {
 // Validates everything at the boundary (the rollouts below run unchecked). Throws InputError.
 template <class Spec>
 BatchShape validate_batch(std::span<const Spec> specs, const PandaRolloutOptions& opt,
-                          double timestep, std::size_t primitives) {
+                          const ImpedanceGains& gains, double timestep, std::size_t primitives) {
   if (opt.sample_every == 0) throw InputError("PandaRollouts: sample_every must be >= 1");
   for (int j = 0; j < kArmDof; ++j) {
-    if (!std::isfinite(opt.gains.stiffness[j]) || !std::isfinite(opt.gains.damping[j])) {
+    if (!std::isfinite(gains.stiffness[j]) || !std::isfinite(gains.damping[j])) {
       throw InputError("PandaRollouts: impedance gains must be finite");
     }
   }
@@ -80,6 +80,7 @@ struct BatchContext {
   const PandaRollouts& rollouts;
   const PandaRolloutOptions& opt;
   BatchShape shape;
+  const ImpedanceGains& gains;  // opt.gains, else the robot's localisation gains
 };
 
 // One rollout of a batch on one pool slot's mjData: full physics (kArmOnly false: Spec is
@@ -267,7 +268,7 @@ class RolloutTask {
   bool step2(const mjModel* model, const double* q_d, const double* dq_d, std::size_t k) {
     const double finger_target = 0.5 * tr_.finger_width;
     guarded([&] {
-      apply_joint_impedance(c_.m, d_, c_.ix, c_.opt.gains, q_d, dq_d);
+      apply_joint_impedance(c_.m, d_, c_.ix, c_.gains, q_d, dq_d);
       for (int a : c_.ix.finger_actuator) d_.ctrl[a] = finger_target;
       mj_step2(model, &d_);
     });

@@ -273,6 +273,122 @@ std::string object_text(const ObjectSelection& s) {
   return out.c_str();
 }
 
+// ---- The robot section ----------------------------------------------------------------------
+
+void read_robot(const std::string& text, EpisodeConfig& c) {
+  const YAML::Node n = YAML::Load(text);  // emitted by scalar_value: valid YAML
+  RobotDescription r;                     // a key not given: the Panda's
+  std::set<std::string> seen;
+  const auto bad = [](const std::string& key, const std::string& what) -> void {
+    throw InputError("key '" + key + "' " + what);
+  };
+  const auto names = [&](const std::string& key, const YAML::Node& v) {
+    std::vector<std::string> out;
+    if (!v.IsSequence()) bad(key, "must be a list of names of the scene");
+    for (const auto& e : v) {
+      if (!e.IsScalar()) bad(key, "must be a list of names of the scene");
+      out.push_back(e.Scalar());
+    }
+    return out;
+  };
+  const auto numbers = [&](const std::string& key, const YAML::Node& v) {
+    std::vector<double> out;
+    if (!v.IsSequence()) bad(key, "must be a list of numbers, one per arm joint");
+    for (const auto& e : v) {
+      double x = 0;
+      if (!e.IsScalar() || e.Tag() == "!") bad(key, "must be a list of numbers, one per arm joint");
+      try {
+        x = e.as<double>();
+      } catch (const YAML::Exception&) {
+        bad(key, "must be a list of numbers, one per arm joint");
+      }
+      out.push_back(x);
+    }
+    return out;
+  };
+  const auto name = [&](const std::string& key, const YAML::Node& v) {
+    if (!v.IsScalar() && !v.IsNull()) bad(key, "must be a name of the scene");
+    return v.IsNull() ? std::string() : v.Scalar();
+  };
+  for (const auto& kv : n) {
+    if (!kv.first.IsScalar()) throw InputError("key 'robot' must have plain names as keys");
+    const std::string key = "robot." + kv.first.Scalar();
+    if (!seen.insert(key).second) bad(key, "is given twice");
+    const YAML::Node& v = kv.second;
+    if (key == "robot.arm_joints") {
+      r.arm_joints = names(key, v);
+    } else if (key == "robot.arm_actuators") {
+      r.arm_actuators = names(key, v);
+    } else if (key == "robot.finger_joints") {
+      r.finger_joints = names(key, v);
+    } else if (key == "robot.finger_actuators") {
+      r.finger_actuators = names(key, v);
+    } else if (key == "robot.contact_bodies") {
+      r.contact_bodies = names(key, v);
+    } else if (key == "robot.tcp_site") {
+      r.tcp_site = name(key, v);
+    } else if (key == "robot.home_keyframe") {
+      r.home_keyframe = name(key, v);
+    } else if (key == "robot.sensing_joints") {
+      double k = 0;
+      try {
+        k = v.IsScalar() && v.Tag() != "!" ? v.as<double>() : -1;
+      } catch (const YAML::Exception&) {
+        k = -1;
+      }
+      if (!(k >= 1 && k <= 1000) || k != std::floor(k)) bad(key, "must be a whole number >= 1");
+      r.sensing_joints = static_cast<std::size_t>(k);
+    } else if (key == "robot.velocity_limits") {
+      r.velocity_limits = numbers(key, v);
+    } else if (key == "robot.acceleration_limits") {
+      r.acceleration_limits = numbers(key, v);
+    } else if (key == "robot.stiffness") {
+      r.stiffness = numbers(key, v);
+    } else if (key == "robot.damping") {
+      r.damping = numbers(key, v);
+    } else if (key == "robot.grasp_stiffness") {
+      r.grasp_stiffness = numbers(key, v);
+    } else if (key == "robot.grasp_damping") {
+      r.grasp_damping = numbers(key, v);
+    } else {
+      bad(key,
+          "is not a robot key (arm_joints, arm_actuators, finger_joints, finger_actuators, "
+          "tcp_site, contact_bodies, sensing_joints, home_keyframe, velocity_limits, "
+          "acceleration_limits, stiffness, damping, grasp_stiffness, grasp_damping)");
+    }
+  }
+  validate(r);
+  c.robot = r;
+}
+
+// Every key of the description, in the order of robot_description.hpp.
+std::string robot_text(const RobotDescription& r) {
+  // Numbers as short as they read back exactly (yaml-cpp writes 2.1749999999999998).
+  const auto numbers = [](const std::vector<double>& v) {
+    std::vector<std::string> out;
+    for (double x : v) out.push_back(number_text(x));
+    return out;
+  };
+  YAML::Emitter out;
+  out << YAML::Flow << YAML::BeginMap;
+  out << YAML::Key << "arm_joints" << YAML::Value << r.arm_joints;
+  out << YAML::Key << "arm_actuators" << YAML::Value << r.arm_actuators;
+  out << YAML::Key << "finger_joints" << YAML::Value << r.finger_joints;
+  out << YAML::Key << "finger_actuators" << YAML::Value << r.finger_actuators;
+  out << YAML::Key << "tcp_site" << YAML::Value << r.tcp_site;
+  out << YAML::Key << "contact_bodies" << YAML::Value << r.contact_bodies;
+  out << YAML::Key << "sensing_joints" << YAML::Value << r.sensing_joints;
+  out << YAML::Key << "home_keyframe" << YAML::Value << r.home_keyframe;
+  out << YAML::Key << "velocity_limits" << YAML::Value << numbers(r.velocity_limits);
+  out << YAML::Key << "acceleration_limits" << YAML::Value << numbers(r.acceleration_limits);
+  out << YAML::Key << "stiffness" << YAML::Value << numbers(r.stiffness);
+  out << YAML::Key << "damping" << YAML::Value << numbers(r.damping);
+  out << YAML::Key << "grasp_stiffness" << YAML::Value << numbers(r.grasp_stiffness);
+  out << YAML::Key << "grasp_damping" << YAML::Value << numbers(r.grasp_damping);
+  out << YAML::EndMap;
+  return out.c_str();
+}
+
 // ---- The episode's rows ----------------------------------------------------------------------
 
 using E = EpisodeConfig;
@@ -296,6 +412,14 @@ KnobTable<E> make_episode_knobs() {
                 "joint) and the plane it rests on (default: the one under it)"},
                [](const E& c) { return KnobValue(object_text(c.object)); },
                [](E& c, const KnobValue& v) { read_object(std::get<std::string>(v), c); }});
+  // The robot.
+  t.push_back({{"robot", KnobKind::section, "",
+                "{arm_joints, arm_actuators, finger_joints, finger_actuators, tcp_site, "
+                "contact_bodies, sensing_joints, home_keyframe, velocity_limits, "
+                "acceleration_limits, stiffness, damping, grasp_stiffness, grasp_damping}: the "
+                "robot by its names in the scene (a key not given: the Panda's)"},
+               [](const E& c) { return KnobValue(robot_text(c.robot)); },
+               [](E& c, const KnobValue& v) { read_robot(std::get<std::string>(v), c); }});
   t.push_back(count_knob<E>(
       "particles", "", closed(1, 100000), "N_p, particles of the belief",
       [](auto& c) -> auto& { return c.particles; }));

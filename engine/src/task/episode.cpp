@@ -41,15 +41,15 @@ double weighted_spread(const Belief& b) {
 }
 
 // A rest-to-rest motion through `via` (rows), timed to the robot's limits at `dt`.
-JointTrajectory motion_through(const ArmConfig& q0, const std::vector<ArmConfig>& via, double dt,
-                               double finger_width) {
+JointTrajectory motion_through(const RobotDescription& robot, const ArmConfig& q0,
+                               const std::vector<ArmConfig>& via, double dt, double finger_width) {
   Eigen::VectorXd start(kArmDof);
   Eigen::MatrixXd pts(static_cast<Eigen::Index>(via.size()), kArmDof);
   for (int j = 0; j < kArmDof; ++j) start[j] = q0[j];
   for (std::size_t r = 0; r < via.size(); ++r) {
     for (int j = 0; j < kArmDof; ++j) pts(static_cast<Eigen::Index>(r), j) = via[r][j];
   }
-  TrajectoryTiming timing;
+  TrajectoryTiming timing = robot_timing(robot);
   timing.dt = dt;
   timing.velocity_scale = 0.3;
   timing.acceleration_scale = 0.3;
@@ -129,13 +129,14 @@ std::optional<JointTrajectory> retreat_motion(const PandaScene& model, mjData& d
   ik.rest_posture = q;
   const IkResult up = solve_ik(*model.model, d, model.index, target, q, ik, rng);
   if (!up.success) return std::nullopt;
-  return motion_through(q, {up.q}, dt, finger_width);
+  return motion_through(model.index.robot, q, {up.q}, dt, finger_width);
 }
 
 }  // namespace
 
 void validate(const EpisodeConfig& c) {
   check_knobs(episode_knobs(), c);
+  validate(c.robot);
   if (c.particles == 0) throw InputError("particles must be at least 1");
   if (!(c.sigma_pos >= 0) || !std::isfinite(c.sigma_pos))
     throw InputError("sigma_pos must be >= 0");
@@ -193,22 +194,26 @@ GraspOutcome execute_grasp(const PandaScene& model, ControlLoop& robot, const Po
   } restore{robot, robot.early_stop_force()};
   robot.set_early_stop_force(cfg.grasp.early_stop_force);
   ExecutionConfig gc;
-  gc.gains = JointGains{grasp_gains().stiffness, grasp_gains().damping};
+  const ImpedanceGains soft = grasp_gains(model.index.robot);
+  gc.gains = JointGains{soft.stiffness, soft.damping};
   gc.contact_threshold = cfg.contact_threshold;
+  gc.sensing_joints = model.index.robot.sensing_joints;
   // Over the estimate, at rest, then straight down: one spline through both via-points keeps
   // its speed at the pre-grasp point and overshoots sideways while descending, onto the box.
-  const auto over =
-      execute_trajectory(robot, motion_through(q_now, {pre.q}, dt, cfg.grasp.open_width), gc);
+  const auto over = execute_trajectory(
+      robot, motion_through(model.index.robot, q_now, {pre.q}, dt, cfg.grasp.open_width), gc);
   const auto approach =
       over.outcome.reason == MotionEnd::finished
-          ? execute_trajectory(
-                robot, motion_through(robot.read_state().q, {at.q}, dt, cfg.grasp.open_width), gc)
+          ? execute_trajectory(robot,
+                               motion_through(model.index.robot, robot.read_state().q, {at.q}, dt,
+                                              cfg.grasp.open_width),
+                               gc)
           : over;
   gc.grasp_force = cfg.grasp.grasp_force;
   const auto close =
       execute_trajectory(robot, hold_at(robot.read_state().q, cfg.grasp.close_time, dt, 0.0), gc);
-  const auto lift =
-      execute_trajectory(robot, motion_through(robot.read_state().q, {up.q}, dt, 0.0), gc);
+  const auto lift = execute_trajectory(
+      robot, motion_through(model.index.robot, robot.read_state().q, {up.q}, dt, 0.0), gc);
   const auto hold = execute_trajectory(robot, hold_at(up.q, cfg.grasp.hold_time, dt, 0.0), gc);
   GraspOutcome end;
   for (const auto* e : {&over, &approach, &close, &lift, &hold}) {
@@ -258,6 +263,7 @@ EpisodeResult run_episode(const PandaScene& scene, ControlLoop& robot, const Pos
   ExecutionConfig ec;
   ec.measurement_period = cfg.world.time.measurement_period;
   ec.contact_threshold = cfg.contact_threshold;
+  ec.sensing_joints = scene.index.robot.sensing_joints;
   ec.aggregation = ContactAggregation::any;
   const auto settle_cycles = static_cast<std::uint64_t>(
       TimeGrid::steps(cfg.world.time.settle_time, robot.backend().cycle_period()));

@@ -7,15 +7,15 @@
 #include "tbe/engine/core/errors.hpp"
 
 namespace tbe {
-namespace {
 
-// A number as short as it reads back exactly ("0.004", "1e-06", "100000").
 std::string number_text(double v) {
   if (v == std::floor(v) && std::abs(v) < 1e15) return std::to_string(static_cast<long long>(v));
   char buf[64];
   const auto r = std::to_chars(buf, buf + sizeof buf, v);
   return std::string(buf, r.ptr);
 }
+
+namespace {
 
 bool in_range(const KnobRange& r, double v) {
   if (!std::isfinite(v)) return false;

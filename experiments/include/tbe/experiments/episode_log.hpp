@@ -5,7 +5,8 @@
 // chosen trajectory), the motion and its readings, the filter's outcome, the belief after it, the
 // true box, and what `tbe_sim render` replays: the scene's identity ("scene": file, fingerprint
 // and "object": its body, its collision geoms {name, type} and the support plane; a name is ""
-// where the scene gives none), the measurement period and "replay", the truth world sampled during
+// where the scene gives none; "robot": its description, every key of the config's robot:
+// section), the measurement period and "replay", the truth world sampled during
 // the iteration. The first iteration's line also holds "initial_belief" (the prior). After the last
 // iteration one more line holds "grasp" (the estimate, how the grasp ended, whether the box was
 // lifted, and the grasp's own replay rows) and "scene", and no "iteration".

@@ -115,8 +115,11 @@ struct SimulatedPandaConfig {
   TruthWorldConfig truth;
   SensorConfig sensor;
   FaultConfig faults;
-  PandaLimits limits;                       // torque limits applied by the robot
-  std::optional<JointGains> default_gains;  // unset: tbe::localisation_gains()
+  // The torque rate limit dtau_max the robot applies. The joint ranges, velocity, acceleration
+  // and torque limits the robot reports and applies are its scene's and description's
+  // (SimulatedPanda::limits(): the Panda's are these members' defaults).
+  PandaLimits limits;
+  std::optional<JointGains> default_gains;  // unset: the robot's localisation gains
 };
 
 // Throws InputError (one line, naming the field) for a non-finite or out-of-range value.
@@ -133,12 +136,15 @@ class SimulatedPanda final : public RobotBackend {
   // applies cfg.truth. Throws tbe::SceneError for a bad scene or a timestep other than 1 ms,
   // tbe::InputError for a bad config. The robot starts at the scene's "home" keyframe (or
   // qpos0) with the scene's box pose; call reset() to place it.
-  // `object` selects the scene's object as tbe::PandaScene::load does.
+  // `object` and `robot` select the scene's object and name its robot as tbe::PandaScene::load
+  // does.
   SimulatedPanda(const std::filesystem::path& scene, const SimulatedPandaConfig& cfg,
-                 const Rng& rng, const ObjectSelection& object = {});
+                 const Rng& rng, const ObjectSelection& object = {},
+                 const RobotDescription& robot = {});
   // Same from a loaded model (e.g. the planner's); the model is copied, never modified.
   SimulatedPanda(const ModelPtr& model, const SimulatedPandaConfig& cfg, const Rng& rng,
-                 const std::string& name = "<model>", const ObjectSelection& object = {});
+                 const std::string& name = "<model>", const ObjectSelection& object = {},
+                 const RobotDescription& robot = {});
   ~SimulatedPanda() override;
 
   // Puts the box at `box_pose` (world frame; quaternion normalised) at rest, the arm at q (rad,
@@ -156,7 +162,9 @@ class SimulatedPanda final : public RobotBackend {
   // acceleration); the backend must then be reset.
   CycleReport advance() override;
   [[nodiscard]] double cycle_period() const override { return dt_; }
-  [[nodiscard]] const PandaLimits& limits() const override { return cfg_.limits; }
+  // The scene's joint ranges and motor torque limits, the description's velocity and
+  // acceleration limits, the config's torque rate limit.
+  [[nodiscard]] const PandaLimits& limits() const override { return limits_; }
 
   // Ground truth, for tests and experiments (never for the controller).
   [[nodiscard]] Pose true_box_pose() const;
@@ -198,6 +206,7 @@ class SimulatedPanda final : public RobotBackend {
   };
 
   SimulatedPandaConfig cfg_;
+  PandaLimits limits_;
   Rng rng_;
   std::unique_ptr<mjModel, ModelDeleter> model_;
   DataPtr data_;

@@ -76,7 +76,8 @@ struct ParticleFilterConfig {
   // (LazyStart::near_step; a particle never that near gets none). Off by default: it changes the
   // episodes' predictions (design.md, "Lazy rollouts").
   double touch_step_margin = 0.0;
-  ImpedanceGains gains = localisation_gains();
+  // Unset: the scene's robot's localisation gains (the gains the robot localises with).
+  std::optional<ImpedanceGains> gains;
   // The robot's early stop (WorldModel::stop_force) is modelled in the prediction: a particle on
   // which the robot would have stopped more than one measurement period before the executed
   // motion ended contradicts that motion; its likelihood is multiplied by this, in (0, 1] (1: no

@@ -132,6 +132,10 @@ struct TrajectoryTiming {
 // wrong size leave the defaults.
 TrajectoryTiming timing_from_model(const mjModel& m, TrajectoryTiming base = {});
 
+// `base` with the robot's velocity and acceleration limits (RobotDescription::velocity_limits,
+// acceleration_limits; the Panda's are kPandaVelocityLimit, kPandaAccelerationLimit).
+TrajectoryTiming robot_timing(const RobotDescription& robot, TrajectoryTiming base = {});
+
 // The smallest T (s) with |u'_j(s)| / T <= velocity_scale * velocity_limit_j and
 // |u''_j(s)| / T^2 <= acceleration_scale * acceleration_limit_j for all s and joints j, before
 // rounding to dt and before min_duration. Zero for a motionless spline. Throws InputError for a

@@ -21,9 +21,13 @@ struct ImpedanceGains {
   std::array<double, kArmDof> damping{};    // Nm s/rad
 };
 
-// Stiff gains for localisation (close to Franka's joint-impedance example).
+// The robot's gains for localisation (RobotDescription::stiffness, damping; the Panda's: stiff,
+// close to Franka's joint-impedance example) and while grasping (grasp_stiffness, grasp_damping;
+// the Panda's: softer, as in the paper).
+ImpedanceGains localisation_gains(const RobotDescription& robot);
+ImpedanceGains grasp_gains(const RobotDescription& robot);
+// The Panda's (RobotDescription's defaults).
 ImpedanceGains localisation_gains();
-// Softer gains used while grasping, as in the paper.
 ImpedanceGains grasp_gains();
 
 // Writes the arm actuators' ctrl in `d` from the state in `d` (after mj_forward or mj_step's

@@ -13,6 +13,7 @@
 #include <mujoco/mujoco.h>
 
 #include "tbe/engine/core/joint_state.hpp"
+#include "tbe/engine/mujoco/robot_description.hpp"
 #include "tbe/engine/mujoco/scene_object.hpp"
 
 namespace tbe {
@@ -32,42 +33,50 @@ ModelPtr load_model_from_string(const std::string& xml, const std::string& name 
 // Throws SceneError if any real-valued array of the model holds a NaN or inf.
 void validate_finite(const mjModel& m, const std::string& name);
 
-// Indices into a model of the Panda and one object (names as in docs/design.md, "Scene
-// conventions"; the object as in "The object").
+// Indices into a model of the robot and one object: the robot by the names of its description
+// (robot_description.hpp; default the Panda, docs/design.md, "Scene conventions" and "The
+// robot"), the object as in "The object".
 struct PandaIndex {
-  std::array<int, kArmDof> arm_joint{};     // joint ids of joint1..joint7
-  std::array<int, kArmDof> arm_qpos{};      // qpos addresses of joint1..joint7
-  std::array<int, kArmDof> arm_dof{};       // dof addresses of joint1..joint7
-  std::array<int, kArmDof> arm_actuator{};  // actuator ids driving joint1..joint7
+  std::array<int, kArmDof> arm_joint{};     // joint ids of the arm joints, base to tip
+  std::array<int, kArmDof> arm_qpos{};      // their qpos addresses
+  std::array<int, kArmDof> arm_dof{};       // their dof addresses
+  std::array<int, kArmDof> arm_actuator{};  // the torque motors driving them
   std::array<double, kArmDof> q_min{};      // joint lower limits (rad)
   std::array<double, kArmDof> q_max{};      // joint upper limits (rad)
   std::array<double, kArmDof> tau_max{};    // actuator torque limits (Nm)
-  std::array<int, 2> finger_joint{};        // finger_joint1, finger_joint2
+  std::array<int, 2> finger_joint{};        // the two finger slides
   std::array<int, 2> finger_qpos{};
   std::array<int, 2> finger_dof{};
-  std::vector<int> finger_actuator;  // actuators driving the fingers (may be empty)
-  std::vector<int> robot_bodies;     // link0..link7, hand, fingers
+  std::vector<int> finger_actuator;  // the position servos driving them
+  // The robot's bodies: the base (the parent of the first arm joint's body) first, then every
+  // body below it, in body order (the Panda: link0..link7, hand, fingers).
+  std::vector<int> robot_bodies;
   std::vector<int> robot_geoms;      // every collision geom on the robot
-  std::vector<int> hand_side_geoms;  // geoms of link5, link6, link7, hand, fingers
-  int flange_site = -1;
+  std::vector<int> hand_side_geoms;  // collision geoms of the contact bodies, ascending
+  int flange_site = -1;              // a site named "flange", -1 if none (the Panda's)
   int tcp_site = -1;
-  int hand_body = -1;
-  SceneObject object;  // the object tbe localises and its support (scene_object.hpp)
-  int home_key = -1;   // keyframe named "home", -1 if none
+  int hand_body = -1;      // the body of the tcp site
+  SceneObject object;      // the object tbe localises and its support (scene_object.hpp)
+  int home_key = -1;       // the home keyframe, -1 if none
+  RobotDescription robot;  // the description the robot was read by (its limits and gains)
 };
 
-// Builds the index; throws SceneError naming the first required name that is missing, or what
-// read_scene_object finds wrong with the object.
+// Builds the index; throws InputError for a description validate() refuses, SceneError naming
+// the first name of `robot` that is missing or of the wrong kind (a joint that is not a hinge or a
+// slide, an actuator that is not a torque motor or a position servo on its joint, a site or a
+// contact body off the robot), or what read_scene_object finds wrong with the object.
 PandaIndex index_panda_scene(const mjModel& m, const std::string& name,
-                             const ObjectSelection& object = {});
+                             const ObjectSelection& object = {},
+                             const RobotDescription& robot = {});
 
-// A validated scene of the Panda and one object.
+// A validated scene of the robot and one object.
 struct PandaScene {
   ModelPtr model;
   PandaIndex index;
   std::filesystem::path path;
 
-  static PandaScene load(const std::filesystem::path& path, const ObjectSelection& object = {});
+  static PandaScene load(const std::filesystem::path& path, const ObjectSelection& object = {},
+                         const RobotDescription& robot = {});
 };
 
 // A copy of `scene` whose model steps at `timestep` seconds (same names and indices), e.g. the

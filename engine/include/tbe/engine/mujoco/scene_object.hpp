@@ -3,7 +3,7 @@
 // The object is the scene's one body on a free joint (ObjectSelection::body names it when there
 // are several). Its collision geoms (box, sphere, capsule, cylinder, ellipsoid, mesh: MuJoCo and
 // tbe collide a mesh through its convex hull) form a kernels::ObjectShape in the body frame. Its
-// nominal pose is the body's pose in the scene's `home` keyframe, else qpos0. Its support is the
+// nominal pose is the body's pose in the robot's home keyframe, else qpos0. Its support is the
 // plane geom it rests on at the nominal pose (ObjectSelection::support names it otherwise).
 // docs/design.md, "The object", has the conventions.
 #pragma once
@@ -60,7 +60,8 @@ struct SceneObject {
 };
 
 // Reads the object of a compiled scene. `base_body` is the robot's base (link0): the object's
-// nominal position must lie within kArmReach of it in the support plane. Throws SceneError
+// nominal position must lie within kArmReach of it in the support plane. `home_key` is the
+// keyframe of the nominal pose (-1: qpos0). Throws SceneError
 // ("SCENE: ...", one line) for: no body on a free joint; several without a selection; a selected
 // body that is missing or not on a free joint; an object with no collision geom, or with a plane
 // or height-field geom; a mesh of fewer than 4 points; a support that is missing, not a plane or
@@ -68,7 +69,7 @@ struct SceneObject {
 // kRestingTolerance from its support at the nominal pose; a body x axis that is vertical at the
 // nominal pose (its yaw would be undefined); an object beyond the arm's reach.
 SceneObject read_scene_object(const mjModel& m, const std::string& scene,
-                              const ObjectSelection& selection, int base_body);
+                              const ObjectSelection& selection, int base_body, int home_key);
 
 // The body-frame box that bounds every geom of `shape` (a mesh: its vertices): its centre and
 // half sizes, m. A single centred box: centre 0 and the box's half sizes, exactly.

@@ -106,15 +106,18 @@ struct RobotState {
 
 // ||F_ext||: norm of the force part of the wrench estimate (N).
 double external_force_norm(const RobotState& s);
-// ||tau_ext[joints 1-5]|| (Nm), the paper's contact statistic (Appendix E).
-double contact_torque_norm(const RobotState& s);
+// ||tau_ext[joints 1-K]|| (Nm), the paper's contact statistic (Appendix E): K = sensing_joints,
+// in [1, 7] (RobotDescription::sensing_joints; the Panda's 5).
+inline constexpr std::size_t kDefaultSensingJoints = 5;
+double contact_torque_norm(const RobotState& s, std::size_t sensing_joints = kDefaultSensingJoints);
 // Default contact threshold on contact_torque_norm (Nm). Chosen well above the simulated noise
 // floor (default sensor model: largest value in fast free motion about 0.17 Nm, mostly the
 // sensor bias; no false positive in 2700 cycles, see test_simulated_panda.cpp) and low enough
 // that a push of a few newtons on the hand is seen (with a lever of about 0.5 m).
 inline constexpr double kDefaultContactThreshold = 2.0;
-// The contact signal z = [contact_torque_norm(s) > threshold].
-bool contact_signal(const RobotState& s, double threshold = kDefaultContactThreshold);
+// The contact signal z = [contact_torque_norm(s, sensing_joints) > threshold].
+bool contact_signal(const RobotState& s, double threshold = kDefaultContactThreshold,
+                    std::size_t sensing_joints = kDefaultSensingJoints);
 // Whether every entry of v is finite.
 bool all_finite(const JointVector& v);
 // True if every field of the state is finite.
@@ -338,7 +341,8 @@ enum class ContactAggregation : std::uint8_t {
 
 struct ExecutionConfig {
   double measurement_period = 0.01;  // s; rounded to a whole number P >= 1 of cycles
-  double contact_threshold = kDefaultContactThreshold;  // Nm, on ||tau_ext[joints 1-5]||
+  double contact_threshold = kDefaultContactThreshold;  // Nm, on ||tau_ext[joints 1-K]||
+  std::size_t sensing_joints = kDefaultSensingJoints;   // K, in [1, 7]
   ContactAggregation aggregation = ContactAggregation::sample;
   double settle_time = 0.0;         // s, the last sample is held this long after the trajectory
   std::optional<JointGains> gains;  // sent with every set-point; unset: the backend's default
@@ -352,7 +356,7 @@ struct ExecutionResult {
   std::vector<double> t_meas;          // (n_meas) s since the motion start
   std::vector<std::size_t> step_meas;  // (n_meas) last trajectory sample reached
   std::vector<double> q_meas;          // (n_meas x 7) measured joint positions, rad
-  std::vector<double> contact_torque;  // (n_meas) ||tau_ext[joints 1-5]|| at the measurement, Nm
+  std::vector<double> contact_torque;  // (n_meas) ||tau_ext[joints 1-K]|| at the measurement, Nm
   std::vector<std::uint8_t> stale;     // (n_meas) 1 if the measurement state was a dropout
   RobotState start_state;              // state at the first cycle
   RobotState final_state;              // state after the last cycle

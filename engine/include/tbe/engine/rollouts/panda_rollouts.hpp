@@ -20,6 +20,7 @@
 #include <chrono>
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <vector>
 
@@ -120,7 +121,8 @@ struct PandaRolloutOptions {
   // Arm-only: skip MuJoCo's collision detection at steps where the robot is clear of the table
   // (see run_arm_only); false detects at every step. The two give bit-identical rollouts.
   bool skip_clear_collisions = true;
-  ImpedanceGains gains = localisation_gains();
+  // Unset: the scene's robot's localisation gains (localisation_gains(index.robot)).
+  std::optional<ImpedanceGains> gains;
   // Full physics, N: the robot's early stop. When the normal force between the robot and the box
   // exceeds this after a step, the robot is taken to stop and hold there, as the real one does
   // above its contact-force threshold: the rollout ends and its remaining samples (up to its

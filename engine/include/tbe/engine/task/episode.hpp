@@ -29,6 +29,9 @@ struct EpisodeConfig {
   // Which body of the scene is the object and which plane it rests on (empty: the scene's one
   // body on a free joint, the plane under it); PandaScene::load takes it.
   ObjectSelection object{};
+  // The robot by its names in the scene, its limits and gains (default: the Panda's);
+  // PandaScene::load takes it.
+  RobotDescription robot{};
   std::size_t particles = 100;  // N_p
   ScenarioConfig scenario{};    // where the prior's modes are and how the truth is drawn
   PriorModes prior{};           // without scenario modes: half the distance of the two modes

@@ -64,6 +64,8 @@ struct KnobSpec {
   std::size_t length = 0;                   // list
 };
 
+// A number as short as it reads back exactly ("0.004", "1e-06", "100000").
+std::string number_text(double v);
 // Why `v` is not a value of `spec` ("must be in (0, 0.01] s", ...), nothing if it is.
 std::optional<std::string> knob_problem(const KnobSpec& spec, const KnobValue& v);
 // The value as a YAML scalar or flow list ("0.004", "true", "lazy", "[0.03, 0.03, 0.3]"); a

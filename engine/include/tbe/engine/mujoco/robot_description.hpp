@@ -1,0 +1,52 @@
+// The robot a scene holds (issue 35), read from the scene by the names of a description: which
+// hinge joints and torque motors are the arm (base to tip), which slide joints and position servos
+// are the two-finger gripper, which site is the tool centre point, which bodies touch the object,
+// how many joints the contact signal reads, which keyframe is home, and the joint limits and
+// impedance gains the engine runs the arm with. The YAML config's `robot:` section; without it
+// (every member's default) the Franka Panda of scenes/panda.xml. docs/design.md, "The robot",
+// has the conventions.
+//
+// The arm's joint count is the description's (arm_joints.size()), checked at load; the engine's
+// storage is still kArmDof (7) wide, so an arm of another count is refused for now.
+#pragma once
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+namespace tbe {
+
+struct RobotDescription {
+  std::vector<std::string> arm_joints{"joint1", "joint2", "joint3", "joint4",
+                                      "joint5", "joint6", "joint7"};  // hinges, base to tip
+  std::vector<std::string> arm_actuators{"actuator1", "actuator2", "actuator3", "actuator4",
+                                         "actuator5", "actuator6", "actuator7"};  // torque motors
+  std::vector<std::string> finger_joints{"finger_joint1", "finger_joint2"};       // slides
+  std::vector<std::string> finger_actuators{"finger_actuator1", "finger_actuator2"};  // servos
+  std::string tcp_site = "tcp";  // the frame the inverse kinematics and the grasp place
+  // The bodies whose collision geoms the distance and the contact flag read.
+  std::vector<std::string> contact_bodies{"link5", "link6",       "link7",
+                                          "hand",  "left_finger", "right_finger"};
+  std::size_t sensing_joints = 5;  // the contact signal reads ||tau_ext|| of the first K joints
+  // The keyframe the robot and the object start at. A scene without a keyframe of this name
+  // starts at qpos0 when the name is the default "home" or empty; any other name must exist.
+  std::string home_keyframe = "home";
+  // Per arm joint: the Panda's datasheet limits and tbe's impedance gains.
+  std::vector<double> velocity_limits{2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61};  // rad/s
+  std::vector<double> acceleration_limits{15, 7.5, 10, 12.5, 15, 20, 20};             // rad/s^2
+  std::vector<double> stiffness{600, 600, 600, 600, 250, 150, 50};       // Nm/rad, localisation
+  std::vector<double> damping{50, 50, 50, 50, 30, 25, 15};               // Nm s/rad
+  std::vector<double> grasp_stiffness{300, 300, 300, 300, 125, 75, 25};  // Nm/rad, while grasping
+  std::vector<double> grasp_damping{35, 35, 35, 35, 21, 18, 11};         // Nm s/rad
+
+  [[nodiscard]] std::size_t joints() const { return arm_joints.size(); }
+  bool operator==(const RobotDescription&) const = default;
+};
+
+// Throws InputError ("key 'robot.KEY' ...", one line) for a description no model can satisfy:
+// an arm of other than 7 joints (6-joint arms are not supported yet), lists of the wrong length,
+// an empty or repeated name, sensing_joints outside [1, joints], a limit that is not a finite
+// positive number, a gain that is negative or not finite.
+void validate(const RobotDescription& r);
+
+}  // namespace tbe
