@@ -61,20 +61,12 @@ nlohmann::json object_json(const mjModel& m, const SceneObject& o) {
 
 // The robot as the log names it: its description (the config's robot: section, every key).
 nlohmann::json robot_json(const RobotDescription& r) {
-  return {{"arm_joints", r.arm_joints},
-          {"arm_actuators", r.arm_actuators},
-          {"finger_joints", r.finger_joints},
-          {"finger_actuators", r.finger_actuators},
-          {"tcp_site", r.tcp_site},
-          {"contact_bodies", r.contact_bodies},
-          {"sensing_joints", r.sensing_joints},
-          {"home_keyframe", r.home_keyframe},
-          {"velocity_limits", r.velocity_limits},
-          {"acceleration_limits", r.acceleration_limits},
-          {"stiffness", r.stiffness},
-          {"damping", r.damping},
-          {"grasp_stiffness", r.grasp_stiffness},
-          {"grasp_damping", r.grasp_damping}};
+  nlohmann::json j;
+  for (const auto& k : kRobotNamesKeys) j[k.key] = r.*k.field;
+  for (const auto& k : kRobotNameKeys) j[k.key] = r.*k.field;
+  j[kRobotSensingKey] = r.sensing_joints;
+  for (const auto& k : kRobotNumbersKeys) j[k.key] = r.*k.field;
+  return j;
 }
 
 }  // namespace

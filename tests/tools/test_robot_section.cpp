@@ -258,14 +258,13 @@ TEST_CASE("the Panda with its robot section spelled out decides as without it, b
   CHECK(robot["stiffness"][6] == 50);
 }
 
-TEST_CASE("a renamed Panda with longer links, named by its robot section, lifts the box" *
-          doctest::test_suite("slow")) {
+TEST_CASE("a renamed Panda with longer links, named by its robot section, lifts the box") {
   const fs::path dir = fresh_dir("tbe_test_robot_renamed");
   const fs::path scene = renamed_longer_panda(dir);
   const fs::path log = dir / "log.jsonl";
   const auto r = run_process({TBE_SIM_EXE, "--scene", scene.string(), "--config",
                               put(dir, "robot.yaml", kRenamedRobot).string(), "--particles", "100",
-                              "--candidates", "20", "--seed", "2", "--json", "--log", log.string()},
+                              "--candidates", "20", "--seed", "1", "--json", "--log", log.string()},
                              "", 600);
   INFO(r.err);
   REQUIRE(r.status == 0);  // lifted

@@ -310,26 +310,34 @@ void read_robot(const std::string& text, EpisodeConfig& c) {
     if (!v.IsScalar() && !v.IsNull()) bad(key, "must be a name of the scene");
     return v.IsNull() ? std::string() : v.Scalar();
   };
+  std::string keys;  // for the message on an unknown key
+  for (const auto& k : kRobotNamesKeys) keys += std::string(keys.empty() ? "" : ", ") + k.key;
+  for (const auto& k : kRobotNameKeys) keys += std::string(", ") + k.key;
+  keys += std::string(", ") + kRobotSensingKey;
+  for (const auto& k : kRobotNumbersKeys) keys += std::string(", ") + k.key;
   for (const auto& kv : n) {
     if (!kv.first.IsScalar()) throw InputError("key 'robot' must have plain names as keys");
-    const std::string key = "robot." + kv.first.Scalar();
+    const std::string sub = kv.first.Scalar();
+    const std::string key = "robot." + sub;
     if (!seen.insert(key).second) bad(key, "is given twice");
     const YAML::Node& v = kv.second;
-    if (key == "robot.arm_joints") {
-      r.arm_joints = names(key, v);
-    } else if (key == "robot.arm_actuators") {
-      r.arm_actuators = names(key, v);
-    } else if (key == "robot.finger_joints") {
-      r.finger_joints = names(key, v);
-    } else if (key == "robot.finger_actuators") {
-      r.finger_actuators = names(key, v);
-    } else if (key == "robot.contact_bodies") {
-      r.contact_bodies = names(key, v);
-    } else if (key == "robot.tcp_site") {
-      r.tcp_site = name(key, v);
-    } else if (key == "robot.home_keyframe") {
-      r.home_keyframe = name(key, v);
-    } else if (key == "robot.sensing_joints") {
+    bool known = false;
+    for (const auto& k : kRobotNamesKeys) {
+      if (sub != k.key) continue;
+      r.*k.field = names(key, v);
+      known = true;
+    }
+    for (const auto& k : kRobotNameKeys) {
+      if (sub != k.key) continue;
+      r.*k.field = name(key, v);
+      known = true;
+    }
+    for (const auto& k : kRobotNumbersKeys) {
+      if (sub != k.key) continue;
+      r.*k.field = numbers(key, v);
+      known = true;
+    }
+    if (sub == kRobotSensingKey) {
       double k = 0;
       try {
         k = v.IsScalar() && v.Tag() != "!" ? v.as<double>() : -1;
@@ -338,53 +346,27 @@ void read_robot(const std::string& text, EpisodeConfig& c) {
       }
       if (!(k >= 1 && k <= 1000) || k != std::floor(k)) bad(key, "must be a whole number >= 1");
       r.sensing_joints = static_cast<std::size_t>(k);
-    } else if (key == "robot.velocity_limits") {
-      r.velocity_limits = numbers(key, v);
-    } else if (key == "robot.acceleration_limits") {
-      r.acceleration_limits = numbers(key, v);
-    } else if (key == "robot.stiffness") {
-      r.stiffness = numbers(key, v);
-    } else if (key == "robot.damping") {
-      r.damping = numbers(key, v);
-    } else if (key == "robot.grasp_stiffness") {
-      r.grasp_stiffness = numbers(key, v);
-    } else if (key == "robot.grasp_damping") {
-      r.grasp_damping = numbers(key, v);
-    } else {
-      bad(key,
-          "is not a robot key (arm_joints, arm_actuators, finger_joints, finger_actuators, "
-          "tcp_site, contact_bodies, sensing_joints, home_keyframe, velocity_limits, "
-          "acceleration_limits, stiffness, damping, grasp_stiffness, grasp_damping)");
+      known = true;
     }
+    if (!known) bad(key, "is not a robot key (" + keys + ")");
   }
   validate(r);
   c.robot = r;
 }
 
-// Every key of the description, in the order of robot_description.hpp.
+// Every key of the description, in the order of its key tables (robot_description.hpp).
 std::string robot_text(const RobotDescription& r) {
-  // Numbers as short as they read back exactly (yaml-cpp writes 2.1749999999999998).
-  const auto numbers = [](const std::vector<double>& v) {
-    std::vector<std::string> out;
-    for (double x : v) out.push_back(number_text(x));
-    return out;
-  };
   YAML::Emitter out;
   out << YAML::Flow << YAML::BeginMap;
-  out << YAML::Key << "arm_joints" << YAML::Value << r.arm_joints;
-  out << YAML::Key << "arm_actuators" << YAML::Value << r.arm_actuators;
-  out << YAML::Key << "finger_joints" << YAML::Value << r.finger_joints;
-  out << YAML::Key << "finger_actuators" << YAML::Value << r.finger_actuators;
-  out << YAML::Key << "tcp_site" << YAML::Value << r.tcp_site;
-  out << YAML::Key << "contact_bodies" << YAML::Value << r.contact_bodies;
-  out << YAML::Key << "sensing_joints" << YAML::Value << r.sensing_joints;
-  out << YAML::Key << "home_keyframe" << YAML::Value << r.home_keyframe;
-  out << YAML::Key << "velocity_limits" << YAML::Value << numbers(r.velocity_limits);
-  out << YAML::Key << "acceleration_limits" << YAML::Value << numbers(r.acceleration_limits);
-  out << YAML::Key << "stiffness" << YAML::Value << numbers(r.stiffness);
-  out << YAML::Key << "damping" << YAML::Value << numbers(r.damping);
-  out << YAML::Key << "grasp_stiffness" << YAML::Value << numbers(r.grasp_stiffness);
-  out << YAML::Key << "grasp_damping" << YAML::Value << numbers(r.grasp_damping);
+  for (const auto& k : kRobotNamesKeys) out << YAML::Key << k.key << YAML::Value << r.*k.field;
+  for (const auto& k : kRobotNameKeys) out << YAML::Key << k.key << YAML::Value << r.*k.field;
+  out << YAML::Key << kRobotSensingKey << YAML::Value << r.sensing_joints;
+  for (const auto& k : kRobotNumbersKeys) {
+    // Numbers as short as they read back exactly (yaml-cpp writes 2.1749999999999998).
+    std::vector<std::string> v;
+    for (double x : r.*k.field) v.push_back(number_text(x));
+    out << YAML::Key << k.key << YAML::Value << v;
+  }
   out << YAML::EndMap;
   return out.c_str();
 }

@@ -43,6 +43,37 @@ struct RobotDescription {
   bool operator==(const RobotDescription&) const = default;
 };
 
+// The description's keys by kind, in the section's order: the YAML reader and writer and the
+// episode log walk these.
+struct RobotNamesKey {
+  const char* key;
+  std::vector<std::string> RobotDescription::*field;
+};
+struct RobotNameKey {
+  const char* key;
+  std::string RobotDescription::*field;
+};
+struct RobotNumbersKey {
+  const char* key;
+  std::vector<double> RobotDescription::*field;
+};
+inline constexpr RobotNamesKey kRobotNamesKeys[] = {
+    {"arm_joints", &RobotDescription::arm_joints},
+    {"arm_actuators", &RobotDescription::arm_actuators},
+    {"finger_joints", &RobotDescription::finger_joints},
+    {"finger_actuators", &RobotDescription::finger_actuators},
+    {"contact_bodies", &RobotDescription::contact_bodies}};
+inline constexpr RobotNameKey kRobotNameKeys[] = {
+    {"tcp_site", &RobotDescription::tcp_site}, {"home_keyframe", &RobotDescription::home_keyframe}};
+inline constexpr const char* kRobotSensingKey = "sensing_joints";
+inline constexpr RobotNumbersKey kRobotNumbersKeys[] = {
+    {"velocity_limits", &RobotDescription::velocity_limits},
+    {"acceleration_limits", &RobotDescription::acceleration_limits},
+    {"stiffness", &RobotDescription::stiffness},
+    {"damping", &RobotDescription::damping},
+    {"grasp_stiffness", &RobotDescription::grasp_stiffness},
+    {"grasp_damping", &RobotDescription::grasp_damping}};
+
 // Throws InputError ("key 'robot.KEY' ...", one line) for a description no model can satisfy:
 // an arm of other than 7 joints (6-joint arms are not supported yet), lists of the wrong length,
 // an empty or repeated name, sensing_joints outside [1, joints], a limit that is not a finite
