@@ -36,6 +36,7 @@ set(TBE_ENGINE_SOURCES
     src/robot/robot_interface.cpp
     src/task/config.cpp
     src/task/knobs.cpp
+    src/task/robot_section.cpp
     src/task/episode.cpp
     src/task/grasp.cpp
     src/task/scenario.cpp)

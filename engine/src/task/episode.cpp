@@ -227,6 +227,11 @@ EpisodeResult run_episode(const PandaScene& scene, ControlLoop& robot, const Pos
                           const SuccessJudge& judge, const IterationCallback& on_iteration) {
   validate(cfg);
   validate(true_pose, "run_episode: true_pose");
+  if (!(cfg.robot == scene.index.robot)) {
+    throw InputError(
+        "run_episode: the config's robot section differs from the scene's robot (load the scene "
+        "with it: PandaScene::load(path, object, robot))");
+  }
   const kernels::ObjectShape& object = *scene.index.object.shape;
   check_graspable(object, scene.index.object.nominal, cfg.grasp);  // skipped for grasp: none
   const bool grasping = cfg.grasp.mode != GraspMode::none;

@@ -103,6 +103,18 @@ TEST_CASE("episode: a robot that stops (missed cycles) ends it with a typed erro
       InputError);
 }
 
+TEST_CASE("episode: a config naming another robot than the scene's is refused") {
+  SimulatedEpisodeConfig c = small_episode();
+  c.episode.robot.stiffness[0] = 601;  // the scene was loaded with the Panda's 600
+  try {
+    run_simulated_episode(panda_scene(), c, random_true_pose(panda_scene(), c.episode, Rng(4)),
+                          Rng(4), 2);
+    FAIL("no error");
+  } catch (const InputError& e) {
+    CHECK(std::string(e.what()).find("differs from the scene's robot") != std::string::npos);
+  }
+}
+
 TEST_CASE("episode: the grasp on the true pose lifts the box from a hand far to the side") {
   // Where seed 1 of the main job grasped from after a push: the hand 18 cm to the side of the
   // box, 15 cm up. A single spline through the pre-grasp and grasp points overshot sideways

@@ -117,6 +117,7 @@ GraspOutcome execute_grasp(const PandaScene& model, ControlLoop& robot, const Po
                            const EpisodeConfig& cfg, const Rng& rng, mjData& d);
 
 // Runs one episode on `robot` (already reset with the box at `true_pose` and the arm at rest).
+// The scene must have been loaded with cfg.robot (InputError otherwise).
 // `scene` is the world as the planner knows it (names, box size); the planner and the filter
 // run on a copy stepping at cfg.planning_dt, in a rollout pool of `threads` threads (0: all
 // cores). The prior is cfg.scenario's (scenario_prior) where it is fixed in the world; placed
