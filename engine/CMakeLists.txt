@@ -18,6 +18,7 @@ set(TBE_ENGINE_SOURCES
     src/mujoco/data.cpp
     src/mujoco/guard.cpp
     src/mujoco/impedance.cpp
+    src/mujoco/robot_description.cpp
     src/mujoco/scene.cpp
     src/mujoco/scene_object.cpp
     src/mujoco/table_clearance.cpp
@@ -35,6 +36,7 @@ set(TBE_ENGINE_SOURCES
     src/robot/robot_interface.cpp
     src/task/config.cpp
     src/task/knobs.cpp
+    src/task/robot_section.cpp
     src/task/episode.cpp
     src/task/grasp.cpp
     src/task/scenario.cpp)

@@ -59,6 +59,16 @@ nlohmann::json object_json(const mjModel& m, const SceneObject& o) {
       {"body", o.body_name}, {"geoms", geoms}, {"support", o.support_name}, {"footprint", outline}};
 }
 
+// The robot as the log names it: its description (the config's robot: section, every key).
+nlohmann::json robot_json(const RobotDescription& r) {
+  nlohmann::json j;
+  for (const auto& k : kRobotNamesKeys) j[k.key] = r.*k.field;
+  for (const auto& k : kRobotNameKeys) j[k.key] = r.*k.field;
+  j[kRobotSensingKey] = r.sensing_joints;
+  for (const auto& k : kRobotNumbersKeys) j[k.key] = r.*k.field;
+  return j;
+}
+
 }  // namespace
 
 EpisodeLog::EpisodeLog(const PandaScene& scene, const Pose& truth, const EpisodeConfig& cfg)
@@ -71,7 +81,8 @@ EpisodeLog::EpisodeLog(const PandaScene& scene, const Pose& truth, const Episode
           {{"file",
             std::filesystem::weakly_canonical(std::filesystem::absolute(scene.path)).string()},
            {"fingerprint", scene_fingerprint(*scene.model)},
-           {"object", object_json(*scene.model, scene.index.object)}}),
+           {"object", object_json(*scene.model, scene.index.object)},
+           {"robot", robot_json(scene.index.robot)}}),
       d_(make_data(*scene.model, "EpisodeLog")) {
   trace_.every_cycles = 20;  // 50 Hz
 }

@@ -10,6 +10,8 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include "task/robot_section.hpp"
+
 namespace tbe {
 namespace {
 
@@ -296,6 +298,7 @@ KnobTable<E> make_episode_knobs() {
                 "joint) and the plane it rests on (default: the one under it)"},
                [](const E& c) { return KnobValue(object_text(c.object)); },
                [](E& c, const KnobValue& v) { read_object(std::get<std::string>(v), c); }});
+  t.push_back(robot_knob());  // the robot (task/robot_section.hpp)
   t.push_back(count_knob<E>(
       "particles", "", closed(1, 100000), "N_p, particles of the belief",
       [](auto& c) -> auto& { return c.particles; }));

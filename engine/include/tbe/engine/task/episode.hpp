@@ -29,6 +29,9 @@ struct EpisodeConfig {
   // Which body of the scene is the object and which plane it rests on (empty: the scene's one
   // body on a free joint, the plane under it); PandaScene::load takes it.
   ObjectSelection object{};
+  // The robot by its names in the scene, its limits and gains (default: the Panda's);
+  // PandaScene::load takes it.
+  RobotDescription robot{};
   std::size_t particles = 100;  // N_p
   ScenarioConfig scenario{};    // where the prior's modes are and how the truth is drawn
   PriorModes prior{};           // without scenario modes: half the distance of the two modes
@@ -114,6 +117,7 @@ GraspOutcome execute_grasp(const PandaScene& model, ControlLoop& robot, const Po
                            const EpisodeConfig& cfg, const Rng& rng, mjData& d);
 
 // Runs one episode on `robot` (already reset with the box at `true_pose` and the arm at rest).
+// The scene must have been loaded with cfg.robot (InputError otherwise).
 // `scene` is the world as the planner knows it (names, box size); the planner and the filter
 // run on a copy stepping at cfg.planning_dt, in a rollout pool of `threads` threads (0: all
 // cores). The prior is cfg.scenario's (scenario_prior) where it is fixed in the world; placed
