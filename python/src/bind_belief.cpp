@@ -184,14 +184,15 @@ Each assignment is checked (tbe.InputError naming the field): finite, |q| <= 2 p
           [](const py::object& path, const py::object& config) {
             const std::filesystem::path p =
                 path.is_none() ? default_scene_dir() / "panda_box.xml" : path_arg(path);
-            const ObjectSelection object = object_selection_of(config);
-            return without_gil([&] { return PandaScene::load(p, object); });
+            const EpisodeConfig ep = episode_config_of(config);
+            return without_gil([&] { return PandaScene::load(p, ep.object, ep.robot); });
           },
           py::arg("path") = py::none(), py::arg("config") = py::none(),
           "Loads `path` (str, bytes or os.PathLike; default: the shipped scenes/panda_box.xml). "
           "config (a tbe.Config or a dict of YAML keys): its `object: {body, support}` names the "
           "object and its support, as tbe_sim --config does (default: the scene's one body on a "
-          "free joint, the plane under it); a name the scene lacks is a tbe.SceneError.")
+          "free joint, the plane under it), and its `robot:` section the arm by its names "
+          "(default: the Panda's); a name the scene lacks is a tbe.SceneError.")
       .def(
           "with_timestep", [](const PandaScene& s, double dt) { return with_timestep(s, dt); },
           py::arg("dt"), "A copy whose model steps at dt seconds (0 < dt <= 0.02).")

@@ -151,9 +151,9 @@ GraspConfig grasp_config(const py::object& config) {
 
 }  // namespace
 
-ObjectSelection object_selection_of(const py::object& config) {
+EpisodeConfig episode_config_of(const py::object& config) {
   if (config.is_none()) return {};
-  return config_of(config, py::kwargs()).episode.object;
+  return config_of(config, py::kwargs()).episode;
 }
 
 void bind_planning(py::module_& m) {

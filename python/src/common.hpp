@@ -12,6 +12,7 @@
 #include <string>
 
 #include "tbe/engine/core/belief.hpp"
+#include "tbe/engine/task/episode.hpp"
 
 namespace tbe {
 struct ObjectSelection;
@@ -56,10 +57,10 @@ int threads_arg(const py::handle& threads);
 // silently). Anything else is os.fsencode's TypeError.
 std::filesystem::path path_arg(const py::handle& path);
 
-// The object section (`object: {body, support}`) of a `config` argument: None, a tbe.Config or a
-// dict of YAML keys, read as tbe.Config reads it (bind_planning.cpp); a bad key or value is a
-// tbe.InputError naming it.
-ObjectSelection object_selection_of(const py::object& config);
+// The episode keys (the `object:` and `robot:` sections among them) of a `config` argument:
+// None, a tbe.Config or a dict of YAML keys, read as tbe.Config reads it (bind_planning.cpp); a
+// bad key or value is a tbe.InputError naming it.
+EpisodeConfig episode_config_of(const py::object& config);
 
 // Runs `f` with the GIL released.
 template <class F>

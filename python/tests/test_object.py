@@ -173,3 +173,17 @@ def test_a_bad_object_selection_is_an_error(tmp_path):
     with pytest.raises(tbe.InputError, match="is not the scene's"):
         tbe.run_simulated_episode(can, {"object": {"body": "block"}}, particles=4, candidates=1,
                                   max_iterations=0)
+
+
+def test_the_robot_is_chosen_by_the_config():
+    # The Panda's own names spelled out load the scene the default loads.
+    panda = [f"joint{i}" for i in range(1, 8)]
+    s = tbe.PandaScene.load(config={"robot": {"arm_joints": panda}})
+    assert s.home_state().q == tbe.PandaScene.load().home_state().q
+    # A name the scene lacks is a SceneError naming it; a list of the wrong length an InputError.
+    with pytest.raises(tbe.SceneError, match="jointX"):
+        tbe.PandaScene.load(config={"robot": {"arm_joints": panda[:6] + ["jointX"]}})
+    with pytest.raises(tbe.SceneError, match="nohand"):
+        tbe.PandaScene.load(config=tbe.Config(robot={"contact_bodies": ["link7", "nohand"]}))
+    with pytest.raises(tbe.InputError, match="robot"):
+        tbe.PandaScene.load(config={"robot": {"velocity_limits": [1.0, 2.0]}})

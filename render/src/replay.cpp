@@ -258,6 +258,11 @@ EpisodeReplay read_episode_log(const std::filesystem::path& log) {
         }
         out.object = {body.get<std::string>(), support.get<std::string>()};
       }
+      // The robot it ran (logs since issue 35), read back by the config's own section reader.
+      if (scene.contains("robot")) {
+        if (!scene.at("robot").is_object()) rd.fail(at("scene"), "robot must be a JSON object");
+        out.robot_json = scene.at("robot").dump();
+      }
       out.box_half_size = {half[0], half[1], half[2]};
       before = rd.belief(f("initial_belief"), at("initial_belief"));
     } else if (file.get<std::string>() != out.scene_file.string() ||

@@ -81,6 +81,19 @@ TEST_CASE("render: a bad log, a log of another scene or an unwritable --out is a
       moved += j.dump() + "\n";
     }
   }
+  // The log's robot, one joint renamed to one the scene lacks: render loads the scene with the
+  // robot the episode ran, so it is refused (a render that ignored scene.robot would run).
+  std::string renamed_robot;
+  {
+    std::istringstream lines(text);
+    std::string line;
+    while (std::getline(lines, line)) {
+      auto j = nlohmann::json::parse(line);
+      REQUIRE(j["scene"].contains("robot"));
+      j["scene"]["robot"]["arm_joints"][6] = "no_such_joint";
+      renamed_robot += j.dump() + "\n";
+    }
+  }
   nlohmann::json without = first_line;
   without.erase("replay");
   nlohmann::json bad_row = first_line;
@@ -101,6 +114,7 @@ TEST_CASE("render: a bad log, a log of another scene or an unwritable --out is a
       {{write("no_replay.jsonl", without.dump() + "\n"), "--out", out.string()}, "replay"},
       {{write("bad_row.jsonl", bad_row.dump() + "\n"), "--out", out.string()}, "17 numbers"},
       {{write("moved.jsonl", moved), "--out", out.string()}, "ran in scene"},
+      {{write("robot.jsonl", renamed_robot), "--out", out.string()}, "no_such_joint"},
       {{log.string(), "--scene", other_scene, "--out", out.string()}, "ran in scene"},
       {{log.string(), "--scene", (dir / "none.xml").string(), "--out", out.string()}, "none.xml"},
       {{log.string(), "--out", (dir / "a_file" / "sub").string()}, ""},

@@ -16,6 +16,7 @@
 #include "errors.hpp"
 #include "output_files.hpp"
 #include "tbe/engine/mujoco/scene.hpp"
+#include "tbe/engine/task/config.hpp"
 #include "tbe/render/replay.hpp"
 #ifdef TBE_HAVE_RENDER
 #include "tbe/render/episode_render.hpp"
@@ -128,7 +129,13 @@ void run_render(const RenderCommandOptions& o) {
   const render::EpisodeReplay replay = render::read_episode_log(o.log);
   const fs::path scene_path = o.scene.empty() ? replay.scene_file : fs::path(o.scene);
   note_input(scene_path);
-  const PandaScene scene = PandaScene::load(scene_path, replay.object);
+  // The log's robot through the config's `robot:` reader (JSON is YAML): a bad one is the
+  // reader's one-line error, naming the log.
+  const RobotDescription robot =
+      replay.robot_json.empty()
+          ? RobotDescription{}
+          : parse_episode_config("robot: " + replay.robot_json, o.log + " scene.robot").robot;
+  const PandaScene scene = PandaScene::load(scene_path, replay.object, robot);
   render::check_same_scene(replay, scene, o.log);
   // Every check of the log before any output: a log too long for --fps writes nothing.
   (void)render::plan_pictures(replay, o.fps);

@@ -58,6 +58,9 @@ struct EpisodeReplay {
   // The object the episode localised, by name (the log's scene.object; empty in an older log):
   // PandaScene::load(scene_file, object) finds it again.
   ObjectSelection object;
+  // The robot the episode ran (the log's scene.robot as JSON text, every key of the config's
+  // `robot:` section; empty in an older log, which ran the Panda by its own names).
+  std::string robot_json;
   std::size_t iterations = 0;
   std::vector<ReplaySegment> segments;  // the iterations in order, then the grasp
 };
