@@ -74,3 +74,12 @@ TEST_CASE("plan --config: the planner's keys from the file, the flags given win"
   }
   std::filesystem::remove(path);
 }
+
+TEST_CASE("tests: each run has a temporary directory of its own, empty at the start") {
+  // tests/doctest_main.cpp points TMPDIR at a fresh directory, so the fixed names the tests use
+  // under temp_directory_path() cannot meet another process's files.
+  const std::filesystem::path tmp = std::filesystem::temp_directory_path();
+  CHECK(tmp.filename().string().rfind("tbe_tests.", 0) == 0);
+  CHECK(std::filesystem::is_directory(tmp));
+  CHECK(std::filesystem::is_empty(tmp));
+}
