@@ -319,7 +319,8 @@ CLI::App* add_kernel_commands(CLI::App& app) {
   kernel
       ->add_subcommand("likelihood",
                        "P(z=1 | d) of {\"distance\": [...], \"model\": \"smooth\" or \"binary\", "
-                       "optional \"alpha_tp\", \"alpha_fp\", \"gamma\"} (Eq. 21, m and 1/m)")
+                       "optional \"alpha_tp\", \"alpha_fp\", \"gamma\"} (Eq. 21, m and 1/m; "
+                       "by default the paper's 0.5, 0.1 and 1000, not the episode's rates)")
       ->callback([] { run_kernel_likelihood(std::cin, std::cout); });
   return kernel;
 }

@@ -52,7 +52,7 @@ struct ReadingFactor {
 
 struct MeasurementConfig {
   kernels::ContactModel model = kernels::ContactModel::smooth;
-  kernels::ContactModelParams params{};  // alpha_tp 0.5, alpha_fp 0.1, gamma 1000 /m
+  kernels::ContactModelParams params{};  // the paper's; ParticleFilter takes the WorldModel's
   std::size_t period_steps = 10;         // physics steps between measurements (10 ms at 1 kHz)
   ReadingGrouping grouping = ReadingGrouping::runs;
 };

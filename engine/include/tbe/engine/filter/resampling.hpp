@@ -104,10 +104,10 @@ struct ResampleConfig {
   // ParticleFilter only (the pieces above take their arguments explicitly):
   // Share of the particles the contact-aware strategy replaces at least (lowest weight first)
   // after a motion that ends in a contact, whether or not a weight is below the floor; such a
-  // contact then always triggers resampling. 0: the paper's floor rule alone. A contact carries
-  // only alpha_tp / alpha_fp = 5 times more likelihood near the hand than far from it, so on a
-  // particle set with none near the contact no weight falls below the floor, and the set would
-  // never move onto the contact (particle starvation, Appendix C).
+  // contact then always triggers resampling. 0: the paper's floor rule alone. At the paper's
+  // rates a contact carries only alpha_tp / alpha_fp = 5 times more likelihood near the hand than
+  // far from it, so on a particle set with none near the contact no weight falls below the floor,
+  // and the set would never move onto the contact (particle starvation, Appendix C).
   double contact_replace_share = 0.5;
   // Score the contact-aware candidates against every measurement of the motion (distances along
   // the arm-only rollout, where the box rests: exact up to the first touch; the last measurement
