@@ -114,19 +114,7 @@ void bind_episode(py::module_& m) {
       [](const PandaScene& scene, const SimulatedEpisodeConfig& cfg, std::uint64_t seed,
          int episode, const py::object& threads, const py::object& record) {
         const int n = threads_arg(threads);
-        validate(cfg.episode);
-        // The scene was loaded with its own object selection (PandaScene.load(path, config)):
-        // a config naming another body or support would be silently ignored.
-        const SceneObject& obj = scene.index.object;
-        const ObjectSelection& sel = cfg.episode.object;
-        if ((!sel.body.empty() && sel.body != obj.body_name) ||
-            (!sel.support.empty() && sel.support != obj.support_name)) {
-          const auto name = [](const std::string& s) { return s.empty() ? std::string("-") : s; };
-          throw InputError("run_simulated_episode: config object {body: " + name(sel.body) +
-                           ", support: " + name(sel.support) + "} is not the scene's (" +
-                           name(obj.body_name) + ", " + name(obj.support_name) +
-                           "): load the scene with PandaScene.load(path, config=config)");
-        }
+        validate(cfg.episode);  // run_episode refuses an object or robot the scene lacks
         const Rng rng =
             episode >= 0 ? Rng(seed).split(static_cast<std::uint64_t>(episode)) : Rng(seed);
         const Pose truth = random_true_pose(scene, cfg.episode, rng);

@@ -411,8 +411,8 @@ ExecutionResult execute_trajectory(ControlLoop& loop, const JointTrajectory& tra
     period_any = false;
   };
   auto signal = [&](const RobotState& s) {
-    return std::isfinite(contact_torque_norm(s, cfg.sensing_joints)) &&
-           contact_signal(s, cfg.contact_threshold, cfg.sensing_joints);
+    const double norm = contact_torque_norm(s, cfg.sensing_joints);
+    return std::isfinite(norm) && norm > cfg.contact_threshold;  // contact_signal's test
   };
   auto take = [&](const RobotState& s, std::uint64_t c, bool on_grid) {
     const bool zs = signal(s);

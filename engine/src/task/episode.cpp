@@ -227,6 +227,17 @@ EpisodeResult run_episode(const PandaScene& scene, ControlLoop& robot, const Pos
                           const SuccessJudge& judge, const IterationCallback& on_iteration) {
   validate(cfg);
   validate(true_pose, "run_episode: true_pose");
+  // The scene was loaded with its object and robot: a config naming others would be silently
+  // ignored, so it is refused (an empty object name is the scene's own choice).
+  const SceneObject& obj = scene.index.object;
+  if ((!cfg.object.body.empty() && cfg.object.body != obj.body_name) ||
+      (!cfg.object.support.empty() && cfg.object.support != obj.support_name)) {
+    const auto name = [](const std::string& s) { return s.empty() ? std::string("-") : s; };
+    throw InputError("run_episode: config object {body: " + name(cfg.object.body) +
+                     ", support: " + name(cfg.object.support) + "} is not the scene's (" +
+                     name(obj.body_name) + ", " + name(obj.support_name) +
+                     "): load the scene with it (PandaScene::load(path, object, robot))");
+  }
   if (!(cfg.robot == scene.index.robot)) {
     throw InputError(
         "run_episode: the config's robot section differs from the scene's robot (load the scene "

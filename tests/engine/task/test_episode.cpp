@@ -115,6 +115,27 @@ TEST_CASE("episode: a config naming another robot than the scene's is refused") 
   }
 }
 
+TEST_CASE("episode: a config naming another object than the scene's is refused") {
+  for (const ObjectSelection& other : {ObjectSelection{"cup", ""}, ObjectSelection{"", "floor"}}) {
+    SimulatedEpisodeConfig c = small_episode();
+    c.episode.object = other;  // the scene was loaded for its box on its table
+    CAPTURE(other.body);
+    try {
+      run_simulated_episode(panda_scene(), c, random_true_pose(panda_scene(), c.episode, Rng(4)),
+                            Rng(4), 2);
+      FAIL("no error");
+    } catch (const InputError& e) {
+      CHECK(std::string(e.what()).find("is not the scene's") != std::string::npos);
+    }
+  }
+  // The scene's own names are accepted (an empty name is the scene's choice).
+  SimulatedEpisodeConfig c = small_episode();
+  c.episode.object = panda_scene().index.object.selection();
+  c.episode.max_iterations = 0;
+  CHECK_NOTHROW(run_simulated_episode(
+      panda_scene(), c, random_true_pose(panda_scene(), c.episode, Rng(4)), Rng(4), 2));
+}
+
 TEST_CASE("episode: the grasp on the true pose lifts the box from a hand far to the side") {
   // Where seed 1 of the main job grasped from after a push: the hand 18 cm to the side of the
   // box, 15 cm up. A single spline through the pre-grasp and grasp points overshot sideways
