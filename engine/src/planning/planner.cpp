@@ -417,6 +417,7 @@ void Planner::plan(const Belief& b, const JointState& robot, const Rng& rng, Pla
   std::iota(res.ranking.begin(), res.ranking.end(), 0);
 
   res.screened_out.clear();
+  res.refine_bound.clear();
   if (cfg_.method == SelectionMethod::uninformed) {
     Rng pick = rng.split(RngPurpose::uninformed_choice);
     res.chosen = static_cast<std::size_t>(pick.below(C));

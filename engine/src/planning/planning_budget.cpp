@@ -34,6 +34,24 @@ void hold_touches(PredictedBelief& p) {
   std::fill(p.moved.begin(), p.moved.end(), std::uint8_t{0});
 }
 
+// Orders candidates [first, last) to refine: by the screen's best gain less `rho` steps of gain
+// per step of their refine bound, best first; equal keys by the smaller bound (more refined per
+// step), then by index.
+void order_to_refine(std::vector<std::size_t>::iterator first,
+                     std::vector<std::size_t>::iterator last,
+                     const std::vector<double>& screen_gain, const std::vector<std::size_t>& bound,
+                     double rho) {
+  const auto key = [&](std::size_t c) {
+    return screen_gain[c] - rho * static_cast<double>(bound[c]);
+  };
+  std::sort(first, last, [&](std::size_t a, std::size_t c) {
+    const double ka = key(a), kc = key(c);
+    if (ka > kc) return true;
+    if (kc > ka) return false;
+    return bound[a] < bound[c] || (bound[a] == bound[c] && a < c);
+  });
+}
+
 }  // namespace
 
 std::string_view to_string(PlanEnd e) noexcept {
@@ -113,7 +131,7 @@ void Planner::plan_budgeted(const Belief& b, const JointState& robot,
                      : clock::time_point::max();
   refine_budgeted(b, deadline, res);
 
-  // The refined by their gains, the screened by the screen's, then the unranked.
+  // The refined by their gains, the screened in the refinement's order, then the unranked.
   res.ranking.clear();
   for (const std::size_t c : budget_order_) {
     if (refined_[c]) res.ranking.push_back(c);
@@ -128,6 +146,7 @@ void Planner::plan_budgeted(const Belief& b, const JointState& robot,
   }
   res.screened_out.assign(C, 1);
   for (std::size_t c = 0; c < screened; ++c) res.screened_out[c] = refined_[c] ? 0 : 1;
+  res.refine_bound.resize(C, 0);  // the unranked: 0
   res.budget.unranked = C - screened;
   res.budget.screened = screened - res.budget.refined;
   if (res.budget.unranked > 0 && !res.budget.cut()) res.budget.end = PlanEnd::steps;
@@ -144,8 +163,18 @@ void Planner::screen_budgeted(const Belief& b, PlanResult& res) {
   all_.resize(C);
   std::iota(all_.begin(), all_.end(), 0);
   gains_of(b, screen_pred_, all_, res);
+  screen_gain_.resize(C);
+  res.refine_bound.assign(C, 0);
+  for (std::size_t c = 0; c < C; ++c) {
+    screen_gain_[c] = res.gains[c].best_gain;
+    if (!arm_.status[c].valid()) continue;
+    lazy_.clear();
+    lazy_.add_found(c, *traj_[c], arm_specs_[c].end_at, b);
+    for (const PandaRolloutSpec& sp : lazy_.specs())
+      res.refine_bound[c] += sp.end_at - sp.start_step;
+  }
   budget_order_.assign(all_.begin(), all_.end());
-  detail::rank_by_gain(res.gains, budget_order_.begin(), budget_order_.end());
+  order_to_refine(budget_order_.begin(), budget_order_.end(), screen_gain_, res.refine_bound, 0.0);
 }
 
 void Planner::refine_budgeted(const Belief& b, RolloutCut::clock::time_point deadline,
@@ -158,7 +187,17 @@ void Planner::refine_budgeted(const Belief& b, RolloutCut::clock::time_point dea
   refined_.assign(traj_.size(), 0);
   res.budget.end = PlanEnd::complete;
   const bool timed = deadline != clock::time_point::max();
-  for (const std::size_t c : budget_order_) {
+  // The screen's error on the refined candidates (screen less exact best gain) and their bounds.
+  double error = 0, bound = 0;
+  for (std::size_t at = 0; at < budget_order_.size(); ++at) {
+    if (at > 0) {
+      // The screen misses what the pushes do after a touch, which is what the full rollouts
+      // step: the rest go by the screen less its error per bound step so far.
+      const double rho = bound > 0 ? error / bound : 0.0;
+      order_to_refine(budget_order_.begin() + static_cast<long>(at), budget_order_.end(),
+                      screen_gain_, res.refine_bound, rho);
+    }
+    const std::size_t c = budget_order_[at];
     if (timed && clock::now() >= deadline) {
       res.budget.end = PlanEnd::seconds;
       break;
@@ -198,6 +237,11 @@ void Planner::refine_budgeted(const Belief& b, RolloutCut::clock::time_point dea
     ++res.budget.refined;
     gains_of(b, std::span<const PredictedBelief>(&pred_[c], 1), std::span<const std::size_t>(&c, 1),
              res);
+    const double d = screen_gain_[c] - res.gains[c].best_gain;
+    if (std::isfinite(d)) {
+      error += d;
+      bound += static_cast<double>(res.refine_bound[c]);
+    }
   }
 }
 

@@ -1,8 +1,8 @@
 // The planning budget (PlanStrategy::Kind::budget): a budget that suffices is the exact planner;
 // a budget in steps is deterministic at any thread count and never spends more than its steps; a
 // refined candidate keeps the exact planner's gain bit for bit; the refinement follows the
-// screen's order; a budget in seconds stops at its deadline. And the batch stop it rests on
-// (tbe::RolloutCut).
+// screen's order, corrected by the screen's error on the candidates refined so far; a budget in
+// seconds stops at its deadline. And the batch stop it rests on (tbe::RolloutCut).
 #include <doctest/doctest.h>
 
 #include <algorithm>
@@ -203,15 +203,50 @@ TEST_CASE(
   CHECK(partly_refined > 0);  // the budgets above cut inside the refinement
 }
 
-TEST_CASE("the refinement follows the screen's order") {
+namespace {
+
+// The order a budget refines in, computed apart from the planner: by the screen's best gain
+// (screen), the smaller refine bound first among equal gains, then by index; after each refined
+// candidate the rest by the screen's gain less rho steps of gain per bound step, rho the screen's
+// error on the refined so far (screen less exact best gain, `exact`) over their bounds, for the
+// first `refined` (the rest were not refined: they leave rho as it is).
+std::vector<std::size_t> refine_order(const std::vector<double>& screen,
+                                      const std::vector<double>& exact,
+                                      const std::vector<std::size_t>& bound, std::size_t refined) {
+  std::vector<std::size_t> order(screen.size());
+  for (std::size_t c = 0; c < order.size(); ++c) order[c] = c;
+  double error = 0, steps = 0;
+  for (std::size_t at = 0; at < order.size(); ++at) {
+    const double rho = steps > 0 ? error / steps : 0.0;
+    const auto key = [&](std::size_t c) { return screen[c] - rho * static_cast<double>(bound[c]); };
+    std::stable_sort(order.begin() + static_cast<long>(at), order.end(),
+                     [&](std::size_t a, std::size_t c) {
+                       if (key(a) != key(c)) return key(a) > key(c);
+                       if (bound[a] != bound[c]) return bound[a] < bound[c];
+                       return a < c;
+                     });
+    const std::size_t c = order[at];
+    if (at < refined && std::isfinite(screen[c] - exact[c])) {
+      error += screen[c] - exact[c];
+      steps += static_cast<double>(bound[c]);
+    }
+  }
+  return order;
+}
+
+}  // namespace
+
+TEST_CASE("the refinement follows the screen's order, corrected by its error on the refined") {
   const auto& scene = setup().scene;
   tbe::RolloutPool pool(scene.model, 2);
   const tbe::JointState robot = tbe::home_state(scene);
   tbe::Planner exact(scene, pool, config(8));
-  for (std::uint64_t seed : {51, 52}) {
+  std::size_t reordered = 0, partly = 0;
+  for (std::uint64_t seed : {51, 52, 53, 54, 55, 56}) {
     CAPTURE(seed);
     const tbe::Belief b = near_belief(scene, 24, seed);
     const auto e = exact.plan(b, robot, tbe::Rng(seed));
+    CHECK(e.refine_bound.empty());  // the exact planner has none
     const double arm = tbe::kArmOnlyStepCost * static_cast<double>(e.stats.arm_only_steps);
     // A budget that covers the screen only: every candidate ranked by the screen.
     tbe::Planner screen_only(scene, pool, budgeted(8, {0, static_cast<std::size_t>(arm) + 1}));
@@ -219,25 +254,48 @@ TEST_CASE("the refinement follows the screen's order") {
     REQUIRE(s.budget.refined == 0);
     const std::size_t C = s.candidates.candidates.size();
     CHECK(s.budget.screened == C);
-    // Every candidate ranked by its screened gain, best first (ties by index).
+    REQUIRE(s.refine_bound.size() == C);
+    std::vector<double> screen(C), exact_gain(C);
+    std::size_t bounds = 0;
+    for (std::size_t c = 0; c < C; ++c) {
+      screen[c] = s.gains[c].best_gain;
+      exact_gain[c] = e.gains[c].best_gain;
+      bounds += s.refine_bound[c];
+    }
+    // The bounds bound the exact planner's full physics, candidate by candidate in sum.
+    CHECK(bounds >= e.stats.full_physics_steps);
+    // Without a refined candidate: the screen's order (ties by the bound, then by index).
     std::vector<std::size_t> by_screen(C);
     for (std::size_t c = 0; c < C; ++c) by_screen[c] = c;
     std::stable_sort(by_screen.begin(), by_screen.end(), [&](std::size_t a, std::size_t c) {
-      return s.gains[a].best_gain > s.gains[c].best_gain;
+      if (screen[a] != screen[c]) return screen[a] > screen[c];
+      return s.refine_bound[a] < s.refine_bound[c];
     });
     CHECK(s.ranking == by_screen);
-    // With more, the refined candidates are the screen's best, in its order.
-    tbe::Planner half(
-        scene, pool,
-        budgeted(8, {0, static_cast<std::size_t>(
-                            arm + 0.5 * static_cast<double>(e.stats.full_physics_steps))}));
-    const auto r = half.plan(b, robot, tbe::Rng(seed));
-    for (std::size_t q = 0; q < C; ++q) {
-      const std::size_t c = s.ranking[q];
-      CHECK((r.screened_out[c] == 0) == (q < r.budget.refined));
-      if (r.screened_out[c] != 0) CHECK(r.gains[c].gain == s.gains[c].gain);  // the screen's
+    // With more, the refined candidates are the first of that order, the rest follow it.
+    for (const double share : {0.3, 0.5, 0.7}) {
+      CAPTURE(share);
+      tbe::Planner p(
+          scene, pool,
+          budgeted(8, {0, static_cast<std::size_t>(
+                              arm + share * static_cast<double>(e.stats.full_physics_steps))}));
+      const auto r = p.plan(b, robot, tbe::Rng(seed));
+      CHECK(r.refine_bound == s.refine_bound);
+      const std::size_t k = r.budget.refined;
+      const std::vector<std::size_t> order = refine_order(screen, exact_gain, s.refine_bound, k);
+      partly += k > 1 && k < C ? 1 : 0;
+      for (std::size_t q = 0; q < C; ++q) {
+        const std::size_t c = order[q];
+        CHECK((r.screened_out[c] == 0) == (q < k));
+        if (r.screened_out[c] != 0) CHECK(r.gains[c].gain == s.gains[c].gain);  // the screen's
+      }
+      CHECK(std::equal(order.begin() + static_cast<long>(k), order.end(),
+                       r.ranking.begin() + static_cast<long>(k)));
+      reordered += order == by_screen ? 0 : 1;
     }
   }
+  CHECK(partly > 0);     // some plans refined more than one candidate and not all
+  CHECK(reordered > 0);  // and in some the correction moved a candidate (seed 56)
 }
 
 TEST_CASE("a budget below the screen's rollouts screens the candidates that fit, in order") {

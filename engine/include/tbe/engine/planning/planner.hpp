@@ -182,12 +182,17 @@ struct PlanResult {
   std::vector<GainCurve> gains;  // (candidates) gain curve per candidate; empty: uninformed
   // Candidate indices, best expected gain first (with a screen: the kept candidates by their
   // gains, then the dropped ones by the screen's; with a budget: the refined candidates by their
-  // gains, then the screened ones by the screen's, then the unranked).
+  // gains, then the screened ones in the order the refinement would have taken them, then the
+  // unranked).
   std::vector<std::size_t> ranking;
   // (candidates) where a screen or a budget ran: 1 where the candidate was not predicted
   // exactly; its gain curve is then the screen's (a budget's unranked candidates: empty, gain
   // -inf) and it ranks after every exact one; empty otherwise.
   std::vector<std::uint8_t> screened_out;
+  // (candidates) where a budget ran: the most full-physics steps refining the candidate can take
+  // (its touched pairs' windows, each from its start step to the motion's end; 0 where none
+  // touches, its arm-only rollout failed or it was not screened); empty otherwise.
+  std::vector<std::size_t> refine_bound;
   std::size_t chosen = 0;      // index into candidates.candidates
   std::size_t prune_step = 0;  // evaluation step (1-based sample) the choice is pruned at
   JointTrajectory trajectory;  // the chosen candidate's trajectory, pruned
@@ -259,9 +264,12 @@ class Planner {
   void arm_only_stage(const Belief& b, const JointState& robot, std::vector<PredictedBelief>& pred,
                       PlanStats& stats);
   // The screen's predictions (hold_touches) and gains over every candidate of traj_ into
-  // res.gains; the order to refine in (budget_order_).
+  // res.gains (and screen_gain_), each candidate's refine_bound, and the first order to refine
+  // in (budget_order_: the screen's best gain first, the smaller bound first among equal gains).
   void screen_budgeted(const Belief& b, PlanResult& res);
-  // Refines budget_order_ exactly while the budget lasts: res.budget, the exact gains.
+  // Refines budget_order_ exactly while the budget lasts (after each candidate, the rest
+  // reordered by the screen's gain corrected for its error per bound step on the refined ones):
+  // res.budget, the exact gains.
   void refine_budgeted(const Belief& b, RolloutCut::clock::time_point deadline, PlanResult& res);
   // plan_screened's work; false, having done nothing, where the screen is off.
   bool screen_and_predict(const Belief& b, const JointState& robot, PlanResult& res);
@@ -295,9 +303,10 @@ class Planner {
   std::vector<std::size_t> screen_idx_, rest_idx_, kept_, all_;
   Belief screen_belief_, rest_belief_;
   std::vector<PredictedBelief> rest_pred_, kept_pred_;
-  // The budget's buffers: the screen's predictions, the order to refine in, which were refined,
-  // and the batch's shared stop.
+  // The budget's buffers: the screen's predictions and best gains, the order to refine in,
+  // which were refined, and the batch's shared stop.
   std::vector<PredictedBelief> screen_pred_;
+  std::vector<double> screen_gain_;
   std::vector<std::size_t> budget_order_;
   std::vector<std::uint8_t> refined_;
   RolloutCut cut_;
