@@ -38,6 +38,12 @@ add_test(NAME "tests/a filter that selects no test case fails"
          COMMAND ${CMAKE_COMMAND} -D EXE=$<TARGET_FILE:tbe_tests_kernels>
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/check_empty_filter.cmake)
 set_tests_properties("tests/a filter that selects no test case fails" PROPERTIES LABELS quick)
+# The provenance's git commit (cmake/git_commit.cmake) on made-up checkouts and trees.
+add_test(NAME cmake/git_commit
+         COMMAND ${CMAKE_COMMAND} -D SCRIPT=${PROJECT_SOURCE_DIR}/cmake/git_commit.cmake
+                 -D WORK=${PROJECT_BINARY_DIR}/git-commit-test
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/check_git_commit.cmake)
+set_tests_properties(cmake/git_commit PROPERTIES LABELS quick)
 
 # The fuzz targets' committed inputs, replayed (tests/fuzz/CMakeLists.txt).
 add_subdirectory(fuzz)
