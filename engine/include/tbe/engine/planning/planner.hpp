@@ -68,7 +68,8 @@ struct CandidateScreen {
 // candidate ranked first by a cheap screen over every particle (the lazy prediction's arm-only
 // rollouts and distances with each box held at rest and a touched particle's reading held in
 // contact from its first touched sample on: the robot's early stop, with no physics), then the
-// candidates refined exactly, best screened first and one at a time, while the budget lasts. A
+// candidates refined exactly, one at a time, while the budget lasts: the screen's best first, then
+// by the screen's gain corrected for its error per step of refine bound on those refined so far. A
 // refined candidate's prediction and gain are the exact planner's bit for bit (its pairs' full
 // rollouts are the same rollouts); the choice is the refined candidate of best gain, or the best
 // screened one if none was refined. The candidate the budget runs out in is abandoned (its work
