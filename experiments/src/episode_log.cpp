@@ -89,11 +89,11 @@ EpisodeLog::EpisodeLog(const PandaScene& scene, const Pose& truth, const Episode
 
 nlohmann::json EpisodeLog::tcp_path(const std::vector<double>& q, std::size_t stride) {
   nlohmann::json path = nlohmann::json::array();
-  const std::size_t n = q.size() / kArmDof;
+  const std::size_t n = q.size() / kMaxArmDof;
   for (std::size_t k = 0; k < n; ++k) {
     if (k % stride != 0 && k + 1 != n) continue;
     ArmConfig a{};
-    std::copy_n(q.begin() + static_cast<long>(k * kArmDof), kArmDof, a.begin());
+    std::copy_n(q.begin() + static_cast<long>(k * kMaxArmDof), kMaxArmDof, a.begin());
     const TcpPose p = tcp_pose(*scene_.model, *d_, scene_.index, a);
     path.push_back({p.position[0], p.position[1], p.position[2]});
   }

@@ -159,12 +159,12 @@ Each assignment is checked (tbe.InputError naming the field): finite, |q| <= 2 p
       .def(py::init<>())
       .def_property(
           "q", [](const JointState& s) { return s.q; },
-          [](JointState& s, const std::array<double, kArmDof>& v) {
+          [](JointState& s, const std::array<double, kMaxArmDof>& v) {
             set_checked(s, &JointState::q, v, "q");
           })
       .def_property(
           "dq", [](const JointState& s) { return s.dq; },
-          [](JointState& s, const std::array<double, kArmDof>& v) {
+          [](JointState& s, const std::array<double, kMaxArmDof>& v) {
             set_checked(s, &JointState::dq, v, "dq");
           })
       .def_property(

@@ -95,7 +95,7 @@ auto on_copy(Belief& b, F&& f) {
 }
 
 py::array_t<double> rows7(const std::vector<double>& flat) {
-  return copy_of(flat.data(), {static_cast<py::ssize_t>(flat.size() / kArmDof), kArmDof});
+  return copy_of(flat.data(), {static_cast<py::ssize_t>(flat.size() / kMaxArmDof), kMaxArmDof});
 }
 
 py::array_t<double> vector_array(const std::vector<double>& v) {
@@ -113,7 +113,7 @@ py::array_t<std::int64_t> index_array(const std::vector<T>& items, std::size_t T
 
 JointTrajectory trajectory_of(const py::object& q, const py::object& dq, double dt,
                               double finger_width) {
-  const py::array qa = doubles(q, "q", {-1, kArmDof});
+  const py::array qa = doubles(q, "q", {-1, kMaxArmDof});
   JointTrajectory t;
   t.dt = dt;
   t.finger_width = finger_width;
@@ -121,7 +121,7 @@ JointTrajectory trajectory_of(const py::object& q, const py::object& dq, double 
   if (dq.is_none()) {
     t.dq.assign(t.q.size(), 0.0);
   } else {
-    const py::array da = doubles(dq, "dq", {qa.shape(0), kArmDof});
+    const py::array da = doubles(dq, "dq", {qa.shape(0), kMaxArmDof});
     t.dq.assign(data_of(da), data_of(da) + da.size());
   }
   if (!(dt > 0) || !std::isfinite(dt)) throw InputError("dt must be positive");

@@ -155,7 +155,7 @@ Image OffscreenRenderer::render(const std::array<double, 7>& q,
   Gl& g = *gl_;
   mjModel* m = g.model.get();
   mjData* d = g.data.get();
-  for (std::size_t j = 0; j < 7; ++j) d->qpos[index_.arm_qpos[j]] = q[j];
+  for (int j = 0; j < index_.joints; ++j) d->qpos[index_.arm_qpos[j]] = q[j];
   for (std::size_t j = 0; j < 2; ++j) d->qpos[index_.finger_qpos[j]] = fingers[j];
   for (int k = 0; k < 7; ++k) d->qpos[index_.object.qpos + k] = object[static_cast<std::size_t>(k)];
   Image img;

@@ -34,7 +34,7 @@ class TracingBackend final : public RobotBackend {
     const mjData& d = panda_.truth_data();
     const PandaIndex& ix = panda_.index();
     trace_.rows.push_back(d.time);
-    for (const int a : ix.arm_qpos) trace_.rows.push_back(d.qpos[a]);
+    for (const int a : ix.arm_qpos) trace_.rows.push_back(a >= 0 ? d.qpos[a] : 0.0);
     for (const int f : ix.finger_qpos) trace_.rows.push_back(d.qpos[f]);
     for (int k = 0; k < 7; ++k) trace_.rows.push_back(d.qpos[ix.object.qpos + k]);
   }
@@ -43,7 +43,7 @@ class TracingBackend final : public RobotBackend {
   TruthTrace& trace_;
   std::uint64_t cycles_ = 0;
 };
-static_assert(TruthTrace::kTraceWidth == 1 + kArmDof + 2 + 7);
+static_assert(TruthTrace::kTraceWidth == 1 + kMaxArmDof + 2 + 7);
 
 }  // namespace
 

@@ -110,7 +110,7 @@ void validate(const SimulatedPandaConfig& c) {
   }
   validate_limits(c.limits);
   if (c.default_gains) {
-    for (int j = 0; j < kArmDof; ++j) {
+    for (int j = 0; j < kMaxArmDof; ++j) {
       check_nonnegative(c.default_gains->stiffness[j], "default_gains.stiffness");
       check_nonnegative(c.default_gains->damping[j], "default_gains.damping");
     }
@@ -143,7 +143,7 @@ SimulatedPanda::SimulatedPanda(const ModelPtr& model, const SimulatedPandaConfig
   ix_ = index_panda_scene(*model_, name, object, robot);
   // The robot's own limits: its joint ranges and motor limits, its velocity and acceleration
   // limits (a motor without a control range keeps the config's torque limit).
-  for (int j = 0; j < kArmDof; ++j) {
+  for (int j = 0; j < ix_.joints; ++j) {
     limits_.q_min[j] = ix_.q_min[j];
     limits_.q_max[j] = ix_.q_max[j];
     if (ix_.tau_max[j] > 0) limits_.tau_max[j] = ix_.tau_max[j];
@@ -162,7 +162,7 @@ SimulatedPanda::SimulatedPanda(const ModelPtr& model, const SimulatedPandaConfig
   dt_ = model_->opt.timestep;
   default_gains_ =
       cfg_.default_gains ? to_impedance(*cfg_.default_gains) : localisation_gains(ix_.robot);
-  robot_dofs_.assign(ix_.arm_dof.begin(), ix_.arm_dof.end());
+  robot_dofs_.assign(ix_.arm_dof.begin(), ix_.arm_dof.begin() + ix_.joints);
   robot_dofs_.push_back(ix_.finger_dof[0]);
   robot_dofs_.push_back(ix_.finger_dof[1]);
   for (int a : ix_.finger_actuator) {
@@ -182,11 +182,11 @@ SimulatedPanda::SimulatedPanda(const ModelPtr& model, const SimulatedPandaConfig
   m_ddq_.assign(static_cast<std::size_t>(model_->nv), 0.0);
 
   Rng bias = rng_.split(RngPurpose::sensor_noise).split(kBiasStream);
-  for (int j = 0; j < kArmDof; ++j) {
+  for (int j = 0; j < kMaxArmDof; ++j) {
     bias0_[j] = bias.uniform(-cfg_.sensor.torque_bias_max, cfg_.sensor.torque_bias_max);
   }
   Rng sign = rng_.split(RngPurpose::sensor_noise).split(kModelErrorStream);
-  for (int j = 0; j < kArmDof; ++j) {
+  for (int j = 0; j < kMaxArmDof; ++j) {
     inertia_error_[j] = (sign.uniform() < 0.5 ? -1.0 : 1.0) * kPandaInertiaError;
   }
 
@@ -194,7 +194,7 @@ SimulatedPanda::SimulatedPanda(const ModelPtr& model, const SimulatedPandaConfig
   const mjtNum* q0 =
       ix_.home_key >= 0 ? model_->key_qpos + ix_.home_key * model_->nq : model_->qpos0;
   JointVector q{};
-  for (int j = 0; j < kArmDof; ++j) {
+  for (int j = 0; j < ix_.joints; ++j) {
     q[j] = std::clamp(q0[ix_.arm_qpos[j]], ix_.q_min[j], ix_.q_max[j]);
   }
   const double width =
@@ -251,7 +251,7 @@ void SimulatedPanda::apply_truth_config(const std::string& name) {
 }
 
 void SimulatedPanda::reset(const Pose& box_pose, const JointVector& q, double finger_width) {
-  for (int j = 0; j < kArmDof; ++j) {
+  for (int j = 0; j < ix_.joints; ++j) {
     if (!std::isfinite(q[j]) || q[j] < ix_.q_min[j] || q[j] > ix_.q_max[j]) {
       throw InputError("simulated panda: reset q[" + std::to_string(j) +
                        "] = " + std::to_string(q[j]) + " is outside the joint range");
@@ -272,7 +272,7 @@ void SimulatedPanda::reset(const Pose& box_pose, const JointVector& q, double fi
   mjModel* m = model_.get();
   mjData* d = data_.get();
   mj_resetData(m, d);
-  for (int j = 0; j < kArmDof; ++j) d->qpos[ix_.arm_qpos[j]] = q[j];
+  for (int j = 0; j < ix_.joints; ++j) d->qpos[ix_.arm_qpos[j]] = q[j];
   for (int f = 0; f < 2; ++f) {
     const int jid = ix_.finger_joint[f];
     d->qpos[ix_.finger_qpos[f]] =
@@ -288,9 +288,9 @@ void SimulatedPanda::reset(const Pose& box_pose, const JointVector& q, double fi
 
   // The robot is holding itself against gravity when control starts.
   JointVector gravity{};
-  for (int j = 0; j < kArmDof; ++j) gravity[j] = d->qfrc_bias[ix_.arm_dof[j]];
+  for (int j = 0; j < ix_.joints; ++j) gravity[j] = d->qfrc_bias[ix_.arm_dof[j]];
   torque_limiter_.reset(gravity);
-  for (int j = 0; j < kArmDof; ++j) d->ctrl[ix_.arm_actuator[j]] = torque_limiter_.last()[j];
+  for (int j = 0; j < ix_.joints; ++j) d->ctrl[ix_.arm_actuator[j]] = torque_limiter_.last()[j];
 
   command_ = JointImpedanceCommand{};
   command_.q_d = q;
@@ -307,7 +307,7 @@ void SimulatedPanda::reset(const Pose& box_pose, const JointVector& q, double fi
 void SimulatedPanda::start_observer() {
   mj_fullM(model_.get(), m_prev_.data(), data_->qM);
   const int nv = model_->nv;
-  for (int i = 0; i < kArmDof; ++i) {
+  for (int i = 0; i < ix_.joints; ++i) {
     const int r = ix_.arm_dof[i];
     double p = 0;
     for (int c : robot_dofs_) p += m_prev_[static_cast<std::size_t>(r * nv + c)] * data_->qvel[c];
@@ -320,7 +320,7 @@ void SimulatedPanda::start_observer() {
 JointVector SimulatedPanda::torque_bias() const {
   JointVector b{};
   const double t = data_->time;
-  for (int j = 0; j < kArmDof; ++j) b[j] = bias0_[j] + cfg_.faults.torque_bias_drift[j] * t;
+  for (int j = 0; j < kMaxArmDof; ++j) b[j] = bias0_[j] + cfg_.faults.torque_bias_drift[j] * t;
   return b;
 }
 
@@ -329,9 +329,10 @@ JointVector SimulatedPanda::sensor_reading(const JointVector& tau_applied, std::
   Rng noise = rng_.split(RngPurpose::sensor_noise).split(kNoiseStream).split(epoch_).split(cycle);
   const JointVector bias = torque_bias();
   JointVector out{};
-  for (int j = 0; j < kArmDof; ++j) {
+  for (int j = 0; j < kMaxArmDof; ++j) {
     // Draw even when the std is 0, so that the stream's use does not depend on the config.
     const double n = noise.normal();
+    if (j >= ix_.joints) continue;  // a padding slot: no joint, no reading
     out[j] = tau_applied[j] + cfg_.sensor.torque_noise_std * n + bias[j];
     if (model_error != nullptr) out[j] += (*model_error)[j];
   }
@@ -342,7 +343,7 @@ JointVector SimulatedPanda::inertia_model_error() {
   // d->qacc: the acceleration of the last step (mj_step1 does not recompute it).
   mj_mulM(model_.get(), data_.get(), m_ddq_.data(), data_->qacc);
   JointVector e{};
-  for (int j = 0; j < kArmDof; ++j) {
+  for (int j = 0; j < ix_.joints; ++j) {
     e[j] = inertia_error_[j] * m_ddq_[static_cast<std::size_t>(ix_.arm_dof[j])];
   }
   return e;
@@ -353,7 +354,7 @@ void SimulatedPanda::measure(std::uint64_t cycle, const JointVector& tau_applied
   const mjModel* m = model_.get();
   const mjData* d = data_.get();
   RobotState& s = state_;
-  for (int j = 0; j < kArmDof; ++j) {
+  for (int j = 0; j < ix_.joints; ++j) {
     s.q[j] = d->qpos[ix_.arm_qpos[j]];
     s.dq[j] = d->qvel[ix_.arm_dof[j]];
   }
@@ -370,12 +371,13 @@ void SimulatedPanda::measure(std::uint64_t cycle, const JointVector& tau_applied
   // Wrench at the tcp from the external torque: F = (J J^T + l^2 I)^-1 J tau_ext.
   const int nv = m->nv;
   mj_jacSite(m, d, jac_.data(), jac_.data() + 3 * nv, ix_.tcp_site);
-  Eigen::Matrix<double, 6, kArmDof> J;
+  // A padding slot (an arm of fewer joints) has a zero column and a zero residual.
+  Eigen::Matrix<double, 6, kMaxArmDof> J = Eigen::Matrix<double, 6, kMaxArmDof>::Zero();
   for (int r = 0; r < 6; ++r) {
-    for (int j = 0; j < kArmDof; ++j)
+    for (int j = 0; j < ix_.joints; ++j)
       J(r, j) = jac_[static_cast<std::size_t>(r * nv + ix_.arm_dof[j])];
   }
-  const Eigen::Map<const Eigen::Matrix<double, kArmDof, 1>> tau(residual_.data());
+  const Eigen::Map<const Eigen::Matrix<double, kMaxArmDof, 1>> tau(residual_.data());
   Eigen::Matrix<double, 6, 6> A = J * J.transpose();
   A.diagonal().array() += kWrenchDamping * kWrenchDamping;
   const Eigen::Matrix<double, 6, 1> F = A.ldlt().solve(J * tau);
@@ -443,9 +445,9 @@ CycleReport SimulatedPanda::advance() {
   const ImpedanceGains gains = command_.gains ? to_impedance(*command_.gains) : default_gains_;
   apply_joint_impedance(*m, *d, ix_, gains, command_.q_d.data(), command_.dq_d.data());
   JointVector tau{};
-  for (int j = 0; j < kArmDof; ++j) tau[j] = d->ctrl[ix_.arm_actuator[j]];
+  for (int j = 0; j < ix_.joints; ++j) tau[j] = d->ctrl[ix_.arm_actuator[j]];
   const JointVector applied = torque_limiter_.limit(tau);
-  for (int j = 0; j < kArmDof; ++j) d->ctrl[ix_.arm_actuator[j]] = applied[j];
+  for (int j = 0; j < ix_.joints; ++j) d->ctrl[ix_.arm_actuator[j]] = applied[j];
   const double half = 0.5 * std::clamp(command_.finger_width, 0.0, kMaxFingerWidth);
   for (int a : ix_.finger_actuator) d->ctrl[a] = half;
   set_finger_force_cap(command_.grasp_force);
@@ -453,7 +455,7 @@ CycleReport SimulatedPanda::advance() {
   // What the observer needs from this cycle's start: bias and friction forces.
   JointVector bias{};
   JointVector friction{};
-  for (int j = 0; j < kArmDof; ++j) {
+  for (int j = 0; j < ix_.joints; ++j) {
     const int v = ix_.arm_dof[j];
     bias[j] = d->qfrc_bias[v];
     friction[j] = -m->dof_damping[v] * d->qvel[v];
@@ -480,7 +482,7 @@ CycleReport SimulatedPanda::advance() {
   const int nv = m->nv;
   mj_fullM(m, m_next_.data(), d->qM);
   const double K = cfg_.sensor.observer_gain;
-  for (int i = 0; i < kArmDof; ++i) {
+  for (int i = 0; i < ix_.joints; ++i) {
     const int r = ix_.arm_dof[i];
     double p = 0;
     double dm_dq = 0;
@@ -533,13 +535,13 @@ bool SimulatedPanda::box_lifted(double min_rise) const {
 
 JointVector SimulatedPanda::true_q() const {
   JointVector q{};
-  for (int j = 0; j < kArmDof; ++j) q[j] = data_->qpos[ix_.arm_qpos[j]];
+  for (int j = 0; j < ix_.joints; ++j) q[j] = data_->qpos[ix_.arm_qpos[j]];
   return q;
 }
 
 JointVector SimulatedPanda::true_dq() const {
   JointVector v{};
-  for (int j = 0; j < kArmDof; ++j) v[j] = data_->qvel[ix_.arm_dof[j]];
+  for (int j = 0; j < ix_.joints; ++j) v[j] = data_->qvel[ix_.arm_dof[j]];
   return v;
 }
 

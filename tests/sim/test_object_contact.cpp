@@ -42,7 +42,7 @@ TEST_CASE("object contact: every geom of the object counts, the second one too")
   hold.dt = scene.model->opt.timestep;
   for (int k = 0; k < 5; ++k) {
     hold.q.insert(hold.q.end(), home.q.begin(), home.q.end());
-    hold.dq.insert(hold.dq.end(), tbe::kArmDof, 0.0);
+    hold.dq.insert(hold.dq.end(), tbe::kMaxArmDof, 0.0);
   }
   tbe::RolloutPool pool(scene.model, 1);
   tbe::PandaRollouts rollouts(scene, pool);

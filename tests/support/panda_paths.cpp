@@ -93,15 +93,15 @@ JointTrajectory cartesian_path(const std::vector<std::array<double, 3>>& points,
       const double u = a + (b - a) * t * t * (3 - 2 * t);  // knot coordinate
       const std::size_t i0 = std::min(static_cast<std::size_t>(u), knots.size() - 2);
       const double f = u - static_cast<double>(i0);
-      for (int j = 0; j < kArmDof; ++j)
+      for (int j = 0; j < kMaxArmDof; ++j)
         tr.q.push_back(knots[i0][j] * (1 - f) + knots[i0 + 1][j] * f);
     }
   }
   tr.dq.assign(tr.q.size(), 0.0);
   for (std::size_t k = 1; k + 1 < tr.steps(); ++k) {
-    for (int j = 0; j < kArmDof; ++j) {
-      tr.dq[k * kArmDof + j] =
-          (tr.q[(k + 1) * kArmDof + j] - tr.q[(k - 1) * kArmDof + j]) / (2 * tr.dt);
+    for (int j = 0; j < kMaxArmDof; ++j) {
+      tr.dq[k * kMaxArmDof + j] =
+          (tr.q[(k + 1) * kMaxArmDof + j] - tr.q[(k - 1) * kMaxArmDof + j]) / (2 * tr.dt);
     }
   }
   start = JointState{};

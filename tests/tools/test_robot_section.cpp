@@ -175,6 +175,20 @@ TEST_CASE("bad robot sections: exit 2, one stderr line naming the key or the nam
     if (from.empty()) return s + to;
     return replace_once(s, from, to);
   };
+  // The first six joints and drives, with `more` lines.
+  const auto six_joints = [&with](const std::string& more) {
+    return replace_once(with("[axis_1, axis_2, axis_3, axis_4, axis_5, axis_6, axis_7]",
+                             "[axis_1, axis_2, axis_3, axis_4, axis_5, axis_6]"),
+                        "drive_6, drive_7]", "drive_6]") +
+           more;
+  };
+  const std::string six_lists =
+      "  velocity_limits: [2, 2, 2, 2, 2, 2]\n"
+      "  acceleration_limits: [9, 9, 9, 9, 9, 9]\n"
+      "  stiffness: [600, 600, 600, 600, 250, 150]\n"
+      "  damping: [50, 50, 50, 50, 30, 25]\n"
+      "  grasp_stiffness: [300, 300, 300, 300, 125, 75]\n"
+      "  grasp_damping: [35, 35, 35, 35, 21, 18]\n";
   struct Case {
     std::string yaml;
     std::string mentions;
@@ -187,9 +201,15 @@ TEST_CASE("bad robot sections: exit 2, one stderr line naming the key or the nam
        "robot.arm_joints 'axis_1' is not below 'axis_2' (list them base to tip)"},
       {with("[axis_1, axis_2, axis_3, axis_4, axis_5, axis_6, axis_7]",
             "[axis_1, axis_2, axis_3, axis_4, axis_5, axis_6]"),
-       "6-joint arms are not supported yet"},
+       "'robot.arm_actuators' must name 6 items (it names 7)"},
       {with("[axis_1, axis_2, axis_3, axis_4, axis_5, axis_6, axis_7]", "[axis_1, axis_2]"),
-       "must name the arm's 7 hinge joints"},
+       "must name the arm's 6 or 7 hinge joints, base to tip (it names 2)"},
+      // Six of the Panda's seven joints: the lists must be six long, and the seventh joint, which
+      // would swing free, is refused.
+      {six_joints(""),
+       "'robot.velocity_limits' must hold 6 numbers, one per arm joint (it holds 7)"},
+      {six_joints(six_lists + "  sensing_joints: 7\n"), "'robot.sensing_joints' must be in [1, 6]"},
+      {six_joints(six_lists), "robot.arm_joints does not list joint 'axis_7', which moves the tcp"},
       {with("drive_1,", "drive_2,"), "'robot.arm_actuators' names 'drive_2' twice"},
       {with("drive_7]", "jaw_a_servo]"),
        "robot.arm_actuators 'jaw_a_servo' does not drive joint 'axis_7'"},
@@ -205,7 +225,8 @@ TEST_CASE("bad robot sections: exit 2, one stderr line naming the key or the nam
       {with("gripper_body, jaw_a", "box, jaw_a"), "robot.contact_bodies 'box' is not on the robot"},
       {with("seg7,", "link7,"), "robot.contact_bodies 'link7' is missing"},
       {with("ready", "start"), "robot.home_keyframe 'start' is missing"},
-      {with("", "  sensing_joints: 8\n"), "'robot.sensing_joints' must be in [1, 7]"},
+      {with("", "  sensing_joints: 8\n"),
+       "'robot.sensing_joints' must be in [1, 7] (the arm's joint count)"},
       {with("", "  sensing_joints: 0\n"), "'robot.sensing_joints' must be a whole number >= 1"},
       {with("", "  velocity_limits: [1, 1, 1]\n"),
        "'robot.velocity_limits' must hold 7 numbers, one per arm joint"},

@@ -17,15 +17,15 @@ namespace {
 
 constexpr int kMaxRows = 6;
 using TaskJacobian =
-    Eigen::Matrix<double, Eigen::Dynamic, kArmDof, Eigen::ColMajor, kMaxRows, kArmDof>;
+    Eigen::Matrix<double, Eigen::Dynamic, kMaxArmDof, Eigen::ColMajor, kMaxRows, kMaxArmDof>;
 using TaskVector = Eigen::Matrix<double, Eigen::Dynamic, 1, Eigen::ColMajor, kMaxRows, 1>;
-using Vec7 = Eigen::Matrix<double, kArmDof, 1>;
+using Vec7 = Eigen::Matrix<double, kMaxArmDof, 1>;
 
 // Sets the arm's qpos and runs the position stages the site pose and Jacobian need
 // (mj_jacSite reads subtree_com and cdof, which mj_comPos fills). jacp, jacr (3 x nv) may be null.
 void forward(const mjModel& m, mjData& d, const PandaIndex& ix, const double* q, double* jacp,
              double* jacr) {
-  for (int j = 0; j < kArmDof; ++j) d.qpos[ix.arm_qpos[j]] = q[j];
+  for (int j = 0; j < ix.joints; ++j) d.qpos[ix.arm_qpos[j]] = q[j];
   const mjModel* mp = &m;
   mjData* dp = &d;
   const int site = ix.tcp_site;
@@ -147,7 +147,7 @@ IkResult solve_ik(const mjModel& m, mjData& d, const PandaIndex& ix, const IkTar
   }
 
   Vec7 lo, hi;
-  for (int j = 0; j < kArmDof; ++j) {
+  for (int j = 0; j < kMaxArmDof; ++j) {
     const double margin = std::min(cfg.limit_margin, 0.25 * (ix.q_max[j] - ix.q_min[j]));
     lo[j] = ix.q_min[j] + margin;
     hi[j] = ix.q_max[j] - margin;
@@ -175,7 +175,8 @@ IkResult solve_ik(const mjModel& m, mjData& d, const PandaIndex& ix, const IkTar
     Attempt a;
     double best_score = std::numeric_limits<double>::infinity();
     int since_improvement = 0;
-    TaskJacobian jt(rows, kArmDof);
+    // Columns past the arm's joints (padding of a 6-joint arm) stay 0: those slots never move.
+    TaskJacobian jt = TaskJacobian::Zero(rows, kMaxArmDof);
     TaskVector e(rows);
     for (int it = 0;; ++it) {
       forward(m, d, ix, q.data(), jacp, jacr);
@@ -211,7 +212,7 @@ IkResult solve_ik(const mjModel& m, mjData& d, const PandaIndex& ix, const IkTar
 
       // Task Jacobian and error: position rows, then the weighted rotation rows.
       e.head<3>() = ep;
-      for (int j = 0; j < kArmDof; ++j) {
+      for (int j = 0; j < ix.joints; ++j) {
         const int dof = ix.arm_dof[j];
         for (int r = 0; r < 3; ++r) jt(r, j) = jacp[r * nv + dof];
         for (int r = 3; r < rows; ++r) jt(r, j) = cfg.orientation_weight * jacr[(r - 3) * nv + dof];
@@ -222,7 +223,7 @@ IkResult solve_ik(const mjModel& m, mjData& d, const PandaIndex& ix, const IkTar
       // would push further out are frozen (their column removed) and the step recomputed.
       Vec7 free = Vec7::Ones();
       Vec7 dq = Vec7::Zero();
-      for (int pass = 0; pass < kArmDof; ++pass) {
+      for (int pass = 0; pass < kMaxArmDof; ++pass) {
         const TaskJacobian jm = jt * free.asDiagonal();
         const Eigen::JacobiSVD<TaskJacobian> svd(jm, Eigen::ComputeFullU | Eigen::ComputeFullV);
         const auto& sv = svd.singularValues();
@@ -241,7 +242,7 @@ IkResult solve_ik(const mjModel& m, mjData& d, const PandaIndex& ix, const IkTar
         const double step = dq.cwiseAbs().maxCoeff();
         if (step > cfg.max_joint_step) dq *= cfg.max_joint_step / step;
         bool changed = false;
-        for (int j = 0; j < kArmDof; ++j) {
+        for (int j = 0; j < kMaxArmDof; ++j) {
           if (free[j] == 0) continue;
           if ((q[j] <= lo[j] && dq[j] < 0) || (q[j] >= hi[j] && dq[j] > 0)) {
             free[j] = 0;
@@ -261,7 +262,7 @@ IkResult solve_ik(const mjModel& m, mjData& d, const PandaIndex& ix, const IkTar
     Vec7 start = seed_v;
     if (r > 0) {
       Rng g = restarts.split(static_cast<std::uint64_t>(r));
-      for (int j = 0; j < kArmDof; ++j) start[j] += cfg.restart_sigma * g.normal();
+      for (int j = 0; j < kMaxArmDof; ++j) start[j] += cfg.restart_sigma * g.normal();
       start = start.cwiseMax(lo).cwiseMin(hi);
     }
     const Attempt a = descend(start);
@@ -275,7 +276,7 @@ IkResult solve_ik(const mjModel& m, mjData& d, const PandaIndex& ix, const IkTar
     if (a.success) break;
   }
   out.success = best.success;
-  for (int j = 0; j < kArmDof; ++j) out.q[j] = best.q[j];
+  for (int j = 0; j < kMaxArmDof; ++j) out.q[j] = best.q[j];
   out.position_error = best.pos_err;
   out.orientation_error = best.rot_err;
   forward(m, d, ix, out.q.data(), nullptr, nullptr);  // leave d at the returned configuration

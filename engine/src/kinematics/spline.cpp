@@ -32,7 +32,7 @@ void check_finite(const Eigen::DenseBase<Derived>& a, const char* what) {
 }
 
 void check_timing(const TrajectoryTiming& t) {
-  for (int j = 0; j < kArmDof; ++j) {
+  for (int j = 0; j < kMaxArmDof; ++j) {
     if (!(t.velocity_limit[j] > 0) || !std::isfinite(t.velocity_limit[j]) ||
         !(t.acceleration_limit[j] > 0) || !std::isfinite(t.acceleration_limit[j])) {
       throw InputError("trajectory timing: limits must be positive and finite");
@@ -239,14 +239,14 @@ void ViaPointSpline::max_abs_acceleration(double* mx) const {
 }
 
 TrajectoryTiming timing_from_model(const mjModel& m, TrajectoryTiming base) {
-  auto read = [&](const char* name, std::array<double, kArmDof>& dst) {
+  auto read = [&](const char* name, std::array<double, kMaxArmDof>& dst) {
     const int id = mj_name2id(&m, mjOBJ_NUMERIC, name);
-    if (id < 0 || m.numeric_size[id] != kArmDof) return;
+    if (id < 0 || m.numeric_size[id] != kMaxArmDof) return;
     const mjtNum* v = m.numeric_data + m.numeric_adr[id];
-    for (int j = 0; j < kArmDof; ++j) {
+    for (int j = 0; j < kMaxArmDof; ++j) {
       if (!(v[j] > 0) || !std::isfinite(v[j])) return;
     }
-    for (int j = 0; j < kArmDof; ++j) dst[j] = v[j];
+    for (int j = 0; j < kMaxArmDof; ++j) dst[j] = v[j];
   };
   read("panda_dq_max", base.velocity_limit);
   read("panda_ddq_max", base.acceleration_limit);
@@ -254,7 +254,9 @@ TrajectoryTiming timing_from_model(const mjModel& m, TrajectoryTiming base) {
 }
 
 TrajectoryTiming robot_timing(const RobotDescription& robot, TrajectoryTiming base) {
-  if (robot.velocity_limits.size() != kArmDof || robot.acceleration_limits.size() != kArmDof) {
+  // An arm of fewer joints keeps base's limits in the padding slots (their motion is 0).
+  const std::size_t n = robot.velocity_limits.size();
+  if (n == 0 || n > kMaxArmDof || robot.acceleration_limits.size() != n) {
     throw InputError("trajectory timing: one velocity and acceleration limit per arm joint");
   }
   std::copy(robot.velocity_limits.begin(), robot.velocity_limits.end(),
@@ -265,13 +267,14 @@ TrajectoryTiming robot_timing(const RobotDescription& robot, TrajectoryTiming ba
 }
 
 double minimum_duration(const ViaPointSpline& spline, const TrajectoryTiming& timing) {
-  if (spline.dof() != kArmDof) throw InputError("trajectory timing: the spline must have 7 joints");
+  if (spline.dof() != kMaxArmDof)
+    throw InputError("trajectory timing: the spline must have 7 joints");
   check_timing(timing);
-  std::array<double, kArmDof> v{}, a{};
+  std::array<double, kMaxArmDof> v{}, a{};
   spline.max_abs_velocity(v.data());
   spline.max_abs_acceleration(a.data());
   double t_v = 0, t_a2 = 0;
-  for (int j = 0; j < kArmDof; ++j) {
+  for (int j = 0; j < kMaxArmDof; ++j) {
     t_v = std::max(t_v, v[j] / (timing.velocity_scale * timing.velocity_limit[j]));
     t_a2 = std::max(t_a2, a[j] / (timing.acceleration_scale * timing.acceleration_limit[j]));
   }
@@ -281,7 +284,7 @@ double minimum_duration(const ViaPointSpline& spline, const TrajectoryTiming& ti
 namespace {
 
 void sample_into(const ViaPointSpline& spline, double duration, double dt, JointTrajectory& traj) {
-  if (spline.dof() != kArmDof)
+  if (spline.dof() != kMaxArmDof)
     throw InputError("trajectory sampling: the spline must have 7 joints");
   if (!(dt > 0) || !std::isfinite(dt)) throw InputError("trajectory sampling: dt must be > 0");
   if (!(duration > 0) || !std::isfinite(duration)) {
@@ -292,15 +295,15 @@ void sample_into(const ViaPointSpline& spline, double duration, double dt, Joint
   const auto steps = static_cast<std::size_t>(std::max(1.0, steps_real));
   const double total = static_cast<double>(steps) * dt;  // T rounded up to whole periods
   traj.dt = dt;
-  detail::resize_with_headroom(traj.q, steps * kArmDof);
-  detail::resize_with_headroom(traj.dq, steps * kArmDof);
+  detail::resize_with_headroom(traj.q, steps * kMaxArmDof);
+  detail::resize_with_headroom(traj.dq, steps * kMaxArmDof);
   for (std::size_t k = 0; k < steps; ++k) {
     const double s = static_cast<double>(k + 1) / static_cast<double>(steps);  // exactly 1 at end
-    double* q = traj.q.data() + kArmDof * k;
-    double* dq = traj.dq.data() + kArmDof * k;
+    double* q = traj.q.data() + kMaxArmDof * k;
+    double* dq = traj.dq.data() + kMaxArmDof * k;
     spline.evaluate(s, 0, q);
     spline.evaluate(s, 1, dq);
-    for (int j = 0; j < kArmDof; ++j) dq[j] /= total;
+    for (int j = 0; j < kMaxArmDof; ++j) dq[j] /= total;
   }
 }
 

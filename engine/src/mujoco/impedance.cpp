@@ -10,7 +10,7 @@ namespace tbe {
 namespace {
 
 ImpedanceGains gains_of(const std::vector<double>& k, const std::vector<double>& d) {
-  if (k.size() != kArmDof || d.size() != kArmDof) {
+  if (k.size() != d.size() || k.empty() || k.size() > kMaxArmDof) {
     throw InputError("impedance gains: one stiffness and one damping per arm joint");
   }
   ImpedanceGains g;
@@ -39,7 +39,7 @@ ImpedanceGains grasp_gains() {
 
 void apply_joint_impedance(const mjModel& m, mjData& d, const PandaIndex& ix,
                            const ImpedanceGains& g, const double* q_d, const double* dq_d) {
-  for (int j = 0; j < kArmDof; ++j) {
+  for (int j = 0; j < ix.joints; ++j) {
     const double q = d.qpos[ix.arm_qpos[j]];
     const double dq = d.qvel[ix.arm_dof[j]];
     double tau =

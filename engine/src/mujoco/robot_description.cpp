@@ -42,10 +42,9 @@ void check_numbers(const char* key, const std::vector<double>& v, std::size_t le
 
 void validate(const RobotDescription& r) {
   const std::size_t n = r.joints();
-  if (n != static_cast<std::size_t>(kArmDof)) {
-    if (n == 6) bad("arm_joints", "names 6 joints: 6-joint arms are not supported yet (7 only)");
-    bad("arm_joints",
-        "must name the arm's 7 hinge joints, base to tip (it names " + std::to_string(n) + ")");
+  if (n != 6 && n != static_cast<std::size_t>(kMaxArmDof)) {
+    bad("arm_joints", "must name the arm's 6 or 7 hinge joints, base to tip (it names " +
+                          std::to_string(n) + ")");
   }
   check_names("arm_joints", r.arm_joints, n);
   check_names("arm_actuators", r.arm_actuators, n);

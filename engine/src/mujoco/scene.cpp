@@ -1,5 +1,6 @@
 #include "tbe/engine/mujoco/scene.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -234,7 +235,12 @@ PandaIndex index_panda_scene(const mjModel& m, const std::string& scene,
   validate(robot);
   PandaIndex ix;
   ix.robot = robot;
-  for (int j = 0; j < kArmDof; ++j) {
+  ix.joints = static_cast<int>(robot.joints());
+  ix.arm_joint.fill(-1);
+  ix.arm_qpos.fill(-1);
+  ix.arm_dof.fill(-1);
+  ix.arm_actuator.fill(-1);
+  for (int j = 0; j < ix.joints; ++j) {
     const std::string& jn = robot.arm_joints[j];
     const int id = robot_id(m, mjOBJ_JOINT, "arm_joints", jn, scene);
     if (m.jnt_type[id] != mjJNT_HINGE) robot_error(scene, "arm_joints", jn, "is not a hinge");
@@ -269,7 +275,7 @@ PandaIndex index_panda_scene(const mjModel& m, const std::string& scene,
   for (int b = 0; b < m.nbody; ++b) {
     if (b == base || (b > base && in_subtree(m, b, base))) ix.robot_bodies.push_back(b);
   }
-  const int tip = m.jnt_bodyid[ix.arm_joint[kArmDof - 1]];
+  const int tip = m.jnt_bodyid[ix.arm_joint[ix.joints - 1]];
   for (int f = 0; f < 2; ++f) {
     const std::string& jn = robot.finger_joints[f];
     const int id = robot_id(m, mjOBJ_JOINT, "finger_joints", jn, scene);
@@ -302,6 +308,17 @@ PandaIndex index_panda_scene(const mjModel& m, const std::string& scene,
   if (!in_subtree(m, ix.hand_body, tip)) {
     robot_error(scene, "tcp_site", robot.tcp_site,
                 "is not below the last arm joint '" + robot.arm_joints.back() + "'");
+  }
+  // Every joint from the base to the tcp is an arm joint: a list that leaves one out (the
+  // Panda's joint7 of a 6-joint list) would let it swing free.
+  for (int b = ix.hand_body; b != base; b = m.body_parentid[b]) {
+    for (int k = 0; k < m.body_jntnum[b]; ++k) {
+      const int jid = m.body_jntadr[b] + k;
+      if (std::find(ix.arm_joint.begin(), ix.arm_joint.end(), jid) != ix.arm_joint.end()) continue;
+      const char* jn = mj_id2name(&m, mjOBJ_JOINT, jid);
+      throw SceneError(scene + ": robot.arm_joints does not list joint '" + (jn ? jn : "?") +
+                       "', which moves the tcp");
+    }
   }
   for (int g = 0; g < m.ngeom; ++g) {
     if (!is_collision_geom(m, g)) continue;

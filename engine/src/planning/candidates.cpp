@@ -88,7 +88,7 @@ bool within_joint_limits(const PandaIndex& ix, const JointTrajectory& traj,
   for (std::size_t k = 0; k < traj.steps(); ++k) {
     const double* q = traj.q_at(k);
     const double* dq = traj.dq_at(k);
-    for (int j = 0; j < kArmDof; ++j) {
+    for (int j = 0; j < kMaxArmDof; ++j) {
       if (!(q[j] >= ix.q_min[j] && q[j] <= ix.q_max[j])) return false;
       if (!(std::abs(dq[j]) <= timing.velocity_limit[j] * (1 + 1e-9))) return false;
     }
@@ -121,7 +121,7 @@ std::optional<std::size_t> first_table_contact(const mjModel& m, const PandaInde
   // comes near the table top (detail::table_clearance). The cheap bound runs first.
   auto hit_at = [&](std::size_t k) {
     const double* q = traj.q_at(k);
-    for (int j = 0; j < kArmDof; ++j) d.qpos[ix.arm_qpos[j]] = q[j];
+    for (int j = 0; j < ix.joints; ++j) d.qpos[ix.arm_qpos[j]] = q[j];
     guarded([mp, dp] { mj_kinematics(mp, dp); });
     const detail::TableClearance clear = detail::table_clearance(m, ix, d);
     if (clear.gap < 0 || (margin > 0 && clear.gap < margin)) return true;
@@ -148,7 +148,7 @@ std::optional<ArmConfig> home_posture(const mjModel& m, const PandaIndex& ix) {
   if (ix.home_key < 0) return std::nullopt;
   ArmConfig q{};
   const mjtNum* kq = m.key_qpos + static_cast<std::size_t>(ix.home_key) * m.nq;
-  for (int j = 0; j < kArmDof; ++j) q[j] = kq[ix.arm_qpos[j]];
+  for (int j = 0; j < ix.joints; ++j) q[j] = kq[ix.arm_qpos[j]];
   return q;
 }
 
@@ -178,11 +178,11 @@ void sample_candidates(const mjModel& m, const PandaIndex& ix, mjData& scratch,
   if (!approach_ik.rest_posture) approach_ik.rest_posture = q0;
   const auto stride =
       static_cast<std::size_t>(std::max(1.0, std::round(cfg.sweep_period / cfg.timing.dt)));
-  ws.q0.resize(kArmDof);
-  for (int j = 0; j < kArmDof; ++j) ws.q0[j] = q0[static_cast<std::size_t>(j)];
-  ws.zero_velocity.setZero(kArmDof);
+  ws.q0.resize(kMaxArmDof);
+  for (int j = 0; j < kMaxArmDof; ++j) ws.q0[j] = q0[static_cast<std::size_t>(j)];
+  ws.zero_velocity.setZero(kMaxArmDof);
   const bool poke = cfg.family == CandidateFamily::poke;
-  ws.via.resize(poke ? 2 : 1, kArmDof);  // (N_via x 7)
+  ws.via.resize(poke ? 2 : 1, kMaxArmDof);  // (N_via x 7)
 
   // Accepted candidates are swapped into out.candidates, so every slot keeps its storage.
   std::size_t accepted = 0;
@@ -235,7 +235,7 @@ void sample_candidates(const mjModel& m, const PandaIndex& ix, mjData& scratch,
     }
 
     // Rest-to-rest spline q0 -> approach -> goal (paper: q0 -> goal).
-    for (int j = 0; j < kArmDof; ++j) {
+    for (int j = 0; j < kMaxArmDof; ++j) {
       const auto jj = static_cast<std::size_t>(j);
       if (poke) ws.via(0, j) = c.q_approach[jj];
       ws.via(ws.via.rows() - 1, j) = c.q_goal[jj];
@@ -247,15 +247,15 @@ void sample_candidates(const mjModel& m, const PandaIndex& ix, mjData& scratch,
     }
     // Every slot gets room for the longest trajectory seen (plus headroom), so that swapping
     // candidates between slots never makes one grow.
-    c.trajectory.q.reserve(ws.longest * kArmDof);
-    c.trajectory.dq.reserve(ws.longest * kArmDof);
+    c.trajectory.q.reserve(ws.longest * kMaxArmDof);
+    c.trajectory.dq.reserve(ws.longest * kMaxArmDof);
     sample_trajectory(*ws.spline, cfg.timing, c.trajectory);
     if (c.trajectory.steps() > ws.longest) ws.longest = c.trajectory.steps() * 3 / 2;
     c.trajectory.finger_width = cfg.finger_width;
     c.via_points.resize(static_cast<std::size_t>(ws.via.size()));
     for (int n = 0; n < ws.via.rows(); ++n) {
-      for (int j = 0; j < kArmDof; ++j) {
-        c.via_points[static_cast<std::size_t>(n * kArmDof + j)] = ws.via(n, j);
+      for (int j = 0; j < kMaxArmDof; ++j) {
+        c.via_points[static_cast<std::size_t>(n * kMaxArmDof + j)] = ws.via(n, j);
       }
     }
     if (!within_joint_limits(ix, c.trajectory, cfg.timing)) {

@@ -354,7 +354,7 @@ ExecutionResult execute_trajectory(ControlLoop& loop, const JointTrajectory& tra
                                    const ExecutionConfig& cfg) {
   const std::size_t steps = traj.steps();
   if (steps == 0) throw InputError("execute_trajectory: the trajectory has no samples");
-  if (traj.q.size() != steps * kArmDof || traj.dq.size() != traj.q.size()) {
+  if (traj.q.size() != steps * kMaxArmDof || traj.dq.size() != traj.q.size()) {
     throw InputError("execute_trajectory: q and dq must both hold steps x 7 values");
   }
   const double cycle = loop.backend().cycle_period();
@@ -373,7 +373,7 @@ ExecutionResult execute_trajectory(ControlLoop& loop, const JointTrajectory& tra
   if (!std::isfinite(cfg.contact_threshold) || cfg.contact_threshold < 0) {
     throw InputError("execute_trajectory: contact_threshold must be finite and >= 0");
   }
-  if (cfg.sensing_joints < 1 || cfg.sensing_joints > static_cast<std::size_t>(kArmDof)) {
+  if (cfg.sensing_joints < 1 || cfg.sensing_joints > static_cast<std::size_t>(kMaxArmDof)) {
     throw InputError("execute_trajectory: sensing_joints must be in [1, 7]");
   }
   if (!std::isfinite(cfg.settle_time) || cfg.settle_time < 0) {
@@ -389,7 +389,7 @@ ExecutionResult execute_trajectory(ControlLoop& loop, const JointTrajectory& tra
   res.z.reserve(n_expected);
   res.t_meas.reserve(n_expected);
   res.step_meas.reserve(n_expected);
-  res.q_meas.reserve(n_expected * kArmDof);
+  res.q_meas.reserve(n_expected * kMaxArmDof);
   res.contact_torque.reserve(n_expected);
   res.stale.reserve(n_expected);
 
@@ -438,10 +438,10 @@ ExecutionResult execute_trajectory(ControlLoop& loop, const JointTrajectory& tra
     const std::uint64_t ahead = c + 1;  // cycles from the motion start to this command's time
     if (ahead >= motion_cycles) {
       const double* q = tp->q_at(steps - 1);
-      for (int j = 0; j < kArmDof; ++j) cmd.q_d[j] = q[j];
+      for (int j = 0; j < kMaxArmDof; ++j) cmd.q_d[j] = q[j];
       if (ahead == motion_cycles) {
         const double* dq = tp->dq_at(steps - 1);
-        for (int j = 0; j < kArmDof; ++j) cmd.dq_d[j] = dq[j];
+        for (int j = 0; j < kMaxArmDof; ++j) cmd.dq_d[j] = dq[j];
       }  // settling: zero velocity
     } else {
       const std::uint64_t hi = ahead / m;  // sample hi - 1 lies at or before this time
@@ -451,7 +451,7 @@ ExecutionResult execute_trajectory(ControlLoop& loop, const JointTrajectory& tra
       const double* dq1 = tp->dq_at(rem == 0 ? hi - 1 : hi);
       const double* q0 = rem == 0 ? q1 : (hi > 0 ? tp->q_at(hi - 1) : res.start_state.q.data());
       const double* dq0 = rem == 0 ? dq1 : (hi > 0 ? tp->dq_at(hi - 1) : nullptr);
-      for (int j = 0; j < kArmDof; ++j) {
+      for (int j = 0; j < kMaxArmDof; ++j) {
         const double v0 = dq0 ? dq0[j] : 0.0;
         cmd.q_d[j] = rem == 0 ? q1[j] : q0[j] + frac * (q1[j] - q0[j]);
         cmd.dq_d[j] = rem == 0 ? dq1[j] : v0 + frac * (dq1[j] - v0);

@@ -9,7 +9,7 @@
 
 namespace tbe {
 
-static_assert(kPandaJoints == kArmDof, "the shim and the scene must agree on the arm's joints");
+static_assert(kPandaJoints == kMaxArmDof, "the shim and the scene must agree on the arm's joints");
 
 bool all_finite(const JointVector& v) {
   return std::all_of(v.begin(), v.end(), [](double x) { return std::isfinite(x); });

@@ -27,7 +27,7 @@ void PandaRolloutBuffers::resize(std::size_t b, std::size_t s, bool with_q) {
   detail::resize_with_headroom(box_pose, b * s * kPoseSize);
   detail::resize_with_headroom(contact, b * s);
   detail::resize_with_headroom(distance, b * s);
-  detail::resize_with_headroom(robot_q, with_q ? b * s * kArmDof : 0);
+  detail::resize_with_headroom(robot_q, with_q ? b * s * kMaxArmDof : 0);
   detail::resize_with_headroom(final_box_pose, b * kPoseSize);
   detail::resize_with_headroom(final_robot, b * kRobotStateSize);
   detail::resize_with_headroom(status, b);

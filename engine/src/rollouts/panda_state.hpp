@@ -18,7 +18,7 @@ namespace tbe::detail {
 inline constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 inline void set_robot_state(const PandaIndex& ix, mjData& d, const JointState& s) {
-  for (int j = 0; j < kArmDof; ++j) {
+  for (int j = 0; j < ix.joints; ++j) {
     d.qpos[ix.arm_qpos[j]] = s.q[j];
     d.qvel[ix.arm_dof[j]] = s.dq[j];
   }
@@ -30,7 +30,7 @@ inline void set_robot_state(const PandaIndex& ix, mjData& d, const JointState& s
 
 inline JointState get_robot_state(const PandaIndex& ix, const mjData& d) {
   JointState s;
-  for (int j = 0; j < kArmDof; ++j) {
+  for (int j = 0; j < ix.joints; ++j) {
     s.q[j] = d.qpos[ix.arm_qpos[j]];
     s.dq[j] = d.qvel[ix.arm_dof[j]];
   }

@@ -36,7 +36,7 @@ template <class Spec>
 BatchShape validate_batch(std::span<const Spec> specs, const PandaRolloutOptions& opt,
                           const ImpedanceGains& gains, double timestep, std::size_t primitives) {
   if (opt.sample_every == 0) throw InputError("PandaRollouts: sample_every must be >= 1");
-  for (int j = 0; j < kArmDof; ++j) {
+  for (int j = 0; j < kMaxArmDof; ++j) {
     if (!std::isfinite(gains.stiffness[j]) || !std::isfinite(gains.damping[j])) {
       throw InputError("PandaRollouts: impedance gains must be finite");
     }
@@ -148,8 +148,9 @@ class RolloutTask {
                                       {q + 4, 1}, {q + 5, 1}, {q + 6, 1}};
       kernels::object_distance(prims_, *c_.ix.object.shape, body, {out_.distance.data() + bs, 1});
       if (c_.opt.record_robot_q) {
-        for (int j = 0; j < kArmDof; ++j) {
-          out_.robot_q[bs * kArmDof + static_cast<std::size_t>(j)] = d_.qpos[c_.ix.arm_qpos[j]];
+        for (int j = 0; j < kMaxArmDof; ++j) {
+          out_.robot_q[bs * kMaxArmDof + static_cast<std::size_t>(j)] =
+              j < c_.ix.joints ? d_.qpos[c_.ix.arm_qpos[j]] : 0.0;
         }
       }
     }
@@ -177,7 +178,8 @@ class RolloutTask {
     } else {
       std::fill_n(out_.box_pose.data() + bs * kPoseSize, kPoseSize, kNaN);
       out_.distance[bs] = kNaN;
-      if (c_.opt.record_robot_q) std::fill_n(out_.robot_q.data() + bs * kArmDof, kArmDof, kNaN);
+      if (c_.opt.record_robot_q)
+        std::fill_n(out_.robot_q.data() + bs * kMaxArmDof, kMaxArmDof, kNaN);
     }
   }
 
@@ -305,11 +307,12 @@ class RolloutTask {
   // where it stood at the early stop, with zero velocity set-point; kinematics are current after
   // the last settle step.
   void settle() {
-    std::array<double, kArmDof> q_hold;
+    std::array<double, kMaxArmDof> q_hold;
     const std::size_t traj_steps = tr_.steps();
     const double* last = tr_.q_at(std::max<std::size_t>(std::min(end_, traj_steps), 1) - 1);
-    for (int j = 0; j < kArmDof; ++j) {
-      q_hold[static_cast<std::size_t>(j)] = force_stop_ ? d_.qpos[c_.ix.arm_qpos[j]] : last[j];
+    for (int j = 0; j < kMaxArmDof; ++j) {
+      q_hold[static_cast<std::size_t>(j)] =
+          force_stop_ && j < c_.ix.joints ? d_.qpos[c_.ix.arm_qpos[j]] : last[j];
     }
     for (std::size_t j = 0; j < c_.opt.settle_steps; ++j) {
       // At j = 0 the end's mj_step1 (the early stop's step, or finish()) is current: MuJoCo's
@@ -365,7 +368,7 @@ class RolloutTask {
     }
   }
 
-  static constexpr std::array<double, kArmDof> kZeroVelocity{};
+  static constexpr std::array<double, kMaxArmDof> kZeroVelocity{};
 
   const BatchContext& c_;
   const Spec& sp_;

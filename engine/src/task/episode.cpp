@@ -43,11 +43,11 @@ double weighted_spread(const Belief& b) {
 // A rest-to-rest motion through `via` (rows), timed to the robot's limits at `dt`.
 JointTrajectory motion_through(const RobotDescription& robot, const ArmConfig& q0,
                                const std::vector<ArmConfig>& via, double dt, double finger_width) {
-  Eigen::VectorXd start(kArmDof);
-  Eigen::MatrixXd pts(static_cast<Eigen::Index>(via.size()), kArmDof);
-  for (int j = 0; j < kArmDof; ++j) start[j] = q0[j];
+  Eigen::VectorXd start(kMaxArmDof);
+  Eigen::MatrixXd pts(static_cast<Eigen::Index>(via.size()), kMaxArmDof);
+  for (int j = 0; j < kMaxArmDof; ++j) start[j] = q0[j];
   for (std::size_t r = 0; r < via.size(); ++r) {
-    for (int j = 0; j < kArmDof; ++j) pts(static_cast<Eigen::Index>(r), j) = via[r][j];
+    for (int j = 0; j < kMaxArmDof; ++j) pts(static_cast<Eigen::Index>(r), j) = via[r][j];
   }
   TrajectoryTiming timing = robot_timing(robot);
   timing.dt = dt;
@@ -64,9 +64,9 @@ JointTrajectory hold_at(const ArmConfig& q, double seconds, double dt, double wi
   t.dt = dt;
   t.finger_width = width;
   const auto n = static_cast<std::size_t>(std::ceil(seconds / dt));
-  t.q.resize(n * kArmDof);
-  t.dq.assign(n * kArmDof, 0.0);
-  for (std::size_t k = 0; k < n; ++k) std::copy(q.begin(), q.end(), t.q.begin() + k * kArmDof);
+  t.q.resize(n * kMaxArmDof);
+  t.dq.assign(n * kMaxArmDof, 0.0);
+  for (std::size_t k = 0; k < n; ++k) std::copy(q.begin(), q.end(), t.q.begin() + k * kMaxArmDof);
   return t;
 }
 
@@ -92,9 +92,9 @@ ExecutedMotion executed_motion(const JointState& start, const JointTrajectory& t
   const std::size_t K = (motion.commands.steps() + P - 1) / P;
   while (motion.commands.steps() > 0 && motion.commands.steps() < K * P) {
     const std::size_t last = motion.commands.steps() - 1;
-    for (int j = 0; j < kArmDof; ++j)
-      motion.commands.q.push_back(motion.commands.q[last * kArmDof + j]);
-    motion.commands.dq.insert(motion.commands.dq.end(), kArmDof, 0.0);
+    for (int j = 0; j < kMaxArmDof; ++j)
+      motion.commands.q.push_back(motion.commands.q[last * kMaxArmDof + j]);
+    motion.commands.dq.insert(motion.commands.dq.end(), kMaxArmDof, 0.0);
   }
   motion.z.assign(K, 0);
   for (std::size_t k = 0; k < K && k < ex.z.size(); ++k) motion.z[k] = ex.z[k];
@@ -313,8 +313,8 @@ EpisodeResult run_episode(const PandaScene& scene, ControlLoop& robot, const Pos
     rec.z = motion.z;
     // One row per filter measurement (an early stop's last one is on the final state).
     rec.q_meas = ex.q_meas;
-    rec.q_meas.resize(std::min(rec.q_meas.size(), rec.z.size() * kArmDof));
-    while (rec.q_meas.size() < rec.z.size() * kArmDof) {
+    rec.q_meas.resize(std::min(rec.q_meas.size(), rec.z.size() * kMaxArmDof));
+    while (rec.q_meas.size() < rec.z.size() * kMaxArmDof) {
       rec.q_meas.insert(rec.q_meas.end(), ex.final_state.q.begin(), ex.final_state.q.end());
     }
     rec.contacts = static_cast<std::size_t>(std::count(rec.z.begin(), rec.z.end(), 1));

@@ -73,7 +73,7 @@ JointState home_state(const PandaScene& s) {
   const double* q = reference_qpos(s);
   JointState r;
   // Clamped to the joint ranges: a scene without a home keyframe has qpos0 = 0, outside joint4's.
-  for (int j = 0; j < kArmDof; ++j) {
+  for (int j = 0; j < s.index.joints; ++j) {
     r.q[j] = std::clamp(q[s.index.arm_qpos[j]], s.index.q_min[j], s.index.q_max[j]);
   }
   for (int f = 0; f < 2; ++f) r.finger_q[f] = q[s.index.finger_qpos[f]];

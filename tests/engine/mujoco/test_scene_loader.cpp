@@ -98,7 +98,8 @@ TEST_CASE("the shipped scenes load and index") {
   CHECK(ix.object.geoms.front() >= 0);
   CHECK(ix.object.support_geom >= 0);
   CHECK(ix.home_key >= 0);
-  for (int j = 0; j < tbe::kArmDof; ++j) CHECK(ix.tau_max[j] == doctest::Approx(j < 4 ? 87 : 12));
+  for (int j = 0; j < tbe::kMaxArmDof; ++j)
+    CHECK(ix.tau_max[j] == doctest::Approx(j < 4 ? 87 : 12));
   const auto planar = tbe::PlanarScene::load(dir / "planar_box.xml");
   CHECK(planar.index.probe_geom >= 0);
 }

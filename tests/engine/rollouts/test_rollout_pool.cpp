@@ -297,7 +297,7 @@ TEST_CASE("panda rollouts: the push moves the box, with contact and a distance t
   // The last sample equals the final state.
   CHECK(std::equal(f0, f0 + 7, out.box_pose_at(0, out.samples - 1)));
   // Robot q sample 0 is the start.
-  for (int j = 0; j < kArmDof; ++j) CHECK(out.robot_q[j] == start.q[j]);
+  for (int j = 0; j < kMaxArmDof; ++j) CHECK(out.robot_q[j] == start.q[j]);
 }
 
 TEST_CASE("panda rollouts: bit-identical with 1, 2 and 4 threads and across repeated runs") {
@@ -395,8 +395,8 @@ TEST_CASE("panda rollouts: settle_steps goes on with a touched rollout as the ro
       JointTrajectory held = tr.prefix(st.end_step);
       const double* q_stop = plain.final_robot.data() + i * kRobotStateSize;
       for (std::size_t k = 0; k < kSettle; ++k) {
-        held.q.insert(held.q.end(), q_stop, q_stop + kArmDof);
-        held.dq.insert(held.dq.end(), kArmDof, 0.0);
+        held.q.insert(held.q.end(), q_stop, q_stop + kMaxArmDof);
+        held.dq.insert(held.dq.end(), kMaxArmDof, 0.0);
       }
       PandaRolloutSpec one = specs[i];
       one.trajectory = &held;
@@ -427,7 +427,7 @@ TEST_CASE("panda rollouts: a slot's previous rollout does not change the next on
 TEST_CASE("panda rollouts: a NaN set-point makes that rollout invalid, the others stay valid") {
   JointState start;
   JointTrajectory bad = push_trajectory(start);
-  bad.q[50 * kArmDof + 3] = std::numeric_limits<double>::quiet_NaN();
+  bad.q[50 * kMaxArmDof + 3] = std::numeric_limits<double>::quiet_NaN();
   const JointTrajectory& good = push_trajectory(start);
   JointState wild = start;
   wild.dq[0] = 1e11;  // a huge velocity: MuJoCo's bad-qvel check

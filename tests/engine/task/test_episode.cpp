@@ -58,7 +58,7 @@ TEST_CASE("episode: valid beliefs, records and a withdrawal after each contact")
                               ++seen;
                               CHECK(rec.iteration == seen);
                               check_belief(rec.belief, 20);
-                              CHECK(rec.q_meas.size() == rec.z.size() * kArmDof);
+                              CHECK(rec.q_meas.size() == rec.z.size() * kMaxArmDof);
                               CHECK(rec.ess >= 1.0);
                               CHECK(rec.ess <= 20.0 + 1e-9);
                               CHECK(std::isfinite(rec.h_w));

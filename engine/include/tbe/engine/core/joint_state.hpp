@@ -7,14 +7,16 @@
 
 namespace tbe {
 
-// Arm joints of the Panda (joint1..joint7).
-inline constexpr int kArmDof = 7;
+// The engine's storage width for the arm's joints: the most an arm may have (the Panda's 7).
+// An arm of fewer joints (6) fills the first PandaIndex::joints slots, base to tip; the slots
+// past them hold 0 (docs/design.md, "The robot").
+inline constexpr int kMaxArmDof = 7;
 
 struct JointState {
-  std::array<double, kArmDof> q{};    // rad, joint1..joint7
-  std::array<double, kArmDof> dq{};   // rad/s
-  std::array<double, 2> finger_q{};   // m, finger_joint1, finger_joint2 (opening of each finger)
-  std::array<double, 2> finger_dq{};  // m/s
+  std::array<double, kMaxArmDof> q{};   // rad, the arm's joints base to tip (padded with 0)
+  std::array<double, kMaxArmDof> dq{};  // rad/s
+  std::array<double, 2> finger_q{};     // m, finger_joint1, finger_joint2 (opening of each finger)
+  std::array<double, 2> finger_dq{};    // m/s
 };
 // Doubles in a flattened JointState (q, dq, finger_q, finger_dq): 7 + 7 + 2 + 2.
 inline constexpr std::size_t kRobotStateSize = 18;

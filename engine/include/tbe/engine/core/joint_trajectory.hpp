@@ -17,9 +17,9 @@ struct JointTrajectory {
   std::vector<double> dq;      // (steps x 7) set-point velocities, rad/s
   double finger_width = 0.08;  // commanded opening of the hand (m, both fingers together)
 
-  [[nodiscard]] std::size_t steps() const { return q.size() / kArmDof; }
-  [[nodiscard]] const double* q_at(std::size_t k) const { return q.data() + kArmDof * k; }
-  [[nodiscard]] const double* dq_at(std::size_t k) const { return dq.data() + kArmDof * k; }
+  [[nodiscard]] std::size_t steps() const { return q.size() / kMaxArmDof; }
+  [[nodiscard]] const double* q_at(std::size_t k) const { return q.data() + kMaxArmDof * k; }
+  [[nodiscard]] const double* dq_at(std::size_t k) const { return dq.data() + kMaxArmDof * k; }
   [[nodiscard]] double duration() const { return dt * static_cast<double>(steps()); }
   // The first `steps` samples.
   [[nodiscard]] JointTrajectory prefix(std::size_t steps) const;

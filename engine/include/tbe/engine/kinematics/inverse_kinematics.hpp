@@ -23,7 +23,7 @@
 
 namespace tbe {
 
-using ArmConfig = std::array<double, kArmDof>;  // joint1..joint7, rad
+using ArmConfig = std::array<double, kMaxArmDof>;  // joint1..joint7, rad
 
 enum class TcpOrientation {
   position_only,   // 3 task rows

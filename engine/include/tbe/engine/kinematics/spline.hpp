@@ -110,15 +110,15 @@ class ViaPointSpline {
 };
 
 // Franka's published joint limits (datasheet).
-inline constexpr std::array<double, kArmDof> kPandaVelocityLimit{2.175, 2.175, 2.175, 2.175,
-                                                                 2.61,  2.61,  2.61};  // rad/s
-inline constexpr std::array<double, kArmDof> kPandaAccelerationLimit{15, 7.5, 10, 12.5,
-                                                                     15, 20,  20};  // rad/s^2
+inline constexpr std::array<double, kMaxArmDof> kPandaVelocityLimit{2.175, 2.175, 2.175, 2.175,
+                                                                    2.61,  2.61,  2.61};  // rad/s
+inline constexpr std::array<double, kMaxArmDof> kPandaAccelerationLimit{15, 7.5, 10, 12.5,
+                                                                        15, 20,  20};  // rad/s^2
 
 // How a spline is turned into a time-sampled reference.
 struct TrajectoryTiming {
-  std::array<double, kArmDof> velocity_limit = kPandaVelocityLimit;          // rad/s
-  std::array<double, kArmDof> acceleration_limit = kPandaAccelerationLimit;  // rad/s^2
+  std::array<double, kMaxArmDof> velocity_limit = kPandaVelocityLimit;          // rad/s
+  std::array<double, kMaxArmDof> acceleration_limit = kPandaAccelerationLimit;  // rad/s^2
   // The share of the limits a candidate may use. 0.5 keeps exploration gentle (moderate contact
   // speeds, and headroom for the impedance controller's tracking); must be in (0, 1].
   double velocity_scale = 0.5;

@@ -17,8 +17,8 @@
 namespace tbe {
 
 struct ImpedanceGains {
-  std::array<double, kArmDof> stiffness{};  // Nm/rad
-  std::array<double, kArmDof> damping{};    // Nm s/rad
+  std::array<double, kMaxArmDof> stiffness{};  // Nm/rad
+  std::array<double, kMaxArmDof> damping{};    // Nm s/rad
 };
 
 // The robot's gains for localisation (RobotDescription::stiffness, damping; the Panda's: stiff,

@@ -6,8 +6,8 @@
 // (every member's default) the Franka Panda of scenes/panda.xml. docs/design.md, "The robot",
 // has the conventions.
 //
-// The arm's joint count is the description's (arm_joints.size()), checked at load; the engine's
-// storage is still kArmDof (7) wide, so an arm of another count is refused for now.
+// The arm's joint count is the description's (arm_joints.size(): 6 or 7), checked at load; the
+// engine's joint storage is kMaxArmDof (7) wide and a 6-joint arm fills its first 6 slots.
 #pragma once
 
 #include <cstddef>
@@ -75,7 +75,7 @@ inline constexpr RobotNumbersKey kRobotNumbersKeys[] = {
     {"grasp_damping", &RobotDescription::grasp_damping}};
 
 // Throws InputError ("key 'robot.KEY' ...", one line) for a description no model can satisfy:
-// an arm of other than 7 joints (6-joint arms are not supported yet), lists of the wrong length,
+// an arm of other than 6 or 7 joints, lists of the wrong length (one per arm joint),
 // an empty or repeated name, sensing_joints outside [1, joints], a limit that is not a finite
 // positive number, a gain that is negative or not finite.
 void validate(const RobotDescription& r);

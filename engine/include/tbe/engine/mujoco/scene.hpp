@@ -37,14 +37,17 @@ void validate_finite(const mjModel& m, const std::string& name);
 // (robot_description.hpp; default the Panda, docs/design.md, "Scene conventions" and "The
 // robot"), the object as in "The object".
 struct PandaIndex {
-  std::array<int, kArmDof> arm_joint{};     // joint ids of the arm joints, base to tip
-  std::array<int, kArmDof> arm_qpos{};      // their qpos addresses
-  std::array<int, kArmDof> arm_dof{};       // their dof addresses
-  std::array<int, kArmDof> arm_actuator{};  // the torque motors driving them
-  std::array<double, kArmDof> q_min{};      // joint lower limits (rad)
-  std::array<double, kArmDof> q_max{};      // joint upper limits (rad)
-  std::array<double, kArmDof> tau_max{};    // actuator torque limits (Nm)
-  std::array<int, 2> finger_joint{};        // the two finger slides
+  // The arm's joint count (6 or 7, the description's); the arrays below hold it in their first
+  // `joints` slots, the rest are padding (ids -1, ranges [0, 0], no torque).
+  int joints = kMaxArmDof;
+  std::array<int, kMaxArmDof> arm_joint{};     // joint ids of the arm joints, base to tip
+  std::array<int, kMaxArmDof> arm_qpos{};      // their qpos addresses
+  std::array<int, kMaxArmDof> arm_dof{};       // their dof addresses
+  std::array<int, kMaxArmDof> arm_actuator{};  // the torque motors driving them
+  std::array<double, kMaxArmDof> q_min{};      // joint lower limits (rad)
+  std::array<double, kMaxArmDof> q_max{};      // joint upper limits (rad)
+  std::array<double, kMaxArmDof> tau_max{};    // actuator torque limits (Nm)
+  std::array<int, 2> finger_joint{};           // the two finger slides
   std::array<int, 2> finger_qpos{};
   std::array<int, 2> finger_dof{};
   std::vector<int> finger_actuator;  // the position servos driving them
