@@ -83,6 +83,12 @@ RotationError rotation_error(const Eigen::Matrix3d& r, const IkTarget& t) {
     const Eigen::AngleAxisd aa(fingers_down(yaw) * r.transpose());
     e.angle = aa.angle();
     e.w = aa.axis() * aa.angle();
+  } else if (t.orientation == TcpOrientation::full_rotation) {
+    const Eigen::Matrix3d target =
+        Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(t.rotation.data());
+    const Eigen::AngleAxisd aa(target * r.transpose());
+    e.angle = aa.angle();
+    e.w = aa.axis() * aa.angle();
   }
   return e;
 }
@@ -94,6 +100,7 @@ int task_rows(TcpOrientation o) {
     case TcpOrientation::down_free_yaw:
       return 5;
     case TcpOrientation::down_fixed_yaw:
+    case TcpOrientation::full_rotation:
       return 6;
   }
   return 3;
@@ -142,6 +149,13 @@ IkResult solve_ik(const mjModel& m, mjData& d, const PandaIndex& ix, const IkTar
     if (!std::isfinite(v)) throw InputError("inverse kinematics: non-finite target position");
   }
   if (!std::isfinite(target.yaw)) throw InputError("inverse kinematics: non-finite target yaw");
+  if (target.orientation == TcpOrientation::full_rotation) {
+    const Eigen::Matrix3d r =
+        Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(target.rotation.data());
+    if (!r.allFinite() || !(r * r.transpose()).isIdentity(1e-9) || !(r.determinant() > 0)) {
+      throw InputError("inverse kinematics: the target rotation is not a rotation");
+    }
+  }
   for (double v : seed) {
     if (!std::isfinite(v)) throw InputError("inverse kinematics: non-finite seed");
   }

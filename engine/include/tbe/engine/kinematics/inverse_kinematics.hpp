@@ -1,5 +1,6 @@
-// Inverse kinematics of the Panda's `tcp` site: damped least squares on MuJoCo's site Jacobian,
-// joint limits respected, restarts from perturbed seeds, failures reported as data.
+// Inverse kinematics of the robot's tcp site (any arm of 6 or 7 joints, PandaIndex::joints):
+// damped least squares on MuJoCo's site Jacobian over the arm's dofs, joint limits respected,
+// restarts from perturbed seeds, failures reported as data.
 //
 // Orientation targets are "fingers down" (tcp z axis = -world z) with either a free yaw about
 // the vertical or a given yaw. Yaw convention: the fingers-down tcp frame with yaw psi is
@@ -29,6 +30,7 @@ enum class TcpOrientation {
   position_only,   // 3 task rows
   down_free_yaw,   // tcp z = -world z, any yaw: 5 task rows
   down_fixed_yaw,  // tcp frame = R(yaw) as above: 6 task rows
+  full_rotation,   // tcp frame = IkTarget::rotation, any orientation: 6 task rows
 };
 
 struct IkTarget {
@@ -36,6 +38,9 @@ struct IkTarget {
   TcpOrientation orientation = TcpOrientation::down_free_yaw;
   double yaw = 0.0;            // rad, used by down_fixed_yaw
   bool yaw_modulo_pi = false;  // down_fixed_yaw: yaw and yaw + pi are both accepted
+  // full_rotation: the tcp frame, row-major 3x3 (columns the tcp axes in the world frame, as
+  // TcpPose::rotation); a proper rotation.
+  std::array<double, 9> rotation{1, 0, 0, 0, 1, 0, 0, 0, 1};
 };
 
 struct IkConfig {
@@ -78,7 +83,8 @@ double tcp_yaw(const std::array<double, 9>& rotation);
 // times from seed + N(0, restart_sigma^2) per joint (clamped), attempt r drawing from
 // rng.split(r). Returns the first converged attempt, else the attempt with the smallest error
 // (success = false). Never throws for an unreachable target. Throws InputError for a non-finite
-// target or seed or an invalid config, MujocoError if MuJoCo fails.
+// target or seed or an invalid config (a full_rotation target that is not a rotation), MujocoError
+// if MuJoCo fails.
 IkResult solve_ik(const mjModel& m, mjData& d, const PandaIndex& ix, const IkTarget& target,
                   const ArmConfig& seed, const IkConfig& cfg, const Rng& rng);
 
