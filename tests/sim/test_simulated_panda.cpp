@@ -1,7 +1,7 @@
 // The simulated Panda behind the hardware shim, on the shipped scene (scenes/panda_box.xml):
 // torque limits, the momentum observer against a known applied force, the contact signal's
-// false-positive rate in free motion, contact and early stop on the box, faults, model mismatch,
-// determinism and a grasp-and-lift through the finger servos.
+// false-positive rate in free motion (and the observer on the 6-joint UR5e), contact and early stop
+// on the box, faults, model mismatch, determinism and a grasp-and-lift through the finger servos.
 #include <doctest/doctest.h>
 
 #include <algorithm>
@@ -15,6 +15,7 @@
 #include "tbe/engine/core/errors.hpp"
 #include "tbe/engine/mujoco/impedance.hpp"
 #include "tbe/engine/robot/robot_interface.hpp"
+#include "tbe/engine/task/config.hpp"
 #include "tbe/sim/simulated_panda.hpp"
 
 #include "support/panda_paths.hpp"
@@ -188,6 +189,44 @@ TEST_CASE("SimulatedPanda: applied torque never exceeds 87/12 Nm or 1000 Nm/s") 
   CHECK(peak[4] == doctest::Approx(12.0));
 }
 
+namespace {
+
+// Holds q, applies F at the hand's centre of mass, holds again, and compares the observer's
+// tau_ext with J_com^T F (MuJoCo's body Jacobian at the current configuration, the second way)
+// over the arm's joints, and the tcp wrench's force with F.
+struct ObserverErrors {
+  double tau = 0;    // Nm, max |tau_ext_hat - J^T F|
+  double norm = 0;   // Nm, max |J^T F|
+  double force = 0;  // N, max |F_hat - F|
+  tbe::RobotState state;
+};
+ObserverErrors observe_hand_force(tbe::SimulatedPanda& sim, const JointVector& q) {
+  sim.reset(box_at(0.3, -0.45), q);
+  tbe::ControlLoop loop(sim);
+  loop.hold(200);
+  const double F[3] = {4.0, -3.0, 6.0};  // N, at the hand's centre of mass, world frame
+  mjData& d = sim.truth_data();
+  const int hand = sim.index().hand_body;
+  for (int k = 0; k < 3; ++k) d.xfrc_applied[6 * hand + k] = F[k];
+  loop.hold(400);
+  ObserverErrors e;
+  e.state = sim.read_state();
+  const mjModel& m = sim.truth_model();
+  std::vector<double> jp(3 * static_cast<std::size_t>(m.nv));
+  mj_jacBodyCom(&m, &d, jp.data(), nullptr, hand);
+  for (int j = 0; j < sim.index().joints; ++j) {
+    double t = 0;
+    for (int k = 0; k < 3; ++k)
+      t += jp[static_cast<std::size_t>(k * m.nv + sim.index().arm_dof[j])] * F[k];
+    e.tau = std::max(e.tau, std::abs(e.state.tau_ext_estimated[j] - t));
+    e.norm = std::max(e.norm, std::abs(t));
+  }
+  for (int k = 0; k < 3; ++k) e.force = std::max(e.force, std::abs(e.state.wrench_ext[k] - F[k]));
+  return e;
+}
+
+}  // namespace
+
 TEST_CASE("SimulatedPanda: the momentum observer recovers an applied external force") {
   for (const bool noisy : {false, true}) {
     tbe::SimulatedPandaConfig cfg;
@@ -196,42 +235,41 @@ TEST_CASE("SimulatedPanda: the momentum observer recovers an applied external fo
       cfg.sensor.torque_bias_max = 0;
     }
     tbe::SimulatedPanda sim(kScene, cfg, tbe::Rng(3));
-    sim.reset(box_at(0.3, -0.45), kHome);
-    tbe::ControlLoop loop(sim);
-    loop.hold(200);
-    const double F[3] = {4.0, -3.0, 6.0};  // N, at the hand's centre of mass, world frame
-    mjData& d = sim.truth_data();
-    const int hand = sim.index().hand_body;
-    for (int k = 0; k < 3; ++k) d.xfrc_applied[6 * hand + k] = F[k];
-    loop.hold(400);
-    const tbe::RobotState s = sim.read_state();
-    // Expected: tau = J_com^T F at the current configuration.
-    const mjModel& m = sim.truth_model();
-    std::vector<double> jp(3 * static_cast<std::size_t>(m.nv));
-    mj_jacBodyCom(&m, &d, jp.data(), nullptr, hand);
-    double err = 0;
-    double norm = 0;
-    for (int j = 0; j < 7; ++j) {
-      double t = 0;
-      for (int k = 0; k < 3; ++k)
-        t += jp[static_cast<std::size_t>(k * m.nv + sim.index().arm_dof[j])] * F[k];
-      err = std::max(err, std::abs(s.tau_ext_estimated[j] - t));
-      norm = std::max(norm, std::abs(t));
-    }
-    double ferr = 0;
-    for (int k = 0; k < 3; ++k) ferr = std::max(ferr, std::abs(s.wrench_ext[k] - F[k]));
+    const ObserverErrors e = observe_hand_force(sim, kHome);
     MESSAGE(std::string(noisy ? "noisy" : "noise-free")
-            << " observer: max |tau_ext_hat - J^T F| = " << err << " Nm (|J^T F| up to " << norm
-            << " Nm); max force error " << ferr << " N");
+            << " observer: max |tau_ext_hat - J^T F| = " << e.tau << " Nm (|J^T F| up to " << e.norm
+            << " Nm); max force error " << e.force << " N");
     if (noisy) {
-      CHECK(err < 0.2);  // bias up to 0.1 Nm + filtered noise
-      CHECK(ferr < 1.0);
+      CHECK(e.tau < 0.2);  // bias up to 0.1 Nm + filtered noise
+      CHECK(e.force < 1.0);
     } else {
-      CHECK(err < 0.01);
-      CHECK(ferr < 0.05);
+      CHECK(e.tau < 0.01);
+      CHECK(e.force < 0.05);
     }
-    CHECK(tbe::contact_signal(s));
+    CHECK(tbe::contact_signal(e.state));
   }
+}
+
+// The early stop's force on a 6-joint arm (issue 35): the UR5e's observer rows and its tcp
+// wrench come from its own dofs and Jacobian; the seventh (padding) slot reads 0.
+TEST_CASE("SimulatedPanda: on the 6-joint UR5e the observer recovers an applied hand force") {
+  const tbe::RobotDescription robot =
+      tbe::load_episode_config(TBE_SOURCE_DIR "/tools/configs/ur5e.yaml").robot;
+  tbe::SimulatedPandaConfig cfg;
+  cfg.sensor.torque_noise_std = 0;
+  cfg.sensor.torque_bias_max = 0;
+  tbe::SimulatedPanda sim(TBE_SCENE_DIR "/ur5e_box.xml", cfg, tbe::Rng(3), {}, robot);
+  REQUIRE(sim.index().joints == 6);
+  const ObserverErrors e = observe_hand_force(sim, sim.true_q());
+  MESSAGE("UR5e observer: max |tau_ext_hat - J^T F| = " << e.tau << " Nm (|J^T F| up to " << e.norm
+                                                        << " Nm); max force error " << e.force
+                                                        << " N");
+  CHECK(e.norm > 1.0);
+  CHECK(e.tau < 0.01);
+  CHECK(e.force < 0.05);
+  CHECK(e.state.tau_ext_estimated[6] == 0);  // the padding slot
+  CHECK(e.state.q[6] == 0);
+  CHECK(tbe::contact_signal(e.state, tbe::kDefaultContactThreshold, robot.sensing_joints));
 }
 
 TEST_CASE("SimulatedPanda: contact signal false-positive rate in free motion") {
