@@ -59,7 +59,7 @@ install(TARGETS tbe_sim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY engine/include/ kernels/include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(FILES scenes/panda.xml scenes/panda_box.xml scenes/planar_box.xml scenes/panda_cylinder.xml
               scenes/panda_wedge.xml scenes/wedge.obj scenes/panda_bottle.xml scenes/ur5e.xml
-              scenes/ur5e_box.xml
+              scenes/ur5e_box.xml scenes/ur5e_cylinder.xml
         DESTINATION ${TBE_INSTALL_SCENEDIR})
 install(EXPORT tbeTargets NAMESPACE tbe:: DESTINATION ${TBE_INSTALL_CMAKEDIR})
 configure_package_config_file(cmake/tbeConfig.cmake.in ${PROJECT_BINARY_DIR}/tbeConfig.cmake

@@ -1,9 +1,10 @@
 // The robot by its names (issue 35) against the `tbe_sim` binary: the config's `robot:` section
 // names the arm, the gripper, the tcp, the contact bodies and the home keyframe of the scene; a
 // name the scene lacks or holds as another kind, and a section of the wrong shape, are exit 2 with
-// one stderr line naming it; the Panda with the section spelled out decides as without it; a
-// Panda whose every name differs and whose links are longer, given only through the section, runs
-// the main job and lifts the box.
+// one stderr line naming it (on the renamed Panda and on the 6-joint UR5e); the Panda with the
+// section spelled out decides as without it; a Panda whose every name differs and whose links are
+// longer, given only through the section, runs the main job and lifts the box; the 6-joint UR5e
+// of tools/configs/ur5e.yaml runs the main job to a grasp, with the box and with the can.
 #include <doctest/doctest.h>
 
 #include <filesystem>
@@ -125,6 +126,14 @@ const std::string kRenamedRobot =
     "  contact_bodies: [seg5, seg6, seg7, gripper_body, jaw_a, jaw_b]\n"
     "  home_keyframe: ready\n";
 
+// tools/configs/ur5e.yaml (the UR5e's section) with the line starting `  key:` replaced by `line`.
+std::string ur5e_with(const std::string& key, const std::string& line) {
+  std::istringstream in(slurp(fs::path(TBE_SOURCE_DIR) / "tools" / "configs" / "ur5e.yaml"));
+  std::string out, l;
+  while (std::getline(in, l)) out += (l.rfind("  " + key + ":", 0) == 0 ? line : l) + "\n";
+  return out;
+}
+
 // The Panda's own names and numbers, spelled out.
 const std::string kPandaRobot =
     "robot:\n"
@@ -192,7 +201,9 @@ TEST_CASE("bad robot sections: exit 2, one stderr line naming the key or the nam
   struct Case {
     std::string yaml;
     std::string mentions;
+    fs::path scene_file = {};  // the renamed Panda when empty
   };
+  const fs::path ur5e = kScenes / "ur5e_box.xml";
   const std::vector<Case> cases = {
       {with("axis_7]", "axis_8]"), "robot.arm_joints 'axis_8' is missing"},
       {with("axis_1,", "jaw_a_slide,"), "robot.arm_joints 'jaw_a_slide' is not a hinge"},
@@ -237,10 +248,28 @@ TEST_CASE("bad robot sections: exit 2, one stderr line naming the key or the nam
       {with("", "  damping: [a, 1, 1, 1, 1, 1, 1]\n"), "'robot.damping' must be a list of numbers"},
       {with("", "  arm: x\n"), "'robot.arm' is not a robot key"},
       {"robot: panda\n", "'robot' must be a mapping"},
+      // The 6-joint UR5e (tools/configs/ur5e.yaml): the Panda's names, lists of the wrong
+      // length, K above its 6 joints, joints and actuators that do not match.
+      {"particles: 20\n", "robot.arm_joints 'joint7' is missing", ur5e},
+      {ur5e_with("arm_joints", "  arm_joints: [joint1, joint2, joint3, joint4, joint5]"),
+       "'robot.arm_joints' must name the arm's 6 or 7 hinge joints, base to tip (it names 5)",
+       ur5e},
+      {ur5e_with("arm_actuators",
+                 "  arm_actuators: [actuator1, actuator2, actuator3, actuator4, actuator5]"),
+       "'robot.arm_actuators' must name 6 items (it names 5)", ur5e},
+      {ur5e_with("velocity_limits", "  velocity_limits: [3, 3, 3, 3, 3, 3, 3]"),
+       "'robot.velocity_limits' must hold 6 numbers, one per arm joint (it holds 7)", ur5e},
+      {ur5e_with("grasp_damping", "  grasp_damping: [1, 1, 1, 1, 1]"),
+       "'robot.grasp_damping' must hold 6 numbers, one per arm joint (it holds 5)", ur5e},
+      {ur5e_with("sensing_joints", "  sensing_joints: 7"),
+       "'robot.sensing_joints' must be in [1, 6] (the arm's joint count)", ur5e},
+      {ur5e_with("arm_joints", "  arm_joints: [joint1, joint2, joint3, joint4, joint6, joint5]"),
+       "robot.arm_actuators 'actuator5' does not drive joint 'joint6'", ur5e},
   };
   for (const Case& c : cases) {
     CAPTURE(c.yaml);
-    const auto r = run_process({TBE_SIM_EXE, "--scene", scene.string(), "--config",
+    const fs::path& world = c.scene_file.empty() ? scene : c.scene_file;
+    const auto r = run_process({TBE_SIM_EXE, "--scene", world.string(), "--config",
                                 put(dir, "robot.yaml", c.yaml).string(), "--log", log.string()},
                                "", 30, dir.string());
     CHECK(r.status == 2);
@@ -298,4 +327,32 @@ TEST_CASE("a renamed Panda with longer links, named by its robot section, lifts 
   CHECK(robot["arm_joints"][6] == "axis_7");
   CHECK(robot["contact_bodies"][3] == "gripper_body");
   CHECK(robot["home_keyframe"] == "ready");
+}
+
+TEST_CASE("the 6-joint UR5e, named by tools/configs/ur5e.yaml, runs the main job to a grasp") {
+  const fs::path dir = fresh_dir("tbe_test_robot_ur5e");
+  const fs::path config = fs::path(TBE_SOURCE_DIR) / "tools" / "configs" / "ur5e.yaml";
+  for (const std::string scene : {"ur5e_box.xml", "ur5e_cylinder.xml"}) {
+    CAPTURE(scene);
+    const fs::path log = dir / (scene + ".jsonl");
+    const auto r = run_process({TBE_SIM_EXE, "--scene", (kScenes / scene).string(), "--config",
+                                config.string(), "--particles", "20", "--candidates", "4",
+                                "--max-iterations", "2", "--seed", "2", "--log", log.string()},
+                               "", 600);
+    INFO(r.err);
+    REQUIRE(r.status <= 1);  // 0 lifted, 1 not
+    CHECK(r.out.find("grasp at x") != std::string::npos);
+    std::istringstream lines(slurp(log));
+    std::string line, last;
+    REQUIRE(std::getline(lines, line));
+    const auto robot = nlohmann::json::parse(line)["scene"]["robot"];
+    CHECK(robot["arm_joints"].size() == 6);
+    CHECK(robot["arm_joints"][5] == "joint6");
+    // The truth trace keeps 7 joint columns; the seventh (padding) is 0.
+    const auto replay = nlohmann::json::parse(line)["replay"];
+    REQUIRE_FALSE(replay["rows"].empty());
+    CHECK(replay["rows"][0][7] == 0.0);
+    while (std::getline(lines, line)) last = line;
+    CHECK(nlohmann::json::parse(last).contains("grasp"));
+  }
 }

@@ -16,6 +16,7 @@
 
 #include <mujoco/mujoco.h>
 #include <Eigen/Dense>
+#include "support/ur5e_dh.hpp"
 #include "tbe/engine/mujoco/data.hpp"
 
 namespace {
@@ -56,8 +57,8 @@ int total_warnings(const mjData& d) {
   return n;
 }
 
-const std::array<std::string, 5> kScenes = {"panda.xml", "panda_box.xml", "planar_box.xml",
-                                            "ur5e.xml", "ur5e_box.xml"};
+const std::array<std::string, 6> kScenes = {"panda.xml", "panda_box.xml", "planar_box.xml",
+                                            "ur5e.xml",  "ur5e_box.xml",  "ur5e_cylinder.xml"};
 const std::array<std::string, 2> kPandaScenes = {"panda.xml", "panda_box.xml"};
 
 // Franka's published tables (Franka Control Interface documentation, robot and interface
@@ -149,33 +150,11 @@ int joint_id(const mjModel& m, int i) {  // i = 1..7
   return id_of(m, mjOBJ_JOINT, "joint" + std::to_string(i));
 }
 
-// The UR5e's standard DH table (Universal Robots' published parameters): frame i = frame i-1 *
-// RotZ(theta) * TransZ(d) * TransX(a) * RotX(alpha), theta = q_i; frame 6 is the flange.
-constexpr std::array<DhRow, 6> kUr5eDh = {{{0, 0.1625, kHalfPi},
-                                           {-0.425, 0, 0},
-                                           {-0.3922, 0, 0},
-                                           {0, 0.1333, kHalfPi},
-                                           {0, 0.0997, -kHalfPi},
-                                           {0, 0.0996, 0}}};
 // UR5e technical specifications: torque limits and joint ranges (symmetric).
 constexpr std::array<double, 6> kUr5eTauMax = {150, 150, 150, 28, 28, 28};  // Nm
 constexpr std::array<double, 6> kUr5eQMax = {6.2832, 6.2832, 3.1416, 6.2832, 6.2832, 6.2832};
 
-// The UR5e's joint bodies 1..6 (frame i-1 turned by q_i) and the flange (frame 6), in the
-// world: the base is turned by pi about z.
-std::array<Eigen::Isometry3d, 7> ur5e_frames(const std::array<double, 6>& q) {
-  std::array<Eigen::Isometry3d, 7> frames;
-  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
-  t.rotate(Eigen::AngleAxisd(std::numbers::pi, Eigen::Vector3d::UnitZ()));
-  for (int i = 0; i < 6; ++i) {
-    t.rotate(Eigen::AngleAxisd(q[i], Eigen::Vector3d::UnitZ()));
-    frames[i] = t;
-    t.translate(Eigen::Vector3d(kUr5eDh[i].a, 0, kUr5eDh[i].d));
-    t.rotate(Eigen::AngleAxisd(kUr5eDh[i].alpha, Eigen::Vector3d::UnitX()));
-  }
-  frames[6] = t;
-  return frames;
-}
+using tbe::test::ur5e_frames;
 
 }  // namespace
 
