@@ -19,8 +19,7 @@ namespace {
   throw InputError(file + ": key '" + key + "' " + what);
 }
 
-// A YAML scalar as a knob value of `spec`'s kind: quoted scalars are words, never numbers or
-// booleans.
+// A YAML scalar as a knob value of `spec`'s kind: quoted, a word (never a number or boolean).
 KnobValue scalar_value(const KnobSpec& spec, const YAML::Node& n, const std::string& file,
                        const std::string& key) {
   const bool quoted = n.Tag() == "!";
@@ -72,11 +71,9 @@ KnobValue scalar_value(const KnobSpec& spec, const YAML::Node& n, const std::str
   fail(file, key, "has an unknown kind");
 }
 
-// What the text of a config holds outside comments, blank lines and directives: whether it has
-// content, and whether a second document follows the first (a "---" after content, or content
-// after a "..." end marker). Read from the text, since yaml-cpp's LoadAll can loop for ever, and
-// its Load return an empty node, on some invalid input (fuzz findings,
-// tests/fuzz/regressions/config/).
+// Outside comments, blank lines and directives: whether a config has content, and whether a
+// second document follows ("---" after content, content after "..."). Read from the text: on some
+// invalid input yaml-cpp's LoadAll loops and Load is empty (tests/fuzz/regressions/config/).
 struct DocumentShape {
   bool content = false;
   bool second = false;
@@ -488,7 +485,7 @@ KnobTable<E> make_episode_knobs() {
       [](auto& c) -> auto& { return c.filter.early_stop_likelihood; }));
   t.push_back(real_knob<E>(
       "push_noise", "", closed(0, 10),
-      "filter: noise on a box a rollout pushed, this share of how far its farthest point moved",
+      "filter: noise on a pushed box, this share of how far it moved",
       [](auto& c) -> auto& { return c.filter.push_noise; }));
   t.push_back(real_knob<E>(
       "weight_floor_factor", "", closed(0, 1), "resample when any weight is below factor / N",

@@ -108,6 +108,18 @@ ExecutedMotion measured_motion(PandaRollouts& ro, const JointTrajectory& tr,
   return mo;
 }
 
+// The push of push_trajectory from its start with every reading z = 1: a motion that pushes
+// through whatever lies in its way and reads a contact throughout.
+ExecutedMotion contact_throughout() {
+  JointState start;
+  const JointTrajectory& push = push_trajectory(start);
+  ExecutedMotion mo;
+  mo.start = start;
+  mo.commands = push;
+  mo.z.assign(push.steps() / kPeriod, 1);
+  return mo;
+}
+
 // The push of push_trajectory against the true box as a robot that stops at its first contact
 // reports it: the commands and measurements up to that measurement.
 ExecutedMotion push_to_first_contact(PandaRollouts& ro, const Pose& truth) {
@@ -885,12 +897,7 @@ TEST_CASE("particle filter: after a push the moves' target is the pushed belief'
   RolloutPool pool(panda_scene().model, 2);
   PandaRollouts truth_ro(panda_scene(), pool);
   const Pose truth{{0.5, 0.0, 0.03}, {1, 0, 0, 0}};
-  JointState start;
-  const JointTrajectory& push = push_trajectory(start);
-  ExecutedMotion mo;
-  mo.start = start;
-  mo.commands = push;
-  mo.z.assign(push.steps() / kPeriod, 1);
+  const ExecutedMotion mo = contact_throughout();
   // Every particle in the way of the push: all are pushed.
   const std::size_t n = 20;
   Belief b(n);
@@ -946,12 +953,7 @@ TEST_CASE("particle filter: after a push the moves' target is the pushed belief'
 
 TEST_CASE("particle filter: push_noise spreads the pushed boxes by how far they moved") {
   RolloutPool pool(panda_scene().model, 2);
-  JointState start;
-  const JointTrajectory& push = push_trajectory(start);
-  ExecutedMotion mo;
-  mo.start = start;
-  mo.commands = push;
-  mo.z.assign(push.steps() / kPeriod, 1);
+  const ExecutedMotion mo = contact_throughout();
   // 30 boxes in the way of the push, hit off their centre so that they turn, and one 25 cm
   // beside it.
   const std::size_t n = 31;
