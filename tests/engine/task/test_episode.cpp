@@ -29,6 +29,17 @@ SimulatedEpisodeConfig small_episode() {
   return c;
 }
 
+// The InputError an episode of `c` on the shipped scene throws, or "" if it runs.
+std::string refusal(const SimulatedEpisodeConfig& c) {
+  try {
+    run_simulated_episode(panda_scene(), c, random_true_pose(panda_scene(), c.episode, Rng(4)),
+                          Rng(4), 2);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
 void check_belief(const Belief& b, std::size_t n) {
   REQUIRE(b.size() == n);
   const auto w = b.weights();
@@ -106,13 +117,7 @@ TEST_CASE("episode: a robot that stops (missed cycles) ends it with a typed erro
 TEST_CASE("episode: a config naming another robot than the scene's is refused") {
   SimulatedEpisodeConfig c = small_episode();
   c.episode.robot.stiffness[0] = 601;  // the scene was loaded with the Panda's 600
-  try {
-    run_simulated_episode(panda_scene(), c, random_true_pose(panda_scene(), c.episode, Rng(4)),
-                          Rng(4), 2);
-    FAIL("no error");
-  } catch (const InputError& e) {
-    CHECK(std::string(e.what()).find("differs from the scene's robot") != std::string::npos);
-  }
+  CHECK(refusal(c).find("differs from the scene's robot") != std::string::npos);
 }
 
 TEST_CASE("episode: a config naming another object than the scene's is refused") {
@@ -120,13 +125,7 @@ TEST_CASE("episode: a config naming another object than the scene's is refused")
     SimulatedEpisodeConfig c = small_episode();
     c.episode.object = other;  // the scene was loaded for its box on its table
     CAPTURE(other.body);
-    try {
-      run_simulated_episode(panda_scene(), c, random_true_pose(panda_scene(), c.episode, Rng(4)),
-                            Rng(4), 2);
-      FAIL("no error");
-    } catch (const InputError& e) {
-      CHECK(std::string(e.what()).find("is not the scene's") != std::string::npos);
-    }
+    CHECK(refusal(c).find("is not the scene's") != std::string::npos);
   }
   // The scene's own names are accepted (an empty name is the scene's choice).
   SimulatedEpisodeConfig c = small_episode();
