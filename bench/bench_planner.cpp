@@ -31,10 +31,11 @@
 //       physics) and the full-physics pairs split by how they end (untouched at the window's
 //       end, touched and force-stopped, touched and run to the candidate's end), each kind timed
 //       alone, and what capping full physics 0.1 / 0.2 / 0.4 s after the first touch would
-//       leave; per plan, the time of the full physics after the first touch (after_touch_mean_s
-//       .. worst_s: what an exact prediction of the pushes cannot skip at this step cost;
-//       full_cpu_over_wall, how busy the threads were) beside the plans' own (plan_mean_s ..
-//       plan_worst_s).
+//       leave; per plan, the time of the full physics after the first touched sample
+//       (after_touch_mean_s .. worst_s) and after the first touched step (after_touch_step_*:
+//       what an exact prediction of the pushes cannot skip at this step cost; full_cpu_over_wall,
+//       how busy the threads were) beside the plans' own (plan_mean_s .. plan_worst_s), and the
+//       plans' mean over each (plan_over_after_touch, plan_over_after_touch_step).
 //   BM_CorpusBudget/<budget_ms>/<by_steps>/<particles>/<candidates>/<threads>   the planning
 //       budget (PlanStrategy::Kind::budget) in seconds or in steps, against the exact planner on
 //       every entry alternately: latency, work, how the plans ended, and the regret of their
@@ -555,6 +556,7 @@ void BM_CorpusBreakdown(benchmark::State& state) {
   struct Row {
     double plan = 0, arm = 0, find = 0, full = 0, full_cpu = 0, kind_t[3] = {0, 0, 0};
     double arm_steps = 0, full_steps = 0, pairs = 0, all_pairs = 0;
+    double in_contact = 0;  // full steps from each touched pair's touch_step on
     double kind_pairs[3] = {0, 0, 0}, kind_steps[3] = {0, 0, 0}, after_contact[3] = {0, 0, 0};
     double capped[4] = {0, 0, 0, 0};  // full steps left if capped kCaps[j] after the touch
     bool matches = true;
@@ -632,6 +634,11 @@ void BM_CorpusBreakdown(benchmark::State& state) {
               }
             }
           }
+          if (st.touched) {
+            row.in_contact += static_cast<double>(st.end_step) -
+                              std::max(static_cast<double>(st.touch_step),
+                                       static_cast<double>(specs[r].start_step));
+          }
           row.kind_pairs[kind] += 1;
           row.kind_steps[kind] += steps;
           row.after_contact[kind] += std::max(after, 0.0);
@@ -661,13 +668,15 @@ void BM_CorpusBreakdown(benchmark::State& state) {
     // Per plan: its time, and the time of its full physics after the first touched sample (its
     // full-physics time shared out by steps): what a planner that predicts the robot's pushes
     // exactly, at this physics step's cost, cannot skip.
-    std::vector<double> own_t, floor_t;
+    // The same from the step of the first touch (RolloutStatus::touch_step), not the sample.
+    std::vector<double> own_t, floor_t, floor_step_t;
     for (const Row& r : rows) {
       if (tail_only && r.plan < p90) continue;
       count += 1;
       matches += r.matches ? 1 : 0;
       own_t.push_back(r.plan);
       floor_t.push_back(r.full_steps > 0 ? r.full * (1 - r.capped[0] / r.full_steps) : 0.0);
+      floor_step_t.push_back(r.full_steps > 0 ? r.full * r.in_contact / r.full_steps : 0.0);
       s.plan += r.plan;
       s.arm += r.arm;
       s.find += r.find;
@@ -717,6 +726,10 @@ void BM_CorpusBreakdown(benchmark::State& state) {
     c[pre + "plan_mean_s_if_free_after_touch"] =
         s.plan / count * (1 - s.full / s.plan * (1 - s.capped[0] / s.full_steps));
     latency_counters(state, pre + "after_touch_", floor_t);
+    latency_counters(state, pre + "after_touch_step_", floor_step_t);
+    // The exact planner's mean over each floor's (the ratio, and the step-exact one).
+    c[pre + "plan_over_after_touch"] = mean_of(own_t) / mean_of(floor_t);
+    c[pre + "plan_over_after_touch_step"] = mean_of(own_t) / mean_of(floor_step_t);
     // CPU over wall time of the full physics, all threads: how far from the threads' count the
     // after_touch_ times are (after_touch_ x full_cpu_over_wall / threads: with perfect scaling).
     c[pre + "full_cpu_over_wall"] = s.full_cpu / s.full;

@@ -238,6 +238,7 @@ class RolloutTask {
     if constexpr (!kArmOnly) {
       if (!status_.touched && touches_robot(d_, c_.is_robot, c_.ix.object.is_geom)) {
         status_.touched = true;
+        status_.touch_step = static_cast<std::uint32_t>(k);
       }
       if (!status_.touched && k >= sp_.stop_if_untouched_at) {
         end_ = k;
@@ -295,7 +296,10 @@ class RolloutTask {
     if (RolloutFailure f = check_step(c_.m, d_); f != RolloutFailure::none) fail(f, horizon_);
     if (status_.valid()) write_step(horizon_);
     if constexpr (!kArmOnly) {
-      if (touches_robot(d_, c_.is_robot, c_.ix.object.is_geom)) status_.touched = true;
+      if (!status_.touched && touches_robot(d_, c_.is_robot, c_.ix.object.is_geom)) {
+        status_.touched = true;
+        status_.touch_step = static_cast<std::uint32_t>(horizon_);
+      }
     }
     const std::size_t every = c_.shape.every;
     if (status_.valid() && horizon_ % every == 0 && next_sample_ * every == horizon_) {

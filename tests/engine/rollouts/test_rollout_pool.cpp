@@ -548,6 +548,33 @@ TEST_CASE("panda rollouts: a rollout ended at end_at is the first end_at steps o
         arm.robot_state_at(0, cut / every).q);
 }
 
+TEST_CASE("panda rollouts: touch_step is the first step whose state holds a robot-box contact") {
+  RolloutPool pool(panda_scene().model, 2);
+  PandaRollouts ro(panda_scene(), pool);
+  JointState start;
+  const JointTrajectory& tr = push_trajectory(start);
+  PandaRolloutBuffers out;
+  ro.run(std::vector<PandaRolloutSpec>{{&tr, 0, start, box_at(0.5, 0.0)}}, {}, out);
+  REQUIRE(out.status[0].valid());
+  REQUIRE(out.status[0].touched);
+  const std::size_t k = out.status[0].touch_step;
+  REQUIRE(k > 0);
+  REQUIRE(k < tr.steps());
+  // The second way: the same rollout ended at k touches, with the same touch_step (its final
+  // state, the one before step k, holds the contact); ended at k - 1 it does not.
+  PandaRolloutSpec at{&tr, 0, start, box_at(0.5, 0.0)};
+  at.end_at = k;
+  PandaRolloutSpec before = at;
+  before.end_at = k - 1;
+  PandaRolloutBuffers cut;
+  ro.run(std::vector<PandaRolloutSpec>{at, before}, {}, cut);
+  REQUIRE(cut.status[0].valid());
+  REQUIRE(cut.status[1].valid());
+  CHECK(cut.status[0].touched);
+  CHECK(cut.status[0].touch_step == k);
+  CHECK_FALSE(cut.status[1].touched);
+}
+
 TEST_CASE("touch_window: the intervals where the hand may reach a resting box") {
   // Distances at 6 samples, the hand moving 2 cm per interval, margin 1 cm.
   const std::vector<double> sweep(5, 0.02);

@@ -47,6 +47,7 @@ struct RolloutStatus {
                                     // the batch's steps, a force stop, or the early stop of an
                                     // untouched rollout)
   bool touched = false;             // full physics: a robot-box contact (dist <= 0) occurred
+  std::uint32_t touch_step = 0;     // touched: the trajectory step whose state first held it
   std::uint32_t settled_steps = 0;  // physics steps of the settle after the end (settle_steps)
   [[nodiscard]] bool valid() const { return failure == RolloutFailure::none; }
 };
