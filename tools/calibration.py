@@ -5,7 +5,11 @@ Usage: calibration.py OUTDIR [--no-plot] [--tables DIR ...] [--logs LABEL FILE .
 
 --tables: `tbe_sim experiment grasp` output directories; their grasp.csv rows (errored ones left
 out) give the reliability diagram: the rows binned by P(grasp) at the grasp, per bin the mean P
-and the share lifted, with its 95 % Wilson interval.
+and the share lifted, with its 95 % Wilson interval; and per method, its confident grasps
+(trigger `confident`) against what their P(grasp) predicts: lifted against expected (the sum of
+P), z = (lifted - expected) / sqrt(sum of P (1 - P)) (below -2: over-confident), and the share
+of episodes lifted after a confident grasp beside the share that a calibrated P would give them
+(the share of episodes confident times their mean P: what the threshold leaves reachable).
 --logs LABEL FILE...: JSONL logs of `tbe_sim --log` (one episode each) under one label; per
 localising iteration, across the true box (along its short side, the grasp's closing direction,
 where the grasp tolerates about 15 mm), the belief's weighted spread (sd, m) against its true
@@ -63,6 +67,22 @@ def reliability(rows):
         out.append({"lo": lo, "hi": min(hi, 1.0), "n": len(sel),
                     "mean_p": sum(r[0] for r in sel) / len(sel), "lifted": k / len(sel),
                     "ci": wilson(k, len(sel))})
+    return out
+
+
+def confident_check(rows):
+    """Per method, in order of appearance: its confident grasps against their P(grasp)."""
+    out = []
+    for m in dict.fromkeys(r[3] for r in rows):
+        mine = [r for r in rows if r[3] == m]
+        conf = [r for r in mine if r[2] == "confident"]
+        p = [r[0] for r in conf]
+        lifted = sum(r[1] for r in conf)
+        var = sum(x * (1 - x) for x in p)
+        out.append({"method": m, "episodes": len(mine), "confident": len(conf), "lifted": lifted,
+                    "expected": sum(p), "z": (lifted - sum(p)) / math.sqrt(var) if var > 0
+                    else float("nan"), "share": lifted / len(mine),
+                    "reachable": sum(p) / len(mine)})
     return out
 
 
@@ -141,6 +161,15 @@ def main(argv):
         for b in rel:
             md.append(f"| [{b['lo']:.2f}, {b['hi']:.2f}) | {b['n']} | {b['mean_p']:.2f} | "
                       f"{b['lifted']:.2f} [{b['ci'][0]:.2f}, {b['ci'][1]:.2f}] |")
+        md.append("")
+        md.append("Confident grasps against their P(grasp):\n")
+        md.append("| method | episodes | confident grasps | lifted | expected (sum of P) | z | "
+                  "lifted after a confident grasp, of the episodes | confident share x mean P |")
+        md.append("| --- | --- | --- | --- | --- | --- | --- | --- |")
+        for c in confident_check(rows):
+            md.append(f"| {c['method']} | {c['episodes']} | {c['confident']} | {c['lifted']} | "
+                      f"{c['expected']:.1f} | {c['z']:.2f} | {c['share']:.3f} | "
+                      f"{c['reachable']:.3f} |")
         md.append("")
     for label, per in curves:
         its = sorted(per)

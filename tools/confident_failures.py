@@ -1,11 +1,12 @@
 #!/usr/bin/env python3
-"""Why confident grasps fail: the proposed method's confident episodes of a Table I run, replayed.
+"""Why confident grasps fail: one method's confident episodes of a Table I run, replayed.
 
-    /usr/bin/python3 tools/confident_failures.py DIR [--successes N] [--scene FILE] [--out F]
+    /usr/bin/python3 tools/confident_failures.py DIR [--method M] [--successes N] [--scene FILE]
+                                                 [--out F]
 
-DIR is a `tbe_sim experiment grasp` directory (grasp.csv, summary.json). Every proposed episode
-that grasped confidently (trigger `confident`) and failed, and its first N confident episodes
-that lifted (default 30), is run again with `tbe.run_simulated_episode(seed=..., episode=e)`:
+DIR is a `tbe_sim experiment grasp` directory (grasp.csv, summary.json). Every episode of the
+method (proposed, the default, or uninformed) that grasped confidently (trigger `confident`) and
+failed, and its first N confident episodes that lifted (default 30), is run again with `tbe.run_simulated_episode(seed=..., episode=e)`:
 the sweep's seed, particles, candidates and iteration budget and the config its summary
 records, on the shipped default scene or --scene, so the same box and the same decisions (the
 script checks each outcome and iteration count against its row). For each it records, from the
@@ -100,6 +101,7 @@ def row(name, recs):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("dir")
+    ap.add_argument("--method", choices=("proposed", "uninformed"), default="proposed")
     ap.add_argument("--successes", type=int, default=30)
     ap.add_argument("--scene", help="the MJCF scene the run used (default: the shipped one)")
     ap.add_argument("--out", help="write every episode's record here (JSON lines)")
@@ -114,14 +116,14 @@ def main():
         content = summary["provenance"]["config"]["content"]
         with open(os.path.join(a.dir, "grasp.csv"), encoding="utf-8") as f:
             rows = [r for r in csv.DictReader(f)
-                    if r["method"] == "proposed" and r["trigger"] == "confident"]
+                    if r["method"] == a.method and r["trigger"] == "confident"]
     except (OSError, KeyError, ValueError, json.JSONDecodeError) as e:
         fail(f"{a.dir}: not a Table I directory ({e})")
     import tbe  # after the argument checks: a bad directory fails fast
     with tempfile.NamedTemporaryFile("w", suffix=".yaml", encoding="utf-8") as f:
         f.write(content)
         f.flush()
-        config = tbe.Config(tbe.Config.from_yaml(f.name), **sizes)
+        config = tbe.Config(tbe.Config.from_yaml(f.name), method=a.method, **sizes)
     scene = tbe.PandaScene.load(a.scene, config=config) if a.scene else None
     failed = [r for r in rows if r["success"] == "0"]
     lifted = [r for r in rows if r["success"] == "1"][:a.successes]

@@ -18,12 +18,12 @@ def run_tool(*args):
 
 @pytest.fixture(scope="module")
 def sweep(tmp_path_factory):
-    """Four proposed episodes, 20 particles, 3 candidates, a threshold most of them reach."""
+    """Four episodes of each method, 20 particles, 3 candidates, a threshold most reach."""
     d = tmp_path_factory.mktemp("sweep")
     cfg = d / "c.yaml"
     cfg.write_text("grasp_threshold: 0.2\n")
     out = subprocess.run([os.environ["TBE_SIM"], "experiment", "grasp", "--episodes", "4",
-                          "--method", "proposed", "--particles", "20", "--candidates", "3",
+                          "--method", "both", "--particles", "20", "--candidates", "3",
                           "--max-iterations", "4", "--config", str(cfg), "--out", str(d / "s"),
                           "--quiet", "--no-plot", "--threads", "1"],
                          capture_output=True, text=True, timeout=300)
@@ -31,13 +31,15 @@ def sweep(tmp_path_factory):
     return d / "s"
 
 
-def test_replays_every_confident_episode(sweep, tmp_path):
+@pytest.mark.parametrize("method", ["proposed", "uninformed"])
+def test_replays_every_confident_episode(sweep, tmp_path, method):
     with open(sweep / "grasp.csv", encoding="utf-8") as f:
-        rows = [r for r in csv.DictReader(f) if r["trigger"] == "confident"]
+        rows = [r for r in csv.DictReader(f)
+                if r["method"] == method and r["trigger"] == "confident"]
     failed = [r for r in rows if r["success"] == "0"]
     lifted = [r for r in rows if r["success"] == "1"]
     assert rows  # the threshold makes some grasps confident
-    out = run_tool(str(sweep), "--out", str(tmp_path / "r.jsonl"))
+    out = run_tool(str(sweep), "--method", method, "--out", str(tmp_path / "r.jsonl"))
     assert out.returncode == 0, out.stderr
     assert f"| failed | {len(failed)} |" in out.stdout
     assert f"| lifted (first 30) | {len(lifted)} |" in out.stdout

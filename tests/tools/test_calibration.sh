@@ -28,6 +28,9 @@ grep -qF "Reliability of P(grasp) at the grasp, 5 episodes of 1 tables:" <<<"$ou
 grep -qxF "| [0.00, 0.20) | 2 | 0.10 | 0.50 [0.09, 0.91] |" <<<"$out"
 grep -qxF "| [0.75, 0.80) | 3 | 0.77 | 0.67 [0.21, 0.94] |" <<<"$out"
 grep -qxF "| 1 | 1 | 10.0 | 2.0 | 0.20 | 0.50 |" <<<"$out"
+# Confident: P 0.76, 0.78, 0.78, 2 lifted: expected 2.32, z = -0.32 / sqrt(0.5256) = -0.44;
+# 2 of 5 episodes, 3 of 5 confident x mean P 0.7733 = 0.464.
+grep -qxF "| proposed | 5 | 3 | 2 | 2.3 | -0.44 | 0.400 | 0.464 |" <<<"$out"
 # Not readable: one line, exit 2.
 set +e
 err=$("$py" "$script" "$dir/out2" --no-plot --tables "$dir/none" 2>&1 >/dev/null)
