@@ -46,7 +46,6 @@ reading_grouping: runs              # runs: a run of equal readings scores once;
 resample: true                      # resample the belief after each motion
 filter_touch_step_margin: 0         # filter: full physics from the first step this near (0: from the window's first reading); [0, 0.1] m
 early_stop_likelihood: 0.001        # likelihood factor of a particle the robot would have stopped on earlier (1: none); (0, 1]
-push_noise: 0                       # filter: noise on a pushed box, this share of how far it moved; [0, 10]
 weight_floor_factor: 0.1            # resample when any weight is below factor / N; [0, 1]
 contact_samples: 2000               # M, candidates of the contact-aware resampling; [1, 1000000]
 contact_noise: [0.03, 0.03, 0.3]    # their noise [x, y, yaw]; 3 numbers in [0, 1] m, m, rad

@@ -4,7 +4,6 @@
 #include <cmath>
 
 #include "filter/support.hpp"
-#include "tbe/engine/core/object_geometry.hpp"
 #include "tbe/engine/rollouts/panda_rollouts.hpp"
 #include "tbe/kernels/object_distance.hpp"
 
@@ -82,13 +81,7 @@ ParticleFilter::ParticleFilter(const PandaScene& scene, RolloutPool& pool, Parti
   if (!(cfg_.early_stop_likelihood > 0 && cfg_.early_stop_likelihood <= 1)) {
     throw InputError("ParticleFilter: early_stop_likelihood must be in (0, 1]");
   }
-  if (!(cfg_.push_noise >= 0) || !std::isfinite(cfg_.push_noise)) {
-    throw InputError("ParticleFilter: push_noise must be finite and >= 0");
-  }
   last_prims_.resize(rollouts_.primitive_count());
-  for (const Point2& v : planar_footprint(*rollouts_.index().object.shape, {1, 0, 0, 0})) {
-    planar_radius_ = std::max(planar_radius_, std::hypot(v[0], v[1]));
-  }
 }
 
 PredictReport ParticleFilter::predict(Belief& b, const ExecutedMotion& motion,
@@ -114,7 +107,6 @@ PredictReport ParticleFilter::predict(Belief& b, const ExecutedMotion& motion,
   opt.record_steps = near_data_ != nullptr;
   stopped_early_.assign(n, 0);
   shift_.assign(n, 0.0);
-  turn_.assign(n, 0.0);
   particles_ = n;
   samples_ = n_samples;
   predicted_poses_ = 0;  // until this predict() completes
@@ -240,7 +232,6 @@ void ParticleFilter::take_full_physics(Belief& b, bool lazy, std::size_t steps,
     const Pose after{{f[0], f[1], f[2]}, {f[3], f[4], f[5], f[6]}};
     if (after.pos != before.pos || after.quat != before.quat) ++report.moved;
     shift_[i] = std::hypot(after.pos[0] - before.pos[0], after.pos[1] - before.pos[1]);
-    turn_[i] = planar_turn(before.quat, after.quat).yaw;
     b.set_pose(i, after);
   }
 }
@@ -372,22 +363,11 @@ void ParticleFilter::contact_score(const Belief& c, const ExecutedMotion& motion
   for (std::size_t k = 0; k < near_.size(); ++k) out[near_[k]] += near_score_[k] - far_log_lik;
 }
 
-void ParticleFilter::diffuse_pushed(Belief& b, const Rng& rng) const {
-  const double R = std::max(planar_radius_, 1e-6);
-  for (std::size_t i = 0; i < b.size() && i < shift_.size(); ++i) {
-    if (shift_[i] == 0 && turn_[i] == 0) continue;
-    const double D = shift_[i] + R * std::abs(turn_[i]);
-    const double s = cfg_.push_noise * D;
-    b.set_pose(i, detail::perturbed(b.pose(i), {s, s, s / R}, rng.split(i)));
-  }
-}
-
 FilterReport ParticleFilter::step(Belief& b, const ExecutedMotion& motion, const Rng& iteration_rng,
                                   ArmOnlyHint arm_only) {
   FilterReport r;
   r.predict = predict(b, motion, arm_only);
   r.update = update(b, motion);
-  if (cfg_.push_noise > 0) diffuse_pushed(b, iteration_rng.split(RngPurpose::push_noise));
   // Whether this motion pushed the boxes of most of the weight, on the weights after the update:
   // then the earlier motions and the prior no longer describe where the boxes are, and the
   // moves' target starts again from the belief as it is now.

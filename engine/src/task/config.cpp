@@ -484,10 +484,6 @@ KnobTable<E> make_episode_knobs() {
       "likelihood factor of a particle the robot would have stopped on earlier (1: none)",
       [](auto& c) -> auto& { return c.filter.early_stop_likelihood; }));
   t.push_back(real_knob<E>(
-      "push_noise", "", closed(0, 10),
-      "filter: noise on a pushed box, this share of how far it moved",
-      [](auto& c) -> auto& { return c.filter.push_noise; }));
-  t.push_back(real_knob<E>(
       "weight_floor_factor", "", closed(0, 1), "resample when any weight is below factor / N",
       [](auto& c) -> auto& { return c.filter.resample.weight_floor_factor; }));
   t.push_back(count_knob<E>(

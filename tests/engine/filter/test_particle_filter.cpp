@@ -19,7 +19,6 @@
 
 #include "tbe/engine/core/belief.hpp"
 #include "tbe/engine/core/errors.hpp"
-#include "tbe/engine/core/object_geometry.hpp"
 #include "tbe/engine/filter/particle_filter.hpp"
 #include "tbe/engine/kinematics/inverse_kinematics.hpp"
 #include "tbe/engine/mujoco/scene.hpp"
@@ -949,57 +948,6 @@ TEST_CASE("particle filter: after a push the moves' target is the pushed belief'
   // A later set_prior drops the anchor.
   pf.set_prior(prior);
   CHECK(pf.move_anchor().size() == 0);
-}
-
-TEST_CASE("particle filter: push_noise spreads the pushed boxes by how far they moved") {
-  RolloutPool pool(panda_scene().model, 2);
-  const ExecutedMotion mo = contact_throughout();
-  // 30 boxes in the way of the push, hit off their centre so that they turn, and one 25 cm
-  // beside it.
-  const std::size_t n = 31;
-  Belief b0(n);
-  for (std::size_t i = 0; i + 1 < n; ++i) {
-    const double c = static_cast<double>(i);
-    b0.set_pose(i, {{0.5 + 0.0005 * c, 0.014 + 0.0003 * c, 0.03}, with_yaw(0.01 * (c - 15))});
-  }
-  b0.set_pose(n - 1, {{0.5, 0.25, 0.03}, {1, 0, 0, 0}});
-  ParticleFilterConfig quiet;
-  quiet.resample_enabled = false;  // predict, update and the push noise alone
-  ParticleFilterConfig noisy = quiet;
-  noisy.push_noise = 0.5;
-  ParticleFilter fq(panda_scene(), pool, quiet, test_world(kInf));  // the push goes through
-  ParticleFilter fn(panda_scene(), pool, noisy, test_world(kInf));
-  Belief a = b0, b = b0;
-  fq.step(a, mo, Rng(4).split(0));
-  fn.step(b, mo, Rng(4).split(0));
-  // The weights are the rollouts' (the noise comes after the update); the untouched box stays.
-  for (std::size_t i = 0; i < n; ++i) CHECK(a.log_w[i] == b.log_w[i]);
-  CHECK(b.x[n - 1] == 0.5);
-  CHECK(b.y[n - 1] == 0.25);
-  // R, the box's planar radius about its centre: its half diagonal.
-  const auto hs = panda_scene().index.object.shape->box_half_size();
-  const double R = std::hypot(hs[0], hs[1]);
-  // Each pushed box is its rollout's outcome plus the draws of stream i of the iteration's
-  // push_noise stream, scaled by 0.5 D in x and y and 0.5 D / R in yaw, D = d + R |turn|; the
-  // push turns the boxes by a few degrees, so R |turn| is a tenth of D and more.
-  const Rng noise = Rng(4).split(0).split(RngPurpose::push_noise);
-  double turned = 0, shifted = 0;
-  for (std::size_t i = 0; i + 1 < n; ++i) {
-    const double d = std::hypot(a.x[i] - b0.x[i], a.y[i] - b0.y[i]);
-    const double turn = planar_turn(b0.pose(i).quat, a.pose(i).quat).yaw;
-    REQUIRE(d > 0.02);  // pushed
-    turned += R * std::abs(turn);
-    shifted += d;
-    const double s = 0.5 * (d + R * std::abs(turn));
-    Rng r = noise.split(i);
-    const double ex = r.normal(), ey = r.normal(), eyaw = r.normal();
-    CHECK(b.x[i] - a.x[i] == doctest::Approx(s * ex).epsilon(1e-6));
-    CHECK(b.y[i] - a.y[i] == doctest::Approx(s * ey).epsilon(1e-6));
-    const double dyaw = planar_turn(a.pose(i).quat, b.pose(i).quat).yaw;
-    CHECK(dyaw == doctest::Approx(s / R * eyaw).epsilon(1e-6));
-    CHECK(b.z[i] == a.z[i]);
-  }
-  CHECK(turned > 0.1 * shifted);
 }
 
 TEST_CASE("particle filter: the moves keep a sample of the prior a sample of the prior") {

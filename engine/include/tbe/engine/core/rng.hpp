@@ -26,7 +26,6 @@ enum class RngPurpose : std::uint64_t {
   experiment = 9,
   true_pose = 10,
   move = 11,
-  push_noise = 12,
 };
 
 class Rng {

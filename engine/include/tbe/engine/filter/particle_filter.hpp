@@ -85,13 +85,6 @@ struct ParticleFilterConfig {
   // diverged, and a push near the stop force is decided by the model's force estimate, not by
   // a certainty.
   double early_stop_likelihood = 1e-3;
-  // Pushes are chaotic: a box the hand moves ends where small differences of contact and friction
-  // put it, and a particle's own rollout is one such outcome. After the update, each particle
-  // whose rollout moved its box gets Gaussian noise in x and y of push_noise * D and in yaw of
-  // push_noise * D / R, D = d + R |turn| (how far the push moved the object's farthest point:
-  // d its planar displacement, turn its yaw change, R the object's planar radius about its body
-  // origin). 0: the rollout's outcome as it is (the paper).
-  double push_noise = 0.0;
   // The settle hold (WorldModel::time.settle_time): a particle whose box the motion touched is
   // simulated on through it (PandaRolloutOptions::settle_steps), so that a box left tipping or
   // sliding comes to rest as the real one does, and the next plan starts from boxes at rest.
@@ -242,9 +235,6 @@ class ParticleFilter {
   std::vector<detail::ReadingFactor> factors_;  // scratch: a motion's likelihood factors
   std::vector<double> shift_;                   // (N) planar box displacement of the last
                                                 //     predict, m
-  std::vector<double> turn_;                    // (N) and its yaw change, rad
-  double planar_radius_ = 0;                    // R of push_noise, m
-  void diffuse_pushed(Belief& b, const Rng& rng) const;
   // Earlier motions for the moves' target (ResampleConfig::move_history), oldest first.
   struct PastMotion {
     std::vector<kernels::Primitive> path;  // (K x P) at measurements 1..K; the last at the end
