@@ -634,11 +634,8 @@ void BM_CorpusBreakdown(benchmark::State& state) {
               }
             }
           }
-          if (st.touched) {
-            row.in_contact += static_cast<double>(st.end_step) -
-                              std::max(static_cast<double>(st.touch_step),
-                                       static_cast<double>(specs[r].start_step));
-          }
+          // touch_step >= the spec's start_step: touches are looked for from the start on.
+          if (st.touched) row.in_contact += static_cast<double>(st.end_step - st.touch_step);
           row.kind_pairs[kind] += 1;
           row.kind_steps[kind] += steps;
           row.after_contact[kind] += std::max(after, 0.0);

@@ -236,10 +236,7 @@ class RolloutTask {
       next_sample_ = k / c_.shape.every + 1;
     }
     if constexpr (!kArmOnly) {
-      if (!status_.touched && touches_robot(d_, c_.is_robot, c_.ix.object.is_geom)) {
-        status_.touched = true;
-        status_.touch_step = static_cast<std::uint32_t>(k);
-      }
+      note_touch(k);
       if (!status_.touched && k >= sp_.stop_if_untouched_at) {
         end_ = k;
         stopped_early_ = true;
@@ -264,6 +261,13 @@ class RolloutTask {
       }
     }
     return true;
+  }
+
+  // Full physics: the first state (that of trajectory step k) in which the robot touches the box.
+  void note_touch(std::size_t k) {
+    if (status_.touched || !touches_robot(d_, c_.is_robot, c_.ix.object.is_geom)) return;
+    status_.touched = true;
+    status_.touch_step = static_cast<std::uint32_t>(k);
   }
 
   // The second half of step k on `model`: the controller towards (q_d, dq_d), the fingers'
@@ -296,10 +300,7 @@ class RolloutTask {
     if (RolloutFailure f = check_step(c_.m, d_); f != RolloutFailure::none) fail(f, horizon_);
     if (status_.valid()) write_step(horizon_);
     if constexpr (!kArmOnly) {
-      if (!status_.touched && touches_robot(d_, c_.is_robot, c_.ix.object.is_geom)) {
-        status_.touched = true;
-        status_.touch_step = static_cast<std::uint32_t>(horizon_);
-      }
+      note_touch(horizon_);
     }
     const std::size_t every = c_.shape.every;
     if (status_.valid() && horizon_ % every == 0 && next_sample_ * every == horizon_) {
