@@ -113,6 +113,14 @@ TEST_CASE("bad input: exit 2, one stderr line naming it, no crash, hang, log fil
        "",
        "none.yaml",
        ""},
+      // --set: the option named once, the key named
+      {"--set unknown key",
+       {"--set", "partcles=100"},
+       "",
+       "error: --set: unknown key 'partcles'",
+       ""},
+      {"--set not a number", {"--set", "alpha_tp=abc"}, "", "error: --set: alpha_tp: must be", ""},
+      {"--set without =", {"--set", "alpha_tp"}, "", "error: --set: takes KEY=VALUE", ""},
       // config files
       {"config NaN", {"--config", cfg("nan.yaml", "sigma_pos: .nan\n")}, "", "sigma_pos", ""},
       {"config inf", {"--config", cfg("inf.yaml", "gamma: .inf\n")}, "", "gamma", ""},

@@ -1,6 +1,7 @@
 #include "knob_flags.hpp"
 
 #include <algorithm>
+#include <tuple>
 
 #include "tbe/engine/core/errors.hpp"
 
@@ -19,13 +20,14 @@ std::string help_of(const KnobSpec& s) {
   return h;
 }
 
-// "KEY=VALUE" split, the key checked against the table.
+// "KEY=VALUE" split, the key checked against the table. The messages name no option: CLI11's
+// validator puts "--set: " before them.
 std::pair<const Knob<SimulatedEpisodeConfig>*, std::string> setting_of(const std::string& s) {
   const auto eq = s.find('=');
-  if (eq == std::string::npos) throw InputError("--set takes KEY=VALUE (got " + s + ")");
+  if (eq == std::string::npos) throw InputError("takes KEY=VALUE (got " + s + ")");
   const auto* k = find_knob(simulated_knobs(), std::string_view(s).substr(0, eq));
   if (k == nullptr) {
-    throw InputError("--set: unknown key '" + s.substr(0, eq) +
+    throw InputError("unknown key '" + s.substr(0, eq) +
                      "' (tools/example_config.yaml lists them)");
   }
   return {k, s.substr(eq + 1)};
@@ -70,11 +72,13 @@ KnobFlags::KnobFlags(CLI::App& cmd,
                  "file and the flags; repeatable")
       ->check(CLI::Validator(
           [](std::string& s) -> std::string {
+            const Knob<SimulatedEpisodeConfig>* k = nullptr;
             try {
-              const auto [k, text] = setting_of(s);
+              std::string text;
+              std::tie(k, text) = setting_of(s);
               (void)parse_knob_text(k->spec, text);
             } catch (const InputError& e) {
-              return e.what();
+              return k == nullptr ? e.what() : std::string(k->spec.key) + ": " + e.what();
             }
             return {};
           },
