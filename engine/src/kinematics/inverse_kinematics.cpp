@@ -36,12 +36,13 @@ void forward(const mjModel& m, mjData& d, const PandaIndex& ix, const double* q,
   });
 }
 
+// Nine doubles row-major (MuJoCo's xmat layout, IkTarget::rotation) as a matrix.
+Eigen::Matrix3d rotation_of(const double* r) {
+  return Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(r);
+}
+
 Eigen::Matrix3d site_rotation(const mjData& d, int site) {
-  Eigen::Matrix3d r;
-  for (int i = 0; i < 3; ++i) {
-    for (int k = 0; k < 3; ++k) r(i, k) = d.site_xmat[9 * site + 3 * i + k];
-  }
-  return r;
+  return rotation_of(d.site_xmat + 9 * site);
 }
 
 Eigen::Matrix3d fingers_down(double yaw) {
@@ -84,9 +85,7 @@ RotationError rotation_error(const Eigen::Matrix3d& r, const IkTarget& t) {
     e.angle = aa.angle();
     e.w = aa.axis() * aa.angle();
   } else if (t.orientation == TcpOrientation::full_rotation) {
-    const Eigen::Matrix3d target =
-        Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(t.rotation.data());
-    const Eigen::AngleAxisd aa(target * r.transpose());
+    const Eigen::AngleAxisd aa(rotation_of(t.rotation.data()) * r.transpose());
     e.angle = aa.angle();
     e.w = aa.axis() * aa.angle();
   }
@@ -150,8 +149,7 @@ IkResult solve_ik(const mjModel& m, mjData& d, const PandaIndex& ix, const IkTar
   }
   if (!std::isfinite(target.yaw)) throw InputError("inverse kinematics: non-finite target yaw");
   if (target.orientation == TcpOrientation::full_rotation) {
-    const Eigen::Matrix3d r =
-        Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(target.rotation.data());
+    const Eigen::Matrix3d r = rotation_of(target.rotation.data());
     if (!r.allFinite() || !(r * r.transpose()).isIdentity(1e-9) || !(r.determinant() > 0)) {
       throw InputError("inverse kinematics: the target rotation is not a rotation");
     }
