@@ -116,7 +116,7 @@ SimulatedEpisodeConfig KnobFlags::config() const {
     try {
       k->set(c, parse_knob_text(k->spec, text));
     } catch (const InputError& e) {
-      throw InputError("--set " + std::string(k->spec.key) + ": " + e.what());
+      throw InputError("--set: " + std::string(k->spec.key) + ": " + e.what());
     }
   }
   validate(c);
