@@ -124,27 +124,33 @@ TEST_CASE("object grasp: on a box the general path answers as the box predicate"
 }
 
 TEST_CASE("object grasp: a standing cylinder's boundaries, at any yaw") {
-  // Radius 0.025 m: the fingers' axes at 0.049 m clear it by 0.009 m up to 0.015 m across; the
-  // closing line passes within pivot_offset (0.007 m) of its centre.
+  // Radius 0.025 m: the fingers' axes at open_width / 2 + finger_radius keep finger_radius +
+  // lateral_margin from it up to open_width / 2 - lateral_margin - 0.025 m across; the closing
+  // line passes within pivot_offset of its centre.
   const ObjectShape cyl = cylinder(0.025, 0.03);
   const GraspConfig g;
   GraspConfig loose = g;
   loose.pivot_offset = 1.0;
+  const double across = 0.5 * g.open_width - g.lateral_margin - 0.025;
+  const double ends = 0.025 - g.end_margin;
+  REQUIRE(across > 0.01);
+  REQUIRE(ends > g.pivot_offset + 0.005);
+  constexpr double d = 1e-4;
   const Pose est{{0.5, 0.0, 0.03}, with_yaw(0.4)};
   CHECK(grasp_succeeds_on(est, est, cyl, g));
   for (const double yaw : {0.0, 0.9, 2.0, -1.4}) {  // round: no yaw tolerance
     INFO("yaw ", yaw);
-    CHECK(grasp_succeeds_on(est, offset(est, 0, 0.0149, yaw), cyl, g));
-    CHECK_FALSE(grasp_succeeds_on(est, offset(est, 0, 0.0151, yaw), cyl, g));
-    CHECK(grasp_succeeds_on(est, offset(est, 0, -0.0149, yaw), cyl, g));
-    CHECK_FALSE(grasp_succeeds_on(est, offset(est, 0, -0.0151, yaw), cyl, g));
-    CHECK(grasp_succeeds_on(est, offset(est, 0.0069, 0, yaw), cyl, g));
-    CHECK_FALSE(grasp_succeeds_on(est, offset(est, 0.0071, 0, yaw), cyl, g));
-    CHECK(grasp_succeeds_on(est, offset(est, -0.0069, 0, yaw), cyl, g));
-    CHECK_FALSE(grasp_succeeds_on(est, offset(est, -0.0071, 0, yaw), cyl, g));
-    // Without the pivot, the end margin: the exits 0.005 m inside its 0.025 m extent.
-    CHECK(grasp_succeeds_on(est, offset(est, 0.0199, 0, yaw), cyl, loose));
-    CHECK_FALSE(grasp_succeeds_on(est, offset(est, 0.0201, 0, yaw), cyl, loose));
+    CHECK(grasp_succeeds_on(est, offset(est, 0, across - d, yaw), cyl, g));
+    CHECK_FALSE(grasp_succeeds_on(est, offset(est, 0, across + d, yaw), cyl, g));
+    CHECK(grasp_succeeds_on(est, offset(est, 0, -across + d, yaw), cyl, g));
+    CHECK_FALSE(grasp_succeeds_on(est, offset(est, 0, -across - d, yaw), cyl, g));
+    CHECK(grasp_succeeds_on(est, offset(est, g.pivot_offset - d, 0, yaw), cyl, g));
+    CHECK_FALSE(grasp_succeeds_on(est, offset(est, g.pivot_offset + d, 0, yaw), cyl, g));
+    CHECK(grasp_succeeds_on(est, offset(est, -g.pivot_offset + d, 0, yaw), cyl, g));
+    CHECK_FALSE(grasp_succeeds_on(est, offset(est, -g.pivot_offset - d, 0, yaw), cyl, g));
+    // Without the pivot, the end margin: the exits end_margin inside its 0.025 m extent.
+    CHECK(grasp_succeeds_on(est, offset(est, ends - d, 0, yaw), cyl, loose));
+    CHECK_FALSE(grasp_succeeds_on(est, offset(est, ends + d, 0, yaw), cyl, loose));
     CHECK_FALSE(grasp_succeeds_on(est, offset(est, 0.04, 0, yaw), cyl, g));  // the line misses
   }
   // A wide belief: P(grasp) in (0, 1), the estimate near the particles' centre.
@@ -170,16 +176,16 @@ TEST_CASE("object grasp: a lying capsule closes across its axis, with the yaw to
   CHECK(std::abs(wrap_half_turn(t.yaw - (-0.3))) < 1e-9);  // the hand's y across the axis
   CHECK(t.position[0] == doctest::Approx(0.5));
   CHECK(t.position[1] == doctest::Approx(0.1));
-  CHECK(grasp_succeeds_on(est, offset(est, 0, 0, 0.69), shape, g));
-  CHECK_FALSE(grasp_succeeds_on(est, offset(est, 0, 0, 0.71), shape, g));
+  CHECK(grasp_succeeds_on(est, offset(est, 0, 0, g.yaw_tolerance - 0.01), shape, g));
+  CHECK_FALSE(grasp_succeeds_on(est, offset(est, 0, 0, g.yaw_tolerance + 0.01), shape, g));
   // Along its axis: within pivot_offset of its centre; without the pivot, the exits end_margin
-  // inside its 0.06 m extent, up to 0.055 m.
-  CHECK(grasp_succeeds_on(est, offset(est, 0.0069, 0, 0), shape, g));
-  CHECK_FALSE(grasp_succeeds_on(est, offset(est, 0.0071, 0, 0), shape, g));
+  // inside its 0.06 m extent.
+  CHECK(grasp_succeeds_on(est, offset(est, g.pivot_offset - 1e-4, 0, 0), shape, g));
+  CHECK_FALSE(grasp_succeeds_on(est, offset(est, g.pivot_offset + 1e-4, 0, 0), shape, g));
   GraspConfig loose = g;
   loose.pivot_offset = 1.0;
-  CHECK(grasp_succeeds_on(est, offset(est, 0.0549, 0, 0), shape, loose));
-  CHECK_FALSE(grasp_succeeds_on(est, offset(est, 0.0551, 0, 0), shape, loose));
+  CHECK(grasp_succeeds_on(est, offset(est, 0.06 - g.end_margin - 1e-4, 0, 0), shape, loose));
+  CHECK_FALSE(grasp_succeeds_on(est, offset(est, 0.06 - g.end_margin + 1e-4, 0, 0), shape, loose));
 }
 
 TEST_CASE("object grasp: the grasp target") {
