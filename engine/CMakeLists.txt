@@ -39,7 +39,8 @@ set(TBE_ENGINE_SOURCES
     src/task/robot_section.cpp
     src/task/episode.cpp
     src/task/grasp.cpp
-    src/task/scenario.cpp)
+    src/task/scenario.cpp
+    src/task/yaml_document.cpp)
 
 add_library(tbe_engine_mujoco_free OBJECT ${TBE_ENGINE_MUJOCO_FREE_SOURCES})
 target_include_directories(tbe_engine_mujoco_free BEFORE
