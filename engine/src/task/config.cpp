@@ -417,6 +417,19 @@ KnobTable<E> make_episode_knobs() {
       "grasp_early_stop_force", "N", open_both(0, 30),
       "the early stop during the grasp's motions (the lift carries the box)",
       [](auto& c) -> auto& { return c.grasp.early_stop_force; }));
+  // The grasp predicate's margins (GraspConfig; fitted to the scene's Panda hand).
+  t.push_back(real_knob<E>(
+      "grasp_lateral_margin", "m", closed(-0.005, 0.05),
+      "P(grasp): a descending finger keeps this from the object (< 0: may graze it)",
+      [](auto& c) -> auto& { return c.grasp.lateral_margin; }));
+  t.push_back(real_knob<E>(
+      "grasp_end_margin", "m", closed(0, 0.05),
+      "P(grasp): the closing line leaves the object this far inside its ends",
+      [](auto& c) -> auto& { return c.grasp.end_margin; }));
+  t.push_back(real_knob<E>(
+      "grasp_yaw_tolerance", "rad", open_low(0, 1.5708),
+      "P(grasp): the largest yaw error of the grasp, modulo pi",
+      [](auto& c) -> auto& { return c.grasp.yaw_tolerance; }));
   // The filter.
   t.push_back(choice_knob<E, ReadingGrouping>(
       "reading_grouping", "runs: a run of equal readings scores once; each: every reading (paper)",

@@ -63,10 +63,15 @@ TEST_CASE("values from the file override the base, and bad files are one-line er
                         "near_contact_margin: 0.005\ntouch_step_margin: 0.002\n"
                         "filter_touch_step_margin: 0.0015\n"
                         "reading_grouping: each\nearly_stop_force: 4\n"
-                        "grasp_early_stop_force: 12\nscreen_particles: 30\nscreen_keep: 3\n");
+                        "grasp_early_stop_force: 12\nscreen_particles: 30\nscreen_keep: 3\n"
+                        "grasp_lateral_margin: 0.001\ngrasp_end_margin: 0.006\n"
+                        "grasp_yaw_tolerance: 0.5\n");
   const auto c = tbe::load_episode_config(ok);
   CHECK(c.world.stop_force == 4.0);         // the robot's stop and its model in the rollouts
   CHECK(c.grasp.early_stop_force == 12.0);  // the grasp's own
+  CHECK(c.grasp.lateral_margin == 0.001);   // the grasp predicate's margins
+  CHECK(c.grasp.end_margin == 0.006);
+  CHECK(c.grasp.yaw_tolerance == 0.5);
   CHECK(c.planner.strategy == tbe::PlanStrategy::screened(30, 3));
   CHECK(c.particles == 40);
   CHECK(c.planner.gain.weight_term == tbe::WeightTerm::history);
@@ -108,6 +113,9 @@ TEST_CASE("values from the file override the base, and bad files are one-line er
       {"early_stop_force: .nan\n", "'early_stop_force' must be finite"},
       {"early_stop_force: 30\n", "'early_stop_force' must be in (0, 30) N"},
       {"grasp_early_stop_force: -2\n", "'grasp_early_stop_force'"},
+      {"grasp_lateral_margin: -0.01\n", "'grasp_lateral_margin' must be in [-0.005, 0.05] m"},
+      {"grasp_end_margin: .nan\n", "'grasp_end_margin' must be finite"},
+      {"grasp_yaw_tolerance: 0\n", "'grasp_yaw_tolerance'"},
       {"unknown_thing: 1\n", "unknown key 'unknown_thing'"},
       {"\n[]: \n", "every key must be a plain name"},
       {"{a: b}: 1\n", "every key must be a plain name"},
