@@ -42,9 +42,9 @@ settle_time: 0.3                    # held after each motion; the filter lets pu
 contact_threshold: 2                # contact when the norm of tau_ext over joints 1-5 exceeds this; (0, 100] Nm
 retreat_height: 0.08                # the hand is lifted this far after a contact (0: off); [0, 0.3] m
 grasp_early_stop_force: 10          # the early stop during the grasp's motions (the lift carries the box); (0, 30) N
-grasp_lateral_margin: -5e-04        # P(grasp): a descending finger keeps this from the object (< 0: may graze it); [-0.005, 0.05] m
-grasp_end_margin: 0.0035            # P(grasp): the closing line leaves the object this far inside its ends; [0, 0.05] m
-grasp_yaw_tolerance: 0.75           # P(grasp): the largest yaw error of the grasp, modulo pi; (0, 1.5708] rad
+grasp_lateral_margin: 0             # P(grasp): a descending finger keeps this from the object (< 0: may graze it); [-0.005, 0.05] m
+grasp_end_margin: 0.005             # P(grasp): the closing line leaves the object this far inside its ends; [0, 0.05] m
+grasp_yaw_tolerance: 0.7            # P(grasp): the largest yaw error of the grasp, modulo pi; (0, 1.5708] rad
 reading_grouping: runs              # runs: a run of equal readings scores once; each: every reading (paper); runs | each
 resample: true                      # resample the belief after each motion
 filter_touch_step_margin: 0         # filter: full physics from the first step this near (0: from the window's first reading); [0, 0.1] m

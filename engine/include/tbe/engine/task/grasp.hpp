@@ -46,9 +46,9 @@ struct GraspConfig {
   // Calibrated against execute_grasp in the truth world (tbe_sim experiment grasp-tolerance;
   // the agreement is in docs/results.md).
   double finger_radius = 0.009;  // m
-  double lateral_margin = -0.0005;  // m between a descending finger capsule and the box
-  double end_margin = 0.0035;       // m between the closing line and the box's ends
-  double yaw_tolerance = 0.75;      // rad, |yaw error| modulo pi
+  double lateral_margin = 0.0;   // m between a descending finger capsule and the box
+  double end_margin = 0.005;     // m between the closing line and the box's ends
+  double yaw_tolerance = 0.7;    // rad, |yaw error| modulo pi
   // An object's grasp height (grasp_target): the finger capsules' lowest point lies this far
   // below the tcp (the scene's Panda: 0.1114 + 0.009 - 0.1034 m), and it is kept at least
   // support_clearance above the object's lowest point.
