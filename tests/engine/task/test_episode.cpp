@@ -203,28 +203,37 @@ TEST_CASE("grasp_succeeds_on: the fingers' clearance and the box's ends, exactly
   // A box straight under the grasp: the finger capsules (axes at open_width / 2 + finger_radius)
   // keep finger_radius + lateral_margin from its 0.025 m half-width up to open_width / 2 -
   // lateral_margin - 0.025 m across; the closing line stays end_margin inside its 0.05 m
-  // half-length. Turning either box by pi changes nothing.
+  // half-length; the yaw error is at most yaw_tolerance. The defaults and margins that let a
+  // finger graze the box (docs/results.md, "The predicate's margins, refitted"). Turning either
+  // box by pi changes nothing.
   const std::array<double, 3> half{0.05, 0.025, 0.03};
-  const GraspConfig g;
-  const double across_max = 0.5 * g.open_width - g.lateral_margin - half[1];
-  const double along_max = half[0] - g.end_margin;
-  REQUIRE(across_max > 0.01);
-  REQUIRE(along_max > 0.03);
   const Pose est{{0.5, 0.0, 0.03}, with_yaw(0.4)};
   const auto at = [&](double x, double y, double yaw) {
     const double c = std::cos(0.4), s = std::sin(0.4);
     return Pose{{0.5 + c * x - s * y, s * x + c * y, 0.03}, with_yaw(0.4 + yaw)};
   };
-  constexpr double e = 1e-4;
-  CHECK(grasp_succeeds_on(est, est, half, g));
-  CHECK(grasp_succeeds_on(est, at(0, across_max - e, 0), half, g));
-  CHECK_FALSE(grasp_succeeds_on(est, at(0, across_max + e, 0), half, g));
-  CHECK(grasp_succeeds_on(est, at(0, -across_max + e, 0), half, g));
-  CHECK_FALSE(grasp_succeeds_on(est, at(0, -across_max - e, 0), half, g));
-  CHECK(grasp_succeeds_on(est, at(along_max - e, 0, 0), half, g));
-  CHECK_FALSE(grasp_succeeds_on(est, at(along_max + e, 0, 0), half, g));
-  CHECK(grasp_succeeds_on(est, at(0, 0, g.yaw_tolerance - 0.01), half, g));
-  CHECK_FALSE(grasp_succeeds_on(est, at(0, 0, g.yaw_tolerance + 0.01), half, g));
+  GraspConfig grazing;
+  grazing.lateral_margin = -0.0005;
+  grazing.end_margin = 0.0035;
+  grazing.yaw_tolerance = 0.75;
+  for (const GraspConfig& c : {GraspConfig{}, grazing}) {
+    INFO("lateral_margin ", c.lateral_margin);
+    const double across_max = 0.5 * c.open_width - c.lateral_margin - half[1];
+    const double along_max = half[0] - c.end_margin;
+    REQUIRE(across_max > 0.01);
+    REQUIRE(along_max > 0.03);
+    constexpr double e = 1e-4;
+    CHECK(grasp_succeeds_on(est, est, half, c));
+    CHECK(grasp_succeeds_on(est, at(0, across_max - e, 0), half, c));
+    CHECK_FALSE(grasp_succeeds_on(est, at(0, across_max + e, 0), half, c));
+    CHECK(grasp_succeeds_on(est, at(0, -across_max + e, 0), half, c));
+    CHECK_FALSE(grasp_succeeds_on(est, at(0, -across_max - e, 0), half, c));
+    CHECK(grasp_succeeds_on(est, at(along_max - e, 0, 0), half, c));
+    CHECK_FALSE(grasp_succeeds_on(est, at(along_max + e, 0, 0), half, c));
+    CHECK(grasp_succeeds_on(est, at(0, 0, c.yaw_tolerance - 0.01), half, c));
+    CHECK_FALSE(grasp_succeeds_on(est, at(0, 0, c.yaw_tolerance + 0.01), half, c));
+  }
+  const GraspConfig g;
   for (const double along : {0.0, 0.02, 0.04}) {
     for (const double yaw : {-0.5, 0.0, 0.3}) {
       const Pose p = at(along, 0.005, yaw);
