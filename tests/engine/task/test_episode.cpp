@@ -203,9 +203,9 @@ TEST_CASE("grasp_succeeds_on: the fingers' clearance and the box's ends, exactly
   // A box straight under the grasp: the finger capsules (axes at open_width / 2 + finger_radius)
   // keep finger_radius + lateral_margin from its 0.025 m half-width up to open_width / 2 -
   // lateral_margin - 0.025 m across; the closing line stays end_margin inside its 0.05 m
-  // half-length; the yaw error is at most yaw_tolerance. The defaults and margins that let a
-  // finger graze the box (docs/results.md, "The predicate's margins, refitted"). Turning either
-  // box by pi changes nothing.
+  // half-length; the yaw error is at most yaw_tolerance. Checked at the defaults and at margins
+  // that let a finger graze the box (docs/results.md, "The predicate's margins, refitted").
+  // Turning either box by pi changes nothing.
   const std::array<double, 3> half{0.05, 0.025, 0.03};
   const Pose est{{0.5, 0.0, 0.03}, with_yaw(0.4)};
   const auto at = [&](double x, double y, double yaw) {
